@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(vsgrasp VERSION 0.1.0 LANGUAGES C CXX)
+
+# vsgrasp: visual-servo grasping for a mobile manipulator.
+# Layout (see README.md, "Code map"):
+#   lcmtypes/    the LCM protocol; C++, Java and Python generated at build time
+#   controller/  math/ (pure math core shared by every process) and the controller
+#   perception/  ring and code detector, the perception process and camera source
+#   simulator/   the MuJoCo 2.2 stand-in for base, arm, gripper and camera
+#   tools/       command-line tools (vsgrasp-kin, vsgrasp-handeye, ...)
+#   tests/       GoogleTest tests and benchmarks, mirroring the source folders
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  # Benchmarks and real-time loops are meaningless in Debug; default to optimized
+  # code with asserts (VSGRASP_DEMAND stays on in every build type).
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+# Every executable goes to <build>/bin, libraries to <build>/lib.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+add_compile_options(-Wall -Wextra)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(VsgraspDependencies)
+
+enable_testing()
+
+# Headers are included from the repository root: #include "controller/math/kinematics.h".
+include_directories(${CMAKE_SOURCE_DIR})
+
+add_subdirectory(lcmtypes)
+add_subdirectory(controller)
+add_subdirectory(perception)
+add_subdirectory(simulator)
+add_subdirectory(tools)
+add_subdirectory(tests)

@@ -1,0 +1,1 @@
+#include "controller/math/approach_law.h"

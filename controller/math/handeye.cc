@@ -1,0 +1,1 @@
+#include "controller/math/handeye.h"

@@ -1,0 +1,1 @@
+# LCM types: being written.

@@ -1,0 +1,1 @@
+# The perception library and processes arrive with issue 3.

@@ -1,0 +1,1 @@
+# The MuJoCo simulator arrives with issue 4.

@@ -1,0 +1,10 @@
+vsgrasp_test(rotation_test rotation_test.cc vsgrasp_math)
+vsgrasp_test(kinematics_test kinematics_test.cc vsgrasp_math)
+vsgrasp_test(handeye_test handeye_test.cc vsgrasp_math)
+vsgrasp_test(homography_test homography_test.cc vsgrasp_math)
+vsgrasp_test(approach_law_test approach_law_test.cc vsgrasp_math)
+
+vsgrasp_benchmark(kinematics_benchmark kinematics_benchmark.cc vsgrasp_math)
+vsgrasp_benchmark(handeye_benchmark handeye_benchmark.cc vsgrasp_math)
+vsgrasp_benchmark(homography_benchmark homography_benchmark.cc vsgrasp_math)
+vsgrasp_benchmark(handeye_accuracy handeye_accuracy.cc vsgrasp_math)

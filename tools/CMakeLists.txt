@@ -1,0 +1,7 @@
+# Command-line tools, one folder each. Shared helpers (strict number parsing,
+# pose JSON) live in common/.
+add_library(vsgrasp_cli common/cli.cc)
+target_link_libraries(vsgrasp_cli PUBLIC vsgrasp_math nlohmann_json::nlohmann_json)
+
+add_subdirectory(kin)
+add_subdirectory(handeye)
