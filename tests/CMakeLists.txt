@@ -22,6 +22,7 @@ function(vsgrasp_benchmark name source)
     VSGRASP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 endfunction()
 
+add_subdirectory(lcmtypes)
 add_subdirectory(controller)
 add_subdirectory(tools)
 add_subdirectory(perception)
