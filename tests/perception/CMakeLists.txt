@@ -1,1 +1,2 @@
-# Perception tests arrive with issue 3.
+# Perception tests (issue 3).
+vsgrasp_test(payload_test payload_test.cc vsgrasp_perception)
