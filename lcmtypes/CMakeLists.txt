@@ -53,3 +53,8 @@ add_jar(vsgrasp_lcmtypes_jar
   OUTPUT_DIR ${CMAKE_BINARY_DIR}/share/java)
 add_custom_target(vsgrasp_lcmtypes_python ALL DEPENDS ${py_out})
 # add_jar builds by default (ALL) already.
+
+# vsgrasp_runtime: what every process needs on the protocol (LCM URL, stop
+# signals, heartbeats, wall or simulated clock). See runtime/runtime.h.
+add_library(vsgrasp_runtime runtime/runtime.cc)
+target_link_libraries(vsgrasp_runtime PUBLIC vsgrasp_lcmtypes)

@@ -1,0 +1,102 @@
+#pragma once
+
+// What every vsgrasp process needs to live on the LCM protocol: opening LCM on
+// the project's URL, draining it without blocking, a SIGINT/SIGTERM stop flag,
+// heartbeats, and a clock that is the wall clock or, when the simulator runs
+// --fast, the simulated time published on SIM_CLOCK.
+//
+// Ownership: every object here borrows the lcm::LCM it is given; the caller
+// keeps it alive longer than the object.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "vsgrasp_lcm/heartbeat_t.hpp"
+#include "vsgrasp_lcm/sim_clock_t.hpp"
+
+namespace vsgrasp::runtime {
+
+/// The URL processes use: $LCM_DEFAULT_URL when set, else channels::kDefaultLcmUrl.
+std::string LcmUrl();
+
+/// Opens LCM on LcmUrl(). Throws std::runtime_error with the URL when LCM cannot
+/// start (for example no multicast route: see PLATFORM.md).
+std::unique_ptr<lcm::LCM> OpenLcm();
+
+/// Handles every message already queued, without blocking. Returns how many were
+/// handled, or -1 on an LCM error.
+int DrainLcm(lcm::LCM& lcm);
+
+/// Waits up to `timeout_ms` for messages, then drains the rest. Returns the
+/// number handled, or -1 on an LCM error.
+int HandleFor(lcm::LCM& lcm, int timeout_ms);
+
+/// Installs SIGINT and SIGTERM handlers that set a flag (and nothing else, so
+/// they are async-signal-safe). Call once at start-up.
+void InstallStopHandlers();
+/// True once SIGINT or SIGTERM arrived.
+bool StopRequested();
+/// Sets the flag by hand (tests, or a process ending itself).
+void RequestStop();
+
+/// Microseconds on CLOCK_REALTIME, the protocol's time base.
+int64_t WallUtime();
+
+/// Publishes heartbeat_t on HEARTBEAT_<process> at `rate_hz` (5 Hz by default).
+class HeartbeatPublisher {
+ public:
+  HeartbeatPublisher(lcm::LCM* lcm, std::string process, double rate_hz = 5.0);
+
+  /// State and figures reported from the next heartbeat on.
+  void SetState(int8_t state, std::string message = "");
+  void SetLoopStats(double loop_rate_hz, int64_t overruns);
+  void CountError() { ++errors_; }
+  int64_t errors() const { return errors_; }
+
+  /// Publishes when one is due at `now_utime` (or always when `force`).
+  void Tick(int64_t now_utime, bool force = false);
+
+  const std::string& channel() const { return channel_; }
+
+ private:
+  lcm::LCM* lcm_;
+  std::string channel_;
+  int64_t period_us_;
+  int64_t next_utime_ = 0;
+  vsgrasp_lcm::heartbeat_t msg_{};
+  int64_t errors_ = 0;
+};
+
+/// The protocol's time: the wall clock, or SIM_CLOCK when `use_sim_clock`. In
+/// sim mode, NowUtime() is the newest tick's time (-1 before the first), and
+/// Acknowledge() answers that tick on SIM_CLOCK_ACK, which the simulator waits
+/// for when it was started with --sync <process>.
+class Clock {
+ public:
+  Clock(lcm::LCM* lcm, bool use_sim_clock, std::string process);
+  ~Clock();
+  Clock(const Clock&) = delete;
+  Clock& operator=(const Clock&) = delete;
+
+  bool is_sim() const { return sim_; }
+  int64_t NowUtime() const;
+  int64_t tick() const { return tick_; }
+  /// Acknowledges the newest tick (sim mode only; a no-op on the wall clock).
+  void Acknowledge();
+
+ private:
+  void OnTick(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::sim_clock_t* msg);
+
+  lcm::LCM* lcm_;
+  bool sim_;
+  std::string process_;
+  lcm::Subscription* subscription_ = nullptr;
+  int64_t sim_utime_ = -1;
+  int64_t tick_ = -1;
+  int64_t acked_tick_ = -1;
+};
+
+}  // namespace vsgrasp::runtime
