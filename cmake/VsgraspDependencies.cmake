@@ -40,6 +40,11 @@ vsgrasp_require(LCM_JAR liblcm-java "lcm.jar (for lcm-spy)")
 find_package(Java 11 QUIET COMPONENTS Development)
 vsgrasp_require(Java_FOUND default-jdk-headless "Java compiler (for the lcm-spy type jar)")
 include(UseJava)
+# Analysis scripts use Debian's python3 packages (numpy, matplotlib), so prefer
+# Debian's interpreter over any other python3 earlier on PATH.
+if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
 find_package(Python3 3.9 QUIET COMPONENTS Interpreter)
 vsgrasp_require(Python3_FOUND python3 "Python 3")
 
