@@ -46,10 +46,12 @@ ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm,
   if (!Finite(x) || !Finite(y)) return ApproachStatus::kBadFeature;
   if (!Finite(depth_cm) || depth_cm <= 0.0) return ApproachStatus::kBadDepth;
   const double inv_z = 1.0 / depth_cm;
+  InteractionMatrix M;
   // Row 1, column 5 is -(1 + x^2), not METHOD's -(1 + y^2): see the header.
-  *L << -inv_z, 0.0, x * inv_z, x * y, -(1.0 + x * x), y,
-        0.0, -inv_z, y * inv_z, 1.0 + y * y, -x * y, -x;
-  if (!L->allFinite()) return ApproachStatus::kNonFinite;
+  M << -inv_z, 0.0, x * inv_z, x * y, -(1.0 + x * x), y,
+       0.0, -inv_z, y * inv_z, 1.0 + y * y, -x * y, -x;
+  if (!M.allFinite()) return ApproachStatus::kNonFinite;
+  *L = M;
   return ApproachStatus::kOk;
 }
 
