@@ -1,1 +1,444 @@
 #include "controller/math/kinematics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Cholesky>
+
+namespace vsgrasp {
+namespace {
+
+// METHOD §2's DH table, lengths in cm.
+constexpr double kD3 = 25.0;     // d of link 3: height of the arm's shoulder
+constexpr double kA5 = 6.5;      // |a4| = a5: the Powercube elbow offset
+constexpr double kD5 = 28.5;     // d of link 5: upper arm
+constexpr double kDTool = 28.0;  // d of the tool row: forearm + gripper
+
+// R0 = sqrt(6.5^2 + 28.5^2) and phi = atan2(28.5, 6.5) of METHOD's theta4 formula,
+// kept as cos/sin so theta4's sin/cos follow by the angle-sum formulas without a
+// trigonometric call.
+const double kR0 = std::hypot(kA5, kD5);
+const double kCosPhi = kA5 / kR0;
+const double kSinPhi = kD5 / kR0;
+
+// Sines and cosines shared by every expression of one q (computed once: the
+// closed forms below reuse them instead of calling sin/cos per entry).
+struct JointTrig {
+  double s1, c1, s3, c3, s13, c13, s4, c4, s5, c5, s6, c6;
+};
+
+JointTrig ComputeTrig(const JointVector& q) {
+  JointTrig t;
+  t.s1 = std::sin(q[0]);
+  t.c1 = std::cos(q[0]);
+  t.s3 = std::sin(q[2]);
+  t.c3 = std::cos(q[2]);
+  // Angle-sum formulas instead of two more calls for theta1 + theta3.
+  t.s13 = t.s1 * t.c3 + t.c1 * t.s3;
+  t.c13 = t.c1 * t.c3 - t.s1 * t.s3;
+  t.s4 = std::sin(q[3]);
+  t.c4 = std::cos(q[3]);
+  t.s5 = std::sin(q[4]);
+  t.c5 = std::cos(q[4]);
+  t.s6 = std::sin(q[5]);
+  t.c6 = std::cos(q[5]);
+  return t;
+}
+
+Transform MakeTransform(const Eigen::Matrix3d& R, const Eigen::Vector3d& p) {
+  Transform T;
+  T.matrix().setIdentity();
+  T.linear() = R;
+  T.translation() = p;
+  return T;
+}
+
+// 3T_E, the arm part of the chain (links 4, 5, 6 and the tool), multiplied out
+// by hand from the DH rows:
+//   3T_4 = RotX(-pi/2) TransX(-6.5) RotZ(theta4)
+//   4T_5 = RotX(pi/2) TransX(6.5) RotZ(theta5) TransZ(28.5)
+//   5T_6 = RotX(pi/2) RotZ(theta6),   6T_E = RotX(-pi/2) TransZ(28).
+// 0T_E is RotZ(theta1 + theta3) 3T_E plus the base translation, which is how
+// METHOD's n o a p expressions factor.
+void ArmToEndEffector(const JointTrig& t, Eigen::Matrix3d* R, Eigen::Vector3d* p) {
+  const double c5c6 = t.c5 * t.c6, c5s6 = t.c5 * t.s6;
+  *R << t.c4 * c5c6 + t.s4 * t.s6, -t.c4 * t.s5, -t.c4 * c5s6 + t.s4 * t.c6,  //
+      t.s5 * t.c6, t.c5, -t.s5 * t.s6,                                        //
+      -t.s4 * c5c6 + t.c4 * t.s6, t.s4 * t.s5, t.s4 * c5s6 + t.c4 * t.c6;
+  *p << -kA5 + kA5 * t.c4 - kDTool * t.c4 * c5s6 + kD5 * t.s4 + kDTool * t.s4 * t.c6,
+      -kDTool * t.s5 * t.s6,
+      -kA5 * t.s4 + kDTool * t.s4 * c5s6 + kD5 * t.c4 + kDTool * t.c4 * t.c6;
+}
+
+// Whether every joint lies in its half-open range (lower, upper].
+bool WithinLimits(const JointVector& q, const JointLimits& limits) {
+  for (int i = 0; i < 6; ++i) {
+    if (!(q[i] > limits.lower[i] && q[i] <= limits.upper[i])) return false;
+  }
+  return true;
+}
+
+double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
+
+}  // namespace
+
+Transform ForwardKinematics(const JointVector& q) {
+  // METHOD §2 closed form: R = RotZ(theta1+theta3) 3R_E, p = RotZ(theta1+theta3)
+  // 3p_E + (d2 c1, d2 s1, 25). Expanding the products gives METHOD's nx..pz
+  // term by term (checked against the DH product in the tests).
+  const JointTrig t = ComputeTrig(q);
+  Eigen::Matrix3d R3;
+  Eigen::Vector3d p3;
+  ArmToEndEffector(t, &R3, &p3);
+  Transform T;
+  T.matrix().setIdentity();
+  auto R = T.linear();
+  R.row(0) = t.c13 * R3.row(0) - t.s13 * R3.row(1);
+  R.row(1) = t.s13 * R3.row(0) + t.c13 * R3.row(1);
+  R.row(2) = R3.row(2);
+  const double d2 = q[1];
+  T.translation() << t.c13 * p3.x() - t.s13 * p3.y() + d2 * t.c1,
+      t.s13 * p3.x() + t.c13 * p3.y() + d2 * t.s1, p3.z() + kD3;
+  return T;
+}
+
+std::array<Transform, 7> LinkToEndEffectorTransforms(const JointVector& q) {
+  const JointTrig t = ComputeTrig(q);
+  std::array<Transform, 7> link_T_ee;
+
+  // 6T_E = RotX(-pi/2) TransZ(28).
+  Eigen::Matrix3d R;
+  R << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  link_T_ee[6] = MakeTransform(R, Eigen::Vector3d(0, kDTool, 0));
+
+  // 5T_E = 5T_6 6T_E = RotY(-theta6) with the tool offset along its z.
+  R << t.c6, 0, -t.s6, 0, 1, 0, t.s6, 0, t.c6;
+  link_T_ee[5] = MakeTransform(R, Eigen::Vector3d(-kDTool * t.s6, 0, kDTool * t.c6));
+
+  // 4T_E = 4T_5 5T_E.
+  R << t.c5 * t.c6, -t.s5, -t.c5 * t.s6,  //
+      -t.s6, 0, -t.c6,                    //
+      t.s5 * t.c6, t.c5, -t.s5 * t.s6;
+  link_T_ee[4] = MakeTransform(
+      R, Eigen::Vector3d(kA5 - kDTool * t.c5 * t.s6, -kD5 - kDTool * t.c6,
+                         -kDTool * t.s5 * t.s6));
+
+  // 3T_E, shared with ForwardKinematics.
+  Eigen::Matrix3d R3;
+  Eigen::Vector3d p3;
+  ArmToEndEffector(t, &R3, &p3);
+  link_T_ee[3] = MakeTransform(R3, p3);
+
+  // 2T_E = 2T_3 3T_E with 2T_3 = RotX(-pi/2) RotZ(theta3 - pi/2) TransZ(25)
+  //      = [s3 c3 0; 0 0 1; c3 -s3 0], translation (0, 25, 0).
+  Eigen::Matrix3d R2;
+  R2.row(0) = t.s3 * R3.row(0) + t.c3 * R3.row(1);
+  R2.row(1) = R3.row(2);
+  R2.row(2) = t.c3 * R3.row(0) - t.s3 * R3.row(1);
+  const Eigen::Vector3d p2(t.s3 * p3.x() + t.c3 * p3.y(), p3.z() + kD3,
+                           t.c3 * p3.x() - t.s3 * p3.y());
+  link_T_ee[2] = MakeTransform(R2, p2);
+
+  // 1T_E = 1T_2 2T_E with 1T_2 = RotX(pi/2) TransZ(d2) = [1 0 0; 0 0 -1; 0 1 0],
+  // translation (0, -d2, 0).
+  Eigen::Matrix3d R1;
+  R1.row(0) = R2.row(0);
+  R1.row(1) = -R2.row(2);
+  R1.row(2) = R2.row(1);
+  const Eigen::Vector3d p1(p2.x(), -p2.z() - q[1], p2.y());
+  link_T_ee[1] = MakeTransform(R1, p1);
+
+  // 0T_E = 0T_1 1T_E with 0T_1 = RotZ(pi/2 + theta1) = [-s1 -c1 0; c1 -s1 0; 0 0 1].
+  Eigen::Matrix3d R0;
+  R0.row(0) = -t.s1 * R1.row(0) - t.c1 * R1.row(1);
+  R0.row(1) = t.c1 * R1.row(0) - t.s1 * R1.row(1);
+  R0.row(2) = R1.row(2);
+  link_T_ee[0] = MakeTransform(R0, Eigen::Vector3d(-t.s1 * p1.x() - t.c1 * p1.y(),
+                                                   t.c1 * p1.x() - t.s1 * p1.y(), p1.z()));
+  return link_T_ee;
+}
+
+Jacobian EndEffectorJacobian(const JointVector& q) {
+  // METHOD §2: with iT_E = [n o a p], joint i moves along / turns about z_i, which
+  // is (nz, oz, az) in {E}; a revolute joint adds the velocity z_i x p seen in
+  // {E}: (-nx py + ny px, -ox py + oy px, -ax py + ay px).
+  const std::array<Transform, 7> link_T_ee = LinkToEndEffectorTransforms(q);
+  Jacobian J;
+  for (int i = 1; i <= 6; ++i) {
+    const auto R = link_T_ee[i].linear();
+    const auto p = link_T_ee[i].translation();
+    const int col = i - 1;
+    J.block<3, 1>(3, col) = R.row(2).transpose();
+    if (i == 2) {
+      J.block<3, 1>(0, col) = R.row(2).transpose();
+      J.block<3, 1>(3, col).setZero();
+    } else {
+      J.block<3, 1>(0, col) = R.transpose() * Eigen::Vector3d(-p.y(), p.x(), 0.0);
+    }
+  }
+  return J;
+}
+
+// ---------------------------------------------------------------------------
+// Analytical inverse kinematics.
+// ---------------------------------------------------------------------------
+
+const char* ToString(IkStatus status) {
+  switch (status) {
+    case IkStatus::kOk:
+      return "ok";
+    case IkStatus::kUnreachablePosition:
+      return "unreachable: |k| > 1, the wrist cannot reach this height "
+             "(pz - 25 - 28 az outside [-29.2, 29.2] cm)";
+    case IkStatus::kUnreachableOrientation:
+      return "unreachable: |u| > 1 on both theta4 branches, the orientation "
+             "cannot be reached";
+    case IkStatus::kInvalidInput:
+      return "invalid input: the pose has a non-finite entry";
+  }
+  return "unknown";
+}
+
+const char* ToString(IkSolutionStatus status) {
+  switch (status) {
+    case IkSolutionStatus::kOk:
+      return "ok";
+    case IkSolutionStatus::kSingularS4:
+      return "singular s4 = 0 (theta5 taken from q_ref)";
+    case IkSolutionStatus::kSingularOxOy:
+      return "singular ox = oy = 0 (theta1 + theta3 taken from q_ref)";
+    case IkSolutionStatus::kBaseAtOrigin:
+      return "singular X = Y = 0 (d2 = 0, theta3 taken from q_ref)";
+  }
+  return "unknown";
+}
+
+int IkSolutions::NumWithinLimits() const {
+  int n = 0;
+  for (int i = 0; i < count; ++i) n += solutions[i].within_limits ? 1 : 0;
+  return n;
+}
+
+IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& limits,
+                              const JointVector& q_ref, const IkTolerances& tol) {
+  IkSolutions out;
+  if (!base_T_ee.matrix().allFinite() || !q_ref.allFinite()) {
+    out.status = IkStatus::kInvalidInput;
+    return out;
+  }
+  const auto R = base_T_ee.linear();
+  const double nx = R(0, 0), ny = R(1, 0), nz = R(2, 0);
+  const double ox = R(0, 1), oy = R(1, 1), oz = R(2, 1);
+  const double ax = R(0, 2), ay = R(1, 2), az = R(2, 2);
+  const Eigen::Vector3d p = base_T_ee.translation();
+
+  // theta4 (METHOD): pz - 25 - 28 az = 28.5 c4 - 6.5 s4 = R0 sin(phi - theta4),
+  // so sin(theta4 - phi) = k and theta4 = phi + atan2(k, +-sqrt(1 - k^2)).
+  double k = (kDTool * az - p.z() + kD3) / kR0;
+  if (!(std::abs(k) <= 1.0 + tol.clamp)) {
+    out.status = IkStatus::kUnreachablePosition;
+    return out;
+  }
+  k = Clamp1(k);
+  const double root_k = std::sqrt(std::max(0.0, 1.0 - k * k));
+  const int num_theta4 = root_k > 0.0 ? 2 : 1;
+
+  // (ox, oy) = r (sin beta, cos beta) with beta = atan2(ox, oy) (METHOD's second
+  // atan2); kept as sin/cos for the angle difference below.
+  const double r = std::hypot(ox, oy);
+  const double sin_beta = r > 0.0 ? ox / r : 0.0;
+  const double cos_beta = r > 0.0 ? oy / r : 1.0;
+
+  for (int b4 = 0; b4 < num_theta4; ++b4) {
+    const double cos_delta = b4 == 0 ? root_k : -root_k;  // delta = theta4 - phi
+    const double s4 = kSinPhi * cos_delta + kCosPhi * k;
+    const double c4 = kCosPhi * cos_delta - kSinPhi * k;
+    const double theta4 = std::atan2(s4, c4);
+
+    // theta1 + theta3: 3o = RotZ(-theta13) o = (-c4 s5, c5, s4 s5), whose x and z entries give
+    // s4 (c13 ox + s13 oy) + c4 oz = 0, i.e. sin(theta13 + beta) = u with
+    // u = -c4 oz / (s4 r), METHOD's u. Written as A sin(.) = B to test
+    // reachability (|B| <= |A|) before dividing.
+    const double A = s4 * r;
+    const double B = -c4 * oz;
+    if (std::abs(B) > std::abs(A) + tol.clamp) continue;  // |u| > 1 on this branch
+
+    // Up to two (s13, c13) for this theta4 branch, with their status.
+    double s13s[2], c13s[2];
+    double theta5_fixed = 0.0;  // used when status is kSingularS4
+    int num_13 = 0;
+    IkSolutionStatus status = IkSolutionStatus::kOk;
+    if (std::abs(s4) < tol.singular) {
+      // s4 = 0: theta5 and theta13 turn about the same (vertical) axis; take
+      // theta5 from q_ref and solve o = RotZ(theta13) (-c4 s5, c5, 0).
+      status = IkSolutionStatus::kSingularS4;
+      theta5_fixed = WrapAngle(q_ref[4]);
+      const double s5 = std::sin(theta5_fixed), c5 = std::cos(theta5_fixed);
+      const double theta13 = std::atan2(oy, ox) - std::atan2(c5, -c4 * s5);
+      s13s[0] = std::sin(theta13);
+      c13s[0] = std::cos(theta13);
+      num_13 = 1;
+    } else if (r < tol.singular) {
+      // ox = oy = 0 (reachable only with c4 = 0, checked by |B| <= |A| above):
+      // theta13 and theta6 turn about the same axis; take theta13 from q_ref.
+      status = IkSolutionStatus::kSingularOxOy;
+      const double theta13 = q_ref[0] + q_ref[2];
+      s13s[0] = std::sin(theta13);
+      c13s[0] = std::cos(theta13);
+      num_13 = 1;
+    } else {
+      // theta13 = gamma - beta with sin(gamma) = u, cos(gamma) = +-sqrt(1 - u^2)
+      // (METHOD: atan2(u, +-sqrt(1 - u^2)) - atan2(ox, oy)); the sign of cos(gamma)
+      // is the sign of c5.
+      const double u = Clamp1(B / A);
+      const double root_u = std::sqrt(std::max(0.0, 1.0 - u * u));
+      num_13 = root_u > 0.0 ? 2 : 1;
+      for (int bu = 0; bu < num_13; ++bu) {
+        const double cos_gamma = bu == 0 ? root_u : -root_u;
+        s13s[bu] = u * cos_beta - cos_gamma * sin_beta;
+        c13s[bu] = cos_gamma * cos_beta + u * sin_beta;
+      }
+    }
+
+    for (int bu = 0; bu < num_13; ++bu) {
+      const double s13 = s13s[bu], c13 = c13s[bu];
+      // n, o, a in frame 3 (x and y rotated back by theta13; z unchanged).
+      const double n3x = c13 * nx + s13 * ny;
+      const double o3x = c13 * ox + s13 * oy, o3y = -s13 * ox + c13 * oy;
+      const double a3x = c13 * ax + s13 * ay;
+
+      // theta5: 3o = (-c4 s5, c5, s4 s5), so s5 = s4 3oz - c4 3ox, c5 = 3oy.
+      // METHOD's form atan2(oz / s4, -s13 ox + c13 oy) is the same angle when
+      // s4 != 0; this one needs no division and holds as s4 -> 0.
+      double s5, c5, theta5;
+      if (status == IkSolutionStatus::kSingularS4) {
+        theta5 = theta5_fixed;
+        s5 = std::sin(theta5);
+        c5 = std::cos(theta5);
+      } else {
+        s5 = s4 * oz - c4 * o3x;
+        c5 = o3y;
+        theta5 = std::atan2(s5, c5);
+        // Unit length up to rounding; normalized for the X, Y terms below.
+        const double h5 = std::hypot(s5, c5);
+        if (h5 > 0.0) {
+          s5 /= h5;
+          c5 /= h5;
+        }
+      }
+
+      // theta6: the middle row of 4R_E = 3R_4^T 3R_E is (-s6, 0, -c6) and
+      // reads s6 = s4 3nx + c4 3nz, c6 = s4 3ax + c4 3az. METHOD divides
+      // (s13 ax - c13 ay) and (-s13 nx + c13 ny) by s5 instead, which is
+      // 0/0 at s5 = 0 although the pose is not singular for theta6 there
+      // (test InverseKinematicsTest.MethodTheta6FormFailsAtS5ZeroButOursHolds).
+      double s6 = s4 * n3x + c4 * nz;
+      double c6 = s4 * a3x + c4 * az;
+      const double theta6 = std::atan2(s6, c6);
+      const double h6 = std::hypot(s6, c6);
+      if (h6 > 0.0) {
+        s6 /= h6;
+        c6 /= h6;
+      }
+
+      // METHOD's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
+      // removing the arm's offset 3p_E); verified term by term against 3p_E.
+      const double X = c13 * p.x() + s13 * p.y() + kDTool * c4 * c5 * s6 -
+                       kDTool * s4 * c6 - kA5 * c4 - kD5 * s4 + kA5;
+      const double Y = -kDTool * s5 * s6 + s13 * p.x() - c13 * p.y();
+      const double d2 = std::hypot(X, Y);
+      IkSolutionStatus solution_status = status;
+      double theta3;
+      if (d2 < tol.singular) {
+        solution_status = IkSolutionStatus::kBaseAtOrigin;
+        theta3 = WrapAngle(q_ref[2]);
+      } else {
+        theta3 = std::atan2(Y, X);
+      }
+      const double theta13 = std::atan2(s13, c13);
+
+      IkSolution& sol = out.solutions[out.count++];
+      sol.q << WrapAngle(theta13 - theta3), d2 < tol.singular ? 0.0 : d2, WrapAngle(theta3),
+          WrapAngle(theta4), WrapAngle(theta5), WrapAngle(theta6);
+      sol.status = solution_status;
+      sol.within_limits = WithinLimits(sol.q, limits);
+    }
+  }
+  out.status = out.count > 0 ? IkStatus::kOk : IkStatus::kUnreachableOrientation;
+  return out;
+}
+
+double WeightedJointDistance(const JointVector& q_from, const JointVector& q,
+                             const SelectionWeights& weights) {
+  double cost = 0.0;
+  for (int i = 0; i < 6; ++i) {
+    // d2 (i = 1) is a length; every other joint an angle, compared the short way.
+    const double delta = i == 1 ? q[i] - q_from[i] : WrapAngle(q[i] - q_from[i]);
+    const double weighted = weights.w[i] * delta;
+    cost += weighted * weighted;
+  }
+  return cost;
+}
+
+int SelectSolution(const IkSolutions& ik, const JointVector& q_from,
+                   const SelectionWeights& weights) {
+  int best = -1;
+  double best_cost = 0.0;
+  for (int i = 0; i < ik.count; ++i) {
+    if (!ik.solutions[i].within_limits) continue;
+    const double cost = WeightedJointDistance(q_from, ik.solutions[i].q, weights);
+    if (best < 0 || cost < best_cost) {
+      best = i;
+      best_cost = cost;
+    }
+  }
+  return best;
+}
+
+// ---------------------------------------------------------------------------
+// Numeric inverse kinematics (reference / fallback).
+// ---------------------------------------------------------------------------
+
+NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
+                                         const JointVector& q_seed,
+                                         const NumericIkOptions& options) {
+  NumericIkResult result;
+  result.q = q_seed;
+  if (!base_T_ee.matrix().allFinite() || !q_seed.allFinite()) {
+    result.error = std::numeric_limits<double>::infinity();
+    return result;
+  }
+  const Eigen::Matrix3d R_goal = base_T_ee.linear();
+  const Eigen::Vector3d p_goal = base_T_ee.translation();
+  const double lambda2 = options.damping * options.damping;
+  for (int it = 0;; ++it) {
+    const Transform T = ForwardKinematics(result.q);
+    // Pose error as a twist in {E}, the frame of E_J: v = R^T (p* - p),
+    // w = log(R^T R*) (axis-angle vector).
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = T.linear().transpose() * (p_goal - T.translation());
+    const Eigen::AngleAxisd rot(T.linear().transpose() * R_goal);
+    e.tail<3>() = rot.angle() * rot.axis();
+    result.error = e.norm();
+    result.iterations = it;
+    if (result.error < options.tolerance) {
+      result.converged = true;
+      break;
+    }
+    if (it >= options.max_iterations) break;
+    const Jacobian J = EndEffectorJacobian(result.q);
+    // Damped least squares: dq = J^T (J J^T + lambda^2 I)^-1 e.
+    Eigen::Matrix<double, 6, 6> JJt = J * J.transpose();
+    JJt.diagonal().array() += lambda2;
+    JointVector dq = J.transpose() * JJt.ldlt().solve(e);
+    double largest_angle = 0.0;
+    for (int i : {0, 2, 3, 4, 5}) largest_angle = std::max(largest_angle, std::abs(dq[i]));
+    if (largest_angle > options.max_angle_step) dq *= options.max_angle_step / largest_angle;
+    result.q += dq;
+    for (int i : {0, 2, 3, 4, 5}) result.q[i] = WrapAngle(result.q[i]);
+  }
+  return result;
+}
+
+}  // namespace vsgrasp
