@@ -1,8 +1,13 @@
 # vsgrasp_perception: the object mark (payload codec, geometry, rendering, AprilTag
 # registry) and the ring detector (METHOD §1, §5). A library; the tools and the
 # perception process are thin shells over it.
+find_package(ZLIB REQUIRED)  # CRC-32 of the PNG pHYs chunk; OpenCV already needs zlib
 add_library(vsgrasp_perception
   payload.cc
+  mark.cc
+  registry.cc
 )
-target_link_libraries(vsgrasp_perception PUBLIC vsgrasp_math ${OpenCV_LIBS})
+target_link_libraries(vsgrasp_perception PUBLIC
+  vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  apriltag::apriltag apriltag::apriltag-utils ZLIB::ZLIB)
 target_include_directories(vsgrasp_perception PUBLIC ${CMAKE_SOURCE_DIR})

@@ -5,5 +5,6 @@ target_link_libraries(vsgrasp_cli PUBLIC vsgrasp_math nlohmann_json::nlohmann_js
 
 add_subdirectory(kin)
 add_subdirectory(handeye)
+add_subdirectory(mark)
 add_subdirectory(launch)
 add_subdirectory(plot)
