@@ -1,1 +1,14 @@
-# The MuJoCo simulator arrives with issue 4.
+# vsgrasp_sim: the MuJoCo 2.2 world (simulator/models/), headless camera rendering
+# with exact intrinsics, and the simulated drivers' behaviour as plain classes
+# (testable without LCM). vsgrasp-sim is the thin process that wires them to LCM.
+add_library(vsgrasp_sim
+  world.cc
+  gl_context.cc
+  camera_renderer.cc
+)
+target_link_libraries(vsgrasp_sim PUBLIC
+  vsgrasp_math vsgrasp_perception mujoco::mujoco OpenGL::EGL ${OpenCV_LIBS})
+target_include_directories(vsgrasp_sim PUBLIC ${CMAKE_SOURCE_DIR})
+# The models are read from the source tree (they are text; nothing is generated).
+target_compile_definitions(vsgrasp_sim PRIVATE
+  VSGRASP_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
