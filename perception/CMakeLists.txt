@@ -6,6 +6,7 @@ add_library(vsgrasp_perception
   payload.cc
   mark.cc
   registry.cc
+  ellipse.cc
 )
 target_link_libraries(vsgrasp_perception PUBLIC
   vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json
