@@ -89,8 +89,8 @@ ApproachStatus EstimateDepthFromArea(double area, double desired_area,
   if (!Finite(desired_depth_cm) || desired_depth_cm <= 0.0) return ApproachStatus::kBadDepth;
   // The ratio first: area and desired_area may be huge (pixels^2) or tiny.
   const double z = desired_depth_cm * std::sqrt(desired_area / area);
-  // A denormal area can overflow the ratio; 0 cannot come out (both > 0 finite
-  // gives a ratio > 0 unless it underflows, which the check also catches).
+  // Extreme but finite areas (1e-300 against 1e300) overflow or underflow the
+  // ratio: reject them rather than pass an infinite or zero depth on.
   if (!Finite(z) || z <= 0.0) return ApproachStatus::kBadDepth;
   *depth_cm = z;
   return ApproachStatus::kOk;

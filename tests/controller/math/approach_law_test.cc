@@ -66,9 +66,9 @@ Transform WristCamera() {
   return ee_T_cam;
 }
 
-// An arm posture (theta4, theta5, theta6) with the camera looking forward and
-// slightly down, about 50 cm ahead of the base and 30 cm above the floor,
-// away from the theta5 = 0 wrist singularity.
+// An arm posture (theta4, theta5, theta6) with the camera (WristCamera) 36 cm
+// ahead of the base's turning axis and 29 cm above the plane z0 = 0, looking
+// forward (9 degrees left, 6 down), away from the theta5 = 0 wrist singularity.
 Eigen::Vector3d ForwardLookingArm() { return Eigen::Vector3d(1.0, 0.25, -0.65); }
 
 // ---------------------------------------------------------------------------
@@ -599,11 +599,11 @@ TEST_P(ApproachClosedLoop, CentresTheMarkAndReachesTheSwitchingArea) {
 INSTANTIATE_TEST_SUITE_P(
     Approach, ApproachClosedLoop,
     ::testing::Values(
-        LoopCase{"Near_Left_WrongGuess", 120.0, 25.0, 20.0, 25.0, {0.0, 0.0}, 1e-2},
+        LoopCase{"Near_Left_WrongGuess", 150.0, 30.0, 20.0, 25.0, {0.0, 0.0}, 1e-2},
         LoopCase{"Mid_Right_WrongGuess", 200.0, -40.0, 35.0, 25.0, {0.0, 0.0}, 1e-2},
         LoopCase{"Far_Left_WrongGuess", 300.0, 80.0, 10.0, 25.0, {0.0, 0.0}, 1e-2},
         LoopCase{"Far_OffCentreGoal_WrongGuess", 280.0, -60.0, 25.0, 25.0, {0.05, -0.04}, 1e-2},
-        LoopCase{"Near_Left_TrueGuess", 120.0, 25.0, 20.0, kTrueDesiredDepthCm, {0.0, 0.0}, 1e-3},
+        LoopCase{"Near_Left_TrueGuess", 150.0, 30.0, 20.0, kTrueDesiredDepthCm, {0.0, 0.0}, 1e-3},
         LoopCase{"Mid_Right_TrueGuess", 200.0, -40.0, 35.0, kTrueDesiredDepthCm, {0.0, 0.0}, 1e-3},
         LoopCase{"Far_Left_TrueGuess", 300.0, 80.0, 10.0, kTrueDesiredDepthCm, {0.0, 0.0}, 1e-3},
         LoopCase{"Far_OffCentreGoal_TrueGuess", 280.0, -60.0, 25.0, kTrueDesiredDepthCm,
