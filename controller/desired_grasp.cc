@@ -1,0 +1,235 @@
+#include "controller/desired_grasp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+namespace vsgrasp {
+
+namespace {
+
+void SetReason(char* reason, const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+void SetReason(char* reason, const char* fmt, ...) {
+  if (reason == nullptr) return;
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(reason, kReasonCapacity, fmt, args);
+  va_end(args);
+}
+
+int ForceIndex(char f) {
+  switch (f) {
+    case 'H': return 0;
+    case 'L': return 1;
+    case 'M': return 2;
+    case 'S': return 3;
+    case 'T': return 4;
+    default: return -1;
+  }
+}
+
+}  // namespace
+
+const char* ToString(DesiredGraspStatus status) {
+  switch (status) {
+    case DesiredGraspStatus::kOk: return "ok";
+    case DesiredGraspStatus::kBadPayload: return "bad_payload";
+    case DesiredGraspStatus::kUnsupportedOrientation: return "unsupported_orientation";
+    case DesiredGraspStatus::kTooWide: return "too_wide";
+    case DesiredGraspStatus::kNotViewable: return "not_viewable";
+    case DesiredGraspStatus::kUnreachable: return "unreachable";
+  }
+  return "unknown";
+}
+
+Eigen::Vector2d DesiredGrasp::DesiredPoint(const Eigen::Vector2d& mark_mm) const {
+  const Eigen::Vector3d p = cam_star_T_mark * Eigen::Vector3d(mark_mm.x() / 10.0,
+                                                              mark_mm.y() / 10.0, 0.0);
+  return {p.x() / p.z(), p.y() / p.z()};
+}
+
+double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
+                         const CameraIntrinsics& K, double margin_px, bool* in_view) {
+  constexpr int kSides = 90;
+  const double radii_cm[2] = {diameter_mm / 20.0, 0.4 * diameter_mm / 10.0};
+  double areas[2] = {0.0, 0.0};
+  bool view = true;
+  for (int c = 0; c < 2; ++c) {
+    Eigen::Vector2d first = Eigen::Vector2d::Zero(), prev = Eigen::Vector2d::Zero();
+    for (int i = 0; i <= kSides; ++i) {
+      const double a = 2.0 * M_PI * (i % kSides) / kSides;
+      const Eigen::Vector3d p =
+          cam_T_mark * Eigen::Vector3d(radii_cm[c] * std::cos(a), radii_cm[c] * std::sin(a), 0.0);
+      if (!(p.z() > 1e-6)) {
+        if (in_view != nullptr) *in_view = false;
+        return 0.0;
+      }
+      const Eigen::Vector2d px = K.PixelFromNormalized({p.x() / p.z(), p.y() / p.z()});
+      if (c == 0 && (px.x() < margin_px || px.y() < margin_px ||
+                     px.x() > K.width - 1 - margin_px || px.y() > K.height - 1 - margin_px)) {
+        view = false;
+      }
+      if (i == 0) {
+        first = px;
+      } else {
+        areas[c] += prev.x() * px.y() - px.x() * prev.y();  // shoelace
+      }
+      prev = px;
+    }
+    (void)first;
+    areas[c] = 0.5 * std::abs(areas[c]);
+  }
+  if (in_view != nullptr) *in_view = view;
+  return areas[0] - areas[1];
+}
+
+DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyle& style,
+                                    const Transform& ee_T_cam, const CameraIntrinsics& K,
+                                    const GraspConfig& config, DesiredGrasp* out,
+                                    char* reason) {
+  if (!payload.valid) {
+    SetReason(reason, "payload not decoded");
+    return DesiredGraspStatus::kBadPayload;
+  }
+  if (payload.length_cm <= 0 || payload.width_cm <= 0 || payload.height_cm <= 0) {
+    SetReason(reason, "payload sizes %d*%d*%d cm not all positive", payload.length_cm,
+              payload.width_cm, payload.height_cm);
+    return DesiredGraspStatus::kBadPayload;
+  }
+  const int force_index = ForceIndex(payload.force);
+  if (force_index < 0) {
+    SetReason(reason, "payload operation force '%c' is not one of H L M S T", payload.force);
+    return DesiredGraspStatus::kBadPayload;
+  }
+  double op_fraction = 0.0;
+  switch (payload.position) {
+    case 'u': op_fraction = config.upper_fraction; break;
+    case 'm': op_fraction = config.middle_fraction; break;
+    case 'b': op_fraction = config.bottom_fraction; break;
+    default:
+      SetReason(reason, "payload operation position '%c' is not one of u m b",
+                payload.position);
+      return DesiredGraspStatus::kBadPayload;
+  }
+  if (payload.orientation != 'f') {
+    SetReason(reason,
+              "payload operation orientation '%c' not supported: only front grasps ('f'); "
+              "from c* the front mark would be seen edge-on or from behind",
+              payload.orientation);
+    return DesiredGraspStatus::kUnsupportedOrientation;
+  }
+  if (payload.length_cm + config.min_clearance_cm > config.gripper_max_width_cm) {
+    SetReason(reason, "object is %d cm across, the gripper opens %.1f cm", payload.length_cm,
+              config.gripper_max_width_cm);
+    return DesiredGraspStatus::kTooWide;
+  }
+  DesiredGrasp g;
+  g.style = style;
+  g.diameter_mm = payload.diameter_mm > 0.0 ? payload.diameter_mm : config.default_diameter_mm;
+  g.open_width_cm =
+      std::min(config.gripper_max_width_cm, payload.length_cm + config.clearance_cm);
+  g.force_n = config.force_n[force_index];
+
+  const double h = payload.height_cm;
+  const double y_grasp_cm = (config.placement.mark_height_fraction - op_fraction) * h;
+  const double z_grasp_cm = 0.5 * payload.width_cm;
+  const double cp = std::cos(style.pitch_rad), sp = std::sin(style.pitch_rad);
+  const Eigen::Vector3d z_e(0.0, sp, cp);  // z_m pitched toward +y_m (down)
+  const Eigen::Vector3d x_e = style.camera_above ? Eigen::Vector3d::UnitX()
+                                                 : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
+  const Eigen::Vector3d y_e = z_e.cross(x_e);
+  g.mark_T_ee_grasp.setIdentity();
+  g.mark_T_ee_grasp.linear().col(0) = x_e;
+  g.mark_T_ee_grasp.linear().col(1) = y_e;
+  g.mark_T_ee_grasp.linear().col(2) = z_e;
+  g.mark_T_ee_grasp.translation() = Eigen::Vector3d(0.0, y_grasp_cm, z_grasp_cm);
+  g.mark_T_ee_pregrasp =
+      g.mark_T_ee_grasp * Eigen::Translation3d(0.0, 0.0, -config.standoff_cm);
+  g.cam_star_T_mark = (g.mark_T_ee_pregrasp * ee_T_cam).inverse();
+
+  const Eigen::Vector3d center = g.cam_star_T_mark.translation();
+  g.depth_cm = center.z();
+  if (!(g.depth_cm > 0.0)) {
+    SetReason(reason, "mark behind the camera at c*");
+    return DesiredGraspStatus::kNotViewable;
+  }
+  g.features.center_normalized = Eigen::Vector2d(center.x() / center.z(), center.y() / center.z());
+  g.features.area =
+      ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K, config.image_margin_px,
+                        &g.ring_in_view);
+  if (!g.ring_in_view || !(g.features.area > 0.0)) {
+    SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, camera %s)",
+              style.pitch_rad * 180.0 / M_PI, style.camera_above ? "above" : "below");
+    return DesiredGraspStatus::kNotViewable;
+  }
+  *out = g;
+  return DesiredGraspStatus::kOk;
+}
+
+Transform EstimateBaseTMark(const MarkInput& mark, const Transform& base_T_cam,
+                            double diameter_mm, const CameraIntrinsics& K) {
+  // m00 ~ pi (R^2 - r^2) fx fy / Z^2 for a fronto-parallel ring of radii R, r.
+  const double r_out = diameter_mm / 20.0, r_in = 0.4 * diameter_mm / 10.0;
+  const double ring_cm2 = M_PI * (r_out * r_out - r_in * r_in);
+  const double m00 = mark.m00_px > 1.0 ? mark.m00_px : 1.0;
+  const double z = std::sqrt(ring_cm2 * K.fx * K.fy / m00);
+  const Eigen::Vector3d p_cam(mark.center_normalized.x() * z, mark.center_normalized.y() * z, z);
+  const Eigen::Vector3d p = base_T_cam * p_cam;
+  Eigen::Vector3d z_m = p - base_T_cam.translation();
+  z_m.z() = 0.0;
+  if (z_m.norm() < 1e-9) z_m = Eigen::Vector3d::UnitX();
+  z_m.normalize();
+  const Eigen::Vector3d y_m(0.0, 0.0, -1.0);
+  Transform base_T_mark = Transform::Identity();
+  base_T_mark.linear().col(0) = y_m.cross(z_m);
+  base_T_mark.linear().col(1) = y_m;
+  base_T_mark.linear().col(2) = z_m;
+  base_T_mark.translation() = p;
+  return base_T_mark;
+}
+
+JointLimits IkLimitsFromArm(const std::array<double, 3>& lower_rad,
+                            const std::array<double, 3>& upper_rad) {
+  JointLimits limits;
+  for (int i = 0; i < 3; ++i) {
+    limits.lower(3 + i) = lower_rad[i];
+    limits.upper(3 + i) = upper_rad[i];
+  }
+  return limits;
+}
+
+DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform& base_T_mark,
+                                    const Transform& ee_T_cam, const CameraIntrinsics& K,
+                                    const GraspConfig& config, const JointLimits& limits,
+                                    const JointVector& q_ref, DesiredGrasp* out,
+                                    char* reason) {
+  DesiredGraspStatus last = DesiredGraspStatus::kUnreachable;
+  bool any_viewable = false;
+  for (const GraspStyle& style : config.candidate_styles) {
+    DesiredGrasp g;
+    const DesiredGraspStatus s = MakeDesiredGrasp(payload, style, ee_T_cam, K, config, &g, reason);
+    if (s == DesiredGraspStatus::kNotViewable) {
+      last = s;
+      continue;
+    }
+    if (s != DesiredGraspStatus::kOk) return s;  // a payload problem: no style helps
+    any_viewable = true;
+    const IkSolutions pre = InverseKinematics(base_T_mark * g.mark_T_ee_pregrasp, limits, q_ref);
+    const int i_pre = SelectSolution(pre, q_ref);
+    if (i_pre < 0) continue;
+    const JointVector q_pre = pre.solutions[i_pre].q;
+    const IkSolutions grasp = InverseKinematics(base_T_mark * g.mark_T_ee_grasp, limits, q_pre);
+    if (SelectSolution(grasp, q_pre) < 0) continue;
+    *out = g;
+    return DesiredGraspStatus::kOk;
+  }
+  if (any_viewable) {
+    SetReason(reason, "no grasp style reachable for a mark %.0f cm high",
+              base_T_mark.translation().z());
+    return DesiredGraspStatus::kUnreachable;
+  }
+  return last;
+}
+
+}  // namespace vsgrasp

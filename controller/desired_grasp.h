@@ -1,0 +1,189 @@
+#pragma once
+
+// The desired grasp and the desired image features, derived from the mark's
+// payload and geometry so that no teaching step is needed (issue 5; the
+// reference taught a desired image instead, which remains an option:
+// TaughtImage in servo_controller.h).
+//
+// Frames.
+//   {m}  the mark: origin at the ring centre, x right and y down as printed
+//        (mark_point_t.mark_mm's axes), z = x cross y INTO the label. (The
+//        simulator's ground truth uses z out of the label; that frame is this
+//        one turned by pi about x.) A point (x, y) mm on the print is
+//        (x/10, y/10, 0) cm in {m}.
+//   {E}  METHOD §2's tool frame: z_E the approach direction, the jaws close
+//        along x_E, origin at the grasp centre (TCP).
+//   {c*} the desired camera pose, c* = E_pre ee_T_cam, with E_pre the
+//        pre-grasp: the grasp pose backed off by standoff_cm along -z_E.
+//
+// Object model (MarkPlacement): the mark is on the object's face that the robot
+// approaches, centred across it, its centre at mark_height_fraction of the
+// object's height above the bottom; that face is vertical (y_m points down).
+// The payload's sizes LL*WW*HH are read as: length along x_m (across the face,
+// so across the jaws in a front grasp), width along z_m (depth behind the
+// face), height vertical. The grasp centre lies on the object's vertical axis
+// (width/2 behind the face) at the payload's operation position (u/m/b).
+//
+// Why a pre-grasp: c* at the grasp itself puts the camera (12 cm behind the
+// TCP on the simulated robot) a few cm from the label, where the ring cannot be
+// seen and alpha m00* would only be reached at ~10 cm. Backing off 15 cm gives
+// Z* of 20-30 cm, the reference's regime (Z* = 25-31 cm), the ring fully in
+// view at c*, and a straight insertion for the grasp.
+//
+// Only front grasps (operation orientation 'f') are implemented: for 'a', 'b',
+// 'l', 'r' the camera at c* would see the (front) mark edge-on or from behind,
+// where METHOD §4.2's homography is degenerate. MakeDesiredGrasp says so in its
+// reason instead of guessing.
+//
+// Every function here runs once per task (not per cycle) but still allocates
+// nothing.
+
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "controller/controller_io.h"
+#include "controller/math/approach_law.h"
+#include "controller/math/kinematics.h"
+#include "controller/math/rotation.h"
+
+namespace vsgrasp {
+
+/// Pinhole intrinsics (no distortion: the simulator's camera is ideal). Defaults:
+/// METHOD §5's K at 640 x 480, which the simulator reproduces.
+struct CameraIntrinsics {
+  double fx = 816.09924;
+  double fy = 800.56461;
+  double cx = 391.05409;
+  double cy = 221.07601;
+  int width = 640;
+  int height = 480;
+
+  Eigen::Vector2d PixelFromNormalized(const Eigen::Vector2d& n) const {
+    return {fx * n.x() + cx, fy * n.y() + cy};
+  }
+  Eigen::Vector2d NormalizedFromPixel(const Eigen::Vector2d& p) const {
+    return {(p.x() - cx) / fx, (p.y() - cy) / fy};
+  }
+};
+
+/// Where the mark sits on its object (see the file comment).
+struct MarkPlacement {
+  double mark_height_fraction = 0.5;
+};
+
+/// How the gripper meets the object in a front grasp: the approach axis z_E is
+/// the mark's z_m pitched down by pitch_rad (about x_E), and the camera is on
+/// the upper (camera_above) or lower side of the TCP. With this arm (a
+/// horizontal shoulder and wrist and a roll joint between them) a level
+/// approach with level jaws is reachable only at one height, so the controller
+/// picks a style the arm can reach (SelectGraspStyle).
+struct GraspStyle {
+  double pitch_rad = 0.0;
+  bool camera_above = true;
+};
+
+struct GraspConfig {
+  MarkPlacement placement;
+  /// Ring diameter D when the payload is the canonical form (no ";v1;D").
+  double default_diameter_mm = 80.0;
+  double standoff_cm = 15.0;
+  /// Height of the grasp centre above the object's bottom, as a fraction of
+  /// its height, for operation positions u (upper), m (middle), b (bottom).
+  double upper_fraction = 0.75;
+  double middle_fraction = 0.5;
+  double bottom_fraction = 0.25;
+  /// The jaws open to length + clearance (capped at the gripper's maximum).
+  double clearance_cm = 1.5;
+  /// PG70-like: 0 .. 6.8 cm (robot.xml grip_max_width).
+  double gripper_max_width_cm = 6.8;
+  /// An object needs at least this much room left at the maximum opening.
+  double min_clearance_cm = 0.3;
+  /// Operation force H, L, M, S, T -> gripping force (N). The PG70 grips up to
+  /// about 200 N; the steps roughly halve so "tiny" is still a firm hold.
+  std::array<double, 5> force_n = {160.0, 100.0, 60.0, 30.0, 12.0};
+  /// Styles SelectGraspStyle tries, in order of preference.
+  std::array<GraspStyle, 10> candidate_styles = {{
+      {0.0, true},
+      {0.2618, true},   // 15 deg down
+      {-0.2618, true},  // 15 deg up
+      {0.5236, true},   // 30 deg
+      {-0.5236, true},
+      {0.0, false},
+      {0.2618, false},
+      {-0.2618, false},
+      {0.5236, false},
+      {-0.5236, false},
+  }};
+  /// The ring must project at least this far inside the image at c*.
+  double image_margin_px = 4.0;
+};
+
+enum class DesiredGraspStatus : std::uint8_t {
+  kOk = 0,
+  kBadPayload,             ///< invalid payload, size or letter
+  kUnsupportedOrientation, ///< not a front grasp (see the file comment)
+  kTooWide,                ///< wider than the gripper opens
+  kNotViewable,            ///< the ring is behind or outside the image at c*
+  kUnreachable,            ///< no candidate style is reachable
+};
+const char* ToString(DesiredGraspStatus status);
+
+struct DesiredGrasp {
+  GraspStyle style;
+  double diameter_mm = 80.0;
+  Transform mark_T_ee_grasp = Transform::Identity();
+  Transform mark_T_ee_pregrasp = Transform::Identity();
+  Transform cam_star_T_mark = Transform::Identity();
+  /// c_m* (normalized) and m00* (px^2) of the ring seen from c*.
+  ApproachFeatures features;
+  /// Z*: depth of the ring centre in {c*} (cm).
+  double depth_cm = 0.0;
+  /// The ring lies inside the image at c*, with the margin.
+  bool ring_in_view = false;
+  double open_width_cm = 0.0;
+  double force_n = 0.0;
+
+  /// Normalized image point at c* of a point (x, y) mm on the print.
+  Eigen::Vector2d DesiredPoint(const Eigen::Vector2d& mark_mm) const;
+};
+
+/// Builds the desired grasp for `payload` in `style`. On failure writes a
+/// one-line reason into reason[kReasonCapacity] (if given).
+DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyle& style,
+                                    const Transform& ee_T_cam, const CameraIntrinsics& K,
+                                    const GraspConfig& config, DesiredGrasp* out,
+                                    char* reason = nullptr);
+
+/// Projected area (px^2) of the ring {0.4 D <= r <= D/2} of the mark seen from
+/// a camera at cam_T_mark: the outer minus the inner circle, each projected as
+/// a 90-gon (relative error ~1e-3, fine for a switching threshold). Sets
+/// *in_view to whether the whole outer circle lies in the image with `margin_px`,
+/// and returns 0 if any of it is behind the camera.
+double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
+                         const CameraIntrinsics& K, double margin_px, bool* in_view);
+
+/// A rough base_T_mark from one detection, for choosing a grasp style before
+/// the look-and-move: depth from the ring area assuming a fronto-parallel
+/// view, the mark's face assumed vertical and facing the camera. base_T_cam is
+/// the camera pose in the generalized chain's frame {0}.
+Transform EstimateBaseTMark(const MarkInput& mark, const Transform& base_T_cam,
+                            double diameter_mm, const CameraIntrinsics& K);
+
+/// Joint ranges for the IK from the arm's limits (margin included); base joints
+/// free (d2 > 0).
+JointLimits IkLimitsFromArm(const std::array<double, 3>& lower_rad,
+                            const std::array<double, 3>& upper_rad);
+
+/// Tries config.candidate_styles in order and keeps the first whose ring is in
+/// view at c* and whose pre-grasp and grasp, placed at base_T_mark, both have an
+/// IK solution within `limits`. Writes it to *out and returns kOk, else the
+/// last failure (kUnreachable if every style was viewable but unreachable).
+DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform& base_T_mark,
+                                    const Transform& ee_T_cam, const CameraIntrinsics& K,
+                                    const GraspConfig& config, const JointLimits& limits,
+                                    const JointVector& q_ref, DesiredGrasp* out,
+                                    char* reason = nullptr);
+
+}  // namespace vsgrasp

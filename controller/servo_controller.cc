@@ -1,0 +1,1175 @@
+#include "controller/servo_controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+
+#include "controller/math/homography.h"
+
+namespace vsgrasp {
+
+namespace {
+
+// M5 state bits (arm_module_status_t.STATE_*), copied so this library needs no
+// generated LCM header; tests/controller/lcm_convert_test.cc checks they agree.
+constexpr std::int32_t kStateError = 0x1;
+constexpr std::int32_t kStateHome = 0x2;
+constexpr std::int32_t kStateHalt = 0x4;
+
+constexpr std::array<int, 3> kModuleIds = {2, 3, 4};
+
+bool IsLetter(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+bool IsSerial(int c) { return (c >= '1' && c <= '9') || IsLetter(static_cast<char>(c)); }
+
+Transform Planar(double x_cm, double y_cm, double yaw_rad) {
+  Transform T = Transform::Identity();
+  T.linear() = RotZ(yaw_rad);
+  T.translation() = Eigen::Vector3d(x_cm, y_cm, 0.0);
+  return T;
+}
+
+double Clamp(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
+
+}  // namespace
+
+const char* ArmErrorName(std::int32_t code) {
+  switch (code) {
+    case 0: return "none";
+    case 1: return "position limit";
+    case 2: return "velocity limit";
+    case 3: return "not homed";
+    case 4: return "tracking";
+    case 5: return "watchdog";
+    case 6: return "injected";
+    case 7: return "communication";
+    default: return "unknown";
+  }
+}
+
+bool ValidateTask(const TaskInput& task, char* reason) {
+  auto say = [reason](const char* text) {
+    std::snprintf(reason, kReasonCapacity, "task rejected: %s", text);
+  };
+  if (task.action != static_cast<std::int8_t>(TaskAction::kFetch) &&
+      task.action != static_cast<std::int8_t>(TaskAction::kCancel)) {
+    std::snprintf(reason, kReasonCapacity, "task rejected: unknown action %d", task.action);
+    return false;
+  }
+  if (task.task_id <= 0) {
+    say("task_id must be > 0");
+    return false;
+  }
+  if (task.action == static_cast<std::int8_t>(TaskAction::kCancel)) return true;
+  if (task.name_length != 2 || !IsLetter(task.name[0]) || !IsLetter(task.name[1])) {
+    say("object name must be two letters [A-Za-z] (payload name field)");
+    return false;
+  }
+  if (!IsSerial(task.serial)) {
+    std::snprintf(reason, kReasonCapacity,
+                  "task rejected: object serial %d is not an ASCII character [1-9A-Za-z]",
+                  task.serial);
+    return false;
+  }
+  if (!std::isfinite(task.deliver_x_cm) || !std::isfinite(task.deliver_y_cm) ||
+      !std::isfinite(task.deliver_yaw_rad)) {
+    say("delivery pose not finite");
+    return false;
+  }
+  return true;
+}
+
+Transform DefaultEeTCam() {
+  Transform T = Transform::Identity();
+  T.linear() = RotX(-5.0 * M_PI / 180.0);
+  T.translation() = Eigen::Vector3d(0.0, -6.0, -12.0);
+  return T;
+}
+
+ServoController::ServoController(const ServoConfig& config, LookAndMoveSolver* solver)
+    : config_(config),
+      dt_s_(config.rate_hz > 0.0 ? 1.0 / config.rate_hz : 0.01),
+      default_solver_(config.look_and_move),
+      solver_(solver != nullptr ? solver : &default_solver_) {
+  std::array<double, 3> lo{}, hi{};
+  for (int i = 0; i < 3; ++i) {
+    const ModuleLimits& m = config_.arm_limits.modules[i];
+    lo[i] = m.min_position_rad + config_.arm_limits.position_margin_rad;
+    hi[i] = m.max_position_rad - config_.arm_limits.position_margin_rad;
+  }
+  ik_limits_ = IkLimitsFromArm(lo, hi);
+  out_.status.phase = static_cast<std::int8_t>(Phase::kIdle);
+}
+
+// ---------------------------------------------------------------------------
+// Small helpers.
+
+double ServoController::Elapsed(std::int64_t since) const {
+  return static_cast<double>(now_utime_ - since) * 1e-6;
+}
+
+Eigen::Vector3d ServoController::ArmJoints(const ControllerInputs& in) const {
+  return {in.arm.modules[0].position_rad, in.arm.modules[1].position_rad,
+          in.arm.modules[2].position_rad};
+}
+
+Transform ServoController::OdomTBase(const ControllerInputs& in) const {
+  return Planar(in.base.x_cm, in.base.y_cm, in.base.yaw_rad);
+}
+
+Transform ServoController::BaseTCam(const Eigen::Vector3d& arm) const {
+  return ForwardKinematics(ApproachJointVector(arm)) * config_.ee_T_cam;
+}
+
+void ServoController::Enter(Phase phase, Stage stage) {
+  phase_ = phase;
+  phase_start_utime_ = now_utime_;
+  EnterStage(stage);
+}
+
+void ServoController::EnterStage(Stage stage) {
+  stage_ = stage;
+  stage_start_utime_ = now_utime_;
+  rest_since_utime_ = -1;
+}
+
+void ServoController::Fail(const char* fmt, ...) {
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(reason_, sizeof(reason_), fmt, args);
+  va_end(args);
+  task_active_ = false;
+  Enter(Phase::kFailed);
+}
+
+bool ServoController::MatchesTask(const PayloadInput& p) const {
+  return p.valid && p.name[0] == task_name_[0] && p.name[1] == task_name_[1] &&
+         p.serial == task_serial_;
+}
+
+double ServoController::MarkBearing(const ControllerInputs& in, const MarkInput& mark) const {
+  const Eigen::Vector3d ray = BaseTCam(ArmJoints(in)).linear() *
+                              Eigen::Vector3d(mark.center_normalized.x(),
+                                              mark.center_normalized.y(), 1.0);
+  return WrapAngle(in.base.yaw_rad + std::atan2(ray.y(), ray.x()));
+}
+
+bool ServoController::IsRejected(double bearing) const {
+  for (int i = 0; i < num_rejected_; ++i) {
+    if (std::abs(WrapAngle(bearing - rejected_bearings_[i])) < config_.reject_bearing_rad)
+      return true;
+  }
+  return false;
+}
+
+void ServoController::Reject(double bearing) {
+  if (IsRejected(bearing)) return;
+  // Oldest entries are overwritten once the list is full.
+  rejected_bearings_[num_rejected_ % rejected_bearings_.size()] = bearing;
+  num_rejected_ = std::min<int>(num_rejected_ + 1, rejected_bearings_.size());
+}
+
+// The mark to servo on in the newest frame: the task's object when decoded;
+// otherwise (not yet identified) an undecoded ring that is not a rejected
+// bearing, nearest to the one tracked so far, else the largest. -1 if none.
+int ServoController::FindTarget(const ControllerInputs& in, bool* identified_now) {
+  *identified_now = false;
+  const DetectionsInput& d = in.detections;
+  int best = -1;
+  double best_score = 1e300;
+  for (int i = 0; i < d.num_marks && i < kMaxMarks; ++i) {
+    const MarkInput& m = d.marks[i];
+    if (!(m.m00_px > 0.0) || !m.center_normalized.allFinite()) continue;
+    if (MatchesTask(m.payload)) {
+      *identified_now = true;
+      return i;
+    }
+    if (m.payload.valid) {  // someone else's mark
+      Reject(MarkBearing(in, m));
+      continue;
+    }
+    if (identified_) continue;  // once identified, only the decoded mark counts
+    if (IsRejected(MarkBearing(in, m))) continue;
+    const double score =
+        tracking_ ? (m.center_normalized - last_center_).norm() : -m.m00_px;
+    if (tracking_ && score > 0.15) continue;  // a different ring
+    if (score < best_score) {
+      best_score = score;
+      best = i;
+    }
+  }
+  // Once identified, keep following the undecoded ring at the tracked position:
+  // codes drop out of single frames (blur, angle) while the ring stays.
+  if (best < 0 && identified_ && tracking_) {
+    for (int i = 0; i < d.num_marks && i < kMaxMarks; ++i) {
+      const MarkInput& m = d.marks[i];
+      if (m.payload.valid || !(m.m00_px > 0.0)) continue;
+      const double dist = (m.center_normalized - last_center_).norm();
+      if (dist < 0.05 && dist < best_score) {
+        best_score = dist;
+        best = i;
+      }
+    }
+  }
+  return best;
+}
+
+bool ServoController::IdentifyTarget(const ControllerInputs& in, const MarkInput& mark) {
+  const DesiredGraspStatus s0 = MakeDesiredGrasp(mark.payload, GraspStyle{}, config_.ee_T_cam,
+                                                 config_.camera, config_.grasp, &desired_, reason_);
+  if (s0 != DesiredGraspStatus::kOk && s0 != DesiredGraspStatus::kNotViewable) {
+    char why[kReasonCapacity];
+    std::memcpy(why, reason_, sizeof(why));
+    Fail("object %c%c%c: %s", task_name_[0], task_name_[1], task_serial_, why);
+    return false;
+  }
+  const double diameter = mark.payload.diameter_mm > 0.0 ? mark.payload.diameter_mm
+                                                          : config_.grasp.default_diameter_mm;
+  const Eigen::Vector3d arm = ArmJoints(in);
+  const Transform base_T_mark =
+      EstimateBaseTMark(mark, BaseTCam(arm), diameter, config_.camera);
+  JointVector q_ref = ApproachJointVector(arm);
+  const DesiredGraspStatus s = SelectGraspStyle(mark.payload, base_T_mark, config_.ee_T_cam,
+                                                config_.camera, config_.grasp, ik_limits_,
+                                                q_ref, &desired_, reason_);
+  if (s != DesiredGraspStatus::kOk) {
+    char why[kReasonCapacity];
+    std::memcpy(why, reason_, sizeof(why));
+    Fail("object %c%c%c: %s", task_name_[0], task_name_[1], task_serial_, why);
+    return false;
+  }
+  identified_ = true;
+  task_payload_ = mark.payload;
+  if (config_.taught.enabled) {
+    desired_features_ = config_.taught.features;
+    desired_depth_cm_ = config_.taught.depth_cm;
+  } else {
+    desired_features_ = desired_.features;
+    desired_depth_cm_ = desired_.depth_cm;
+  }
+  return true;
+}
+
+bool ServoController::BaseAtRest(const ControllerInputs& in) const {
+  return std::abs(in.base.v_cm_s) < config_.motion.rest_v_cm_s &&
+         std::abs(in.base.w_rad_s) < config_.motion.rest_w_rad_s;
+}
+
+bool ServoController::ArmAtRest(const ControllerInputs& in) const {
+  for (const ArmModuleInput& m : in.arm.modules)
+    if (std::abs(m.velocity_rad_s) > config_.arm_rest_rad_s) return false;
+  return true;
+}
+
+bool ServoController::ArmReached(const ControllerInputs& in,
+                                 const Eigen::Vector3d& target) const {
+  for (int i = 0; i < 3; ++i) {
+    const double t = SaturateModuleTarget(target[i], in.arm.modules[i].position_rad,
+                                          config_.arm_limits.modules[i], config_.arm_limits);
+    if (std::abs(in.arm.modules[i].position_rad - t) > config_.arm_tolerance_rad) return false;
+  }
+  return ArmAtRest(in);
+}
+
+void ServoController::CommandArmRamp(const Eigen::Vector3d& target) {
+  for (int i = 0; i < 3; ++i) {
+    arm_cmd_[i] = ArmModuleCommandOutput{};
+    arm_cmd_[i].mode = ArmMode::kPositionRamp;
+    arm_cmd_[i].position_rad = target[i];
+  }
+}
+
+void ServoController::CommandArmVelocity(const Eigen::Vector3d& rates) {
+  for (int i = 0; i < 3; ++i) {
+    arm_cmd_[i] = ArmModuleCommandOutput{};
+    arm_cmd_[i].mode = ArmMode::kVelocity;
+    arm_cmd_[i].velocity_rad_s = rates[i];
+  }
+}
+
+void ServoController::CommandArmHold() { CommandArmVelocity(Eigen::Vector3d::Zero()); }
+
+void ServoController::CommandBase(double v_cm_s, double w_rad_s) {
+  base_mode_ = BaseMode::kVelocity;
+  cmd_v_cm_s_ = v_cm_s;
+  cmd_w_rad_s_ = w_rad_s;
+}
+
+void ServoController::SetBaseGoal(const ControllerInputs& in, double theta1, double d2_cm,
+                                  double theta3) {
+  base_goal_.heading1 = WrapAngle(in.base.yaw_rad + theta1);
+  base_goal_.x_cm = in.base.x_cm + d2_cm * std::cos(base_goal_.heading1);
+  base_goal_.y_cm = in.base.y_cm + d2_cm * std::sin(base_goal_.heading1);
+  base_goal_.heading3 = WrapAngle(base_goal_.heading1 + theta3);
+  base_goal_.stage = 0;
+}
+
+bool ServoController::TrackBaseGoal(const ControllerInputs& in) {
+  const BaseMotionConfig& c = config_.motion;
+  BaseGoal& g = base_goal_;
+  for (int guard = 0; guard < 3 && g.stage < 3; ++guard) {
+    if (g.stage == 0 || g.stage == 2) {
+      const double target = g.stage == 0 ? g.heading1 : g.heading3;
+      const double e = WrapAngle(target - in.base.yaw_rad);
+      if (std::abs(e) < c.yaw_tolerance_rad && BaseAtRest(in)) {
+        ++g.stage;
+        continue;
+      }
+      CommandBase(0.0, Clamp(c.turn_gain_per_s * e, -c.max_w_rad_s, c.max_w_rad_s));
+      return false;
+    }
+    // Drive along the line through the goal with heading heading1.
+    const double hx = std::cos(g.heading1), hy = std::sin(g.heading1);
+    const double dx = g.x_cm - in.base.x_cm, dy = g.y_cm - in.base.y_cm;
+    const double along = hx * dx + hy * dy;
+    const double cross = -hy * dx + hx * dy;  // > 0: goal line to the left
+    if (std::abs(along) < c.position_tolerance_cm && BaseAtRest(in)) {
+      ++g.stage;
+      continue;
+    }
+    const double v = Clamp(c.drive_gain_per_s * along, -c.max_v_cm_s, c.max_v_cm_s);
+    const double dir = v >= 0.0 ? 1.0 : -1.0;
+    const double w = c.heading_gain_per_s * WrapAngle(g.heading1 - in.base.yaw_rad) +
+                     dir * c.cross_gain_rad_s_per_cm * cross;
+    CommandBase(v, Clamp(w, -c.max_w_rad_s, c.max_w_rad_s));
+    return false;
+  }
+  CommandBase(0.0, 0.0);
+  return g.stage >= 3;
+}
+
+// Copies the target mark's identified points from the newest frame if it was
+// captured after not_before_utime.
+bool ServoController::TakeSnapshot(const ControllerInputs& in, std::int64_t not_before_utime,
+                                   Snapshot* snap) {
+  if (in.detections.image_utime <= not_before_utime) return false;
+  bool identified_now = false;
+  const int i = FindTarget(in, &identified_now);
+  if (i < 0) return false;
+  const MarkInput& m = in.detections.marks[i];
+  snap->image_utime = in.detections.image_utime;
+  snap->count = 0;
+  for (int k = 0; k < m.num_points && k < kMaxMarkPoints; ++k) {
+    const MarkPointInput& p = m.points[k];
+    if (p.id < 0 || !p.normalized.allFinite()) continue;  // unordered corners: no identity
+    snap->ids[snap->count] = p.id;
+    snap->normalized[snap->count] = p.normalized;
+    snap->mark_mm[snap->count] = p.mark_mm;
+    ++snap->count;
+  }
+  snap->odom_T_base = OdomTBase(in);
+  snap->arm = ArmJoints(in);
+  last_center_ = m.center_normalized;
+  return true;
+}
+
+// The known movement's sign: of +delta and -delta, the one that keeps the ring
+// centre nearer the image centre, predicted at the depth estimate.
+bool ServoController::PlanLookMove(const ControllerInputs& in) {
+  const Eigen::Vector3d arm = snap1_.arm;
+  const Transform base_T_ee = ForwardKinematics(ApproachJointVector(arm));
+  const double z = std::max(5.0, last_law_.depth_estimate_cm);
+  const Eigen::Vector3d p_cam(last_center_.x() * z, last_center_.y() * z, z);
+  double best = 1e300;
+  for (double sign : {1.0, -1.0}) {
+    Eigen::Vector3d target = arm + sign * config_.look_delta_rad;
+    for (int i = 0; i < 3; ++i)
+      target[i] = SaturateModuleTarget(target[i], arm[i], config_.arm_limits.modules[i],
+                                       config_.arm_limits);
+    const Transform base_T_ee2 = ForwardKinematics(ApproachJointVector(target));
+    const Transform c2_T_c1 = CamPrimeTCamFromArmMotion(base_T_ee, base_T_ee2, config_.ee_T_cam);
+    const Eigen::Vector3d p2 = c2_T_c1 * p_cam;
+    if (!(p2.z() > 1.0)) continue;
+    const double off = Eigen::Vector2d(p2.x() / p2.z(), p2.y() / p2.z()).norm();
+    if (off < best) {
+      best = off;
+      arm_target_ = target;
+    }
+  }
+  (void)in;
+  return best < 1e300;
+}
+
+bool ServoController::ComputeDesiredPose(const Snapshot& snap, const Plane& plane_in_cam,
+                                         const DesiredGrasp& grasp, Transform* cam_star_T_cam) {
+  Correspondences& c = corr_;
+  c.Clear();
+  for (int k = 0; k < snap.count; ++k) {
+    if (config_.taught.enabled) {
+      for (int t = 0; t < config_.taught.count; ++t) {
+        if (config_.taught.ids[t] == snap.ids[k]) {
+          c.Add(snap.normalized[k], config_.taught.normalized[t]);
+          break;
+        }
+      }
+    } else if (snap.mark_mm[k].squaredNorm() > 0.0) {
+      c.Add(snap.normalized[k], grasp.DesiredPoint(snap.mark_mm[k]));
+    }
+  }
+  const LookStatus s = solver_->EstimatePose(c, plane_in_cam, cam_star_T_cam);
+  if (s != LookStatus::kOk) {
+    std::snprintf(reason_, sizeof(reason_), "look-and-move step 2: %s (%d points)",
+                  ToString(s), c.count);
+    return false;
+  }
+  return true;
+}
+
+// IK of odom_T_ee_goal from the current base pose; sets the base goal and the
+// arm target. Writes reason_ and returns false when unreachable.
+bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
+                                   const char* what) {
+  const Transform base_T_ee = OdomTBase(in).inverse() * odom_T_ee_goal;
+  const JointVector q_from = ApproachJointVector(ArmJoints(in));
+  const IkSolutions ik = InverseKinematics(base_T_ee, ik_limits_, q_from);
+  const int best = SelectSolution(ik, q_from);
+  if (best < 0) {
+    std::snprintf(reason_, sizeof(reason_), "%s unreachable: IK %s, %d of %d solutions in limits",
+                  what, ToString(ik.status), ik.NumWithinLimits(), ik.count);
+    return false;
+  }
+  const JointVector& q = ik.solutions[best].q;
+  SetBaseGoal(in, q[0], q[1], q[2]);
+  arm_target_ = q.tail<3>();
+  return true;
+}
+
+// METHOD §4.2 from the two LOOK snapshots, then the motion to the pre-grasp.
+// Tries the selected grasp style first, then the other viewable ones.
+bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
+  const Transform odom_T_L = snap1_.odom_T_base;
+  const Transform L_T_ee1 = ForwardKinematics(ApproachJointVector(snap1_.arm));
+  const Transform L_T_ee2 = odom_T_L.inverse() * snap2_.odom_T_base *
+                            ForwardKinematics(ApproachJointVector(snap2_.arm));
+  const Transform c2_T_c1 = CamPrimeTCamFromArmMotion(L_T_ee1, L_T_ee2, config_.ee_T_cam);
+  Correspondences& c = corr_;
+  c.Clear();
+  for (int a = 0; a < snap1_.count; ++a)
+    for (int b = 0; b < snap2_.count; ++b)
+      if (snap1_.ids[a] == snap2_.ids[b]) {
+        c.Add(snap1_.normalized[a], snap2_.normalized[b]);
+        break;
+      }
+  const LookStatus s1 = solver_->EstimatePlane(c, c2_T_c1, &plane_in_cam_prime_);
+  if (s1 != LookStatus::kOk) {
+    std::snprintf(reason_, sizeof(reason_), "look-and-move step 1: %s (%d correspondences)",
+                  ToString(s1), c.count);
+    return false;
+  }
+  odom_T_cam_prime_ = odom_T_L * L_T_ee2 * config_.ee_T_cam;
+
+  const GraspStyle chosen = desired_.style;
+  char first_reason[kReasonCapacity] = {};
+  for (int k = -1; k < static_cast<int>(config_.grasp.candidate_styles.size()); ++k) {
+    const GraspStyle style = k < 0 ? chosen : config_.grasp.candidate_styles[k];
+    if (k >= 0 && style.pitch_rad == chosen.pitch_rad && style.camera_above == chosen.camera_above)
+      continue;
+    DesiredGrasp g = desired_;
+    if (k >= 0) {
+      if (config_.taught.enabled) break;  // a taught image fixes c*
+      if (MakeDesiredGrasp(task_payload_, style, config_.ee_T_cam, config_.camera,
+                           config_.grasp, &g) != DesiredGraspStatus::kOk)
+        continue;
+    }
+    Transform cam_star_T_c2;
+    if (!ComputeDesiredPose(snap2_, plane_in_cam_prime_, g, &cam_star_T_c2)) return false;
+    const Transform L_T_ee_star =
+        BaseTEeStarFromCameraPose(L_T_ee2, config_.ee_T_cam, cam_star_T_c2);
+    const Transform odom_T_ee_pre = odom_T_L * L_T_ee_star;
+    if (PlanMotionTo(in, odom_T_ee_pre, "pre-grasp")) {
+      desired_ = g;
+      odom_T_ee_pre_ = odom_T_ee_pre;
+      const Transform& mark_T_pre = g.mark_T_ee_pregrasp;
+      odom_T_ee_grasp_ = odom_T_ee_pre * mark_T_pre.inverse() * g.mark_T_ee_grasp;
+      return true;
+    }
+    if (k < 0) std::memcpy(first_reason, reason_, sizeof(first_reason));
+  }
+  std::memcpy(reason_, first_reason, sizeof(reason_));
+  return false;
+}
+
+// LIFT: arm joints that raise the grasp centre lift_cm straight up with the
+// base still. Newton steps on the position part of FK over theta4..6 (a 3x3
+// system; finite-difference Jacobian, since only 3 of E_J's rows and columns
+// matter and FK is cheap). The orientation is left free: it changes by a few
+// degrees over a short lift, which a closed gripper does not mind.
+bool ServoController::PlanLift(const ControllerInputs& in) {
+  Eigen::Vector3d q = ArmJoints(in);
+  const Eigen::Vector3d goal =
+      ForwardKinematics(ApproachJointVector(q)).translation() + Eigen::Vector3d(0, 0, config_.lift_cm);
+  for (int it = 0; it < 20; ++it) {
+    const Eigen::Vector3d p = ForwardKinematics(ApproachJointVector(q)).translation();
+    const Eigen::Vector3d e = goal - p;
+    if (e.norm() < 1e-4) break;
+    Eigen::Matrix3d J;
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d dq = q;
+      dq[j] += 1e-6;
+      J.col(j) = (ForwardKinematics(ApproachJointVector(dq)).translation() - p) / 1e-6;
+    }
+    const Eigen::Vector3d step = J.fullPivLu().solve(e);
+    if (!step.allFinite()) break;
+    q += step.cwiseMax(-0.3).cwiseMin(0.3);
+  }
+  const double err =
+      (ForwardKinematics(ApproachJointVector(q)).translation() - goal).norm();
+  for (int i = 0; i < 3; ++i) {
+    const double t = SaturateModuleTarget(q[i], q[i], config_.arm_limits.modules[i],
+                                          config_.arm_limits);
+    if (std::abs(t - q[i]) > 1e-9 || !std::isfinite(q[i])) {
+      std::snprintf(reason_, sizeof(reason_), "lift needs theta%d = %.2f rad, beyond its limit",
+                    4 + i, q[i]);
+      return false;
+    }
+  }
+  if (err > 0.2) {
+    std::snprintf(reason_, sizeof(reason_), "lift of %.1f cm unreachable (%.1f cm off)",
+                  config_.lift_cm, err);
+    return false;
+  }
+  arm_target_ = q;
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+// Task handling and faults.
+
+void ServoController::HandleTask(const ControllerInputs& in) {
+  if (!in.task.fresh) return;
+  const TaskInput& t = in.task;
+  char why[kReasonCapacity];
+  if (!ValidateTask(t, why)) {
+    task_id_ = t.task_id;
+    Fail("%s", why);
+    return;
+  }
+  if (t.action == static_cast<std::int8_t>(TaskAction::kCancel)) {
+    if (t.task_id == task_id_ || !task_active_) {
+      task_active_ = false;
+      Enter(Phase::kIdle);
+    }
+    return;
+  }
+  task_id_ = t.task_id;
+  if (in.estop.engaged) {
+    Fail("task rejected: e-stop engaged");
+    return;
+  }
+  task_active_ = true;
+  task_name_[0] = t.name[0];
+  task_name_[1] = t.name[1];
+  task_serial_ = static_cast<char>(t.serial);
+  deliver_x_cm_ = t.deliver_x_cm;
+  deliver_y_cm_ = t.deliver_y_cm;
+  deliver_yaw_rad_ = t.deliver_yaw_rad;
+  reason_[0] = '\0';
+  identified_ = false;
+  tracking_ = false;
+  search_attempts_ = 0;
+  num_rejected_ = 0;
+  corrections_ = 0;
+  snapshot_failures_ = 0;
+  cam_error_cm_ = cam_error_rad_ = -1.0;
+  last_seen_utime_ = -1;
+  law_failing_since_ = -1;
+  last_law_ = ApproachCommand{};
+  Enter(Phase::kSearch, Stage::kPrepare);
+}
+
+// Returns false when the task just failed.
+bool ServoController::CheckFaults(const ControllerInputs& in) {
+  if (in.estop.engaged) {
+    Fail("e-stop engaged");
+    return false;
+  }
+  const bool preparing = phase_ == Phase::kSearch && stage_ == Stage::kPrepare;
+  if (!preparing) {
+    for (int i = 0; i < 3; ++i) {
+      const ArmModuleInput& m = in.arm.modules[i];
+      if (m.present && (m.state & kStateError)) {
+        Fail("arm module %d (theta%d) error %d (%s) in %s", kModuleIds[i], 4 + i,
+             m.error_code, ArmErrorName(m.error_code), PhaseName(phase_));
+        return false;
+      }
+    }
+    if (in.gripper.utime >= 0 && (in.gripper.state & kStateError)) {
+      Fail("gripper error %d (%s) in %s", in.gripper.error_code,
+           ArmErrorName(in.gripper.error_code), PhaseName(phase_));
+      return false;
+    }
+    if (in.base.utime >= 0 && in.base.estopped) {
+      Fail("base driver reports an e-stop");
+      return false;
+    }
+  }
+  if (in.base.utime >= 0 && in.base.motor_fault) {
+    Fail("base motor fault");
+    return false;
+  }
+  if (in.base.utime >= 0 && in.base.bumper && phase_ != Phase::kGrasp) {
+    Fail("bumper contact in %s", PhaseName(phase_));
+    return false;
+  }
+  bool arm_missing = false;
+  for (const ArmModuleInput& m : in.arm.modules) arm_missing |= !m.present;
+  const bool base_stale = IsStale(now_utime_, in.base.utime, config_.max_status_age_s);
+  const bool arm_stale =
+      arm_missing || IsStale(now_utime_, in.arm.utime, config_.max_status_age_s);
+  if (base_stale || arm_stale) {
+    hold_reason_ = base_stale ? "base status stale" : "arm status stale";
+    if (stale_since_utime_ < 0) stale_since_utime_ = now_utime_;
+    if (Elapsed(stale_since_utime_) > config_.stale_status_fail_s) {
+      Fail("%s for more than %.2f s%s", hold_reason_, config_.stale_status_fail_s,
+           arm_missing ? " (a module missing from ARM_STATUS)" : "");
+      return false;
+    }
+    return true;
+  }
+  stale_since_utime_ = -1;
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+// Phases.
+
+void ServoController::StepSearch(const ControllerInputs& in) {
+  if (stage_ == Stage::kPrepare) {
+    // RESET modules in error or halt, HOME unhomed ones, enable the base.
+    bool ready = true;
+    for (int i = 0; i < 3; ++i) {
+      const ArmModuleInput& m = in.arm.modules[i];
+      arm_cmd_[i] = ArmModuleCommandOutput{};
+      if (m.state & (kStateError | kStateHalt)) {
+        arm_cmd_[i].mode = ArmMode::kReset;
+        ready = false;
+      } else if (!(m.state & kStateHome)) {
+        arm_cmd_[i].mode = ArmMode::kHome;
+        ready = false;
+      } else {
+        arm_cmd_[i].mode = ArmMode::kVelocity;
+      }
+    }
+    if (in.gripper.state & kStateError) {
+      gripper_cmd_ = GripperCommandOutput{true, GripperMode::kReset, 0, 0, 0};
+      ready = false;
+    } else if (!(in.gripper.state & kStateHome)) {
+      gripper_cmd_ = GripperCommandOutput{true, GripperMode::kHome, 0, 0, 0};
+      ready = false;
+    }
+    if (!in.base.motors_enabled || in.base.estopped) {
+      ready = false;
+      if (enable_sent_utime_ < 0 || Elapsed(enable_sent_utime_) > 0.5) {
+        base_mode_ = BaseMode::kEnable;
+        enable_sent_utime_ = now_utime_;
+      }
+    }
+    if (ready) {
+      EnterStage(Stage::kPosture);
+    } else if (StageTime() > config_.prepare_timeout_s) {
+      int bad = -1;
+      for (int i = 0; i < 3; ++i)
+        if (in.arm.modules[i].state & kStateError) bad = i;
+      if (bad >= 0) {
+        Fail("arm module %d (theta%d) error %d (%s) persists after RESET", kModuleIds[bad],
+             4 + bad, in.arm.modules[bad].error_code,
+             ArmErrorName(in.arm.modules[bad].error_code));
+      } else {
+        Fail("not ready after %.0f s (arm homing, gripper or base enable)",
+             config_.prepare_timeout_s);
+      }
+    }
+    return;
+  }
+  if (stage_ == Stage::kPosture) {
+    CommandArmRamp(config_.search_arm_rad);
+    if (ArmReached(in, config_.search_arm_rad)) EnterStage(Stage::kTurn);
+    else if (StageTime() > config_.move_timeout_s)
+      Fail("arm did not reach the search posture in %.0f s", config_.move_timeout_s);
+    return;
+  }
+  // kTurn: look at every fresh frame while turning in place.
+  CommandArmHold();
+  if (!IsStale(now_utime_, in.detections.image_utime, config_.max_detection_age_s) &&
+      in.detections.image_utime != last_frame_utime_) {
+    last_frame_utime_ = in.detections.image_utime;
+    tracking_ = false;
+    bool identified_now = false;
+    const int i = FindTarget(in, &identified_now);
+    if (i >= 0) {
+      const MarkInput& m = in.detections.marks[i];
+      if (identified_now && !identified_) {
+        if (!IdentifyTarget(in, m)) return;
+      }
+      if (!identified_now && !identified_) {
+        desired_features_.center_normalized = Eigen::Vector2d::Zero();
+        desired_features_.area = 1e12;  // drive on: no switch before the code is read
+        desired_depth_cm_ = config_.gains.desired_depth_cm;
+      }
+      tracking_ = true;
+      last_center_ = m.center_normalized;
+      last_seen_utime_ = in.detections.image_utime;
+      Enter(Phase::kApproach);
+      StepApproach(in);
+      return;
+    }
+  }
+  if (StageTime() > config_.search_timeout_s) {
+    Fail("mark %c%c%c not found in %.0f s of search%s", task_name_[0], task_name_[1],
+         task_serial_, config_.search_timeout_s,
+         search_attempts_ > 0 ? " (after losing it)" : "");
+    return;
+  }
+  CommandBase(0.0, config_.search_w_rad_s);
+}
+
+void ServoController::StepApproach(const ControllerInputs& in) {
+  const double age_s = Elapsed(in.detections.image_utime);
+  if (in.detections.image_utime != last_frame_utime_ && in.detections.image_utime >= 0) {
+    last_frame_utime_ = in.detections.image_utime;
+    bool identified_now = false;
+    const int i = FindTarget(in, &identified_now);
+    if (i >= 0) {
+      const MarkInput& m = in.detections.marks[i];
+      if (identified_now && !identified_) {
+        if (!IdentifyTarget(in, m)) return;
+      }
+      last_center_ = m.center_normalized;
+      last_seen_utime_ = in.detections.image_utime;
+      last_m00_ = m.m00_px;
+    } else if (!identified_ && tracking_) {
+      // The tracked ring decoded as another object's (FindTarget rejected its
+      // bearing) or vanished: let the loss timeout decide.
+    }
+  }
+  if (Elapsed(last_seen_utime_) > config_.lost_timeout_s) {
+    ++search_attempts_;
+    if (search_attempts_ > config_.max_search_returns) {
+      Fail("mark lost %d times during APPROACH", search_attempts_);
+      return;
+    }
+    tracking_ = false;
+    Enter(Phase::kSearch, Stage::kTurn);
+    return;
+  }
+  if (PhaseTime() > config_.approach_timeout_s) {
+    Fail("APPROACH timed out after %.0f s", config_.approach_timeout_s);
+    return;
+  }
+  // Safety: a detection older than max_detection_age_s stops the base.
+  if (age_s > config_.max_detection_age_s) {
+    hold_reason_ = "detection stale";
+    CommandBase(0.0, 0.0);
+    CommandArmHold();
+    return;
+  }
+  if (!identified_ &&
+      last_m00_ > config_.undecoded_max_area_fraction * config_.camera.width * config_.camera.height) {
+    Fail("ring approached to %.0f px^2 but its code never decoded as %c%c%c", last_m00_,
+         task_name_[0], task_name_[1], task_serial_);
+    return;
+  }
+  ApproachFeatures current;
+  current.center_normalized = last_center_;
+  current.area = last_m00_;
+  ApproachGains gains = config_.gains;
+  gains.desired_depth_cm =
+      (config_.depth_from_desired_grasp && identified_) ? desired_depth_cm_ : config_.gains.desired_depth_cm;
+  const UnicycleApproachCommand cmd = ComputeUnicycleApproach(
+      current, desired_features_, ArmJoints(in), config_.ee_T_cam, gains);
+  last_law_ = cmd.law;
+  if (cmd.law.status != ApproachStatus::kOk) {
+    if (law_failing_since_ < 0) law_failing_since_ = now_utime_;
+    if (Elapsed(law_failing_since_) > config_.law_failure_timeout_s) {
+      Fail("approach law failing: %s", ToString(cmd.law.status));
+      return;
+    }
+    CommandBase(0.0, 0.0);
+    CommandArmHold();
+    return;
+  }
+  law_failing_since_ = -1;
+  if (identified_ && cmd.law.switch_to_grasp) {
+    CommandBase(0.0, 0.0);
+    CommandArmHold();
+    Enter(Phase::kLook, Stage::kSettle1);
+    return;
+  }
+  CommandBase(cmd.v_cm_s, cmd.w_rad_s);
+  CommandArmVelocity(cmd.arm_rates_rad_s);
+  qdot_ = cmd.law.qdot;
+}
+
+void ServoController::StepLook(const ControllerInputs& in) {
+  CommandBase(0.0, 0.0);
+  if (PhaseTime() > config_.look_timeout_s) {
+    Fail("LOOK timed out after %.0f s", config_.look_timeout_s);
+    return;
+  }
+  auto settled = [&]() {
+    if (!BaseAtRest(in) || !ArmAtRest(in)) {
+      rest_since_utime_ = -1;
+      return false;
+    }
+    if (rest_since_utime_ < 0) rest_since_utime_ = now_utime_;
+    return Elapsed(rest_since_utime_) >= config_.settle_s;
+  };
+  if (stage_ == Stage::kSettle1 || stage_ == Stage::kSettle2) {
+    if (stage_ == Stage::kSettle1) CommandArmHold();
+    else CommandArmRamp(arm_target_);
+    if (!settled()) return;
+    // Only a frame captured after the robot came to rest describes this pose.
+    const std::int64_t not_before = rest_since_utime_;
+    Snapshot& snap = stage_ == Stage::kSettle1 ? snap1_ : snap2_;
+    if (!TakeSnapshot(in, not_before, &snap)) return;
+    if (snap.count < config_.min_points) {
+      if (++snapshot_failures_ >= config_.snapshot_attempts) {
+        Fail("LOOK: only %d identified mark points (need %d)", snap.count, config_.min_points);
+        return;
+      }
+      rest_since_utime_ = now_utime_;  // wait for a newer frame
+      return;
+    }
+    if (stage_ == Stage::kSettle1) {
+      if (!PlanLookMove(in)) {
+        Fail("LOOK: no known movement keeps the mark in view");
+        return;
+      }
+      EnterStage(Stage::kArmMove);
+      CommandArmRamp(arm_target_);
+      return;
+    }
+    if (!PlanToPregrasp(in)) {
+      char why[kReasonCapacity];
+      std::memcpy(why, reason_, sizeof(why));
+      Fail("%s", why);
+      return;
+    }
+    Enter(Phase::kMove, Stage::kMotion);
+    return;
+  }
+  // kArmMove: the known movement.
+  CommandArmRamp(arm_target_);
+  if (ArmReached(in, arm_target_)) EnterStage(Stage::kSettle2);
+}
+
+void ServoController::StepMove(const ControllerInputs& in) {
+  if (PhaseTime() > config_.move_timeout_s) {
+    Fail("MOVE timed out after %.0f s", config_.move_timeout_s);
+    return;
+  }
+  if (stage_ == Stage::kMotion) {
+    const bool base_done = TrackBaseGoal(in);
+    CommandArmRamp(arm_target_);
+    if (base_done && ArmReached(in, arm_target_)) EnterStage(Stage::kVerifySettle);
+    return;
+  }
+  // kVerifySettle: measure the camera's error to c* from a fresh snapshot, via
+  // the plane (known from LOOK) carried into the current camera frame.
+  CommandBase(0.0, 0.0);
+  CommandArmRamp(arm_target_);
+  if (!BaseAtRest(in) || !ArmAtRest(in)) {
+    rest_since_utime_ = -1;
+    return;
+  }
+  if (rest_since_utime_ < 0) rest_since_utime_ = now_utime_;
+  if (Elapsed(rest_since_utime_) < config_.settle_s) return;
+  Snapshot snap;
+  const bool seen = TakeSnapshot(in, rest_since_utime_, &snap) && snap.count >= config_.min_points;
+  if (!seen) {
+    if (StageTime() > 1.0) Enter(Phase::kGrasp, Stage::kOpen);  // no view: trust the plan
+    return;
+  }
+  const Transform odom_T_cam = snap.odom_T_base *
+                               ForwardKinematics(ApproachJointVector(snap.arm)) * config_.ee_T_cam;
+  const Plane plane = TransformPlane(odom_T_cam.inverse() * odom_T_cam_prime_, plane_in_cam_prime_);
+  Transform cam_star_T_cam;
+  if (!ComputeDesiredPose(snap, plane, desired_, &cam_star_T_cam)) {
+    Enter(Phase::kGrasp, Stage::kOpen);
+    return;
+  }
+  cam_error_cm_ = cam_star_T_cam.translation().norm();
+  cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_cam.linear());
+  if ((cam_error_cm_ > config_.correction_tolerance_cm ||
+       cam_error_rad_ > config_.correction_tolerance_rad) &&
+      corrections_ < config_.max_corrections) {
+    ++corrections_;
+    const Transform odom_T_ee_pre = snap.odom_T_base *
+                                    ForwardKinematics(ApproachJointVector(snap.arm)) *
+                                    config_.ee_T_cam * cam_star_T_cam.inverse() *
+                                    config_.ee_T_cam.inverse();
+    if (PlanMotionTo(in, odom_T_ee_pre, "corrected pre-grasp")) {
+      odom_T_ee_pre_ = odom_T_ee_pre;
+      odom_T_ee_grasp_ = odom_T_ee_pre * desired_.mark_T_ee_pregrasp.inverse() *
+                         desired_.mark_T_ee_grasp;
+      EnterStage(Stage::kMotion);
+      return;
+    }
+  }
+  Enter(Phase::kGrasp, Stage::kOpen);
+}
+
+void ServoController::StepGrasp(const ControllerInputs& in) {
+  CommandBase(0.0, 0.0);
+  if (stage_ == Stage::kOpen) {
+    CommandArmRamp(arm_target_);
+    gripper_cmd_ = GripperCommandOutput{true, GripperMode::kMove, desired_.open_width_cm,
+                                        config_.gripper_speed_cm_s, 0.0};
+    if (in.gripper.width_cm >= desired_.open_width_cm - config_.width_tolerance_cm &&
+        std::abs(in.gripper.velocity_cm_s) < 0.2) {
+      if (!PlanMotionTo(in, odom_T_ee_grasp_, "grasp")) {
+        char why[kReasonCapacity];
+        std::memcpy(why, reason_, sizeof(why));
+        Fail("%s", why);
+        return;
+      }
+      EnterStage(Stage::kInsert);
+    } else if (StageTime() > config_.gripper_timeout_s) {
+      Fail("gripper did not open to %.1f cm in %.0f s (at %.1f cm)", desired_.open_width_cm,
+           config_.gripper_timeout_s, in.gripper.width_cm);
+    }
+    return;
+  }
+  if (stage_ == Stage::kInsert) {
+    gripper_cmd_ = GripperCommandOutput{true, GripperMode::kMove, desired_.open_width_cm,
+                                        config_.gripper_speed_cm_s, 0.0};
+    const bool base_done = TrackBaseGoal(in);
+    CommandArmRamp(arm_target_);
+    if (base_done && ArmReached(in, arm_target_)) {
+      grasp_arm_ = arm_target_;
+      EnterStage(Stage::kClose);
+    } else if (StageTime() > config_.move_timeout_s) {
+      Fail("grasp insertion timed out after %.0f s", config_.move_timeout_s);
+    }
+    return;
+  }
+  // kClose.
+  CommandArmRamp(arm_target_);
+  gripper_cmd_ = GripperCommandOutput{true, GripperMode::kGrip, 0.0, config_.gripper_speed_cm_s,
+                                      desired_.force_n};
+  if (in.gripper.object_detected) {
+    if (!PlanLift(in)) {
+      char why[kReasonCapacity];
+      std::memcpy(why, reason_, sizeof(why));
+      Fail("%s", why);
+      return;
+    }
+    Enter(Phase::kLift, Stage::kRaise);
+  } else if (StageTime() > 0.5 && in.gripper.width_cm < config_.empty_width_cm) {
+    Fail("gripper closed to %.1f cm without an object", in.gripper.width_cm);
+  } else if (StageTime() > config_.gripper_timeout_s) {
+    Fail("gripper did not report the object within %.0f s", config_.gripper_timeout_s);
+  }
+}
+
+void ServoController::StepLift(const ControllerInputs& in) {
+  CommandBase(0.0, 0.0);
+  CommandArmRamp(arm_target_);
+  gripper_cmd_ = GripperCommandOutput{true, GripperMode::kGrip, 0.0, config_.gripper_speed_cm_s,
+                                      desired_.force_n};
+  if (!in.gripper.object_detected) {
+    Fail("object lost from the gripper during LIFT");
+    return;
+  }
+  if (stage_ == Stage::kRaise) {
+    if (ArmReached(in, arm_target_)) EnterStage(Stage::kHold);
+    else if (StageTime() > config_.move_timeout_s) Fail("LIFT timed out");
+    return;
+  }
+  if (StageTime() >= config_.hold_s) {
+    const double dx = deliver_x_cm_ - in.base.x_cm, dy = deliver_y_cm_ - in.base.y_cm;
+    const double dist = std::hypot(dx, dy);
+    const double heading = dist > 1.0 ? std::atan2(dy, dx) : in.base.yaw_rad;
+    SetBaseGoal(in, WrapAngle(heading - in.base.yaw_rad), dist > 1.0 ? dist : 0.0,
+                WrapAngle(deliver_yaw_rad_ - heading));
+    Enter(Phase::kDeliver, Stage::kDrive);
+  }
+}
+
+void ServoController::StepDeliver(const ControllerInputs& in) {
+  if (PhaseTime() > config_.deliver_timeout_s) {
+    Fail("DELIVER timed out after %.0f s", config_.deliver_timeout_s);
+    return;
+  }
+  if (stage_ == Stage::kDrive || stage_ == Stage::kLower) {
+    gripper_cmd_ = GripperCommandOutput{true, GripperMode::kGrip, 0.0,
+                                        config_.gripper_speed_cm_s, desired_.force_n};
+    if (!in.gripper.object_detected) {
+      Fail("object lost from the gripper during DELIVER");
+      return;
+    }
+  }
+  if (stage_ == Stage::kDrive) {
+    CommandArmRamp(arm_target_);
+    if (TrackBaseGoal(in)) {
+      arm_target_ = grasp_arm_;
+      EnterStage(Stage::kLower);
+    }
+    return;
+  }
+  CommandBase(0.0, 0.0);
+  CommandArmRamp(arm_target_);
+  if (stage_ == Stage::kLower) {
+    if (ArmReached(in, arm_target_)) EnterStage(Stage::kRelease);
+    return;
+  }
+  gripper_cmd_ = GripperCommandOutput{true, GripperMode::kMove, desired_.open_width_cm,
+                                      config_.gripper_speed_cm_s, 0.0};
+  if (in.gripper.width_cm >= desired_.open_width_cm - config_.width_tolerance_cm) {
+    task_active_ = false;
+    Enter(Phase::kDone);
+  } else if (StageTime() > config_.gripper_timeout_s) {
+    Fail("gripper did not release in %.0f s", config_.gripper_timeout_s);
+  }
+}
+
+// ---------------------------------------------------------------------------
+
+const ControllerOutputs& ServoController::Step(const ControllerInputs& in) {
+  now_utime_ = in.now_utime;
+  base_mode_ = BaseMode::kVelocity;
+  cmd_v_cm_s_ = cmd_w_rad_s_ = 0.0;
+  CommandArmHold();
+  gripper_cmd_.active = false;
+  qdot_.setZero();
+  hold_reason_ = "";
+
+  HandleTask(in);
+  if (task_active_ && CheckFaults(in) && hold_reason_[0] == '\0') {
+    switch (phase_) {
+      case Phase::kSearch: StepSearch(in); break;
+      case Phase::kApproach: StepApproach(in); break;
+      case Phase::kLook: StepLook(in); break;
+      case Phase::kMove: StepMove(in); break;
+      case Phase::kGrasp: StepGrasp(in); break;
+      case Phase::kLift: StepLift(in); break;
+      case Phase::kDeliver: StepDeliver(in); break;
+      default: break;
+    }
+  }
+  Finalize(in);
+  return out_;
+}
+
+void ServoController::Finalize(const ControllerInputs& in) {
+  const bool estop = in.estop.engaged;
+  const bool stopped = estop || phase_ == Phase::kFailed;
+  const bool hold = hold_reason_[0] != '\0';
+  const bool idle = !task_active_;
+  if (estop) hold_reason_ = "e-stop";
+
+  // Base.
+  BaseCommandOutput& b = out_.base;
+  if (stopped) {
+    b = BaseCommandOutput{BaseMode::kStop, 0.0, 0.0};
+  } else if (hold || idle) {
+    b = BaseCommandOutput{BaseMode::kVelocity, 0.0, 0.0};
+  } else if (base_mode_ != BaseMode::kVelocity) {
+    b = BaseCommandOutput{base_mode_, 0.0, 0.0};
+  } else {
+    b.mode = BaseMode::kVelocity;
+    SaturateBase(cmd_v_cm_s_, cmd_w_rad_s_, prev_v_cm_s_, prev_w_rad_s_, config_.base_limits,
+                 dt_s_, &b.v_cm_s, &b.w_rad_s);
+  }
+  b.v_cm_s = SanitizeFinite(b.v_cm_s, &sanitized_);
+  b.w_rad_s = SanitizeFinite(b.w_rad_s, &sanitized_);
+  if (b.mode != BaseMode::kVelocity) b.v_cm_s = b.w_rad_s = 0.0;
+  prev_v_cm_s_ = b.v_cm_s;
+  prev_w_rad_s_ = b.w_rad_s;
+
+  // Arm.
+  for (int i = 0; i < 3; ++i) {
+    ArmModuleCommandOutput& a = out_.arm[i];
+    const ModuleLimits& lim = config_.arm_limits.modules[i];
+    const double pos = in.arm.modules[i].position_rad;
+    const ArmModuleCommandOutput& want = arm_cmd_[i];
+    a = ArmModuleCommandOutput{};
+    if (stopped) {
+      a.mode = ArmMode::kHalt;
+    } else if (hold || idle) {
+      a.mode = ArmMode::kVelocity;  // zero: the module brakes at its own limit
+    } else if (want.mode == ArmMode::kVelocity) {
+      a.mode = ArmMode::kVelocity;
+      a.velocity_rad_s =
+          SaturateModuleVelocity(want.velocity_rad_s, prev_arm_v_[i], pos, lim, config_.arm_limits, dt_s_);
+    } else if (want.mode == ArmMode::kPositionRamp) {
+      a.mode = ArmMode::kPositionRamp;
+      a.position_rad = SaturateModuleTarget(want.position_rad, pos, lim, config_.arm_limits);
+      a.max_velocity_rad_s =
+          SaturateRampVelocity(want.max_velocity_rad_s, lim, config_.arm_limits);
+      a.max_acceleration_rad_s2 =
+          SaturateRampAcceleration(want.max_acceleration_rad_s2, lim, config_.arm_limits);
+    } else {
+      a.mode = want.mode;  // RESET, HOME, HALT, NONE: no numbers
+    }
+    a.position_rad = SanitizeFinite(a.position_rad, &sanitized_);
+    a.velocity_rad_s = SanitizeFinite(a.velocity_rad_s, &sanitized_);
+    a.max_velocity_rad_s = SanitizeFinite(a.max_velocity_rad_s, &sanitized_);
+    a.max_acceleration_rad_s2 = SanitizeFinite(a.max_acceleration_rad_s2, &sanitized_);
+    // The next velocity command starts from what the module does now unless
+    // it is already following velocity commands.
+    const double measured = std::isfinite(in.arm.modules[i].velocity_rad_s)
+                                ? in.arm.modules[i].velocity_rad_s : 0.0;
+    prev_arm_v_[i] = a.mode == ArmMode::kVelocity && !hold && !idle ? a.velocity_rad_s : measured;
+  }
+
+  // Gripper: on change, repeated at 10 Hz; HALT on an e-stop.
+  GripperCommandOutput g = gripper_cmd_;
+  if (estop) g = GripperCommandOutput{true, GripperMode::kHalt, 0.0, 0.0, 0.0};
+  g.width_cm = SanitizeFinite(g.width_cm, &sanitized_);
+  g.speed_cm_s = SanitizeFinite(g.speed_cm_s, &sanitized_);
+  g.force_n = SanitizeFinite(g.force_n, &sanitized_);
+  if (g.active) {
+    const bool changed = g.mode != gripper_last_.mode || g.width_cm != gripper_last_.width_cm ||
+                         g.force_n != gripper_last_.force_n || !gripper_last_.active;
+    if (changed || gripper_sent_utime_ < 0 || Elapsed(gripper_sent_utime_) >= 0.1) {
+      gripper_last_ = g;
+      gripper_sent_utime_ = now_utime_;
+    } else {
+      g.active = false;
+    }
+  }
+  out_.gripper = g;
+
+  // Status.
+  ServoStatusOutput& s = out_.status;
+  s.task_id = task_id_;
+  s.phase = static_cast<std::int8_t>(phase_);
+  const bool law = phase_ == Phase::kApproach || phase_ == Phase::kLook;
+  s.e1 = law ? last_law_.center_error : Eigen::Vector2d::Zero();
+  s.e2_px = law ? last_law_.area_error : 0.0;
+  s.m00_px = last_m00_;
+  s.m00_goal_px = identified_ ? config_.gains.alpha * desired_features_.area : 0.0;
+  s.depth_estimate_cm = last_law_.depth_estimate_cm;
+  s.detection_age_ms =
+      in.detections.image_utime >= 0 ? Elapsed(in.detections.image_utime) * 1e3 : -1.0;
+  if (phase_ != Phase::kApproach || hold) {
+    qdot_.setZero();
+    qdot_[0] = b.w_rad_s;
+    qdot_[1] = b.v_cm_s;
+    for (int i = 0; i < 3; ++i) qdot_[3 + i] = out_.arm[i].mode == ArmMode::kVelocity
+                                                   ? out_.arm[i].velocity_rad_s
+                                                   : in.arm.modules[i].velocity_rad_s;
+  } else {
+    qdot_[0] = b.w_rad_s;
+    qdot_[1] = b.v_cm_s;
+    for (int i = 0; i < 3; ++i) qdot_[3 + i] = out_.arm[i].velocity_rad_s;
+  }
+  for (int i = 0; i < 6; ++i) s.qdot[i] = SanitizeFinite(qdot_[i], &sanitized_);
+  s.e1 = Eigen::Vector2d(SanitizeFinite(s.e1.x(), &sanitized_), SanitizeFinite(s.e1.y(), &sanitized_));
+  s.e2_px = SanitizeFinite(s.e2_px, &sanitized_);
+  s.m00_px = SanitizeFinite(s.m00_px, &sanitized_);
+  s.m00_goal_px = SanitizeFinite(s.m00_goal_px, &sanitized_);
+  s.depth_estimate_cm = SanitizeFinite(s.depth_estimate_cm, &sanitized_);
+  s.detection_age_ms = SanitizeFinite(s.detection_age_ms, &sanitized_);
+  s.cam_error_cm = SanitizeFinite(cam_error_cm_, &sanitized_);
+  s.cam_error_rad = SanitizeFinite(cam_error_rad_, &sanitized_);
+  s.search_attempts = search_attempts_;
+  if (phase_ == Phase::kFailed) std::memcpy(s.failure_reason, reason_, sizeof(reason_));
+  else s.failure_reason[0] = '\0';
+  s.sanitized = sanitized_;
+  s.hold_reason = hold_reason_;
+}
+
+}  // namespace vsgrasp

@@ -1,0 +1,344 @@
+#pragma once
+
+// The switching visual servo of METHOD §4 as a phase machine, stepped once per
+// control cycle with plain inputs (controller_io.h) and returning plain
+// outputs. No LCM, no I/O, no heap allocation inside Step (everything is
+// preallocated; detections and points live in fixed-size arrays). Step never
+// throws; a problem becomes a held or stopped output and, when it ends the
+// task, PHASE_FAILED with a one-line reason.
+//
+// Phases (phase.h):
+//   IDLE      zero commands until a FETCH task.
+//   SEARCH    prepare (RESET modules in error or halt, HOME unhomed ones, enable
+//             the base), ramp the arm to the search posture, then turn in place
+//             until a mark is seen; bounded by search_timeout_s -> FAILED.
+//             A ring whose code is not decoded yet is approached too (codes
+//             decode only from close by); a decoded mark of another object is
+//             remembered by its bearing and ignored.
+//   APPROACH  METHOD §4.1 (ComputeUnicycleApproach) toward the desired features
+//             of DesiredGrasp (desired_grasp.h) or a taught image, until
+//             m00 >= alpha m00* on an identified mark. A mark unseen for
+//             lost_timeout_s goes back to SEARCH, at most max_search_returns times.
+//   LOOK      base still; snapshot 1; the known arm movement q_c -> q_c'
+//             (look_delta_rad, sign chosen to keep the mark in view); snapshot 2;
+//             METHOD §4.2 steps 1 and 2 through a LookAndMoveSolver.
+//   MOVE      IK (InverseKinematics + SelectSolution) of the pre-grasp pose from
+//             the current base pose: the base turns theta1, drives d2, turns
+//             theta3 on odometry feedback while the arm ramps to theta4..6; then a
+//             verification snapshot measures the camera's error to c* and, above
+//             tolerance, corrects (max_corrections times).
+//   GRASP     open to the payload's length + clearance; insert along z_E to the
+//             grasp pose (the same turn/drive/turn + ramp); close with the
+//             payload's force (H/L/M/S/T -> N, GraspConfig::force_n).
+//   LIFT      raise the grasp centre lift_cm straight up (arm only), hold hold_s.
+//   DELIVER   turn/drive/turn to the task's delivery pose, lower, open.
+//   DONE / FAILED.
+//
+// Safety (every cycle, after the phase logic, in this order):
+//   e-stop engaged        -> base STOP, arm HALT, gripper HALT, this very cycle;
+//                            an active task FAILS ("e-stop engaged").
+//   detection older than max_detection_age_s during APPROACH -> base zero, arm zero.
+//   base or arm status older than max_status_age_s -> all motion zero; longer
+//                            than stale_status_fail_s -> FAILED.
+//   arm module error      -> FAILED "arm module <id> error <code> (<name>)", safe stop.
+//   limits                -> every arm velocity saturated (position braking
+//                            bound, velocity, acceleration: safety.h), every ramp
+//                            target and ramp rate clamped, base (v, w) saturated.
+//   non-finite values     -> replaced by 0 at the output and counted
+//                            (ServoStatusOutput::sanitized).
+
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "controller/controller_io.h"
+#include "controller/desired_grasp.h"
+#include "controller/look_and_move.h"
+#include "controller/math/approach_law.h"
+#include "controller/math/kinematics.h"
+#include "controller/phase.h"
+#include "controller/safety.h"
+
+namespace vsgrasp {
+
+/// The reference's alternative to DesiredGrasp's features: a desired image
+/// recorded at the grasp pose (normalized points by id, ring centre and area).
+/// The grasp geometry (standoff, gripper) still comes from the payload.
+struct TaughtImage {
+  bool enabled = false;
+  ApproachFeatures features;
+  double depth_cm = 25.0;  ///< Z* at the taught pose
+  int count = 0;
+  std::array<std::int32_t, kMaxMarkPoints> ids{};
+  std::array<Eigen::Vector2d, kMaxMarkPoints> normalized{};
+};
+
+/// Gains of the turn / drive / turn base motion on odometry (MOVE, GRASP, DELIVER).
+struct BaseMotionConfig {
+  double turn_gain_per_s = 2.0;
+  double drive_gain_per_s = 1.5;
+  /// Steering while driving: w = heading_gain * heading error + cross_gain * cross-track.
+  double heading_gain_per_s = 2.0;
+  double cross_gain_rad_s_per_cm = 0.05;
+  double max_v_cm_s = 15.0;
+  double max_w_rad_s = 0.6;
+  double yaw_tolerance_rad = 0.004;
+  double position_tolerance_cm = 0.3;
+  /// "At rest": measured speeds below these.
+  double rest_v_cm_s = 0.5;
+  double rest_w_rad_s = 0.01;
+};
+
+/// Simulated robot's hand-eye (simulator/models/robot.xml, camera eye_in_hand):
+/// 6 cm along -y_E, 12 cm behind the TCP, rotated RotX(-5 deg).
+Transform DefaultEeTCam();
+
+struct ServoConfig {
+  double rate_hz = 100.0;
+  CameraIntrinsics camera;
+  Transform ee_T_cam = DefaultEeTCam();
+  /// METHOD §5's gains (approach_law.h documents their units).
+  ApproachGains gains;
+  /// Z* for the depth estimate: true takes it from the desired grasp (known
+  /// geometry), false uses gains.desired_depth_cm (the reference's guess, 25 cm).
+  bool depth_from_desired_grasp = true;
+  GraspConfig grasp;
+  TaughtImage taught;
+  PowercubeLimits arm_limits;
+  BaseLimits base_limits;
+  BaseMotionConfig motion;
+  HomographyLookAndMoveOptions look_and_move;
+
+  // Safety.
+  double max_detection_age_s = 0.2;
+  double max_status_age_s = 0.1;
+  double stale_status_fail_s = 1.0;
+
+  // SEARCH.
+  double prepare_timeout_s = 30.0;
+  double search_w_rad_s = 0.4;
+  double search_timeout_s = 40.0;
+  /// theta4..6 while searching and approaching: z_E forward, pitched 10 deg down.
+  Eigen::Vector3d search_arm_rad = Eigen::Vector3d(0.9, 0.0, -0.85);
+
+  // APPROACH.
+  double lost_timeout_s = 1.0;
+  int max_search_returns = 3;
+  /// A decoded mark of another object is ignored within this bearing of where it was.
+  double reject_bearing_rad = 0.15;
+  /// Give up on a ring whose code never decodes once it covers this image fraction.
+  double undecoded_max_area_fraction = 0.12;
+  double law_failure_timeout_s = 0.5;
+  double approach_timeout_s = 120.0;
+
+  // LOOK.
+  /// The known arm movement q_c' - q_c (theta4..6). theta4 and theta6 by the same
+  /// angle translates the camera by ~28.5 cm * angle at nearly constant attitude.
+  Eigen::Vector3d look_delta_rad = Eigen::Vector3d(0.12, 0.0, 0.12);
+  double settle_s = 0.3;
+  int min_points = 6;
+  double look_timeout_s = 15.0;
+  int snapshot_attempts = 3;
+
+  // MOVE.
+  double arm_tolerance_rad = 0.01;
+  double arm_rest_rad_s = 0.02;
+  double move_timeout_s = 60.0;
+  int max_corrections = 1;
+  double correction_tolerance_cm = 0.5;
+  double correction_tolerance_rad = 0.02;
+
+  // GRASP.
+  double gripper_speed_cm_s = 4.0;
+  double gripper_timeout_s = 8.0;
+  double width_tolerance_cm = 0.3;
+  /// Closing below this width without object_detected: nothing was grasped.
+  double empty_width_cm = 0.3;
+
+  // LIFT.
+  double lift_cm = 8.0;
+  double hold_s = 2.0;
+
+  // DELIVER.
+  double deliver_timeout_s = 120.0;
+};
+
+class ServoController {
+ public:
+  /// `solver` is borrowed (tests pass a fake); nullptr uses the built-in
+  /// HomographyLookAndMove with config.look_and_move.
+  explicit ServoController(const ServoConfig& config, LookAndMoveSolver* solver = nullptr);
+
+  /// One control cycle. Never throws, never allocates.
+  const ControllerOutputs& Step(const ControllerInputs& in);
+
+  Phase phase() const { return phase_; }
+  const ServoConfig& config() const { return config_; }
+  const DesiredGrasp& desired_grasp() const { return desired_; }
+  bool target_identified() const { return identified_; }
+  /// The pre-grasp end-effector pose in the odometry frame, as last planned.
+  const Transform& odom_T_ee_pregrasp() const { return odom_T_ee_pre_; }
+  const ControllerOutputs& outputs() const { return out_; }
+
+ private:
+  enum class Stage : std::int8_t {
+    kNone,
+    // SEARCH
+    kPrepare, kPosture, kTurn,
+    // LOOK and verification
+    kSettle1, kArmMove, kSettle2,
+    // MOVE
+    kMotion, kVerifySettle,
+    // GRASP
+    kOpen, kInsert, kClose,
+    // LIFT
+    kRaise, kHold,
+    // DELIVER
+    kDrive, kLower, kRelease,
+  };
+
+  // Turn theta1, drive d2, turn to the final heading, on odometry.
+  struct BaseGoal {
+    double heading1 = 0.0;
+    double x_cm = 0.0, y_cm = 0.0;
+    double heading3 = 0.0;
+    int stage = 0;  // 0 turn, 1 drive, 2 turn, 3 done
+  };
+
+  // One snapshot of the mark for METHOD §4.2.
+  struct Snapshot {
+    std::int64_t image_utime = -1;
+    int count = 0;
+    std::array<std::int32_t, kMaxMarkPoints> ids{};
+    std::array<Eigen::Vector2d, kMaxMarkPoints> normalized{};
+    std::array<Eigen::Vector2d, kMaxMarkPoints> mark_mm{};
+    Transform odom_T_base = Transform::Identity();
+    Eigen::Vector3d arm = Eigen::Vector3d::Zero();
+  };
+
+  // Phase machine.
+  void Enter(Phase phase, Stage stage = Stage::kNone);
+  void EnterStage(Stage stage);
+  void Fail(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+  void HandleTask(const ControllerInputs& in);
+  bool CheckFaults(const ControllerInputs& in);
+  void StepSearch(const ControllerInputs& in);
+  void StepApproach(const ControllerInputs& in);
+  void StepLook(const ControllerInputs& in);
+  void StepMove(const ControllerInputs& in);
+  void StepGrasp(const ControllerInputs& in);
+  void StepLift(const ControllerInputs& in);
+  void StepDeliver(const ControllerInputs& in);
+  void Finalize(const ControllerInputs& in);
+
+  // Helpers.
+  double Elapsed(std::int64_t since) const;
+  double PhaseTime() const { return Elapsed(phase_start_utime_); }
+  double StageTime() const { return Elapsed(stage_start_utime_); }
+  Eigen::Vector3d ArmJoints(const ControllerInputs& in) const;
+  Transform OdomTBase(const ControllerInputs& in) const;
+  Transform BaseTCam(const Eigen::Vector3d& arm) const;
+  int FindTarget(const ControllerInputs& in, bool* identified_now);
+  bool MatchesTask(const PayloadInput& p) const;
+  double MarkBearing(const ControllerInputs& in, const MarkInput& mark) const;
+  bool IsRejected(double bearing) const;
+  void Reject(double bearing);
+  bool IdentifyTarget(const ControllerInputs& in, const MarkInput& mark);
+  bool BaseAtRest(const ControllerInputs& in) const;
+  bool ArmAtRest(const ControllerInputs& in) const;
+  bool ArmReached(const ControllerInputs& in, const Eigen::Vector3d& target) const;
+  void CommandArmRamp(const Eigen::Vector3d& target);
+  void CommandArmVelocity(const Eigen::Vector3d& rates);
+  void CommandArmHold();
+  void CommandBase(double v_cm_s, double w_rad_s);
+  void SetBaseGoal(const ControllerInputs& in, double theta1, double d2_cm, double theta3);
+  bool TrackBaseGoal(const ControllerInputs& in);  // true when done
+  bool TakeSnapshot(const ControllerInputs& in, std::int64_t not_before_utime, Snapshot* snap);
+  bool PlanLookMove(const ControllerInputs& in);
+  bool PlanToPregrasp(const ControllerInputs& in);
+  bool PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
+                    const char* what);
+  bool ComputeDesiredPose(const Snapshot& snap, const Plane& plane_in_cam,
+                          const DesiredGrasp& grasp, Transform* cam_star_T_cam);
+  bool PlanLift(const ControllerInputs& in);
+
+  ServoConfig config_;
+  double dt_s_;
+  JointLimits ik_limits_;
+  HomographyLookAndMove default_solver_;
+  LookAndMoveSolver* solver_;
+  ControllerOutputs out_;
+
+  Phase phase_ = Phase::kIdle;
+  Stage stage_ = Stage::kNone;
+  std::int64_t now_utime_ = 0;
+  std::int64_t phase_start_utime_ = 0;
+  std::int64_t stage_start_utime_ = 0;
+  std::int64_t rest_since_utime_ = -1;
+
+  // Task.
+  bool task_active_ = false;
+  std::int64_t task_id_ = 0;
+  char task_name_[3] = {0, 0, 0};
+  char task_serial_ = 0;
+  double deliver_x_cm_ = 0.0, deliver_y_cm_ = 0.0, deliver_yaw_rad_ = 0.0;
+
+  // Target.
+  bool identified_ = false;
+  bool tracking_ = false;
+  Eigen::Vector2d last_center_ = Eigen::Vector2d::Zero();
+  std::int64_t last_seen_utime_ = -1;
+  std::int64_t last_frame_utime_ = -1;
+  int search_attempts_ = 0;
+  int num_rejected_ = 0;
+  std::array<double, 8> rejected_bearings_{};
+  DesiredGrasp desired_;
+  PayloadInput task_payload_;
+  Correspondences corr_;  // scratch for METHOD §4.2 (a member: ~3 KB)
+  ApproachFeatures desired_features_;
+  double desired_depth_cm_ = 25.0;
+  std::int64_t law_failing_since_ = -1;
+  ApproachCommand last_law_;
+  double last_m00_ = 0.0;
+
+  // LOOK / MOVE.
+  Snapshot snap1_, snap2_;
+  int snapshot_failures_ = 0;
+  Eigen::Vector3d arm_target_ = Eigen::Vector3d::Zero();
+  Plane plane_in_cam_prime_;
+  Transform odom_T_cam_prime_ = Transform::Identity();
+  Transform odom_T_ee_pre_ = Transform::Identity();
+  Transform odom_T_ee_grasp_ = Transform::Identity();
+  BaseGoal base_goal_;
+  int corrections_ = 0;
+  Eigen::Vector3d grasp_arm_ = Eigen::Vector3d::Zero();
+
+  // Commands being built this cycle (before safety).
+  BaseMode base_mode_ = BaseMode::kVelocity;
+  double cmd_v_cm_s_ = 0.0, cmd_w_rad_s_ = 0.0;
+  std::array<ArmModuleCommandOutput, 3> arm_cmd_{};
+  GripperCommandOutput gripper_cmd_;
+  GripperCommandOutput gripper_last_;
+  std::int64_t gripper_sent_utime_ = -1;
+  std::int64_t enable_sent_utime_ = -1;
+  Eigen::Matrix<double, 6, 1> qdot_ = Eigen::Matrix<double, 6, 1>::Zero();
+
+  // Memory for the acceleration limits.
+  double prev_v_cm_s_ = 0.0, prev_w_rad_s_ = 0.0;
+  std::array<double, 3> prev_arm_v_{};
+  std::int64_t sanitized_ = 0;
+  std::int64_t stale_since_utime_ = -1;
+  char reason_[kReasonCapacity] = {};
+  const char* hold_reason_ = "";
+  double cam_error_cm_ = -1.0, cam_error_rad_ = -1.0;
+};
+
+/// Validates a task (name two letters, serial [1-9A-Za-z], task_id > 0, known
+/// action, finite delivery pose). Writes a one-line reason when it fails.
+bool ValidateTask(const TaskInput& task, char* reason);
+
+/// M5 error code names ("tracking", "watchdog", ...), for reasons.
+const char* ArmErrorName(std::int32_t code);
+
+}  // namespace vsgrasp
