@@ -21,6 +21,7 @@ constexpr double kDTool = 28.0;  // d of the tool row: forearm + gripper
 const double kR0 = std::hypot(kA5, kD5);
 const double kCosPhi = kA5 / kR0;
 const double kSinPhi = kD5 / kR0;
+const double kPhi = std::atan2(kD5, kA5);
 
 // Sines and cosines shared by every expression of one q (computed once: the
 // closed forms below reuse them instead of calling sin/cos per entry).
@@ -80,6 +81,20 @@ bool WithinLimits(const JointVector& q, const JointLimits& limits) {
 }
 
 double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
+
+// sqrt(x^2 + y^2) without std::hypot's overflow guards, which cost a few times
+// a sqrt and are not needed here: the arguments are unit-vector entries or
+// lengths in cm.
+double Norm2(double x, double y) { return std::sqrt(x * x + y * y); }
+
+// Maps an angle already within (-3 pi, 3 pi] to (-pi, pi]: cheaper than
+// WrapAngle's remainder() for atan2 outputs and their differences, and the same
+// result on that range.
+double WrapNear(double a) {
+  if (a > M_PI) return a - 2.0 * M_PI;
+  if (a <= -M_PI) return a + 2.0 * M_PI;
+  return a;
+}
 
 }  // namespace
 
@@ -220,6 +235,20 @@ int IkSolutions::NumWithinLimits() const {
   return n;
 }
 
+namespace {
+
+// One theta1+theta3 / theta5 pair of a theta4 branch, before theta6 and the base.
+struct WristCandidate {
+  double theta13, s13, c13;
+  double theta5, s5, c5;  // (s5, c5) of unit length
+  IkSolutionStatus status;
+};
+
+// Mirror of an angle in [-pi, pi] about pi/2: atan2(y, -x) from a = atan2(y, x).
+double MirrorAngle(double a) { return (a >= 0.0 ? M_PI : -M_PI) - a; }
+
+}  // namespace
+
 IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& limits,
                               const JointVector& q_ref, const IkTolerances& tol) {
   IkSolutions out;
@@ -243,125 +272,126 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
   k = Clamp1(k);
   const double root_k = std::sqrt(std::max(0.0, 1.0 - k * k));
   const int num_theta4 = root_k > 0.0 ? 2 : 1;
+  // delta = theta4 - phi; the - branch is the mirror pi - delta (one atan2 for both).
+  const double delta_plus = std::atan2(k, root_k);
 
-  // (ox, oy) = r (sin beta, cos beta) with beta = atan2(ox, oy) (METHOD's second
-  // atan2); kept as sin/cos for the angle difference below.
-  const double r = std::hypot(ox, oy);
-  const double sin_beta = r > 0.0 ? ox / r : 0.0;
-  const double cos_beta = r > 0.0 ? oy / r : 1.0;
+  // (ox, oy) = r (sin beta, cos beta), beta = atan2(ox, oy) (METHOD's second atan2).
+  const double r = Norm2(ox, oy);
+  const double inv_r = r > 0.0 ? 1.0 / r : 0.0;
+  const double sin_beta = r > 0.0 ? ox * inv_r : 0.0;
+  const double cos_beta = r > 0.0 ? oy * inv_r : 1.0;
+  const double beta = std::atan2(ox, oy);
 
   for (int b4 = 0; b4 < num_theta4; ++b4) {
-    const double cos_delta = b4 == 0 ? root_k : -root_k;  // delta = theta4 - phi
+    const double cos_delta = b4 == 0 ? root_k : -root_k;
     const double s4 = kSinPhi * cos_delta + kCosPhi * k;
     const double c4 = kCosPhi * cos_delta - kSinPhi * k;
-    const double theta4 = std::atan2(s4, c4);
+    const double theta4 = WrapNear(kPhi + (b4 == 0 ? delta_plus : MirrorAngle(delta_plus)));
 
-    // theta1 + theta3: 3o = RotZ(-theta13) o = (-c4 s5, c5, s4 s5), whose x and z entries give
-    // s4 (c13 ox + s13 oy) + c4 oz = 0, i.e. sin(theta13 + beta) = u with
-    // u = -c4 oz / (s4 r), METHOD's u. Written as A sin(.) = B to test
+    // theta1 + theta3: 3o = RotZ(-theta13) o = (-c4 s5, c5, s4 s5), whose x and z
+    // entries give s4 (c13 ox + s13 oy) + c4 oz = 0, i.e. sin(theta13 + beta) = u
+    // with u = -c4 oz / (s4 r), METHOD's u. Written as A sin(.) = B to test
     // reachability (|B| <= |A|) before dividing.
     const double A = s4 * r;
     const double B = -c4 * oz;
     if (std::abs(B) > std::abs(A) + tol.clamp) continue;  // |u| > 1 on this branch
 
-    // Up to two (s13, c13) for this theta4 branch, with their status.
-    double s13s[2], c13s[2];
-    double theta5_fixed = 0.0;  // used when status is kSingularS4
-    int num_13 = 0;
-    IkSolutionStatus status = IkSolutionStatus::kOk;
+    WristCandidate wrist[2];
+    int num_wrist = 0;
     if (std::abs(s4) < tol.singular) {
       // s4 = 0: theta5 and theta13 turn about the same (vertical) axis; take
       // theta5 from q_ref and solve o = RotZ(theta13) (-c4 s5, c5, 0).
-      status = IkSolutionStatus::kSingularS4;
-      theta5_fixed = WrapAngle(q_ref[4]);
-      const double s5 = std::sin(theta5_fixed), c5 = std::cos(theta5_fixed);
-      const double theta13 = std::atan2(oy, ox) - std::atan2(c5, -c4 * s5);
-      s13s[0] = std::sin(theta13);
-      c13s[0] = std::cos(theta13);
-      num_13 = 1;
+      WristCandidate& w = wrist[num_wrist++];
+      w.status = IkSolutionStatus::kSingularS4;
+      w.theta5 = WrapAngle(q_ref[4]);
+      w.s5 = std::sin(w.theta5);
+      w.c5 = std::cos(w.theta5);
+      w.theta13 = WrapNear(std::atan2(oy, ox) - std::atan2(w.c5, -c4 * w.s5));
+      w.s13 = std::sin(w.theta13);
+      w.c13 = std::cos(w.theta13);
     } else if (r < tol.singular) {
       // ox = oy = 0 (reachable only with c4 = 0, checked by |B| <= |A| above):
       // theta13 and theta6 turn about the same axis; take theta13 from q_ref.
-      status = IkSolutionStatus::kSingularOxOy;
-      const double theta13 = q_ref[0] + q_ref[2];
-      s13s[0] = std::sin(theta13);
-      c13s[0] = std::cos(theta13);
-      num_13 = 1;
+      // Then 3o = (0, 0, oz) and theta5 = atan2(s4 oz, 0).
+      WristCandidate& w = wrist[num_wrist++];
+      w.status = IkSolutionStatus::kSingularOxOy;
+      w.theta13 = WrapAngle(q_ref[0] + q_ref[2]);
+      w.s13 = std::sin(w.theta13);
+      w.c13 = std::cos(w.theta13);
+      w.s5 = s4 * oz;
+      w.c5 = 0.0;
+      w.theta5 = std::atan2(w.s5, w.c5);
+      w.s5 = w.s5 >= 0.0 ? 1.0 : -1.0;
     } else {
       // theta13 = gamma - beta with sin(gamma) = u, cos(gamma) = +-sqrt(1 - u^2)
-      // (METHOD: atan2(u, +-sqrt(1 - u^2)) - atan2(ox, oy)); the sign of cos(gamma)
-      // is the sign of c5.
+      // (METHOD: atan2(u, +-sqrt(1 - u^2)) - atan2(ox, oy)); the - branch is the
+      // mirror pi - gamma. Then 3ox = r u and 3oy = r cos(gamma), so theta5
+      // (s5 = s4 3oz - c4 3ox, c5 = 3oy, see below) needs no rotated o, and the
+      // two branches share s5 and have opposite c5: theta5- = pi - theta5+.
       const double u = Clamp1(B / A);
       const double root_u = std::sqrt(std::max(0.0, 1.0 - u * u));
-      num_13 = root_u > 0.0 ? 2 : 1;
-      for (int bu = 0; bu < num_13; ++bu) {
-        const double cos_gamma = bu == 0 ? root_u : -root_u;
-        s13s[bu] = u * cos_beta - cos_gamma * sin_beta;
-        c13s[bu] = cos_gamma * cos_beta + u * sin_beta;
-      }
-    }
-
-    for (int bu = 0; bu < num_13; ++bu) {
-      const double s13 = s13s[bu], c13 = c13s[bu];
-      // n, o, a in frame 3 (x and y rotated back by theta13; z unchanged).
-      const double n3x = c13 * nx + s13 * ny;
-      const double o3x = c13 * ox + s13 * oy, o3y = -s13 * ox + c13 * oy;
-      const double a3x = c13 * ax + s13 * ay;
-
+      num_wrist = root_u > 0.0 ? 2 : 1;
+      const double gamma_plus = std::atan2(u, root_u);
       // theta5: 3o = (-c4 s5, c5, s4 s5), so s5 = s4 3oz - c4 3ox, c5 = 3oy.
       // METHOD's form atan2(oz / s4, -s13 ox + c13 oy) is the same angle when
       // s4 != 0; this one needs no division and holds as s4 -> 0.
-      double s5, c5, theta5;
-      if (status == IkSolutionStatus::kSingularS4) {
-        theta5 = theta5_fixed;
-        s5 = std::sin(theta5);
-        c5 = std::cos(theta5);
-      } else {
-        s5 = s4 * oz - c4 * o3x;
-        c5 = o3y;
-        theta5 = std::atan2(s5, c5);
-        // Unit length up to rounding; normalized for the X, Y terms below.
-        const double h5 = std::hypot(s5, c5);
-        if (h5 > 0.0) {
-          s5 /= h5;
-          c5 /= h5;
-        }
+      // (s5, c5) needs no normalization: s5^2 + c5^2 = |o|^2 - res^2 with the
+      // residual res = s4 3ox + c4 oz = A u - B, zero unless u was clamped and
+      // then below tol.clamp, so |(s5, c5)| = 1 to within 1e-18.
+      const double s5 = s4 * oz - c4 * r * u;
+      const double c5 = r * root_u;
+      const double theta5_plus = std::atan2(s5, c5);
+      for (int bu = 0; bu < num_wrist; ++bu) {
+        WristCandidate& w = wrist[bu];
+        w.status = IkSolutionStatus::kOk;
+        const double cos_gamma = bu == 0 ? root_u : -root_u;
+        w.s13 = u * cos_beta - cos_gamma * sin_beta;
+        w.c13 = cos_gamma * cos_beta + u * sin_beta;
+        w.theta13 = WrapNear((bu == 0 ? gamma_plus : MirrorAngle(gamma_plus)) - beta);
+        w.s5 = s5;
+        w.c5 = bu == 0 ? c5 : -c5;
+        w.theta5 = bu == 0 ? theta5_plus : WrapNear(MirrorAngle(theta5_plus));
       }
+    }
 
-      // theta6: the middle row of 4R_E = 3R_4^T 3R_E is (-s6, 0, -c6) and
-      // reads s6 = s4 3nx + c4 3nz, c6 = s4 3ax + c4 3az. METHOD divides
-      // (s13 ax - c13 ay) and (-s13 nx + c13 ny) by s5 instead, which is
-      // 0/0 at s5 = 0 although the pose is not singular for theta6 there
+    for (int bu = 0; bu < num_wrist; ++bu) {
+      const WristCandidate& w = wrist[bu];
+      const double s13 = w.s13, c13 = w.c13, s5 = w.s5, c5 = w.c5;
+
+      // theta6: the middle row of 4R_E = 3R_4^T 3R_E is (-s6, 0, -c6) and reads
+      // s6 = s4 3nx + c4 3nz, c6 = s4 3ax + c4 3az, with 3n = RotZ(-theta13) n.
+      // METHOD divides (s13 ax - c13 ay) and (-s13 nx + c13 ny) by s5 instead,
+      // which is 0/0 at s5 = 0 although the pose is not singular for theta6 there
       // (test InverseKinematicsTest.MethodTheta6FormFailsAtS5ZeroButOursHolds).
-      double s6 = s4 * n3x + c4 * nz;
-      double c6 = s4 * a3x + c4 * az;
+      const double n3x = c13 * nx + s13 * ny;
+      const double a3x = c13 * ax + s13 * ay;
+      // (-s6, res, -c6) is a row of the rotation 4R_E (res as above), so
+      // (s6, c6) is of unit length to within 1e-18 without normalizing.
+      const double s6 = s4 * n3x + c4 * nz;
+      const double c6 = s4 * a3x + c4 * az;
       const double theta6 = std::atan2(s6, c6);
-      const double h6 = std::hypot(s6, c6);
-      if (h6 > 0.0) {
-        s6 /= h6;
-        c6 /= h6;
-      }
 
       // METHOD's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
       // removing the arm's offset 3p_E); verified term by term against 3p_E.
       const double X = c13 * p.x() + s13 * p.y() + kDTool * c4 * c5 * s6 -
                        kDTool * s4 * c6 - kA5 * c4 - kD5 * s4 + kA5;
       const double Y = -kDTool * s5 * s6 + s13 * p.x() - c13 * p.y();
-      const double d2 = std::hypot(X, Y);
-      IkSolutionStatus solution_status = status;
+      const double d2 = Norm2(X, Y);
+      IkSolutionStatus status = w.status;
       double theta3;
       if (d2 < tol.singular) {
-        solution_status = IkSolutionStatus::kBaseAtOrigin;
+        status = IkSolutionStatus::kBaseAtOrigin;
         theta3 = WrapAngle(q_ref[2]);
       } else {
         theta3 = std::atan2(Y, X);
       }
-      const double theta13 = std::atan2(s13, c13);
 
       IkSolution& sol = out.solutions[out.count++];
-      sol.q << WrapAngle(theta13 - theta3), d2 < tol.singular ? 0.0 : d2, WrapAngle(theta3),
-          WrapAngle(theta4), WrapAngle(theta5), WrapAngle(theta6);
-      sol.status = solution_status;
+      // Every angle is in [-pi, pi] here; WrapNear moves -pi to pi and wraps
+      // theta1 = theta13 - theta3.
+      sol.q << WrapNear(w.theta13 - theta3), d2 < tol.singular ? 0.0 : d2, WrapNear(theta3),
+          theta4, WrapNear(w.theta5), WrapNear(theta6);
+      sol.status = status;
       sol.within_limits = WithinLimits(sol.q, limits);
     }
   }
@@ -400,6 +430,23 @@ int SelectSolution(const IkSolutions& ik, const JointVector& q_from,
 // Numeric inverse kinematics (reference / fallback).
 // ---------------------------------------------------------------------------
 
+namespace {
+
+// Pose error of q as a twist in {E}, the frame of E_J: v = R^T (p* - p),
+// w = log(R^T R*) (axis-angle vector).
+Eigen::Matrix<double, 6, 1> PoseErrorTwist(const Eigen::Matrix3d& R_goal,
+                                           const Eigen::Vector3d& p_goal,
+                                           const JointVector& q) {
+  const Transform T = ForwardKinematics(q);
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = T.linear().transpose() * (p_goal - T.translation());
+  const Eigen::AngleAxisd rot(T.linear().transpose() * R_goal);
+  e.tail<3>() = rot.angle() * rot.axis();
+  return e;
+}
+
+}  // namespace
+
 NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
                                          const JointVector& q_seed,
                                          const NumericIkOptions& options) {
@@ -411,33 +458,39 @@ NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
   }
   const Eigen::Matrix3d R_goal = base_T_ee.linear();
   const Eigen::Vector3d p_goal = base_T_ee.translation();
-  const double lambda2 = options.damping * options.damping;
-  for (int it = 0;; ++it) {
-    const Transform T = ForwardKinematics(result.q);
-    // Pose error as a twist in {E}, the frame of E_J: v = R^T (p* - p),
-    // w = log(R^T R*) (axis-angle vector).
-    Eigen::Matrix<double, 6, 1> e;
-    e.head<3>() = T.linear().transpose() * (p_goal - T.translation());
-    const Eigen::AngleAxisd rot(T.linear().transpose() * R_goal);
-    e.tail<3>() = rot.angle() * rot.axis();
-    result.error = e.norm();
-    result.iterations = it;
-    if (result.error < options.tolerance) {
-      result.converged = true;
-      break;
-    }
-    if (it >= options.max_iterations) break;
-    const Jacobian J = EndEffectorJacobian(result.q);
+  // Levenberg-Marquardt adaptation of the damping: divided by 10 after a step
+  // that lowers the error (towards Gauss-Newton, quadratic convergence), times
+  // 10 after one that does not (the step is then retried, shorter, from the
+  // same q). A fixed damping converges only linearly near singular solutions.
+  constexpr double kMinDamping = 1e-9, kMaxDamping = 1e3;
+  double lambda = options.damping;
+  Eigen::Matrix<double, 6, 1> e = PoseErrorTwist(R_goal, p_goal, result.q);
+  result.error = e.norm();
+  Jacobian J = EndEffectorJacobian(result.q);
+  for (int it = 0; it < options.max_iterations && result.error >= options.tolerance; ++it) {
+    result.iterations = it + 1;
     // Damped least squares: dq = J^T (J J^T + lambda^2 I)^-1 e.
     Eigen::Matrix<double, 6, 6> JJt = J * J.transpose();
-    JJt.diagonal().array() += lambda2;
+    JJt.diagonal().array() += lambda * lambda;
     JointVector dq = J.transpose() * JJt.ldlt().solve(e);
     double largest_angle = 0.0;
     for (int i : {0, 2, 3, 4, 5}) largest_angle = std::max(largest_angle, std::abs(dq[i]));
     if (largest_angle > options.max_angle_step) dq *= options.max_angle_step / largest_angle;
-    result.q += dq;
-    for (int i : {0, 2, 3, 4, 5}) result.q[i] = WrapAngle(result.q[i]);
+    JointVector q_try = result.q + dq;
+    for (int i : {0, 2, 3, 4, 5}) q_try[i] = WrapAngle(q_try[i]);
+    const Eigen::Matrix<double, 6, 1> e_try = PoseErrorTwist(R_goal, p_goal, q_try);
+    const double error_try = e_try.norm();
+    if (error_try < result.error) {
+      result.q = q_try;
+      e = e_try;
+      result.error = error_try;
+      lambda = std::max(lambda * 0.1, kMinDamping);
+      if (result.error >= options.tolerance) J = EndEffectorJacobian(result.q);
+    } else {
+      lambda = std::min(lambda * 10.0, kMaxDamping);
+    }
   }
+  result.converged = result.error < options.tolerance;
   return result;
 }
 

@@ -154,8 +154,10 @@ int SelectSolution(const IkSolutions& ik, const JointVector& q_from,
 struct NumericIkOptions {
   int max_iterations = 100;
   /// Stop when |[R^T dp (cm); log(R^T R*) (rad)]| is below this.
-  double tolerance = 1e-12;
-  /// Damping lambda of dq = J^T (J J^T + lambda^2 I)^-1 e.
+  double tolerance = 1e-11;
+  /// Initial damping lambda of dq = J^T (J J^T + lambda^2 I)^-1 e; adapted as
+  /// in Levenberg-Marquardt (/10 after a step that lowers the error, x10 and
+  /// retry after one that does not).
   double damping = 1e-3;
   /// Largest revolute-joint step per iteration (rad); the whole step is scaled
   /// down to respect it, which keeps far seeds from overshooting.
@@ -165,8 +167,8 @@ struct NumericIkOptions {
 struct NumericIkResult {
   JointVector q = JointVector::Zero();
   bool converged = false;
-  int iterations = 0;
-  double error = 0.0;  ///< norm of the final pose error twist
+  int iterations = 0;  ///< damped steps tried (accepted or not)
+  double error = 0.0;  ///< norm of the final pose error twist (mixed cm, rad)
 };
 
 NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
