@@ -82,21 +82,24 @@ void CameraRenderer::UploadTextures(const mjModel* model) {
 void CameraRenderer::Render(const mjModel* model, mjData* data, cv::Mat* rgb) {
   const PinholeIntrinsics& k = intrinsics_;
   mjv_updateScene(model, data, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);
-  // Replace the symmetric frustum by the one of K (derivation: OpenGL maps eye
-  // coordinates to window x_w = W/2 (1 + (2n/(r-l)) x/(-z) + (r+l)/(r-l)); with
-  // u = x_w - 1/2 and v = H - 1/2 - y_w this gives fy = H n / (t - b),
-  // cy = H/2 - 1/2 - (H/2)(t + b)/(t - b), and for the columns, with MuJoCo's
-  // half-width h = (W/2H)(t - b), cx' = W/2 (1 + c/h) - 1/2.)
+  // Replace the symmetric frustum by the one of K. Derivation: glFrustum(l, r, b,
+  // t, n, f) maps eye coordinates (x, y, z), z < 0, to
+  // x_ndc = (2n/(r-l)) x/(-z) - (r+l)/(r-l), likewise y with (b, t); the window
+  // coordinate is x_w = W/2 (1 + x_ndc). With OpenCV's u = x_w - 1/2, v = H - 1/2 - y_w
+  // and the camera point (X, Y, Z) = (x, -y, -z):
+  //   fy = H n / (t - b),   cy = H/2 - 1/2 + (H/2) (t + b)/(t - b),
+  // and for the columns, MuJoCo setting l, r = c -+ h with h = (W/2H)(t - b) (square
+  // pixels, so fx' = fy):   cx' = W/2 (1 - c/h) - 1/2.
   const double H = k.height_px, W = render_width_;
   for (int e = 0; e < 2; ++e) {
     mjvGLCamera& cam = scene_.camera[e];
     const double n = cam.frustum_near;
     const double height = H * n / k.fy_px;  // t - b
-    const double sum = height * (H / 2.0 - 0.5 - k.cy_px) * 2.0 / H;  // t + b
+    const double sum = height * (k.cy_px + 0.5 - H / 2.0) * 2.0 / H;  // t + b
     cam.frustum_top = static_cast<float>((sum + height) / 2.0);
     cam.frustum_bottom = static_cast<float>((sum - height) / 2.0);
     const double half_width = 0.5 * (W / H) * height;
-    cam.frustum_center = static_cast<float>(half_width * ((render_cx_ + 0.5) * 2.0 / W - 1.0));
+    cam.frustum_center = static_cast<float>(half_width * (1.0 - (render_cx_ + 0.5) * 2.0 / W));
   }
   const mjrRect viewport = {0, 0, render_width_, k.height_px};
   mjr_render(viewport, &scene_, &context_);

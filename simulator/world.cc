@@ -186,9 +186,8 @@ void World::ReadConfig() {
     if (bgr.cols != w) cv::resize(bgr, bgr, cv::Size(w, h), 0, 0, cv::INTER_AREA);
     cv::Mat rgb;
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    // MuJoCo's texture rows run bottom-up in texture coordinates (OpenGL's t axis):
-    // flip so the image's top row lands at the label's +y edge.
-    cv::flip(rgb, rgb, 0);
+    // tex_rgb holds rows top-down, as MuJoCo's PNG loader stores them: the image's
+    // top row lands at the label's +y edge (checked by the camera renderer test).
     VSGRASP_DEMAND(rgb.isContinuous());
     std::memcpy(model_->tex_rgb + m->tex_adr[tex], rgb.data, static_cast<size_t>(3 * w * h));
     marks_.push_back(info);

@@ -122,18 +122,19 @@
                 <site name="ee" pos="0 0 0" size="0.004" rgba="0 1 0 0"/>
                 <inertial pos="0 0 -0.09" mass="1.4" diaginertia="0.003 0.003 0.002"/>
                 <!-- PG70-like gripper housing, behind the jaws. -->
-                <geom name="gripper_housing" type="box" pos="0 0 -0.095" size="0.047 0.035 0.04"
+                <geom name="gripper_housing" type="box" pos="0 0 -0.105" size="0.047 0.035 0.03"
                       rgba="0.55 0.55 0.6 1"/>
                 <!-- Eye-in-hand camera on top of the gripper. ee_T_cam (OpenCV camera
                      frame {c}: x right, y down, z optical axis): the camera sits 6 cm
-                     along -x_E and 12 cm behind the TCP; with R0 = [-y_E x_E z_E] (image
+                     along -x_E and 10 cm behind the TCP (2.5 cm behind the housing's front, so
+                     the housing stays out of view; open jaws show at the image bottom); with R0 = [-y_E x_E z_E] (image
                      "down" is the jaw axis x_E, which points down when the arm reaches
                      forward), ER_c = R0 RotX(-5 deg): tilted 5 deg toward the approach
                      axis. MuJoCo cameras look along their -z with y up, i.e. {c} turned
                      by pi about x, so the MuJoCo quat is R0 RotX(175 deg). -->
-                <geom name="camera_body" type="box" pos="-0.06 0 -0.13" size="0.012 0.02 0.012"
+                <geom name="camera_body" type="box" pos="-0.06 0 -0.112" size="0.012 0.02 0.012"
                       rgba="0.1 0.1 0.1 1"/>
-                <camera name="eye_in_hand" pos="-0.06 0 -0.12"
+                <camera name="eye_in_hand" pos="-0.06 0 -0.10"
                         quat="0.03084356 0.70643384 -0.70643384 -0.03084356" fovy="33.3806"/>
                 <body name="finger_l" pos="0 0 0">
                   <!-- Each jaw moves half the opening; a joint equality couples them
