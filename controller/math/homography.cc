@@ -107,9 +107,11 @@ bool ComputeNormalizer(const ImagePoints& points, Use use, Normalizer* out) {
 // row at a time by Givens rotations, so that A's right singular vectors are R's.
 //
 // Why not the 9x9 normal matrix A^T A (what OpenCV's DLT uses)? Its eigenvectors
-// carry the square of A's condition number: noiseless data lose about half their
-// digits (the tests see ~1e-9 instead of ~1e-14 relative error in H on a
-// foreshortened, small patch). Why not a 2N x 9 matrix and its SVD? It needs
+// carry the square of A's condition number. Hartley's isotropic scaling keeps
+// that harmless for round point sets, not for elongated ones (corners along an
+// edge, a mark at a grazing angle): on noiseless 100:1 sets the tests measure
+// 1.5e-12 relative error in H from A^T A against 9e-15 from the SVD of A, and
+// 1.6e-10 against 1.2e-13 at 1000:1. Why not a 2N x 9 matrix and its SVD? It needs
 // either the heap or a compile-time cap on N. The streaming QR keeps SVD(A)'s
 // accuracy with fixed 10x9 storage, any N, and about 250 flops per row.
 class DltAccumulator {
@@ -503,11 +505,12 @@ PlaneFromMotionEstimate PlaneFromKnownMotion(const Eigen::Matrix3d& cam_prime_H_
   const Eigen::Vector3d n_over_d = x.tail<3>() / t_norm;
   const double inverse_distance = n_over_d.norm();
   // n/d = 0 means H = lambda^-1 R: the plane at infinity, no depth information.
-  if (!(inverse_distance > 0) || !std::isfinite(inverse_distance)) {
+  // |t| / d below kRankTolerance is that up to rounding.
+  if (!(inverse_distance * t_norm > kRankTolerance) || !std::isfinite(inverse_distance)) {
     out.status = HomographyStatus::kUnobservablePlane;
     return out;
   }
-  out.lambda = x(0);
+  out.lambda = x(0) / h_norm;  // for the H as given, not the normalized one
   out.residual_rms = (A * x - b).norm() / 3.0;
   out.plane_in_cam.distance_cm = 1.0 / inverse_distance;
   out.plane_in_cam.normal = n_over_d / inverse_distance;

@@ -134,7 +134,8 @@ struct PlaneFromMotionEstimate {
   HomographyStatus status = HomographyStatus::kInvalidHomography;
   Plane plane_in_cam;        ///< (n, d) in {c}
   Plane plane_in_cam_prime;  ///< (n', d') in {c'}: n' = R n, d' = d - n'^T t
-  /// The scale in lambda H = R - t n^T / d (its sign absorbs H's sign).
+  /// The scale in lambda H = R - t n^T / d for the H as given (its sign absorbs
+  /// H's sign).
   double lambda = 0.0;
   /// |t| / d: how far the camera moved relative to the plane's distance. The plane
   /// is only as well determined as this is large compared with the noise of H.
