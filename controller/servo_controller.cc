@@ -206,7 +206,7 @@ int ServoController::FindTarget(const ControllerInputs& in, bool* identified_now
       const MarkInput& m = d.marks[i];
       if (m.payload.valid || !(m.m00_px > 0.0)) continue;
       const double dist = (m.center_normalized - last_center_).norm();
-      if (dist < 0.05 && dist < best_score) {
+      if (dist < 0.08 && dist < best_score) {
         best_score = dist;
         best = i;
       }
@@ -339,56 +339,92 @@ bool ServoController::TrackBaseGoal(const ControllerInputs& in) {
   return g.stage >= 3;
 }
 
-// Copies the target mark's identified points from the newest frame if it was
-// captured after not_before_utime.
+// Accumulates the target mark's identified points from the newest frame if it
+// is new and was captured after not_before_utime.
 bool ServoController::TakeSnapshot(const ControllerInputs& in, std::int64_t not_before_utime,
                                    Snapshot* snap) {
   if (in.detections.image_utime <= not_before_utime) return false;
+  if (snap->frames > 0 && in.detections.image_utime <= snap->image_utime) return false;
   bool identified_now = false;
   const int i = FindTarget(in, &identified_now);
   if (i < 0) return false;
   const MarkInput& m = in.detections.marks[i];
+  if (snap->frames == 0) {
+    snap->count = 0;
+    snap->odom_T_base = OdomTBase(in);
+    snap->arm = ArmJoints(in);
+  }
   snap->image_utime = in.detections.image_utime;
-  snap->count = 0;
   for (int k = 0; k < m.num_points && k < kMaxMarkPoints; ++k) {
     const MarkPointInput& p = m.points[k];
     if (p.id < 0 || !p.normalized.allFinite()) continue;  // unordered corners: no identity
-    snap->ids[snap->count] = p.id;
-    snap->normalized[snap->count] = p.normalized;
-    snap->mark_mm[snap->count] = p.mark_mm;
-    ++snap->count;
+    int j = 0;
+    while (j < snap->count && snap->ids[j] != p.id) ++j;
+    if (j == snap->count) {
+      if (snap->frames > 0 || snap->count >= kMaxMarkPoints) continue;  // not in frame 1
+      snap->ids[j] = p.id;
+      snap->normalized[j].setZero();
+      snap->hits[j] = 0;
+      snap->mark_mm[j] = p.mark_mm;
+      ++snap->count;
+    }
+    snap->normalized[j] += p.normalized;
+    ++snap->hits[j];
   }
-  snap->odom_T_base = OdomTBase(in);
-  snap->arm = ArmJoints(in);
   last_center_ = m.center_normalized;
+  if (++snap->frames < std::max(1, config_.snapshot_frames)) return false;
+  // Average, keeping only the ids seen in every frame.
+  int n = 0;
+  for (int j = 0; j < snap->count; ++j) {
+    if (snap->hits[j] != snap->frames) continue;
+    snap->ids[n] = snap->ids[j];
+    snap->normalized[n] = snap->normalized[j] / snap->hits[j];
+    snap->mark_mm[n] = snap->mark_mm[j];
+    ++n;
+  }
+  snap->count = n;
   return true;
 }
 
-// The known movement's sign: of +delta and -delta, the one that keeps the ring
-// centre nearer the image centre, predicted at the depth estimate.
+// The known movement: of +delta and -delta, scaled by 1, 1/2 or 1/4 (largest
+// first: the baseline is what makes METHOD §4.2 step 1 well conditioned), the
+// one that keeps the whole ring in the image, predicted at the depth estimate;
+// between the signs, the one that leaves the ring nearer the image centre.
 bool ServoController::PlanLookMove(const ControllerInputs& in) {
+  (void)in;
   const Eigen::Vector3d arm = snap1_.arm;
   const Transform base_T_ee = ForwardKinematics(ApproachJointVector(arm));
   const double z = std::max(5.0, last_law_.depth_estimate_cm);
   const Eigen::Vector3d p_cam(last_center_.x() * z, last_center_.y() * z, z);
-  double best = 1e300;
-  for (double sign : {1.0, -1.0}) {
-    Eigen::Vector3d target = arm + sign * config_.look_delta_rad;
-    for (int i = 0; i < 3; ++i)
-      target[i] = SaturateModuleTarget(target[i], arm[i], config_.arm_limits.modules[i],
-                                       config_.arm_limits);
-    const Transform base_T_ee2 = ForwardKinematics(ApproachJointVector(target));
-    const Transform c2_T_c1 = CamPrimeTCamFromArmMotion(base_T_ee, base_T_ee2, config_.ee_T_cam);
-    const Eigen::Vector3d p2 = c2_T_c1 * p_cam;
-    if (!(p2.z() > 1.0)) continue;
-    const double off = Eigen::Vector2d(p2.x() / p2.z(), p2.y() / p2.z()).norm();
-    if (off < best) {
-      best = off;
-      arm_target_ = target;
+  const double radius_cm = desired_.diameter_mm / 20.0;
+  const CameraIntrinsics& K = config_.camera;
+  for (double scale : {1.0, 0.5, 0.25}) {
+    double best = 1e300;
+    for (double sign : {1.0, -1.0}) {
+      Eigen::Vector3d target = arm + sign * scale * config_.look_delta_rad;
+      for (int i = 0; i < 3; ++i)
+        target[i] = SaturateModuleTarget(target[i], arm[i], config_.arm_limits.modules[i],
+                                         config_.arm_limits);
+      const Transform base_T_ee2 = ForwardKinematics(ApproachJointVector(target));
+      const Transform c2_T_c1 =
+          CamPrimeTCamFromArmMotion(base_T_ee, base_T_ee2, config_.ee_T_cam);
+      const Eigen::Vector3d p2 = c2_T_c1 * p_cam;
+      if (!(p2.z() > 1.0)) continue;
+      const Eigen::Vector2d px = K.PixelFromNormalized({p2.x() / p2.z(), p2.y() / p2.z()});
+      const double r_px = 1.2 * std::max(K.fx, K.fy) * radius_cm / p2.z();  // 20% spare
+      if (px.x() - r_px < 0 || px.y() - r_px < 0 || px.x() + r_px > K.width - 1 ||
+          px.y() + r_px > K.height - 1)
+        continue;
+      const double off = (px - Eigen::Vector2d(K.cx, K.cy)).norm();
+      if (off < best) {
+        best = off;
+        arm_target_ = target;
+        predicted_center_ = Eigen::Vector2d(p2.x() / p2.z(), p2.y() / p2.z());
+      }
     }
+    if (best < 1e300) return true;
   }
-  (void)in;
-  return best < 1e300;
+  return false;
 }
 
 bool ServoController::ComputeDesiredPose(const Snapshot& snap, const Plane& plane_in_cam,
@@ -477,12 +513,23 @@ bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
     const Transform L_T_ee_star =
         BaseTEeStarFromCameraPose(L_T_ee2, config_.ee_T_cam, cam_star_T_c2);
     const Transform odom_T_ee_pre = odom_T_L * L_T_ee_star;
+    const Transform odom_T_ee_grasp =
+        odom_T_ee_pre * g.mark_T_ee_pregrasp.inverse() * g.mark_T_ee_grasp;
     if (PlanMotionTo(in, odom_T_ee_pre, "pre-grasp")) {
-      desired_ = g;
-      odom_T_ee_pre_ = odom_T_ee_pre;
-      const Transform& mark_T_pre = g.mark_T_ee_pregrasp;
-      odom_T_ee_grasp_ = odom_T_ee_pre * mark_T_pre.inverse() * g.mark_T_ee_grasp;
-      return true;
+      // The insertion must be reachable too. The arm joints of a pose depend
+      // only on its height and attitude, so the current base frame will do.
+      const JointVector q_pre = ApproachJointVector(arm_target_);
+      const IkSolutions ik =
+          InverseKinematics(OdomTBase(in).inverse() * odom_T_ee_grasp, ik_limits_, q_pre);
+      if (SelectSolution(ik, q_pre) >= 0) {
+        desired_ = g;
+        odom_T_ee_pre_ = odom_T_ee_pre;
+        odom_T_ee_grasp_ = odom_T_ee_grasp;
+        return true;
+      }
+      std::snprintf(reason_, sizeof(reason_),
+                    "grasp unreachable from the pre-grasp: IK %s, %d of %d solutions in limits",
+                    ToString(ik.status), ik.NumWithinLimits(), ik.count);
     }
     if (k < 0) std::memcpy(first_reason, reason_, sizeof(first_reason));
   }
@@ -793,6 +840,8 @@ void ServoController::StepApproach(const ControllerInputs& in) {
   if (identified_ && cmd.law.switch_to_grasp) {
     CommandBase(0.0, 0.0);
     CommandArmHold();
+    snap1_.frames = 0;
+    snapshot_failures_ = 0;
     Enter(Phase::kLook, Stage::kSettle1);
     return;
   }
@@ -824,6 +873,7 @@ void ServoController::StepLook(const ControllerInputs& in) {
     Snapshot& snap = stage_ == Stage::kSettle1 ? snap1_ : snap2_;
     if (!TakeSnapshot(in, not_before, &snap)) return;
     if (snap.count < config_.min_points) {
+      snap.frames = 0;
       if (++snapshot_failures_ >= config_.snapshot_attempts) {
         Fail("LOOK: only %d identified mark points (need %d)", snap.count, config_.min_points);
         return;
@@ -851,7 +901,13 @@ void ServoController::StepLook(const ControllerInputs& in) {
   }
   // kArmMove: the known movement.
   CommandArmRamp(arm_target_);
-  if (ArmReached(in, arm_target_)) EnterStage(Stage::kSettle2);
+  if (ArmReached(in, arm_target_)) {
+    snap2_.frames = 0;
+    // Follow the ring where the known movement put it (its code may not
+    // decode from the new view).
+    last_center_ = predicted_center_;
+    EnterStage(Stage::kSettle2);
+  }
 }
 
 void ServoController::StepMove(const ControllerInputs& in) {
@@ -862,7 +918,11 @@ void ServoController::StepMove(const ControllerInputs& in) {
   if (stage_ == Stage::kMotion) {
     const bool base_done = TrackBaseGoal(in);
     CommandArmRamp(arm_target_);
-    if (base_done && ArmReached(in, arm_target_)) EnterStage(Stage::kVerifySettle);
+    if (base_done && ArmReached(in, arm_target_)) {
+      snap_verify_.frames = 0;
+      last_center_ = desired_.features.center_normalized;  // where c* sees it
+      EnterStage(Stage::kVerifySettle);
+    }
     return;
   }
   // kVerifySettle: measure the camera's error to c* from a fresh snapshot, via
@@ -875,10 +935,14 @@ void ServoController::StepMove(const ControllerInputs& in) {
   }
   if (rest_since_utime_ < 0) rest_since_utime_ = now_utime_;
   if (Elapsed(rest_since_utime_) < config_.settle_s) return;
-  Snapshot snap;
-  const bool seen = TakeSnapshot(in, rest_since_utime_, &snap) && snap.count >= config_.min_points;
-  if (!seen) {
-    if (StageTime() > 1.0) Enter(Phase::kGrasp, Stage::kOpen);  // no view: trust the plan
+  Snapshot& snap = snap_verify_;
+  if (!TakeSnapshot(in, rest_since_utime_, &snap)) {
+    if (StageTime() > 3.0) Enter(Phase::kGrasp, Stage::kOpen);  // no view: trust the plan
+    return;
+  }
+  snap.frames = 0;  // the next verification starts afresh
+  if (snap.count < config_.min_points) {
+    Enter(Phase::kGrasp, Stage::kOpen);
     return;
   }
   const Transform odom_T_cam = snap.odom_T_base *

@@ -83,8 +83,8 @@ struct BaseMotionConfig {
   double cross_gain_rad_s_per_cm = 0.05;
   double max_v_cm_s = 15.0;
   double max_w_rad_s = 0.6;
-  double yaw_tolerance_rad = 0.004;
-  double position_tolerance_cm = 0.3;
+  double yaw_tolerance_rad = 0.002;
+  double position_tolerance_cm = 0.2;
   /// "At rest": measured speeds below these.
   double rest_v_cm_s = 0.5;
   double rest_w_rad_s = 0.01;
@@ -135,8 +135,11 @@ struct ServoConfig {
   // LOOK.
   /// The known arm movement q_c' - q_c (theta4..6). theta4 and theta6 by the same
   /// angle translates the camera by ~28.5 cm * angle at nearly constant attitude.
-  Eigen::Vector3d look_delta_rad = Eigen::Vector3d(0.12, 0.0, 0.12);
+  Eigen::Vector3d look_delta_rad = Eigen::Vector3d(0.2, 0.0, 0.2);
   double settle_s = 0.3;
+  /// Frames averaged per snapshot: pixel noise drops by sqrt(frames), and the
+  /// tilt of a small mark is what noise hurts most in METHOD §4.2.
+  int snapshot_frames = 8;
   int min_points = 6;
   double look_timeout_s = 15.0;
   int snapshot_attempts = 3;
@@ -206,10 +209,13 @@ class ServoController {
     int stage = 0;  // 0 turn, 1 drive, 2 turn, 3 done
   };
 
-  // One snapshot of the mark for METHOD §4.2.
+  // One snapshot of the mark for METHOD §4.2: the identified points averaged
+  // over `frames` frames of a robot at rest (only ids seen in every frame).
   struct Snapshot {
     std::int64_t image_utime = -1;
+    int frames = 0;
     int count = 0;
+    std::array<int, kMaxMarkPoints> hits{};
     std::array<std::int32_t, kMaxMarkPoints> ids{};
     std::array<Eigen::Vector2d, kMaxMarkPoints> normalized{};
     std::array<Eigen::Vector2d, kMaxMarkPoints> mark_mm{};
@@ -254,6 +260,8 @@ class ServoController {
   void CommandBase(double v_cm_s, double w_rad_s);
   void SetBaseGoal(const ControllerInputs& in, double theta1, double d2_cm, double theta3);
   bool TrackBaseGoal(const ControllerInputs& in);  // true when done
+  /// Adds the newest frame (if captured after not_before_utime and new) to
+  /// *snap; true once it holds config.snapshot_frames frames (then averaged).
   bool TakeSnapshot(const ControllerInputs& in, std::int64_t not_before_utime, Snapshot* snap);
   bool PlanLookMove(const ControllerInputs& in);
   bool PlanToPregrasp(const ControllerInputs& in);
@@ -303,9 +311,10 @@ class ServoController {
   double last_m00_ = 0.0;
 
   // LOOK / MOVE.
-  Snapshot snap1_, snap2_;
+  Snapshot snap1_, snap2_, snap_verify_;
   int snapshot_failures_ = 0;
   Eigen::Vector3d arm_target_ = Eigen::Vector3d::Zero();
+  Eigen::Vector2d predicted_center_ = Eigen::Vector2d::Zero();
   Plane plane_in_cam_prime_;
   Transform odom_T_cam_prime_ = Transform::Identity();
   Transform odom_T_ee_pre_ = Transform::Identity();

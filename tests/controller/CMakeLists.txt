@@ -1,1 +1,2 @@
 add_subdirectory(math)
+vsgrasp_test(servo_controller_test servo_controller_test.cc vsgrasp_controller)

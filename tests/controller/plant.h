@@ -1,0 +1,393 @@
+#pragma once
+
+// A small kinematic plant for the controller tests: a unicycle base with
+// perfect odometry, three PowerCube modules that integrate velocity commands
+// and follow position ramps with velocity and acceleration limits, a gripper,
+// and a synthetic camera that projects a mark (ring centre, ring area and a
+// grid of identified points) with K into detection frames at 30 Hz, delivered
+// after a latency, optionally dropped (seeded) or frozen.
+//
+// Independent of the controller's geometry code on purpose: the ring area is
+// computed here by a 360-gon of its own, the mark points by plain projection.
+
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <random>
+
+#include "controller/controller_io.h"
+#include "controller/desired_grasp.h"
+#include "controller/math/approach_law.h"
+#include "controller/math/kinematics.h"
+#include "controller/servo_controller.h"
+
+namespace vsgrasp::test {
+
+struct PlantObject {
+  PayloadInput payload;
+  /// world_T_mark in the controller's mark convention (z into the label).
+  Transform world_T_mark = Transform::Identity();
+  bool graspable = true;
+};
+
+/// A front-facing object at (x, y) cm with its front face toward -x (toward a
+/// robot at the origin), standing on a surface `surface_cm` high.
+inline PlantObject MakeObject(const char* name, char serial, double x_cm, double y_cm,
+                              double surface_cm, int length = 6, int width = 6, int height = 10,
+                              double diameter_mm = 50.0, char orientation = 'f') {
+  PlantObject o;
+  PayloadInput& p = o.payload;
+  p.valid = true;
+  p.name[0] = name[0];
+  p.name[1] = name[1];
+  p.serial = serial;
+  p.length_cm = length;
+  p.width_cm = width;
+  p.height_cm = height;
+  p.force = 'M';
+  p.position = 'm';
+  p.orientation = orientation;
+  p.diameter_mm = diameter_mm;
+  // z_m = +x (into the label), y_m = down, x_m = y_m x z_m = -y.
+  Eigen::Matrix3d R;
+  R.col(0) = Eigen::Vector3d(0, -1, 0);
+  R.col(1) = Eigen::Vector3d(0, 0, -1);
+  R.col(2) = Eigen::Vector3d(1, 0, 0);
+  o.world_T_mark.linear() = R;
+  o.world_T_mark.translation() = Eigen::Vector3d(x_cm, y_cm, surface_cm + 0.5 * height);
+  return o;
+}
+
+class Plant {
+ public:
+  // Base.
+  double x_cm = 0, y_cm = 0, yaw = 0, v = 0, w = 0;
+  bool motors_enabled = true;
+  // Arm.
+  std::array<double, 3> q{{0.9, 0.0, -0.85}};
+  std::array<double, 3> qd{};
+  std::array<std::int32_t, 3> state{{2, 2, 2}};  // homed
+  std::array<std::int32_t, 3> error{};
+  // Gripper.
+  double grip_width_cm = 0.0, grip_velocity = 0.0, grip_target = 0.0;
+  bool gripping = false, object_detected = false;
+  std::int32_t grip_state = 2;
+  // World.
+  std::vector<PlantObject> objects;
+  int held = -1;
+  Transform ee_T_object_held = Transform::Identity();
+  double max_lift_cm = 0.0;
+
+  // Camera and perception model.
+  CameraIntrinsics K;
+  Transform ee_T_cam = DefaultEeTCam();
+  double frame_period_s = 1.0 / 30.0;
+  double latency_s = 0.05;
+  double drop_fraction = 0.0;
+  double pixel_noise = 0.1;
+  double decode_min_area_px = 3000.0;  // codes decode only from close by
+  bool perception_alive = true;
+  bool hide_marks = false;
+  bool arm_status_alive = true;
+  std::mt19937 rng{7};
+
+  // Timing.
+  std::int64_t t_us = 1000000;
+  std::int64_t last_frame_us = 0;
+
+  Transform WorldTBase() const {
+    Transform T = Transform::Identity();
+    T.linear() = RotZ(yaw);
+    T.translation() = Eigen::Vector3d(x_cm, y_cm, 0);
+    return T;
+  }
+  Transform WorldTEe() const {
+    return WorldTBase() * ForwardKinematics(ApproachJointVector({q[0], q[1], q[2]}));
+  }
+  Transform WorldTCam() const { return WorldTEe() * ee_T_cam; }
+
+  /// Applies the controller's outputs for dt seconds.
+  void Integrate(const ControllerOutputs& out, double dt) {
+    // Base: velocity mode follows (v, w) (with the driver's own limits);
+    // STOP brakes; ENABLE enables.
+    double vc = 0, wc = 0;
+    if (out.base.mode == BaseMode::kVelocity && motors_enabled) {
+      vc = out.base.v_cm_s;
+      wc = out.base.w_rad_s;
+    }
+    if (out.base.mode == BaseMode::kEnable) motors_enabled = true;
+    v = vc;
+    w = wc;
+    const double mid = yaw + 0.5 * w * dt;
+    x_cm += v * dt * std::cos(mid);
+    y_cm += v * dt * std::sin(mid);
+    yaw = WrapAngle(yaw + w * dt);
+    // Arm.
+    const PowercubeLimits lim;
+    for (int i = 0; i < 3; ++i) {
+      const ArmModuleCommandOutput& c = out.arm[i];
+      const ModuleLimits& m = lim.modules[i];
+      if (c.mode == ArmMode::kReset) {
+        state[i] &= ~(1 | 4);
+        error[i] = 0;
+      } else if (c.mode == ArmMode::kHome) {
+        state[i] |= 2;
+      } else if (c.mode == ArmMode::kHalt) {
+        state[i] |= 4;
+        qd[i] = 0;
+      }
+      if (state[i] & (1 | 4)) {
+        qd[i] = 0;
+        continue;
+      }
+      if (c.mode == ArmMode::kVelocity) {
+        qd[i] = c.velocity_rad_s;
+      } else if (c.mode == ArmMode::kPositionRamp) {
+        const double e = c.position_rad - q[i];
+        const double a = c.max_acceleration_rad_s2 > 0 ? c.max_acceleration_rad_s2 : m.max_acceleration_rad_s2;
+        const double vmax = c.max_velocity_rad_s > 0 ? c.max_velocity_rad_s : m.max_velocity_rad_s;
+        double vdes = std::copysign(std::min(vmax, std::sqrt(2 * a * std::abs(e))), e);
+        if (std::abs(e) < 1e-4) vdes = 0;
+        const double dv = std::clamp(vdes - qd[i], -a * dt, a * dt);
+        qd[i] += dv;
+        if (std::abs(e) < std::abs(qd[i]) * dt) {  // land on the target
+          q[i] = c.position_rad;
+          qd[i] = 0;
+          continue;
+        }
+      }
+      if (std::abs(qd[i]) > m.max_velocity_rad_s * 1.001) {
+        state[i] |= 1;
+        error[i] = 2;
+        qd[i] = 0;
+      }
+      q[i] += qd[i] * dt;
+      if (q[i] > m.max_position_rad || q[i] < m.min_position_rad) {
+        state[i] |= 1;
+        error[i] = 1;
+        qd[i] = 0;
+      }
+    }
+    // Gripper.
+    if (out.gripper.active) {
+      if (out.gripper.mode == GripperMode::kMove) {
+        gripping = false;
+        grip_target = out.gripper.width_cm;
+        object_detected = false;
+        if (held >= 0) held = -1;  // released
+      } else if (out.gripper.mode == GripperMode::kGrip) {
+        gripping = true;
+      }
+    }
+    const double speed = 4.0;
+    double target = gripping ? 0.0 : grip_target;
+    if (gripping && !object_detected) {
+      const int o = ObjectBetweenJaws();
+      if (o >= 0 && grip_width_cm <= objects[o].payload.length_cm + 1e-9) {
+        object_detected = true;
+        held = o;
+        ee_T_object_held = WorldTEe().inverse() * objects[o].world_T_mark;
+      }
+    }
+    if (object_detected) target = grip_width_cm;
+    const double step = std::clamp(target - grip_width_cm, -speed * dt, speed * dt);
+    grip_velocity = step / dt;
+    grip_width_cm += step;
+    if (gripping && !object_detected) {
+      const int o = ObjectBetweenJaws();
+      if (o >= 0 && grip_width_cm < objects[o].payload.length_cm) grip_width_cm = objects[o].payload.length_cm;
+    }
+    if (held >= 0) {
+      const double z0 = objects[held].world_T_mark.translation().z();
+      objects[held].world_T_mark = WorldTEe() * ee_T_object_held;
+      max_lift_cm = std::max(max_lift_cm, objects[held].world_T_mark.translation().z() - start_z_[held]);
+      (void)z0;
+    }
+    t_us += static_cast<std::int64_t>(std::llround(dt * 1e6));
+  }
+
+  /// The object whose axis the TCP is on (within 1 cm across, 1.5 cm in depth,
+  /// inside its height), or -1.
+  int ObjectBetweenJaws() const {
+    for (size_t i = 0; i < objects.size(); ++i) {
+      const PlantObject& o = objects[i];
+      if (!o.graspable) continue;
+      const Eigen::Vector3d tcp = o.world_T_mark.inverse() * WorldTEe().translation();
+      const double h = o.payload.height_cm;
+      if (std::abs(tcp.x()) < 1.0 && std::abs(tcp.z() - 0.5 * o.payload.width_cm) < 1.5 &&
+          tcp.y() > -0.5 * h && tcp.y() < 0.5 * h)
+        return static_cast<int>(i);
+    }
+    return -1;
+  }
+
+  void Start() {
+    start_z_.clear();
+    for (const auto& o : objects) start_z_.push_back(o.world_T_mark.translation().z());
+  }
+
+  /// Fills the controller inputs for the current time.
+  void FillInputs(ControllerInputs* in) {
+    in->now_utime = t_us;
+    in->task.fresh = false;
+    in->base.utime = t_us;
+    in->base.x_cm = x_cm;
+    in->base.y_cm = y_cm;
+    in->base.yaw_rad = yaw;
+    in->base.v_cm_s = v;
+    in->base.w_rad_s = w;
+    in->base.motors_enabled = motors_enabled;
+    if (arm_status_alive) {
+      in->arm.utime = t_us;
+      for (int i = 0; i < 3; ++i) {
+        ArmModuleInput& m = in->arm.modules[i];
+        m.present = true;
+        m.position_rad = q[i];
+        m.velocity_rad_s = qd[i];
+        m.state = state[i];
+        m.error_code = error[i];
+      }
+    }
+    in->gripper.utime = t_us;
+    in->gripper.width_cm = grip_width_cm;
+    in->gripper.velocity_cm_s = grip_velocity;
+    in->gripper.state = grip_state;
+    in->gripper.object_detected = object_detected;
+    // Camera frames at 30 Hz, delivered after the latency.
+    if (static_cast<double>(t_us - last_frame_us) >= frame_period_s * 1e6 - 1) {
+      last_frame_us = t_us;
+      std::uniform_real_distribution<double> u(0, 1);
+      const bool dropped = u(rng) < drop_fraction;
+      if (perception_alive && !dropped) {
+        pending_.emplace_back();
+        Render(&pending_.back());
+      }
+    }
+    while (!pending_.empty() &&
+           static_cast<double>(t_us - pending_.front().image_utime) >= latency_s * 1e6) {
+      in->detections = pending_.front();
+      pending_.pop_front();
+    }
+  }
+
+  void Render(DetectionsInput* d) {
+    d->image_utime = t_us;
+    d->image_seq = ++seq_;
+    d->num_marks = 0;
+    if (hide_marks) return;
+    std::normal_distribution<double> noise(0.0, pixel_noise);
+    const Transform cam_T_world = WorldTCam().inverse();
+    for (const PlantObject& o : objects) {
+      const Transform cam_T_mark = cam_T_world * o.world_T_mark;
+      const double r_out = o.payload.diameter_mm / 20.0;
+      double area[2] = {0, 0};
+      bool visible = true;
+      for (int c = 0; c < 2 && visible; ++c) {
+        const double r = c == 0 ? r_out : 0.8 * r_out;
+        Eigen::Vector2d prev;
+        for (int k = 0; k <= 360; ++k) {
+          const double a = k * M_PI / 180.0;
+          const Eigen::Vector3d p = cam_T_mark * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0);
+          if (p.z() < 1.0) { visible = false; break; }
+          const Eigen::Vector2d px(K.fx * p.x() / p.z() + K.cx, K.fy * p.y() / p.z() + K.cy);
+          if (c == 0 && (px.x() < 0 || px.y() < 0 || px.x() > K.width - 1 || px.y() > K.height - 1)) {
+            visible = false;
+            break;
+          }
+          if (k > 0) area[c] += prev.x() * px.y() - px.x() * prev.y();
+          prev = px;
+        }
+      }
+      if (!visible || d->num_marks >= kMaxMarks) continue;
+      MarkInput& m = d->marks[d->num_marks++];
+      m = MarkInput{};
+      m.m00_px = 0.5 * (std::abs(area[0]) - std::abs(area[1]));
+      const Eigen::Vector3d c = cam_T_mark.translation();
+      m.center_px = Eigen::Vector2d(K.fx * c.x() / c.z() + K.cx + noise(rng),
+                                    K.fy * c.y() / c.z() + K.cy + noise(rng));
+      m.center_normalized = K.NormalizedFromPixel(m.center_px);
+      if (m.m00_px >= decode_min_area_px) {
+        m.payload = o.payload;
+      } else {
+        m.code_failed = true;
+      }
+      // A 5 x 5 grid over the code (side 0.5 D) plus nothing else: ids 100+.
+      const double half_mm = 0.25 * o.payload.diameter_mm * 0.8;
+      for (int r = 0; r < 5; ++r)
+        for (int col = 0; col < 5; ++col) {
+          const Eigen::Vector2d mm(-half_mm + col * half_mm / 2, -half_mm + r * half_mm / 2);
+          const Eigen::Vector3d p = cam_T_mark * Eigen::Vector3d(mm.x() / 10, mm.y() / 10, 0);
+          MarkPointInput& pt = m.points[m.num_points++];
+          pt.id = 100 + r * 5 + col;
+          pt.px = Eigen::Vector2d(K.fx * p.x() / p.z() + K.cx + noise(rng),
+                                  K.fy * p.y() / p.z() + K.cy + noise(rng));
+          pt.normalized = K.NormalizedFromPixel(pt.px);
+          pt.mark_mm = mm;
+        }
+    }
+  }
+
+ private:
+  std::deque<DetectionsInput> pending_;
+  std::int64_t seq_ = 0;
+  std::vector<double> start_z_;
+};
+
+inline TaskInput FetchTask(const char* name, char serial, double dx = 0, double dy = 0,
+                           double dyaw = 0, std::int64_t id = 1) {
+  TaskInput t;
+  t.fresh = true;
+  t.task_id = id;
+  t.action = 1;
+  t.name_length = static_cast<int>(std::strlen(name));
+  std::strncpy(t.name, name, kNameCapacity - 1);
+  t.serial = serial;
+  t.deliver_x_cm = dx;
+  t.deliver_y_cm = dy;
+  t.deliver_yaw_rad = dyaw;
+  return t;
+}
+
+/// Runs the closed loop: controller and plant at the controller's rate.
+class Loop {
+ public:
+  Loop(const ServoConfig& config, LookAndMoveSolver* solver = nullptr)
+      : controller(config, solver), dt(1.0 / config.rate_hz) {}
+
+  const ControllerOutputs& Cycle() {
+    plant.Integrate(out, dt);
+    plant.FillInputs(&in);
+    if (have_task) {
+      in.task = task;
+      have_task = false;
+    }
+    out = controller.Step(in);
+    ++cycles;
+    return out;
+  }
+  void Send(const TaskInput& t) {
+    task = t;
+    have_task = true;
+  }
+  /// Cycles until `phase` is reached or `max_s` of time passes; true if reached.
+  bool RunUntil(Phase phase, double max_s) {
+    const int n = static_cast<int>(max_s / dt);
+    for (int i = 0; i < n; ++i) {
+      Cycle();
+      if (controller.phase() == phase) return true;
+      if (controller.phase() == Phase::kFailed && phase != Phase::kFailed) return false;
+    }
+    return controller.phase() == phase;
+  }
+
+  ServoController controller;
+  Plant plant;
+  ControllerInputs in;
+  ControllerOutputs out;
+  TaskInput task;
+  bool have_task = false;
+  double dt;
+  int cycles = 0;
+};
+
+}  // namespace vsgrasp::test
