@@ -98,6 +98,49 @@ double WrapNear(double a) {
 
 }  // namespace
 
+namespace {
+
+// Hand-written because libm's atan2 was 72% of InverseKinematics' time (perf,
+// 14 calls per pose) and its correctly-rounded slow paths buy nothing here;
+// inline so the independent calls of one pose overlap.
+// Method (no published code used): reduce to t = min/max in [0, 1], pick the
+// nearest c = k/16 and use atan(t) = atan(c) + atan(z) with
+// z = (t - c) / (1 + t c) = (min - c max) / (max + c min), |z| <= 1/32; the
+// Taylor series of atan(z) to z^9 leaves a truncation below 3e-18. The table
+// holds atan(k/16) rounded to double. Quadrant fixes as for atan2.
+inline double Atan2Fast(double y, double x) {
+  static constexpr double kAtanSixteenths[17] = {
+      0.0,                 0.06241880999595735, 0.12435499454676144, 0.18534794999569476,
+      0.24497866312686414, 0.3028848683749714,  0.35877067027057225, 0.4124104415973873,
+      0.4636476090008061,  0.5123894603107377,  0.5585993153435624,  0.6022873461349642,
+      0.6435011087932844,  0.6823165548747481,  0.7188299996216245,  0.7531512809621944,
+      0.7853981633974483};
+  const double ax = std::abs(x), ay = std::abs(y);
+  // Zeros, infinities and NaN keep std::atan2's exact conventions.
+  if (!(std::isfinite(ax) && std::isfinite(ay)) || (ax == 0.0 && ay == 0.0)) {
+    return std::atan2(y, x);
+  }
+  const bool swap = ay > ax;
+  const double mn = swap ? ax : ay, mx = swap ? ay : ax;
+  const int k = static_cast<int>(16.0 * (mn / mx) + 0.5);
+  const double c = 0.0625 * k;
+  const double z = (mn - c * mx) / (mx + c * mn);
+  const double z2 = z * z, z4 = z2 * z2;
+  // atan(z) = z (1 - z^2/3 + z^4/5 - z^6/7 + z^8/9), in Estrin form (shorter
+  // dependency chain than Horner).
+  const double series = (1.0 - z2 * (1.0 / 3)) + z4 * ((1.0 / 5 - z2 * (1.0 / 7)) + z4 * (1.0 / 9));
+  double a = kAtanSixteenths[k] + z * series;  // atan(mn / mx), in [0, pi/4]
+  if (swap) a = M_PI_2 - a;
+  if (std::signbit(x)) a = M_PI - a;
+  return std::copysign(a, y);
+}
+
+}  // namespace
+
+namespace internal {
+double FastAtan2(double y, double x) { return Atan2Fast(y, x); }
+}  // namespace internal
+
 Transform ForwardKinematics(const JointVector& q) {
   // METHOD §2 closed form: R = RotZ(theta1+theta3) 3R_E, p = RotZ(theta1+theta3)
   // 3p_E + (d2 c1, d2 s1, 25). Expanding the products gives METHOD's nx..pz
@@ -273,14 +316,14 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
   const double root_k = std::sqrt(std::max(0.0, 1.0 - k * k));
   const int num_theta4 = root_k > 0.0 ? 2 : 1;
   // delta = theta4 - phi; the - branch is the mirror pi - delta (one atan2 for both).
-  const double delta_plus = std::atan2(k, root_k);
+  const double delta_plus = Atan2Fast(k, root_k);
 
   // (ox, oy) = r (sin beta, cos beta), beta = atan2(ox, oy) (METHOD's second atan2).
   const double r = Norm2(ox, oy);
   const double inv_r = r > 0.0 ? 1.0 / r : 0.0;
   const double sin_beta = r > 0.0 ? ox * inv_r : 0.0;
   const double cos_beta = r > 0.0 ? oy * inv_r : 1.0;
-  const double beta = std::atan2(ox, oy);
+  const double beta = Atan2Fast(ox, oy);
 
   for (int b4 = 0; b4 < num_theta4; ++b4) {
     const double cos_delta = b4 == 0 ? root_k : -root_k;
@@ -306,7 +349,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       w.theta5 = WrapAngle(q_ref[4]);
       w.s5 = std::sin(w.theta5);
       w.c5 = std::cos(w.theta5);
-      w.theta13 = WrapNear(std::atan2(oy, ox) - std::atan2(w.c5, -c4 * w.s5));
+      w.theta13 = WrapNear(Atan2Fast(oy, ox) - Atan2Fast(w.c5, -c4 * w.s5));
       w.s13 = std::sin(w.theta13);
       w.c13 = std::cos(w.theta13);
     } else if (r < tol.singular) {
@@ -320,7 +363,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       w.c13 = std::cos(w.theta13);
       w.s5 = s4 * oz;
       w.c5 = 0.0;
-      w.theta5 = std::atan2(w.s5, w.c5);
+      w.theta5 = Atan2Fast(w.s5, w.c5);
       w.s5 = w.s5 >= 0.0 ? 1.0 : -1.0;
     } else {
       // theta13 = gamma - beta with sin(gamma) = u, cos(gamma) = +-sqrt(1 - u^2)
@@ -331,7 +374,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       const double u = Clamp1(B / A);
       const double root_u = std::sqrt(std::max(0.0, 1.0 - u * u));
       num_wrist = root_u > 0.0 ? 2 : 1;
-      const double gamma_plus = std::atan2(u, root_u);
+      const double gamma_plus = Atan2Fast(u, root_u);
       // theta5: 3o = (-c4 s5, c5, s4 s5), so s5 = s4 3oz - c4 3ox, c5 = 3oy.
       // METHOD's form atan2(oz / s4, -s13 ox + c13 oy) is the same angle when
       // s4 != 0; this one needs no division and holds as s4 -> 0.
@@ -340,7 +383,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       // then below tol.clamp, so |(s5, c5)| = 1 to within 1e-18.
       const double s5 = s4 * oz - c4 * r * u;
       const double c5 = r * root_u;
-      const double theta5_plus = std::atan2(s5, c5);
+      const double theta5_plus = Atan2Fast(s5, c5);
       for (int bu = 0; bu < num_wrist; ++bu) {
         WristCandidate& w = wrist[bu];
         w.status = IkSolutionStatus::kOk;
@@ -369,7 +412,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       // (s6, c6) is of unit length to within 1e-18 without normalizing.
       const double s6 = s4 * n3x + c4 * nz;
       const double c6 = s4 * a3x + c4 * az;
-      const double theta6 = std::atan2(s6, c6);
+      const double theta6 = Atan2Fast(s6, c6);
 
       // METHOD's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
       // removing the arm's offset 3p_E); verified term by term against 3p_E.
@@ -383,7 +426,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
         status = IkSolutionStatus::kBaseAtOrigin;
         theta3 = WrapAngle(q_ref[2]);
       } else {
-        theta3 = std::atan2(Y, X);
+        theta3 = Atan2Fast(Y, X);
       }
 
       IkSolution& sol = out.solutions[out.count++];

@@ -50,7 +50,9 @@ Jacobian EndEffectorJacobian(const JointVector& q);
 //   X = d2 c3, Y = d2 s3 (METHOD's X, Y)              -> d2 > 0, theta3, theta1
 // theta5 and theta6 are taken without METHOD's divisions by s4 and s5, so a pose
 // with s5 = 0 is solved exactly (METHOD's theta6 form gives atan2(0/0, 0/0)
-// there) and s4 -> 0 degrades gracefully.
+// there) and s4 -> 0 degrades gracefully. METHOD's "four solutions in general"
+// holds per theta4 branch: a branch with |u| > 1 has none, so a reachable
+// generic pose has four or two (about 72% / 28% over uniformly random q).
 // ---------------------------------------------------------------------------
 
 /// Outcome of InverseKinematics for the pose as a whole.
@@ -61,8 +63,8 @@ enum class IkStatus : std::uint8_t {
   kInvalidInput,            ///< a non-finite entry in the pose.
 };
 
-/// How one closed-form solution was obtained. Every status other than the
-/// unreachable ones of IkStatus still reproduces the pose exactly.
+/// How one closed-form solution was obtained. A solution of every status
+/// reproduces the pose (to rounding); the singular ones fix a free angle.
 enum class IkSolutionStatus : std::uint8_t {
   /// The regular case: an isolated solution.
   kOk,
@@ -174,5 +176,11 @@ struct NumericIkResult {
 NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
                                          const JointVector& q_seed,
                                          const NumericIkOptions& options = {});
+
+namespace internal {
+/// atan2(y, x) to within 1e-15 rad of std::atan2 (same conventions at zeros,
+/// infinities and NaN), several times faster; used by InverseKinematics.
+double FastAtan2(double y, double x);
+}  // namespace internal
 
 }  // namespace vsgrasp

@@ -611,6 +611,52 @@ TEST(InverseKinematicsTest, JointLimitsMarkSolutionsWithoutDroppingThem) {
 }
 
 // ---------------------------------------------------------------------------
+// FastAtan2 (the atan2 of the IK).
+// ---------------------------------------------------------------------------
+
+TEST(FastAtan2Test, MatchesLongDoubleAtan2EverywhereToAFewUlp) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_real_distribution<double> exponent(-30.0, 30.0);
+  double worst = 0.0;
+  for (int n = 0; n < 2000000; ++n) {
+    const double scale = std::pow(10.0, exponent(rng));
+    const double y = unit(rng) * scale, x = unit(rng) * (n % 3 == 0 ? 1.0 : scale);
+    const long double exact = std::atan2(static_cast<long double>(y), static_cast<long double>(x));
+    worst = std::max(worst, static_cast<double>(std::abs(internal::FastAtan2(y, x) - exact)));
+  }
+  EXPECT_LT(worst, 1e-15);
+  // The table points, axes, diagonals and every quadrant.
+  for (int k = 0; k <= 8; ++k) {
+    for (double sy : {1.0, -1.0}) {
+      for (double sx : {1.0, -1.0}) {
+        for (bool swap : {false, true}) {
+          const double y = sy * (swap ? 8.0 : k), x = sx * (swap ? k : 8.0);
+          const long double exact = std::atan2(static_cast<long double>(y), static_cast<long double>(x));
+          EXPECT_LT(std::abs(internal::FastAtan2(y, x) - exact), 1e-15) << y << " " << x;
+        }
+      }
+    }
+  }
+}
+
+TEST(FastAtan2Test, KeepsStdAtan2ConventionsAtZerosInfinitiesAndNaN) {
+  const double inf = INFINITY;
+  const double cases[][2] = {{0.0, 0.0},   {-0.0, 0.0},  {0.0, -0.0}, {-0.0, -0.0},
+                             {0.0, 1.0},   {-0.0, 1.0},  {0.0, -1.0}, {-0.0, -1.0},
+                             {1.0, 0.0},   {-1.0, 0.0},  {1.0, -0.0}, {inf, 1.0},
+                             {1.0, inf},   {1.0, -inf},  {inf, inf},  {-inf, -inf},
+                             {5e-324, 1.0}, {1.0, 5e-324}, {1e308, 1e-308}};
+  for (const auto& c : cases) {
+    const double fast = internal::FastAtan2(c[0], c[1]), ref = std::atan2(c[0], c[1]);
+    EXPECT_NEAR(fast, ref, 1e-15) << c[0] << " " << c[1];
+    EXPECT_EQ(std::signbit(fast), std::signbit(ref)) << c[0] << " " << c[1];
+  }
+  EXPECT_TRUE(std::isnan(internal::FastAtan2(NAN, 1.0)));
+  EXPECT_TRUE(std::isnan(internal::FastAtan2(1.0, NAN)));
+}
+
+// ---------------------------------------------------------------------------
 // Selector.
 // ---------------------------------------------------------------------------
 
