@@ -7,6 +7,7 @@ add_library(vsgrasp_perception
   mark.cc
   registry.cc
   ellipse.cc
+  ring_detector.cc
 )
 target_link_libraries(vsgrasp_perception PUBLIC
   vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json

@@ -1,0 +1,391 @@
+#include "perception/ring_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "perception/mark.h"
+
+namespace vsgrasp {
+namespace {
+
+// An ellipse's frame, with its trigonometry done once: the per-point functions
+// below run for every boundary point of every candidate.
+struct EllipseFrame {
+  explicit EllipseFrame(const Ellipse& e)
+      : cx(e.center.x), cy(e.center.y), c(std::cos(e.angle_rad)), s(std::sin(e.angle_rad)),
+        inv_a(1.0 / e.semi_major), inv_b(1.0 / e.semi_minor), min_axis(e.semi_minor) {}
+  // Ellipse-normalized coordinates: on the ellipse u^2 + v^2 = 1.
+  void Normalize(double x, double y, double* u, double* v) const {
+    const double dx = x - cx, dy = y - cy;
+    *u = (dx * c + dy * s) * inv_a;
+    *v = (-dx * s + dy * c) * inv_b;
+  }
+  // Normalized radius: 1 on the ellipse, 0 at its centre.
+  double Rho(double x, double y) const {
+    double u, v;
+    Normalize(x, y, &u, &v);
+    return std::sqrt(u * u + v * v);
+  }
+  // Approximate geometric distance (px): the distance from the centre times
+  // |1 - 1/rho|. Exact for circles, good to a few percent for the moderate
+  // eccentricities of a tilted ring; it only ranks and trims points.
+  double Distance(const cv::Point2f& p) const {
+    const double rho = Rho(p.x, p.y);
+    if (rho < 1e-9) return min_axis;
+    return std::hypot(p.x - cx, p.y - cy) * std::abs(1.0 - 1.0 / rho);
+  }
+  double cx, cy, c, s, inv_a, inv_b, min_axis;
+};
+
+
+// Angular sectors (of 16, around the ellipse centre in its normalized frame)
+// that hold at least one point.
+int CoverageBins(const Ellipse& e, const std::vector<cv::Point2f>& pts) {
+  const EllipseFrame f(e);
+  unsigned bins = 0;
+  for (const cv::Point2f& p : pts) {
+    double u, v;
+    f.Normalize(p.x, p.y, &u, &v);
+    const int bin = std::clamp(int((std::atan2(v, u) + M_PI) / (2 * M_PI) * 16), 0, 15);
+    bins |= 1u << bin;
+  }
+  return __builtin_popcount(bins);
+}
+
+bool FitEllipseTo(const std::vector<cv::Point2f>& pts, Ellipse* e) {
+  if (pts.size() < 6) return false;
+  const cv::RotatedRect r = cv::fitEllipseDirect(pts);
+  if (!(r.size.width > 0) || !(r.size.height > 0) || !std::isfinite(r.center.x) ||
+      !std::isfinite(r.center.y)) {
+    return false;
+  }
+  *e = EllipseFromRotatedRect(r);
+  return true;
+}
+
+// Fit, then refit to the points within max(1 px, 2.5 median distances), up to
+// three times: occluder edges, border cuts and stray boundary points drop out.
+// `pts` is replaced by the final inliers; `rms` is their RMS distance.
+bool RobustFit(std::vector<cv::Point2f>* pts, std::vector<cv::Point2f>* scratch, Ellipse* e,
+               double* rms) {
+  if (!FitEllipseTo(*pts, e)) return false;
+  std::vector<double> d;
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    d.resize(pts->size());
+    const EllipseFrame frame(*e);
+    for (size_t i = 0; i < pts->size(); ++i) d[i] = frame.Distance((*pts)[i]);
+    std::vector<double> sorted = d;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double tol = std::max(1.0, 2.5 * sorted[sorted.size() / 2]);
+    scratch->clear();
+    for (size_t i = 0; i < pts->size(); ++i) {
+      if (d[i] <= tol) scratch->push_back((*pts)[i]);
+    }
+    if (scratch->size() < 6) return false;
+    if (scratch->size() == pts->size() && iteration > 0) break;
+    pts->swap(*scratch);
+    if (!FitEllipseTo(*pts, e)) return false;
+  }
+  double sum = 0;
+  const EllipseFrame frame(*e);
+  for (const cv::Point2f& p : *pts) {
+    const double di = frame.Distance(p);
+    sum += di * di;
+  }
+  *rms = std::sqrt(sum / pts->size());
+  return true;
+}
+
+bool OnImageBorder(const cv::Point& p, const cv::Size& size) {
+  return p.x <= 0 || p.y <= 0 || p.x >= size.width - 1 || p.y >= size.height - 1;
+}
+
+}  // namespace
+
+RingColourModel RingColourModel::Default() {
+  // Nominal blue (20, 60, 200): r = 0.071, g = 0.214; clipping at gain 1.5 gives
+  // (30, 90, 255): r = 0.080, g = 0.240. Mean between them. An isotropic 0.07
+  // standard deviation puts the 3-sigma boundary 0.21 away: the 50 % mix with
+  // white (137, 157, 227) sits at distance ~0.21 (the true edge), neutral grey
+  // (1/3, 1/3) at ~4 sigma.
+  RingColourModel m;
+  m.mean = cv::Vec2d(0.076, 0.227);
+  m.covariance = cv::Matx22d(0.07 * 0.07, 0, 0, 0.07 * 0.07);
+  return m;
+}
+
+RingColourModel RingColourModel::Fit(const cv::Mat& bgr, const cv::Mat& mask, int min_sum,
+                                     double edge_regularization) {
+  if (bgr.type() != CV_8UC3 || mask.type() != CV_8UC1 || bgr.size() != mask.size()) {
+    throw std::invalid_argument("RingColourModel::Fit: expected CV_8UC3 image and CV_8U mask of one size");
+  }
+  double n = 0, sr = 0, sg = 0, srr = 0, sgg = 0, srg = 0;
+  for (int y = 0; y < bgr.rows; ++y) {
+    const cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      if (!m[x]) continue;
+      const double sum = double(row[x][0]) + row[x][1] + row[x][2];
+      if (sum < min_sum) continue;
+      const double r = row[x][2] / sum, g = row[x][1] / sum;
+      n += 1;
+      sr += r;
+      sg += g;
+      srr += r * r;
+      sgg += g * g;
+      srg += r * g;
+    }
+  }
+  if (n < 20) throw std::invalid_argument("RingColourModel::Fit: fewer than 20 usable pixels");
+  RingColourModel model;
+  model.mean = cv::Vec2d(sr / n, sg / n);
+  const double reg = edge_regularization * edge_regularization;
+  model.covariance = cv::Matx22d(srr / n - model.mean[0] * model.mean[0] + reg,
+                                 srg / n - model.mean[0] * model.mean[1],
+                                 srg / n - model.mean[0] * model.mean[1],
+                                 sgg / n - model.mean[1] * model.mean[1] + reg);
+  return model;
+}
+
+double RingColourModel::Mahalanobis2(double b, double g, double r) const {
+  const double sum = b + g + r;
+  if (sum <= 0) return 1e30;
+  const cv::Vec2d d(r / sum - mean[0], g / sum - mean[1]);
+  const cv::Matx22d inv = covariance.inv();
+  return d.dot(inv * d);
+}
+
+RingDetector::RingDetector(const RingDetectorConfig& config) : config_(config) { BuildLut(); }
+
+void RingDetector::BuildLut() {
+  lut_.assign(1 << 15, 0);
+  const double t2 = config_.max_mahalanobis * config_.max_mahalanobis;
+  for (int b = 0; b < 32; ++b)
+    for (int g = 0; g < 32; ++g)
+      for (int r = 0; r < 32; ++r) {
+        // Classify the bin by its centre colour.
+        const double B = b * 8 + 4, G = g * 8 + 4, R = r * 8 + 4;
+        const bool bright = B + G + R >= config_.min_intensity_sum;
+        lut_[(b << 10) | (g << 5) | r] =
+            bright && config_.colour.Mahalanobis2(B, G, R) <= t2 ? 255 : 0;
+      }
+}
+
+RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetection>* detections) {
+  detections->clear();
+  if (bgr.empty() || bgr.type() != CV_8UC3) return RingDetectStatus::kBadImage;
+  // 1. Colour segmentation through the table.
+  mask_.create(bgr.size(), CV_8UC1);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const std::uint8_t* p = bgr.ptr<std::uint8_t>(y);
+    std::uint8_t* m = mask_.ptr<std::uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x, p += 3) {
+      m[x] = lut_[((p[0] >> 3) << 10) | ((p[1] >> 3) << 5) | (p[2] >> 3)];
+    }
+  }
+  // 2. Components, largest first.
+  const int n = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
+  std::vector<int> order;
+  for (int i = 1; i < n; ++i) {
+    const int* s = stats_.ptr<int>(i);
+    if (s[cv::CC_STAT_AREA] >= config_.min_component_area_px &&
+        s[cv::CC_STAT_WIDTH] >= 2 * config_.min_outer_semi_minor_px &&
+        s[cv::CC_STAT_HEIGHT] >= 2 * config_.min_outer_semi_minor_px) {
+      order.push_back(i);
+    }
+  }
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return stats_.at<int>(a, cv::CC_STAT_AREA) > stats_.at<int>(b, cv::CC_STAT_AREA);
+  });
+  if (static_cast<int>(order.size()) > config_.max_candidates) order.resize(config_.max_candidates);
+  // 3-4. Fit and check each.
+  for (int label : order) {
+    const int* s = stats_.ptr<int>(label);
+    const cv::Rect box(s[cv::CC_STAT_LEFT], s[cv::CC_STAT_TOP], s[cv::CC_STAT_WIDTH], s[cv::CC_STAT_HEIGHT]);
+    // Cheap rejections before any contour work. A ring covers 0.36 pi/4 = 0.28
+    // of its bounding box when axis-aligned, down to ~0.17 tilted 60 degrees,
+    // turned 45 degrees and a quarter occluded; boxes and towels cover more.
+    // And a ring's centroid lies in its hole, not on ring pixels.
+    const double box_fill = double(s[cv::CC_STAT_AREA]) / box.area();
+    if (box_fill > config_.max_bounding_box_fill || box_fill < config_.min_bounding_box_fill) continue;
+    const bool box_on_border = box.x <= 0 || box.y <= 0 || box.x + box.width >= bgr.cols ||
+                               box.y + box.height >= bgr.rows;
+    const cv::Point centroid(int(std::lround(centroids_.at<double>(label, 0))),
+                             int(std::lround(centroids_.at<double>(label, 1))));
+    if (!box_on_border && labels_.at<int>(centroid) == label) continue;
+    RingDetection d;
+    if (Examine(bgr, label, box, s[cv::CC_STAT_AREA], &d)) {
+      detections->push_back(d);
+      if (static_cast<int>(detections->size()) >= config_.max_marks) break;
+    }
+  }
+  return RingDetectStatus::kOk;
+}
+
+bool RingDetector::Examine(const cv::Mat& bgr, int label, const cv::Rect& box, int area,
+                           RingDetection* out) {
+  const cv::Size size = bgr.size();
+  const cv::Rect roi = (box + cv::Size(2, 2) - cv::Point(1, 1)) & cv::Rect(cv::Point(0, 0), size);
+  cv::compare(labels_(roi), label, component_, cv::CMP_EQ);
+  contours_.clear();
+  hierarchy_.clear();
+  cv::findContours(component_, contours_, hierarchy_, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE,
+                   roi.tl());
+  // The component is connected, so it has one outer contour; its children are holes.
+  int top = -1;
+  for (size_t i = 0; i < contours_.size(); ++i) {
+    if (hierarchy_[i][3] < 0 && (top < 0 || contours_[i].size() > contours_[top].size())) {
+      top = static_cast<int>(i);
+    }
+  }
+  if (top < 0 || contours_[top].size() < 12) return false;
+  const std::vector<cv::Point>& outline = contours_[top];
+
+  // Outer boundary: points on (near) the convex hull, off the image border. The
+  // hull skips the inner arc of a ring opened by an occluder and the notch an
+  // occluder cuts.
+  // A point is "on the hull" when it is within 1.5 px of the hull edge that
+  // spans it along the contour (hull indices come in contour order), which is
+  // O(n) where a point-in-polygon test per point would be O(n h).
+  bool touches_border = false;
+  hull_idx_.clear();
+  cv::convexHull(outline, hull_idx_, /*clockwise=*/false, /*returnPoints=*/false);
+  std::sort(hull_idx_.begin(), hull_idx_.end());
+  outer_pts_.clear();
+  const int n_out = static_cast<int>(outline.size());
+  for (size_t k = 0; k < hull_idx_.size(); ++k) {
+    const int i0 = hull_idx_[k];
+    const int i1 = k + 1 < hull_idx_.size() ? hull_idx_[k + 1] : hull_idx_[0] + n_out;
+    const cv::Point2d a = outline[i0], b = outline[i1 % n_out];
+    const cv::Point2d ab = b - a;
+    const double len = std::max(1e-9, std::hypot(ab.x, ab.y));
+    for (int i = i0; i < i1; ++i) {
+      const cv::Point& p = outline[i % n_out];
+      if (OnImageBorder(p, size)) {
+        touches_border = true;
+        continue;
+      }
+      const double depth = std::abs(ab.x * (p.y - a.y) - ab.y * (p.x - a.x)) / len;
+      if (depth <= 1.5) outer_pts_.emplace_back(float(p.x), float(p.y));
+    }
+  }
+  Ellipse outer;
+  double outer_rms = 0;
+  if (!RobustFit(&outer_pts_, &work_pts_, &outer, &outer_rms)) return false;
+  // Re-collect every outline point near the fitted ellipse (the hull test drops
+  // some on a noisy boundary), and fit once more.
+  const double outer_tol = std::max(1.0, 2.5 * outer_rms);
+  work_pts_.clear();
+  const EllipseFrame outer_frame(outer);
+  for (const cv::Point& p : outline) {
+    if (!OnImageBorder(p, size) && outer_frame.Distance(cv::Point2f(float(p.x), float(p.y))) <= outer_tol) {
+      work_pts_.emplace_back(float(p.x), float(p.y));
+    }
+  }
+  if (work_pts_.size() >= outer_pts_.size()) {
+    outer_pts_.swap(work_pts_);
+    if (!RobustFit(&outer_pts_, &work_pts_, &outer, &outer_rms)) return false;
+  }
+  if (outer.semi_minor < config_.min_outer_semi_minor_px) return false;
+  if (outer_rms > config_.max_fit_rms_px + 0.02 * outer.semi_minor) return false;
+  const int min_bins_outer = touches_border ? 5 : config_.min_outer_coverage_bins;
+  if (CoverageBins(outer, outer_pts_) < min_bins_outer) return false;
+
+  // Inner boundary: hole contours big enough to be the ring's hole, and for a
+  // ring opened by an occluder the outline's inner arc; only points at 0.6..0.95
+  // of the outer ellipse (the inner edge is at 0.8).
+  const double expected_inner_area = 0.64 * outer.Area();
+  inner_pts_.clear();
+  const EllipseFrame fitted_outer(outer);
+  auto add_inner = [&](const std::vector<cv::Point>& pts) {
+    for (const cv::Point& p : pts) {
+      if (OnImageBorder(p, size)) continue;
+      const double rho = fitted_outer.Rho(p.x, p.y);
+      if (rho > 0.6 && rho < 0.95) inner_pts_.emplace_back(float(p.x), float(p.y));
+    }
+  };
+  for (size_t i = 0; i < contours_.size(); ++i) {
+    if (hierarchy_[i][3] == top && cv::contourArea(contours_[i]) >= 0.05 * expected_inner_area) {
+      add_inner(contours_[i]);
+    }
+  }
+  add_inner(outline);
+  Ellipse inner;
+  double inner_rms = 0;
+  if (!RobustFit(&inner_pts_, &work_pts_, &inner, &inner_rms)) return false;
+  if (inner_rms > config_.max_fit_rms_px + 0.02 * inner.semi_minor) return false;
+  if (CoverageBins(inner, inner_pts_) < (touches_border ? 5 : config_.min_inner_coverage_bins)) {
+    return false;
+  }
+
+  // Contour points are pixel centres of ring pixels: move both edges half a
+  // pixel outward from the ring's material.
+  outer.semi_major += config_.boundary_offset_px;
+  outer.semi_minor += config_.boundary_offset_px;
+  inner.semi_major -= config_.boundary_offset_px;
+  inner.semi_minor -= config_.boundary_offset_px;
+  if (inner.semi_minor <= 1.0) return false;
+
+  const ConcentricFit fit = ConcentricCirclesCentre(outer, inner);
+  if (!fit.ok) return false;
+  if (std::abs(fit.radius_ratio - config_.expected_radius_ratio) > config_.max_radius_ratio_error) {
+    return false;
+  }
+  if (fit.concentricity > config_.max_concentricity) return false;
+  const double ring_area = outer.Area() - inner.Area();
+  const double fill = area / ring_area;
+  if (fill > config_.max_fill_ratio || (!touches_border && fill < config_.min_fill_ratio)) {
+    return false;
+  }
+
+  // The hole: its bright part much brighter than the ring, and hardly any ring
+  // colour in it (a blue towel's "holes" are blue-ish or dark).
+  const cv::Scalar ring_bgr = cv::mean(bgr(roi), component_);
+  const double ring_grey = ring_bgr[0] * 0.114 + ring_bgr[1] * 0.587 + ring_bgr[2] * 0.299;
+  std::vector<float> greys;
+  int blue = 0;
+  {
+    const cv::Rect ibox = cv::Rect(cv::Point(int(inner.center.x - inner.semi_major), int(inner.center.y - inner.semi_major)),
+                                   cv::Size(int(2 * inner.semi_major) + 1, int(2 * inner.semi_major) + 1)) &
+                          cv::Rect(cv::Point(0, 0), size);
+    const int step = std::max(1, int(std::sqrt(double(ibox.area()) / 400.0)));
+    const EllipseFrame inner_frame(inner);
+    for (int y = ibox.y; y < ibox.y + ibox.height; y += step) {
+      const cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
+      for (int x = ibox.x; x < ibox.x + ibox.width; x += step) {
+        if (inner_frame.Rho(x, y) > 0.85) continue;
+        const cv::Vec3b p = row[x];
+        greys.push_back(float(0.114 * p[0] + 0.587 * p[1] + 0.299 * p[2]));
+        if (mask_.at<std::uint8_t>(y, x)) ++blue;
+      }
+    }
+  }
+  if (greys.size() < 5) return false;
+  const size_t k80 = greys.size() * 8 / 10;
+  std::nth_element(greys.begin(), greys.begin() + k80, greys.end());
+  if (greys[k80] < config_.min_hole_brightness_ratio * std::max(1.0, ring_grey)) return false;
+  if (blue > config_.max_hole_blue_fraction * greys.size()) return false;
+
+  out->outer = outer;
+  out->inner = inner;
+  out->m00 = area;
+  out->center_px = fit.center_px;
+  const cv::Vec3d xn = config_.K.inv() * cv::Vec3d(fit.center_px.x, fit.center_px.y, 1.0);
+  out->center_normalized = cv::Point2d(xn[0] / xn[2], xn[1] / xn[2]);
+  // The ellipse's axis-aligned half extents.
+  const double c = std::cos(outer.angle_rad), sn = std::sin(outer.angle_rad);
+  const double hx = std::hypot(outer.semi_major * c, outer.semi_minor * sn);
+  const double hy = std::hypot(outer.semi_major * sn, outer.semi_minor * c);
+  out->border_cut = touches_border || outer.center.x - hx < -0.5 || outer.center.y - hy < -0.5 ||
+                    outer.center.x + hx > size.width - 0.5 || outer.center.y + hy > size.height - 0.5;
+  out->radius_ratio = fit.radius_ratio;
+  out->concentricity = fit.concentricity;
+  out->fill_ratio = fill;
+  return true;
+}
+
+}  // namespace vsgrasp
