@@ -129,10 +129,12 @@ inline double Atan2Fast(double y, double x) {
   // atan(z) = z (1 - z^2/3 + z^4/5 - z^6/7 + z^8/9), in Estrin form (shorter
   // dependency chain than Horner).
   const double series = (1.0 - z2 * (1.0 / 3)) + z4 * ((1.0 / 5 - z2 * (1.0 / 7)) + z4 * (1.0 / 9));
-  double a = kAtanSixteenths[k] + z * series;  // atan(mn / mx), in [0, pi/4]
-  if (swap) a = M_PI_2 - a;
-  if (std::signbit(x)) a = M_PI - a;
-  return std::copysign(a, y);
+  const double a = kAtanSixteenths[k] + z * series;  // atan(mn / mx), in [0, pi/4]
+  // Quadrant fixes as selects (the signs are data-dependent: branches would
+  // mispredict): swap -> pi/2 - a, then x < 0 -> pi - that.
+  const double b = swap ? M_PI_2 - a : a;
+  const double d = std::signbit(x) ? M_PI - b : b;
+  return std::copysign(d, y);
 }
 
 }  // namespace
@@ -447,7 +449,12 @@ double WeightedJointDistance(const JointVector& q_from, const JointVector& q,
   double cost = 0.0;
   for (int i = 0; i < 6; ++i) {
     // d2 (i = 1) is a length; every other joint an angle, compared the short way.
-    const double delta = i == 1 ? q[i] - q_from[i] : WrapAngle(q[i] - q_from[i]);
+    double delta = q[i] - q_from[i];
+    if (i != 1) {
+      // WrapNear covers differences of wrapped angles; WrapAngle (a libm call)
+      // only an out-of-range q_from.
+      delta = std::abs(delta) <= 3.0 * M_PI ? WrapNear(delta) : WrapAngle(delta);
+    }
     const double weighted = weights.w[i] * delta;
     cost += weighted * weighted;
   }
