@@ -110,8 +110,8 @@ bool ComputeNormalizer(const ImagePoints& points, Use use, Normalizer* out) {
 // carry the square of A's condition number. Hartley's isotropic scaling keeps
 // that harmless for round point sets, not for elongated ones (corners along an
 // edge, a mark at a grazing angle): on noiseless 100:1 sets the tests measure
-// 1.5e-12 relative error in H from A^T A against 9e-15 from the SVD of A, and
-// 1.6e-10 against 1.2e-13 at 1000:1. Why not a 2N x 9 matrix and its SVD? It needs
+// 1.9e-12 relative error in H from A^T A against 1.2e-14 from the SVD of A, and
+// 1.7e-10 against 1.1e-13 at 1000:1. Why not a 2N x 9 matrix and its SVD? It needs
 // either the heap or a compile-time cap on N. The streaming QR keeps SVD(A)'s
 // accuracy with fixed 10x9 storage, any N, and about 250 flops per row.
 class DltAccumulator {

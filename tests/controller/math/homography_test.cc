@@ -307,7 +307,7 @@ TEST(HomographyDltTest, StreamingQrEqualsFullSvdOfTheStackedSystem) {
 // ~7e-16); an elongated set (corners along an edge, a mark seen at a grazing
 // angle) makes A ill-conditioned even after Hartley's isotropic scaling, and the
 // normal equations lose digits the SVD of A keeps (measured medians: aspect 100,
-// 9e-15 vs 1.5e-12; aspect 1000, 1.2e-13 vs 1.6e-10).
+// 1.2e-14 vs 1.9e-12; aspect 1000, 1.1e-13 vs 1.7e-10).
 TEST(HomographyDltTest, KeepsSvdAccuracyWhereNormalEquationsLoseDigits) {
   std::mt19937 rng(4);
   for (double aspect : {100.0, 1000.0}) {
