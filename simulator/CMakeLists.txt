@@ -5,6 +5,10 @@ add_library(vsgrasp_sim
   world.cc
   gl_context.cc
   camera_renderer.cc
+  base_driver.cc
+  powercube_module.cc
+  gripper_model.cc
+  robot_sim.cc
 )
 target_link_libraries(vsgrasp_sim PUBLIC
   vsgrasp_math vsgrasp_perception mujoco::mujoco OpenGL::EGL ${OpenCV_LIBS})

@@ -303,6 +303,8 @@ double World::GripperContactForce() const {
   return sum / 2.0;
 }
 
+double World::GripperMotorForce() const { return data_->ctrl[finger_act_]; }
+
 Transform World::world_T_base_cm() const {
   return MakeTransformCm(data_->xpos + 3 * base_body_, RowMajor3(data_->xmat + 9 * base_body_));
 }

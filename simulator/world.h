@@ -103,7 +103,6 @@ class World {
   void SetBaseSlip(double slip_long, double slip_yaw);
   /// Servo setpoint of module index i (0..3 = M5 ids 1..4).
   void SetArmSetpoint(int i, double position_rad, double velocity_rad_s);
-  /// Module with its brake on / servo off: holds by a stiff brake (setpoint = here).
   /// Jaw servo: target opening, opening-rate feed-forward, and force limit per jaw.
   void SetGripperServo(double width_m, double width_rate_m_s, double force_limit_n);
 
@@ -121,8 +120,11 @@ class World {
   double ArmTorque(int i) const;
   double GripperWidth() const;      // total opening between the pads (m)
   double GripperWidthRate() const;
-  /// Normal force the pads exert on anything (N, mean of the two jaws).
+  /// Gripping force (N) from the pads' contacts: half the sum of their normal forces
+  /// (with both jaws pressing one object, the force each jaw exerts).
   double GripperContactForce() const;
+  /// Force the jaw motor applied in the last step (N), what a current reading gives.
+  double GripperMotorForce() const;
 
   /// Poses in cm (vsgrasp::Transform convention).
   Transform world_T_base_cm() const;

@@ -57,20 +57,21 @@
 
   <default>
     <default class="robot">
-      <!-- Robot links collide with the world (group 1) but not with each other. -->
+      <!-- Robot links collide with the world (contype 1 objects) but not with each
+           other: contype 2 / conaffinity 1. Nested classes inherit this. -->
       <geom contype="2" conaffinity="1" rgba="0.75 0.75 0.78 1" condim="3"/>
       <joint armature="0.5" damping="0.5"/>
-    </default>
-    <default class="track">
-      <geom type="box" rgba="0.12 0.12 0.12 1"/>
-    </default>
-    <default class="module">
-      <geom rgba="0.15 0.2 0.45 1"/>
-    </default>
-    <default class="pad">
-      <!-- Rubber jaw pads: high friction, torsional friction so held objects do not spin. -->
-      <geom type="box" size="0.005 0.012 0.022" friction="1.5 0.02 0.002" condim="6"
-            rgba="0.25 0.25 0.25 1" solref="0.004 1" solimp="0.95 0.99 0.001"/>
+      <default class="track">
+        <geom type="box" rgba="0.12 0.12 0.12 1"/>
+      </default>
+      <default class="module">
+        <geom rgba="0.15 0.2 0.45 1"/>
+      </default>
+      <default class="pad">
+        <!-- Rubber jaw pads: high friction, torsional friction so held objects do not spin. -->
+        <geom type="box" size="0.005 0.012 0.022" friction="1.5 0.02 0.002" condim="6"
+              rgba="0.25 0.25 0.25 1" solref="0.004 1" solimp="0.95 0.99 0.001"/>
+      </default>
     </default>
   </default>
 

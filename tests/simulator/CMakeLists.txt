@@ -3,3 +3,6 @@
 vsgrasp_test(sim_world_test world_test.cc vsgrasp_sim)
 vsgrasp_test(sim_camera_renderer_test camera_renderer_test.cc vsgrasp_sim)
 vsgrasp_benchmark(sim_render_benchmark render_benchmark.cc vsgrasp_sim)
+vsgrasp_test(sim_base_driver_test base_driver_test.cc vsgrasp_sim)
+vsgrasp_test(sim_powercube_module_test powercube_module_test.cc vsgrasp_sim)
+vsgrasp_test(sim_robot_sim_test robot_sim_test.cc vsgrasp_sim)
