@@ -21,8 +21,10 @@
 //  4. checks: projective radius ratio near 0.8, concentricity, fill ratio, a
 //     bright, non-blue hole, enough angular coverage of both boundaries.
 //
-// Detect never throws and allocates only when the image size grows (scratch
-// buffers are kept in the detector).
+// Detect never throws. Its buffers (mask, labels, contour and point lists) are
+// kept in the detector and reused, but OpenCV's findContours and small per-frame
+// vectors still allocate on the heap each call: it is a per-frame function of a
+// perception process, not of the math core's allocation-free loops.
 
 #include <array>
 #include <cstdint>
