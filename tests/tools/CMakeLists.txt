@@ -12,3 +12,4 @@ vsgrasp_test(plot_test plot_test.cc vsgrasp_lcmtypes nlohmann_json::nlohmann_jso
 add_dependencies(plot_test vsgrasp_lcmtypes_python)
 vsgrasp_test(camera_test camera_test.cc vsgrasp_camera)
 add_dependencies(camera_test vsgrasp-camera)
+vsgrasp_test(episode_judge_test episode_judge_test.cc vsgrasp_episode)

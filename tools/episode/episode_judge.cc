@@ -1,0 +1,164 @@
+#include "tools/episode/episode_judge.h"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "controller/math/rotation.h"
+
+namespace vsgrasp {
+
+namespace {
+
+constexpr const char* kPhaseNames[] = {"IDLE", "SEARCH", "APPROACH", "LOOK", "MOVE",
+                                       "GRASP", "LIFT", "DELIVER", "DONE", "FAILED"};
+
+Eigen::Isometry3d FromPose(const vsgrasp_lcm::pose_t& p) {
+  Eigen::Quaterniond q(p.orientation_wxyz[0], p.orientation_wxyz[1], p.orientation_wxyz[2],
+                       p.orientation_wxyz[3]);
+  if (!(q.norm() > 1e-9)) q = Eigen::Quaterniond::Identity();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.normalized().toRotationMatrix();
+  T.translation() = Eigen::Vector3d(p.position_m[0], p.position_m[1], p.position_m[2]);
+  return T;
+}
+
+double Yaw(const Eigen::Isometry3d& T) {
+  const Eigen::Vector3d x = T.linear().col(0);
+  return std::atan2(x.y(), x.x());
+}
+
+}  // namespace
+
+EpisodeJudge::EpisodeJudge(std::string object_id, double deliver_x_m, double deliver_y_m,
+                           double deliver_yaw_rad, EpisodeCriteria criteria)
+    : object_id_(std::move(object_id)),
+      deliver_odom_(deliver_x_m, deliver_y_m, deliver_yaw_rad),
+      criteria_(criteria) {}
+
+void EpisodeJudge::TaskSent(int64_t utime) {
+  if (task_utime_ < 0) task_utime_ = utime;
+}
+
+void EpisodeJudge::OnServoStatus(const vsgrasp_lcm::servo_status_t& status) {
+  if (finished_ || task_utime_ < 0) return;
+  const int phase = status.phase;
+  if (phase < 0 || phase > 9) return;
+  if (phase != 9 && phase > highest_phase_) highest_phase_ = phase;
+  if (status.has_goal) {
+    have_goal_ = true;
+    mark_T_cam_goal_ = FromPose(status.mark_T_cam_goal);
+  }
+  if (phase >= 5 && phase <= 8) grasp_started_ = true;
+  if ((phase == 8 || phase == 9) && !controller_ended_) {
+    controller_ended_ = true;
+    controller_end_utime_ = now_utime_;
+    if (phase == 9) {
+      controller_reason_ = status.failure_reason.empty() ? "controller FAILED without a reason"
+                                                         : "controller FAILED: " + status.failure_reason;
+    }
+  }
+}
+
+void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
+  if (finished_) return;
+  now_utime_ = gt.utime;
+  const Eigen::Isometry3d world_T_base = FromPose(gt.world_T_base);
+  if (!have_origin_) {
+    have_origin_ = true;
+    world_T_odom_ = world_T_base;
+  }
+  const vsgrasp_lcm::object_state_t* object = nullptr;
+  for (const auto& o : gt.objects) {
+    if (o.id == object_id_) object = &o;
+  }
+  if (object != nullptr && task_utime_ >= 0) {
+    object_seen_ = true;
+    // The camera error is judged when the grasp starts: where the camera is
+    // then, against where the controller meant it to be.
+    if (grasp_started_ && !cam_error_cm_ && have_goal_) {
+      const Eigen::Isometry3d mark_T_cam =
+          FromPose(object->world_T_mark).inverse() * FromPose(gt.world_T_camera);
+      cam_error_cm_ = 100.0 * (mark_T_cam.translation() - mark_T_cam_goal_.translation()).norm();
+      cam_error_deg_ = RotationAngleBetween(mark_T_cam.linear(), mark_T_cam_goal_.linear()) *
+                       180.0 / M_PI;
+    }
+    const bool lifted_and_held = object->held && object->lift_m >= criteria_.min_lift_m;
+    if (object->held) grasped_ = true;
+    if (lifted_and_held) {
+      if (hold_start_utime_ < 0) hold_start_utime_ = gt.utime;
+      if ((gt.utime - hold_start_utime_) * 1e-6 >= criteria_.min_hold_s) held_long_enough_ = true;
+    } else {
+      hold_start_utime_ = -1;
+    }
+    if (was_held_ && !object->held) {
+      // Released: where does the base stand, in the odometry frame?
+      const Eigen::Isometry3d odom_T_base = world_T_odom_.inverse() * world_T_base;
+      const double dx = odom_T_base.translation().x() - deliver_odom_.x();
+      const double dy = odom_T_base.translation().y() - deliver_odom_.y();
+      const double dyaw = std::abs(WrapAngle(Yaw(odom_T_base) - deliver_odom_.z()));
+      if (held_long_enough_ && std::hypot(dx, dy) <= criteria_.delivery_tolerance_m &&
+          dyaw <= criteria_.delivery_tolerance_rad) {
+        delivered_ = true;
+      } else if (!delivered_) {
+        released_elsewhere_ = true;
+      }
+    }
+    was_held_ = object->held;
+  }
+
+  if (controller_ended_ && gt.utime - controller_end_utime_ >= 500000) {
+    Finish(controller_reason_);
+  } else if (task_utime_ >= 0 && (gt.utime - task_utime_) * 1e-6 > criteria_.timeout_s) {
+    Finish("timeout after " + std::to_string(static_cast<int>(criteria_.timeout_s)) +
+           " s in phase " + kPhaseNames[highest_phase_]);
+  }
+}
+
+void EpisodeJudge::Finish(const std::string& reason_if_failed) {
+  finished_ = true;
+  reason_ = reason_if_failed;
+}
+
+EpisodeResult EpisodeJudge::Result() const {
+  EpisodeResult r;
+  r.phase_reached = kPhaseNames[highest_phase_];
+  r.time_s = task_utime_ >= 0 ? (now_utime_ - task_utime_) * 1e-6 : 0.0;
+  r.grasped = grasped_;
+  r.delivered = delivered_;
+  r.final_cam_error_cm = cam_error_cm_;
+  r.final_cam_error_deg = cam_error_deg_;
+  r.success = delivered_ && held_long_enough_;
+  if (!r.success) {
+    if (!object_seen_) {
+      r.reason = "object " + object_id_ + " is not in the simulator's ground truth";
+    } else if (!reason_.empty()) {
+      r.reason = reason_;
+    } else if (!grasped_) {
+      r.reason = "the object was never held";
+    } else if (!held_long_enough_) {
+      r.reason = "the object was not held lifted >= 5 cm for 2 s";
+    } else if (released_elsewhere_) {
+      r.reason = "the object was released away from the delivery pose";
+    } else {
+      r.reason = finished_ ? "the object was not delivered" : "episode not finished";
+    }
+  }
+  return r;
+}
+
+std::string EpisodeResultJson(const EpisodeResult& r) {
+  nlohmann::json j;
+  j["success"] = r.success;
+  j["phase_reached"] = r.phase_reached;
+  j["time_s"] = r.time_s;
+  j["grasped"] = r.grasped;
+  j["delivered"] = r.delivered;
+  j["final_cam_error"] = {
+      {"cm", r.final_cam_error_cm ? nlohmann::json(*r.final_cam_error_cm) : nlohmann::json()},
+      {"deg", r.final_cam_error_deg ? nlohmann::json(*r.final_cam_error_deg) : nlohmann::json()}};
+  j["reason"] = r.reason ? nlohmann::json(*r.reason) : nlohmann::json();
+  return j.dump();
+}
+
+}  // namespace vsgrasp

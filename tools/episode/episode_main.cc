@@ -1,0 +1,242 @@
+// vsgrasp-episode: one reproducible simulated fetch-and-deliver episode.
+//
+// It writes a launch file (simulator --fast, synchronous with perception and
+// controller, plus this program in --judge mode), runs it with vsgrasp-launch
+// (so the run is recorded like any other), and prints the judge's verdict:
+//   {"success": bool, "phase_reached": TEXT, "time_s": sim seconds, "grasped": bool,
+//    "delivered": bool, "final_cam_error": {"cm": float, "deg": float}, "reason": TEXT or null}
+// Exit status: 0 success, 1 the episode failed, 2 bad arguments, 3 the system
+// did not run (see the launch log named in the reason).
+
+#include <limits.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/runtime.h"
+#include "tools/common/cli.h"
+#include "tools/episode/episode_judge.h"
+#include "vsgrasp_lcm/task_request_t.hpp"
+
+namespace {
+
+using vsgrasp::cli::CliError;
+
+constexpr char kUsage[] =
+    "usage: vsgrasp-episode [--scenario FILE] [--seed N] [--object ID] [options]\n"
+    "  --object ID          payload name + serial to fetch (default Cu1)\n"
+    "  --deliver X,Y,YAW    delivery pose in the odometry frame, m and rad (default 0,0,0:\n"
+    "                       back where the robot started)\n"
+    "  --timeout S          simulated seconds before the episode counts as failed (240)\n"
+    "  --config NAME        controller configuration: default | paper\n"
+    "  --run-dir DIR        where the run folder goes (default runs/episodes)\n";
+
+struct Options {
+  std::string scenario, object = "Cu1", config = "default", run_dir = "runs/episodes";
+  long long seed = 1;
+  double deliver[3] = {0, 0, 0};
+  double timeout_s = 240;
+  bool judge = false;
+  std::string result_path;
+};
+
+Options Parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw CliError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (a == "--scenario") {
+      o.scenario = value();
+    } else if (a == "--seed") {
+      const double s = vsgrasp::cli::ParseFiniteDouble(value(), "--seed");
+      if (s < 0 || s != static_cast<long long>(s)) throw CliError("--seed: expected a whole number >= 0");
+      o.seed = static_cast<long long>(s);
+    } else if (a == "--object") {
+      o.object = value();
+      if (o.object.size() != 3) throw CliError("--object: expected name + serial, e.g. Cu1");
+    } else if (a == "--deliver") {
+      std::stringstream ss(value());
+      std::string part;
+      for (int k = 0; k < 3; ++k) {
+        if (!std::getline(ss, part, ',')) throw CliError("--deliver: expected X,Y,YAW");
+        o.deliver[k] = vsgrasp::cli::ParseFiniteDouble(part, "--deliver");
+      }
+    } else if (a == "--timeout") {
+      o.timeout_s = vsgrasp::cli::ParseFiniteDouble(value(), "--timeout");
+      if (o.timeout_s <= 0) throw CliError("--timeout must be > 0");
+    } else if (a == "--config") {
+      o.config = value();
+      if (o.config != "default" && o.config != "paper") throw CliError("--config: default or paper");
+    } else if (a == "--run-dir") {
+      o.run_dir = value();
+    } else if (a == "--judge") {
+      o.judge = true;
+    } else if (a == "--result") {
+      o.result_path = value();
+    } else {
+      throw CliError("unknown argument '" + a + "' (see --help)");
+    }
+  }
+  if (!o.scenario.empty() && access(o.scenario.c_str(), R_OK) != 0) {
+    throw CliError("--scenario: cannot read " + o.scenario);
+  }
+  return o;
+}
+
+// --judge: sends the task, watches ground truth and the controller, writes
+// the verdict to --result.
+class Judge {
+ public:
+  Judge(const Options& o, lcm::LCM* lcm)
+      : options_(o), lcm_(lcm), judge_(o.object, o.deliver[0], o.deliver[1], o.deliver[2],
+                                       Criteria(o)) {
+    lcm_->subscribe(vsgrasp::channels::kSimGroundTruth, &Judge::OnTruth, this);
+    lcm_->subscribe(vsgrasp::channels::kServoStatus, &Judge::OnStatus, this);
+  }
+
+  static vsgrasp::EpisodeCriteria Criteria(const Options& o) {
+    vsgrasp::EpisodeCriteria c;
+    c.timeout_s = o.timeout_s;
+    return c;
+  }
+
+  int Run() {
+    const auto wall_start = std::time(nullptr);
+    while (!judge_.Finished() && !vsgrasp::runtime::StopRequested()) {
+      if (vsgrasp::runtime::HandleFor(*lcm_, 100) < 0) break;
+      // A guard on wall time too, in case simulated time stops altogether.
+      if (std::time(nullptr) - wall_start > 3 * 3600) break;
+    }
+    std::ofstream out(options_.result_path);
+    out << vsgrasp::EpisodeResultJson(judge_.Result()) << "\n";
+    return out ? 0 : 1;
+  }
+
+ private:
+  void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* gt) {
+    now_utime_ = gt->utime;
+    // Send (and resend every 0.5 s of sim time) until the controller echoes it.
+    if (!acknowledged_ && (last_sent_utime_ < 0 || now_utime_ - last_sent_utime_ >= 500000)) {
+      vsgrasp_lcm::task_request_t task{};
+      task.utime = now_utime_;
+      task.task_id = 1;
+      task.action = vsgrasp_lcm::task_request_t::ACTION_FETCH;
+      task.object_name = options_.object.substr(0, 2);
+      task.object_serial = options_.object[2];
+      task.deliver_x_m = options_.deliver[0];
+      task.deliver_y_m = options_.deliver[1];
+      task.deliver_yaw_rad = options_.deliver[2];
+      lcm_->publish(vsgrasp::channels::kTaskRequest, &task);
+      if (last_sent_utime_ < 0) judge_.TaskSent(now_utime_);
+      last_sent_utime_ = now_utime_;
+    }
+    judge_.OnGroundTruth(*gt);
+  }
+
+  void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::servo_status_t* s) {
+    if (s->task_id == 1) acknowledged_ = true;
+    if (acknowledged_) judge_.OnServoStatus(*s);
+  }
+
+  const Options& options_;
+  lcm::LCM* lcm_;
+  vsgrasp::EpisodeJudge judge_;
+  int64_t now_utime_ = 0, last_sent_utime_ = -1;
+  bool acknowledged_ = false;
+};
+
+std::string SelfPath() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return "vsgrasp-episode";
+  buf[n] = '\0';
+  return buf;
+}
+
+std::string Quote(const std::string& s) { return "'" + s + "'"; }
+
+int RunEpisode(const Options& o) {
+  namespace fs = std::filesystem;
+  const std::string self = SelfPath();
+  const std::string bin = fs::path(self).parent_path().string();
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+  const fs::path folder = fs::absolute(o.run_dir) /
+                          ("episode-" + std::string(stamp) + "-seed" + std::to_string(o.seed) +
+                           "-" + std::to_string(getpid()));
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (ec) throw CliError("cannot create " + folder.string() + ": " + ec.message());
+
+  std::ostringstream launch;
+  launch << "# written by vsgrasp-episode\n[launch]\nrecord = true\nstatus_interval_s = 0\n\n"
+         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER --seed "
+         << o.seed << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
+         << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n"
+         << "[process perception]\ncommand = vsgrasp-perception --sim-clock\nafter = sim\n\n"
+         << "[process controller]\ncommand = vsgrasp-controller --sim-clock --config " << o.config
+         << "\nafter = perception\n\n"
+         << "[process judge]\ncommand = " << Quote(self) << " --judge --object " << o.object
+         << " --deliver " << o.deliver[0] << "," << o.deliver[1] << "," << o.deliver[2]
+         << " --timeout " << o.timeout_s << " --result ${RUN_DIR}/result.json\n"
+         << "heartbeat = none\nafter = controller\nexit_with = true\n";
+  const fs::path launch_file = folder / "episode.launch";
+  std::ofstream(launch_file) << launch.str();
+
+  // Its own LCM port, so an episode never mixes with a running system or
+  // another episode.
+  const int port = 7700 + static_cast<int>(getpid() % 200);
+  const std::string url = "udpm://239.255.76.67:" + std::to_string(port) +
+                          "?ttl=0&recv_buf_size=4194304";
+  const fs::path log = folder / "launch.log";
+  const std::string cmd = "LCM_DEFAULT_URL=" + Quote(url) + " " + Quote(bin + "/vsgrasp-launch") +
+                          " " + Quote(launch_file.string()) + " --run-dir " +
+                          Quote(folder.string()) + " > " + Quote(log.string()) + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  (void)status;
+
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    const fs::path result = entry.path() / "result.json";
+    if (entry.is_directory() && fs::exists(result)) {
+      std::ifstream in(result);
+      std::string line;
+      std::getline(in, line);
+      std::printf("%s\n", line.c_str());
+      return line.find("\"success\":true") != std::string::npos ? 0 : 1;
+    }
+  }
+  vsgrasp::EpisodeResult failed;
+  failed.reason = "the system did not run to a verdict; see " + log.string();
+  std::printf("%s\n", vsgrasp::EpisodeResultJson(failed).c_str());
+  return 3;
+}
+
+int Main(int argc, char** argv) {
+  const Options o = Parse(argc, argv);
+  if (o.judge) {
+    if (o.result_path.empty()) throw CliError("--judge needs --result FILE");
+    vsgrasp::runtime::InstallStopHandlers();
+    auto lcm = vsgrasp::runtime::OpenLcm();
+    Judge judge(o, lcm.get());
+    return judge.Run();
+  }
+  return RunEpisode(o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-episode", Main, argc, argv); }
