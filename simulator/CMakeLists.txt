@@ -16,3 +16,7 @@ target_include_directories(vsgrasp_sim PUBLIC ${CMAKE_SOURCE_DIR})
 # The models are read from the source tree (they are text; nothing is generated).
 target_compile_definitions(vsgrasp_sim PRIVATE
   VSGRASP_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
+
+# vsgrasp-sim: the process on the LCM protocol (lcmtypes/README.md).
+add_executable(vsgrasp-sim sim_main.cc)
+target_link_libraries(vsgrasp-sim PRIVATE vsgrasp_sim vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_cli)

@@ -1,0 +1,115 @@
+// vsgrasp-sim as a process: the --duration summary line, scenario validation with
+// clear errors, the --sync timeout, clean exit on SIGTERM. LCM runs on memq:// (in
+// process), so the tests need no multicast route.
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/tools/run_command.h"
+
+namespace vsgrasp::sim {
+namespace {
+
+using test::RunTool;
+
+std::string LastLine(const std::string& out) {
+  std::string s = out;
+  while (!s.empty() && s.back() == '\n') s.pop_back();
+  const size_t nl = s.rfind('\n');
+  return nl == std::string::npos ? s : s.substr(nl + 1);
+}
+
+std::string WriteFile(const std::string& text) {
+  char path[] = "/tmp/vsgrasp_sim_scenario_XXXXXX";
+  const int fd = mkstemp(path);
+  close(fd);
+  std::ofstream(path) << text;
+  return path;
+}
+
+class SimCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override { setenv("LCM_DEFAULT_URL", "memq://", 1); }
+};
+
+TEST_F(SimCliTest, FastRunPrintsTheSummaryAsItsLastLine) {
+  const auto r = RunTool("vsgrasp-sim", "--fast --duration 1 --seed 3");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(LastLine(r.out));
+  EXPECT_NEAR(j.at("sim_s").get<double>(), 1.0, 1e-6);
+  EXPECT_EQ(j.at("frames").get<int>(), 30);  // 30 Hz camera
+  EXPECT_GT(j.at("wall_s").get<double>(), 0.0);
+  EXPECT_GT(j.at("real_time_factor").get<double>(), 0.0);
+}
+
+TEST_F(SimCliTest, ScenarioIsValidatedWithClearErrors) {
+  struct Case {
+    const char* json;
+    const char* message;
+  };
+  const Case cases[] = {
+      {R"({"robot_start": {"x_m": 0.5, "yawrad": 1}})", "unknown key 'yawrad'"},
+      {R"({"objects": {"teapot": {"p_m": [1, 0, 0.5]}}})", "no movable object 'teapot'"},
+      {R"({"objects": {"cup": {"p_m": [1, 0]}}})", "p_m must be [x, y, z]"},
+      {R"({"arm_start": [0, 3.0, 0, 0]})", "arm_start[1]"},
+      {R"({"faults": {"module_error": {"module_id": 9, "time_s": 1}}})", "module_id"},
+      {R"({"lighting": {"scale": "bright"}})", "lighting.scale"},
+      {R"({"robot_start": )", "not valid JSON"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = WriteFile(c.json);
+    const auto r = RunTool("vsgrasp-sim", "--fast --duration 0.1 --scenario " + path);
+    EXPECT_EQ(r.exit_code, 2) << c.json;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.json << " gave: " << r.err;
+    std::remove(path.c_str());
+  }
+  const auto missing = RunTool("vsgrasp-sim", "--fast --duration 0.1 --scenario /nonexistent.json");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("/nonexistent.json"), std::string::npos);
+}
+
+TEST_F(SimCliTest, ValidScenarioRuns) {
+  const std::string path = WriteFile(R"({
+    "robot_start": {"x_m": 0.2, "y_m": 0.1, "yaw_rad": 0.3},
+    "arm_start": [0, 0.3, 0, -1.5],
+    "lighting": {"scale": 0.6},
+    "track_slip": {"longitudinal": 0.05, "yaw": 0.1},
+    "objects": {"cup": {"p_m": [1.2, -0.1, 0.41], "yaw_rad": 0.5}},
+    "faults": {"image_noise_std": 3, "drop_every_nth_frame": 10, "added_latency_s": 0.02,
+               "module_error": {"module_id": 3, "time_s": 0.2}}})");
+  const auto r = RunTool("vsgrasp-sim", "--fast --duration 0.5 --scenario " + path);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::remove(path.c_str());
+}
+
+TEST_F(SimCliTest, BadArgumentsAreErrors) {
+  EXPECT_EQ(RunTool("vsgrasp-sim", "--bogus").exit_code, 2);
+  EXPECT_EQ(RunTool("vsgrasp-sim", "--duration -1").exit_code, 2);
+  EXPECT_EQ(RunTool("vsgrasp-sim", "--seed 1.5").exit_code, 2);
+  const auto r = RunTool("vsgrasp-sim", "--sync CONTROLLER --duration 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--fast"), std::string::npos);
+}
+
+TEST_F(SimCliTest, SilentSyncProcessIsAClearError) {
+  const auto r = RunTool("vsgrasp-sim", "--fast --sync CONTROLLER --sync-timeout 0.3 --duration 1");
+  EXPECT_EQ(r.exit_code, 4);
+  EXPECT_NE(r.err.find("'CONTROLLER' did not acknowledge tick 0"), std::string::npos) << r.err;
+}
+
+TEST_F(SimCliTest, ExitsCleanlyOnSigterm) {
+  const std::string cmd = std::string("sh -c '") + VSGRASP_BIN_DIR +
+                          "/vsgrasp-sim --realtime >/dev/null 2>&1 & p=$!; sleep 3; kill -TERM $p; wait $p'";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+}  // namespace
+}  // namespace vsgrasp::sim
