@@ -471,8 +471,8 @@ bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& 
   return true;
 }
 
-// METHOD §4.2 from the two LOOK snapshots, then the motion to the pre-grasp.
-// Tries the selected grasp style first, then the other viewable ones.
+// METHOD §4.2 step 1 from the two LOOK snapshots, then step 2 and the motion
+// to the pre-grasp (PlanFromView).
 bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
   const Transform odom_T_L = snap1_.odom_T_base;
   const Transform L_T_ee1 = ForwardKinematics(ApproachJointVector(snap1_.arm));
@@ -494,7 +494,15 @@ bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
     return false;
   }
   odom_T_cam_prime_ = odom_T_L * L_T_ee2 * config_.ee_T_cam;
+  return PlanFromView(in, snap2_, plane_in_cam_prime_);
+}
 
+// METHOD §4.2 step 2 from a view (a snapshot and the mark's plane in its camera
+// frame), then IK of the pre-grasp and of the grasp from the current base pose.
+// Tries the current grasp style first, then the other viewable ones.
+bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& view,
+                                   const Plane& plane_in_view) {
+  const Transform odom_T_ee_view = view.odom_T_base * ForwardKinematics(ApproachJointVector(view.arm));
   const GraspStyle chosen = desired_.style;
   char first_reason[kReasonCapacity] = {};
   for (int k = -1; k < static_cast<int>(config_.grasp.candidate_styles.size()); ++k) {
@@ -508,11 +516,15 @@ bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
                            config_.grasp, &g) != DesiredGraspStatus::kOk)
         continue;
     }
-    Transform cam_star_T_c2;
-    if (!ComputeDesiredPose(snap2_, plane_in_cam_prime_, g, &cam_star_T_c2)) return false;
-    const Transform L_T_ee_star =
-        BaseTEeStarFromCameraPose(L_T_ee2, config_.ee_T_cam, cam_star_T_c2);
-    const Transform odom_T_ee_pre = odom_T_L * L_T_ee_star;
+    Transform cam_star_T_view;
+    if (!ComputeDesiredPose(view, plane_in_view, g, &cam_star_T_view)) return false;
+    if (k < 0) {
+      cam_error_cm_ = cam_star_T_view.translation().norm();
+      cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_view.linear());
+    }
+    // 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (METHOD §4.2), in the odometry frame.
+    const Transform odom_T_ee_pre =
+        BaseTEeStarFromCameraPose(odom_T_ee_view, config_.ee_T_cam, cam_star_T_view);
     const Transform odom_T_ee_grasp =
         odom_T_ee_pre * g.mark_T_ee_pregrasp.inverse() * g.mark_T_ee_grasp;
     if (PlanMotionTo(in, odom_T_ee_pre, "pre-grasp")) {
@@ -736,8 +748,18 @@ void ServoController::StepSearch(const ControllerInputs& in) {
       Fail("arm did not reach the search posture in %.0f s", config_.move_timeout_s);
     return;
   }
-  // kTurn: look at every fresh frame while turning in place.
+  // kTurn: look at every fresh frame while turning in place. Without fresh
+  // frames (perception dead or late: it publishes empty frames otherwise)
+  // turning is blind, so hold still.
   CommandArmHold();
+  if (IsStale(now_utime_, in.detections.image_utime, config_.max_detection_age_s)) {
+    hold_reason_ = "detection stale";
+    if (StageTime() > config_.search_timeout_s) {
+      Fail("no detections for %.0f s of search (is perception running?)",
+           config_.search_timeout_s);
+    }
+    return;
+  }
   if (!IsStale(now_utime_, in.detections.image_utime, config_.max_detection_age_s) &&
       in.detections.image_utime != last_frame_utime_) {
     last_frame_utime_ = in.detections.image_utime;
@@ -959,17 +981,22 @@ void ServoController::StepMove(const ControllerInputs& in) {
        cam_error_rad_ > config_.correction_tolerance_rad) &&
       corrections_ < config_.max_corrections) {
     ++corrections_;
-    const Transform odom_T_ee_pre = snap.odom_T_base *
-                                    ForwardKinematics(ApproachJointVector(snap.arm)) *
-                                    config_.ee_T_cam * cam_star_T_cam.inverse() *
-                                    config_.ee_T_cam.inverse();
-    if (PlanMotionTo(in, odom_T_ee_pre, "corrected pre-grasp")) {
-      odom_T_ee_pre_ = odom_T_ee_pre;
-      odom_T_ee_grasp_ = odom_T_ee_pre * desired_.mark_T_ee_pregrasp.inverse() *
-                         desired_.mark_T_ee_grasp;
+    // Correct from this view (other styles too, if this one is out of reach).
+    const GraspStyle before = desired_.style;
+    if (PlanFromView(in, snap, plane)) {
       EnterStage(Stage::kMotion);
       return;
     }
+    desired_.style = before;
+    char why[kReasonCapacity];
+    std::memcpy(why, reason_, sizeof(why));
+    Fail("camera %.1f cm, %.1f deg from c* and no correction reachable: %s", cam_error_cm_,
+         cam_error_rad_ * 180.0 / M_PI, why);
+    return;
+  }
+  if (cam_error_cm_ > config_.grasp_max_error_cm) {
+    Fail("camera still %.1f cm from c* after %d corrections", cam_error_cm_, corrections_);
+    return;
   }
   Enter(Phase::kGrasp, Stage::kOpen);
 }

@@ -148,9 +148,14 @@ struct ServoConfig {
   double arm_tolerance_rad = 0.01;
   double arm_rest_rad_s = 0.02;
   double move_timeout_s = 60.0;
-  int max_corrections = 1;
+  /// Verification snapshots at the pre-grasp and corrective moves (an
+  /// iterative look-and-move: each measures the camera's error to c* afresh).
+  int max_corrections = 3;
   double correction_tolerance_cm = 0.5;
   double correction_tolerance_rad = 0.02;
+  /// Beyond this camera error after the last correction the grasp would miss
+  /// (the jaws leave ~1 cm each side): FAILED instead of a blind grasp.
+  double grasp_max_error_cm = 1.5;
 
   // GRASP.
   double gripper_speed_cm_s = 4.0;
@@ -267,6 +272,7 @@ class ServoController {
   bool PlanToPregrasp(const ControllerInputs& in);
   bool PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
                     const char* what);
+  bool PlanFromView(const ControllerInputs& in, const Snapshot& view, const Plane& plane_in_view);
   bool ComputeDesiredPose(const Snapshot& snap, const Plane& plane_in_cam,
                           const DesiredGrasp& grasp, Transform* cam_star_T_cam);
   bool PlanLift(const ControllerInputs& in);

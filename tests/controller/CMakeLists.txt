@@ -1,2 +1,3 @@
 add_subdirectory(math)
 vsgrasp_test(servo_controller_test servo_controller_test.cc vsgrasp_controller)
+vsgrasp_test(controller_unit_test controller_unit_test.cc vsgrasp_controller)

@@ -85,7 +85,7 @@ class Plant {
   double latency_s = 0.05;
   double drop_fraction = 0.0;
   double pixel_noise = 0.1;
-  double decode_min_area_px = 3000.0;  // codes decode only from close by
+  double decode_min_area_px = 1500.0;  // codes decode only from close by
   bool perception_alive = true;
   bool hide_marks = false;
   bool arm_status_alive = true;

@@ -89,5 +89,421 @@ TEST(ServoControllerTest, FullTaskSearchToDone) {
   EXPECT_EQ(loop.out.status.sanitized, 0);
 }
 
+bool Contains(const std::string& text, const char* part) {
+  return text.find(part) != std::string::npos;
+}
+
+// Runs until APPROACH has driven for `drive_s` seconds.
+void RunIntoApproach(Loop* loop, double drive_s) {
+  ASSERT_TRUE(loop->RunUntil(Phase::kApproach, 60.0)) << Reason(*loop);
+  for (int i = 0; i < static_cast<int>(drive_s / loop->dt); ++i) loop->Cycle();
+  ASSERT_EQ(loop->controller.phase(), Phase::kApproach) << Reason(*loop);
+}
+
+TEST(ServoControllerTest, WrongDepthGuessStillReachesTheSwitchCentred) {
+  // One grasp style only, and a standoff that makes the true Z* = 31 cm, while
+  // the law uses the reference's guess Z* = 25 cm (METHOD §5).
+  ServoConfig config = TestConfig();
+  // For each surface height and style, the standoff that makes Z* = 31 cm;
+  // keep the first the arm reaches at the mark's true pose give or take 3 cm of
+  // height (the style is chosen at run time from a rough estimate of it).
+  bool found = false;
+  DesiredGrasp g;
+  test::PlantObject object;
+  for (double surface : {0.0, 40.0, 50.0}) {
+    object = MakeObject("Bx", '1', 150.0, 20.0, surface);
+    for (const GraspStyle& style : ServoConfig().grasp.candidate_styles) {
+      ServoConfig c = TestConfig();
+      for (auto& s : c.grasp.candidate_styles) s = style;
+      if (MakeDesiredGrasp(object.payload, style, c.ee_T_cam, c.camera, c.grasp, &g) !=
+          DesiredGraspStatus::kOk)
+        continue;
+      for (int it = 0; it < 5; ++it) {  // Z* grows about 1:1 with the standoff
+        c.grasp.standoff_cm += 31.0 - g.depth_cm;
+        if (MakeDesiredGrasp(object.payload, style, c.ee_T_cam, c.camera, c.grasp, &g) !=
+            DesiredGraspStatus::kOk)
+          break;
+      }
+      if (std::abs(g.depth_cm - 31.0) > 0.2) continue;
+      bool reachable = true;
+      for (double dz : {-3.0, 0.0, 3.0}) {
+        Transform base_T_mark = object.world_T_mark;
+        base_T_mark.translation().z() += dz;
+        DesiredGrasp selected;
+        reachable &= SelectGraspStyle(object.payload, base_T_mark, c.ee_T_cam, c.camera,
+                                      c.grasp,
+                                      IkLimitsFromArm({-1.95, -2.85, -1.95}, {1.95, 2.85, 1.95}),
+                                      ApproachJointVector(c.search_arm_rad), &selected) ==
+                     DesiredGraspStatus::kOk;
+      }
+      if (reachable) {
+        config = c;
+        found = true;
+        break;
+      }
+    }
+    if (found) break;
+  }
+  ASSERT_TRUE(found) << "no style reaches Z* = 31 cm";
+  ASSERT_NEAR(g.depth_cm, 31.0, 0.2);
+  config.depth_from_desired_grasp = false;
+  config.gains.desired_depth_cm = 25.0;
+
+  Loop loop(config);
+  loop.plant.objects.push_back(object);
+  loop.plant.decode_min_area_px = 800.0;  // identified well before the switch
+  loop.plant.Start();
+  loop.Send(FetchTask("Bx", '1'));
+  PhaseTrace trace;
+  ASSERT_TRUE(RunTraced(&loop, Phase::kLook, 120.0, &trace)) << trace.text << Reason(loop);
+  EXPECT_EQ(trace.text, "SEARCH>APPROACH>LOOK");
+  const ServoStatusOutput& s = loop.out.status;
+  EXPECT_GE(s.m00_px, s.m00_goal_px);               // switched at m00 >= alpha m00*
+  EXPECT_LT(s.m00_px, 1.15 * s.m00_goal_px);        // and not long after
+  EXPECT_LT(s.e1.norm(), 0.02) << s.e1.transpose();  // centred despite the wrong Z*
+  // The law ran on the wrong guess: Z_hat = 25 sqrt(m00*/m00), ~20% short.
+  const double true_depth = (loop.plant.WorldTCam().inverse() *
+                             loop.plant.objects[0].world_T_mark).translation().z();
+  EXPECT_NEAR(s.depth_estimate_cm / true_depth, 25.0 / 31.0, 0.05);
+}
+
+TEST(ServoControllerTest, DetectionsStopMidApproachStopsBaseWithinThreeCycles) {
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  RunIntoApproach(&loop, 2.0);
+  ASSERT_GT(loop.out.base.v_cm_s, 1.0);  // it was driving
+  loop.plant.perception_alive = false;
+  const std::int64_t last_image = [&] {
+    // Frames already in flight still arrive; let them.
+    for (int i = 0; i < 10; ++i) loop.Cycle();
+    return loop.in.detections.image_utime;
+  }();
+  int stale_cycle = -1;
+  for (int i = 0; i < 150; ++i) {
+    loop.Cycle();
+    const double age_s = (loop.in.now_utime - last_image) * 1e-6;
+    if (stale_cycle < 0 && age_s > 0.2) stale_cycle = i;
+    if (stale_cycle >= 0 && i >= stale_cycle + 3) {
+      // Stopped, in APPROACH and after it: SEARCH does not turn blind either.
+      EXPECT_EQ(loop.out.base.v_cm_s, 0.0) << "cycle " << i;
+      EXPECT_EQ(loop.out.base.w_rad_s, 0.0) << "cycle " << i;
+      for (const auto& a : loop.out.arm) EXPECT_EQ(a.velocity_rad_s, 0.0);
+    }
+  }
+  ASSERT_GE(stale_cycle, 0);
+  // Before the 200 ms, it still drove on the last detection.
+  EXPECT_GT(stale_cycle, 5);
+  // After lost_timeout_s without the mark it returns to SEARCH.
+  EXPECT_EQ(loop.controller.phase(), Phase::kSearch);
+  EXPECT_EQ(loop.out.status.search_attempts, 1);
+}
+
+TEST(ServoControllerTest, ThirtyPercentOfFramesDroppedStillConverges) {
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.plant.drop_fraction = 0.3;
+  loop.plant.rng.seed(12345);
+  loop.Send(FetchTask("Bx", '1', 0.0, 0.0, 0.0));
+  PhaseTrace trace;
+  EXPECT_TRUE(RunTraced(&loop, Phase::kDone, 300.0, &trace)) << trace.text << Reason(loop);
+  EXPECT_GT(loop.plant.max_lift_cm, 7.5);
+  // Grasped within the jaws' tolerance (GraspConfig: ~1 cm each side).
+  EXPECT_LT(loop.out.status.cam_error_cm, ServoConfig().grasp_max_error_cm);
+}
+
+TEST(ServoControllerTest, ArmModuleErrorEndsInSafeStopWithItsReason) {
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  RunIntoApproach(&loop, 1.0);
+  loop.plant.state[1] |= 1;  // module id 3 (theta5): tracking error
+  loop.plant.error[1] = 4;
+  loop.Cycle();
+  ASSERT_EQ(loop.controller.phase(), Phase::kFailed);
+  const std::string reason = Reason(loop);
+  EXPECT_TRUE(Contains(reason, "arm module 3")) << reason;
+  EXPECT_TRUE(Contains(reason, "error 4 (tracking)")) << reason;
+  EXPECT_EQ(loop.out.base.mode, BaseMode::kStop);
+  for (const auto& a : loop.out.arm) EXPECT_EQ(a.mode, ArmMode::kHalt);
+  for (int i = 0; i < 20; ++i) loop.Cycle();  // and it stays stopped
+  EXPECT_EQ(loop.out.base.mode, BaseMode::kStop);
+  EXPECT_EQ(loop.out.status.phase, static_cast<int>(Phase::kFailed));
+}
+
+TEST(ServoControllerTest, MalformedTasksAreRejectedWithAReason) {
+  struct Case {
+    TaskInput task;
+    const char* expect;
+  };
+  TaskInput long_name = FetchTask("Bxy", '1');
+  TaskInput digit_name = FetchTask("B2", '1');
+  TaskInput bad_serial = FetchTask("Bx", '#');
+  TaskInput nan_pose = FetchTask("Bx", '1', std::nan(""), 0.0, 0.0);
+  TaskInput inf_yaw = FetchTask("Bx", '1', 0.0, 0.0, INFINITY);
+  TaskInput bad_id = FetchTask("Bx", '1', 0.0, 0.0, 0.0, 0);
+  TaskInput bad_action = FetchTask("Bx", '1');
+  bad_action.action = 7;
+  const Case cases[] = {
+      {long_name, "two letters"}, {digit_name, "two letters"}, {bad_serial, "serial"},
+      {nan_pose, "not finite"},   {inf_yaw, "not finite"},     {bad_id, "task_id"},
+      {bad_action, "unknown action 7"},
+  };
+  for (const Case& c : cases) {
+    Loop loop(TestConfig());
+    StandardScene(&loop);
+    loop.Send(c.task);
+    loop.Cycle();
+    EXPECT_EQ(loop.controller.phase(), Phase::kFailed) << c.expect;
+    EXPECT_TRUE(Contains(Reason(loop), "task rejected")) << Reason(loop);
+    EXPECT_TRUE(Contains(Reason(loop), c.expect)) << Reason(loop);
+    EXPECT_EQ(loop.out.base.v_cm_s, 0.0);
+    EXPECT_EQ(loop.out.status.task_id, c.task.task_id);
+  }
+}
+
+TEST(ServoControllerTest, EstopStopsEverythingWithinOneCycle) {
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  RunIntoApproach(&loop, 2.0);
+  ASSERT_GT(std::abs(loop.out.base.v_cm_s), 0.0);
+  loop.in.estop.engaged = true;
+  loop.Cycle();
+  EXPECT_EQ(loop.out.base.mode, BaseMode::kStop);
+  EXPECT_EQ(loop.out.base.v_cm_s, 0.0);
+  for (const auto& a : loop.out.arm) EXPECT_EQ(a.mode, ArmMode::kHalt);
+  EXPECT_TRUE(loop.out.gripper.active);
+  EXPECT_EQ(loop.out.gripper.mode, GripperMode::kHalt);
+  EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
+  EXPECT_TRUE(Contains(Reason(loop), "e-stop")) << Reason(loop);
+  // A task while it is engaged is refused.
+  loop.Send(FetchTask("Bx", '1', 0, 0, 0, 2));
+  loop.Cycle();
+  EXPECT_TRUE(Contains(Reason(loop), "e-stop engaged")) << Reason(loop);
+  EXPECT_EQ(loop.out.base.mode, BaseMode::kStop);
+}
+
+TEST(ServoControllerTest, StaleArmStatusHaltsMotionThenFails) {
+  ServoConfig config = TestConfig();
+  Loop loop(config);
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  RunIntoApproach(&loop, 2.0);
+  loop.plant.arm_status_alive = false;
+  const std::int64_t t0 = loop.in.arm.utime;
+  bool held = false;
+  for (int i = 0; i < 300 && loop.controller.phase() != Phase::kFailed; ++i) {
+    loop.Cycle();
+    if ((loop.in.now_utime - t0) * 1e-6 > config.max_status_age_s &&
+        loop.controller.phase() != Phase::kFailed) {
+      held = true;
+      EXPECT_EQ(loop.out.base.v_cm_s, 0.0);
+      EXPECT_EQ(loop.out.base.w_rad_s, 0.0);
+      for (const auto& a : loop.out.arm) EXPECT_EQ(a.velocity_rad_s, 0.0);
+      EXPECT_STREQ(loop.out.status.hold_reason, "arm status stale");
+    }
+  }
+  EXPECT_TRUE(held);
+  ASSERT_EQ(loop.controller.phase(), Phase::kFailed);
+  EXPECT_TRUE(Contains(Reason(loop), "arm status stale")) << Reason(loop);
+}
+
+TEST(ServoControllerTest, SearchTimesOutWithoutTheMark) {
+  ServoConfig config = TestConfig();
+  config.search_timeout_s = 10.0;
+  Loop loop(config);
+  loop.plant.Start();
+  loop.Send(FetchTask("Bx", '1'));
+  ASSERT_TRUE(loop.RunUntil(Phase::kFailed, 30.0));
+  EXPECT_TRUE(Contains(Reason(loop), "Bx1 not found in 10 s")) << Reason(loop);
+  EXPECT_NEAR(loop.plant.yaw, WrapAngle(10.0 * config.search_w_rad_s), 0.2);  // it turned
+}
+
+TEST(ServoControllerTest, AnotherObjectsMarkIsNotGrasped) {
+  ServoConfig config = TestConfig();
+  config.search_timeout_s = 20.0;
+  Loop loop(config);
+  loop.plant.objects.push_back(MakeObject("Cu", '2', 150.0, 20.0, 10.0));
+  loop.plant.Start();
+  loop.Send(FetchTask("Bx", '1'));
+  PhaseTrace trace;
+  ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 200.0, &trace)) << trace.text;
+  // It may approach the undecoded ring, but never goes past APPROACH.
+  EXPECT_FALSE(Contains(trace.text, "LOOK")) << trace.text;
+  EXPECT_TRUE(Contains(Reason(loop), "Bx1")) << Reason(loop);
+}
+
+TEST(ServoControllerTest, LostMarkReturnsToSearchABoundedNumberOfTimes) {
+  ServoConfig config = TestConfig();
+  config.max_search_returns = 2;
+  Loop loop(config);
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  for (int round = 1; round <= 3; ++round) {
+    RunIntoApproach(&loop, 0.5);
+    loop.plant.hide_marks = true;  // occluded
+    for (int i = 0; i < 200 && loop.controller.phase() == Phase::kApproach; ++i) loop.Cycle();
+    if (round <= 2) {
+      ASSERT_EQ(loop.controller.phase(), Phase::kSearch) << Reason(loop);
+      EXPECT_EQ(loop.out.status.search_attempts, round);
+      loop.plant.hide_marks = false;
+    }
+  }
+  EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
+  EXPECT_TRUE(Contains(Reason(loop), "lost 3 times")) << Reason(loop);
+}
+
+TEST(ServoControllerTest, UnsupportedOrTooWideObjectsFailWithReason) {
+  struct Case {
+    test::PlantObject object;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {MakeObject("Bx", '1', 150, 20, 10, 6, 6, 10, 50, 'a'), "orientation 'a'"},
+      {MakeObject("Bx", '1', 150, 20, 10, 8, 6, 10, 50, 'f'), "gripper opens 6.8 cm"},
+  };
+  for (const Case& c : cases) {
+    Loop loop(TestConfig());
+    loop.plant.objects.push_back(c.object);
+    loop.plant.Start();
+    loop.Send(FetchTask("Bx", '1'));
+    PhaseTrace trace;
+    ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 120.0, &trace)) << trace.text;
+    EXPECT_TRUE(Contains(Reason(loop), c.expect)) << Reason(loop);
+    EXPECT_FALSE(Contains(trace.text, "LOOK")) << trace.text;
+  }
+}
+
+// A fake METHOD §4.2: fails step 1, or answers with the true pose.
+class FakeSolver : public LookAndMoveSolver {
+ public:
+  LookStatus plane_status = LookStatus::kOk;
+  int plane_calls = 0, pose_calls = 0;
+  test::Plant* plant = nullptr;
+  const ServoController* controller = nullptr;
+
+  LookStatus EstimatePlane(const Correspondences& c, const Transform&, Plane* plane) override {
+    ++plane_calls;
+    EXPECT_GE(c.count, 4);
+    if (plane_status != LookStatus::kOk) return plane_status;
+    // The true plane in the current camera (= {c'} at the call).
+    const Transform cam_T_mark = plant->WorldTCam().inverse() * plant->objects[0].world_T_mark;
+    plane->normal = -cam_T_mark.linear().col(2);
+    plane->distance_cm = -plane->normal.dot(cam_T_mark.translation());
+    return LookStatus::kOk;
+  }
+  LookStatus EstimatePose(const Correspondences& c, const Plane&,
+                          Transform* cam_star_T_cam) override {
+    ++pose_calls;
+    EXPECT_GE(c.count, 4);
+    const DesiredGrasp& g = controller->desired_grasp();
+    const Transform cam_T_mark = plant->WorldTCam().inverse() * plant->objects[0].world_T_mark;
+    *cam_star_T_cam = g.cam_star_T_mark * cam_T_mark.inverse();
+    return LookStatus::kOk;
+  }
+};
+
+TEST(ServoControllerTest, LookAndMoveStepOneFailureFails) {
+  FakeSolver fake;
+  fake.plane_status = LookStatus::kPlaneFailed;
+  Loop loop(TestConfig(), &fake);
+  fake.plant = &loop.plant;
+  fake.controller = &loop.controller;
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  PhaseTrace trace;
+  ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 120.0, &trace)) << trace.text;
+  EXPECT_EQ(trace.text, "SEARCH>APPROACH>LOOK>FAILED");
+  EXPECT_TRUE(Contains(Reason(loop), "step 1: plane_failed")) << Reason(loop);
+  EXPECT_EQ(fake.plane_calls, 1);
+}
+
+TEST(ServoControllerTest, MoveFollowsTheLookAndMoveAnswer) {
+  FakeSolver fake;  // answers with the true pose: MOVE must put {E} at the pre-grasp
+  Loop loop(TestConfig(), &fake);
+  fake.plant = &loop.plant;
+  fake.controller = &loop.controller;
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  ASSERT_TRUE(loop.RunUntil(Phase::kGrasp, 150.0)) << Reason(loop);
+  const Transform truth = loop.plant.objects[0].world_T_mark *
+                          loop.controller.desired_grasp().mark_T_ee_pregrasp;
+  const Transform ee = loop.plant.WorldTEe();
+  EXPECT_LT((ee.translation() - truth.translation()).norm(), 0.5);
+  EXPECT_LT(RotationAngleBetween(ee.linear(), truth.linear()), 0.01);
+  EXPECT_GE(fake.pose_calls, 2);  // LOOK, then the verification
+}
+
+TEST(ServoControllerTest, GripperClosingOnNothingFails) {
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.plant.objects[0].graspable = false;
+  loop.Send(FetchTask("Bx", '1'));
+  PhaseTrace trace;
+  ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 200.0, &trace)) << trace.text;
+  EXPECT_EQ(trace.text, "SEARCH>APPROACH>LOOK>MOVE>GRASP>FAILED");
+  EXPECT_TRUE(Contains(Reason(loop), "without an object")) << Reason(loop);
+}
+
+TEST(ServoControllerTest, PrepareResetsAndHomesModulesAndEnablesTheBase) {
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.plant.state = {0, 1 | 2, 2};  // theta4 not homed, theta5 in error
+  loop.plant.error[1] = 5;
+  loop.plant.motors_enabled = false;
+  loop.Send(FetchTask("Bx", '1'));
+  loop.Cycle();
+  EXPECT_EQ(loop.out.arm[0].mode, ArmMode::kHome);
+  EXPECT_EQ(loop.out.arm[1].mode, ArmMode::kReset);
+  EXPECT_EQ(loop.out.base.mode, BaseMode::kEnable);
+  ASSERT_TRUE(loop.RunUntil(Phase::kApproach, 60.0)) << Reason(loop);
+  EXPECT_TRUE(loop.plant.motors_enabled);
+}
+
+TEST(ServoControllerTest, NonFiniteInputsNeverReachACommand) {
+  ServoConfig config = TestConfig();
+  config.gains.alpha = std::nan("");  // a broken configuration: status fields go NaN
+  Loop loop(config);
+  StandardScene(&loop);
+  loop.plant.decode_min_area_px = 0.0;  // identified at first sight: m00* * alpha is NaN
+  loop.Send(FetchTask("Bx", '1'));
+  bool saw_nan_input = false;
+  for (int i = 0; i < 3000 && loop.controller.phase() != Phase::kFailed; ++i) {
+    loop.Cycle();
+    if (i == 50) {  // a corrupted arm status sample, while the arm ramps
+      loop.in.arm.modules[2].velocity_rad_s = std::nan("");
+      loop.in.arm.modules[2].position_rad = INFINITY;
+      loop.out = loop.controller.Step(loop.in);
+      saw_nan_input = true;
+    }
+    const ControllerOutputs& o = loop.out;
+    ASSERT_TRUE(std::isfinite(o.base.v_cm_s) && std::isfinite(o.base.w_rad_s));
+    for (const auto& a : o.arm)
+      ASSERT_TRUE(std::isfinite(a.position_rad) && std::isfinite(a.velocity_rad_s) &&
+                  std::isfinite(a.max_velocity_rad_s) && std::isfinite(a.max_acceleration_rad_s2));
+    ASSERT_TRUE(o.status.qdot.allFinite() && std::isfinite(o.status.m00_goal_px) &&
+                std::isfinite(o.status.depth_estimate_cm));
+  }
+  EXPECT_TRUE(saw_nan_input);
+  EXPECT_GT(loop.out.status.sanitized, 0);
+  EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
+  EXPECT_TRUE(Contains(Reason(loop), "bad_gains")) << Reason(loop);
+}
+
+TEST(ServoControllerTest, CancelReturnsToIdle) {
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  RunIntoApproach(&loop, 1.0);
+  TaskInput cancel = FetchTask("Bx", '1');
+  cancel.action = 2;
+  loop.Send(cancel);
+  loop.Cycle();
+  EXPECT_EQ(loop.controller.phase(), Phase::kIdle);
+  EXPECT_EQ(loop.out.base.v_cm_s, 0.0);
+  EXPECT_EQ(loop.out.base.w_rad_s, 0.0);
+}
+
 }  // namespace
 }  // namespace vsgrasp

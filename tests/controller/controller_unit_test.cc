@@ -1,0 +1,242 @@
+// Unit tests of the controller's pieces: the safety layer, task validation,
+// the desired grasp and the homography look-and-move.
+
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "controller/desired_grasp.h"
+#include "controller/look_and_move.h"
+#include "controller/safety.h"
+#include "controller/servo_controller.h"
+#include "tests/controller/plant.h"
+
+namespace vsgrasp {
+namespace {
+
+const PowercubeLimits kArm;
+const ModuleLimits& kTheta4 = kArm.modules[0];  // +-2.0 rad, 1.5 rad/s, 3 rad/s^2
+
+TEST(SafetyTest, VelocityIsClampedToTheModulesLimit) {
+  EXPECT_DOUBLE_EQ(SaturateModuleVelocity(5.0, 1.2, 0.0, kTheta4, kArm, 0.01), 1.2);
+  EXPECT_DOUBLE_EQ(SaturateModuleVelocity(-5.0, -1.2, 0.0, kTheta4, kArm, 0.01), -1.2);
+}
+
+TEST(SafetyTest, AccelerationIsLimitedPerCycle) {
+  // 0.8 * 3 rad/s^2 * 0.01 s = 0.024 rad/s per cycle.
+  EXPECT_NEAR(SaturateModuleVelocity(1.0, 0.0, 0.0, kTheta4, kArm, 0.01), 0.024, 1e-12);
+  EXPECT_NEAR(SaturateModuleVelocity(-1.0, 0.5, 0.0, kTheta4, kArm, 0.01), 0.476, 1e-12);
+}
+
+TEST(SafetyTest, VelocityTowardALimitAllowsBraking) {
+  // 0.01 rad inside the margin-reduced limit (1.95): v <= sqrt(2 * 2.4 * 0.01).
+  const double v = SaturateModuleVelocity(1.0, 1.0, 1.94, kTheta4, kArm, 0.01);
+  EXPECT_NEAR(v, std::sqrt(2 * 2.4 * 0.01), 1e-12);
+  // At or past the limit: nothing further out, but moving back in is fine.
+  EXPECT_EQ(SaturateModuleVelocity(0.5, 0.0, 1.99, kTheta4, kArm, 0.01), 0.0);
+  EXPECT_LT(SaturateModuleVelocity(-0.5, -0.5, 1.99, kTheta4, kArm, 0.01), 0.0);
+  EXPECT_EQ(SaturateModuleVelocity(-0.5, 0.0, -2.5, kTheta4, kArm, 0.01), 0.0);
+}
+
+TEST(SafetyTest, RampTargetsAndRatesAreClamped) {
+  EXPECT_DOUBLE_EQ(SaturateModuleTarget(3.0, 0.0, kTheta4, kArm), 1.95);
+  EXPECT_DOUBLE_EQ(SaturateModuleTarget(-3.0, 0.0, kTheta4, kArm), -1.95);
+  EXPECT_DOUBLE_EQ(SaturateModuleTarget(std::nan(""), 0.3, kTheta4, kArm), 0.3);
+  EXPECT_DOUBLE_EQ(SaturateRampVelocity(0.0, kTheta4, kArm), 1.2);
+  EXPECT_DOUBLE_EQ(SaturateRampVelocity(9.0, kTheta4, kArm), 1.2);
+  EXPECT_DOUBLE_EQ(SaturateRampVelocity(0.5, kTheta4, kArm), 0.5);
+  EXPECT_DOUBLE_EQ(SaturateRampAcceleration(INFINITY, kTheta4, kArm), 2.4);
+}
+
+TEST(SafetyTest, NonFiniteVelocityGivesZero) {
+  EXPECT_EQ(SaturateModuleVelocity(std::nan(""), 0.0, 0.0, kTheta4, kArm, 0.01), 0.0);
+  EXPECT_EQ(SaturateModuleVelocity(0.1, 0.0, INFINITY, kTheta4, kArm, 0.01), 0.0);
+}
+
+TEST(SafetyTest, BaseIsSaturatedInSpeedAndAcceleration) {
+  const BaseLimits lim;  // 30 cm/s, 1 rad/s, 50 cm/s^2, 2 rad/s^2
+  double v, w;
+  SaturateBase(100.0, -5.0, 29.9, -0.999, lim, 0.01, &v, &w);
+  EXPECT_DOUBLE_EQ(v, 30.0);
+  EXPECT_DOUBLE_EQ(w, -1.0);
+  SaturateBase(30.0, 1.0, 0.0, 0.0, lim, 0.01, &v, &w);
+  EXPECT_NEAR(v, 0.5, 1e-12);
+  EXPECT_NEAR(w, 0.02, 1e-12);
+  SaturateBase(std::nan(""), INFINITY, 0.0, 0.0, lim, 0.01, &v, &w);
+  EXPECT_EQ(v, 0.0);
+  EXPECT_EQ(w, 0.0);
+}
+
+TEST(SafetyTest, SanitizeCountsAndStaleness) {
+  std::int64_t count = 0;
+  EXPECT_EQ(SanitizeFinite(1.5, &count), 1.5);
+  EXPECT_EQ(SanitizeFinite(std::nan(""), &count), 0.0);
+  EXPECT_EQ(SanitizeFinite(-INFINITY, &count), 0.0);
+  EXPECT_EQ(count, 2);
+  EXPECT_TRUE(IsStale(1000000, -1, 0.1));
+  EXPECT_FALSE(IsStale(1100000, 1000000, 0.1));
+  EXPECT_TRUE(IsStale(1100001, 1000000, 0.1));
+}
+
+TEST(TaskValidationTest, AcceptsAGoodTaskAndNamesTheProblemOtherwise) {
+  char reason[kReasonCapacity];
+  EXPECT_TRUE(ValidateTask(test::FetchTask("Cu", '1', 10, 20, 0.5), reason));
+  EXPECT_TRUE(ValidateTask(test::FetchTask("cU", 'z'), reason));
+  EXPECT_FALSE(ValidateTask(test::FetchTask("C", '1'), reason));
+  EXPECT_NE(std::strstr(reason, "two letters"), nullptr) << reason;
+  EXPECT_FALSE(ValidateTask(test::FetchTask("Cu", '0'), reason));
+  EXPECT_NE(std::strstr(reason, "serial 48"), nullptr) << reason;
+  EXPECT_FALSE(ValidateTask(test::FetchTask("Cu", '1', 0, std::nan(""), 0), reason));
+  EXPECT_NE(std::strstr(reason, "not finite"), nullptr) << reason;
+}
+
+// The first configured style whose ring is in view at c*.
+DesiredGrasp MakeGrasp(const test::PlantObject& o, GraspStyle style = {}, bool any_style = false) {
+  DesiredGrasp g;
+  char reason[kReasonCapacity] = {};
+  const ServoConfig c;
+  if (any_style) {
+    for (const GraspStyle& s : c.grasp.candidate_styles)
+      if (MakeDesiredGrasp(o.payload, s, c.ee_T_cam, c.camera, c.grasp, &g, reason) ==
+          DesiredGraspStatus::kOk)
+        return g;
+    ADD_FAILURE() << "no viewable style: " << reason;
+    return g;
+  }
+  EXPECT_EQ(MakeDesiredGrasp(o.payload, style, c.ee_T_cam, c.camera, c.grasp, &g, reason),
+            DesiredGraspStatus::kOk)
+      << reason;
+  return g;
+}
+
+TEST(DesiredGraspTest, CameraAtCStarSeesTheDesiredFeatures) {
+  // Put the plant's camera exactly at c* and render: the detection must equal
+  // the desired features (an independent projection and area computation).
+  test::Plant plant;
+  plant.objects.push_back(test::MakeObject("Bx", '1', 100.0, 0.0, 10.0));
+  plant.pixel_noise = 0.0;
+  for (GraspStyle style : {GraspStyle{0.0, true}, GraspStyle{0.2618, true}, GraspStyle{-0.2618, false}}) {
+    const DesiredGrasp g = MakeGrasp(plant.objects[0], style);
+    // world_T_cam* = world_T_mark * (cam*_T_mark)^-1; move the base so the camera is there.
+    const Transform world_T_cam = plant.objects[0].world_T_mark * g.cam_star_T_mark.inverse();
+    plant.ee_T_cam = (plant.WorldTEe().inverse() * world_T_cam);
+    DetectionsInput d;
+    plant.Render(&d);
+    ASSERT_EQ(d.num_marks, 1);
+    EXPECT_NEAR((d.marks[0].center_normalized - g.features.center_normalized).norm(), 0.0, 1e-9);
+    EXPECT_NEAR(d.marks[0].m00_px / g.features.area, 1.0, 2e-3);
+    // Every identified point lands on its desired point.
+    for (int k = 0; k < d.marks[0].num_points; ++k)
+      EXPECT_NEAR((d.marks[0].points[k].normalized - g.DesiredPoint(d.marks[0].points[k].mark_mm)).norm(),
+                  0.0, 1e-9);
+    EXPECT_TRUE(g.ring_in_view);
+    EXPECT_GT(g.depth_cm, 15.0);
+    EXPECT_LT(g.depth_cm, 35.0);
+  }
+}
+
+TEST(DesiredGraspTest, GraspCentreFollowsThePayload) {
+  const ServoConfig c;
+  test::PlantObject o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0, 5, 6, 12);
+  for (char pos : {'u', 'm', 'b'}) {
+    o.payload.position = pos;
+    const DesiredGrasp g = MakeGrasp(o, {}, true);
+    const double frac = pos == 'u' ? c.grasp.upper_fraction
+                        : pos == 'm' ? c.grasp.middle_fraction : c.grasp.bottom_fraction;
+    // Mark centre at half height; y_m is down.
+    EXPECT_NEAR(g.mark_T_ee_grasp.translation().y(), (0.5 - frac) * 12.0, 1e-12);
+    EXPECT_NEAR(g.mark_T_ee_grasp.translation().z(), 3.0, 1e-12);  // width / 2 behind the label
+    EXPECT_NEAR(g.mark_T_ee_grasp.translation().x(), 0.0, 1e-12);
+    EXPECT_NEAR(g.open_width_cm, 5.0 + c.grasp.clearance_cm, 1e-12);
+    // The pre-grasp backs off along -z_E.
+    EXPECT_NEAR((g.mark_T_ee_grasp.inverse() * g.mark_T_ee_pregrasp).translation().z(),
+                -c.grasp.standoff_cm, 1e-12);
+  }
+  double last = 1e9;
+  for (char f : {'H', 'L', 'M', 'S', 'T'}) {
+    o.payload.force = f;
+    const DesiredGrasp g = MakeGrasp(o);
+    EXPECT_LT(g.force_n, last);
+    EXPECT_GT(g.force_n, 0.0);
+    last = g.force_n;
+  }
+}
+
+TEST(DesiredGraspTest, RejectsWhatItCannotGrasp) {
+  const ServoConfig c;
+  char reason[kReasonCapacity];
+  DesiredGrasp g;
+  test::PlantObject o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0);
+  o.payload.orientation = 'l';
+  EXPECT_EQ(MakeDesiredGrasp(o.payload, {}, c.ee_T_cam, c.camera, c.grasp, &g, reason),
+            DesiredGraspStatus::kUnsupportedOrientation);
+  o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0, 7);
+  EXPECT_EQ(MakeDesiredGrasp(o.payload, {}, c.ee_T_cam, c.camera, c.grasp, &g, reason),
+            DesiredGraspStatus::kTooWide);
+  o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0);
+  o.payload.force = 'X';
+  EXPECT_EQ(MakeDesiredGrasp(o.payload, {}, c.ee_T_cam, c.camera, c.grasp, &g, reason),
+            DesiredGraspStatus::kBadPayload);
+  EXPECT_NE(std::strstr(reason, "force 'X'"), nullptr) << reason;
+  o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0);
+  GraspConfig close = c.grasp;
+  close.standoff_cm = 0.0;  // the camera 9 cm from the label: the ring overfills the image
+  EXPECT_EQ(MakeDesiredGrasp(o.payload, {}, c.ee_T_cam, c.camera, close, &g, reason),
+            DesiredGraspStatus::kNotViewable);
+}
+
+// Synthetic METHOD §4.2: a plane of points seen from {c}, {c'} and {c*}.
+TEST(LookAndMoveTest, HomographySolverRecoversThePoseAndPlane) {
+  const Transform cam_T_mark = TransformFromRpyP({0.1, -0.2, 0.05}, {2.0, 3.0, 40.0});
+  const Transform cam_prime_T_cam = TransformFromRpyP({0.02, 0.05, -0.01}, {4.0, -1.0, 2.0});
+  const Transform cam_star_T_cam_prime = TransformFromRpyP({-0.05, 0.1, 0.02}, {-1.0, 2.0, 12.0});
+  Correspondences c1, c2;
+  for (int r = 0; r < 5; ++r)
+    for (int k = 0; k < 5; ++k) {
+      const Eigen::Vector3d m(-2.0 + k, -2.0 + r, 0.0);
+      const Eigen::Vector3d a = cam_T_mark * m;
+      const Eigen::Vector3d b = cam_prime_T_cam * a;
+      const Eigen::Vector3d s = cam_star_T_cam_prime * b;
+      c1.Add(a.head<2>() / a.z(), b.head<2>() / b.z());
+      c2.Add(b.head<2>() / b.z(), s.head<2>() / s.z());
+    }
+  HomographyLookAndMove solver;
+  Plane plane;
+  ASSERT_EQ(solver.EstimatePlane(c1, cam_prime_T_cam, &plane), LookStatus::kOk);
+  const Transform cam_prime_T_mark = cam_prime_T_cam * cam_T_mark;
+  const Eigen::Vector3d n_true = -cam_prime_T_mark.linear().col(2);
+  EXPECT_NEAR((plane.normal - n_true).norm(), 0.0, 1e-6);
+  EXPECT_NEAR(plane.distance_cm, -n_true.dot(cam_prime_T_mark.translation()), 1e-5);
+  Transform est;
+  ASSERT_EQ(solver.EstimatePose(c2, plane, &est), LookStatus::kOk);
+  EXPECT_NEAR((est.translation() - cam_star_T_cam_prime.translation()).norm(), 0.0, 1e-5);
+  EXPECT_LT(RotationAngleBetween(est.linear(), cam_star_T_cam_prime.linear()), 1e-7);
+  // The same through RANSAC, with one gross outlier.
+  HomographyLookAndMoveOptions o;
+  o.use_ransac = true;
+  HomographyLookAndMove robust(o);
+  c2.to[7] += Eigen::Vector2d(0.05, -0.04);
+  ASSERT_EQ(robust.EstimatePose(c2, plane, &est), LookStatus::kOk);
+  EXPECT_NEAR((est.translation() - cam_star_T_cam_prime.translation()).norm(), 0.0, 1e-4);
+  // Too few points.
+  Correspondences few;
+  for (int i = 0; i < 3; ++i) few.Add(c1.from[i], c1.to[i]);
+  EXPECT_EQ(solver.EstimatePlane(few, cam_prime_T_cam, &plane), LookStatus::kTooFewPoints);
+}
+
+TEST(LookAndMoveTest, TransformPlaneKeepsPointsOnIt) {
+  Plane p;
+  p.normal = Eigen::Vector3d(0.1, -0.2, -1.0).normalized();
+  p.distance_cm = 30.0;
+  const Transform b_T_a = TransformFromRpyP({0.3, -0.1, 0.2}, {5.0, -3.0, 2.0});
+  const Plane q = TransformPlane(b_T_a, p);
+  // A point on the plane in a: n^T X + d = 0.
+  const Eigen::Vector3d x_a = -p.distance_cm * p.normal + Eigen::Vector3d(0.3, 0.2, 0.0).cross(p.normal);
+  ASSERT_NEAR(p.normal.dot(x_a) + p.distance_cm, 0.0, 1e-9);
+  EXPECT_NEAR(q.normal.dot(b_T_a * x_a) + q.distance_cm, 0.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace vsgrasp
