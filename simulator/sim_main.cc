@@ -484,8 +484,8 @@ int Run(int argc, char** argv) {
       for (const std::string& body : world.FreeBodies()) {
         vsgrasp_lcm::object_state_t o;
         o.id = ids.count(body) ? ids[body] : body;
-        o.world_T_object = PoseMsg(world.world_T_body_cm(body));  // body frame (centre); see report
-        o.world_T_mark = o.world_T_object;
+        o.world_T_object = PoseMsg(world.world_T_object_bottom_cm(body));
+        o.world_T_mark = o.world_T_object;  // objects without a mark: their own frame
         for (const MarkInfo& m : world.marks()) {
           if (m.object_body != body) continue;
           const int g_id = mj_name2id(world.model(), mjOBJ_GEOM, m.label_geom.c_str());
@@ -496,7 +496,7 @@ int Run(int argc, char** argv) {
                                                     world.data()->geom_xpos[3 * g_id + 2]);
           o.world_T_mark = PoseMsg(T);
         }
-        o.held = world.IsHeld(body);
+        o.held = world.IsHeld(body) && !world.TouchesOtherThanJaws(body);
         o.lift_m = (world.world_T_body_cm(body).translation().z() - start_z[body]) / 100.0;
         gt.objects.push_back(o);
       }

@@ -400,6 +400,36 @@ bool World::IsHeld(const std::string& body) const {
   return left && right;
 }
 
+bool World::TouchesOtherThanJaws(const std::string& body) const {
+  const int b = BodyId(body);
+  for (int i = 0; i < data_->ncon; ++i) {
+    const mjContact& con = data_->contact[i];
+    const int b1 = model_->geom_bodyid[con.geom1], b2 = model_->geom_bodyid[con.geom2];
+    if (b1 != b && b2 != b) continue;
+    const int other = b1 == b ? con.geom2 : con.geom1;
+    if (other != pad_l_geom_ && other != pad_r_geom_) return true;
+  }
+  return false;
+}
+
+Transform World::world_T_object_bottom_cm(const std::string& body) const {
+  Transform T = world_T_body_cm(body);
+  const int g = mj_name2id(model_, mjOBJ_GEOM, body.c_str());
+  if (g < 0) return T;
+  double half_height_m = 0;
+  switch (model_->geom_type[g]) {
+    case mjGEOM_SPHERE: half_height_m = model_->geom_size[3 * g]; break;
+    case mjGEOM_CYLINDER: case mjGEOM_CAPSULE: half_height_m = model_->geom_size[3 * g + 1]; break;
+    case mjGEOM_BOX: half_height_m = model_->geom_size[3 * g + 2]; break;
+    default: break;
+  }
+  // The geom may sit off the body origin (pos in its body); the bottom face centre is
+  // the geom centre minus half its height along the body's z.
+  const Eigen::Vector3d geom_in_body(model_->geom_pos[3 * g], model_->geom_pos[3 * g + 1], model_->geom_pos[3 * g + 2]);
+  T.translation() += T.linear() * (100.0 * geom_in_body - Eigen::Vector3d(0, 0, 100.0 * half_height_m));
+  return T;
+}
+
 void World::SetLightScale(double scale) {
   VSGRASP_THROW_UNLESS(std::isfinite(scale) && scale >= 0);
   for (size_t i = 0; i < light_diffuse0_.size(); ++i) {

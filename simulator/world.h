@@ -149,8 +149,13 @@ class World {
 
   /// Objects with a free joint (cup, bottle, ...), by body name.
   std::vector<std::string> FreeBodies() const;
-  /// True if both jaw pads touch `body` (the object is held).
+  /// True if both jaw pads touch `body`.
   bool IsHeld(const std::string& body) const;
+  /// True if `body` touches anything but the jaw pads (its support, another object).
+  bool TouchesOtherThanJaws(const std::string& body) const;
+  /// The object frame of ground_truth_t: the body's frame moved to the centre of its
+  /// bottom face (down its z by the half height of the geom named like the body).
+  Transform world_T_object_bottom_cm(const std::string& body) const;
 
   /// Multiplies every light's diffuse colour by `scale` (1 = as in the model).
   void SetLightScale(double scale);

@@ -29,7 +29,7 @@ std::string BlockScene(const Transform& world_T_ee_cm) {
   std::ostringstream xml;
   xml << "<body name=\"block\" pos=\"" << p.x() << " " << p.y() << " " << p.z() << "\" quat=\"" << q.w()
       << " " << q.x() << " " << q.y() << " " << q.z() << "\"><freejoint/>"
-      << "<geom type=\"box\" size=\"0.02 0.02 0.03\" mass=\"0.15\" friction=\"1 0.01 0.001\" condim=\"4\"/></body>\n"
+      << "<geom name=\"block\" type=\"box\" size=\"0.02 0.02 0.03\" mass=\"0.15\" friction=\"1 0.01 0.001\" condim=\"4\"/></body>\n"
       << "<geom name=\"pedestal\" type=\"box\" pos=\"" << p.x() << " " << p.y() << " " << p.z() - 0.13
       << "\" size=\"0.05 0.05 0.1\"/>\n";
   return xml.str();
@@ -65,6 +65,7 @@ TEST_F(GripperHoldTest, HoldsTheBlockWhileTheArmMoves) {
   Run(1.5);
   ASSERT_TRUE(sim_->gripper().object_detected());
   ASSERT_TRUE(world_->IsHeld("block"));
+  EXPECT_TRUE(world_->TouchesOtherThanJaws("block"));  // still on the pedestal
   EXPECT_NEAR(world_->GripperWidth(), 0.04, 0.003);  // soft contact: ~1 mm per pad
   // The motor force is the force limit; with both jaws on the block each presses
   // with it (the coupling carries the reaction to the other jaw).
@@ -87,6 +88,11 @@ TEST_F(GripperHoldTest, HoldsTheBlockWhileTheArmMoves) {
   }
   for (int i = 1; i < 4; ++i) EXPECT_TRUE(sim_->module(i).state() & M5State::kRampEnd) << i;
   EXPECT_GT(world_->world_T_body_cm("block").translation().z() - z0, 10.0);  // lifted > 10 cm
+  EXPECT_FALSE(world_->TouchesOtherThanJaws("block"));  // off its pedestal
+  // Ground truth's object frame: the centre of the block's bottom face.
+  const Transform bottom = world_->world_T_object_bottom_cm("block");
+  const Transform centre = world_->world_T_body_cm("block");
+  EXPECT_LT(((centre.inverse() * bottom).translation() - Eigen::Vector3d(0, 0, -3)).norm(), 1e-9);
   EXPECT_LT(worst_cm, 0.5);
   EXPECT_LT(worst_deg, 3.0);
 }
