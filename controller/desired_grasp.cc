@@ -136,7 +136,7 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
   const double z_grasp_cm = 0.5 * payload.width_cm;
   const double cp = std::cos(style.pitch_rad), sp = std::sin(style.pitch_rad);
   const Eigen::Vector3d z_e(0.0, sp, cp);  // z_m pitched toward +y_m (down)
-  const Eigen::Vector3d x_e = style.camera_above ? Eigen::Vector3d::UnitX()
+  const Eigen::Vector3d x_e = style.x_e_along_mark_x ? Eigen::Vector3d::UnitX()
                                                  : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
   const Eigen::Vector3d y_e = z_e.cross(x_e);
   g.mark_T_ee_grasp.setIdentity();
@@ -159,8 +159,8 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
       ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K, config.image_margin_px,
                         &g.ring_in_view);
   if (!g.ring_in_view || !(g.features.area > 0.0)) {
-    SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, camera %s)",
-              style.pitch_rad * 180.0 / M_PI, style.camera_above ? "above" : "below");
+    SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, %s)",
+              style.pitch_rad * 180.0 / M_PI, style.x_e_along_mark_x ? "x_E = x_m" : "x_E = -x_m");
     return DesiredGraspStatus::kNotViewable;
   }
   *out = g;

@@ -24,7 +24,7 @@
 // face), height vertical. The grasp centre lies on the object's vertical axis
 // (width/2 behind the face) at the payload's operation position (u/m/b).
 //
-// Why a pre-grasp: c* at the grasp itself puts the camera (12 cm behind the
+// Why a pre-grasp: c* at the grasp itself puts the camera (10 cm behind the
 // TCP on the simulated robot) a few cm from the label, where the ring cannot be
 // seen and alpha m00* would only be reached at ~10 cm. Backing off 15 cm gives
 // Z* of 20-30 cm, the reference's regime (Z* = 25-31 cm), the ring fully in
@@ -74,14 +74,16 @@ struct MarkPlacement {
 };
 
 /// How the gripper meets the object in a front grasp: the approach axis z_E is
-/// the mark's z_m pitched down by pitch_rad (about x_E), and the camera is on
-/// the upper (camera_above) or lower side of the TCP. With this arm (a
+/// the mark's z_m pitched down by pitch_rad (about x_E), and the jaws close
+/// along x_E = +x_m (x_e_along_mark_x) or -x_m: level across the face either
+/// way, the two differing by a half turn about z_E, which moves the camera
+/// (6 cm along -x_E on the simulated robot) to the other side of the TCP. With this arm (a
 /// horizontal shoulder and wrist and a roll joint between them) a level
 /// approach with level jaws is reachable only at one height, so the controller
 /// picks a style the arm can reach (SelectGraspStyle).
 struct GraspStyle {
   double pitch_rad = 0.0;
-  bool camera_above = true;
+  bool x_e_along_mark_x = true;
 };
 
 struct GraspConfig {

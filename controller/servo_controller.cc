@@ -81,9 +81,16 @@ bool ValidateTask(const TaskInput& task, char* reason) {
 }
 
 Transform DefaultEeTCam() {
+  // simulator/models/robot.xml, camera eye_in_hand: ER_c = R0 RotX(-5 deg) with
+  // R0 = [-y_E x_E z_E] (image x = -y_E, image down = the jaw axis x_E), the
+  // camera 6 cm along -x_E and 10 cm behind the TCP.
+  Eigen::Matrix3d R0;
+  R0.col(0) = -Eigen::Vector3d::UnitY();
+  R0.col(1) = Eigen::Vector3d::UnitX();
+  R0.col(2) = Eigen::Vector3d::UnitZ();
   Transform T = Transform::Identity();
-  T.linear() = RotX(-5.0 * M_PI / 180.0);
-  T.translation() = Eigen::Vector3d(0.0, -6.0, -12.0);
+  T.linear() = R0 * RotX(-5.0 * M_PI / 180.0);
+  T.translation() = Eigen::Vector3d(-6.0, 0.0, -10.0);
   return T;
 }
 
@@ -507,7 +514,7 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
   char first_reason[kReasonCapacity] = {};
   for (int k = -1; k < static_cast<int>(config_.grasp.candidate_styles.size()); ++k) {
     const GraspStyle style = k < 0 ? chosen : config_.grasp.candidate_styles[k];
-    if (k >= 0 && style.pitch_rad == chosen.pitch_rad && style.camera_above == chosen.camera_above)
+    if (k >= 0 && style.pitch_rad == chosen.pitch_rad && style.x_e_along_mark_x == chosen.x_e_along_mark_x)
       continue;
     DesiredGrasp g = desired_;
     if (k >= 0) {

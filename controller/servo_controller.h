@@ -91,7 +91,7 @@ struct BaseMotionConfig {
 };
 
 /// Simulated robot's hand-eye (simulator/models/robot.xml, camera eye_in_hand):
-/// 6 cm along -y_E, 12 cm behind the TCP, rotated RotX(-5 deg).
+/// 6 cm along -x_E, 10 cm behind the TCP, ER_c = [-y_E x_E z_E] RotX(-5 deg).
 Transform DefaultEeTCam();
 
 struct ServoConfig {

@@ -397,9 +397,31 @@ class FakeSolver : public LookAndMoveSolver {
                           Transform* cam_star_T_cam) override {
     ++pose_calls;
     EXPECT_GE(c.count, 4);
-    const DesiredGrasp& g = controller->desired_grasp();
+    // Which grasp style is asked for: the one whose c* sees the true mark
+    // points where the desired points (c.to) are. The mark points come from
+    // the current view (c.from) on the true plane.
     const Transform cam_T_mark = plant->WorldTCam().inverse() * plant->objects[0].world_T_mark;
-    *cam_star_T_cam = g.cam_star_T_mark * cam_T_mark.inverse();
+    const Transform mark_T_cam = cam_T_mark.inverse();
+    const ServoConfig config;
+    double best = 1e300;
+    for (const GraspStyle& style : config.grasp.candidate_styles) {
+      DesiredGrasp g;
+      if (MakeDesiredGrasp(plant->objects[0].payload, style, config.ee_T_cam, config.camera,
+                           config.grasp, &g) != DesiredGraspStatus::kOk)
+        continue;
+      double err = 0;
+      for (int k = 0; k < c.count; ++k) {
+        const Eigen::Vector3d ray = mark_T_cam.linear() * Eigen::Vector3d(c.from[k].x(), c.from[k].y(), 1);
+        const Eigen::Vector3d o = mark_T_cam.translation();
+        const Eigen::Vector3d X = o - (o.z() / ray.z()) * ray;  // on the mark plane z = 0
+        const Eigen::Vector3d p = g.cam_star_T_mark * X;
+        err += (Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()) - c.to[k]).norm();
+      }
+      if (err < best) {
+        best = err;
+        *cam_star_T_cam = g.cam_star_T_mark * cam_T_mark.inverse();
+      }
+    }
     return LookStatus::kOk;
   }
 };
