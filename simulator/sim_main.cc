@@ -564,6 +564,16 @@ int Run(int argc, char** argv) {
   heartbeat.Tick(opt.fast ? tick * kTickUs : runtime::WallUtime(), true);
   const double wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
   const double sim_s = world.time_s();
+  // A digest of the final physical state and the last image, so runs can be compared
+  // bit for bit (FNV-1a; on stderr, so stdout's last line stays the summary).
+  uint64_t digest = 1469598103934665603ull;
+  auto mix = [&digest](const void* p, size_t n) {
+    for (size_t i = 0; i < n; ++i) digest = (digest ^ static_cast<const uint8_t*>(p)[i]) * 1099511628211ull;
+  };
+  mix(world.data()->qpos, sizeof(mjtNum) * world.model()->nq);
+  mix(world.data()->qvel, sizeof(mjtNum) * world.model()->nv);
+  if (!rgb.empty()) mix(rgb.data, rgb.total() * rgb.elemSize());
+  std::fprintf(stderr, "vsgrasp-sim: final state digest %016llx\n", static_cast<unsigned long long>(digest));
   if (opt.duration_s > 0) {
     json summary = {{"sim_s", sim_s}, {"wall_s", wall_s}, {"frames", frames},
                     {"real_time_factor", wall_s > 0 ? sim_s / wall_s : 0.0}};

@@ -88,6 +88,25 @@ TEST_F(SimCliTest, ValidScenarioRuns) {
   std::remove(path.c_str());
 }
 
+// Same seed and scenario, same trajectory and images, bit for bit (the digest covers
+// qpos, qvel and the last rendered frame, noise included); another seed differs.
+TEST_F(SimCliTest, FastRunsAreDeterministic) {
+  const std::string path = WriteFile(R"({"robot_start": {"x_m": 0.3}, "arm_start": [0, 0.25, 0, -1.5],
+                                         "faults": {"image_noise_std": 4}})");
+  auto digest = [&](int seed) {
+    const auto r = RunTool("vsgrasp-sim", "--fast --duration 0.6 --seed " + std::to_string(seed) +
+                                              " --scenario " + path);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const size_t at = r.err.find("final state digest ");
+    EXPECT_NE(at, std::string::npos) << r.err;
+    return at == std::string::npos ? std::string() : r.err.substr(at + 19, 16);
+  };
+  const std::string a = digest(7), b = digest(7), c = digest(8);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  std::remove(path.c_str());
+}
+
 TEST_F(SimCliTest, BadArgumentsAreErrors) {
   EXPECT_EQ(RunTool("vsgrasp-sim", "--bogus").exit_code, 2);
   EXPECT_EQ(RunTool("vsgrasp-sim", "--duration -1").exit_code, 2);
