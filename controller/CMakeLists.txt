@@ -9,3 +9,11 @@ add_library(vsgrasp_controller
   servo_controller.cc
 )
 target_link_libraries(vsgrasp_controller PUBLIC vsgrasp_math)
+
+# The process's protocol pieces (message conversion, loop statistics, the
+# --camera and --handeye files), tested in-process.
+add_library(vsgrasp_controller_lcm lcm_convert.cc)
+target_link_libraries(vsgrasp_controller_lcm PUBLIC vsgrasp_controller vsgrasp_lcmtypes vsgrasp_cli)
+
+add_executable(vsgrasp-controller controller_main.cc)
+target_link_libraries(vsgrasp-controller PRIVATE vsgrasp_controller_lcm vsgrasp_runtime)

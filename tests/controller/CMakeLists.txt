@@ -1,3 +1,4 @@
 add_subdirectory(math)
 vsgrasp_test(servo_controller_test servo_controller_test.cc vsgrasp_controller)
 vsgrasp_test(controller_unit_test controller_unit_test.cc vsgrasp_controller)
+vsgrasp_test(lcm_convert_test lcm_convert_test.cc vsgrasp_controller_lcm)

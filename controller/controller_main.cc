@@ -1,0 +1,304 @@
+// vsgrasp-controller: the fixed-rate shell around ServoController (issue 5).
+//
+//   vsgrasp-controller [--rate HZ] [--sim-clock] [--camera FILE] [--handeye FILE]
+//                      [--config default|paper]
+//
+//   --rate HZ       control rate, default 100.
+//   --sim-clock     pace on SIM_CLOCK (vsgrasp-sim --fast): a cycle runs when the
+//                   simulated time passes its deadline, and every tick is
+//                   acknowledged on SIM_CLOCK_ACK as "CONTROLLER" (start the
+//                   simulator with --sync CONTROLLER). Default: the wall clock,
+//                   absolute deadlines with clock_nanosleep(TIMER_ABSTIME).
+//   --camera FILE   OpenCV YAML with camera_matrix (image_width/height); default
+//                   METHOD §5's K at 640 x 480, which the simulator reproduces.
+//                   CAMERA_INFO, when it arrives, takes precedence.
+//   --handeye FILE  JSON as printed by vsgrasp-handeye ({"ee_T_cam": POSE}); default
+//                   the simulated camera mount (DefaultEeTCam, robot.xml).
+//   --config paper  the reference's settings: RANSAC over the correspondences,
+//                   Z* = 25 cm for the depth estimate (default: the project's
+//                   best: id correspondences, Z* from the desired grasp).
+//
+// Each cycle: drain LCM without blocking, Step, publish BASE_COMMAND and
+// ARM_COMMAND (every cycle, also when zero: the drivers' watchdogs), and
+// GRIPPER_COMMAND (on change, repeated at 10 Hz), SERVO_STATUS with the loop
+// statistics; heartbeats at 5 Hz. Malformed messages are logged, counted in the
+// heartbeat and ignored. SIGINT/SIGTERM: a final zero command, then exit 0.
+//
+// Allocation: Step allocates nothing; commands are encoded into preallocated
+// buffers and published raw. Decoding received messages (lcm-gen's code) does
+// allocate, in the drain.
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "controller/lcm_convert.h"
+#include "controller/servo_controller.h"
+#include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/runtime.h"
+#include "tools/common/cli.h"
+
+namespace vsgrasp {
+namespace {
+
+using namespace controller_lcm;
+namespace ch = channels;
+
+struct Options {
+  double rate_hz = 100.0;
+  bool sim_clock = false;
+  std::string camera_file, handeye_file, config = "default";
+};
+
+Options ParseOptions(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw cli::CliError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--rate") {
+      o.rate_hz = cli::ParseFiniteDouble(value(), "--rate");
+      if (!(o.rate_hz >= 1.0 && o.rate_hz <= 2000.0)) throw cli::CliError("--rate must be in [1, 2000] Hz");
+    } else if (a == "--sim-clock") {
+      o.sim_clock = true;
+    } else if (a == "--camera") {
+      o.camera_file = value();
+    } else if (a == "--handeye") {
+      o.handeye_file = value();
+    } else if (a == "--config") {
+      o.config = value();
+      if (o.config != "default" && o.config != "paper")
+        throw cli::CliError("--config must be default or paper");
+    } else if (a == "-h" || a == "--help") {
+      std::printf("usage: vsgrasp-controller [--rate HZ] [--sim-clock] [--camera FILE] "
+                  "[--handeye FILE] [--config default|paper]\n");
+      std::exit(0);
+    } else {
+      throw cli::CliError("unknown argument '" + a + "'");
+    }
+  }
+  return o;
+}
+
+// Receives every input channel into the plain structs; rejects malformed ones.
+class Inputs {
+ public:
+  Inputs(lcm::LCM* lcm, runtime::HeartbeatPublisher* hb, CameraIntrinsics* K)
+      : hb_(hb), K_(K) {
+    lcm->subscribe(ch::kMarkDetections, &Inputs::OnDetections, this);
+    lcm->subscribe(ch::kBaseStatus, &Inputs::OnBase, this);
+    lcm->subscribe(ch::kArmStatus, &Inputs::OnArm, this);
+    lcm->subscribe(ch::kGripperStatus, &Inputs::OnGripper, this);
+    lcm->subscribe(ch::kTaskRequest, &Inputs::OnTask, this);
+    lcm->subscribe(ch::kEstop, &Inputs::OnEstop, this);
+    lcm->subscribe(ch::kCameraInfo, &Inputs::OnCameraInfo, this);
+  }
+  ControllerInputs in;
+
+ private:
+  void Reject(const char* why) {
+    hb_->CountError();
+    // Log the first few and then every 100th, so a flood cannot stall the loop.
+    if (hb_->errors() <= 5 || hb_->errors() % 100 == 0)
+      std::fprintf(stderr, "vsgrasp-controller: rejected (%lld so far): %s\n",
+                   static_cast<long long>(hb_->errors()), why);
+  }
+  void OnDetections(const lcm::ReceiveBuffer*, const std::string&,
+                    const vsgrasp_lcm::mark_detections_t* m) {
+    if (!DetectionsFromLcm(*m, *K_, &in.detections, why_)) Reject(why_);
+  }
+  void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) {
+    if (!BaseStatusFromLcm(*m, &in.base, why_)) Reject(why_);
+  }
+  void OnArm(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_status_t* m) {
+    if (!ArmStatusFromLcm(*m, &in.arm, why_)) Reject(why_);
+  }
+  void OnGripper(const lcm::ReceiveBuffer*, const std::string&,
+                 const vsgrasp_lcm::gripper_status_t* m) {
+    if (!GripperStatusFromLcm(*m, &in.gripper, why_)) Reject(why_);
+  }
+  void OnTask(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::task_request_t* m) {
+    TaskFromLcm(*m, &in.task);  // validated by the controller, answered on SERVO_STATUS
+  }
+  void OnEstop(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::estop_t* m) {
+    EstopFromLcm(*m, &in.estop);
+    std::fprintf(stderr, "vsgrasp-controller: e-stop %s by '%s': %s\n",
+                 m->engaged ? "ENGAGED" : "released", m->source.c_str(), m->reason.c_str());
+  }
+  void OnCameraInfo(const lcm::ReceiveBuffer*, const std::string&,
+                    const vsgrasp_lcm::camera_info_t* m) {
+    if (!CameraFromLcm(*m, K_, why_)) Reject(why_);
+  }
+
+  runtime::HeartbeatPublisher* hb_;
+  CameraIntrinsics* K_;
+  char why_[kReasonCapacity] = {};
+};
+
+// Encodes into a preallocated buffer and publishes raw: no per-cycle heap.
+class Publisher {
+ public:
+  explicit Publisher(lcm::LCM* lcm) : lcm_(lcm), buffer_(1 << 16) {}
+  template <typename Msg>
+  void Publish(const char* channel, const Msg& msg) {
+    const int n = msg.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
+    if (n > 0) lcm_->publish(channel, buffer_.data(), static_cast<unsigned>(n));
+  }
+
+ private:
+  lcm::LCM* lcm_;
+  std::vector<std::uint8_t> buffer_;
+};
+
+void TryRealtime() {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    std::fprintf(stderr, "vsgrasp-controller: warning: mlockall not allowed (%s); memory may page\n",
+                 std::strerror(errno));
+  sched_param sp{};
+  sp.sched_priority = 50;
+  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+    std::fprintf(stderr,
+                 "vsgrasp-controller: warning: SCHED_FIFO not allowed (%s); running at normal "
+                 "priority\n",
+                 std::strerror(errno));
+}
+
+double MonoMs() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+timespec FromUtime(std::int64_t utime) {
+  timespec ts;
+  ts.tv_sec = utime / 1000000;
+  ts.tv_nsec = (utime % 1000000) * 1000;
+  return ts;
+}
+
+int Run(int argc, char** argv) {
+  const Options opt = ParseOptions(argc, argv);
+  ServoConfig config;
+  config.rate_hz = opt.rate_hz;
+  try {
+    if (!opt.camera_file.empty()) config.camera = CameraFromYamlFile(opt.camera_file);
+    if (!opt.handeye_file.empty()) config.ee_T_cam = EeTCamFromJsonFile(opt.handeye_file);
+  } catch (const std::invalid_argument& e) {
+    throw cli::CliError(e.what());
+  }
+  if (opt.config == "paper") {
+    config.look_and_move.use_ransac = true;
+    config.depth_from_desired_grasp = false;  // Z* = 25 cm, the reference's guess
+  }
+
+  runtime::InstallStopHandlers();
+  std::unique_ptr<lcm::LCM> lcm = runtime::OpenLcm();
+  runtime::HeartbeatPublisher heartbeat(lcm.get(), "CONTROLLER");
+  runtime::Clock clock(lcm.get(), opt.sim_clock, "CONTROLLER");
+  TryRealtime();
+
+  Inputs inputs(lcm.get(), &heartbeat, &config.camera);
+  ServoController controller(config);  // copies config: CAMERA_INFO updates reach the shell only
+  Publisher pub(lcm.get());
+  LoopStats stats;
+  vsgrasp_lcm::base_command_t base_msg{};
+  vsgrasp_lcm::arm_command_t arm_msg{};
+  vsgrasp_lcm::gripper_command_t gripper_msg{};
+  vsgrasp_lcm::servo_status_t status_msg{};
+  status_msg.failure_reason.reserve(kReasonCapacity);
+  status_msg.phase_name.reserve(16);
+  std::int64_t seq = 0, gripper_seq = 0;
+
+  const std::int64_t period_us = static_cast<std::int64_t>(std::llround(1e6 / opt.rate_hz));
+  heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
+  std::fprintf(stderr, "vsgrasp-controller: %.0f Hz on the %s clock, LCM %s\n", opt.rate_hz,
+               opt.sim_clock ? "simulated" : "wall", runtime::LcmUrl().c_str());
+
+  std::int64_t deadline = -1;
+  while (!runtime::StopRequested()) {
+    double lateness_ms = 0.0;
+    if (opt.sim_clock) {
+      // Wait for SIM_CLOCK; acknowledge ticks that carry no deadline at once.
+      if (runtime::HandleFor(*lcm, 20) < 0) break;
+      const std::int64_t now = clock.NowUtime();
+      if (now < 0) continue;
+      if (deadline < 0) deadline = now;
+      if (now < deadline) {
+        clock.Acknowledge();
+        heartbeat.Tick(now);
+        continue;
+      }
+      lateness_ms = (now - deadline) * 1e-3;
+    } else {
+      if (deadline < 0) deadline = runtime::WallUtime() + period_us;
+      const timespec ts = FromUtime(deadline);
+      while (clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+        if (runtime::StopRequested()) break;
+      }
+      lateness_ms = (runtime::WallUtime() - deadline) * 1e-3;
+    }
+    const double t0 = MonoMs();
+    if (runtime::DrainLcm(*lcm) < 0) {
+      std::fprintf(stderr, "vsgrasp-controller: LCM error\n");
+      break;
+    }
+    ControllerInputs& in = inputs.in;
+    in.now_utime = clock.NowUtime();
+    const ControllerOutputs& out = controller.Step(in);
+    in.task.fresh = false;
+    BaseCommandToLcm(out.base, in.now_utime, seq, &base_msg);
+    pub.Publish(ch::kBaseCommand, base_msg);
+    ArmCommandToLcm(out.arm, in.now_utime, seq, &arm_msg);
+    pub.Publish(ch::kArmCommand, arm_msg);
+    if (out.gripper.active) {
+      GripperCommandToLcm(out.gripper, in.now_utime, gripper_seq++, &gripper_msg);
+      pub.Publish(ch::kGripperCommand, gripper_msg);
+    }
+    const double compute_ms = MonoMs() - t0;
+    // An overrun: this cycle finished after the next deadline was due.
+    const bool overrun = lateness_ms + compute_ms > period_us * 1e-3;
+    stats.Record(compute_ms, lateness_ms, overrun, in.now_utime);
+    const LoopStats::Summary summary = stats.Summarize();
+    ServoStatusToLcm(out.status, summary, in.now_utime, &status_msg);
+    pub.Publish(ch::kServoStatus, status_msg);
+    heartbeat.SetLoopStats(summary.rate_hz, summary.overruns);
+    heartbeat.Tick(in.now_utime);
+    ++seq;
+    if (opt.sim_clock) clock.Acknowledge();
+    // Next deadline on the grid; after a long stall skip the missed ones
+    // rather than running a burst of late cycles.
+    deadline += period_us;
+    const std::int64_t now = clock.NowUtime();
+    if (now - deadline > period_us) deadline = now + period_us - (now - deadline) % period_us;
+  }
+
+  // A final zero command: base stopped, arm modules at zero velocity.
+  const std::int64_t now = clock.NowUtime();
+  BaseCommandToLcm(BaseCommandOutput{BaseMode::kStop, 0.0, 0.0}, now, seq, &base_msg);
+  pub.Publish(ch::kBaseCommand, base_msg);
+  std::array<ArmModuleCommandOutput, 3> zero{};
+  ArmCommandToLcm(zero, now, seq, &arm_msg);
+  pub.Publish(ch::kArmCommand, arm_msg);
+  heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_STOPPING);
+  heartbeat.Tick(now, true);
+  if (opt.sim_clock) clock.Acknowledge();
+  std::fprintf(stderr, "vsgrasp-controller: stopped after %lld cycles, %lld overruns\n",
+               static_cast<long long>(stats.Summarize().cycles),
+               static_cast<long long>(stats.Summarize().overruns));
+  return 0;
+}
+
+}  // namespace
+}  // namespace vsgrasp
+
+int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-controller", vsgrasp::Run, argc, argv); }
