@@ -5,6 +5,7 @@
 #include <limits>
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 namespace vsgrasp {
 namespace {
@@ -143,11 +144,17 @@ namespace internal {
 double FastAtan2(double y, double x) { return Atan2Fast(y, x); }
 }  // namespace internal
 
-Transform ForwardKinematics(const JointVector& q) {
+namespace {
+
+// The bodies of ForwardKinematics, LinkToEndEffectorTransforms and
+// EndEffectorJacobian on precomputed sines and cosines, so the Newton-Raphson IK
+// evaluates the pose and the Jacobian of one q with one set of trig calls (the
+// bulk of their cost), as a careful numeric implementation would.
+
+Transform ForwardKinematicsFromTrig(const JointTrig& t, double d2) {
   // METHOD §2 closed form: R = RotZ(theta1+theta3) 3R_E, p = RotZ(theta1+theta3)
   // 3p_E + (d2 c1, d2 s1, 25). Expanding the products gives METHOD's nx..pz
   // term by term (checked against the DH product in the tests).
-  const JointTrig t = ComputeTrig(q);
   Eigen::Matrix3d R3;
   Eigen::Vector3d p3;
   ArmToEndEffector(t, &R3, &p3);
@@ -157,14 +164,12 @@ Transform ForwardKinematics(const JointVector& q) {
   R.row(0) = t.c13 * R3.row(0) - t.s13 * R3.row(1);
   R.row(1) = t.s13 * R3.row(0) + t.c13 * R3.row(1);
   R.row(2) = R3.row(2);
-  const double d2 = q[1];
   T.translation() << t.c13 * p3.x() - t.s13 * p3.y() + d2 * t.c1,
       t.s13 * p3.x() + t.c13 * p3.y() + d2 * t.s1, p3.z() + kD3;
   return T;
 }
 
-std::array<Transform, 7> LinkToEndEffectorTransforms(const JointVector& q) {
-  const JointTrig t = ComputeTrig(q);
+std::array<Transform, 7> LinkToEndEffectorTransformsFromTrig(const JointTrig& t, double d2) {
   std::array<Transform, 7> link_T_ee;
 
   // 6T_E = RotX(-pi/2) TransZ(28).
@@ -206,7 +211,7 @@ std::array<Transform, 7> LinkToEndEffectorTransforms(const JointVector& q) {
   R1.row(0) = R2.row(0);
   R1.row(1) = -R2.row(2);
   R1.row(2) = R2.row(1);
-  const Eigen::Vector3d p1(p2.x(), -p2.z() - q[1], p2.y());
+  const Eigen::Vector3d p1(p2.x(), -p2.z() - d2, p2.y());
   link_T_ee[1] = MakeTransform(R1, p1);
 
   // 0T_E = 0T_1 1T_E with 0T_1 = RotZ(pi/2 + theta1) = [-s1 -c1 0; c1 -s1 0; 0 0 1].
@@ -219,11 +224,11 @@ std::array<Transform, 7> LinkToEndEffectorTransforms(const JointVector& q) {
   return link_T_ee;
 }
 
-Jacobian EndEffectorJacobian(const JointVector& q) {
+Jacobian EndEffectorJacobianFromTrig(const JointTrig& t, double d2) {
   // METHOD §2: with iT_E = [n o a p], joint i moves along / turns about z_i, which
   // is (nz, oz, az) in {E}; a revolute joint adds the velocity z_i x p seen in
   // {E}: (-nx py + ny px, -ox py + oy px, -ax py + ay px).
-  const std::array<Transform, 7> link_T_ee = LinkToEndEffectorTransforms(q);
+  const std::array<Transform, 7> link_T_ee = LinkToEndEffectorTransformsFromTrig(t, d2);
   Jacobian J;
   for (int i = 1; i <= 6; ++i) {
     const auto R = link_T_ee[i].linear();
@@ -238,6 +243,20 @@ Jacobian EndEffectorJacobian(const JointVector& q) {
     }
   }
   return J;
+}
+
+}  // namespace
+
+Transform ForwardKinematics(const JointVector& q) {
+  return ForwardKinematicsFromTrig(ComputeTrig(q), q[1]);
+}
+
+std::array<Transform, 7> LinkToEndEffectorTransforms(const JointVector& q) {
+  return LinkToEndEffectorTransformsFromTrig(ComputeTrig(q), q[1]);
+}
+
+Jacobian EndEffectorJacobian(const JointVector& q) {
+  return EndEffectorJacobianFromTrig(ComputeTrig(q), q[1]);
 }
 
 // ---------------------------------------------------------------------------
@@ -477,22 +496,51 @@ int SelectSolution(const IkSolutions& ik, const JointVector& q_from,
 }
 
 // ---------------------------------------------------------------------------
-// Numeric inverse kinematics (reference / fallback).
+// Numeric inverse kinematics: Levenberg-Marquardt (fallback) and Newton-Raphson
+// (baseline).
 // ---------------------------------------------------------------------------
+
+const char* ToString(NumericIkStatus status) {
+  switch (status) {
+    case NumericIkStatus::kConverged:
+      return "converged";
+    case NumericIkStatus::kMaxIterations:
+      return "not converged within the iteration cap";
+    case NumericIkStatus::kSingularJacobian:
+      return "singular Jacobian: no Newton step";
+    case NumericIkStatus::kInvalidInput:
+      return "invalid input: a non-finite entry in the pose or the seed";
+  }
+  return "unknown";
+}
 
 namespace {
 
-// Pose error of q as a twist in {E}, the frame of E_J: v = R^T (p* - p),
-// w = log(R^T R*) (axis-angle vector).
-Eigen::Matrix<double, 6, 1> PoseErrorTwist(const Eigen::Matrix3d& R_goal,
-                                           const Eigen::Vector3d& p_goal,
-                                           const JointVector& q) {
-  const Transform T = ForwardKinematics(q);
-  Eigen::Matrix<double, 6, 1> e;
+using Twist = Eigen::Matrix<double, 6, 1>;
+
+// Pose error of T = 0T_E(q) as a twist in {E}, the frame of E_J:
+// v = R^T (p* - p), w = log(R^T R*) (axis-angle vector, angle in [0, pi]).
+Twist PoseErrorTwist(const Eigen::Matrix3d& R_goal, const Eigen::Vector3d& p_goal,
+                     const Transform& T) {
+  Twist e;
   e.head<3>() = T.linear().transpose() * (p_goal - T.translation());
   const Eigen::AngleAxisd rot(T.linear().transpose() * R_goal);
   e.tail<3>() = rot.angle() * rot.axis();
   return e;
+}
+
+Twist PoseErrorTwist(const Eigen::Matrix3d& R_goal, const Eigen::Vector3d& p_goal,
+                     const JointVector& q) {
+  return PoseErrorTwist(R_goal, p_goal, ForwardKinematics(q));
+}
+
+// Wraps the revolute joints of q to (-pi, pi]; WrapNear when the value allows
+// (the common small step), WrapAngle after a large one.
+void WrapRevoluteJoints(JointVector* q) {
+  for (int i : {0, 2, 3, 4, 5}) {
+    double& a = (*q)[i];
+    a = std::abs(a) <= 3.0 * M_PI ? WrapNear(a) : WrapAngle(a);
+  }
 }
 
 }  // namespace
@@ -501,11 +549,14 @@ NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
                                          const JointVector& q_seed,
                                          const NumericIkOptions& options) {
   NumericIkResult result;
-  result.q = q_seed;
   if (!base_T_ee.matrix().allFinite() || !q_seed.allFinite()) {
+    // The seed comes back unless it is the non-finite part: never a NaN out.
+    if (q_seed.allFinite()) result.q = q_seed;
+    result.status = NumericIkStatus::kInvalidInput;
     result.error = std::numeric_limits<double>::infinity();
     return result;
   }
+  result.q = q_seed;
   const Eigen::Matrix3d R_goal = base_T_ee.linear();
   const Eigen::Vector3d p_goal = base_T_ee.translation();
   // Levenberg-Marquardt adaptation of the damping: divided by 10 after a step
@@ -514,7 +565,7 @@ NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
   // same q). A fixed damping converges only linearly near singular solutions.
   constexpr double kMinDamping = 1e-9, kMaxDamping = 1e3;
   double lambda = options.damping;
-  Eigen::Matrix<double, 6, 1> e = PoseErrorTwist(R_goal, p_goal, result.q);
+  Twist e = PoseErrorTwist(R_goal, p_goal, result.q);
   result.error = e.norm();
   Jacobian J = EndEffectorJacobian(result.q);
   for (int it = 0; it < options.max_iterations && result.error >= options.tolerance; ++it) {
@@ -527,8 +578,8 @@ NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
     for (int i : {0, 2, 3, 4, 5}) largest_angle = std::max(largest_angle, std::abs(dq[i]));
     if (largest_angle > options.max_angle_step) dq *= options.max_angle_step / largest_angle;
     JointVector q_try = result.q + dq;
-    for (int i : {0, 2, 3, 4, 5}) q_try[i] = WrapAngle(q_try[i]);
-    const Eigen::Matrix<double, 6, 1> e_try = PoseErrorTwist(R_goal, p_goal, q_try);
+    WrapRevoluteJoints(&q_try);
+    const Twist e_try = PoseErrorTwist(R_goal, p_goal, q_try);
     const double error_try = e_try.norm();
     if (error_try < result.error) {
       result.q = q_try;
@@ -540,7 +591,52 @@ NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
       lambda = std::min(lambda * 10.0, kMaxDamping);
     }
   }
-  result.converged = result.error < options.tolerance;
+  result.status = result.error < options.tolerance ? NumericIkStatus::kConverged
+                                                   : NumericIkStatus::kMaxIterations;
+  return result;
+}
+
+NumericIkResult NewtonRaphsonInverseKinematics(const Transform& base_T_ee,
+                                               const JointVector& q_seed,
+                                               const NewtonRaphsonOptions& options) {
+  NumericIkResult result;
+  if (!base_T_ee.matrix().allFinite() || !q_seed.allFinite()) {
+    // The seed comes back unless it is the non-finite part: never a NaN out.
+    if (q_seed.allFinite()) result.q = q_seed;
+    result.status = NumericIkStatus::kInvalidInput;
+    result.error = std::numeric_limits<double>::infinity();
+    return result;
+  }
+  result.q = q_seed;
+  const Eigen::Matrix3d R_goal = base_T_ee.linear();
+  const Eigen::Vector3d p_goal = base_T_ee.translation();
+  // Eigen's fixed-size partial-pivot LU: no heap, and its U diagonal gives the
+  // singularity test for free.
+  Eigen::PartialPivLU<Jacobian> lu;
+  result.status = NumericIkStatus::kMaxIterations;
+  for (int it = 0;; ++it) {
+    // One set of sines and cosines serves the pose and, if needed, the Jacobian.
+    const JointTrig trig = ComputeTrig(result.q);
+    const Twist e = PoseErrorTwist(R_goal, p_goal, ForwardKinematicsFromTrig(trig, result.q[1]));
+    result.error = e.norm();
+    if (result.error < options.tolerance) {
+      result.status = NumericIkStatus::kConverged;
+      break;
+    }
+    if (it == options.max_iterations) break;
+    lu.compute(EndEffectorJacobianFromTrig(trig, result.q[1]));
+    const auto pivots = lu.matrixLU().diagonal().cwiseAbs();
+    const JointVector dq = lu.solve(e);
+    // A relative pivot test, as J's scale follows d2 and the link lengths; the
+    // finiteness test catches what slips through (a NaN never reaches q).
+    if (!(pivots.minCoeff() > options.singular_pivot * pivots.maxCoeff()) || !dq.allFinite()) {
+      result.status = NumericIkStatus::kSingularJacobian;
+      break;
+    }
+    result.q += dq;
+    WrapRevoluteJoints(&result.q);
+    result.iterations = it + 1;
+  }
   return result;
 }
 

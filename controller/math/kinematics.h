@@ -147,15 +147,49 @@ int SelectSolution(const IkSolutions& ik, const JointVector& q_from,
                    const SelectionWeights& weights = {});
 
 // ---------------------------------------------------------------------------
-// Numeric inverse kinematics: damped least squares (Levenberg-Marquardt style
-// Newton-Raphson) on E_J(q). A slow reference and fallback, used by the tests
-// and by the benchmark that measures what the closed form saves. It finds one
-// solution near q_seed and knows nothing of the other three.
+// Numeric inverse kinematics, two kinds. Each finds one solution near q_seed and
+// knows nothing of the other three closed-form ones; neither respects joint
+// limits (a converged q may have d2 < 0, the mirror (theta1 + pi, -d2,
+// theta3 - pi) of a METHOD solution). Both drive the same pose error to zero:
+//   e(q) = [R^T (p* - p) (cm); log(R^T R*) (rad)],
+// the twist of the goal seen in {E}, the frame of E_J, so J dq = e is the
+// linearization (exact at e = 0, hence quadratic convergence for Newton).
+//
+// - NumericInverseKinematics: damped least squares with Levenberg-Marquardt
+//   damping and a step cap. The robust fallback: it converges from far seeds
+//   and through near-singular Jacobians, at the price of more iterations.
+// - NewtonRaphsonInverseKinematics: the textbook baseline of issue 2, full
+//   Newton steps dq = J^-1 e by a partial-pivot LU. Fast from a warm start,
+//   but it diverges or stalls from far seeds and stops at a singular J.
+// Used by the tests (completeness of the closed form) and by the benchmark that
+// measures what the closed form saves.
 // ---------------------------------------------------------------------------
+
+/// How a numeric IK call ended. Whatever the status, NumericIkResult::q is
+/// finite (the last iterate, or the seed) and error is its pose error.
+enum class NumericIkStatus : std::uint8_t {
+  kConverged,         ///< |e| < tolerance.
+  kMaxIterations,     ///< the iteration cap came first (diverging, or unreachable).
+  kSingularJacobian,  ///< Newton-Raphson only: J has no usable inverse at q.
+  kInvalidInput,      ///< a non-finite entry in the pose or the seed.
+};
+
+const char* ToString(NumericIkStatus status);
+
+struct NumericIkResult {
+  JointVector q = JointVector::Zero();
+  NumericIkStatus status = NumericIkStatus::kInvalidInput;
+  /// Levenberg-Marquardt: damped steps tried (accepted or not). Newton-Raphson:
+  /// Newton steps taken (one Jacobian and one LU each).
+  int iterations = 0;
+  double error = 0.0;  ///< |e(q)| (mixed cm, rad); infinity for kInvalidInput
+
+  bool converged() const { return status == NumericIkStatus::kConverged; }
+};
 
 struct NumericIkOptions {
   int max_iterations = 100;
-  /// Stop when |[R^T dp (cm); log(R^T R*) (rad)]| is below this.
+  /// Stop when |e| is below this.
   double tolerance = 1e-11;
   /// Initial damping lambda of dq = J^T (J J^T + lambda^2 I)^-1 e; adapted as
   /// in Levenberg-Marquardt (/10 after a step that lowers the error, x10 and
@@ -166,16 +200,32 @@ struct NumericIkOptions {
   double max_angle_step = 0.5;
 };
 
-struct NumericIkResult {
-  JointVector q = JointVector::Zero();
-  bool converged = false;
-  int iterations = 0;  ///< damped steps tried (accepted or not)
-  double error = 0.0;  ///< norm of the final pose error twist (mixed cm, rad)
-};
-
+/// Damped least squares (Levenberg-Marquardt); statuses kConverged,
+/// kMaxIterations, kInvalidInput.
 NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
                                          const JointVector& q_seed,
                                          const NumericIkOptions& options = {});
+
+struct NewtonRaphsonOptions {
+  /// Newton converges in a handful of steps or not at all; the cap bounds the
+  /// cost of the second case.
+  int max_iterations = 30;
+  /// Stop when |e| is below this: 1e-10, below the 1e-9 to which every
+  /// closed-form solution reproduces its pose in the tests.
+  double tolerance = 1e-10;
+  /// J counts as singular when its smallest LU pivot is below this times its
+  /// largest (J mixes cm and rad columns; a full-rank J here has ratios well
+  /// above 1e-6, a singular one below 1e-15 from rounding).
+  double singular_pivot = 1e-12;
+};
+
+/// Plain Newton-Raphson: q <- q + J(q)^-1 e(q) until |e| < tolerance, revolute
+/// angles wrapped to (-pi, pi] after each step. Statuses kConverged,
+/// kMaxIterations, kSingularJacobian (q is then where J became singular),
+/// kInvalidInput. Allocation-free, never throws, never returns a NaN.
+NumericIkResult NewtonRaphsonInverseKinematics(const Transform& base_T_ee,
+                                               const JointVector& q_seed,
+                                               const NewtonRaphsonOptions& options = {});
 
 namespace internal {
 /// atan2(y, x) to within 1e-15 rad of std::atan2 (same conventions at zeros,

@@ -313,7 +313,7 @@ TEST(InverseKinematicsTest, EveryNumericSolutionIsAmongTheClosedFormOnes) {
       NumericIkOptions options;
       options.max_iterations = 300;
       NumericIkResult numeric = NumericInverseKinematics(T, RandomQ(rng), options);
-      if (!numeric.converged) continue;
+      if (!numeric.converged()) continue;
       JointVector found = numeric.q;
       if (found[1] < 0) {  // (theta1, -d2, theta3) = (theta1 + pi, d2, theta3 - pi)
         found[0] += M_PI;
@@ -727,7 +727,7 @@ TEST(NumericInverseKinematicsTest, ConvergesNearSeedAndAgreesWithClosedForm) {
     for (int i = 0; i < 6; ++i) seed[i] += i == 1 ? 10 * noise(rng) : noise(rng);
     const NumericIkResult numeric = NumericInverseKinematics(T, seed);
     ASSERT_TRUE(numeric.q.allFinite());
-    if (!numeric.converged) continue;
+    if (!numeric.converged()) continue;
     ++converged;
     EXPECT_TRUE(ReproducesPose(numeric.q, T, 1e-9));
     // It lands on one of the analytical solutions.
@@ -739,6 +739,186 @@ TEST(NumericInverseKinematicsTest, ConvergesNearSeedAndAgreesWithClosedForm) {
     EXPECT_LT(closest, 1e-6);
   }
   EXPECT_GE(converged, trials * 95 / 100);
+}
+
+TEST(NumericInverseKinematicsTest, StatusesAreDefined) {
+  const JointVector q = (JointVector() << 0.3, 40.0, -0.4, 0.7, 1.1, -0.6).finished();
+  const Transform T = ForwardKinematics(q);
+  EXPECT_EQ(NumericInverseKinematics(T, q).status, NumericIkStatus::kConverged);
+  // Unreachable height (k > 1): the cap ends it, with a finite q and error.
+  Transform high = T;
+  high.translation().z() += 100.0;
+  const NumericIkResult far = NumericInverseKinematics(high, q);
+  EXPECT_EQ(far.status, NumericIkStatus::kMaxIterations);
+  EXPECT_TRUE(far.q.allFinite());
+  EXPECT_TRUE(std::isfinite(far.error));
+  EXPECT_GT(far.error, 1.0);
+  Transform bad = T;
+  bad.translation().y() = NAN;
+  const NumericIkResult invalid = NumericInverseKinematics(bad, q);
+  EXPECT_EQ(invalid.status, NumericIkStatus::kInvalidInput);
+  EXPECT_FALSE(invalid.converged());
+  EXPECT_EQ(invalid.q, q);
+}
+
+// ---------------------------------------------------------------------------
+// Newton-Raphson IK (the benchmark's baseline).
+// ---------------------------------------------------------------------------
+
+// q + N(0, 0.05 rad) on the revolute joints and N(0, 2 cm) on d2: the previous
+// control cycle's q, the benchmark's warm start.
+// A numeric IK may converge to (theta1 + pi, -d2, theta3 - pi), the same pose
+// with d2 < 0, which the closed form (d2 = sqrt(X^2 + Y^2)) lists as its mirror.
+JointVector MirrorToPositiveD2(JointVector q) {
+  if (q[1] < 0) {
+    q[0] = WrapAngle(q[0] + M_PI);
+    q[1] = -q[1];
+    q[2] = WrapAngle(q[2] - M_PI);
+  }
+  return q;
+}
+
+JointVector WarmSeed(const JointVector& q, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, 1.0);
+  JointVector seed = q;
+  for (int i = 0; i < 6; ++i) seed[i] += (i == 1 ? 2.0 : 0.05) * noise(rng);
+  return seed;
+}
+
+TEST(NewtonRaphsonInverseKinematicsTest, ConvergesFromWarmStartToAClosedFormSolution) {
+  std::mt19937 rng(12);
+  const int trials = 2000;
+  int converged = 0, within_six = 0, same_solution = 0;
+  for (int n = 0; n < trials; ++n) {
+    const JointVector q = RandomQ(rng);
+    const Transform T = ForwardKinematics(q);
+    const JointVector seed = WarmSeed(q, rng);
+    const NumericIkResult nr = NewtonRaphsonInverseKinematics(T, seed);
+    ASSERT_TRUE(nr.q.allFinite());
+    ASSERT_TRUE(std::isfinite(nr.error));
+    if (!nr.converged()) continue;
+    ++converged;
+    within_six += nr.iterations <= 6 ? 1 : 0;
+    EXPECT_LT(nr.error, 1e-10);
+    EXPECT_TRUE(ReproducesPose(nr.q, T, 1e-10)) << "q = " << q.transpose();
+    // It lands on one of the closed-form solutions, and the closed form
+    // reproduces the same pose.
+    const IkSolutions ik = InverseKinematics(T);
+    ASSERT_EQ(ik.status, IkStatus::kOk);
+    const JointVector found = MirrorToPositiveD2(nr.q);
+    double closest = 1e9;
+    for (int i = 0; i < ik.count; ++i) {
+      EXPECT_TRUE(ReproducesPose(ik.solutions[i].q, T, 1e-9));
+      closest = std::min(closest, JointDistanceModTwoPi(found, ik.solutions[i].q));
+    }
+    EXPECT_LT(closest, 1e-7) << "q = " << q.transpose() << ", found " << nr.q.transpose();
+    same_solution += JointDistanceModTwoPi(nr.q, q) < 1e-7 ? 1 : 0;
+  }
+  // From 0.05 rad / 2 cm nearly every pose converges, most in 3-5 full steps,
+  // and mostly to the seed's own solution. Near a singular J (s4 ~ 0, c5 ~ 0,
+  // common among uniformly random q) the first steps are long: Newton then
+  // wanders for up to the cap or lands in another solution's basin, a known
+  // trait of the undamped method (measured with this seed: 99.75% converge,
+  // 94% within 6 steps, 96% on the seed's own solution).
+  EXPECT_GE(converged, trials * 99 / 100);
+  EXPECT_GE(within_six, trials * 90 / 100);
+  EXPECT_GE(same_solution, trials * 93 / 100);
+}
+
+TEST(NewtonRaphsonInverseKinematicsTest, ConvergesQuadratically) {
+  // Error after k steps (the cap set to k): e_{k+1} <= C e_k^2 once e_k is
+  // small. C grows near singular poses, so the test asks it of 90% of the
+  // steps; a linearly converging iteration (a Jacobian in the wrong frame, a
+  // damped step) has e_{k+1} / e_k^2 ~ 1 / e_k, far above C for small e_k.
+  std::mt19937 rng(13);
+  int checked = 0, quadratic = 0;
+  for (int n = 0; n < 200; ++n) {
+    const JointVector q = RandomQ(rng);
+    const Transform T = ForwardKinematics(q);
+    const JointVector seed = WarmSeed(q, rng);
+    NewtonRaphsonOptions options;
+    options.tolerance = 0.0;  // never stop early: we read the error of step k
+    double previous = -1.0;
+    for (int k = 0; k <= 6; ++k) {
+      options.max_iterations = k;
+      const NumericIkResult r = NewtonRaphsonInverseKinematics(T, seed, options);
+      if (r.status == NumericIkStatus::kSingularJacobian) break;
+      if (previous > 1e-12 && previous < 1e-2 && r.error > 1e-13) {
+        quadratic += r.error < 50.0 * previous * previous ? 1 : 0;
+        ++checked;
+      }
+      previous = r.error;
+    }
+  }
+  EXPECT_GT(checked, 200);
+  EXPECT_GE(quadratic, checked * 9 / 10);
+}
+
+TEST(NewtonRaphsonInverseKinematicsTest, SingularSeedReportsSingularJacobian) {
+  // theta4 = 0 makes the theta5 axis vertical like theta1's and theta3's: J
+  // loses rank and no Newton step exists. The seed comes back unchanged.
+  JointVector seed;
+  seed << 0.4, 50.0, -0.3, 0.0, 0.7, -1.2;
+  JointVector q_goal = seed;
+  q_goal[3] = 0.3;
+  const NumericIkResult r = NewtonRaphsonInverseKinematics(ForwardKinematics(q_goal), seed);
+  EXPECT_EQ(r.status, NumericIkStatus::kSingularJacobian);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_EQ(r.q, seed);
+  EXPECT_TRUE(std::isfinite(r.error));
+  EXPECT_GT(r.error, 0.1);
+  // d2 = 0 puts the theta1 and theta3 axes on one line: singular too.
+  seed << 0.4, 0.0, -0.3, 0.5, 0.7, -1.2;
+  EXPECT_EQ(NewtonRaphsonInverseKinematics(ForwardKinematics(q_goal), seed).status,
+            NumericIkStatus::kSingularJacobian);
+}
+
+TEST(NewtonRaphsonInverseKinematicsTest, UnreachablePoseFailsWithoutNaN) {
+  // Too high (k > 1) and an orientation with |u| > 1 on both branches (as in
+  // the closed-form tests): no q reproduces them, NR must stop with a status.
+  Transform high = Transform::Identity();
+  high.translation() = Eigen::Vector3d(10, 20, 25 + 28 + 40);
+  const double eps = 0.1;
+  Eigen::Matrix3d R;
+  R.col(1) = Eigen::Vector3d(0, std::sin(eps), std::cos(eps));
+  R.col(2) = Eigen::Vector3d(0, std::cos(eps), -std::sin(eps));
+  R.col(0) = R.col(1).cross(R.col(2));
+  Transform tilted = Transform::Identity();
+  tilted.linear() = R;
+  tilted.translation() = Eigen::Vector3d(30, -5, 25 + 28 * R(2, 2));
+  ASSERT_EQ(InverseKinematics(high).status, IkStatus::kUnreachablePosition);
+  ASSERT_EQ(InverseKinematics(tilted).status, IkStatus::kUnreachableOrientation);
+  std::mt19937 rng(14);
+  for (const Transform& T : {high, tilted}) {
+    for (int n = 0; n < 50; ++n) {
+      const NumericIkResult r = NewtonRaphsonInverseKinematics(T, RandomQ(rng));
+      EXPECT_FALSE(r.converged());
+      EXPECT_TRUE(r.status == NumericIkStatus::kMaxIterations ||
+                  r.status == NumericIkStatus::kSingularJacobian)
+          << ToString(r.status);
+      EXPECT_TRUE(r.q.allFinite());
+      EXPECT_TRUE(std::isfinite(r.error));
+      EXPECT_GT(r.error, 1e-3);
+      EXPECT_LE(r.iterations, NewtonRaphsonOptions{}.max_iterations);
+    }
+  }
+}
+
+TEST(NewtonRaphsonInverseKinematicsTest, NonFiniteInputIsInvalid) {
+  const JointVector q = JointVector::Constant(0.3);
+  Transform T = ForwardKinematics(q);
+  T.linear()(0, 2) = INFINITY;
+  NumericIkResult r = NewtonRaphsonInverseKinematics(T, q);
+  EXPECT_EQ(r.status, NumericIkStatus::kInvalidInput);
+  EXPECT_EQ(r.q, q);
+  EXPECT_EQ(r.iterations, 0);
+  r = NewtonRaphsonInverseKinematics(ForwardKinematics(q), JointVector::Constant(NAN));
+  EXPECT_EQ(r.status, NumericIkStatus::kInvalidInput);
+  EXPECT_TRUE(r.q.allFinite());
+  EXPECT_FALSE(std::isfinite(r.error));
+  r = NumericInverseKinematics(ForwardKinematics(q), JointVector::Constant(NAN));
+  EXPECT_EQ(r.status, NumericIkStatus::kInvalidInput);
+  EXPECT_TRUE(r.q.allFinite());
 }
 
 }  // namespace
