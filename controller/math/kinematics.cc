@@ -73,12 +73,24 @@ void ArmToEndEffector(const JointTrig& t, Eigen::Matrix3d* R, Eigen::Vector3d* p
       -kA5 * t.s4 + kDTool * t.s4 * c5s6 + kD5 * t.c4 + kDTool * t.c4 * t.c6;
 }
 
-// Whether every joint lies in its half-open range (lower, upper].
+// Whether every joint lies in its half-open range (lower, upper]. (Tried
+// branch-free forms, Eigen's vectorized minCoeff and a non-short-circuit &: both
+// cost more instructions under callgrind, and with in-range solutions the early
+// exit is predicted.)
 bool WithinLimits(const JointVector& q, const JointLimits& limits) {
   for (int i = 0; i < 6; ++i) {
     if (!(q[i] > limits.lower[i] && q[i] <= limits.upper[i])) return false;
   }
   return true;
+}
+
+// Whether every entry is finite, without allFinite()'s early-exit loop: x * 0
+// is 0 for a finite x and NaN for an infinite or NaN one, and a NaN survives the
+// (vectorized) sum. Valid because the project builds without -ffast-math,
+// which would fold x * 0 to 0.
+template <typename Derived>
+bool AllFiniteBranchFree(const Eigen::MatrixBase<Derived>& m) {
+  return (m.array() * 0.0).sum() == 0.0;
 }
 
 double Clamp1(double x) { return std::clamp(x, -1.0, 1.0); }
@@ -90,11 +102,12 @@ double Norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 
 // Maps an angle already within (-3 pi, 3 pi] to (-pi, pi]: cheaper than
 // WrapAngle's remainder() for atan2 outputs and their differences, and the same
-// result on that range.
+// result on that range (except that -0 becomes +0). Selects, not branches: the
+// IK's angle differences fall on either side at random.
 double WrapNear(double a) {
-  if (a > M_PI) return a - 2.0 * M_PI;
-  if (a <= -M_PI) return a + 2.0 * M_PI;
-  return a;
+  const double down = a > M_PI ? -2.0 * M_PI : 0.0;
+  const double up = a <= -M_PI ? 2.0 * M_PI : 0.0;
+  return a + (down + up);
 }
 
 }  // namespace
@@ -109,7 +122,14 @@ namespace {
 // z = (t - c) / (1 + t c) = (min - c max) / (max + c min), |z| <= 1/32; the
 // Taylor series of atan(z) to z^9 leaves a truncation below 3e-18. The table
 // holds atan(k/16) rounded to double. Quadrant fixes as for atan2.
-inline double Atan2Fast(double y, double x) {
+//
+// Atan2Finite is the core for finite arguments (the IK's are: unit-vector
+// entries, or lengths checked where they could overflow); Atan2Fast adds the
+// std::atan2 fallback for infinities and NaN. Both give std::atan2's signed
+// results at zeros: for x = y = 0 the floor on mx below makes mn / mx = 0 and
+// z = 0, so the quadrant fixes return +-0 or +-pi from the signs alone, with no
+// test of its own (it was 7% of the IK's instructions).
+inline double Atan2Finite(double y, double x) {
   static constexpr double kAtanSixteenths[17] = {
       0.0,                 0.06241880999595735, 0.12435499454676144, 0.18534794999569476,
       0.24497866312686414, 0.3028848683749714,  0.35877067027057225, 0.4124104415973873,
@@ -117,12 +137,11 @@ inline double Atan2Fast(double y, double x) {
       0.6435011087932844,  0.6823165548747481,  0.7188299996216245,  0.7531512809621944,
       0.7853981633974483};
   const double ax = std::abs(x), ay = std::abs(y);
-  // Zeros, infinities and NaN keep std::atan2's exact conventions.
-  if (!(std::isfinite(ax) && std::isfinite(ay)) || (ax == 0.0 && ay == 0.0)) {
-    return std::atan2(y, x);
-  }
-  const bool swap = ay > ax;
-  const double mn = swap ? ax : ay, mx = swap ? ay : ax;
+  // min/max compile to minsd/maxsd; a ?: on `ay > ax` compiled to a branch
+  // that callgrind counts as mispredicted about one call in three. The floor
+  // (the smallest subnormal) changes mx only when x = y = 0.
+  const double mn = std::min(ax, ay);
+  const double mx = std::max(std::max(ax, ay), std::numeric_limits<double>::denorm_min());
   const int k = static_cast<int>(16.0 * (mn / mx) + 0.5);
   const double c = 0.0625 * k;
   const double z = (mn - c * mx) / (mx + c * mn);
@@ -131,11 +150,19 @@ inline double Atan2Fast(double y, double x) {
   // dependency chain than Horner).
   const double series = (1.0 - z2 * (1.0 / 3)) + z4 * ((1.0 / 5 - z2 * (1.0 / 7)) + z4 * (1.0 / 9));
   const double a = kAtanSixteenths[k] + z * series;  // atan(mn / mx), in [0, pi/4]
-  // Quadrant fixes as selects (the signs are data-dependent: branches would
-  // mispredict): swap -> pi/2 - a, then x < 0 -> pi - that.
-  const double b = swap ? M_PI_2 - a : a;
-  const double d = std::signbit(x) ? M_PI - b : b;
+  // Quadrant fixes, |y| > |x| -> pi/2 - a, then x < 0 -> pi - that, without
+  // branches (the signs are data-dependent: GCC made the ?: forms branches that
+  // mispredicted): |off - v| with off = 0 or the constant is exactly v or
+  // off - v, as 0 <= a <= pi/4 and 0 <= b <= pi/2.
+  const double b = std::abs(M_PI_2 * static_cast<double>(ay > ax) - a);
+  const double d = std::abs(M_PI * static_cast<double>(std::signbit(x)) - b);
   return std::copysign(d, y);
+}
+
+inline double Atan2Fast(double y, double x) {
+  // Infinities and NaN keep std::atan2's exact conventions.
+  if (!(std::isfinite(x) && std::isfinite(y))) return std::atan2(y, x);
+  return Atan2Finite(y, x);
 }
 
 }  // namespace
@@ -316,7 +343,7 @@ double MirrorAngle(double a) { return (a >= 0.0 ? M_PI : -M_PI) - a; }
 IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& limits,
                               const JointVector& q_ref, const IkTolerances& tol) {
   IkSolutions out;
-  if (!base_T_ee.matrix().allFinite() || !q_ref.allFinite()) {
+  if (!AllFiniteBranchFree(base_T_ee.matrix()) || !AllFiniteBranchFree(q_ref)) {
     out.status = IkStatus::kInvalidInput;
     return out;
   }
@@ -337,14 +364,14 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
   const double root_k = std::sqrt(std::max(0.0, 1.0 - k * k));
   const int num_theta4 = root_k > 0.0 ? 2 : 1;
   // delta = theta4 - phi; the - branch is the mirror pi - delta (one atan2 for both).
-  const double delta_plus = Atan2Fast(k, root_k);
+  const double delta_plus = Atan2Finite(k, root_k);
 
   // (ox, oy) = r (sin beta, cos beta), beta = atan2(ox, oy) (METHOD's second atan2).
   const double r = Norm2(ox, oy);
   const double inv_r = r > 0.0 ? 1.0 / r : 0.0;
   const double sin_beta = r > 0.0 ? ox * inv_r : 0.0;
   const double cos_beta = r > 0.0 ? oy * inv_r : 1.0;
-  const double beta = Atan2Fast(ox, oy);
+  const double beta = Atan2Finite(ox, oy);
 
   for (int b4 = 0; b4 < num_theta4; ++b4) {
     const double cos_delta = b4 == 0 ? root_k : -root_k;
@@ -370,7 +397,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       w.theta5 = WrapAngle(q_ref[4]);
       w.s5 = std::sin(w.theta5);
       w.c5 = std::cos(w.theta5);
-      w.theta13 = WrapNear(Atan2Fast(oy, ox) - Atan2Fast(w.c5, -c4 * w.s5));
+      w.theta13 = WrapNear(Atan2Finite(oy, ox) - Atan2Finite(w.c5, -c4 * w.s5));
       w.s13 = std::sin(w.theta13);
       w.c13 = std::cos(w.theta13);
     } else if (r < tol.singular) {
@@ -384,7 +411,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       w.c13 = std::cos(w.theta13);
       w.s5 = s4 * oz;
       w.c5 = 0.0;
-      w.theta5 = Atan2Fast(w.s5, w.c5);
+      w.theta5 = Atan2Finite(w.s5, w.c5);
       w.s5 = w.s5 >= 0.0 ? 1.0 : -1.0;
     } else {
       // theta13 = gamma - beta with sin(gamma) = u, cos(gamma) = +-sqrt(1 - u^2)
@@ -395,7 +422,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       const double u = Clamp1(B / A);
       const double root_u = std::sqrt(std::max(0.0, 1.0 - u * u));
       num_wrist = root_u > 0.0 ? 2 : 1;
-      const double gamma_plus = Atan2Fast(u, root_u);
+      const double gamma_plus = Atan2Finite(u, root_u);
       // theta5: 3o = (-c4 s5, c5, s4 s5), so s5 = s4 3oz - c4 3ox, c5 = 3oy.
       // METHOD's form atan2(oz / s4, -s13 ox + c13 oy) is the same angle when
       // s4 != 0; this one needs no division and holds as s4 -> 0.
@@ -404,7 +431,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       // then below tol.clamp, so |(s5, c5)| = 1 to within 1e-18.
       const double s5 = s4 * oz - c4 * r * u;
       const double c5 = r * root_u;
-      const double theta5_plus = Atan2Fast(s5, c5);
+      const double theta5_plus = Atan2Finite(s5, c5);
       for (int bu = 0; bu < num_wrist; ++bu) {
         WristCandidate& w = wrist[bu];
         w.status = IkSolutionStatus::kOk;
@@ -433,7 +460,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       // (s6, c6) is of unit length to within 1e-18 without normalizing.
       const double s6 = s4 * n3x + c4 * nz;
       const double c6 = s4 * a3x + c4 * az;
-      const double theta6 = Atan2Fast(s6, c6);
+      const double theta6 = Atan2Finite(s6, c6);
 
       // METHOD's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
       // removing the arm's offset 3p_E); verified term by term against 3p_E.
@@ -447,6 +474,8 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
         status = IkSolutionStatus::kBaseAtOrigin;
         theta3 = WrapAngle(q_ref[2]);
       } else {
+        // The guarded form: X and Y grow with |p| and could overflow for an
+        // absurd (finite) position.
         theta3 = Atan2Fast(Y, X);
       }
 
