@@ -129,13 +129,14 @@ namespace {
 // results at zeros: for x = y = 0 the floor on mx below makes mn / mx = 0 and
 // z = 0, so the quadrant fixes return +-0 or +-pi from the signs alone, with no
 // test of its own (it was 7% of the IK's instructions).
+constexpr double kAtanSixteenths[17] = {
+    0.0,                 0.06241880999595735, 0.12435499454676144, 0.18534794999569476,
+    0.24497866312686414, 0.3028848683749714,  0.35877067027057225, 0.4124104415973873,
+    0.4636476090008061,  0.5123894603107377,  0.5585993153435624,  0.6022873461349642,
+    0.6435011087932844,  0.6823165548747481,  0.7188299996216245,  0.7531512809621944,
+    0.7853981633974483};
+
 inline double Atan2Finite(double y, double x) {
-  static constexpr double kAtanSixteenths[17] = {
-      0.0,                 0.06241880999595735, 0.12435499454676144, 0.18534794999569476,
-      0.24497866312686414, 0.3028848683749714,  0.35877067027057225, 0.4124104415973873,
-      0.4636476090008061,  0.5123894603107377,  0.5585993153435624,  0.6022873461349642,
-      0.6435011087932844,  0.6823165548747481,  0.7188299996216245,  0.7531512809621944,
-      0.7853981633974483};
   const double ax = std::abs(x), ay = std::abs(y);
   // min/max compile to minsd/maxsd; a ?: on `ay > ax` compiled to a branch
   // that callgrind counts as mispredicted about one call in three. The floor
@@ -165,10 +166,64 @@ inline double Atan2Fast(double y, double x) {
   return Atan2Finite(y, x);
 }
 
+// Two Atan2Finite at once, one per lane of a 2-wide vector (SSE2 on x86-64,
+// NEON on AArch64): every atan2 of the IK comes in an independent pair (theta4's
+// and beta per pose, gamma's and theta5's per theta4 branch, theta6's and
+// theta3's per solution), so this halves the atan2 instructions, which were 40%
+// of InverseKinematics' under callgrind. The lanes run exactly the scalar
+// operations in the same order (no FMA contraction: the project does not build
+// with -ffast-math or -march flags that enable it), so the results equal
+// Atan2Finite's bit for bit (tested). GCC/Clang vector extensions instead of
+// Eigen's packets because those are Eigen-internal API; other compilers get
+// the scalar version.
+#if defined(__GNUC__)
+inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0,
+                            double* a1) {
+  using V2 = double __attribute__((vector_size(16)));
+  using I2 = std::int64_t __attribute__((vector_size(16)));
+  constexpr std::int64_t kSign = std::numeric_limits<std::int64_t>::min();  // the sign bit
+  const V2 y = {y0, y1}, x = {x0, x1};
+  // Selects as bit masks (comparisons give lanes of all ones or zeros).
+  const auto select = [](I2 mask, V2 a, V2 b) { return V2(((I2)a & mask) | ((I2)b & ~mask)); };
+  const auto abs = [](V2 v) { return V2((I2)v & ~kSign); };
+  const V2 ax = abs(x), ay = abs(y);
+  const I2 ay_gt_ax = ay > ax;
+  const V2 mn = select(ay_gt_ax, ax, ay);  // = std::min(ax, ay), also when equal
+  const V2 mx0 = select(ay_gt_ax, ay, ax);
+  const V2 floor = {std::numeric_limits<double>::denorm_min(),
+                    std::numeric_limits<double>::denorm_min()};
+  const V2 mx = select(mx0 > floor, mx0, floor);
+  const V2 kf = 16.0 * (mn / mx) + 0.5;
+  const int k0 = static_cast<int>(kf[0]), k1 = static_cast<int>(kf[1]);
+  const V2 c = {0.0625 * k0, 0.0625 * k1};
+  const V2 z = (mn - c * mx) / (mx + c * mn);
+  const V2 z2 = z * z, z4 = z2 * z2;
+  const V2 series = (1.0 - z2 * (1.0 / 3)) + z4 * ((1.0 / 5 - z2 * (1.0 / 7)) + z4 * (1.0 / 9));
+  const V2 table = {kAtanSixteenths[k0], kAtanSixteenths[k1]};
+  const V2 a = table + z * series;
+  const V2 half_pi = {M_PI_2, M_PI_2}, pi = {M_PI, M_PI};
+  const V2 b = abs(V2((I2)half_pi & ay_gt_ax) - a);
+  const V2 d = abs(V2((I2)pi & ((I2)x < 0)) - b);  // integer < 0: the sign bit, -0 too
+  const V2 result = V2((I2)d | ((I2)y & kSign));
+  *a0 = result[0];
+  *a1 = result[1];
+}
+#else
+inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0,
+                            double* a1) {
+  *a0 = Atan2Finite(y0, x0);
+  *a1 = Atan2Finite(y1, x1);
+}
+#endif
+
 }  // namespace
 
 namespace internal {
 double FastAtan2(double y, double x) { return Atan2Fast(y, x); }
+double FastAtan2Finite(double y, double x) { return Atan2Finite(y, x); }
+void FastAtan2FinitePair(double y0, double x0, double y1, double x1, double* a0, double* a1) {
+  Atan2FinitePair(y0, x0, y1, x1, a0, a1);
+}
 }  // namespace internal
 
 namespace {
@@ -364,14 +419,14 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
   const double root_k = std::sqrt(std::max(0.0, 1.0 - k * k));
   const int num_theta4 = root_k > 0.0 ? 2 : 1;
   // delta = theta4 - phi; the - branch is the mirror pi - delta (one atan2 for both).
-  const double delta_plus = Atan2Finite(k, root_k);
 
   // (ox, oy) = r (sin beta, cos beta), beta = atan2(ox, oy) (METHOD's second atan2).
   const double r = Norm2(ox, oy);
   const double inv_r = r > 0.0 ? 1.0 / r : 0.0;
   const double sin_beta = r > 0.0 ? ox * inv_r : 0.0;
   const double cos_beta = r > 0.0 ? oy * inv_r : 1.0;
-  const double beta = Atan2Finite(ox, oy);
+  double delta_plus, beta;
+  Atan2FinitePair(k, root_k, ox, oy, &delta_plus, &beta);
 
   for (int b4 = 0; b4 < num_theta4; ++b4) {
     const double cos_delta = b4 == 0 ? root_k : -root_k;
@@ -422,7 +477,6 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       const double u = Clamp1(B / A);
       const double root_u = std::sqrt(std::max(0.0, 1.0 - u * u));
       num_wrist = root_u > 0.0 ? 2 : 1;
-      const double gamma_plus = Atan2Finite(u, root_u);
       // theta5: 3o = (-c4 s5, c5, s4 s5), so s5 = s4 3oz - c4 3ox, c5 = 3oy.
       // METHOD's form atan2(oz / s4, -s13 ox + c13 oy) is the same angle when
       // s4 != 0; this one needs no division and holds as s4 -> 0.
@@ -431,7 +485,8 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       // then below tol.clamp, so |(s5, c5)| = 1 to within 1e-18.
       const double s5 = s4 * oz - c4 * r * u;
       const double c5 = r * root_u;
-      const double theta5_plus = Atan2Finite(s5, c5);
+      double gamma_plus, theta5_plus;
+      Atan2FinitePair(u, root_u, s5, c5, &gamma_plus, &theta5_plus);
       for (int bu = 0; bu < num_wrist; ++bu) {
         WristCandidate& w = wrist[bu];
         w.status = IkSolutionStatus::kOk;
@@ -460,7 +515,6 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       // (s6, c6) is of unit length to within 1e-18 without normalizing.
       const double s6 = s4 * n3x + c4 * nz;
       const double c6 = s4 * a3x + c4 * az;
-      const double theta6 = Atan2Finite(s6, c6);
 
       // METHOD's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
       // removing the arm's offset 3p_E); verified term by term against 3p_E.
@@ -469,14 +523,18 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       const double Y = -kDTool * s5 * s6 + s13 * p.x() - c13 * p.y();
       const double d2 = Norm2(X, Y);
       IkSolutionStatus status = w.status;
-      double theta3;
+      double theta6, theta3;
+      if (std::isfinite(d2)) {
+        Atan2FinitePair(s6, c6, Y, X, &theta6, &theta3);
+      } else {
+        // X, Y grow with |p| and can overflow for an absurd (finite) position:
+        // the guarded atan2 then keeps std::atan2's answer for infinities.
+        theta6 = Atan2Finite(s6, c6);
+        theta3 = Atan2Fast(Y, X);
+      }
       if (d2 < tol.singular) {
         status = IkSolutionStatus::kBaseAtOrigin;
         theta3 = WrapAngle(q_ref[2]);
-      } else {
-        // The guarded form: X and Y grow with |p| and could overflow for an
-        // absurd (finite) position.
-        theta3 = Atan2Fast(Y, X);
       }
 
       IkSolution& sol = out.solutions[out.count++];

@@ -231,6 +231,10 @@ namespace internal {
 /// atan2(y, x) to within 1e-15 rad of std::atan2 (same conventions at zeros,
 /// infinities and NaN), several times faster; used by InverseKinematics.
 double FastAtan2(double y, double x);
+/// The same for finite arguments only (no fallback test), and two of those at
+/// once in the lanes of a 2-wide vector; both equal FastAtan2 bit for bit.
+double FastAtan2Finite(double y, double x);
+void FastAtan2FinitePair(double y0, double x0, double y1, double x1, double* a0, double* a1);
 }  // namespace internal
 
 }  // namespace vsgrasp

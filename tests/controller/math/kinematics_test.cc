@@ -1,7 +1,9 @@
 #include "controller/math/kinematics.h"
 
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -654,6 +656,39 @@ TEST(FastAtan2Test, KeepsStdAtan2ConventionsAtZerosInfinitiesAndNaN) {
   }
   EXPECT_TRUE(std::isnan(internal::FastAtan2(NAN, 1.0)));
   EXPECT_TRUE(std::isnan(internal::FastAtan2(1.0, NAN)));
+}
+
+TEST(FastAtan2Test, FiniteCoreAndPairEqualTheScalarBitForBit) {
+  // The IK uses the unguarded core and the two-lane version; both must give
+  // exactly FastAtan2's double (whose accuracy the tests above establish),
+  // including the signed zeros and +-pi of the zero cases.
+  std::mt19937 rng(15);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_real_distribution<double> exponent(-30.0, 30.0);
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 5e-324, -5e-324, 1e308, -1e308, 0.5, -0.5};
+  for (int n = 0; n < 200000; ++n) {
+    values.push_back(unit(rng) * std::pow(10.0, n % 2 == 0 ? 0.0 : exponent(rng)));
+  }
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; };
+  int mismatches = 0;
+  for (size_t i = 0; i + 3 < values.size(); i += 2) {
+    const double y0 = values[i], x0 = values[i + 1], y1 = values[i + 2], x1 = values[i + 3];
+    const double ref0 = internal::FastAtan2(y0, x0), ref1 = internal::FastAtan2(y1, x1);
+    double a0 = NAN, a1 = NAN;
+    internal::FastAtan2FinitePair(y0, x0, y1, x1, &a0, &a1);
+    mismatches += same(a0, ref0) && same(a1, ref1) ? 0 : 1;
+    mismatches += same(internal::FastAtan2Finite(y0, x0), ref0) ? 0 : 1;
+  }
+  EXPECT_EQ(mismatches, 0);
+  // Every sign combination of zeros, both lanes.
+  for (double y : {0.0, -0.0}) {
+    for (double x : {0.0, -0.0}) {
+      double a0 = NAN, a1 = NAN;
+      internal::FastAtan2FinitePair(y, x, -y, x, &a0, &a1);
+      EXPECT_TRUE(same(a0, std::atan2(y, x))) << y << " " << x;
+      EXPECT_TRUE(same(a1, std::atan2(-y, x))) << -y << " " << x;
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------
