@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <Eigen/Cholesky>
@@ -73,16 +74,37 @@ void ArmToEndEffector(const JointTrig& t, Eigen::Matrix3d* R, Eigen::Vector3d* p
       -kA5 * t.s4 + kDTool * t.s4 * c5s6 + kD5 * t.c4 + kDTool * t.c4 * t.c6;
 }
 
-// Whether every joint lies in its half-open range (lower, upper]. (Tried
-// branch-free forms, Eigen's vectorized minCoeff and a non-short-circuit &: both
-// cost more instructions under callgrind, and with in-range solutions the early
-// exit is predicted.)
+// Whether every joint lies in its half-open range (lower, upper]: the six
+// compares of a joint loop done three pairs at a time on 2-wide vectors (SSE2 /
+// NEON), where the loop with an early exit was 11% of InverseKinematics'
+// instructions under callgrind (Eigen's minCoeff and a non-short-circuit loop
+// cost more still). Same result as the loop: a NaN fails both compares.
+#if defined(__GNUC__)
+bool WithinLimits(const JointVector& q, const JointLimits& limits) {
+  using V2 = double __attribute__((vector_size(16)));
+  using I2 = std::int64_t __attribute__((vector_size(16)));
+  const auto load = [](const JointVector& v, int i) {
+    V2 pair;
+    std::memcpy(&pair, v.data() + i, sizeof(pair));
+    return pair;
+  };
+  // Written out: GCC 12 neither unrolled the 3-step loop nor kept its mask
+  // accumulator in a vector register.
+  const auto in_range = [&](int i) -> I2 {
+    const V2 qi = load(q, i);
+    return (qi > load(limits.lower, i)) & (qi <= load(limits.upper, i));
+  };
+  const I2 ok = in_range(0) & in_range(2) & in_range(4);
+  return (ok[0] & ok[1]) != 0;
+}
+#else
 bool WithinLimits(const JointVector& q, const JointLimits& limits) {
   for (int i = 0; i < 6; ++i) {
     if (!(q[i] > limits.lower[i] && q[i] <= limits.upper[i])) return false;
   }
   return true;
 }
+#endif
 
 // Whether every entry is finite, without allFinite()'s early-exit loop: x * 0
 // is 0 for a finite x and NaN for an infinite or NaN one, and a NaN survives the
@@ -109,6 +131,29 @@ double WrapNear(double a) {
   const double up = a <= -M_PI ? 2.0 * M_PI : 0.0;
   return a + (down + up);
 }
+
+// WrapNear of two angles in the lanes of a 2-wide vector (same operations, same
+// results): the four output angles of each IK solution are wrapped in two of
+// these, the scalar wraps having been 13% of its instructions.
+#if defined(__GNUC__)
+void WrapNearPair(double a0, double a1, double* w0, double* w1) {
+  using V2 = double __attribute__((vector_size(16)));
+  using I2 = std::int64_t __attribute__((vector_size(16)));
+  const V2 a = {a0, a1};
+  const V2 pi = {M_PI, M_PI}, minus_pi = {-M_PI, -M_PI};
+  const V2 minus_two_pi = {-2.0 * M_PI, -2.0 * M_PI}, two_pi = {2.0 * M_PI, 2.0 * M_PI};
+  const V2 down = V2((I2)minus_two_pi & (a > pi));
+  const V2 up = V2((I2)two_pi & (a <= minus_pi));
+  const V2 w = a + (down + up);
+  *w0 = w[0];
+  *w1 = w[1];
+}
+#else
+void WrapNearPair(double a0, double a1, double* w0, double* w1) {
+  *w0 = WrapNear(a0);
+  *w1 = WrapNear(a1);
+}
+#endif
 
 }  // namespace
 
@@ -540,8 +585,10 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       IkSolution& sol = out.solutions[out.count++];
       // Every angle is in [-pi, pi] here; WrapNear moves -pi to pi and wraps
       // theta1 = theta13 - theta3.
-      sol.q << WrapNear(w.theta13 - theta3), d2 < tol.singular ? 0.0 : d2, WrapNear(theta3),
-          theta4, WrapNear(w.theta5), WrapNear(theta6);
+      WrapNearPair(w.theta13 - theta3, theta3, &sol.q[0], &sol.q[2]);
+      sol.q[1] = d2 < tol.singular ? 0.0 : d2;
+      sol.q[3] = theta4;
+      WrapNearPair(w.theta5, theta6, &sol.q[4], &sol.q[5]);
       sol.status = status;
       sol.within_limits = WithinLimits(sol.q, limits);
     }
