@@ -38,6 +38,7 @@ TEST(LaunchFileTest, ParsesProcessesInDependencyOrder) {
 [launch]
 run_dir = logs
 record = false
+record_exclude = CAMERA_IMAGE|SIM_.*
 status_interval_s = 2.5
 
 [process controller]
@@ -58,6 +59,7 @@ exit_with = true
 )");
   EXPECT_EQ(spec.run_dir, "logs");
   EXPECT_FALSE(spec.record);
+  EXPECT_EQ(spec.record_exclude, "CAMERA_IMAGE|SIM_.*");
   EXPECT_DOUBLE_EQ(spec.status_interval_s, 2.5);
   ASSERT_EQ(spec.processes.size(), 3u);
   EXPECT_EQ(spec.processes[0].name, "sim");
@@ -74,7 +76,7 @@ exit_with = true
   EXPECT_EQ(ctrl.heartbeat, "CONTROLLER");  // default: the name, upper case
   EXPECT_EQ(ctrl.respawn, Respawn::kOnFailure);
   EXPECT_EQ(ctrl.max_restarts, 2);
-  EXPECT_EQ(ctrl.line, 8);
+  EXPECT_EQ(ctrl.line, 9);
 }
 
 TEST(LaunchFileTest, HeartbeatNoneMeansDoNotWait) {

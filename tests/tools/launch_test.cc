@@ -59,6 +59,24 @@ TEST_F(LaunchTest, StartsInOrderPrefixesOutputAndExitsWithTheResult) {
   Find(r.out, "a stopped");
 }
 
+TEST_F(LaunchTest, RecordsEveryChannelButTheExcludedOnes) {
+  const std::string path = dir_ + "/rec.launch";
+  std::ofstream(path) << "[launch]\nrecord = true\nrecord_exclude = HEARTBEAT_B\n"
+                         "status_interval_s = 0\n[process a]\n" + Fake("--name A") +
+                             "[process b]\n" + Fake("--name B --exit-after 1.0") +
+                             "after = a\nexit_with = true\n";
+  const auto r = RunTool("vsgrasp-launch", Launch(path));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  Find(r.out, "recording every channel but HEARTBEAT_B to ");
+  const size_t at = r.out.find("run folder: ");
+  ASSERT_NE(at, std::string::npos);
+  const std::string folder = r.out.substr(at + 12, r.out.find('\n', at) - at - 12);
+  std::ifstream in(folder + "/lcm.log", std::ios::binary);
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(log.find("HEARTBEAT_A"), std::string::npos);
+  EXPECT_EQ(log.find("HEARTBEAT_B"), std::string::npos);
+}
+
 TEST_F(LaunchTest, RespawnsOnFailureUpToMaxRestarts) {
   const std::string count = dir_ + "/count";
   const auto file = Write("[process flaky]\n" +

@@ -183,7 +183,8 @@ int RunEpisode(const Options& o) {
   if (ec) throw CliError("cannot create " + folder.string() + ": " + ec.message());
 
   std::ostringstream launch;
-  launch << "# written by vsgrasp-episode\n[launch]\nrecord = true\nstatus_interval_s = 0\n\n"
+  launch << "# written by vsgrasp-episode\n[launch]\nrecord = true\nrecord_exclude = CAMERA_IMAGE\n"
+         << "status_interval_s = 0\n\n"
          << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER --seed "
          << o.seed << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
          << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n"

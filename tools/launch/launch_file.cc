@@ -226,11 +226,15 @@ LaunchSpec ParseLaunchFile(
         spec.run_dir = p.Substitute(value, line_no);
       } else if (key == "record") {
         spec.record = p.ParseBool(value, line_no, key);
+      } else if (key == "record_exclude") {
+        if (value.empty()) p.Fail(line_no, "record_exclude: empty (leave it out to record everything)");
+        spec.record_exclude = value;
       } else if (key == "status_interval_s") {
         spec.status_interval_s = p.ParseNonNegative(value, line_no, key);
       } else {
         p.Fail(line_no, "unknown key '" + key +
-                            "' in [launch] (known: run_dir, record, status_interval_s)");
+                            "' in [launch] (known: run_dir, record, record_exclude, "
+                            "status_interval_s)");
       }
       continue;
     }

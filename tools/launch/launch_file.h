@@ -8,6 +8,7 @@
 //   [launch]
 //   run_dir = runs             # per-run folders are made inside (default "runs")
 //   record = true              # lcm-logger records every channel (default true)
+//   record_exclude = CAMERA_IMAGE  # channels (a regex) not to record; default none
 //   status_interval_s = 5      # status line period; 0 turns it off
 //
 //   [process sim]
@@ -49,6 +50,9 @@ struct ProcessSpec {
 struct LaunchSpec {
   std::string run_dir = "runs";
   bool record = true;
+  /// A regex of channels lcm-logger leaves out (e.g. CAMERA_IMAGE: 27 MB per
+  /// second at 30 Hz); empty records everything.
+  std::string record_exclude;
   double status_interval_s = 5.0;
   /// In start order: every process comes after all its `after` entries.
   std::vector<ProcessSpec> processes;

@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     options.logger_program = *logger;
+    options.record_exclude = spec.record_exclude;
   }
   if (!MakeDirs(run_folder)) {
     std::fprintf(stderr, "vsgrasp-launch: error: cannot create %s: %s\n", run_folder.c_str(),

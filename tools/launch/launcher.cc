@@ -187,12 +187,21 @@ class Supervisor {
   void StartLogger() {
     const std::string log_path = options_.run_dir + "/lcm.log";
     logger_argv_ = {options_.logger_program, "--quiet", "--force",
-                    "--lcm-url=" + options_.lcm_url, log_path};
+                    "--lcm-url=" + options_.lcm_url};
+    if (!options_.record_exclude.empty()) {
+      // lcm-logger's -v inverts -c: log every channel that does not match.
+      logger_argv_.push_back("--invert-channels");
+      logger_argv_.push_back("--channel=" + options_.record_exclude);
+    }
+    logger_argv_.push_back(log_path);
     logger_.pid = Spawn(logger_argv_, &logger_.out, &logger_.err);
     if (logger_.pid < 0) {
       Note("cannot start lcm-logger: " + std::string(std::strerror(errno)));
     } else {
-      Note("recording every channel to " + log_path);
+      Note("recording " + (options_.record_exclude.empty()
+                               ? std::string("every channel")
+                               : "every channel but " + options_.record_exclude) +
+           " to " + log_path);
     }
   }
 

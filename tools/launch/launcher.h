@@ -23,6 +23,7 @@ namespace vsgrasp::launch {
 struct LauncherOptions {
   std::string run_dir;        // this run's folder (made by the caller)
   std::string logger_program; // lcm-logger's path; empty: no recording
+  std::string record_exclude; // channels regex lcm-logger leaves out; empty: none
   std::string lcm_url;
   double stop_grace_s = 2.0;  // SIGTERM, then SIGKILL after this long
 };
