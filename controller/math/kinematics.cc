@@ -23,6 +23,11 @@ constexpr double kDTool = 28.0;  // d of the tool row: forearm + gripper
 const double kR0 = std::hypot(kA5, kD5);
 const double kCosPhi = kA5 / kR0;
 const double kSinPhi = kD5 / kR0;
+// 1 / R0, so k costs a multiplication: k heads the IK's longest dependency
+// chain (k, sqrt(1 - k^2), u, sqrt(1 - u^2), theta6/theta3), where a division's
+// latency counts. Differs from the division by at most an ulp of k, far inside
+// IkTolerances::clamp.
+const double kInvR0 = 1.0 / kR0;
 const double kPhi = std::atan2(kD5, kA5);
 
 // Sines and cosines shared by every expression of one q (computed once: the
@@ -455,7 +460,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
 
   // theta4 (METHOD): pz - 25 - 28 az = 28.5 c4 - 6.5 s4 = R0 sin(phi - theta4),
   // so sin(theta4 - phi) = k and theta4 = phi + atan2(k, +-sqrt(1 - k^2)).
-  double k = (kDTool * az - p.z() + kD3) / kR0;
+  double k = (kDTool * az - p.z() + kD3) * kInvR0;
   if (!(std::abs(k) <= 1.0 + tol.clamp)) {
     out.status = IkStatus::kUnreachablePosition;
     return out;

@@ -220,12 +220,14 @@ class RatioReporter : public benchmark::ConsoleReporter {
     std::printf("  closed-form IK, all solutions: %8.0f ns (target <= 1000)\n", closed);
     if (select > 0.0) std::printf("  closed-form IK + select:       %8.0f ns\n", select);
     if (fk_j > 0.0) std::printf("  FK + Jacobian:                 %8.0f ns (target <= 1000)\n", fk_j);
-    std::printf("  numeric / closed form (all solutions), target >= 20:\n");
+    std::printf("  numeric IK / closed form (target >= 20x vs all solutions):\n");
+    std::printf("    %-28s %11s  %14s  %12s\n", "", "CPU", "/ all solutions", "/ IK + select");
     for (const char* name : {"BM_NewtonRaphsonIkWarm", "BM_NewtonRaphsonIkCold",
                              "BM_LevenbergMarquardtIkWarm", "BM_LevenbergMarquardtIkCold"}) {
       const double numeric = Get(name);
       if (numeric <= 0.0) continue;
-      std::printf("    %-28s %8.0f ns  %6.1fx\n", name + 3, numeric, numeric / closed);
+      std::printf("    %-28s %8.0f ns  %13.1fx  %11.1fx\n", name + 3, numeric, numeric / closed,
+                  select > 0.0 ? numeric / select : 0.0);
     }
   }
 
