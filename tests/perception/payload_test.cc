@@ -124,7 +124,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"Cu110*08*12gMmf;v1;D0800", "diameter_mm"},
         BadCase{"Cu110*08*12gMmf;v1;d080", "diameter_mm"},
         BadCase{"Cu110*08*12gMmf;v1;D000", "diameter_mm"},
-        BadCase{"Cu110*08*12gMmf;v1;", "diameter_mm"}));
+        BadCase{"Cu110*08*12gMmf;v1;", "diameter_mm"}),
+    // Stable names (index and field): without them GoogleTest prints the
+    // struct's bytes, pointers included, so ctest's names change every build.
+    [](const ::testing::TestParamInfo<BadCase>& info) {
+      return std::to_string(info.index) + "_" + info.param.field;
+    });
 
 TEST(PayloadTest, RejectsControlBytesWithAReadableMessage) {
   const std::string text("Cu1\x01" "0*08*12gMmf", 15);
