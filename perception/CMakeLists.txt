@@ -8,8 +8,11 @@ add_library(vsgrasp_perception
   registry.cc
   ellipse.cc
   ring_detector.cc
+  code_reader.cc
+  mark_detector.cc
 )
 target_link_libraries(vsgrasp_perception PUBLIC
   vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   apriltag::apriltag apriltag::apriltag-utils ZLIB::ZLIB)
+target_link_libraries(vsgrasp_perception PUBLIC PkgConfig::ZBAR)  # code_reader.cc
 target_include_directories(vsgrasp_perception PUBLIC ${CMAKE_SOURCE_DIR})

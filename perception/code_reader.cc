@@ -1,0 +1,865 @@
+#include "perception/code_reader.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+
+#include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/wechat_qrcode.hpp>
+#include <zbar.h>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+}
+
+#include "perception/mark.h"
+
+namespace vsgrasp {
+
+const char* QrDecoderName(QrDecoder d) {
+  switch (d) {
+    case QrDecoder::kGrid: return "grid";
+    case QrDecoder::kWeChat: return "wechat";
+    case QrDecoder::kZbar: return "zbar";
+    case QrDecoder::kWeChatThenZbar: return "wechat+zbar";
+  }
+  return "?";
+}
+
+const char* CodeReadStatusName(CodeReadStatus s) {
+  switch (s) {
+    case CodeReadStatus::kDecoded: return "decoded";
+    case CodeReadStatus::kNoCode: return "no_code";
+    case CodeReadStatus::kFailed: return "failed";
+    case CodeReadStatus::kBadInput: return "bad_input";
+  }
+  return "?";
+}
+
+namespace {
+
+// The inner white disc has radius 0.4 D; the code square half side is 0.25 D.
+constexpr double kInnerRadius = 0.5 * kMarkInnerToOuterDiameter;        // 0.4
+constexpr double kCodeHalf = 0.5 * kMarkCodeSideToOuterDiameter;        // 0.25
+constexpr double kWhiteFillRadius = kInnerRadius - 0.015;               // blue starts at 0.4
+constexpr double kCodeRegionRadius = 0.34;  // gradients for the angle: inside, clear of the ring
+
+Eigen::Matrix3d ToEigen(const cv::Matx33d& m) {
+  Eigen::Matrix3d e;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) e(r, c) = m(r, c);
+  return e;
+}
+cv::Matx33d ToCv(const Eigen::Matrix3d& e) {
+  cv::Matx33d m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = e(r, c);
+  return m;
+}
+inline cv::Point2d Apply(const cv::Matx33d& H, double x, double y) {
+  const double w = H(2, 0) * x + H(2, 1) * y + H(2, 2);
+  return {(H(0, 0) * x + H(0, 1) * y + H(0, 2)) / w, (H(1, 0) * x + H(1, 1) * y + H(1, 2)) / w};
+}
+cv::Matx33d Rotation(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  return cv::Matx33d(c, -s, 0, s, c, 0, 0, 0, 1);
+}
+
+// Bilinear sample of a CV_8U image, (x, y) with pixel centres at integers;
+// clamped at the border. No bounds surprises: callers pass finite points.
+inline float Bilinear(const cv::Mat& img, double x, double y) {
+  x = std::clamp(x, 0.0, img.cols - 1.001);
+  y = std::clamp(y, 0.0, img.rows - 1.001);
+  const int x0 = int(x), y0 = int(y);
+  const float fx = float(x - x0), fy = float(y - y0);
+  const uchar* p0 = img.ptr<uchar>(y0) + x0;
+  const uchar* p1 = p0 + img.step[0];
+  return (1 - fy) * ((1 - fx) * p0[0] + fx * p0[1]) + fy * ((1 - fx) * p1[0] + fx * p1[1]);
+}
+
+// QR fixed patterns (ISO/IEC 18004 §6.3): the three finder patterns with their
+// light separators, the timing patterns on row and column 6, and the dark
+// module at (4 V + 9, 8) = (N - 8, 8). Returns 1 dark, 0 light, -1 data (not
+// fixed). Alignment patterns are left out (not needed to find the orientation).
+int QrFixedModule(int N, int r, int c) {
+  auto finder = [](int rr, int cc) -> int {  // rr, cc in 0..7 from the finder's outer corner
+    if (rr == 7 || cc == 7) return 0;      // separator
+    const int d = std::max(std::abs(rr - 3), std::abs(cc - 3));
+    return d == 2 ? 0 : 1;
+  };
+  if (r < 8 && c < 8) return finder(r, c);
+  if (r < 8 && c >= N - 8) return finder(r, N - 1 - c);
+  if (r >= N - 8 && c < 8) return finder(N - 1 - r, c);
+  if (r == N - 8 && c == 8) return 1;
+  if (r == 6 && c >= 8 && c < N - 8) return (c % 2 == 0) ? 1 : 0;
+  if (c == 6 && r >= 8 && r < N - 8) return (r % 2 == 0) ? 1 : 0;
+  return -1;
+}
+
+// Printed module (r, c) of a grid sampled at angle theta, for the quarter turn
+// q: the value at R(theta + q pi/2) (x_c, y_r). Rotating the code frame by a
+// quarter turn maps (x, y) -> (-y, x), which on the symmetric module grid is
+// (r, c) -> (c, N - 1 - r) of the grid sampled at q = 0.
+inline int RotatedIndex(int N, int r, int c, int q) {
+  for (int k = 0; k < q; ++k) {
+    const int nr = c, nc = N - 1 - r;
+    r = nr;
+    c = nc;
+  }
+  return r * N + c;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Step 1: rectification from the ring (derivation).
+//
+// On the mark plane (units of D, origin at the ring centre) the outer circle is
+// C0 = diag(1, 1, -1/4). A homography H (plane -> image) maps it to the image
+// conic C ~ H^-T C0 H^-1, i.e. H^T C H ~ C0. Writing H = [h1 h2 h3]:
+//   h3 is the image of the centre c (known: the ring detector's pencil
+//      eigenvector, ConcentricCirclesCentre);
+//   h1, h2 are the images of the two points at infinity of the x and y axes,
+//      so they lie on the image of the line at infinity, which for a circle is
+//      the polar of its centre: l = C c (pole-polar; h_i^T C c = 0 is exactly the
+//      zero off-diagonal h_i^T C h3 of C0);
+//   h1^T C h2 = 0 (the axes are perpendicular: conjugate directions w.r.t. the
+//      circle), and h1^T C h1 = h2^T C h2 = -4 c^T C c (equal scales, and the ratio
+//      to the (3,3) entry gives radius 1/2).
+// So: p1 = l x a (on l, for an a off l), p2 = l x (C p1) (on l and conjugate to p1), each scaled
+// to p^T C p = 1, then H = [2 rho p1, 2 rho p2, c] with rho^2 = -c^T C c, which
+// gives H^T C H = rho^2 diag(4, 4, -1) ~ C0. Any rotation about the centre,
+// H R(a), satisfies the same equations: that is the leftover freedom. C restricted
+// to l is positive definite for a real view (the line at infinity does not meet
+// the circle), so the square roots exist; if not, the geometry is rejected. The
+// sign of p2 is chosen so the local Jacobian det(H) / w^3 at the centre is
+// positive (mark seen from its printed side: x right, y down stays a right-handed
+// turn in the image). The computation runs in a frame centred on the ellipse and
+// scaled by its major semi-axis, for conditioning.
+bool RingRectification(const RingDetection& ring, cv::Matx33d* image_H_disc) {
+  const Ellipse& e = ring.outer;
+  if (!(std::isfinite(e.center.x) && std::isfinite(e.center.y) && std::isfinite(e.angle_rad) &&
+        e.semi_major > 1.0 && e.semi_minor > 0.5 && e.semi_minor <= e.semi_major * 1.000001 &&
+        std::isfinite(ring.center_px.x) && std::isfinite(ring.center_px.y))) {
+    return false;
+  }
+  const double s = e.semi_major;
+  Eigen::Matrix3d T_inv;  // normalized -> image
+  T_inv << s, 0, e.center.x, 0, s, e.center.y, 0, 0, 1;
+  const Eigen::Matrix3d C = T_inv.transpose() * ConicFromEllipse(e) * T_inv;
+  const Eigen::Vector3d c((ring.center_px.x - e.center.x) / s, (ring.center_px.y - e.center.y) / s, 1);
+  const double ccc = c.dot(C * c);
+  if (!(ccc < 0)) return false;  // the centre must be inside the ellipse
+  const Eigen::Vector3d l = C * c;
+  // A point of l: l x a for any a not parallel to l; the coordinate axis least
+  // aligned with l is safe (l x c would vanish for a fronto-parallel view, where
+  // c and l are both (0, 0, 1) in this frame).
+  Eigen::Index k_min;
+  l.cwiseAbs().minCoeff(&k_min);
+  Eigen::Vector3d p1 = l.cross(Eigen::Vector3d::Unit(k_min));
+  Eigen::Vector3d p2 = l.cross(C * p1);
+  const double q1 = p1.dot(C * p1), q2 = p2.dot(C * p2);
+  if (!(q1 > 0 && q2 > 0)) return false;
+  p1 /= std::sqrt(q1);
+  p2 /= std::sqrt(q2);
+  const double rho = std::sqrt(-ccc);
+  Eigen::Matrix3d Hn;
+  Hn << 2 * rho * p1, 2 * rho * p2, c;
+  if (Hn.determinant() / (c.z() * c.z() * c.z()) < 0) Hn.col(1) = -Hn.col(1);
+  Eigen::Matrix3d H = T_inv * Hn;
+  if (!(std::abs(H(2, 2)) > 1e-12)) return false;
+  H /= H(2, 2);
+  if (!H.allFinite()) return false;
+  *image_H_disc = ToCv(H);
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+
+struct CodeReader::Decoders {
+  std::unique_ptr<cv::wechat_qrcode::WeChatQRCode> wechat;
+  zbar::zbar_image_scanner_t* zbar_scanner = nullptr;
+  apriltag_family_t* tag_family = nullptr;
+  apriltag_detector_t* tag_detector = nullptr;
+
+  ~Decoders() {
+    if (zbar_scanner) zbar::zbar_image_scanner_destroy(zbar_scanner);
+    if (tag_detector) apriltag_detector_destroy(tag_detector);
+    if (tag_family) tag36h11_destroy(tag_family);
+  }
+};
+
+CodeReader::CodeReader(const CodeReaderConfig& config) : config_(config), decoders_(new Decoders) {
+  config_.patch_side_px = std::clamp(config_.patch_side_px, 32, 1024);
+  if (config_.read_qr) {
+    for (QrDecoder d : config_.qr_decoders) {
+      if ((d == QrDecoder::kWeChat || d == QrDecoder::kWeChatThenZbar) && !decoders_->wechat) {
+        decoders_->wechat = std::make_unique<cv::wechat_qrcode::WeChatQRCode>();
+      }
+    }
+    decoders_->zbar_scanner = zbar::zbar_image_scanner_create();
+    zbar::zbar_image_scanner_set_config(decoders_->zbar_scanner, zbar::ZBAR_NONE, zbar::ZBAR_CFG_ENABLE, 0);
+    zbar::zbar_image_scanner_set_config(decoders_->zbar_scanner, zbar::ZBAR_QRCODE, zbar::ZBAR_CFG_ENABLE, 1);
+  }
+  if (config_.read_apriltag) {
+    decoders_->tag_family = tag36h11_create();
+    decoders_->tag_detector = apriltag_detector_create();
+    // One bit corrected: the tag is rectified and large in the patch, and two
+    // bits would cost libapriltag's big quick-decode table.
+    apriltag_detector_add_family_bits(decoders_->tag_detector, decoders_->tag_family, 1);
+    decoders_->tag_detector->nthreads = 1;
+    decoders_->tag_detector->quad_decimate = 1.0f;
+    decoders_->tag_detector->quad_sigma = 0.0f;
+    decoders_->tag_detector->refine_edges = true;
+  }
+  // Squared disc radius of every patch pixel, computed once.
+  const int S = config_.patch_side_px;
+  patch_radius2_.create(S, S, CV_32F);
+  const double k = 2 * kInnerRadius / S;
+  for (int r = 0; r < S; ++r)
+    for (int c = 0; c < S; ++c) {
+      const double x = (c - (S - 1) / 2.0) * k, y = (r - (S - 1) / 2.0) * k;
+      patch_radius2_.at<float>(r, c) = float(x * x + y * y);
+    }
+}
+
+CodeReader::~CodeReader() = default;
+
+namespace {
+
+bool ZbarScan(zbar::zbar_image_scanner_t* scanner, const cv::Mat& grey, std::string* text,
+              bool* upright = nullptr) {
+  if (!scanner || !grey.isContinuous()) return false;
+  zbar::zbar_image_t* image = zbar::zbar_image_create();
+  zbar::zbar_image_set_format(image, zbar_fourcc('Y', '8', '0', '0'));
+  zbar::zbar_image_set_size(image, unsigned(grey.cols), unsigned(grey.rows));
+  zbar::zbar_image_set_data(image, grey.data, size_t(grey.total()), nullptr);
+  bool ok = false;
+  if (zbar::zbar_scan_image(scanner, image) > 0) {
+    for (const zbar::zbar_symbol_t* sym = zbar::zbar_image_first_symbol(image); sym; sym = zbar::zbar_symbol_next(sym)) {
+      const char* data = zbar::zbar_symbol_get_data(sym);
+      const unsigned n = zbar::zbar_symbol_get_data_length(sym);
+      if (data && n > 0) {
+        text->assign(data, n);
+        if (upright) *upright = zbar::zbar_symbol_get_orientation(sym) == zbar::ZBAR_ORIENT_UP;
+        ok = true;
+        break;
+      }
+    }
+  }
+  zbar::zbar_image_destroy(image);
+  return ok;
+}
+
+}  // namespace
+
+bool CodeReader::DecodePatch(QrDecoder decoder, std::string* text) {
+  if ((decoder == QrDecoder::kWeChat || decoder == QrDecoder::kWeChatThenZbar) && decoders_->wechat) {
+    try {
+      for (const std::string& t : decoders_->wechat->detectAndDecode(patch_)) {
+        if (!t.empty()) {
+          *text = t;
+          return true;
+        }
+      }
+    } catch (const cv::Exception&) {
+      // Best effort; the next decoder may still read it.
+    }
+  }
+  if (decoder == QrDecoder::kZbar || decoder == QrDecoder::kWeChatThenZbar) {
+    return ZbarScan(decoders_->zbar_scanner, patch_, text);
+  }
+  return false;
+}
+
+// Grid decoding: the module values are sampled at the module centres through
+// the refined homography (the mean of five samples a fifth of a module apart,
+// against noise), thresholded midway between the dark and light levels the
+// refinement fitted, and drawn as an ideal symbol that zbar reads. The hard
+// part for a whole-image decoder, finding and sampling a small, tilted, blurred
+// code, is done here with the ring's geometry; zbar only does the bits.
+bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, double light, std::string* text,
+                            bool* upright) {
+  constexpr int kPx = 3, kQuiet = 4;
+  const double m = 2 * kCodeHalf / N;
+  const double thr = 0.5 * (dark + light);
+  const int side = (N + 2 * kQuiet) * kPx;
+  clean_.create(side, side, CV_8U);
+  clean_.setTo(255);
+  const double d = 0.2 * m;
+  for (int r = 0; r < N; ++r)
+    for (int c = 0; c < N; ++c) {
+      const double x = -kCodeHalf + (c + 0.5) * m, y = -kCodeHalf + (r + 0.5) * m;
+      double sum = 0;
+      const double offs[5][2] = {{0, 0}, {d, 0}, {-d, 0}, {0, d}, {0, -d}};
+      for (const auto& o : offs) {
+        const cv::Point2d p = Apply(roi_H_mark, x + o[0], y + o[1]);
+        sum += Bilinear(grey_roi_, p.x, p.y);
+      }
+      if (sum / 5 < thr) {
+        clean_(cv::Rect((c + kQuiet) * kPx, (r + kQuiet) * kPx, kPx, kPx)).setTo(0);
+      }
+    }
+  return ZbarScan(decoders_->zbar_scanner, clean_, text, upright);
+}
+
+bool CodeReader::DecodeAprilTag(int* id) {
+  if (!decoders_->tag_detector) return false;
+  image_u8_t im{patch_.cols, patch_.rows, int(patch_.step[0]), patch_.data};
+  zarray_t* detections = apriltag_detector_detect(decoders_->tag_detector, &im);
+  bool ok = false;
+  float best_margin = 0;
+  for (int i = 0; i < zarray_size(detections); ++i) {
+    apriltag_detection_t* det;
+    zarray_get(detections, i, &det);
+    if (det->hamming <= 1 && det->decision_margin > best_margin) {
+      best_margin = det->decision_margin;
+      *id = det->id;
+      ok = true;
+    }
+  }
+  apriltag_detections_destroy(detections);
+  return ok;
+}
+
+// Step 3b: samples the module grid for each candidate grid size and quarter
+// turn and keeps the best agreement with what is known of the code: the QR fixed
+// patterns, or a whole expected grid (a tag's bits, a cached code). The angle
+// from step 3a is first refined per grid size to the one that makes the
+// module samples most bimodal (largest variance: a sample straddling a module
+// edge is a grey mixture), within +-5 degrees, in 1 degree steps.
+bool CodeReader::Orient(CodeType type, const cv::Mat* expected, int* modules, int* quarter,
+                        double* agreement) {
+  std::array<int, 4> sizes{};
+  int n_sizes = 0;
+  if (expected && !expected->empty()) {
+    sizes[n_sizes++] = expected->rows;
+  } else if (type == CodeType::kAprilTag) {
+    sizes[n_sizes++] = 8;
+  } else {
+    for (int v = 1; v <= 4; ++v) sizes[n_sizes++] = 17 + 4 * v;  // versions 1..4
+  }
+  auto sample = [&](int N, double theta) {
+    const double m = 2 * kCodeHalf / N;
+    const cv::Matx33d H = roi_H_disc_ * Rotation(theta);
+    samples_.resize(size_t(N) * N);
+    double sum = 0, sum2 = 0;
+    for (int r = 0; r < N; ++r)
+      for (int c = 0; c < N; ++c) {
+        const cv::Point2d p = Apply(H, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
+        const float v = Bilinear(grey_roi_, p.x, p.y);
+        samples_[size_t(r) * N + c] = v;
+        sum += v;
+        sum2 += double(v) * v;
+      }
+    const double n = double(N) * N;
+    return sum2 / n - (sum / n) * (sum / n);
+  };
+  const double theta0 = theta_;
+  double best = -1, best_theta = theta0;
+  for (int si = 0; si < n_sizes; ++si) {
+    const int N = sizes[si];
+    double best_var = -1, theta_n = theta0;
+    for (int k = -5; k <= 5; ++k) {
+      const double t = theta0 + k * M_PI / 180;
+      const double var = sample(N, t);
+      if (var > best_var) {
+        best_var = var;
+        theta_n = t;
+      }
+    }
+    sample(N, theta_n);
+    // Threshold midway between the dark and light levels (10th/90th percentiles).
+    sorted_ = samples_;
+    const size_t k10 = sorted_.size() / 10, k90 = sorted_.size() * 9 / 10;
+    std::nth_element(sorted_.begin(), sorted_.begin() + k10, sorted_.end());
+    const float lo = sorted_[k10];
+    std::nth_element(sorted_.begin(), sorted_.begin() + k90, sorted_.end());
+    const float thr = 0.5f * (lo + sorted_[k90]);
+    for (int q = 0; q < 4; ++q) {
+      int agree = 0, total = 0;
+      for (int r = 0; r < N; ++r)
+        for (int c = 0; c < N; ++c) {
+          int want;
+          if (expected && !expected->empty()) {
+            want = expected->at<uchar>(r, c) ? 1 : 0;
+          } else {
+            want = QrFixedModule(N, r, c);
+            if (want < 0) continue;
+          }
+          const int dark = samples_[RotatedIndex(N, r, c, q)] < thr ? 1 : 0;
+          agree += dark == want;
+          ++total;
+        }
+      const double a = total ? double(agree) / total : 0;
+      if (a > best) {
+        best = a;
+        best_theta = theta_n;
+        *modules = N;
+        *quarter = q;
+        // The sampled grid in printed orientation (1 = dark), for the template.
+        grid_.create(N, N, CV_8U);
+        for (int r = 0; r < N; ++r)
+          for (int c = 0; c < N; ++c) grid_.at<uchar>(r, c) = samples_[RotatedIndex(N, r, c, q)] < thr ? 1 : 0;
+      }
+    }
+  }
+  theta_ = best_theta;
+  *agreement = std::max(0.0, best);
+  return best >= config_.min_orientation_agreement;
+}
+
+namespace {
+
+// Step 4: sub-pixel homography refinement, hand-written: a Gauss-Newton fit of
+// the 8 homography parameters (plus a gain and offset, and Huber weights so an
+// occluder or a specular patch does not drag the fit) that makes the image,
+// sampled through image_H_mark, match the ideal code rendered from its module
+// grid. Only template pixels near module edges are used (flat areas carry no
+// position information), which is what makes it cheap: about 1-3 thousand
+// samples. OpenCV's findTransformECC does the same kind of alignment but uses
+// every template pixel, throws on divergence and lives in opencv_video, which
+// the project does not otherwise need. Two stages: a blurred image and template
+// first (wide basin for marks whose modules are many pixels), then the sharp
+// image.
+struct RefineScratch {
+  std::vector<cv::Point2d> mark;  // sample positions on the mark (units of D)
+  std::vector<float> t;           // template value at each (0 dark .. 1 light)
+};
+
+// Renders the blurred ideal code and picks edge samples. The template spans the
+// code plus 1.5 modules of quiet zone, 3 template pixels per module, the module
+// boundaries on template pixel boundaries.
+void BuildTemplate(const cv::Mat& modules, double sigma_tpx, cv::Mat* raster, cv::Mat* blurred,
+                   RefineScratch* out) {
+  const int N = modules.rows;
+  constexpr int kTpx = 3;
+  constexpr int kQuiet = 2;  // modules of white around (1.5 used, the rest for the blur)
+  const int side = (N + 2 * kQuiet) * kTpx;
+  raster->create(side, side, CV_32F);
+  for (int r = 0; r < side; ++r) {
+    float* row = raster->ptr<float>(r);
+    const int mr = r / kTpx - kQuiet;
+    for (int c = 0; c < side; ++c) {
+      const int mc = c / kTpx - kQuiet;
+      const bool dark = mr >= 0 && mc >= 0 && mr < N && mc < N && modules.at<uchar>(mr, mc);
+      row[c] = dark ? 0.0f : 1.0f;
+    }
+  }
+  cv::GaussianBlur(*raster, *blurred, cv::Size(0, 0), std::max(0.3, sigma_tpx));
+  const double m = 2 * kCodeHalf / N;
+  const double tpx = m / kTpx;  // mark units per template pixel
+  const double x0 = -kCodeHalf - kQuiet * m + 0.5 * tpx;
+  const double extent = kCodeHalf + 1.5 * m;
+  out->mark.clear();
+  out->t.clear();
+  for (int r = 1; r + 1 < side; ++r) {
+    const float* up = blurred->ptr<float>(r - 1);
+    const float* row = blurred->ptr<float>(r);
+    const float* dn = blurred->ptr<float>(r + 1);
+    const double y = x0 + r * tpx;
+    if (std::abs(y) > extent) continue;
+    for (int c = 1; c + 1 < side; ++c) {
+      const double x = x0 + c * tpx;
+      if (std::abs(x) > extent || x * x + y * y > kWhiteFillRadius * kWhiteFillRadius) continue;
+      const float gx = row[c + 1] - row[c - 1], gy = dn[c] - up[c];
+      if (gx * gx + gy * gy < 0.05f * 0.05f) continue;
+      out->mark.emplace_back(x, y);
+      out->t.push_back(row[c]);
+    }
+  }
+  // At most kMaxSamples, evenly thinned: the fit's precision is far below what
+  // the points need long before that, and the cost is linear in the count.
+  constexpr size_t kMaxSamples = 1500;
+  if (out->mark.size() > kMaxSamples) {
+    const double step = double(out->mark.size()) / kMaxSamples;
+    size_t k = 0;
+    for (double f = 0; size_t(f) < out->mark.size() && k < kMaxSamples; f += step, ++k) {
+      out->mark[k] = out->mark[size_t(f)];
+      out->t[k] = out->t[size_t(f)];
+    }
+    out->mark.resize(k);
+    out->t.resize(k);
+  }
+}
+
+// Gauss-Newton on image_H_mark (H(2,2) fixed at 1). `img` is the grey ROI the
+// homography maps into. Returns false on a degenerate system.
+bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv::Matx33d* H, double* dark,
+                 double* light) {
+  if (s.mark.size() < 40) return false;
+  Eigen::Matrix<double, 8, 1> h;
+  h << (*H)(0, 0), (*H)(0, 1), (*H)(0, 2), (*H)(1, 0), (*H)(1, 1), (*H)(1, 2), (*H)(2, 0), (*H)(2, 1);
+  double gain = 1, offset = 0;
+  for (int it = 0; it < iterations; ++it) {
+    // Photometric part: weighted least squares of I ~ gain t + offset.
+    const size_t n = s.mark.size();
+    double sw = 0, st = 0, si = 0, stt = 0, sti = 0;
+    thread_local std::vector<float> I;
+    I.resize(n);
+    for (size_t j = 0; j < n; ++j) {
+      const double x = s.mark[j].x, y = s.mark[j].y;
+      const double w = h[6] * x + h[7] * y + 1;
+      const double u = (h[0] * x + h[1] * y + h[2]) / w, v = (h[3] * x + h[4] * y + h[5]) / w;
+      I[j] = Bilinear(img, u, v);
+      sw += 1;
+      st += s.t[j];
+      si += I[j];
+      stt += double(s.t[j]) * s.t[j];
+      sti += double(s.t[j]) * I[j];
+    }
+    const double det = sw * stt - st * st;
+    if (!(std::abs(det) > 1e-9)) return false;
+    gain = (sw * sti - st * si) / det;
+    offset = (si - gain * st) / sw;
+    if (!(gain > 1.0)) return false;  // the code must be darker than the paper
+    const double huber = 0.15 * gain;
+    Eigen::Matrix<double, 8, 8> A = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> b = Eigen::Matrix<double, 8, 1>::Zero();
+    for (size_t j = 0; j < n; ++j) {
+      const double x = s.mark[j].x, y = s.mark[j].y;
+      const double w = h[6] * x + h[7] * y + 1;
+      const double u = (h[0] * x + h[1] * y + h[2]) / w, v = (h[3] * x + h[4] * y + h[5]) / w;
+      const double gx = 0.5 * (Bilinear(img, u + 1, v) - Bilinear(img, u - 1, v));
+      const double gy = 0.5 * (Bilinear(img, u, v + 1) - Bilinear(img, u, v - 1));
+      const double r = I[j] - (gain * s.t[j] + offset);
+      const double wt = std::abs(r) < huber ? 1.0 : huber / std::abs(r);
+      Eigen::Matrix<double, 8, 1> J;
+      J << gx * x / w, gx * y / w, gx / w, gy * x / w, gy * y / w, gy / w,
+          -(gx * u + gy * v) * x / w, -(gx * u + gy * v) * y / w;
+      A.noalias() += wt * J * J.transpose();
+      b.noalias() += wt * r * J;
+    }
+    const Eigen::Matrix<double, 8, 1> dh = A.ldlt().solve(-b);
+    if (!dh.allFinite()) return false;
+    h += dh;
+    // Stop when the code's corners move by less than a hundredth of a pixel.
+    double max_shift = 0;
+    for (int k = 0; k < 4; ++k) {
+      const double x = (k == 1 || k == 2) ? kCodeHalf : -kCodeHalf, y = k >= 2 ? kCodeHalf : -kCodeHalf;
+      const double w = h[6] * x + h[7] * y + 1;
+      const double wo = (h[6] - dh[6]) * x + (h[7] - dh[7]) * y + 1;
+      const double du = (h[0] * x + h[1] * y + h[2]) / w -
+                        ((h[0] - dh[0]) * x + (h[1] - dh[1]) * y + h[2] - dh[2]) / wo;
+      const double dv = (h[3] * x + h[4] * y + h[5]) / w -
+                        ((h[3] - dh[3]) * x + (h[4] - dh[4]) * y + h[5] - dh[5]) / wo;
+      max_shift = std::max(max_shift, std::hypot(du, dv));
+    }
+    if (max_shift < 0.01) break;
+  }
+  *H = cv::Matx33d(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], 1);
+  *dark = offset;
+  *light = offset + gain;
+  return true;
+}
+
+}  // namespace
+
+// Step 4 driver: two Gauss-Newton stages on the ROI (see GaussNewton). Keeps
+// the result only if it moved the code's corners by less than
+// max_refine_shift_modules; `dark`/`light` get the fitted levels.
+bool CodeReader::Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, double* light) {
+  const cv::Matx33d initial = *roi_H_mark;
+  cv::Matx33d H = initial;
+  const double m = 2 * kCodeHalf / modules;
+  const double det_j = H(0, 0) * H(1, 1) - H(0, 1) * H(1, 0);
+  const double module_px = std::sqrt(std::abs(det_j)) * m;  // image px per module at the centre
+  const double tpx_per_img_px = 3.0 / std::max(0.5, module_px);
+  RefineScratch scratch;
+  double d = 0, l = 255;
+  bool ok = true;
+  if (module_px > 3.0) {
+    // Coarse: image blurred by a third of a module, template to match.
+    const double sigma_img = 0.33 * module_px;
+    cv::GaussianBlur(grey_roi_, blurred_roi_, cv::Size(0, 0), sigma_img);
+    BuildTemplate(modules_, std::hypot(sigma_img, 0.8) * tpx_per_img_px, &template_, &template_blur_, &scratch);
+    ok = GaussNewton(blurred_roi_, scratch, config_.refine_iterations, &H, &d, &l);
+  }
+  if (ok) {
+    BuildTemplate(modules_, 0.8 * tpx_per_img_px, &template_, &template_blur_, &scratch);
+    ok = GaussNewton(grey_roi_, scratch, config_.refine_iterations, &H, &d, &l);
+  }
+  if (!ok) return false;
+  double shift = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double x = (k == 1 || k == 2) ? kCodeHalf : -kCodeHalf, y = k >= 2 ? kCodeHalf : -kCodeHalf;
+    const cv::Point2d a = Apply(H, x, y), b = Apply(initial, x, y);
+    shift = std::max(shift, std::hypot(a.x - b.x, a.y - b.y));
+  }
+  if (!(std::isfinite(shift) && shift <= config_.max_refine_shift_modules * std::max(1.0, module_px))) return false;
+  *roi_H_mark = H;
+  *dark = d;
+  *light = l;
+  return true;
+}
+
+CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, CodeReading* out,
+                                const KnownCode* known) {
+  *out = CodeReading();
+  out->status = CodeReadStatus::kBadInput;
+  if (bgr.empty() || bgr.type() != CV_8UC3 || bgr.dims != 2) return out->status;
+  try {
+    if (!RingRectification(ring, &image_H_disc_)) return out->status;
+    // ROI: the bounding box of the inner disc's image, plus a margin for the
+    // refinement's gradient samples.
+    cv::Rect2d box;
+    {
+      Ellipse disc;
+      if (!EllipseFromConic(ImageOfCircle(ToEigen(image_H_disc_), kInnerRadius + 0.02), &disc)) {
+        return out->status;
+      }
+      box = RotatedRectFromEllipse(disc).boundingRect2f();
+    }
+    const cv::Rect image_rect(0, 0, bgr.cols, bgr.rows);
+    roi_ = cv::Rect(int(std::floor(box.x)) - 2, int(std::floor(box.y)) - 2, int(std::ceil(box.width)) + 5,
+                    int(std::ceil(box.height)) + 5) &
+           image_rect;
+    if (roi_.width < 8 || roi_.height < 8) return out->status;
+    cv::cvtColor(bgr(roi_), grey_roi_, cv::COLOR_BGR2GRAY);
+    roi_H_disc_ = cv::Matx33d(1, 0, -roi_.x, 0, 1, -roi_.y, 0, 0, 1) * image_H_disc_;
+
+    // Step 2: the fronto-parallel patch of the inner disc.
+    const int S = config_.patch_side_px;
+    const double k = 2 * kInnerRadius / S;
+    const cv::Matx33d disc_H_patch(k, 0, -k * (S - 1) / 2.0, 0, k, -k * (S - 1) / 2.0, 0, 0, 1);
+    cv::warpPerspective(grey_roi_, patch_, roi_H_disc_ * disc_H_patch, cv::Size(S, S),
+                        cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    // Levels inside the code region, and the paper's white just inside the ring.
+    std::array<int, 256> hist{};
+    std::array<int, 256> white_hist{};
+    int n_code = 0, n_white = 0;
+    const float r2_code = float(kCodeRegionRadius * kCodeRegionRadius);
+    const float r2_w0 = float(0.36 * 0.36), r2_w1 = float(kWhiteFillRadius * kWhiteFillRadius);
+    for (int r = 0; r < S; ++r) {
+      const uchar* p = patch_.ptr<uchar>(r);
+      const float* q = patch_radius2_.ptr<float>(r);
+      for (int c = 0; c < S; ++c) {
+        if (q[c] < r2_code) {
+          ++hist[p[c]];
+          ++n_code;
+        } else if (q[c] >= r2_w0 && q[c] < r2_w1) {
+          ++white_hist[p[c]];
+          ++n_white;
+        }
+      }
+    }
+    auto percentile = [](const std::array<int, 256>& h, int n, double f) {
+      const int target = int(f * n);
+      int acc = 0;
+      for (int v = 0; v < 256; ++v) {
+        acc += h[v];
+        if (acc > target) return v;
+      }
+      return 255;
+    };
+    const int patch_dark = percentile(hist, n_code, 0.05), patch_light = percentile(hist, n_code, 0.95);
+    const int white = n_white > 0 ? percentile(white_hist, n_white, 0.5) : patch_light;
+    for (int r = 0; r < S; ++r) {
+      uchar* p = patch_.ptr<uchar>(r);
+      const float* q = patch_radius2_.ptr<float>(r);
+      for (int c = 0; c < S; ++c)
+        if (q[c] >= r2_w1) p[c] = uchar(white);
+    }
+    if (patch_light - patch_dark < config_.min_patch_contrast) {
+      out->status = CodeReadStatus::kNoCode;
+      return out->status;
+    }
+
+    // Step 3a: the code's axis angle modulo 90 degrees: the mean of 4 phi over
+    // the gradient directions phi, weighted by |g|^2 (module edges dominate).
+    {
+      double sx = 0, sy = 0;
+      for (int r = 1; r + 1 < S; ++r) {
+        const uchar* up = patch_.ptr<uchar>(r - 1);
+        const uchar* p = patch_.ptr<uchar>(r);
+        const uchar* dn = patch_.ptr<uchar>(r + 1);
+        const float* q = patch_radius2_.ptr<float>(r);
+        for (int c = 1; c + 1 < S; ++c) {
+          if (q[c] >= r2_code) continue;
+          // Scharr kernels: central differences bias sharp edges' angles by
+          // several degrees toward the pixel axes; Scharr's are nearly isotropic.
+          const double gx = 3.0 * (up[c + 1] - up[c - 1]) + 10.0 * (p[c + 1] - p[c - 1]) + 3.0 * (dn[c + 1] - dn[c - 1]);
+          const double gy = 3.0 * (dn[c - 1] - up[c - 1]) + 10.0 * (dn[c] - up[c]) + 3.0 * (dn[c + 1] - up[c + 1]);
+          const double g2 = gx * gx + gy * gy;
+          if (g2 < 64 * 256) continue;
+          // z = (gx + i gy)^2 = |g|^2 e^{2i phi}; z^2 / |g|^2 = |g|^2 e^{4i phi}.
+          const double zr = gx * gx - gy * gy, zi = 2 * gx * gy;
+          sx += (zr * zr - zi * zi) / g2;
+          sy += 2 * zr * zi / g2;
+        }
+      }
+      theta_ = 0.25 * std::atan2(sy, sx);
+    }
+
+    // Decode (or trust a known code whose grid is still what we see).
+    int modules = 0, quarter = 0;
+    double agreement = 0, dark = patch_dark, light = patch_light;
+    bool located = false;
+    cv::Matx33d roi_H_mark;
+    auto locate = [&]() {
+      roi_H_mark = roi_H_disc_ * Rotation(theta_ + quarter * M_PI / 2);
+      out->refined = config_.refine && Refine(modules, &roi_H_mark, &dark, &light);
+      located = true;
+    };
+    if (known && known->type != CodeType::kNone && !known->modules.empty()) {
+      if (Orient(known->type, &known->modules, &modules, &quarter, &agreement)) {
+        out->type = known->type;
+        out->text = known->text;
+        out->has_text = known->has_text;
+        out->apriltag_id = known->apriltag_id;
+        known->modules.copyTo(modules_);
+        locate();
+      }
+    }
+    if (!located && config_.read_qr) {
+      // A QR symbol shows its finder patterns: orient and locate first (the
+      // template is the sampled grid with its fixed patterns made exact), then
+      // decode the grid; the patch decoders are the fallbacks.
+      std::string text;
+      bool decoded = false;
+      const bool oriented = Orient(CodeType::kQr, nullptr, &modules, &quarter, &agreement);
+      if (oriented) {
+        grid_.copyTo(modules_);
+        for (int r = 0; r < modules; ++r)
+          for (int c = 0; c < modules; ++c) {
+            const int f = QrFixedModule(modules, r, c);
+            if (f >= 0) modules_.at<uchar>(r, c) = uchar(f);
+          }
+        locate();
+      }
+      // `upright`: zbar read the redrawn grid in its printed orientation, which
+      // confirms the quarter turn the fixed patterns chose.
+      bool upright = false;
+      const bool cheap_only = known && known->failed_recently;
+      for (QrDecoder d : config_.qr_decoders) {
+        if (cheap_only && d != QrDecoder::kGrid) continue;
+        if (d == QrDecoder::kGrid) {
+          decoded = oriented && DecodeGrid(modules, roi_H_mark, dark, light, &text, &upright);
+        } else {
+          decoded = DecodePatch(d, &text);
+          if (decoded && oriented) {
+            std::string grid_text;
+            const bool confirmed = DecodeGrid(modules, roi_H_mark, dark, light, &grid_text, &upright) &&
+                                   upright && grid_text == text;
+            // The grid did not read (that is why the patch decoder ran): trust
+            // the fixed patterns only when they agree almost perfectly.
+            upright = confirmed || agreement >= 0.97;
+          }
+        }
+        if (decoded) break;
+      }
+      if (decoded) {
+        out->type = CodeType::kQr;
+        out->text = text;
+        out->has_text = true;
+        // Points only with a confirmed orientation: wrong ids would be worse
+        // than none for the look-and-move homography.
+        if (!upright) located = false;
+      } else if (!oriented) {
+        located = false;
+      } else {
+        out->status = CodeReadStatus::kFailed;
+        return out->status;
+      }
+    }
+    if (out->type == CodeType::kNone && config_.read_apriltag && !(known && known->failed_recently)) {
+      int tag_id = -1;
+      if (DecodeAprilTag(&tag_id)) {
+        out->type = CodeType::kAprilTag;
+        out->apriltag_id = tag_id;
+        if (config_.registry) {
+          if (std::optional<std::string> t = config_.registry->Lookup(tag_id)) {
+            out->text = *t;
+            out->has_text = true;
+          }
+        }
+        const cv::Mat bits = AprilTagModules(tag_id);
+        if (Orient(CodeType::kAprilTag, &bits, &modules, &quarter, &agreement)) {
+          bits.copyTo(modules_);
+          locate();
+        }
+      }
+    }
+    if (out->type == CodeType::kNone) {
+      out->status = CodeReadStatus::kFailed;
+      return out->status;
+    }
+    out->status = CodeReadStatus::kDecoded;
+    out->modules = modules;
+    out->orientation_agreement = agreement;
+    if (!located) return out->status;  // decoded but not located: no points
+
+    out->located = true;
+    cv::Matx33d image_H_mark = cv::Matx33d(1, 0, roi_.x, 0, 1, roi_.y, 0, 0, 1) * roi_H_mark;
+    image_H_mark *= 1.0 / image_H_mark(2, 2);
+    out->image_H_mark = image_H_mark;
+    MakePoints(out->type, modules, image_H_mark, bgr.size(), &out->points);
+
+    if (config_.unordered_corners) {
+      cv::Mat mask(grey_roi_.size(), CV_8U, cv::Scalar(0));
+      Ellipse inner = ring.inner;
+      inner.center -= cv::Point2d(roi_.x, roi_.y);
+      inner.semi_major = std::max(1.0, inner.semi_major - 2);
+      inner.semi_minor = std::max(1.0, inner.semi_minor - 2);
+      cv::ellipse(mask, RotatedRectFromEllipse(inner), cv::Scalar(255), -1);
+      const double module_px = 2 * kCodeHalf / modules * std::sqrt(inner.semi_major * inner.semi_minor) / kInnerRadius;
+      cv::goodFeaturesToTrack(grey_roi_, corners_, config_.max_unordered_corners, config_.unordered_quality,
+                              std::max(2.0, 0.7 * module_px), mask);
+      for (const cv::Point2f& p : corners_) {
+        MarkPoint mp;
+        mp.id = kPointIdUnordered;
+        mp.px = cv::Point2d(p.x + roi_.x, p.y + roi_.y);
+        out->points.push_back(mp);
+      }
+    }
+    return out->status;
+  } catch (const cv::Exception&) {
+    *out = CodeReading();
+    out->status = CodeReadStatus::kBadInput;
+    return out->status;
+  } catch (const std::exception&) {
+    *out = CodeReading();
+    out->status = CodeReadStatus::kBadInput;
+    return out->status;
+  }
+}
+
+void CodeReader::MakePoints(CodeType type, int N, const cv::Matx33d& image_H_mark,
+                            const cv::Size& image_size, std::vector<MarkPoint>* points) const {
+  points->clear();
+  auto add = [&](int id, double x, double y) {
+    const cv::Point2d p = Apply(image_H_mark, x, y);
+    if (!(p.x >= -0.5 && p.y >= -0.5 && p.x <= image_size.width - 0.5 && p.y <= image_size.height - 0.5)) return;
+    MarkPoint mp;
+    mp.id = id;
+    mp.px = p;
+    mp.mark_d = cv::Point2d(x, y);
+    points->push_back(mp);
+  };
+  add(kPointIdCodeCorner + 0, -kCodeHalf, -kCodeHalf);
+  add(kPointIdCodeCorner + 1, kCodeHalf, -kCodeHalf);
+  add(kPointIdCodeCorner + 2, kCodeHalf, kCodeHalf);
+  add(kPointIdCodeCorner + 3, -kCodeHalf, kCodeHalf);
+  const double m = 2 * kCodeHalf / N;
+  auto centre = [&](int i) { return -kCodeHalf + (i + 0.5) * m; };
+  if (type == CodeType::kQr) {
+    add(kPointIdFinderCenter + 0, centre(3), centre(3));
+    add(kPointIdFinderCenter + 1, centre(N - 4), centre(3));
+    add(kPointIdFinderCenter + 2, centre(3), centre(N - 4));
+  }
+  const int stride = config_.module_grid_stride;
+  if (stride > 0) {
+    for (int r = 0; r < N; r = (r + stride < N) ? r + stride : N - 1) {
+      for (int c = 0; c < N; c = (c + stride < N) ? c + stride : N - 1) {
+        add(kPointIdModuleGrid + r * N + c, centre(c), centre(r));
+        if (c == N - 1) break;
+      }
+      if (r == N - 1) break;
+    }
+  }
+}
+
+}  // namespace vsgrasp

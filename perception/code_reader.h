@@ -1,0 +1,207 @@
+#pragma once
+
+// The code reader (issue 3): decodes the code inside a detected ring (a QR
+// symbol or, in the AprilTag variant, a tag36h11 tag; perception/mark.h) after
+// rectifying the ring's interior with the ring's own geometry, and returns the
+// mark's identified correspondence points (lcmtypes/mark_point_t.lcm ids).
+//
+// Per ring, in this order:
+//  1. rectification (RingRectification): the outer ellipse and the image of the
+//     ring centre give the homography image_H_disc from the mark plane (units of
+//     D, centre origin) to the image, up to a rotation about the centre;
+//  2. the inner disc is warped to a fronto-parallel square patch of
+//     `patch_side_px` (grey, outside the white disc filled with white) and the
+//     patch is given to the decoder (WeChatQRCode or zbar for QR, libapriltag
+//     for tag36h11). A whole-image decoder has to find the code first, which is
+//     what fails for small or tilted codes; here the code is found, upright-ish
+//     and scaled to a size the decoder likes;
+//  3. the leftover rotation: its value modulo 90 degrees from the patch's
+//     gradient orientations (the module edges run along the code's axes), the
+//     quarter turn from the QR finder patterns (or the tag's known bits),
+//     sampled on the module grid;
+//  4. sub-pixel refinement: Gauss-Newton fit of the full 8-dof homography so the
+//     image matches the code's ideal module grid (see RefineHomography in the .cc);
+//  5. points: code corners (ids 0..3 TL, TR, BR, BL as printed), QR finder
+//     centres (10..12 TL, TR, BL), module centres (100 + row * modules + col, on a
+//     stride), each with its position on the printed mark.
+//
+// Positions on the mark: `mark_d` is in units of the outer ring diameter D
+// (x right, y down from the ring centre as printed; e.g. the code's TL corner is
+// (-0.25, -0.25) since the code side is 0.5 D). This is always known, because the
+// mark's geometry fixes every point relative to D. Millimetres need D itself,
+// which only the payload's long form carries: MarkPoint::mark_mm = D * mark_d
+// when the caller knows D (MarkDetector fills it), else (0, 0) as in
+// mark_point_t. Correspondences between two views only need the ids.
+//
+// Ownership: a CodeReader owns its decoders and scratch buffers; it is not
+// thread-safe (one per thread). The registry pointer in the config is borrowed
+// and must outlive the reader. Read never throws: bad input gives a status.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "perception/registry.h"
+#include "perception/ring_detector.h"
+
+namespace vsgrasp {
+
+enum class QrDecoder {
+  /// This project's grid decoding: the module grid is sampled through the
+  /// refined homography, thresholded at the fitted dark/light levels and
+  /// redrawn as a perfect symbol (3 px per module, quiet zone), which zbar
+  /// then reads (zbar does the format/Reed-Solomon/bit-stream part).
+  kGrid,
+  kWeChat,  // cv::wechat_qrcode::WeChatQRCode on the rectified patch (no CNN models)
+  kZbar,    // zbar (QR only) on the rectified patch
+  kWeChatThenZbar,  // WeChat on the patch, and zbar when WeChat finds nothing
+};
+const char* QrDecoderName(QrDecoder d);
+
+enum class CodeType { kNone, kQr, kAprilTag };
+
+/// Plain knobs, as AprilTag's detector has.
+struct CodeReaderConfig {
+  bool read_qr = true;
+  bool read_apriltag = true;  // tried when no QR is decoded
+  /// Decoders tried in order until one reads the code; the default is the
+  /// measured best (tests/perception/decoder_benchmark.cc): grid decoding first
+  /// (fast), the patch decoders as fallbacks.
+  std::vector<QrDecoder> qr_decoders = {QrDecoder::kGrid, QrDecoder::kZbar, QrDecoder::kWeChat};
+  /// Side of the rectified patch that covers the inner disc (0.8 D): 136 px
+  /// gives a 21-module code about 4 px per module, which both decoders read best
+  /// (measured in tests/perception/decoder_benchmark.cc).
+  int patch_side_px = 136;
+  /// Below this contrast (grey levels between the patch's dark and light
+  /// percentiles) the disc holds no code worth decoding.
+  double min_patch_contrast = 25;
+
+  /// Orientation: minimum agreement of the sampled module grid with the QR's
+  /// fixed patterns (finders, separators, timing) or the tag's bits.
+  double min_orientation_agreement = 0.82;
+
+  bool refine = true;          // Gauss-Newton homography refinement (step 4)
+  int refine_iterations = 6;   // per stage (two stages: coarse, fine)
+  /// Refinement is rejected (points then come from the ring's rectification)
+  /// if it moves a code corner farther than this many modules.
+  double max_refine_shift_modules = 1.5;
+
+  /// Module-centre points: every `module_grid_stride`-th row and column, plus
+  /// the last; 0 = none.
+  int module_grid_stride = 4;
+
+  /// The reference's way (METHOD §5), optional: corners (cv::goodFeaturesToTrack)
+  /// inside the inner ellipse, with id ID_UNORDERED, for matching by RANSAC.
+  bool unordered_corners = false;
+  int max_unordered_corners = 40;
+  double unordered_quality = 0.02;
+
+  /// AprilTag id -> payload (borrowed; may be null: tags then decode to an id
+  /// with no payload).
+  const TagRegistry* registry = nullptr;
+};
+
+/// lcmtypes/mark_point_t.lcm ids.
+inline constexpr int kPointIdCodeCorner = 0;
+inline constexpr int kPointIdFinderCenter = 10;
+inline constexpr int kPointIdModuleGrid = 100;
+inline constexpr int kPointIdUnordered = -1;
+
+struct MarkPoint {
+  int id = kPointIdUnordered;
+  cv::Point2d px;       // image, sub-pixel (pixel centres at integers)
+  cv::Point2d mark_d;   // on the printed mark, units of D (see the file comment)
+  cv::Point2d mark_mm;  // D * mark_d when D is known, else (0, 0)
+};
+
+enum class CodeReadStatus {
+  kDecoded,     // a code was decoded (and located, if `located`)
+  kNoCode,      // the disc holds nothing like a code (too little contrast)
+  kFailed,      // something code-like is there but did not decode
+  kBadInput,    // empty/wrong-type image or an unusable ring geometry
+};
+const char* CodeReadStatusName(CodeReadStatus s);
+
+struct CodeReading {
+  CodeReadStatus status = CodeReadStatus::kBadInput;
+  CodeType type = CodeType::kNone;
+  std::string text;           // QR text, or the registry payload of a tag
+  bool has_text = false;      // false for an unregistered tag
+  int apriltag_id = -1;
+  int modules = 0;            // module grid side (21, 25, ...; 8 for tag36h11)
+  /// Located: the printed orientation was found and image_H_mark is valid.
+  bool located = false;
+  bool refined = false;       // the sub-pixel refinement converged and was kept
+  double orientation_agreement = 0;
+  /// Mark plane (units of D, x right, y down, as printed) -> image pixels.
+  cv::Matx33d image_H_mark = cv::Matx33d::eye();
+  std::vector<MarkPoint> points;
+};
+
+/// What a caller already knows about a ring's code (from an earlier frame): the
+/// reader then skips decoding and only checks the grid matches and locates it.
+struct KnownCode {
+  CodeType type = CodeType::kNone;
+  std::string text;
+  bool has_text = false;
+  int apriltag_id = -1;
+  cv::Mat modules;  // CV_8U, 1 = dark
+  /// No code known, but full decoding failed here recently: try only the cheap
+  /// grid decoding (type stays kNone).
+  bool failed_recently = false;
+};
+
+/// Step 1: the homography from the mark plane (units of D, ring centre at the
+/// origin, y down) to the image, up to a rotation about the centre, from the
+/// ring's outer ellipse and the image of its centre. Orientation-preserving
+/// (a mark seen from its printed side). Returns false for a degenerate geometry.
+bool RingRectification(const RingDetection& ring, cv::Matx33d* image_H_disc);
+
+class CodeReader {
+ public:
+  explicit CodeReader(const CodeReaderConfig& config = CodeReaderConfig());
+  ~CodeReader();
+  CodeReader(const CodeReader&) = delete;
+  CodeReader& operator=(const CodeReader&) = delete;
+
+  const CodeReaderConfig& config() const { return config_; }
+
+  /// Decodes and locates the code of `ring` in `bgr` (CV_8UC3). If `known` is
+  /// given, decoding is skipped when the sampled grid matches known->modules
+  /// (then status kDecoded with the known text); otherwise it decodes. Never
+  /// throws.
+  CodeReadStatus Read(const cv::Mat& bgr, const RingDetection& ring, CodeReading* out,
+                      const KnownCode* known = nullptr);
+
+  /// The module grid used for the last located code (for a caller's cache).
+  const cv::Mat& last_modules() const { return modules_; }
+
+  /// The last rectified patch (CV_8U, patch_side_px square), for debugging.
+  const cv::Mat& last_patch() const { return patch_; }
+
+ private:
+  struct Decoders;
+  bool DecodePatch(QrDecoder decoder, std::string* text);
+  bool DecodeGrid(int modules, const cv::Matx33d& roi_H_mark, double dark, double light, std::string* text,
+                  bool* upright);
+  bool Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, double* light);
+  bool DecodeAprilTag(int* id);
+  bool Orient(CodeType type, const cv::Mat* expected, int* modules, int* quarter, double* agreement);
+  void MakePoints(CodeType type, int modules, const cv::Matx33d& image_H_mark,
+                  const cv::Size& image_size, std::vector<MarkPoint>* points) const;
+
+  CodeReaderConfig config_;
+  std::unique_ptr<Decoders> decoders_;
+  // Scratch, reused across calls.
+  cv::Mat grey_roi_, blurred_roi_, patch_, patch_radius2_, grid_, modules_, template_, template_blur_, clean_;
+  cv::Rect roi_;
+  cv::Matx33d image_H_disc_, roi_H_disc_;
+  double theta_ = 0;  // code axis angle in the disc frame, modulo 90 degrees
+  std::vector<float> samples_, sorted_;
+  std::vector<cv::Point2f> corners_;
+};
+
+}  // namespace vsgrasp
