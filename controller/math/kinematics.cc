@@ -30,6 +30,22 @@ const double kSinPhi = kD5 / kR0;
 const double kInvR0 = 1.0 / kR0;
 const double kPhi = std::atan2(kD5, kA5);
 
+// VSGRASP_NO_VECTOR_EXTENSIONS forces the scalar code (to test it).
+#if defined(__GNUC__) && !defined(VSGRASP_NO_VECTOR_EXTENSIONS)
+#define VSGRASP_KINEMATICS_VECTOR 1
+#else
+#define VSGRASP_KINEMATICS_VECTOR 0
+#endif
+#if VSGRASP_KINEMATICS_VECTOR
+// Two doubles in one SSE2 (x86-64) / NEON (AArch64) register, with GCC/Clang
+// vector extensions: the IK's independent scalar pairs (atan2s, wraps, limit
+// compares) run as one instruction stream. Comparisons give I2 lanes of all
+// ones or zeros, used as bit masks. (Eigen's packets would do the same but are
+// Eigen-internal API.) Other compilers get the scalar code.
+using V2 = double __attribute__((vector_size(16)));
+using I2 = std::int64_t __attribute__((vector_size(16)));
+#endif
+
 // Sines and cosines shared by every expression of one q (computed once: the
 // closed forms below reuse them instead of calling sin/cos per entry).
 struct JointTrig {
@@ -84,10 +100,8 @@ void ArmToEndEffector(const JointTrig& t, Eigen::Matrix3d* R, Eigen::Vector3d* p
 // NEON), where the loop with an early exit was 11% of InverseKinematics'
 // instructions under callgrind (Eigen's minCoeff and a non-short-circuit loop
 // cost more still). Same result as the loop: a NaN fails both compares.
-#if defined(__GNUC__)
+#if VSGRASP_KINEMATICS_VECTOR
 bool WithinLimits(const JointVector& q, const JointLimits& limits) {
-  using V2 = double __attribute__((vector_size(16)));
-  using I2 = std::int64_t __attribute__((vector_size(16)));
   const auto load = [](const JointVector& v, int i) {
     V2 pair;
     std::memcpy(&pair, v.data() + i, sizeof(pair));
@@ -140,10 +154,8 @@ double WrapNear(double a) {
 // WrapNear of two angles in the lanes of a 2-wide vector (same operations, same
 // results): the four output angles of each IK solution are wrapped in two of
 // these, the scalar wraps having been 13% of its instructions.
-#if defined(__GNUC__)
+#if VSGRASP_KINEMATICS_VECTOR
 void WrapNearPair(double a0, double a1, double* w0, double* w1) {
-  using V2 = double __attribute__((vector_size(16)));
-  using I2 = std::int64_t __attribute__((vector_size(16)));
   const V2 a = {a0, a1};
   const V2 pi = {M_PI, M_PI}, minus_pi = {-M_PI, -M_PI};
   const V2 minus_two_pi = {-2.0 * M_PI, -2.0 * M_PI}, two_pi = {2.0 * M_PI, 2.0 * M_PI};
@@ -223,14 +235,10 @@ inline double Atan2Fast(double y, double x) {
 // of InverseKinematics' under callgrind. The lanes run exactly the scalar
 // operations in the same order (no FMA contraction: the project does not build
 // with -ffast-math or -march flags that enable it), so the results equal
-// Atan2Finite's bit for bit (tested). GCC/Clang vector extensions instead of
-// Eigen's packets because those are Eigen-internal API; other compilers get
-// the scalar version.
-#if defined(__GNUC__)
+// Atan2Finite's bit for bit (tested).
+#if VSGRASP_KINEMATICS_VECTOR
 inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0,
                             double* a1) {
-  using V2 = double __attribute__((vector_size(16)));
-  using I2 = std::int64_t __attribute__((vector_size(16)));
   constexpr std::int64_t kSign = std::numeric_limits<std::int64_t>::min();  // the sign bit
   const V2 y = {y0, y1}, x = {x0, x1};
   // Selects as bit masks (comparisons give lanes of all ones or zeros).

@@ -214,8 +214,9 @@ struct NewtonRaphsonOptions {
   /// closed-form solution reproduces its pose in the tests.
   double tolerance = 1e-10;
   /// J counts as singular when its smallest LU pivot is below this times its
-  /// largest (J mixes cm and rad columns; a full-rank J here has ratios well
-  /// above 1e-6, a singular one below 1e-15 from rounding).
+  /// largest (relative, as J mixes cm and rad columns). Measured: over 100,000
+  /// uniformly random q the ratio is above 9e-8 (median 5e-3); at the singular
+  /// q (s4 = 0, c5 = 0, d2 = 0) it is 0 to 2e-18, rounding.
   double singular_pivot = 1e-12;
 };
 
