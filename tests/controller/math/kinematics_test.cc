@@ -854,7 +854,7 @@ TEST(NewtonRaphsonInverseKinematicsTest, ConvergesFromWarmStartToAClosedFormSolu
   // common among uniformly random q) the first steps are long: Newton then
   // wanders for up to the cap or lands in another solution's basin, a known
   // trait of the undamped method (measured with this seed: 99.75% converge,
-  // 94% within 6 steps, 96% on the seed's own solution).
+  // 93.5% within 6 steps, 96% on the seed's own solution).
   EXPECT_GE(converged, trials * 99 / 100);
   EXPECT_GE(within_six, trials * 90 / 100);
   EXPECT_GE(same_solution, trials * 93 / 100);
