@@ -16,3 +16,10 @@ target_link_libraries(vsgrasp_perception PUBLIC
   apriltag::apriltag apriltag::apriltag-utils ZLIB::ZLIB)
 target_link_libraries(vsgrasp_perception PUBLIC PkgConfig::ZBAR)  # code_reader.cc
 target_include_directories(vsgrasp_perception PUBLIC ${CMAKE_SOURCE_DIR})
+
+# The perception process: a thin LCM shell over MarkDetector.
+add_library(vsgrasp_perception_lcm detection_message.cc)
+target_link_libraries(vsgrasp_perception_lcm PUBLIC vsgrasp_perception vsgrasp_lcmtypes)
+add_executable(vsgrasp-perception perception_main.cc)
+target_link_libraries(vsgrasp-perception PRIVATE
+  vsgrasp_perception_lcm vsgrasp_camera vsgrasp_runtime vsgrasp_cli)

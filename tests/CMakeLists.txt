@@ -9,7 +9,8 @@ function(vsgrasp_test name source)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   # Tests that run a command-line tool find it next to themselves in bin/.
   target_compile_definitions(${name} PRIVATE
-    VSGRASP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+    VSGRASP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    VSGRASP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -15,3 +15,5 @@ add_dependencies(camera_test vsgrasp-camera)
 vsgrasp_test(episode_judge_test episode_judge_test.cc vsgrasp_episode)
 vsgrasp_test(detect_cli_test detect_cli_test.cc vsgrasp_perception vsgrasp_camera nlohmann_json::nlohmann_json)
 add_dependencies(detect_cli_test vsgrasp-detect)
+# The shipped launch files name these programs.
+add_dependencies(launch_test vsgrasp-sim vsgrasp-perception vsgrasp-controller)

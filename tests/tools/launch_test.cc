@@ -132,5 +132,19 @@ TEST_F(LaunchTest, SigtermStopsEverythingWithinTwoSecondsEvenAStubbornProcess) {
   Find(out, "all processes stopped");
 }
 
+TEST(ShippedLaunchFilesTest, SimLaunchIsValidAndRobotLaunchNamesItsMissingDrivers) {
+  const std::string config = std::string(VSGRASP_SOURCE_DIR) + "/config/";
+  auto r = RunTool("vsgrasp-launch", "--check " + config + "sim.launch");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("start order: sim perception controller"), std::string::npos) << r.out;
+  // The robot's drivers are the user's programs; until installed, the check
+  // says which one is missing and where.
+  r = RunTool("vsgrasp-launch", "--check " + config + "robot.launch");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("robot.launch:21: command: program 'vsgrasp-base-driver' not found"),
+            std::string::npos)
+      << r.err;
+}
+
 }  // namespace
 }  // namespace vsgrasp

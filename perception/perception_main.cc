@@ -1,0 +1,235 @@
+// vsgrasp-perception: finds marks in every camera frame it processes and
+// publishes them on MARK_DETECTIONS. A thin shell over MarkDetector.
+//
+//  - Always works on the newest frame: frames that arrive while one is being
+//    processed replace each other, and the skipped ones are counted in
+//    mark_detections_t.frames_skipped (a queue would only add latency).
+//  - Malformed images (wrong size, bad stride, unknown format) are logged,
+//    counted in the heartbeat's errors, and skipped; the process goes on.
+//  - Intrinsics: CAMERA_INFO when it arrives, else --camera; with neither,
+//    frames are skipped with an error rather than normalized with a guess.
+//  - --sim-clock: runs on SIM_CLOCK and acknowledges each tick after processing
+//    every frame received before it, so a --fast simulation is reproducible.
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/runtime.h"
+#include "perception/detection_message.h"
+#include "perception/mark_detector.h"
+#include "perception/registry.h"
+#include "tools/camera/camera_file.h"
+#include "tools/camera/image_message.h"
+#include "tools/common/cli.h"
+#include "vsgrasp_lcm/camera_info_t.hpp"
+#include "vsgrasp_lcm/image_t.hpp"
+#include "vsgrasp_lcm/mark_detections_t.hpp"
+
+namespace vsgrasp {
+namespace {
+
+constexpr char kUsage[] =
+    "usage: vsgrasp-perception [--camera FILE] [--registry FILE] [--sim-clock] [--no-cache]\n"
+    "  --camera FILE    intrinsics until CAMERA_INFO arrives (OpenCV YAML)\n"
+    "  --registry FILE  AprilTag id -> payload registry, for tag36h11 marks\n"
+    "  --sim-clock      run on the simulator's SIM_CLOCK and acknowledge its ticks\n"
+    "  --no-cache       decode every frame's codes afresh\n";
+
+// Logs the first few occurrences of a kind of error, then every 100th.
+class RateLimitedLog {
+ public:
+  void Error(const std::string& text) {
+    ++count_;
+    if (count_ <= 5 || count_ % 100 == 0) {
+      std::fprintf(stderr, "vsgrasp-perception: error: %s (%lld so far)\n", text.c_str(), count_);
+    }
+  }
+
+ private:
+  long long count_ = 0;
+};
+
+class PerceptionNode {
+ public:
+  PerceptionNode(lcm::LCM* lcm, bool sim_clock, std::optional<CameraModel> camera,
+                 MarkDetectorConfig config, std::unique_ptr<TagRegistry> registry)
+      : lcm_(lcm),
+        clock_(lcm, sim_clock, "PERCEPTION"),
+        heartbeat_(lcm, "PERCEPTION"),
+        config_(config),
+        registry_(std::move(registry)),
+        camera_(std::move(camera)) {
+    config_.code.registry = registry_.get();
+    if (camera_) RebuildDetector();
+    lcm_->subscribe(channels::kCameraImage, &PerceptionNode::OnImage, this);
+    lcm_->subscribe(channels::kCameraInfo, &PerceptionNode::OnInfo, this);
+  }
+
+  int Run() {
+    heartbeat_.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
+    int64_t window_start = runtime::WallUtime();
+    int frames_in_window = 0;
+    double rate_hz = 0;
+    while (!runtime::StopRequested()) {
+      if (runtime::HandleFor(*lcm_, 20) < 0) {
+        std::fprintf(stderr, "vsgrasp-perception: error: LCM failed; stopping\n");
+        return 1;
+      }
+      if (has_pending_) {
+        Process();
+        ++frames_in_window;
+      }
+      clock_.Acknowledge();  // after every frame received before the newest tick
+      const int64_t wall = runtime::WallUtime();
+      if (wall - window_start >= 1000000) {
+        rate_hz = frames_in_window * 1e6 / static_cast<double>(wall - window_start);
+        frames_in_window = 0;
+        window_start = wall;
+      }
+      heartbeat_.SetLoopStats(rate_hz, 0);
+      const int64_t now = clock_.is_sim() ? clock_.NowUtime() : wall;
+      if (now >= 0) heartbeat_.Tick(now);
+    }
+    heartbeat_.SetState(vsgrasp_lcm::heartbeat_t::STATE_STOPPING);
+    heartbeat_.Tick(clock_.is_sim() ? std::max<int64_t>(clock_.NowUtime(), 0) : runtime::WallUtime(), true);
+    return 0;
+  }
+
+ private:
+  int64_t Now() const { return clock_.is_sim() ? clock_.NowUtime() : runtime::WallUtime(); }
+
+  void RebuildDetector() {
+    config_.ring.K = camera_->K;
+    detector_ = std::make_unique<MarkDetector>(config_);
+  }
+
+  void OnImage(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::image_t* msg) {
+    if (has_pending_) ++skipped_;  // the older frame is dropped unprocessed
+    pending_ = *msg;               // copy-assign reuses pending_'s buffer
+    has_pending_ = true;
+    receive_utime_ = Now();
+  }
+
+  void OnInfo(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::camera_info_t* msg) {
+    CameraModel c;
+    c.width = msg->width;
+    c.height = msg->height;
+    for (int i = 0; i < 9; ++i) c.K(i / 3, i % 3) = msg->K[i];
+    const bool valid = c.width > 0 && c.height > 0 && std::isfinite(c.K(0, 0)) &&
+                       std::isfinite(c.K(1, 1)) && std::isfinite(c.K(0, 2)) &&
+                       std::isfinite(c.K(1, 2)) && c.K(0, 0) > 0 && c.K(1, 1) > 0;
+    if (!valid) {
+      info_log_.Error("malformed CAMERA_INFO ignored");
+      heartbeat_.CountError();
+      return;
+    }
+    if (camera_ && camera_->width == c.width && camera_->height == c.height &&
+        cv::norm(cv::Mat(camera_->K), cv::Mat(c.K)) == 0) {
+      return;  // unchanged
+    }
+    camera_ = c;
+    RebuildDetector();
+  }
+
+  void Process() {
+    has_pending_ = false;
+    if (!camera_) {
+      image_log_.Error("no intrinsics yet (no CAMERA_INFO and no --camera): frame skipped");
+      heartbeat_.SetState(vsgrasp_lcm::heartbeat_t::STATE_DEGRADED, "waiting for intrinsics");
+      heartbeat_.CountError();
+      return;
+    }
+    std::string error;
+    if (!FromImageMessage(pending_, &bgr_, &error)) {
+      image_log_.Error("malformed image (seq " + std::to_string(pending_.seq) + "): " + error);
+      heartbeat_.CountError();
+      return;
+    }
+    if (bgr_.cols != camera_->width || bgr_.rows != camera_->height) {
+      image_log_.Error("image is " + std::to_string(bgr_.cols) + "x" + std::to_string(bgr_.rows) +
+                       " but the intrinsics are for " + std::to_string(camera_->width) + "x" +
+                       std::to_string(camera_->height));
+      heartbeat_.CountError();
+      return;
+    }
+    heartbeat_.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
+    const int64_t start = runtime::WallUtime();
+    if (detector_->Detect(bgr_, &marks_) != MarkDetectStatus::kOk) marks_.clear();
+    const int64_t end = runtime::WallUtime();
+    FillDetectionsMessage(marks_, &out_);
+    out_.image_utime = pending_.utime;
+    out_.image_seq = pending_.seq;
+    out_.width = bgr_.cols;
+    out_.height = bgr_.rows;
+    out_.receive_utime = receive_utime_;
+    out_.process_ms = (end - start) / 1000.0;
+    out_.frames_skipped = skipped_;
+    skipped_ = 0;
+    out_.utime = Now();
+    lcm_->publish(channels::kMarkDetections, &out_);
+  }
+
+  lcm::LCM* lcm_;
+  runtime::Clock clock_;
+  runtime::HeartbeatPublisher heartbeat_;
+  MarkDetectorConfig config_;
+  std::unique_ptr<TagRegistry> registry_;
+  std::optional<CameraModel> camera_;
+  std::unique_ptr<MarkDetector> detector_;
+
+  vsgrasp_lcm::image_t pending_{};
+  bool has_pending_ = false;
+  int64_t receive_utime_ = 0;
+  int32_t skipped_ = 0;
+  cv::Mat bgr_;
+  std::vector<MarkDetection> marks_;
+  vsgrasp_lcm::mark_detections_t out_{};
+  RateLimitedLog image_log_, info_log_;
+};
+
+int Run(int argc, char** argv) {
+  std::optional<CameraModel> camera;
+  std::unique_ptr<TagRegistry> registry;
+  bool sim_clock = false;
+  MarkDetectorConfig config;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw cli::CliError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a == "--camera") {
+      try {
+        camera = LoadCameraFile(value());
+      } catch (const std::runtime_error& e) {
+        throw cli::CliError(e.what());
+      }
+    } else if (a == "--registry") {
+      registry = std::make_unique<TagRegistry>(TagRegistry::Load(value()));
+    } else if (a == "--sim-clock") {
+      sim_clock = true;
+    } else if (a == "--no-cache") {
+      config.cache_codes = false;
+    } else {
+      throw cli::CliError("unknown argument '" + a + "' (see --help)");
+    }
+  }
+  runtime::InstallStopHandlers();
+  auto lcm = runtime::OpenLcm();
+  PerceptionNode node(lcm.get(), sim_clock, camera, config, std::move(registry));
+  return node.Run();
+}
+
+}  // namespace
+}  // namespace vsgrasp
+
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-perception", vsgrasp::Run, argc, argv);
+}

@@ -1,0 +1,198 @@
+// vsgrasp-perception end to end over LCM: a frame with a mark gives its
+// detection with the decoded payload and identified points; malformed images
+// and camera infos are logged, counted in the heartbeat and survived; stale
+// frames are dropped rather than queued.
+
+#include <unistd.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "perception/detection_message.h"
+#include "perception/mark.h"
+#include "tools/camera/camera_file.h"
+#include "tools/camera/image_message.h"
+#include "vsgrasp_lcm/camera_info_t.hpp"
+#include "vsgrasp_lcm/heartbeat_t.hpp"
+#include "vsgrasp_lcm/mark_detections_t.hpp"
+
+namespace vsgrasp {
+namespace {
+
+constexpr char kPayload[] = "Wb106*06*24pSmf;v1;D060";
+
+// A 640x480 grey scene with one fronto-parallel mark about 200 px across.
+cv::Mat SceneWithMark() {
+  MarkSpec spec;
+  spec.diameter_mm = 60;
+  spec.payload_text = kPayload;
+  spec.margin_mm = 4;
+  const cv::Mat label = RenderMark(spec, 200.0 / 60.0);
+  cv::Mat scene(480, 640, CV_8UC3, cv::Scalar(120, 130, 125));
+  label.copyTo(scene(cv::Rect(200, 120, label.cols, label.rows)));
+  return scene;
+}
+
+class Listener {
+ public:
+  void OnDetections(const lcm::ReceiveBuffer*, const std::string&,
+                    const vsgrasp_lcm::mark_detections_t* m) {
+    detections.push_back(*m);
+  }
+  void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::heartbeat_t* m) {
+    last_heartbeat = *m;
+    ++heartbeats;
+  }
+  std::vector<vsgrasp_lcm::mark_detections_t> detections;
+  vsgrasp_lcm::heartbeat_t last_heartbeat{};
+  int heartbeats = 0;
+};
+
+class PerceptionProcessTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    url_ = "udpm://239.255.76.67:7713?ttl=0&recv_buf_size=4194304";
+    lcm_ = std::make_unique<lcm::LCM>(url_);
+    ASSERT_TRUE(lcm_->good());
+    lcm_->subscribe("MARK_DETECTIONS", &Listener::OnDetections, &listener_);
+    lcm_->subscribe("HEARTBEAT_PERCEPTION", &Listener::OnHeartbeat, &listener_);
+    const std::string cmd = "LCM_DEFAULT_URL='" + url_ + "' " + VSGRASP_BIN_DIR +
+                            "/vsgrasp-perception 2>/tmp/vsgrasp_perception_test.err & echo $!";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    ASSERT_EQ(fscanf(p, "%d", &pid_), 1);
+    pclose(p);
+    WaitFor([&] { return listener_.heartbeats > 0; }, 10);
+    ASSERT_GT(listener_.heartbeats, 0) << "vsgrasp-perception sent no heartbeat";
+  }
+  void TearDown() override {
+    if (pid_ > 0) kill(pid_, SIGTERM);
+  }
+
+  template <typename F>
+  void WaitFor(F done, double seconds) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (!done() && std::chrono::steady_clock::now() < end) lcm_->handleTimeout(50);
+  }
+
+  void PublishInfo(int width = 640, double fx = 816.09924) {
+    const CameraModel ref = ReferenceCamera();
+    vsgrasp_lcm::camera_info_t info{};
+    info.width = width;
+    info.height = 480;
+    for (int i = 0; i < 9; ++i) info.K[i] = ref.K(i / 3, i % 3);
+    info.K[0] = fx;
+    lcm_->publish("CAMERA_INFO", &info);
+  }
+
+  void PublishImage(const cv::Mat& img, int64_t seq) {
+    vsgrasp_lcm::image_t msg{};
+    std::string error;
+    ASSERT_TRUE(ToImageMessage(img, 1000 + seq, seq, "test", &msg, &error));
+    lcm_->publish("CAMERA_IMAGE", &msg);
+  }
+
+  std::string url_;
+  std::unique_ptr<lcm::LCM> lcm_;
+  Listener listener_;
+  int pid_ = -1;
+};
+
+TEST_F(PerceptionProcessTest, DetectsTheMarkAndSurvivesMalformedInput) {
+  // Before any intrinsics: the frame is skipped, not normalized with a guess.
+  PublishImage(SceneWithMark(), 1);
+  WaitFor([&] { return listener_.last_heartbeat.errors >= 1; }, 5);
+  EXPECT_GE(listener_.last_heartbeat.errors, 1);
+  EXPECT_TRUE(listener_.detections.empty());
+
+  {
+    const int64_t before = listener_.last_heartbeat.errors;
+    PublishInfo(640, std::nan(""));  // malformed: ignored and counted
+    WaitFor([&] { return listener_.last_heartbeat.errors > before; }, 5);
+    EXPECT_GT(listener_.last_heartbeat.errors, before);
+  }
+  PublishInfo();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+
+  // Malformed images, one at a time (a burst would be dropped as stale before
+  // it is looked at): wrong size field, unknown format, a size other than the
+  // intrinsics'. Each is counted and the process goes on.
+  auto expect_error_counted = [&](auto publish) {
+    const int64_t before = listener_.last_heartbeat.errors;
+    publish();
+    WaitFor([&] { return listener_.last_heartbeat.errors > before; }, 5);
+    EXPECT_GT(listener_.last_heartbeat.errors, before);
+  };
+  vsgrasp_lcm::image_t bad{};
+  std::string error;
+  ASSERT_TRUE(ToImageMessage(SceneWithMark(), 5, 2, "test", &bad, &error));
+  // (The wire format ties `size` to the data length, so a short image is a
+  // height the data cannot fill.)
+  expect_error_counted([&] {
+    auto msg = bad;
+    msg.height = 600;
+    lcm_->publish("CAMERA_IMAGE", &msg);
+  });
+  expect_error_counted([&] {
+    auto msg = bad;
+    msg.stride = 100;
+    lcm_->publish("CAMERA_IMAGE", &msg);
+  });
+  expect_error_counted([&] {
+    auto msg = bad;
+    msg.pixel_format = 99;
+    lcm_->publish("CAMERA_IMAGE", &msg);
+  });
+  expect_error_counted([&] { PublishImage(cv::Mat(240, 320, CV_8UC3, cv::Scalar(0, 0, 0)), 3); });
+  EXPECT_TRUE(listener_.detections.empty());
+
+  PublishImage(SceneWithMark(), 4);
+  WaitFor([&] { return !listener_.detections.empty(); }, 10);
+  ASSERT_EQ(listener_.detections.size(), 1u);
+  const auto& d = listener_.detections[0];
+  EXPECT_EQ(d.image_seq, 4);
+  EXPECT_EQ(d.image_utime, 1004);
+  EXPECT_GT(d.process_ms, 0.0);
+  ASSERT_EQ(d.num_marks, 1);
+  const auto& m = d.marks[0];
+  EXPECT_TRUE(m.payload.valid) << m.payload.raw << " " << m.payload.error;
+  EXPECT_EQ(m.payload.raw, kPayload);
+  EXPECT_EQ(m.payload.name, "Wb");
+  EXPECT_EQ(m.payload.serial, '1');
+  EXPECT_DOUBLE_EQ(m.payload.diameter_mm, 60.0);
+  EXPECT_EQ(m.code_type, vsgrasp_lcm::mark_detection_t::CODE_QR);
+  // The label is 200 px across the ring and centred at (200 + side/2, 120 + side/2).
+  const double side = 68 * 200.0 / 60.0;
+  EXPECT_NEAR(m.center_px[0], 200 + side / 2 - 0.5, 1.5);
+  EXPECT_NEAR(m.center_px[1], 120 + side / 2 - 0.5, 1.5);
+  EXPECT_GE(m.num_points, 4);
+
+  EXPECT_EQ(kill(pid_, 0), 0) << "the process died";
+}
+
+TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
+  PublishInfo();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const cv::Mat scene = SceneWithMark();
+  for (int i = 1; i <= 30; ++i) PublishImage(scene, i);  // a burst, faster than processing
+  WaitFor([&] {
+    return !listener_.detections.empty() && listener_.detections.back().image_seq == 30;
+  }, 10);
+  ASSERT_FALSE(listener_.detections.empty());
+  EXPECT_EQ(listener_.detections.back().image_seq, 30);  // the newest is never dropped
+  int processed = static_cast<int>(listener_.detections.size());
+  int skipped = 0;
+  for (const auto& d : listener_.detections) skipped += d.frames_skipped;
+  EXPECT_EQ(processed + skipped, 30);  // every frame either processed or counted
+}
+
+}  // namespace
+}  // namespace vsgrasp
