@@ -8,6 +8,15 @@
 // processes' time slices. After the table, a summary prints the ratios of the
 // numeric IKs' CPU medians to the closed form's.
 //
+// Instruction counts, repeatable under any load (perf is not available here):
+//   valgrind --tool=callgrind --toggle-collect='vsgrasp::InverseKinematics*' \
+//       kinematics_benchmark --benchmark_filter='AllSolutions$' --benchmark_min_time=0.05
+//   callgrind_annotate --tree=caller --inclusive=yes callgrind.out.<pid>
+// Instructions per call = "Collected" / the call count "(Nx)" shown on the
+// caller line of InverseKinematics (toggle 'vsgrasp::NewtonRaphsonInverseKinematics*'
+// and filter 'NewtonRaphsonIkWarm' for the baseline). Add --branch-sim=yes for
+// mispredicted branches (Bcm).
+//
 // Fairness of the comparison:
 // - Every benchmark walks the same pre-generated pool of random joint vectors
 //   and their poses (the branch pattern is realistic, nothing constant-folds),
