@@ -9,8 +9,9 @@
 // numeric IKs' CPU medians to the closed form's.
 //
 // Instruction counts, repeatable under any load (perf is not available here):
-//   valgrind --tool=callgrind --toggle-collect='vsgrasp::InverseKinematics*' \
+//   valgrind --tool=callgrind --toggle-collect='vsgrasp::InverseKinematics*'
 //       kinematics_benchmark --benchmark_filter='AllSolutions$' --benchmark_min_time=0.05
+//   (one command line)
 //   callgrind_annotate --tree=caller --inclusive=yes callgrind.out.<pid>
 // Instructions per call = "Collected" / the call count "(Nx)" shown on the
 // caller line of InverseKinematics (toggle 'vsgrasp::NewtonRaphsonInverseKinematics*'
