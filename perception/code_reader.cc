@@ -406,6 +406,9 @@ bool CodeReader::Orient(CodeType type, const cv::Mat* expected, int* modules, in
           for (int c = 0; c < N; ++c) grid_.at<uchar>(r, c) = samples_[RotatedIndex(N, r, c, q)] < thr ? 1 : 0;
       }
     }
+    // Sizes are tried smallest first (the canonical payload is a 21-module
+    // symbol): a near-perfect match ends the search.
+    if (best >= 0.97) break;
   }
   theta_ = best_theta;
   *agreement = std::max(0.0, best);

@@ -67,10 +67,14 @@ enum class CodeType { kNone, kQr, kAprilTag };
 struct CodeReaderConfig {
   bool read_qr = true;
   bool read_apriltag = true;  // tried when no QR is decoded
-  /// Decoders tried in order until one reads the code; the default is the
-  /// measured best (tests/perception/decoder_benchmark.cc): grid decoding first
-  /// (fast), the patch decoders as fallbacks.
-  std::vector<QrDecoder> qr_decoders = {QrDecoder::kGrid, QrDecoder::kZbar, QrDecoder::kWeChat};
+  /// Decoders tried in order until one reads the code. The default is chosen
+  /// by measurement (tests/perception/decoder_benchmark.cc): grid decoding alone
+  /// already meets the rate targets at about a tenth of WeChat's time; zbar on the
+  /// patch rescues some partly occluded codes for ~0.8 ms more, only when the
+  /// grid fails. Adding kWeChat gains a few more percent (mostly 60-125 px and
+  /// occluded marks) for ~4 ms per failing mark, which the 3 ms frame budget does
+  /// not allow by default.
+  std::vector<QrDecoder> qr_decoders = {QrDecoder::kGrid, QrDecoder::kZbar};
   /// Side of the rectified patch that covers the inner disc (0.8 D): 136 px
   /// gives a 21-module code about 4 px per module, which both decoders read best
   /// (measured in tests/perception/decoder_benchmark.cc).

@@ -169,7 +169,7 @@ TEST(CodeReader, DecodesAndLocatesGeneratedMarks) {
   const double rate_mid = double(decoded[1]) / n[1], rate_large = double(decoded[2]) / n[2];
   RecordProperty("rate_60_125", std::to_string(rate_mid));
   RecordProperty("rate_125_400", std::to_string(rate_large));
-  EXPECT_GE(rate_large, 0.90) << decoded[2] << "/" << n[2];
+  EXPECT_GE(rate_large, 0.98) << decoded[2] << "/" << n[2];
   EXPECT_GE(rate_mid, 0.50) << decoded[1] << "/" << n[1];
   ASSERT_GT(errors.size(), 500u);
   EXPECT_LT(Quantile(errors, 0.5), 0.1);

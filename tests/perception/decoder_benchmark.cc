@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <set>
 #include <string>
@@ -41,6 +42,13 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
+// CPU time of this thread: less disturbed than wall time on a shared machine.
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
 double Median(std::vector<double> v) {
   if (v.empty()) return NAN;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -87,9 +95,10 @@ int main(int argc, char** argv) {
   for (int i = 0; i < n; ++i) scenes.push_back(test::GenerateScene(test::SceneOptions(), first_seed + i));
 
   RingDetector ring_detector;
-  constexpr int kWholeWechat = 4, kWholeZbar = 5, kRoi = 4;
+  constexpr int kWholeWechat = 5, kWholeZbar = 6, kRoi = 5;
   const std::vector<std::vector<QrDecoder>> roi_decoders = {
-      {QrDecoder::kGrid}, {QrDecoder::kZbar}, {QrDecoder::kWeChat}, CodeReaderConfig().qr_decoders};
+      {QrDecoder::kGrid}, {QrDecoder::kZbar}, {QrDecoder::kWeChat}, CodeReaderConfig().qr_decoders,
+      {QrDecoder::kGrid, QrDecoder::kZbar, QrDecoder::kWeChat}};
   std::vector<std::unique_ptr<CodeReader>> readers;
   std::vector<Method> methods;
   for (const std::vector<QrDecoder>& d : roi_decoders) {
@@ -100,7 +109,7 @@ int main(int argc, char** argv) {
     readers.push_back(std::make_unique<CodeReader>(c));
     std::string name = "ROI-rectified ";
     for (size_t i = 0; i < d.size(); ++i) name += std::string(i ? "+" : "") + QrDecoderName(d[i]);
-    if (d.size() > 1) name += " (default)";
+    if (d == CodeReaderConfig().qr_decoders) name += " (default)";
     methods.emplace_back(name);
   }
   methods.emplace_back("whole-image WeChatQRCode");
@@ -262,22 +271,32 @@ int main(int argc, char** argv) {
   MarkDetector cold(cold_config);
   MarkDetector warm;
   std::vector<MarkDetection> marks;
-  std::vector<double> cold_ms, warm_ms;
+  std::vector<double> cold_ms, warm_ms, cold_cpu, warm_cpu, rings_cpu;
   for (const test::Scene& s : scenes) {
+    double c0 = ThreadCpuMs();
     auto t0 = Clock::now();
     cold.Detect(s.image, &marks);
     cold_ms.push_back(Ms(t0, Clock::now()));
+    cold_cpu.push_back(ThreadCpuMs() - c0);
     warm.ResetCache();
     warm.Detect(s.image, &marks);
+    c0 = ThreadCpuMs();
     t0 = Clock::now();
     warm.Detect(s.image, &marks);
     warm_ms.push_back(Ms(t0, Clock::now()));
+    warm_cpu.push_back(ThreadCpuMs() - c0);
+    c0 = ThreadCpuMs();
+    ring_detector.Detect(s.image, &rings);
+    rings_cpu.push_back(ThreadCpuMs() - c0);
   }
   std::printf("\nfull MarkDetector per 640x480 frame (ring + code + points), one thread\n\n");
-  std::printf("| case | median ms | p90 ms | target |\n| --- | --- | --- | --- |\n");
-  std::printf("| first sighting (every ring decoded) | %.3f | %.3f | <= 3 ms |\n", Median(cold_ms),
-              Quantile(cold_ms, 0.9));
-  std::printf("| tracked (same frame again, cache warm) | %.3f | %.3f | <= 3 ms |\n", Median(warm_ms),
-              Quantile(warm_ms, 0.9));
+  std::printf("| case | median ms | p90 ms | median thread CPU ms | p90 thread CPU ms | target |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- |\n");
+  std::printf("| first sighting (every ring decoded) | %.3f | %.3f | %.3f | %.3f | <= 3 ms |\n", Median(cold_ms),
+              Quantile(cold_ms, 0.9), Median(cold_cpu), Quantile(cold_cpu, 0.9));
+  std::printf("| tracked (same frame again, cache warm) | %.3f | %.3f | %.3f | %.3f | <= 3 ms |\n", Median(warm_ms),
+              Quantile(warm_ms, 0.9), Median(warm_cpu), Quantile(warm_cpu, 0.9));
+  std::printf("| ring detector alone (for reference) | | | %.3f | %.3f | |\n", Median(rings_cpu),
+              Quantile(rings_cpu, 0.9));
   return 0;
 }
