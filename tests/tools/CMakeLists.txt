@@ -17,3 +17,5 @@ vsgrasp_test(detect_cli_test detect_cli_test.cc vsgrasp_perception vsgrasp_camer
 add_dependencies(detect_cli_test vsgrasp-detect)
 # The shipped launch files name these programs.
 add_dependencies(launch_test vsgrasp-sim vsgrasp-perception vsgrasp-controller)
+vsgrasp_test(calibrate_camera_test calibrate_camera_test.cc vsgrasp_calibrate_camera nlohmann_json::nlohmann_json)
+add_dependencies(calibrate_camera_test vsgrasp-calibrate-camera)
