@@ -17,6 +17,19 @@ target_include_directories(vsgrasp_sim PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(vsgrasp_sim PRIVATE
   VSGRASP_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 
+# vsgrasp_sim_process: scenarios (JSON, randomization), camera faults, the --view
+# window and the process loop on LCM; tests run the loop in process on memq://.
+find_package(glfw3 3.3 REQUIRED)
+add_library(vsgrasp_sim_process
+  scenario.cc
+  camera_faults.cc
+  viewer.cc
+  sim_process.cc
+)
+target_link_libraries(vsgrasp_sim_process PUBLIC
+  vsgrasp_sim vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_cli nlohmann_json::nlohmann_json
+  PRIVATE glfw)
+
 # vsgrasp-sim: the process on the LCM protocol (lcmtypes/README.md).
 add_executable(vsgrasp-sim sim_main.cc)
-target_link_libraries(vsgrasp-sim PRIVATE vsgrasp_sim vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_cli)
+target_link_libraries(vsgrasp-sim PRIVATE vsgrasp_sim_process)

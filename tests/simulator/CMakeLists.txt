@@ -2,9 +2,17 @@
 # behaviour; the render benchmark is built, not run by ctest.
 vsgrasp_test(sim_world_test world_test.cc vsgrasp_sim)
 vsgrasp_test(sim_camera_renderer_test camera_renderer_test.cc vsgrasp_sim)
-vsgrasp_benchmark(sim_render_benchmark render_benchmark.cc vsgrasp_sim)
+vsgrasp_benchmark(sim_render_benchmark render_benchmark.cc vsgrasp_sim_process)
 vsgrasp_test(sim_base_driver_test base_driver_test.cc vsgrasp_sim)
 vsgrasp_test(sim_powercube_module_test powercube_module_test.cc vsgrasp_sim)
 vsgrasp_test(sim_robot_sim_test robot_sim_test.cc vsgrasp_sim)
 vsgrasp_test(sim_cli_test sim_cli_test.cc nlohmann_json::nlohmann_json)
 add_dependencies(sim_cli_test vsgrasp-sim)
+# Scenarios, camera faults and the process loop (in process on memq://).
+vsgrasp_test(sim_scenario_test scenario_test.cc vsgrasp_sim_process)
+target_compile_definitions(sim_scenario_test PRIVATE
+  VSGRASP_SIM_SCENARIOS_DIR="${CMAKE_SOURCE_DIR}/simulator/scenarios")
+vsgrasp_test(sim_camera_faults_test camera_faults_test.cc vsgrasp_sim_process)
+vsgrasp_test(sim_process_test sim_process_test.cc vsgrasp_sim_process)
+target_compile_definitions(sim_cli_test PRIVATE
+  VSGRASP_SIM_SCENARIOS_DIR="${CMAKE_SOURCE_DIR}/simulator/scenarios")

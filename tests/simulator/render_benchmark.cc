@@ -1,7 +1,15 @@
-// Render benchmark (issue 4): ms per rendered 640x480 frame, mj_step cost, and the
-// real-time factor of the home scene stepped at its timestep with the camera
-// rendered at 30 Hz. Prints a table; run by hand:
-//   build/bin/sim_render_benchmark [seconds_simulated=10]
+// Render benchmark (issue 4). Prints three tables; run by hand on a quiet machine:
+//   build/bin/sim_render_benchmark [seconds_simulated=10] [realtime_seconds=20]
+// 1. The library loop alone: ms per rendered 640x480 frame, World::Step cost, and the
+//    real-time factor of the home scene stepped at its timestep with the camera at
+//    30 Hz (no LCM).
+// 2. The whole vsgrasp-sim loop (SimProcess) in --fast alone: real-time factor with
+//    every message built and published, the share of wall time spent rendering and
+//    outside it (the issue's targets: >= 1.5x; outside rendering < 1/4).
+// 3. SimProcess in --realtime: late frames (published more than 5 ms after their
+//    33.3 ms slot) and the publication delay after capture.
+// LCM: $LCM_DEFAULT_URL when set (e.g. the project's udpm URL, to include the
+// multicast send of each 921,600-byte image), else memq:// (in process).
 // Shadows and reflections are off (CameraRenderer), per shared/PLATFORM.md.
 
 #include <algorithm>
@@ -10,8 +18,15 @@
 #include <cstdlib>
 #include <vector>
 
+#include <memory>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "lcmtypes/runtime/runtime.h"
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
+#include "simulator/sim_process.h"
 #include "simulator/world.h"
 
 namespace {
@@ -26,9 +41,43 @@ double Percentile(std::vector<double> v, double p) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// The SimProcess runs: the benchmark's scene (robot at 0.5 m, arm looking ahead).
+void RunProcess(bool fast, double seconds) {
   using namespace vsgrasp::sim;
-  const double sim_seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
+  const char* url = std::getenv("LCM_DEFAULT_URL");
+  auto lcm = std::make_unique<lcm::LCM>(url != nullptr ? url : "memq://");
+  SimOptions o;
+  o.fast = fast;
+  o.duration_s = seconds;
+  o.seed = 1;
+  const nlohmann::json scenario = nlohmann::json::parse(
+      R"({"robot_start": {"x_m": 0.5, "y_m": 0.15}, "arm_start": [0, 0.25, 0, -1.75]})");
+  SimProcess process(o, scenario, lcm.get());
+  const SimSummary s = process.Run();
+  const double rtf = s.sim_s / s.wall_s;
+  if (fast) {
+    std::printf("\n| vsgrasp-sim --fast alone (%s), %.0f s simulated | value |\n| --- | --- |\n",
+                url != nullptr ? url : "memq://", s.sim_s);
+    std::printf("| real-time factor | %.2f |\n", rtf);
+    std::printf("| ms per frame, whole loop (wall / frames) | %.2f |\n", 1000.0 * s.wall_s / s.frames);
+    std::printf("| ms per frame, rendering only | %.2f |\n", 1000.0 * s.render_s / s.frames);
+    std::printf("| share of wall time rendering | %.1f %% |\n", 100.0 * s.render_s / s.wall_s);
+    std::printf("| share of wall time outside rendering | %.1f %% |\n", 100.0 * (1.0 - s.render_s / s.wall_s));
+  } else {
+    std::printf("\n| vsgrasp-sim --realtime (%s), %.0f s | value |\n| --- | --- |\n",
+                url != nullptr ? url : "memq://", s.sim_s);
+    std::printf("| frames published | %lld |\n", static_cast<long long>(s.frames_published));
+    std::printf("| late frames (> 33.3 + 5 ms after due) | %lld |\n", static_cast<long long>(s.late_frames));
+    std::printf("| publication delay after capture, ms p50 / p99 / max | %.1f / %.1f / %.1f |\n",
+                s.frame_delay_ms_p50, s.frame_delay_ms_p99, s.frame_delay_ms_max);
+    std::printf("| real-time factor | %.3f |\n", rtf);
+    std::printf("| share of wall time rendering | %.1f %% |\n", 100.0 * s.render_s / s.wall_s);
+  }
+}
+
+// Table 1: the library loop, no LCM.
+void LibraryLoop(double sim_seconds) {
+  using namespace vsgrasp::sim;
   World world(World::DefaultSceneFile());
   HeadlessGlContext gl;
   CameraRenderer renderer(world.model(), world.CameraId(), PinholeIntrinsics::Reference());
@@ -69,5 +118,13 @@ int main(int argc, char** argv) {
   std::printf("| rendering share of wall time | %.1f %% | | |\n", 100.0 * render_total_ms / wall_ms);
   std::printf("| physics share of wall time | %.1f %% | | |\n", 100.0 * step_total_ms / wall_ms);
   std::printf("| real-time factor (physics + camera 30 Hz) | %.2f | | |\n", rtf);
+}
+
+int main(int argc, char** argv) {
+  const double sim_seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
+  const double realtime_seconds = argc > 2 ? std::atof(argv[2]) : 20.0;
+  LibraryLoop(sim_seconds);
+  RunProcess(/*fast=*/true, sim_seconds);
+  if (realtime_seconds > 0) RunProcess(/*fast=*/false, realtime_seconds);
   return 0;
 }

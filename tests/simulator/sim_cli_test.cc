@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -117,9 +118,82 @@ TEST_F(SimCliTest, BadArgumentsAreErrors) {
 }
 
 TEST_F(SimCliTest, SilentSyncProcessIsAClearError) {
-  const auto r = RunTool("vsgrasp-sim", "--fast --sync CONTROLLER --sync-timeout 0.3 --duration 1");
+  // Never started: the start-up timeout applies (not --sync-timeout), and says so.
+  const auto r = RunTool("vsgrasp-sim",
+                         "--fast --sync CONTROLLER --sync-timeout 100 --sync-startup-timeout 0.3 --duration 1");
   EXPECT_EQ(r.exit_code, 4);
-  EXPECT_NE(r.err.find("'CONTROLLER' did not acknowledge tick 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'CONTROLLER' did not acknowledge tick 0 within the start-up timeout of 0.3 s"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(RunTool("vsgrasp-sim", "--fast --sync A --sync-startup-timeout 0").exit_code, 2);
+}
+
+TEST_F(SimCliTest, ViewWithoutADisplayIsAClearError) {
+  const char* display = std::getenv("DISPLAY");
+  const std::string saved = display != nullptr ? display : "";
+  unsetenv("DISPLAY");
+  unsetenv("WAYLAND_DISPLAY");
+  const auto r = RunTool("vsgrasp-sim", "--view --fast --duration 0.1");
+  if (display != nullptr) setenv("DISPLAY", saved.c_str(), 1);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--view needs a display, and DISPLAY is not set"), std::string::npos) << r.err;
+}
+
+// A smoke run of the window under a virtual X server, when xvfb-run is installed.
+TEST_F(SimCliTest, ViewOpensAWindowUnderXvfb) {
+  if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) GTEST_SKIP() << "xvfb-run is not installed";
+  const std::string cmd = std::string("xvfb-run -a -s '-screen 0 1280x1024x24' ") + VSGRASP_BIN_DIR +
+                          "/vsgrasp-sim --view --fast --duration 0.5 2>/tmp/vsgrasp_sim_view_err.txt";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int status = pclose(pipe);
+  std::ifstream err_file("/tmp/vsgrasp_sim_view_err.txt");
+  const std::string err((std::istreambuf_iterator<char>(err_file)), std::istreambuf_iterator<char>());
+  std::remove("/tmp/vsgrasp_sim_view_err.txt");
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << err;
+  const nlohmann::json j = nlohmann::json::parse(LastLine(out));
+  EXPECT_EQ(j.at("frames").get<int>(), 15);
+}
+
+TEST_F(SimCliTest, RandomizedScenarioReportsWhatItDrew) {
+  const std::string path = std::string(VSGRASP_SIM_SCENARIOS_DIR) + "/randomized.json";
+  const auto a = RunTool("vsgrasp-sim", "--fast --duration 0.1 --seed 5 --scenario " + path);
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const size_t at = a.err.find("vsgrasp-sim: randomized (seed 5): {");
+  ASSERT_NE(at, std::string::npos) << a.err;
+  const std::string line = a.err.substr(at, a.err.find('\n', at) - at);
+  const nlohmann::json j = nlohmann::json::parse(line.substr(line.find('{')));
+  for (const char* key : {"target", "distance_m", "bearing_deg", "heading_deg", "robot_start", "lighting_scale",
+                          "track_slip"}) {
+    EXPECT_TRUE(j.contains(key)) << key << " missing in " << line;
+  }
+  const auto b = RunTool("vsgrasp-sim", "--fast --duration 0.1 --seed 5 --scenario " + path);
+  EXPECT_NE(b.err.find(line), std::string::npos) << "the same seed drew differently";
+}
+
+TEST_F(SimCliTest, ExampleScenariosRun) {
+  for (const char* name : {"default.json", "faults.json", "randomized.json"}) {
+    const auto r = RunTool("vsgrasp-sim", std::string("--fast --duration 0.2 --scenario ") +
+                                              VSGRASP_SIM_SCENARIOS_DIR + "/" + name);
+    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
+  }
+}
+
+TEST_F(SimCliTest, RealtimeSummaryCountsLateFrames) {
+  // No timing assertion: only that the figures are there and consistent.
+  const auto r = RunTool("vsgrasp-sim", "--realtime --duration 0.5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(LastLine(r.out));
+  EXPECT_EQ(j.at("frames").get<int>(), 15);
+  EXPECT_EQ(j.at("frames_published").get<int>(), 15);
+  EXPECT_LE(j.at("late_frames").get<int>(), 15);
+  EXPECT_GE(j.at("frame_delay_ms").at("max").get<double>(), j.at("frame_delay_ms").at("p50").get<double>());
+  EXPECT_NE(r.err.find("15 frames published"), std::string::npos) << r.err;
 }
 
 TEST_F(SimCliTest, ExitsCleanlyOnSigterm) {

@@ -1,0 +1,580 @@
+#include "simulator/sim_process.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <functional>
+#include <thread>
+
+#include <opencv2/core.hpp>
+
+#include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/runtime.h"
+#include "simulator/camera_faults.h"
+#include "simulator/camera_renderer.h"
+#include "simulator/gl_context.h"
+#include "simulator/robot_sim.h"
+#include "simulator/viewer.h"
+#include "simulator/world.h"
+#include "tools/common/cli.h"
+#include "vsgrasp_lcm/arm_command_t.hpp"
+#include "vsgrasp_lcm/arm_status_t.hpp"
+#include "vsgrasp_lcm/base_command_t.hpp"
+#include "vsgrasp_lcm/base_status_t.hpp"
+#include "vsgrasp_lcm/camera_info_t.hpp"
+#include "vsgrasp_lcm/estop_t.hpp"
+#include "vsgrasp_lcm/gripper_command_t.hpp"
+#include "vsgrasp_lcm/gripper_status_t.hpp"
+#include "vsgrasp_lcm/ground_truth_t.hpp"
+#include "vsgrasp_lcm/image_t.hpp"
+#include "vsgrasp_lcm/sim_clock_ack_t.hpp"
+#include "vsgrasp_lcm/sim_clock_t.hpp"
+
+namespace vsgrasp::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+constexpr int64_t kTickUs = 1000;
+constexpr int64_t kFramePeriodNumUs = 1000000;  // frame n is due at n * 1e6 / 30 us
+constexpr int64_t kFrameRateHz = 30;
+constexpr auto kStartupRepeat = std::chrono::milliseconds(100);
+constexpr auto kWallHeartbeat = std::chrono::milliseconds(200);
+constexpr auto kViewPeriod = std::chrono::milliseconds(50);
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+vsgrasp_lcm::pose_t PoseMsg(const Transform& T_cm) {
+  vsgrasp_lcm::pose_t p{};
+  for (int i = 0; i < 3; ++i) p.position_m[i] = T_cm.translation()[i] / 100.0;
+  const Eigen::Quaterniond q(T_cm.linear());
+  p.orientation_wxyz[0] = q.w();
+  p.orientation_wxyz[1] = q.x();
+  p.orientation_wxyz[2] = q.y();
+  p.orientation_wxyz[3] = q.z();
+  return p;
+}
+
+bool AllFinite(std::initializer_list<double> values) {
+  for (double v : values) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(p * static_cast<double>(v.size() - 1))];
+}
+
+// The base driver's record of the last command it obeyed, for base_status_t's
+// tracing fields.
+struct BaseCommandTrace {
+  int64_t command_utime = -1;       // the command's own utime
+  int64_t applied_utime = -1;       // when the driver took it in (protocol time)
+  int64_t source_image_utime = -1;  // the command's source_image_utime
+};
+
+// Receives commands and turns them into driver calls. Malformed messages are logged
+// (stderr), counted in the heartbeat, and ignored as a whole.
+class CommandHandler {
+ public:
+  // `now_utime` gives the protocol time at which a command is applied.
+  CommandHandler(RobotSim* sim, runtime::HeartbeatPublisher* heartbeat, std::function<int64_t()> now_utime)
+      : sim_(sim), hb_(heartbeat), now_utime_(std::move(now_utime)) {}
+
+  void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_command_t* msg) {
+    const double now = sim_->now_s();
+    using M = vsgrasp_lcm::base_command_t;
+    if (!AllFinite({msg->v_m_s, msg->w_rad_s})) return Reject("BASE_COMMAND with a non-finite value");
+    CommandStatus status = CommandStatus::kAccepted;
+    if (msg->mode == M::MODE_VELOCITY) {
+      status = sim_->base().CommandVelocity(msg->v_m_s, msg->w_rad_s, now);
+    } else if (msg->mode == M::MODE_STOP) {
+      status = sim_->base().CommandStop(now);
+    } else if (msg->mode == M::MODE_ENABLE) {
+      status = sim_->base().CommandEnable(now);
+    } else {
+      return Reject("BASE_COMMAND with unknown mode " + std::to_string(msg->mode));
+    }
+    // Motors off or e-stopped: not malformed, the driver's state; not obeyed either.
+    if (status != CommandStatus::kAccepted) return;
+    trace_.command_utime = msg->utime;
+    trace_.applied_utime = now_utime_();
+    trace_.source_image_utime = msg->source_image_utime;
+  }
+
+  void OnArm(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_command_t* msg) {
+    using M = vsgrasp_lcm::arm_module_command_t;
+    // Validate the whole message first: a driver never acts on part of one.
+    if (msg->num_modules != static_cast<int>(msg->modules.size())) return Reject("ARM_COMMAND size mismatch");
+    for (const M& m : msg->modules) {
+      if (m.module_id < kFirstModuleId || m.module_id >= kFirstModuleId + 4) {
+        return Reject("ARM_COMMAND for unknown module id " + std::to_string(m.module_id));
+      }
+      if (!AllFinite({m.position_rad, m.velocity_rad_s, m.max_velocity_rad_s, m.max_acceleration_rad_s2})) {
+        return Reject("ARM_COMMAND with a non-finite value");
+      }
+      if (m.mode != M::MODE_NONE && m.mode != M::MODE_RESET && m.mode != M::MODE_HOME && m.mode != M::MODE_HALT &&
+          m.mode != M::MODE_POSITION_RAMP && m.mode != M::MODE_VELOCITY) {
+        return Reject("ARM_COMMAND with unknown mode " + std::to_string(m.mode));
+      }
+    }
+    const double now = sim_->now_s();
+    for (const M& m : msg->modules) {
+      PowercubeModule& module = sim_->module(m.module_id - kFirstModuleId);
+      switch (m.mode) {
+        case M::MODE_RESET: module.Reset(now); break;
+        case M::MODE_HOME: module.Home(now); break;
+        case M::MODE_HALT: module.Halt(now); break;
+        case M::MODE_POSITION_RAMP:
+          module.MoveRamp(m.position_rad, m.max_velocity_rad_s, m.max_acceleration_rad_s2, now);
+          break;
+        case M::MODE_VELOCITY: module.MoveVelocity(m.velocity_rad_s, now); break;
+        default: break;
+      }
+    }
+  }
+
+  void OnGripper(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::gripper_command_t* msg) {
+    using M = vsgrasp_lcm::gripper_command_t;
+    GripperCommandStatus status = GripperCommandStatus::kAccepted;
+    switch (msg->mode) {
+      case M::MODE_HALT: status = sim_->gripper().Halt(); break;
+      case M::MODE_MOVE: status = sim_->gripper().Move(msg->width_m, msg->speed_m_s); break;
+      case M::MODE_GRIP: status = sim_->gripper().Grip(msg->force_n, msg->speed_m_s); break;
+      case M::MODE_RESET: status = sim_->gripper().Reset(); break;
+      case M::MODE_HOME: status = sim_->gripper().Home(); break;
+      default: return Reject("GRIPPER_COMMAND with unknown mode " + std::to_string(msg->mode));
+    }
+    if (status == GripperCommandStatus::kRejectedNonFinite || status == GripperCommandStatus::kRejectedInvalid) {
+      Reject("GRIPPER_COMMAND with a non-finite or out-of-range value");
+    }
+  }
+
+  void OnEstop(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::estop_t* msg) {
+    if (!msg->engaged) return;  // released: the base waits for MODE_ENABLE
+    sim_->base().EStop();
+    for (int i = 0; i < 4; ++i) sim_->module(i).Halt(sim_->now_s());
+    sim_->gripper().Halt();
+  }
+
+  void OnAck(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::sim_clock_ack_t* msg) {
+    auto it = acks_.find(msg->process);
+    if (it == acks_.end()) {
+      acks_[msg->process] = msg->tick;
+    } else {
+      it->second = std::max(it->second, msg->tick);
+    }
+  }
+  int64_t AckedTick(const std::string& process) const {
+    auto it = acks_.find(process);
+    return it == acks_.end() ? -1 : it->second;
+  }
+
+  const BaseCommandTrace& trace() const { return trace_; }
+
+ private:
+  void Reject(const std::string& why) {
+    std::fprintf(stderr, "vsgrasp-sim: ignored malformed message: %s\n", why.c_str());
+    hb_->CountError();
+  }
+  RobotSim* sim_;
+  runtime::HeartbeatPublisher* hb_;
+  std::function<int64_t()> now_utime_;
+  std::map<std::string, int64_t> acks_;
+  BaseCommandTrace trace_;
+};
+
+}  // namespace
+
+json SimSummary::ToJson() const {
+  return {{"sim_s", sim_s},
+          {"wall_s", wall_s},
+          {"frames", frames},
+          {"real_time_factor", wall_s > 0 ? sim_s / wall_s : 0.0},
+          {"frames_published", frames_published},
+          {"frames_dropped", frames_dropped},
+          {"late_frames", late_frames},
+          {"frame_delay_ms", {{"p50", frame_delay_ms_p50}, {"p99", frame_delay_ms_p99}, {"max", frame_delay_ms_max}}},
+          {"render_share", wall_s > 0 ? render_s / wall_s : 0.0}};
+}
+
+struct SimProcess::Impl {
+  Impl(const SimOptions& o, const json& scenario_json, lcm::LCM* l)
+      : opt(o),
+        lcm(l),
+        world(World::DefaultSceneFile()),
+        scenario(ParseScenario(scenario_json, world)),
+        realized(SetUpWorld(scenario, o.seed, &world)),
+        robot(&world, scenario.modules_homed),
+        intrinsics(PinholeIntrinsics::Reference()),
+        renderer(world.model(), world.CameraId(), intrinsics),
+        faults(scenario.faults, o.seed),
+        heartbeat(l, "SIM"),
+        handler(&robot, &heartbeat, [this] { return ProtocolNow(); }) {
+    if (realized.randomized) {
+      std::fprintf(stderr, "vsgrasp-sim: randomized (seed %llu): %s\n", static_cast<unsigned long long>(o.seed),
+                   realized.ToJson().dump().c_str());
+    }
+    if (o.view) viewer = std::make_unique<Viewer>(world.model());
+    gl.MakeCurrent();
+    lcm->subscribe(channels::kBaseCommand, &CommandHandler::OnBase, &handler);
+    lcm->subscribe(channels::kArmCommand, &CommandHandler::OnArm, &handler);
+    lcm->subscribe(channels::kGripperCommand, &CommandHandler::OnGripper, &handler);
+    lcm->subscribe(channels::kEstop, &CommandHandler::OnEstop, &handler);
+    lcm->subscribe(channels::kSimClockAck, &CommandHandler::OnAck, &handler);
+    for (const MarkInfo& m : world.marks()) ids[m.object_body] = m.payload_text.substr(0, 3);
+    for (const std::string& b : world.FreeBodies()) start_z[b] = world.world_T_body_cm(b).translation().z();
+  }
+
+  // Protocol time now: simulated us in --fast; in --realtime the wall clock (a
+  // command is taken in when it is received).
+  int64_t ProtocolNow() const {
+    return opt.fast ? static_cast<int64_t>(std::llround(world.time_s() * 1e6)) : runtime::WallUtime();
+  }
+  int64_t UtimeOfSim(int64_t sim_us) const { return opt.fast ? sim_us : wall_start_utime + sim_us; }
+
+  void PublishClock(int64_t tick) {
+    vsgrasp_lcm::sim_clock_t clock{};
+    clock.utime = tick * kTickUs;
+    clock.tick = tick;
+    const double wall_s = Seconds(Clock::now() - wall_start);
+    clock.real_time_factor = wall_s > 0 ? clock.utime * 1e-6 / wall_s : 0.0;
+    lcm->publish(channels::kSimClock, &clock);
+  }
+
+  // Heartbeats at 5 Hz of wall time in both modes: the launcher counts 1 s of wall
+  // time without one as a lost process, whatever the simulated rate. overruns =
+  // late frames (--realtime).
+  void HeartbeatNow(int64_t utime) {
+    const auto now = Clock::now();
+    if (now - last_heartbeat < kWallHeartbeat) return;
+    const double dt = Seconds(now - last_heartbeat);
+    heartbeat.SetLoopStats(static_cast<double>(tick - heartbeat_tick) / dt, late_frames);
+    heartbeat.Tick(utime, true);
+    last_heartbeat = now;
+    heartbeat_tick = tick;
+  }
+
+  // Waits for every --sync process to acknowledge `tick`. The first
+  // acknowledgement of each process falls under the start-up timeout, during which
+  // heartbeats and (for tick 0) SIM_CLOCK are repeated every 100 ms of wall time, so
+  // processes started after the simulator's first RUNNING heartbeat find them.
+  // Returns false on a timeout (after reporting it).
+  bool WaitForAcks(int64_t tick) {
+    const auto start = Clock::now();
+    auto next_repeat = start + kStartupRepeat;
+    for (const std::string& name : opt.sync) {
+      while (handler.AckedTick(name) < tick && !runtime::StopRequested()) {
+        const bool startup = handler.AckedTick(name) < 0;
+        const double timeout_s = startup ? opt.sync_startup_timeout_s : opt.sync_timeout_s;
+        const auto now = Clock::now();
+        if (Seconds(now - start) > timeout_s) {
+          std::string missing;
+          for (const std::string& n : opt.sync) {
+            if (handler.AckedTick(n) < tick) missing += (missing.empty() ? "'" : ", '") + n + "'";
+          }
+          if (startup) {
+            std::fprintf(stderr,
+                         "vsgrasp-sim: error: process '%s' did not acknowledge tick %lld within the start-up timeout "
+                         "of %.1f s (--sync-startup-timeout; it never acknowledged a tick; still missing: %s). Is it "
+                         "running on the simulated clock and publishing SIM_CLOCK_ACK as '%s'?\n",
+                         name.c_str(), static_cast<long long>(tick), timeout_s, missing.c_str(), name.c_str());
+          } else {
+            std::fprintf(stderr,
+                         "vsgrasp-sim: error: process '%s' did not acknowledge tick %lld within %.1f s "
+                         "(--sync-timeout; last acknowledged tick %lld; still missing: %s)\n",
+                         name.c_str(), static_cast<long long>(tick), timeout_s,
+                         static_cast<long long>(handler.AckedTick(name)), missing.c_str());
+          }
+          heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_ERROR, "sync timeout: " + name);
+          heartbeat.Tick(UtimeOfSim(tick * kTickUs), true);
+          return false;
+        }
+        if (now >= next_repeat) {
+          if (tick == 0) PublishClock(0);
+          next_repeat += kStartupRepeat;
+        }
+        HeartbeatNow(UtimeOfSim(tick * kTickUs));
+        if (runtime::HandleFor(*lcm, 1) < 0) {
+          std::fprintf(stderr, "vsgrasp-sim: error: LCM failed while waiting for --sync acknowledgements\n");
+          return false;
+        }
+      }
+    }
+    return true;
+  }
+
+  void PublishState(int64_t sim_us) {
+    const int64_t utime = UtimeOfSim(sim_us);
+    const int64_t tick_now = sim_us / kTickUs;
+    if (tick_now % 10 == 0) {  // ARM_STATUS, 100 Hz
+      vsgrasp_lcm::arm_status_t msg{};
+      msg.utime = utime;
+      msg.seq = seq_arm++;
+      msg.num_modules = 4;
+      for (int i = 0; i < 4; ++i) {
+        vsgrasp_lcm::arm_module_status_t m{};
+        m.module_id = static_cast<int8_t>(kFirstModuleId + i);
+        m.position_rad = world.ArmPosition(i);
+        m.velocity_rad_s = world.ArmVelocity(i);
+        m.current_a = 0;  // not modelled
+        m.state = robot.module(i).state();
+        m.error_code = static_cast<int32_t>(robot.module(i).error());
+        m.brake_active = robot.module(i).brake_active();
+        msg.modules.push_back(m);
+      }
+      lcm->publish(channels::kArmStatus, &msg);
+    }
+    if (tick_now % 20 == 0) {  // BASE_STATUS, GRIPPER_STATUS, SIM_GROUND_TRUTH: 50 Hz
+      vsgrasp_lcm::base_status_t b{};
+      b.utime = utime;
+      b.seq = seq_base++;
+      b.x_m = robot.base().odom_x_m();
+      b.y_m = robot.base().odom_y_m();
+      b.yaw_rad = robot.base().odom_yaw_rad();
+      b.v_m_s = robot.base().track_v_m_s();
+      b.w_rad_s = robot.base().track_w_rad_s();
+      b.flags = robot.base().flags();
+      b.battery_v = 25.2;  // [assumed] a full 24 V pack; not modelled
+      const BaseCommandTrace& trace = handler.trace();
+      b.last_command_utime = trace.command_utime;
+      b.last_command_applied_utime = trace.applied_utime;
+      b.last_command_source_image_utime = trace.source_image_utime;
+      lcm->publish(channels::kBaseStatus, &b);
+
+      vsgrasp_lcm::gripper_status_t g{};
+      g.utime = utime;
+      g.seq = seq_grip++;
+      g.width_m = world.GripperWidth();
+      g.velocity_m_s = world.GripperWidthRate();
+      g.force_n = robot.gripper().force_estimate_n();
+      g.state = robot.gripper().state();
+      g.error_code = 0;
+      g.object_detected = robot.gripper().object_detected();
+      lcm->publish(channels::kGripperStatus, &g);
+
+      vsgrasp_lcm::ground_truth_t gt{};
+      gt.utime = utime;
+      gt.world_T_base = PoseMsg(world.world_T_base_cm());
+      gt.world_T_ee = PoseMsg(world.world_T_ee_cm());
+      gt.world_T_camera = PoseMsg(world.world_T_cam_cm());
+      for (int i = 0; i < 3; ++i) gt.q[i] = 0.0;
+      for (int i = 0; i < 3; ++i) gt.q[3 + i] = world.ArmPosition(1 + i);
+      gt.gripper_width_m = world.GripperWidth();
+      for (const std::string& body : world.FreeBodies()) {
+        vsgrasp_lcm::object_state_t o{};
+        o.id = ids.count(body) ? ids[body] : body;
+        o.world_T_object = PoseMsg(world.world_T_object_bottom_cm(body));
+        bool has_mark = false;
+        for (const MarkInfo& m : world.marks()) has_mark = has_mark || m.object_body == body;
+        // Objects without a mark: their own frame.
+        o.world_T_mark = has_mark ? PoseMsg(WorldTMarkCm(world, body)) : o.world_T_object;
+        o.held = world.IsHeld(body) && !world.TouchesOtherThanJaws(body);
+        o.lift_m = (world.world_T_body_cm(body).translation().z() - start_z[body]) / 100.0;
+        gt.objects.push_back(o);
+      }
+      gt.num_objects = static_cast<int32_t>(gt.objects.size());
+      lcm->publish(channels::kSimGroundTruth, &gt);
+    }
+    // CAMERA_IMAGE at 30 Hz: frame n is captured at n / 30 s (the tick it falls in).
+    const int64_t frame_us = (frames * kFramePeriodNumUs + kFrameRateHz - 1) / kFrameRateHz;
+    if (sim_us >= frame_us) {
+      const int64_t n = frames++;
+      const auto r0 = Clock::now();
+      renderer.Render(world.model(), world.data(), &rgb);
+      render_s += Seconds(Clock::now() - r0);
+      const bool dropped = faults.NextFrameDropped(n);
+      if (!dropped) {
+        faults.AddNoise(&rgb);
+        vsgrasp_lcm::image_t img{};
+        img.utime = utime;
+        img.seq = n;  // the source's frame counter: a dropped frame leaves a gap
+        img.camera_id = "sim_ee_camera";
+        img.width = rgb.cols;
+        img.height = rgb.rows;
+        img.stride = rgb.cols * 3;
+        img.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
+        img.size = static_cast<int32_t>(rgb.total() * 3);
+        img.data.assign(rgb.data, rgb.data + img.size);
+        pending.push_back({sim_us + faults.publish_delay_us(), std::move(img)});
+      }
+    }
+    for (size_t i = 0; i < pending.size();) {
+      if (pending[i].publish_at_us <= sim_us) {
+        lcm->publish(channels::kCameraImage, &pending[i].msg);
+        ++frames_published;
+        if (!opt.fast) {
+          // Lateness against the wall schedule of this run (see SimSummary).
+          const double delay_ms = Seconds(Clock::now() - wall_start) * 1e3 - pending[i].publish_at_us * 1e-3;
+          delays_ms.push_back(delay_ms);
+          if (delay_ms > 1e3 / kFrameRateHz + opt.late_frame_margin_s * 1e3) ++late_frames;
+        }
+        pending.erase(pending.begin() + static_cast<long>(i));
+      } else {
+        ++i;
+      }
+    }
+    if (tick_now % 1000 == 0) {  // CAMERA_INFO, 1 Hz
+      vsgrasp_lcm::camera_info_t info{};
+      info.utime = utime;
+      info.camera_id = "sim_ee_camera";
+      info.width = intrinsics.width_px;
+      info.height = intrinsics.height_px;
+      const Eigen::Matrix3d K = intrinsics.K();
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) info.K[3 * r + c] = K(r, c);
+      }
+      info.num_distortion = 5;
+      info.distortion.assign(5, 0.0);  // the simulated lens is an ideal pinhole
+      lcm->publish(channels::kCameraInfo, &info);
+    }
+  }
+
+  void MaybeView() {
+    if (!viewer) return;
+    const auto now = Clock::now();
+    if (now - last_view < kViewPeriod) return;
+    last_view = now;
+    if (!viewer->Draw(world.model(), world.data(), rgb)) runtime::RequestStop();
+    gl.MakeCurrent();
+  }
+
+  SimSummary Run() {
+    SimSummary summary;
+    wall_start = Clock::now();
+    wall_start_utime = runtime::WallUtime();
+    last_heartbeat = wall_start - kWallHeartbeat;
+    const int64_t end_us = opt.duration_s > 0 ? static_cast<int64_t>(std::llround(opt.duration_s * 1e6)) : -1;
+    heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING,
+                       opt.sync.empty() ? "" : "waiting for the first SIM_CLOCK_ACK of every --sync process");
+    bool synced_once = opt.sync.empty();
+
+    // The tick order (simulator/README.md, "Time and the --sync handshake"):
+    //   tick 0: SIM_CLOCK 0 (the start-up hello); wait for acks; state at t = 0.
+    //   tick N >= 1: physics to t_N; faults due at t_N; state stamped t_N;
+    //                SIM_CLOCK N; wait for acks of N.
+    // Commands received while waiting for the acks of tick N are applied at t_N,
+    // before the physics steps past it.
+    for (tick = 0; !runtime::StopRequested(); ++tick) {
+      const int64_t sim_us = tick * kTickUs;
+      if (end_us >= 0 && sim_us >= end_us) break;
+      if (opt.fast) {
+        const double t = sim_us * 1e-6;
+        while (world.time_s() < t - 1e-9) robot.Step();
+        InjectFaults(t);
+        if (tick > 0) PublishState(sim_us);
+        PublishClock(tick);
+        if (!WaitForAcks(tick)) {
+          summary.exit_code = 4;
+          break;
+        }
+        if (!synced_once) {
+          synced_once = true;
+          heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
+        }
+        runtime::DrainLcm(*lcm);
+        if (tick == 0) PublishState(sim_us);
+        HeartbeatNow(sim_us);
+      } else {
+        // Real time: sleep until this tick's wall time, handling messages meanwhile,
+        // then step the physics up to it and publish.
+        const auto due = wall_start + std::chrono::microseconds(sim_us);
+        while (Clock::now() < due && !runtime::StopRequested()) {
+          const int ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(due - Clock::now()).count());
+          if (ms > 0) {
+            runtime::HandleFor(*lcm, ms);
+          } else {
+            std::this_thread::sleep_until(due);
+          }
+        }
+        runtime::DrainLcm(*lcm);
+        const double t = sim_us * 1e-6;
+        while (world.time_s() < t - 1e-9) robot.Step();
+        InjectFaults(t);
+        PublishState(sim_us);
+        HeartbeatNow(UtimeOfSim(sim_us));
+      }
+      MaybeView();
+    }
+
+    heartbeat.SetState(summary.exit_code == 0 ? vsgrasp_lcm::heartbeat_t::STATE_STOPPING
+                                              : vsgrasp_lcm::heartbeat_t::STATE_ERROR,
+                       summary.exit_code == 0 ? "" : "sync timeout");
+    heartbeat.Tick(opt.fast ? tick * kTickUs : runtime::WallUtime(), true);
+    summary.wall_s = Seconds(Clock::now() - wall_start);
+    summary.sim_s = world.time_s();
+    summary.ticks = tick;
+    summary.frames = frames;
+    summary.frames_published = frames_published;
+    summary.frames_dropped = faults.dropped();
+    summary.late_frames = late_frames;
+    summary.frame_delay_ms_p50 = Percentile(delays_ms, 0.5);
+    summary.frame_delay_ms_p99 = Percentile(delays_ms, 0.99);
+    summary.frame_delay_ms_max = Percentile(delays_ms, 1.0);
+    summary.render_s = render_s;
+    // A digest of the final physical state and the last image, so runs can be
+    // compared bit for bit (FNV-1a).
+    uint64_t digest = 1469598103934665603ull;
+    auto mix = [&digest](const void* p, size_t n) {
+      for (size_t i = 0; i < n; ++i) digest = (digest ^ static_cast<const uint8_t*>(p)[i]) * 1099511628211ull;
+    };
+    mix(world.data()->qpos, sizeof(mjtNum) * world.model()->nq);
+    mix(world.data()->qvel, sizeof(mjtNum) * world.model()->nv);
+    if (!rgb.empty()) mix(rgb.data, rgb.total() * rgb.elemSize());
+    summary.digest = digest;
+    return summary;
+  }
+
+  void InjectFaults(double t) {
+    const FaultConfig& f = scenario.faults;
+    if (!error_injected && f.error_module_id > 0 && t >= f.error_time_s - 1e-9) {
+      robot.module(f.error_module_id - kFirstModuleId).InjectError();
+      error_injected = true;
+    }
+  }
+
+  SimOptions opt;
+  lcm::LCM* lcm;
+  World world;
+  Scenario scenario;
+  RealizedScenario realized;
+  RobotSim robot;
+  HeadlessGlContext gl;  // before the renderer, which needs it current
+  PinholeIntrinsics intrinsics;
+  CameraRenderer renderer;
+  CameraFaults faults;
+  runtime::HeartbeatPublisher heartbeat;
+  CommandHandler handler;
+  std::unique_ptr<Viewer> viewer;
+
+  std::map<std::string, std::string> ids;
+  std::map<std::string, double> start_z;
+  Clock::time_point wall_start, last_heartbeat, last_view;
+  int64_t wall_start_utime = 0;
+  int64_t tick = 0, heartbeat_tick = 0, frames = 0, frames_published = 0, late_frames = 0;
+  int64_t seq_base = 0, seq_arm = 0, seq_grip = 0;
+  double render_s = 0;
+  bool error_injected = false;
+  cv::Mat rgb;
+  struct PendingImage {
+    int64_t publish_at_us;
+    vsgrasp_lcm::image_t msg;
+  };
+  std::vector<PendingImage> pending;
+  std::vector<double> delays_ms;
+};
+
+SimProcess::SimProcess(const SimOptions& options, const json& scenario, lcm::LCM* lcm)
+    : impl_(std::make_unique<Impl>(options, scenario, lcm)) {}
+SimProcess::~SimProcess() = default;
+SimSummary SimProcess::Run() { return impl_->Run(); }
+const RealizedScenario& SimProcess::realized() const { return impl_->realized; }
+
+}  // namespace vsgrasp::sim

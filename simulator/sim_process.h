@@ -1,0 +1,72 @@
+#pragma once
+
+// The vsgrasp-sim process loop (issue 4), as a class so tests can run it in
+// process on LCM memq://: commands in (BASE_COMMAND, ARM_COMMAND, GRIPPER_COMMAND,
+// ESTOP, SIM_CLOCK_ACK), state out at the rates of lcmtypes/README.md, the clock
+// (--realtime pacing or --fast SIM_CLOCK with the --sync handshake), scenario faults,
+// and the run summary. simulator/README.md documents the tick order and the
+// handshake exactly; sim_main.cc only parses the command line.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
+
+#include "simulator/scenario.h"
+
+namespace vsgrasp::sim {
+
+struct SimOptions {
+  uint64_t seed = 0;
+  bool fast = false;
+  double duration_s = -1;               // <= 0: until SIGINT/SIGTERM
+  std::vector<std::string> sync;        // --sync NAME...
+  double sync_timeout_s = 10.0;         // per tick, once every process has acknowledged once
+  double sync_startup_timeout_s = 60.0; // for the first acknowledgement of each process
+  bool view = false;                    // a GLFW window (needs a display)
+  double late_frame_margin_s = 0.005;   // --realtime: late = published after its slot + this
+};
+
+/// What a run did. In --realtime a frame's delay is its wall publication time minus
+/// its due time (capture + added latency, on the wall clock of the run); a frame is
+/// late when the delay exceeds the frame period (33.3 ms, its slot) plus
+/// late_frame_margin_s. Delays are 0 in --fast (no wall schedule).
+struct SimSummary {
+  int exit_code = 0;     // 0, or 4 for a --sync timeout
+  double sim_s = 0, wall_s = 0;
+  int64_t ticks = 0;
+  int64_t frames = 0;            // captured (rendered)
+  int64_t frames_published = 0;
+  int64_t frames_dropped = 0;    // by the scenario's faults
+  int64_t late_frames = 0;
+  double frame_delay_ms_p50 = 0, frame_delay_ms_p99 = 0, frame_delay_ms_max = 0;
+  double render_s = 0;           // wall time spent rendering camera frames
+  uint64_t digest = 0;           // FNV-1a of qpos, qvel and the last frame
+  /// The stdout line: {"sim_s", "wall_s", "frames", "real_time_factor", ...}.
+  nlohmann::json ToJson() const;
+};
+
+class SimProcess {
+ public:
+  /// Builds the world from the default scene, validates and applies `scenario`
+  /// (JSON; null for none; throws cli::CliError on a bad one), prints the realized
+  /// randomization on stderr, and subscribes on `lcm` (borrowed; outlives this).
+  SimProcess(const SimOptions& options, const nlohmann::json& scenario, lcm::LCM* lcm);
+  ~SimProcess();
+  SimProcess(const SimProcess&) = delete;
+  SimProcess& operator=(const SimProcess&) = delete;
+
+  /// Runs until --duration, runtime::StopRequested(), or a --sync timeout.
+  SimSummary Run();
+
+  const RealizedScenario& realized() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vsgrasp::sim
