@@ -224,6 +224,11 @@ struct SimProcess::Impl {
     }
     if (o.view) viewer = std::make_unique<Viewer>(world.model());
     gl.MakeCurrent();
+    // Warm-up: llvmpipe compiles its shaders on the first render (hundreds of ms),
+    // which would otherwise put every --realtime frame of the first seconds late.
+    // The image is discarded; rendering changes no simulation state.
+    renderer.Render(world.model(), world.data(), &rgb);
+    rgb.release();
     lcm->subscribe(channels::kBaseCommand, &CommandHandler::OnBase, &handler);
     lcm->subscribe(channels::kArmCommand, &CommandHandler::OnArm, &handler);
     lcm->subscribe(channels::kGripperCommand, &CommandHandler::OnGripper, &handler);

@@ -1,5 +1,5 @@
 // Render benchmark (issue 4). Prints three tables; run by hand on a quiet machine:
-//   build/bin/sim_render_benchmark [seconds_simulated=10] [realtime_seconds=20]
+//   build/bin/sim_render_benchmark [seconds_simulated=10] [realtime_seconds=20] [offsamples]
 // 1. The library loop alone: ms per rendered 640x480 frame, World::Step cost, and the
 //    real-time factor of the home scene stepped at its timestep with the camera at
 //    30 Hz (no LCM).
@@ -76,9 +76,12 @@ void RunProcess(bool fast, double seconds) {
 }
 
 // Table 1: the library loop, no LCM.
-void LibraryLoop(double sim_seconds) {
+// `offsamples` >= 0 overrides the model's multisampling (home.xml: 4), to show what
+// anti-aliasing costs on llvmpipe.
+void LibraryLoop(double sim_seconds, int offsamples) {
   using namespace vsgrasp::sim;
   World world(World::DefaultSceneFile());
+  if (offsamples >= 0) world.mutable_model()->vis.quality.offsamples = offsamples;
   HeadlessGlContext gl;
   CameraRenderer renderer(world.model(), world.CameraId(), PinholeIntrinsics::Reference());
   world.SetBasePose({0.5, 0.15, 0.0});
@@ -107,8 +110,8 @@ void LibraryLoop(double sim_seconds) {
   }
   const double wall_ms = Ms(Clock::now() - start);
   const double rtf = 1000.0 * world.time_s() / wall_ms;
-  std::printf("sim_render_benchmark: home scene, %.1f s simulated, timestep %.1f ms, camera 30 Hz\n",
-              world.time_s(), 1000 * world.timestep_s());
+  std::printf("sim_render_benchmark: home scene, %.1f s simulated, timestep %.1f ms, camera 30 Hz, offsamples %d\n",
+              world.time_s(), 1000 * world.timestep_s(), world.model()->vis.quality.offsamples);
   std::printf("| what | median | p90 | max |\n| --- | --- | --- | --- |\n");
   std::printf("| frame (updateScene+render+readPixels+warp), ms | %.2f | %.2f | %.2f |\n",
               Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.9), Percentile(frame_ms, 1.0));
@@ -123,7 +126,8 @@ void LibraryLoop(double sim_seconds) {
 int main(int argc, char** argv) {
   const double sim_seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
   const double realtime_seconds = argc > 2 ? std::atof(argv[2]) : 20.0;
-  LibraryLoop(sim_seconds);
+  LibraryLoop(sim_seconds, -1);
+  if (argc > 3) LibraryLoop(sim_seconds, std::atoi(argv[3]));
   RunProcess(/*fast=*/true, sim_seconds);
   if (realtime_seconds > 0) RunProcess(/*fast=*/false, realtime_seconds);
   return 0;
