@@ -216,11 +216,20 @@ DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform
     if (s != DesiredGraspStatus::kOk) return s;  // a payload problem: no style helps
     any_viewable = true;
     const IkSolutions pre = InverseKinematics(base_T_mark * g.mark_T_ee_pregrasp, limits, q_ref);
-    const int i_pre = SelectSolution(pre, q_ref);
-    if (i_pre < 0) continue;
-    const JointVector q_pre = pre.solutions[i_pre].q;
-    const IkSolutions grasp = InverseKinematics(base_T_mark * g.mark_T_ee_grasp, limits, q_pre);
-    if (SelectSolution(grasp, q_pre) < 0) continue;
+    const int i_best = SelectSolution(pre, q_ref);
+    if (i_best < 0) continue;
+    // The pre-grasp nearest q_ref first, then the other branches: the grasp
+    // (the same attitude 15 cm further along z_E) may be in limits from one
+    // arm branch and not from another.
+    bool reachable = false;
+    for (int k = -1; k < pre.count && !reachable; ++k) {
+      const int i_pre = k < 0 ? i_best : k;
+      if ((k >= 0 && k == i_best) || !pre.solutions[i_pre].within_limits) continue;
+      const JointVector q_pre = pre.solutions[i_pre].q;
+      const IkSolutions grasp = InverseKinematics(base_T_mark * g.mark_T_ee_grasp, limits, q_pre);
+      reachable = SelectSolution(grasp, q_pre) >= 0;
+    }
+    if (!reachable) continue;
     *out = g;
     return DesiredGraspStatus::kOk;
   }

@@ -105,18 +105,39 @@ struct GraspConfig {
   /// Operation force H, L, M, S, T -> gripping force (N). The PG70 grips up to
   /// about 200 N; the steps roughly halve so "tiny" is still a firm hold.
   std::array<double, 5> force_n = {160.0, 100.0, 60.0, 30.0, 12.0};
-  /// Styles SelectGraspStyle tries, in order of preference.
-  std::array<GraspStyle, 10> candidate_styles = {{
+  /// Styles SelectGraspStyle tries, in order of preference: level first, then
+  /// pitched 5 deg steps up to 30 deg either way, each with the jaws along +x_m
+  /// then -x_m. With horizontal jaws this arm reaches each pitch only over a
+  /// band of heights ~5-10 cm wide; a 15 deg grid left heights no style
+  /// reached (16, 24, 34, 38 cm; tests/controller/controller_unit_test.cc,
+  /// SomeStyleReachesEveryMarkHeightUpToHalfAMetre).
+  std::array<GraspStyle, 26> candidate_styles = {{
       {0.0, true},
-      {0.2618, true},   // 15 deg down
-      {-0.2618, true},  // 15 deg up
-      {0.5236, true},   // 30 deg
-      {-0.5236, true},
+      {0.087266, true},  // +5 deg (down > 0)
+      {-0.087266, true},  // -5 deg (down > 0)
+      {0.174533, true},  // +10 deg (down > 0)
+      {-0.174533, true},  // -10 deg (down > 0)
+      {0.261799, true},  // +15 deg (down > 0)
+      {-0.261799, true},  // -15 deg (down > 0)
+      {0.349066, true},  // +20 deg (down > 0)
+      {-0.349066, true},  // -20 deg (down > 0)
+      {0.436332, true},  // +25 deg (down > 0)
+      {-0.436332, true},  // -25 deg (down > 0)
+      {0.523599, true},  // +30 deg (down > 0)
+      {-0.523599, true},  // -30 deg (down > 0)
       {0.0, false},
-      {0.2618, false},
-      {-0.2618, false},
-      {0.5236, false},
-      {-0.5236, false},
+      {0.087266, false},  // +5 deg (down > 0)
+      {-0.087266, false},  // -5 deg (down > 0)
+      {0.174533, false},  // +10 deg (down > 0)
+      {-0.174533, false},  // -10 deg (down > 0)
+      {0.261799, false},  // +15 deg (down > 0)
+      {-0.261799, false},  // -15 deg (down > 0)
+      {0.349066, false},  // +20 deg (down > 0)
+      {-0.349066, false},  // -20 deg (down > 0)
+      {0.436332, false},  // +25 deg (down > 0)
+      {-0.436332, false},  // -25 deg (down > 0)
+      {0.523599, false},  // +30 deg (down > 0)
+      {-0.523599, false},  // -30 deg (down > 0)
   }};
   /// The ring must project at least this far inside the image at c*.
   double image_margin_px = 4.0;

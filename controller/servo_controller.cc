@@ -32,6 +32,10 @@ Transform Planar(double x_cm, double y_cm, double yaw_rad) {
 
 double Clamp(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
+// m00* while the ring's code is unread: large enough that e2 < 0 (drive on)
+// for any ring the camera can see.
+constexpr double kUndecodedGoalArea = 1e12;
+
 }  // namespace
 
 const char* ArmErrorName(std::int32_t code) {
@@ -162,19 +166,41 @@ double ServoController::MarkBearing(const ControllerInputs& in, const MarkInput&
   return WrapAngle(in.base.yaw_rad + std::atan2(ray.y(), ray.x()));
 }
 
-bool ServoController::IsRejected(double bearing) const {
+bool ServoController::IsRejected(const ControllerInputs& in, const MarkInput& mark) const {
+  const Transform odom_T_cam = OdomTBase(in) * BaseTCam(ArmJoints(in));
+  const Eigen::Vector3d ray =
+      (odom_T_cam.linear() *
+       Eigen::Vector3d(mark.center_normalized.x(), mark.center_normalized.y(), 1.0))
+          .normalized();
   for (int i = 0; i < num_rejected_; ++i) {
-    if (std::abs(WrapAngle(bearing - rejected_bearings_[i])) < config_.reject_bearing_rad)
-      return true;
+    const Eigen::Vector3d v = rejected_odom_cm_[i] - odom_T_cam.translation();
+    const double along = v.dot(ray);
+    if (along > 0.0 && (v - along * ray).norm() < config_.reject_radius_cm) return true;
   }
   return false;
 }
 
-void ServoController::Reject(double bearing) {
-  if (IsRejected(bearing)) return;
-  // Oldest entries are overwritten once the list is full.
-  rejected_bearings_[num_rejected_ % rejected_bearings_.size()] = bearing;
-  num_rejected_ = std::min<int>(num_rejected_ + 1, rejected_bearings_.size());
+void ServoController::Reject(const ControllerInputs& in, const MarkInput& mark) {
+  if (IsRejected(in, mark)) return;
+  const double diameter = mark.payload.diameter_mm > 0.0 ? mark.payload.diameter_mm
+                                                         : config_.grasp.default_diameter_mm;
+  const Transform base_T_mark =
+      EstimateBaseTMark(mark, BaseTCam(ArmJoints(in)), diameter, config_.camera);
+  // The oldest entry is overwritten once the list is full.
+  rejected_odom_cm_[next_rejected_] = OdomTBase(in) * base_T_mark.translation();
+  next_rejected_ = (next_rejected_ + 1) % static_cast<int>(rejected_odom_cm_.size());
+  num_rejected_ = std::min<int>(num_rejected_ + 1, rejected_odom_cm_.size());
+}
+
+void ServoController::SetSearchTurn(const ControllerInputs& in, bool after_rejection) {
+  // After a rejection, turn toward the other ring seen last; after a loss,
+  // toward the side of the image where the mark was last seen (image x is the
+  // base's right in the search posture: a ring left of centre is to the left).
+  if (after_rejection && have_candidate_) {
+    search_turn_sign_ = WrapAngle(candidate_bearing_ - in.base.yaw_rad) >= 0.0 ? 1.0 : -1.0;
+  } else if (!after_rejection) {
+    search_turn_sign_ = last_center_.x() <= 0.0 ? 1.0 : -1.0;
+  }
 }
 
 // The mark to servo on in the newest frame: the task's object when decoded;
@@ -182,9 +208,13 @@ void ServoController::Reject(double bearing) {
 // bearing, nearest to the one tracked so far, else the largest. -1 if none.
 int ServoController::FindTarget(const ControllerInputs& in, bool* identified_now) {
   *identified_now = false;
+  tracked_rejected_ = false;
   const DetectionsInput& d = in.detections;
   int best = -1;
   double best_score = 1e300;
+  // The nearest decoded mark of another object to the tracked position: if
+  // it is nearer than every undecoded ring, the tracked ring just decoded.
+  double nearest_other = 1e300;
   for (int i = 0; i < d.num_marks && i < kMaxMarks; ++i) {
     const MarkInput& m = d.marks[i];
     if (!(m.m00_px > 0.0) || !m.center_normalized.allFinite()) continue;
@@ -193,17 +223,36 @@ int ServoController::FindTarget(const ControllerInputs& in, bool* identified_now
       return i;
     }
     if (m.payload.valid) {  // someone else's mark
-      Reject(MarkBearing(in, m));
+      Reject(in, m);
+      if (tracking_) nearest_other = std::min(nearest_other, (m.center_normalized - last_center_).norm());
       continue;
     }
     if (identified_) continue;  // once identified, only the decoded mark counts
-    if (IsRejected(MarkBearing(in, m))) continue;
+    if (IsRejected(in, m)) continue;
     const double score =
         tracking_ ? (m.center_normalized - last_center_).norm() : -m.m00_px;
     if (tracking_ && score > 0.15) continue;  // a different ring
     if (score < best_score) {
       best_score = score;
       best = i;
+    }
+  }
+  if (!identified_ && tracking_ && nearest_other < 0.15 && nearest_other < best_score) {
+    tracked_rejected_ = true;
+    best = -1;
+  }
+  if (!identified_) {
+    // Remember the largest other candidate, where SEARCH turns after a rejection.
+    double largest = 0.0;
+    for (int i = 0; i < d.num_marks && i < kMaxMarks; ++i) {
+      const MarkInput& m = d.marks[i];
+      if (i == best || m.payload.valid || !(m.m00_px > largest) ||
+          !m.center_normalized.allFinite() || IsRejected(in, m))
+        continue;
+      if (tracked_rejected_ && (m.center_normalized - last_center_).norm() < 0.15) continue;
+      largest = m.m00_px;
+      have_candidate_ = true;
+      candidate_bearing_ = MarkBearing(in, m);
     }
   }
   // Once identified, keep following the undecoded ring at the tracked position:
@@ -635,6 +684,10 @@ void ServoController::HandleTask(const ControllerInputs& in) {
   tracking_ = false;
   search_attempts_ = 0;
   num_rejected_ = 0;
+  next_rejected_ = 0;
+  tracked_rejected_ = false;
+  have_candidate_ = false;
+  search_turn_sign_ = 1.0;
   corrections_ = 0;
   snapshot_failures_ = 0;
   cam_error_cm_ = cam_error_rad_ = -1.0;
@@ -779,9 +832,12 @@ void ServoController::StepSearch(const ControllerInputs& in) {
         if (!IdentifyTarget(in, m)) return;
       }
       if (!identified_now && !identified_) {
+        // Drive on: e2 = m00 - alpha m00* < 0 keeps the base driving (no switch
+        // before the code is read; the law's switch is ignored unidentified).
+        // StepApproach sets Z* so that Z_hat is the depth of a ring of
+        // undecoded_diameter_mm, not the 25 cm guess scaled by 1e12.
         desired_features_.center_normalized = Eigen::Vector2d::Zero();
-        desired_features_.area = 1e12;  // drive on: no switch before the code is read
-        desired_depth_cm_ = config_.gains.desired_depth_cm;
+        desired_features_.area = kUndecodedGoalArea;
       }
       tracking_ = true;
       last_center_ = m.center_normalized;
@@ -797,7 +853,7 @@ void ServoController::StepSearch(const ControllerInputs& in) {
          search_attempts_ > 0 ? " (after losing it)" : "");
     return;
   }
-  CommandBase(0.0, config_.search_w_rad_s);
+  CommandBase(0.0, search_turn_sign_ * config_.search_w_rad_s);
 }
 
 void ServoController::StepApproach(const ControllerInputs& in) {
@@ -814,9 +870,24 @@ void ServoController::StepApproach(const ControllerInputs& in) {
       last_center_ = m.center_normalized;
       last_seen_utime_ = in.detections.image_utime;
       last_m00_ = m.m00_px;
-    } else if (!identified_ && tracking_) {
-      // The tracked ring decoded as another object's (FindTarget rejected its
-      // bearing) or vanished: let the loss timeout decide.
+    } else if (!identified_ && tracked_rejected_) {
+      // The ring being approached decoded as another object's: approach the
+      // largest other candidate in this frame at once, else search, turning
+      // toward the last candidate seen. A rejection is not a loss (it does
+      // not count toward max_search_returns).
+      tracking_ = false;
+      const int j = FindTarget(in, &identified_now);
+      if (j < 0) {
+        SetSearchTurn(in, true);
+        Enter(Phase::kSearch, Stage::kTurn);
+        return;
+      }
+      const MarkInput& m = in.detections.marks[j];
+      if (identified_now && !IdentifyTarget(in, m)) return;
+      tracking_ = true;
+      last_center_ = m.center_normalized;
+      last_seen_utime_ = in.detections.image_utime;
+      last_m00_ = m.m00_px;
     }
   }
   if (Elapsed(last_seen_utime_) > config_.lost_timeout_s) {
@@ -825,6 +896,7 @@ void ServoController::StepApproach(const ControllerInputs& in) {
       Fail("mark lost %d times during APPROACH", search_attempts_);
       return;
     }
+    SetSearchTurn(in, false);
     tracking_ = false;
     Enter(Phase::kSearch, Stage::kTurn);
     return;
@@ -850,8 +922,18 @@ void ServoController::StepApproach(const ControllerInputs& in) {
   current.center_normalized = last_center_;
   current.area = last_m00_;
   ApproachGains gains = config_.gains;
-  gains.desired_depth_cm =
-      (config_.depth_from_desired_grasp && identified_) ? desired_depth_cm_ : config_.gains.desired_depth_cm;
+  if (!identified_) {
+    // Z* for the placeholder m00*: Z_hat = Z* sqrt(m00*/m00) is then the depth
+    // of a fronto-parallel ring of undecoded_diameter_mm with area m00.
+    const double r_out = config_.undecoded_diameter_mm / 20.0;
+    const double r_in = 0.8 * r_out;
+    const double ring_cm2 = M_PI * (r_out * r_out - r_in * r_in);
+    gains.desired_depth_cm =
+        std::sqrt(ring_cm2 * config_.camera.fx * config_.camera.fy / desired_features_.area);
+  } else {
+    gains.desired_depth_cm =
+        config_.depth_from_desired_grasp ? desired_depth_cm_ : config_.gains.desired_depth_cm;
+  }
   const UnicycleApproachCommand cmd = ComputeUnicycleApproach(
       current, desired_features_, ArmJoints(in), config_.ee_T_cam, gains);
   last_law_ = cmd.law;
@@ -1236,7 +1318,9 @@ void ServoController::Finalize(const ControllerInputs& in) {
   s.phase = static_cast<std::int8_t>(phase_);
   const bool law = phase_ == Phase::kApproach || phase_ == Phase::kLook;
   s.e1 = law ? last_law_.center_error : Eigen::Vector2d::Zero();
-  s.e2_px = law ? last_law_.area_error : 0.0;
+  // Before the code is read m00* is a placeholder (kUndecodedGoalArea): e2
+  // and the goal are published as 0 then, not as -5e11.
+  s.e2_px = law && identified_ ? last_law_.area_error : 0.0;
   s.m00_px = last_m00_;
   s.m00_goal_px = identified_ ? config_.gains.alpha * desired_features_.area : 0.0;
   s.depth_estimate_cm = last_law_.depth_estimate_cm;

@@ -119,14 +119,26 @@ struct ServoConfig {
   double prepare_timeout_s = 30.0;
   double search_w_rad_s = 0.4;
   double search_timeout_s = 40.0;
-  /// theta4..6 while searching and approaching: z_E forward, pitched 10 deg down.
-  Eigen::Vector3d search_arm_rad = Eigen::Vector3d(0.9, 0.0, -0.85);
+  /// theta4..6 while searching: z_E forward and level (theta6 = theta4 - pi/2
+  /// with theta5 = 0), so the camera, tilted 5 deg down from z_E
+  /// (DefaultEeTCam), looks from about 44 cm up over +10..-21 deg: marks on a
+  /// coffee table or shelf 1-3 m away (label heights 0.4-0.7 m) and on the
+  /// floor from 1.5 m lie in view. (Pitched 10 deg further down, the top of
+  /// the image was level with the camera: the marks above it went unseen.)
+  Eigen::Vector3d search_arm_rad = Eigen::Vector3d(0.9, 0.0, 0.9 - M_PI / 2);
 
   // APPROACH.
   double lost_timeout_s = 1.0;
   int max_search_returns = 3;
-  /// A decoded mark of another object is ignored within this bearing of where it was.
-  double reject_bearing_rad = 0.15;
+  /// A decoded mark of another object is remembered by its position (odometry
+  /// frame, from its decoded diameter and area); a ring whose viewing ray
+  /// passes within this distance of a remembered one is that mark and ignored.
+  /// (Objects on one table stand ~20 cm apart; a bearing alone confuses them
+  /// once the robot has moved.)
+  double reject_radius_cm = 10.0;
+  /// Ring diameter assumed for the depth estimate of a ring whose code is not
+  /// read yet (the scene's marks are 36-64 mm).
+  double undecoded_diameter_mm = 50.0;
   /// Give up on a ring whose code never decodes once it covers this image fraction.
   double undecoded_max_area_fraction = 0.12;
   double law_failure_timeout_s = 0.5;
@@ -253,8 +265,10 @@ class ServoController {
   int FindTarget(const ControllerInputs& in, bool* identified_now);
   bool MatchesTask(const PayloadInput& p) const;
   double MarkBearing(const ControllerInputs& in, const MarkInput& mark) const;
-  bool IsRejected(double bearing) const;
-  void Reject(double bearing);
+  bool IsRejected(const ControllerInputs& in, const MarkInput& mark) const;
+  void Reject(const ControllerInputs& in, const MarkInput& mark);
+  /// +1 turns left (w > 0), -1 right: toward where a mark may still be.
+  void SetSearchTurn(const ControllerInputs& in, bool after_rejection);
   bool IdentifyTarget(const ControllerInputs& in, const MarkInput& mark);
   bool BaseAtRest(const ControllerInputs& in) const;
   bool ArmAtRest(const ControllerInputs& in) const;
@@ -306,7 +320,14 @@ class ServoController {
   std::int64_t last_frame_utime_ = -1;
   int search_attempts_ = 0;
   int num_rejected_ = 0;
-  std::array<double, 8> rejected_bearings_{};
+  int next_rejected_ = 0;
+  std::array<Eigen::Vector3d, 8> rejected_odom_cm_{};
+  /// FindTarget: the ring being tracked decoded as another object's this frame.
+  bool tracked_rejected_ = false;
+  /// The largest other undecoded, not rejected ring of the newest frame.
+  bool have_candidate_ = false;
+  double candidate_bearing_ = 0.0;
+  double search_turn_sign_ = 1.0;
   DesiredGrasp desired_;
   PayloadInput task_payload_;
   Correspondences corr_;  // scratch for METHOD §4.2 (a member: ~3 KB)

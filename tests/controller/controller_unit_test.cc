@@ -188,6 +188,36 @@ TEST(DesiredGraspTest, RejectsWhatItCannotGrasp) {
 }
 
 // Synthetic METHOD §4.2: a plane of points seen from {c}, {c'} and {c*}.
+TEST(DesiredGraspTest, SomeStyleReachesEveryMarkHeightUpToHalfAMetre) {
+  // With horizontal jaws this arm reaches each approach pitch only over a band
+  // of heights; the default styles (5 deg steps) must leave no gap from the
+  // floor to 56 cm (the coffee-table objects' marks are at 41-48 cm), at any
+  // distance (the base drives). A 15 deg grid failed at 16, 24, 34, 38 cm.
+  const ServoConfig c;
+  const JointLimits limits = IkLimitsFromArm({-1.95, -2.85, -1.95}, {1.95, 2.85, 1.95});
+  for (double x_cm : {40.0, 82.0, 150.0}) {
+    for (double z_cm = 0.0; z_cm <= 56.0; z_cm += 1.0) {
+      test::PlantObject o = test::MakeObject("Wb", '1', x_cm, 20.0, 0.0, 6, 6, 24, 36.0);
+      o.world_T_mark.translation().z() = z_cm;
+      DesiredGrasp g;
+      char reason[kReasonCapacity] = {};
+      EXPECT_EQ(SelectGraspStyle(o.payload, o.world_T_mark, c.ee_T_cam, c.camera, c.grasp, limits,
+                                 ApproachJointVector(c.search_arm_rad), &g, reason),
+                DesiredGraspStatus::kOk)
+          << "mark at " << x_cm << " cm, " << z_cm << " cm high: " << reason;
+    }
+  }
+  // Above the wrist's reach, none does, with the reason.
+  test::PlantObject high = test::MakeObject("Wb", '1', 82.0, 20.0, 0.0, 6, 6, 24, 36.0);
+  high.world_T_mark.translation().z() = 75.0;
+  DesiredGrasp g;
+  char reason[kReasonCapacity] = {};
+  EXPECT_EQ(SelectGraspStyle(high.payload, high.world_T_mark, c.ee_T_cam, c.camera, c.grasp,
+                             limits, ApproachJointVector(c.search_arm_rad), &g, reason),
+            DesiredGraspStatus::kUnreachable);
+  EXPECT_NE(std::strstr(reason, "75 cm high"), nullptr) << reason;
+}
+
 TEST(LookAndMoveTest, HomographySolverRecoversThePoseAndPlane) {
   const Transform cam_T_mark = TransformFromRpyP({0.1, -0.2, 0.05}, {2.0, 3.0, 40.0});
   const Transform cam_prime_T_cam = TransformFromRpyP({0.02, 0.05, -0.01}, {4.0, -1.0, 2.0});
