@@ -97,9 +97,9 @@ int Run(int argc, char** argv) {
   const SimSummary summary = process.Run();
   std::fprintf(stderr, "vsgrasp-sim: final state digest %016llx\n", static_cast<unsigned long long>(summary.digest));
   if (!opt.sim.fast) {
-    std::fprintf(stderr, "vsgrasp-sim: %lld frames published, %lld late (> %.1f ms after their slot)\n",
+    std::fprintf(stderr, "vsgrasp-sim: %lld frames published, %lld late (> %.1f ms after their slot), %lld skipped\n",
                  static_cast<long long>(summary.frames_published), static_cast<long long>(summary.late_frames),
-                 opt.sim.late_frame_margin_s * 1e3);
+                 opt.sim.late_frame_margin_s * 1e3, static_cast<long long>(summary.frames_skipped));
   }
   if (opt.sim.duration_s > 0) std::printf("%s\n", summary.ToJson().dump().c_str());
   return summary.exit_code;

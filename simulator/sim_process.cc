@@ -201,6 +201,7 @@ json SimSummary::ToJson() const {
           {"frames_published", frames_published},
           {"frames_dropped", frames_dropped},
           {"late_frames", late_frames},
+          {"frames_skipped", frames_skipped},
           {"frame_delay_ms", {{"p50", frame_delay_ms_p50}, {"p99", frame_delay_ms_p99}, {"max", frame_delay_ms_max}}},
           {"render_share", wall_s > 0 ? render_s / wall_s : 0.0}};
 }
@@ -261,7 +262,7 @@ struct SimProcess::Impl {
     const auto now = Clock::now();
     if (now - last_heartbeat < kWallHeartbeat) return;
     const double dt = Seconds(now - last_heartbeat);
-    heartbeat.SetLoopStats(static_cast<double>(tick - heartbeat_tick) / dt, late_frames);
+    heartbeat.SetLoopStats(static_cast<double>(tick - heartbeat_tick) / dt, late_frames + frames_skipped);
     heartbeat.Tick(utime, true);
     last_heartbeat = now;
     heartbeat_tick = tick;
@@ -390,27 +391,44 @@ struct SimProcess::Impl {
     }
     // CAMERA_IMAGE at 30 Hz: frame n is captured at n / 30 s (the tick it falls in).
     const int64_t frame_us = (frames * kFramePeriodNumUs + kFrameRateHz - 1) / kFrameRateHz;
-    if (sim_us >= frame_us) {
-      const int64_t n = frames++;
-      const auto r0 = Clock::now();
-      renderer.Render(world.model(), world.data(), &rgb);
-      render_s += Seconds(Clock::now() - r0);
-      const bool dropped = faults.NextFrameDropped(n);
-      if (!dropped) {
-        faults.AddNoise(&rgb);
-        vsgrasp_lcm::image_t img{};
-        img.utime = utime;
-        img.seq = n;  // the source's frame counter: a dropped frame leaves a gap
-        img.camera_id = "sim_ee_camera";
-        img.width = rgb.cols;
-        img.height = rgb.rows;
-        img.stride = rgb.cols * 3;
-        img.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
-        img.size = static_cast<int32_t>(rgb.total() * 3);
-        img.data.assign(rgb.data, rgb.data + img.size);
-        pending.push_back({sim_us + faults.publish_delay_us(), std::move(img)});
-      }
+    if (sim_us >= frame_us) CaptureFrame(frames++, sim_us);
+    PublishPending(sim_us);
+    PublishInfo(sim_us);
+  }
+
+  // Frame n, due at this tick: rendered, then dropped or queued by the faults.
+  void CaptureFrame(int64_t n, int64_t sim_us) {
+    const int64_t utime = UtimeOfSim(sim_us);
+    const int64_t frame_us = (n * kFramePeriodNumUs + kFrameRateHz - 1) / kFrameRateHz;
+    // --realtime, more than a frame period behind the wall clock (the machine cannot
+    // keep up): skip this frame, as a camera whose host is too slow loses frames,
+    // rather than let the delay of every later frame grow.
+    if (!opt.fast && Seconds(Clock::now() - wall_start) * 1e6 - frame_us > kFramePeriodNumUs / kFrameRateHz) {
+      faults.NextFrameDropped(n);  // keeps the fault streams aligned with the frame count
+      ++frames_skipped;
+      return;
     }
+    const auto r0 = Clock::now();
+    renderer.Render(world.model(), world.data(), &rgb);
+    render_s += Seconds(Clock::now() - r0);
+    const bool dropped = faults.NextFrameDropped(n);
+    if (!dropped) {
+      faults.AddNoise(&rgb);
+      vsgrasp_lcm::image_t img{};
+      img.utime = utime;
+      img.seq = n;  // the source's frame counter: a dropped frame leaves a gap
+      img.camera_id = "sim_ee_camera";
+      img.width = rgb.cols;
+      img.height = rgb.rows;
+      img.stride = rgb.cols * 3;
+      img.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
+      img.size = static_cast<int32_t>(rgb.total() * 3);
+      img.data.assign(rgb.data, rgb.data + img.size);
+      pending.push_back({sim_us + faults.publish_delay_us(), std::move(img)});
+    }
+  }
+
+  void PublishPending(int64_t sim_us) {
     for (size_t i = 0; i < pending.size();) {
       if (pending[i].publish_at_us <= sim_us) {
         lcm->publish(channels::kCameraImage, &pending[i].msg);
@@ -426,7 +444,11 @@ struct SimProcess::Impl {
         ++i;
       }
     }
-    if (tick_now % 1000 == 0) {  // CAMERA_INFO, 1 Hz
+  }
+
+  void PublishInfo(int64_t sim_us) {
+    const int64_t utime = UtimeOfSim(sim_us);
+    if ((sim_us / kTickUs) % 1000 == 0) {  // CAMERA_INFO, 1 Hz
       vsgrasp_lcm::camera_info_t info{};
       info.utime = utime;
       info.camera_id = "sim_ee_camera";
@@ -520,6 +542,7 @@ struct SimProcess::Impl {
     summary.frames_published = frames_published;
     summary.frames_dropped = faults.dropped();
     summary.late_frames = late_frames;
+    summary.frames_skipped = frames_skipped;
     summary.frame_delay_ms_p50 = Percentile(delays_ms, 0.5);
     summary.frame_delay_ms_p99 = Percentile(delays_ms, 0.99);
     summary.frame_delay_ms_max = Percentile(delays_ms, 1.0);
@@ -563,7 +586,7 @@ struct SimProcess::Impl {
   std::map<std::string, double> start_z;
   Clock::time_point wall_start, last_heartbeat, last_view;
   int64_t wall_start_utime = 0;
-  int64_t tick = 0, heartbeat_tick = 0, frames = 0, frames_published = 0, late_frames = 0;
+  int64_t tick = 0, heartbeat_tick = 0, frames = 0, frames_published = 0, frames_skipped = 0, late_frames = 0;
   int64_t seq_base = 0, seq_arm = 0, seq_grip = 0;
   double render_s = 0;
   bool error_injected = false;

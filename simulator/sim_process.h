@@ -33,7 +33,10 @@ struct SimOptions {
 /// What a run did. In --realtime a frame's delay is its wall publication time minus
 /// its due time (capture + added latency, on the wall clock of the run); a frame is
 /// late when the delay exceeds the frame period (33.3 ms, its slot) plus
-/// late_frame_margin_s. Delays are 0 in --fast (no wall schedule).
+/// late_frame_margin_s. A frame due when the loop is already more than a frame
+/// period behind the wall clock is skipped (counted, not rendered), so an overloaded
+/// machine loses frames instead of delaying all later ones. Delays are 0 and nothing
+/// is skipped in --fast (no wall schedule).
 struct SimSummary {
   int exit_code = 0;     // 0, or 4 for a --sync timeout
   double sim_s = 0, wall_s = 0;
@@ -42,6 +45,7 @@ struct SimSummary {
   int64_t frames_published = 0;
   int64_t frames_dropped = 0;    // by the scenario's faults
   int64_t late_frames = 0;
+  int64_t frames_skipped = 0;    // --realtime: not rendered, over a frame period behind
   double frame_delay_ms_p50 = 0, frame_delay_ms_p99 = 0, frame_delay_ms_max = 0;
   double render_s = 0;           // wall time spent rendering camera frames
   uint64_t digest = 0;           // FNV-1a of qpos, qvel and the last frame

@@ -68,6 +68,7 @@ void RunProcess(bool fast, double seconds) {
                 url != nullptr ? url : "memq://", s.sim_s);
     std::printf("| frames published | %lld |\n", static_cast<long long>(s.frames_published));
     std::printf("| late frames (> 33.3 + 5 ms after due) | %lld |\n", static_cast<long long>(s.late_frames));
+    std::printf("| frames skipped (loop > 33.3 ms behind) | %lld |\n", static_cast<long long>(s.frames_skipped));
     std::printf("| publication delay after capture, ms p50 / p99 / max | %.1f / %.1f / %.1f |\n",
                 s.frame_delay_ms_p50, s.frame_delay_ms_p99, s.frame_delay_ms_max);
     std::printf("| real-time factor | %.3f |\n", rtf);

@@ -190,10 +190,12 @@ TEST_F(SimCliTest, RealtimeSummaryCountsLateFrames) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(LastLine(r.out));
   EXPECT_EQ(j.at("frames").get<int>(), 15);
-  EXPECT_EQ(j.at("frames_published").get<int>(), 15);
-  EXPECT_LE(j.at("late_frames").get<int>(), 15);
+  // Frames are published or, on an overloaded machine, skipped; never lost silently.
+  EXPECT_EQ(j.at("frames_published").get<int>() + j.at("frames_skipped").get<int>(), 15);
+  EXPECT_LE(j.at("late_frames").get<int>(), j.at("frames_published").get<int>());
   EXPECT_GE(j.at("frame_delay_ms").at("max").get<double>(), j.at("frame_delay_ms").at("p50").get<double>());
-  EXPECT_NE(r.err.find("15 frames published"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(std::to_string(j.at("frames_published").get<int>()) + " frames published"), std::string::npos)
+      << r.err;
 }
 
 TEST_F(SimCliTest, ExitsCleanlyOnSigterm) {
