@@ -7,10 +7,16 @@
 
 #include "simulator/sim_process.h"
 
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
+#include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -160,6 +166,74 @@ TEST(SimProcessTest, CommandsBeforeTheAckAreAppliedAtThatTickAndTraced) {
     EXPECT_EQ(h.clocks[i].utime, h.clocks[i].tick * 1000);
   }
   EXPECT_EQ(s.ticks, 500);
+}
+
+// Reproducible whatever the timing: a synced process in another thread, on real UDP
+// multicast, that answers after varying wall delays (a loaded machine) drives the
+// same trajectory, bit for bit. Skipped when multicast does not loop back here.
+TEST(SimProcessTest, SyncedRunOverUdpIsBitForBitWhateverTheProcessTiming) {
+  const std::string url = "udpm://239.255.76.67:" + std::to_string(7900 + getpid() % 90) +
+                          "?ttl=0&recv_buf_size=4194304";
+  {
+    lcm::LCM a(url), b(url);
+    if (!a.good() || !b.good()) GTEST_SKIP() << "LCM cannot open " << url;
+    bool seen = false;
+    struct Probe {
+      bool* seen;
+      void On(const lcm::ReceiveBuffer*, const std::string&) { *seen = true; }
+    } probe{&seen};
+    b.subscribe("SIM_TEST_PROBE", &Probe::On, &probe);
+    const uint8_t byte = 1;
+    a.publish("SIM_TEST_PROBE", &byte, 1);
+    for (int i = 0; i < 20 && !seen; ++i) b.handleTimeout(50);
+    if (!seen) GTEST_SKIP() << "multicast does not loop back on " << url;
+  }
+  auto run = [&url](unsigned jitter_seed) -> uint64_t {
+    lcm::LCM sim_lcm(url), ctl_lcm(url);
+    std::atomic<bool> done{false};
+    struct Controller {
+      lcm::LCM* lcm;
+      unsigned jitter_seed;
+      std::mt19937 jitter;
+      int64_t last_tick = -1;
+      int64_t seq = 0;
+      void OnClock(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::sim_clock_t* c) {
+        if (c->tick <= last_tick) return;  // tick 0 repeated at start-up
+        last_tick = c->tick;
+        using M = vsgrasp_lcm::base_command_t;
+        if (c->tick % 10 == 0) {
+          if (jitter_seed != 0) std::this_thread::sleep_for(std::chrono::microseconds(jitter() % 3000));
+          vsgrasp_lcm::base_command_t cmd{};
+          cmd.utime = c->utime;
+          cmd.seq = seq++;
+          cmd.mode = c->tick == 0 ? M::MODE_ENABLE : M::MODE_VELOCITY;
+          cmd.v_m_s = 0.1 + 0.05 * static_cast<double>((c->tick / 10) % 4);
+          cmd.w_rad_s = 0.2;
+          lcm->publish(ch::kBaseCommand, &cmd);
+        } else if (jitter_seed != 0 && jitter() % 7 == 0) {
+          std::this_thread::sleep_for(std::chrono::microseconds(jitter() % 500));
+        }
+        vsgrasp_lcm::sim_clock_ack_t ack{};
+        ack.utime = c->utime;
+        ack.tick = c->tick;
+        ack.process = "CTL";
+        lcm->publish(ch::kSimClockAck, &ack);
+      }
+    } controller{&ctl_lcm, jitter_seed, std::mt19937(jitter_seed)};
+    ctl_lcm.subscribe(ch::kSimClock, &Controller::OnClock, &controller);
+    std::thread thread([&] {
+      while (!done) ctl_lcm.handleTimeout(10);
+    });
+    SimProcess sim(Fast(0.3, {"CTL"}), json::parse(R"({"faults": {"image_noise_std": 2}})"), &sim_lcm);
+    const SimSummary s = sim.Run();
+    done = true;
+    thread.join();
+    EXPECT_EQ(s.exit_code, 0);
+    return s.digest;
+  };
+  const uint64_t steady = run(0);
+  EXPECT_EQ(run(1), steady);
+  EXPECT_EQ(run(2), steady);
 }
 
 // Start-up: SIM_CLOCK 0 and RUNNING heartbeats are repeated (every 100 ms of wall
