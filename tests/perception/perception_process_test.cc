@@ -179,10 +179,18 @@ TEST_F(PerceptionProcessTest, DetectsTheMarkAndSurvivesMalformedInput) {
 }
 
 TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
-  PublishInfo();
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  const cv::Mat scene = SceneWithMark();
-  for (int i = 1; i <= 30; ++i) PublishImage(scene, i);  // a burst, faster than processing
+  // Small frames (160x120, 57 KB), so a burst of 30 fits in the socket's
+  // receive buffer and none is lost in transport: every frame must then be
+  // either processed or counted as skipped.
+  vsgrasp_lcm::camera_info_t info{};
+  info.width = 160;
+  info.height = 120;
+  const double K[9] = {204, 0, 80, 0, 200, 60, 0, 0, 1};
+  for (int i = 0; i < 9; ++i) info.K[i] = K[i];
+  lcm_->publish("CAMERA_INFO", &info);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const cv::Mat frame(120, 160, CV_8UC3, cv::Scalar(90, 100, 110));
+  for (int i = 1; i <= 30; ++i) PublishImage(frame, i);  // a burst, faster than processing
   WaitFor([&] {
     return !listener_.detections.empty() && listener_.detections.back().image_seq == 30;
   }, 10);
@@ -192,6 +200,8 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   int skipped = 0;
   for (const auto& d : listener_.detections) skipped += d.frames_skipped;
   EXPECT_EQ(processed + skipped, 30);  // every frame either processed or counted
+  // A burst arrives faster than frames are processed: stale ones are dropped.
+  EXPECT_GT(skipped, 0) << processed << " processed";
 }
 
 }  // namespace
