@@ -320,6 +320,8 @@ struct SimProcess::Impl {
   void PublishState(int64_t sim_us) {
     const int64_t utime = UtimeOfSim(sim_us);
     const int64_t tick_now = sim_us / kTickUs;
+    // CAMERA_INFO first, so a process has the intrinsics before frame 0.
+    PublishInfo(sim_us);
     if (tick_now % 10 == 0) {  // ARM_STATUS, 100 Hz
       vsgrasp_lcm::arm_status_t msg{};
       msg.utime = utime;
@@ -393,7 +395,6 @@ struct SimProcess::Impl {
     const int64_t frame_us = (frames * kFramePeriodNumUs + kFrameRateHz - 1) / kFrameRateHz;
     if (sim_us >= frame_us) CaptureFrame(frames++, sim_us);
     PublishPending(sim_us);
-    PublishInfo(sim_us);
   }
 
   // Frame n, due at this tick: rendered, then dropped or queued by the faults.

@@ -385,6 +385,11 @@ TEST(SimProcessTest, PublishedMessagesAreByteIdenticalAcrossRuns) {
     ++per_channel[a[i].first];
   }
   EXPECT_EQ(per_channel[ch::kCameraInfo], 1);
+  // The intrinsics come before the first image.
+  for (const auto& [channel, bytes] : a) {
+    if (channel == ch::kCameraImage) FAIL() << "CAMERA_IMAGE before CAMERA_INFO";
+    if (channel == ch::kCameraInfo) break;
+  }
   EXPECT_EQ(per_channel[ch::kCameraImage], 4);
   EXPECT_EQ(per_channel[ch::kArmStatus], 12);
   EXPECT_EQ(per_channel[ch::kBaseStatus], 6);
