@@ -383,7 +383,7 @@ struct SimProcess::Impl {
         bool has_mark = false;
         for (const MarkInfo& m : world.marks()) has_mark = has_mark || m.object_body == body;
         // Objects without a mark: their own frame.
-        o.world_T_mark = has_mark ? PoseMsg(WorldTMarkCm(world, body)) : o.world_T_object;
+        o.world_T_mark = has_mark ? PoseMsg(world.world_T_mark_cm(body)) : o.world_T_object;
         o.held = world.IsHeld(body) && !world.TouchesOtherThanJaws(body);
         o.lift_m = (world.world_T_body_cm(body).translation().z() - start_z[body]) / 100.0;
         gt.objects.push_back(o);

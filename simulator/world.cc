@@ -412,6 +412,23 @@ bool World::TouchesOtherThanJaws(const std::string& body) const {
   return false;
 }
 
+Transform World::world_T_mark_cm(const std::string& body) const {
+  for (const MarkInfo& mark : marks_) {
+    if (mark.object_body != body) continue;
+    const int g = mj_name2id(model_, mjOBJ_GEOM, mark.label_geom.c_str());
+    // The face the texture is on is the geom's +z face, half its thickness out.
+    const Eigen::Matrix3d R = RowMajor3(data_->geom_xmat + 9 * g);
+    const Eigen::Vector3d face_m = Eigen::Vector3d(data_->geom_xpos[3 * g], data_->geom_xpos[3 * g + 1],
+                                                   data_->geom_xpos[3 * g + 2]) +
+                                   R.col(2) * model_->geom_size[3 * g + 2];
+    Transform T = Transform::Identity();
+    T.linear() = R * RotX(M_PI);
+    T.translation() = 100.0 * face_m;
+    return T;
+  }
+  throw std::invalid_argument("no mark on body '" + body + "'");
+}
+
 Transform World::world_T_object_bottom_cm(const std::string& body) const {
   Transform T = world_T_body_cm(body);
   const int g = mj_name2id(model_, mjOBJ_GEOM, body.c_str());

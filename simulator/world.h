@@ -156,6 +156,13 @@ class World {
   /// The object frame of ground_truth_t: the body's frame moved to the centre of its
   /// bottom face (down its z by the half height of the geom named like the body).
   Transform world_T_object_bottom_cm(const std::string& body) const;
+  /// The frame of the mark on `body` as printed (the controller's {m},
+  /// controller/desired_grasp.h, and mark_point_t.mark_mm's axes): origin at
+  /// the label's centre on its face, x right and y down as printed, z into the
+  /// label. The label geom's own frame (home.xml: x the image's right, y its
+  /// up, +z out of the face) turned by pi about x. Throws std::invalid_argument
+  /// if `body` wears no mark.
+  Transform world_T_mark_cm(const std::string& body) const;
 
   /// Multiplies every light's diffuse colour by `scale` (1 = as in the model).
   void SetLightScale(double scale);

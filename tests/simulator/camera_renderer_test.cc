@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "perception/mark.h"
+#include "perception/mark_detector.h"
 #include "simulator/gl_context.h"
 #include "simulator/world.h"
 #include "tests/simulator/test_scene.h"
@@ -203,6 +204,50 @@ TEST_F(CameraRendererTest, MarkLabelAppearsWhereProjectedAndNotMirrored) {
   std::printf("label NCC %.3f (mirrored %.3f)\n", ncc, ncc_mirrored);
   EXPECT_GT(ncc, 0.8);
   EXPECT_LT(ncc_mirrored, ncc - 0.2);
+}
+
+// World::world_T_mark_cm is the printed convention (x right, y down as
+// printed, z into the label): the mark detector's identified points, at
+// known positions (mm) on the print, land where that frame projects them;
+// and z_m points from the label into its object.
+TEST_F(CameraRendererTest, MarkFrameIsThePrintedConventionOfTheDetectorsPoints) {
+  World world(World::DefaultSceneFile());
+  world.SetBasePose({0.5, 0.15, 0.0});
+  world.SetArmPositions({0, 0.25, 0, -1.5});
+  const PinholeIntrinsics k = PinholeIntrinsics::Reference();
+  CameraRenderer renderer(world.model(), world.CameraId(), k);
+  cv::Mat rgb, bgr;
+  renderer.Render(world.model(), world.data(), &rgb);
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  MarkDetectorConfig config;
+  config.ring.K = cv::Matx33d(k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1);
+  MarkDetector detector(config);
+  std::vector<MarkDetection> marks;
+  ASSERT_EQ(detector.Detect(bgr, &marks), MarkDetectStatus::kOk);
+  const MarkDetection* cup = nullptr;
+  for (const MarkDetection& m : marks)
+    if (m.payload_raw && m.payload_raw->rfind("Rc1", 0) == 0) cup = &m;
+  ASSERT_NE(cup, nullptr) << marks.size() << " marks, none decoded as the cup's";
+  const Transform world_T_mark = world.world_T_mark_cm("cup");
+  int n = 0;
+  double worst = 0;
+  for (const MarkPoint& p : cup->points) {
+    if (p.mark_mm.x == 0 && p.mark_mm.y == 0) continue;
+    const Eigen::Vector2d uv = Project(
+        k, world.world_T_cam_cm(), world_T_mark * Eigen::Vector3d(p.mark_mm.x / 10, p.mark_mm.y / 10, 0));
+    worst = std::max(worst, (uv - Eigen::Vector2d(p.px.x, p.px.y)).norm());
+    ++n;
+  }
+  EXPECT_GE(n, 4);
+  EXPECT_LT(worst, 1.5) << "over " << n << " points";
+  std::printf("detector points vs world_T_mark_cm projection: worst %.2f px over %d\n", worst, n);
+  // z into the label: from the label's centre toward the cup's axis.
+  const Eigen::Vector3d to_axis =
+      world.world_T_body_cm("cup").translation() - world_T_mark.translation();
+  EXPECT_GT(world_T_mark.linear().col(2).dot(to_axis.normalized()), 0.99);
+  // y down as printed: the label is upright.
+  EXPECT_GT(world_T_mark.linear().col(1).dot(-Eigen::Vector3d::UnitZ()), 0.99);
+  EXPECT_THROW(world.world_T_mark_cm("blue_ball"), std::invalid_argument);
 }
 
 TEST_F(CameraRendererTest, TooSmallOffscreenBufferIsAClearError) {
