@@ -190,6 +190,12 @@ struct ServoStatusOutput {
   /// pre-grasp (from the verification snapshot; -1 until measured).
   double cam_error_cm = -1.0;
   double cam_error_rad = -1.0;
+  /// The goal of the look-and-move: the desired camera pose {c*} in the mark's
+  /// frame {m} (desired_grasp.h: x right, y down as printed, z into the
+  /// label), translation in cm; has_goal once the mark is identified (and
+  /// never with a taught image, whose c* is not a pose).
+  bool has_goal = false;
+  Eigen::Matrix4d mark_T_cam_goal = Eigen::Matrix4d::Identity();
   int search_attempts = 0;
   char failure_reason[kReasonCapacity] = {};
   /// Non-finite values replaced by 0 at the output, since start.

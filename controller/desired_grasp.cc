@@ -144,8 +144,10 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
   g.mark_T_ee_grasp.linear().col(1) = y_e;
   g.mark_T_ee_grasp.linear().col(2) = z_e;
   g.mark_T_ee_grasp.translation() = Eigen::Vector3d(0.0, y_grasp_cm, z_grasp_cm);
+  // Backed off horizontally (z_m is horizontal on the vertical face), not
+  // along z_E: see the file comment.
   g.mark_T_ee_pregrasp =
-      g.mark_T_ee_grasp * Eigen::Translation3d(0.0, 0.0, -config.standoff_cm);
+      Eigen::Translation3d(0.0, 0.0, -config.standoff_cm) * g.mark_T_ee_grasp;
   g.cam_star_T_mark = (g.mark_T_ee_pregrasp * ee_T_cam).inverse();
 
   const Eigen::Vector3d center = g.cam_star_T_mark.translation();
@@ -203,9 +205,12 @@ DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform
                                     const Transform& ee_T_cam, const CameraIntrinsics& K,
                                     const GraspConfig& config, const JointLimits& limits,
                                     const JointVector& q_ref, DesiredGrasp* out,
-                                    char* reason) {
+                                    char* reason, JointVector* q_pregrasp) {
   DesiredGraspStatus last = DesiredGraspStatus::kUnreachable;
   bool any_viewable = false;
+  double best_cost = 1e300;
+  const Eigen::Vector3d z_m = base_T_mark.linear().col(2);
+  const double heading_z_m = std::atan2(z_m.y(), z_m.x());
   for (const GraspStyle& style : config.candidate_styles) {
     DesiredGrasp g;
     const DesiredGraspStatus s = MakeDesiredGrasp(payload, style, ee_T_cam, K, config, &g, reason);
@@ -216,23 +221,27 @@ DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform
     if (s != DesiredGraspStatus::kOk) return s;  // a payload problem: no style helps
     any_viewable = true;
     const IkSolutions pre = InverseKinematics(base_T_mark * g.mark_T_ee_pregrasp, limits, q_ref);
-    const int i_best = SelectSolution(pre, q_ref);
-    if (i_best < 0) continue;
-    // The pre-grasp nearest q_ref first, then the other branches: the grasp
-    // (the same attitude 15 cm further along z_E) may be in limits from one
-    // arm branch and not from another.
-    bool reachable = false;
-    for (int k = -1; k < pre.count && !reachable; ++k) {
-      const int i_pre = k < 0 ? i_best : k;
-      if ((k >= 0 && k == i_best) || !pre.solutions[i_pre].within_limits) continue;
+    // Every pre-grasp branch: the grasp may be in limits from one and not
+    // from another, and the straightest insertion may start from any.
+    for (int i_pre = 0; i_pre < pre.count; ++i_pre) {
+      if (!pre.solutions[i_pre].within_limits) continue;
       const JointVector q_pre = pre.solutions[i_pre].q;
       const IkSolutions grasp = InverseKinematics(base_T_mark * g.mark_T_ee_grasp, limits, q_pre);
-      reachable = SelectSolution(grasp, q_pre) >= 0;
+      const int i_grasp = SelectSolution(grasp, q_pre);
+      if (i_grasp < 0) continue;
+      // Straight insertion: the same arm joints at both, and the base facing
+      // along z_m (the horizontal back-off), so that it just drives forward.
+      double cost = std::abs(WrapAngle(q_pre[0] + q_pre[2] - heading_z_m));
+      for (int j = 3; j < 6; ++j)
+        cost = std::max(cost, std::abs(WrapAngle(grasp.solutions[i_grasp].q[j] - q_pre[j])));
+      if (cost < best_cost - 1e-9) {
+        best_cost = cost;
+        *out = g;
+        if (q_pregrasp != nullptr) *q_pregrasp = q_pre;
+      }
     }
-    if (!reachable) continue;
-    *out = g;
-    return DesiredGraspStatus::kOk;
   }
+  if (best_cost < 1e300) return DesiredGraspStatus::kOk;
   if (any_viewable) {
     SetReason(reason, "no grasp style reachable for a mark %.0f cm high",
               base_T_mark.translation().z());

@@ -7,14 +7,14 @@
 //
 // Frames.
 //   {m}  the mark: origin at the ring centre, x right and y down as printed
-//        (mark_point_t.mark_mm's axes), z = x cross y INTO the label. (The
-//        simulator's ground truth uses z out of the label; that frame is this
-//        one turned by pi about x.) A point (x, y) mm on the print is
-//        (x/10, y/10, 0) cm in {m}.
+//        (mark_point_t.mark_mm's axes), z = x cross y INTO the label, as the
+//        simulator's ground truth (object_state_t.world_T_mark) publishes it.
+//        A point (x, y) mm on the print is (x/10, y/10, 0) cm in {m}.
 //   {E}  METHOD §2's tool frame: z_E the approach direction, the jaws close
 //        along x_E, origin at the grasp centre (TCP).
 //   {c*} the desired camera pose, c* = E_pre ee_T_cam, with E_pre the
-//        pre-grasp: the grasp pose backed off by standoff_cm along -z_E.
+//        pre-grasp: the grasp pose backed off by standoff_cm horizontally,
+//        along -z_m, with the same attitude.
 //
 // Object model (MarkPlacement): the mark is on the object's face that the robot
 // approaches, centred across it, its centre at mark_height_fraction of the
@@ -29,6 +29,18 @@
 // seen and alpha m00* would only be reached at ~10 cm. Backing off 15 cm gives
 // Z* of 20-30 cm, the reference's regime (Z* = 25-31 cm), the ring fully in
 // view at c*, and a straight insertion for the grasp.
+//
+// Why horizontally, and which pitch. With horizontal jaws this arm (shoulder
+// pitch theta4, roll theta5 = +-90 deg, wrist pitch theta6) points z_E along
+// the base's heading only with theta6 = 0, and then pitch and height go
+// together: z_E is pitched up by pi/2 - theta4 and the TCP is at
+// 56.5 cos(theta4) - 6.5 sin(theta4) + 25 cm. A grasp in that family, with a
+// pre-grasp backed off horizontally, has the same arm joints at both: the
+// insertion is the base driving straight ahead. Other attitudes need theta6
+// != 0, the forearm swung sideways and the base turned to compensate, and the
+// insertion then sweeps the jaws sideways through the object. So
+// SelectGraspStyle prefers, among the styles it can reach, the one whose
+// pre-grasp and grasp differ least in the arm joints.
 //
 // Only front grasps (operation orientation 'f') are implemented: for 'a', 'b',
 // 'l', 'r' the camera at c* would see the (front) mark edge-on or from behind,
@@ -86,6 +98,26 @@ struct GraspStyle {
   bool x_e_along_mark_x = true;
 };
 
+inline constexpr int kNumGraspStyles = 74;
+
+/// Pitches 0, +-2.5, ..., +-45 deg (level first, then by |pitch|, down before
+/// up), each with the jaws along +x_m, then all with -x_m.
+constexpr std::array<GraspStyle, kNumGraspStyles> DefaultGraspStyles() {
+  std::array<GraspStyle, kNumGraspStyles> styles{};
+  int n = 0;
+  for (int along = 1; along >= 0; --along) {
+    for (int k = 0; k <= 18; ++k) {
+      for (int sign = 1; sign >= -1; sign -= 2) {
+        if (k == 0 && sign < 0) continue;
+        styles[n].pitch_rad = sign * k * 2.5 * 3.14159265358979323846 / 180.0;
+        styles[n].x_e_along_mark_x = along == 1;
+        ++n;
+      }
+    }
+  }
+  return styles;
+}
+
 struct GraspConfig {
   MarkPlacement placement;
   /// Ring diameter D when the payload is the canonical form (no ";v1;D").
@@ -105,40 +137,14 @@ struct GraspConfig {
   /// Operation force H, L, M, S, T -> gripping force (N). The PG70 grips up to
   /// about 200 N; the steps roughly halve so "tiny" is still a firm hold.
   std::array<double, 5> force_n = {160.0, 100.0, 60.0, 30.0, 12.0};
-  /// Styles SelectGraspStyle tries, in order of preference: level first, then
-  /// pitched 5 deg steps up to 30 deg either way, each with the jaws along +x_m
-  /// then -x_m. With horizontal jaws this arm reaches each pitch only over a
-  /// band of heights ~5-10 cm wide; a 15 deg grid left heights no style
-  /// reached (16, 24, 34, 38 cm; tests/controller/controller_unit_test.cc,
-  /// SomeStyleReachesEveryMarkHeightUpToHalfAMetre).
-  std::array<GraspStyle, 26> candidate_styles = {{
-      {0.0, true},
-      {0.087266, true},  // +5 deg (down > 0)
-      {-0.087266, true},  // -5 deg (down > 0)
-      {0.174533, true},  // +10 deg (down > 0)
-      {-0.174533, true},  // -10 deg (down > 0)
-      {0.261799, true},  // +15 deg (down > 0)
-      {-0.261799, true},  // -15 deg (down > 0)
-      {0.349066, true},  // +20 deg (down > 0)
-      {-0.349066, true},  // -20 deg (down > 0)
-      {0.436332, true},  // +25 deg (down > 0)
-      {-0.436332, true},  // -25 deg (down > 0)
-      {0.523599, true},  // +30 deg (down > 0)
-      {-0.523599, true},  // -30 deg (down > 0)
-      {0.0, false},
-      {0.087266, false},  // +5 deg (down > 0)
-      {-0.087266, false},  // -5 deg (down > 0)
-      {0.174533, false},  // +10 deg (down > 0)
-      {-0.174533, false},  // -10 deg (down > 0)
-      {0.261799, false},  // +15 deg (down > 0)
-      {-0.261799, false},  // -15 deg (down > 0)
-      {0.349066, false},  // +20 deg (down > 0)
-      {-0.349066, false},  // -20 deg (down > 0)
-      {0.436332, false},  // +25 deg (down > 0)
-      {-0.436332, false},  // -25 deg (down > 0)
-      {0.523599, false},  // +30 deg (down > 0)
-      {-0.523599, false},  // -30 deg (down > 0)
-  }};
+  /// Styles SelectGraspStyle considers (DefaultGraspStyles: pitches from 45 deg
+  /// up to 45 deg down in 2.5 deg steps, jaws along +x_m then -x_m). With
+  /// horizontal jaws this arm reaches each pitch only over a band of heights
+  /// ~5-10 cm wide; a 15 deg grid left heights no style reached (16, 24, 34,
+  /// 38 cm; tests/controller/controller_unit_test.cc,
+  /// SomeStyleReachesEveryMarkHeightUpToHalfAMetre), and the straight
+  /// insertion (see the file comment) needs the pitch that matches the height.
+  std::array<GraspStyle, kNumGraspStyles> candidate_styles = DefaultGraspStyles();
   /// The ring must project at least this far inside the image at c*.
   double image_margin_px = 4.0;
 };
@@ -199,14 +205,20 @@ Transform EstimateBaseTMark(const MarkInput& mark, const Transform& base_T_cam,
 JointLimits IkLimitsFromArm(const std::array<double, 3>& lower_rad,
                             const std::array<double, 3>& upper_rad);
 
-/// Tries config.candidate_styles in order and keeps the first whose ring is in
-/// view at c* and whose pre-grasp and grasp, placed at base_T_mark, both have an
-/// IK solution within `limits`. Writes it to *out and returns kOk, else the
-/// last failure (kUnreachable if every style was viewable but unreachable).
+/// Among config.candidate_styles whose ring is in view at c* and whose
+/// pre-grasp and grasp, placed at base_T_mark, both have an IK solution within
+/// `limits` (the grasp's taken nearest the pre-grasp's), keeps the one with
+/// the straightest insertion (see the file comment): least max(|delta
+/// theta4..6| between the two, |base heading at the pre-grasp - heading of
+/// z_m|); ties go to the earlier style. Writes it
+/// to *out and returns kOk, else the last failure (kUnreachable if every style
+/// was viewable but unreachable). *q_pregrasp (if given) gets the kept
+/// pre-grasp solution, in base_T_mark's base frame. Runs once per plan, not
+/// per cycle: ~150 closed-form IK calls.
 DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform& base_T_mark,
                                     const Transform& ee_T_cam, const CameraIntrinsics& K,
                                     const GraspConfig& config, const JointLimits& limits,
                                     const JointVector& q_ref, DesiredGrasp* out,
-                                    char* reason = nullptr);
+                                    char* reason = nullptr, JointVector* q_pregrasp = nullptr);
 
 }  // namespace vsgrasp

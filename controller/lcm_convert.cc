@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
@@ -289,6 +290,20 @@ void ServoStatusToLcm(const ServoStatusOutput& status, const LoopStats::Summary&
   msg->qdot[1] = status.qdot[1] / kCmPerM;  // d2 rate in m/s on the wire
   msg->cam_error_m = status.cam_error_cm >= 0 ? status.cam_error_cm / kCmPerM : -1.0;
   msg->cam_error_rad = status.cam_error_rad;
+  msg->has_goal = status.has_goal;
+  {
+    const Eigen::Matrix3d R = status.mark_T_cam_goal.topLeftCorner<3, 3>();
+    Eigen::Quaterniond q(R);
+    q.normalize();
+    if (!status.has_goal || !R.allFinite()) q = Eigen::Quaterniond::Identity();
+    for (int i = 0; i < 3; ++i)
+      msg->mark_T_cam_goal.position_m[i] =
+          status.has_goal ? status.mark_T_cam_goal(i, 3) / kCmPerM : 0.0;
+    msg->mark_T_cam_goal.orientation_wxyz[0] = q.w();
+    msg->mark_T_cam_goal.orientation_wxyz[1] = q.x();
+    msg->mark_T_cam_goal.orientation_wxyz[2] = q.y();
+    msg->mark_T_cam_goal.orientation_wxyz[3] = q.z();
+  }
   msg->rate_hz = loop.rate_hz;
   msg->compute_ms_p50 = loop.compute_ms_p50;
   msg->compute_ms_p99 = loop.compute_ms_p99;

@@ -555,41 +555,71 @@ bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
 
 // METHOD §4.2 step 2 from a view (a snapshot and the mark's plane in its camera
 // frame), then IK of the pre-grasp and of the grasp from the current base pose.
-// Tries the current grasp style first, then the other viewable ones.
+// The grasp style is chosen again on the mark pose this measures (the first
+// choice, in IdentifyTarget, rested on a rough one-image estimate): the
+// straightest reachable insertion (SelectGraspStyle). Then the current style
+// and the others in order are tried until one plans.
 bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& view,
                                    const Plane& plane_in_view) {
   const Transform odom_T_ee_view = view.odom_T_base * ForwardKinematics(ApproachJointVector(view.arm));
-  const GraspStyle chosen = desired_.style;
+  Transform cam_star_T_view;
+  if (!ComputeDesiredPose(view, plane_in_view, desired_, &cam_star_T_view)) return false;
+  cam_error_cm_ = cam_star_T_view.translation().norm();
+  cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_view.linear());
+  // 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (METHOD §4.2), in the odometry frame;
+  // the mark's pose follows from the pre-grasp's place in the mark frame.
+  const Transform odom_T_mark =
+      BaseTEeStarFromCameraPose(odom_T_ee_view, config_.ee_T_cam, cam_star_T_view) *
+      desired_.mark_T_ee_pregrasp.inverse();
+  DesiredGrasp reselected = desired_;
+  JointVector q_reselected = JointVector::Zero();
+  bool have_reselected = false;
+  if (!config_.taught.enabled) {  // a taught image fixes c*
+    have_reselected =
+        SelectGraspStyle(task_payload_, OdomTBase(in).inverse() * odom_T_mark, config_.ee_T_cam,
+                         config_.camera, config_.grasp, ik_limits_,
+                         ApproachJointVector(ArmJoints(in)), &reselected, nullptr,
+                         &q_reselected) == DesiredGraspStatus::kOk;
+  }
+  const GraspStyle chosen = have_reselected ? reselected.style : desired_.style;
   char first_reason[kReasonCapacity] = {};
   for (int k = -1; k < static_cast<int>(config_.grasp.candidate_styles.size()); ++k) {
     const GraspStyle style = k < 0 ? chosen : config_.grasp.candidate_styles[k];
     if (k >= 0 && style.pitch_rad == chosen.pitch_rad && style.x_e_along_mark_x == chosen.x_e_along_mark_x)
       continue;
-    DesiredGrasp g = desired_;
+    DesiredGrasp g = k < 0 ? (have_reselected ? reselected : desired_) : desired_;
     if (k >= 0) {
-      if (config_.taught.enabled) break;  // a taught image fixes c*
+      if (config_.taught.enabled) break;
       if (MakeDesiredGrasp(task_payload_, style, config_.ee_T_cam, config_.camera,
                            config_.grasp, &g) != DesiredGraspStatus::kOk)
         continue;
     }
-    Transform cam_star_T_view;
-    if (!ComputeDesiredPose(view, plane_in_view, g, &cam_star_T_view)) return false;
-    if (k < 0) {
-      cam_error_cm_ = cam_star_T_view.translation().norm();
-      cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_view.linear());
+    const Transform odom_T_ee_pre = odom_T_mark * g.mark_T_ee_pregrasp;
+    const Transform odom_T_ee_grasp = odom_T_mark * g.mark_T_ee_grasp;
+    bool planned = false;
+    if (k < 0 && have_reselected) {
+      // The pre-grasp branch SelectGraspStyle kept (base facing along z_m),
+      // not merely the nearest: the insertion is then a straight drive.
+      SetBaseGoal(in, q_reselected[0], q_reselected[1], q_reselected[2]);
+      arm_target_ = q_reselected.tail<3>();
+      planned = true;
+    } else {
+      planned = PlanMotionTo(in, odom_T_ee_pre, "pre-grasp");
     }
-    // 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (METHOD §4.2), in the odometry frame.
-    const Transform odom_T_ee_pre =
-        BaseTEeStarFromCameraPose(odom_T_ee_view, config_.ee_T_cam, cam_star_T_view);
-    const Transform odom_T_ee_grasp =
-        odom_T_ee_pre * g.mark_T_ee_pregrasp.inverse() * g.mark_T_ee_grasp;
-    if (PlanMotionTo(in, odom_T_ee_pre, "pre-grasp")) {
+    if (planned) {
       // The insertion must be reachable too. The arm joints of a pose depend
       // only on its height and attitude, so the current base frame will do.
       const JointVector q_pre = ApproachJointVector(arm_target_);
       const IkSolutions ik =
           InverseKinematics(OdomTBase(in).inverse() * odom_T_ee_grasp, ik_limits_, q_pre);
       if (SelectSolution(ik, q_pre) >= 0) {
+        if (k >= 0 || have_reselected) {
+          // The error is to the c* of the style now planned.
+          const Transform cam_star_T_cam = g.cam_star_T_mark * odom_T_mark.inverse() *
+                                           odom_T_ee_view * config_.ee_T_cam;
+          cam_error_cm_ = cam_star_T_cam.translation().norm();
+          cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_cam.linear());
+        }
         desired_ = g;
         odom_T_ee_pre_ = odom_T_ee_pre;
         odom_T_ee_grasp_ = odom_T_ee_grasp;
@@ -1347,6 +1377,9 @@ void ServoController::Finalize(const ControllerInputs& in) {
   s.detection_age_ms = SanitizeFinite(s.detection_age_ms, &sanitized_);
   s.cam_error_cm = SanitizeFinite(cam_error_cm_, &sanitized_);
   s.cam_error_rad = SanitizeFinite(cam_error_rad_, &sanitized_);
+  s.has_goal = identified_ && !config_.taught.enabled;
+  s.mark_T_cam_goal =
+      s.has_goal ? desired_.cam_star_T_mark.inverse().matrix() : Eigen::Matrix4d::Identity();
   s.search_attempts = search_attempts_;
   if (phase_ == Phase::kFailed) std::memcpy(s.failure_reason, reason_, sizeof(reason_));
   else s.failure_reason[0] = '\0';

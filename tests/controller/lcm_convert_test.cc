@@ -251,6 +251,22 @@ TEST(LcmConvertTest, CommandsAndStatusGoOutInSI) {
   EXPECT_DOUBLE_EQ(msg.depth_estimate_m, 0.31);
   EXPECT_DOUBLE_EQ(msg.cam_error_m, 0.005);
   EXPECT_EQ(msg.overruns, 2);
+  EXPECT_FALSE(msg.has_goal);
+
+  // The goal pose: cm to m, rotation to a unit quaternion (w, x, y, z).
+  Transform goal = Transform::Identity();
+  goal.linear() = RotX(0.3) * RotZ(-1.1);
+  goal.translation() = Eigen::Vector3d(4.0, -6.0, -25.0);
+  s.has_goal = true;
+  s.mark_T_cam_goal = goal.matrix();
+  ServoStatusToLcm(s, loop, 78, &msg);
+  EXPECT_TRUE(msg.has_goal);
+  EXPECT_DOUBLE_EQ(msg.mark_T_cam_goal.position_m[0], 0.04);
+  EXPECT_DOUBLE_EQ(msg.mark_T_cam_goal.position_m[2], -0.25);
+  const Eigen::Quaterniond q(msg.mark_T_cam_goal.orientation_wxyz[0], msg.mark_T_cam_goal.orientation_wxyz[1],
+                             msg.mark_T_cam_goal.orientation_wxyz[2], msg.mark_T_cam_goal.orientation_wxyz[3]);
+  EXPECT_NEAR(q.norm(), 1.0, 1e-12);
+  EXPECT_LT((q.toRotationMatrix() - goal.linear()).norm(), 1e-12);
 }
 
 TEST(LcmConvertTest, LoopStatsPercentilesRateAndOverruns) {

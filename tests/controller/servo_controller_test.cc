@@ -79,7 +79,9 @@ TEST(ServoControllerTest, FullTaskSearchToDone) {
   EXPECT_EQ(trace.text,
             "SEARCH>APPROACH>LOOK>MOVE>GRASP>LIFT>DELIVER>DONE")
       << Reason(loop);
-  EXPECT_GT(loop.plant.max_lift_cm, config.lift_cm - 0.5);
+  // The grasp centre rises lift_cm; the mark, a few cm from it, a little less
+  // (PlanLift leaves the wrist's attitude free).
+  EXPECT_GT(loop.plant.max_lift_cm, config.lift_cm - 1.0);
   EXPECT_LT(std::hypot(loop.plant.x_cm + 50.0, loop.plant.y_cm), 1.0);
   EXPECT_LT(std::abs(WrapAngle(loop.plant.yaw - M_PI)), 0.02);
   // The verification snapshot measured the camera at c*.
@@ -101,59 +103,24 @@ void RunIntoApproach(Loop* loop, double drive_s) {
 }
 
 TEST(ServoControllerTest, WrongDepthGuessStillReachesTheSwitchCentred) {
-  // One grasp style only, and a standoff that makes the true Z* = 31 cm, while
-  // the law uses the reference's guess Z* = 25 cm (METHOD §5).
+  // A standoff that makes the true Z* = 31 cm, while the law uses the
+  // reference's guess Z* = 25 cm (METHOD §5).
   ServoConfig config = TestConfig();
-  // For each surface height and style, the standoff that makes Z* = 31 cm;
-  // keep the first the arm reaches at the mark's true pose give or take 3 cm of
-  // height (the style is chosen at run time from a rough estimate of it).
-  bool found = false;
+  const JointLimits limits = IkLimitsFromArm({-1.95, -2.85, -1.95}, {1.95, 2.85, 1.95});
+  // A mark 35 cm high at 1.5 m; the style SelectGraspStyle picks at its true
+  // pose, and the standoff that gives that style Z* = 31 cm (Z* grows about
+  // 1:1 with the standoff; the pick may change with it, hence the loop).
+  test::PlantObject object = MakeObject("Bx", '1', 150.0, 20.0, 30.0);
   DesiredGrasp g;
-  test::PlantObject object;
-  for (double surface : {0.0, 40.0, 50.0}) {
-    object = MakeObject("Bx", '1', 150.0, 20.0, surface);
-    // The 15 deg grid of styles, in its order (the default list's finer steps
-    // pick another style here, viewed at another angle during the approach
-    // than at c*, where the area ratio is (Z*/Z)^2 only to ~8%, not the 5%
-    // this test checks).
-    for (const GraspStyle& style :
-         {GraspStyle{0.0, true}, GraspStyle{0.2618, true}, GraspStyle{-0.2618, true},
-          GraspStyle{0.5236, true}, GraspStyle{-0.5236, true}, GraspStyle{0.0, false},
-          GraspStyle{0.2618, false}, GraspStyle{-0.2618, false}, GraspStyle{0.5236, false},
-          GraspStyle{-0.5236, false}}) {
-      ServoConfig c = TestConfig();
-      for (auto& s : c.grasp.candidate_styles) s = style;
-      if (MakeDesiredGrasp(object.payload, style, c.ee_T_cam, c.camera, c.grasp, &g) !=
-          DesiredGraspStatus::kOk)
-        continue;
-      for (int it = 0; it < 5; ++it) {  // Z* grows about 1:1 with the standoff
-        c.grasp.standoff_cm += 31.0 - g.depth_cm;
-        if (MakeDesiredGrasp(object.payload, style, c.ee_T_cam, c.camera, c.grasp, &g) !=
-            DesiredGraspStatus::kOk)
-          break;
-      }
-      if (std::abs(g.depth_cm - 31.0) > 0.2) continue;
-      bool reachable = true;
-      for (double dz : {-3.0, 0.0, 3.0}) {
-        Transform base_T_mark = object.world_T_mark;
-        base_T_mark.translation().z() += dz;
-        DesiredGrasp selected;
-        reachable &= SelectGraspStyle(object.payload, base_T_mark, c.ee_T_cam, c.camera,
-                                      c.grasp,
-                                      IkLimitsFromArm({-1.95, -2.85, -1.95}, {1.95, 2.85, 1.95}),
-                                      ApproachJointVector(c.search_arm_rad), &selected) ==
-                     DesiredGraspStatus::kOk;
-      }
-      if (reachable) {
-        config = c;
-        found = true;
-        break;
-      }
-    }
-    if (found) break;
+  for (int it = 0; it < 8; ++it) {
+    ASSERT_EQ(SelectGraspStyle(object.payload, object.world_T_mark, config.ee_T_cam,
+                               config.camera, config.grasp, limits,
+                               ApproachJointVector(config.search_arm_rad), &g),
+              DesiredGraspStatus::kOk);
+    if (std::abs(g.depth_cm - 31.0) < 0.1) break;
+    config.grasp.standoff_cm += 31.0 - g.depth_cm;
   }
-  ASSERT_TRUE(found) << "no style reaches Z* = 31 cm";
-  ASSERT_NEAR(g.depth_cm, 31.0, 0.2);
+  ASSERT_NEAR(g.depth_cm, 31.0, 0.1);
   config.depth_from_desired_grasp = false;
   config.gains.desired_depth_cm = 25.0;
 
@@ -170,9 +137,13 @@ TEST(ServoControllerTest, WrongDepthGuessStillReachesTheSwitchCentred) {
   EXPECT_LT(s.m00_px, 1.15 * s.m00_goal_px);        // and not long after
   EXPECT_LT(s.e1.norm(), 0.02) << s.e1.transpose();  // centred despite the wrong Z*
   // The law ran on the wrong guess: Z_hat = 25 sqrt(m00*/m00), ~20% short.
+  // (The style chosen at run time, from a rough estimate of the mark's pose,
+  // may be a neighbour of the one tuned above: its Z* is within ~1 cm of 31.)
+  const double true_z_star = loop.controller.desired_grasp().depth_cm;
+  EXPECT_NEAR(true_z_star, 31.0, 1.5);
   const double true_depth = (loop.plant.WorldTCam().inverse() *
                              loop.plant.objects[0].world_T_mark).translation().z();
-  EXPECT_NEAR(s.depth_estimate_cm / true_depth, 25.0 / 31.0, 0.05);
+  EXPECT_NEAR(s.depth_estimate_cm / true_depth, 25.0 / true_z_star, 0.05);
 }
 
 TEST(ServoControllerTest, DetectionsStopMidApproachStopsBaseWithinThreeCycles) {
