@@ -198,8 +198,18 @@ json ReadScenarioJson(const std::string& path) {
 Scenario ParseScenario(const json& j, const World& world) {
   Scenario s;
   if (j.is_null()) return s;
-  CheckKeys(j, {"robot_start", "arm_start", "modules_homed", "lighting", "track_slip", "objects", "faults", "randomize"},
+  CheckKeys(j,
+            {"robot_start", "arm_start", "modules_homed", "lighting", "track_slip", "objects", "faults", "randomize",
+             "camera"},
             "scenario");
+  if (j.contains("camera")) {
+    CheckKeys(j["camera"], {"antialias_samples"}, "camera");
+    if (j["camera"].contains("antialias_samples")) {
+      const double n = Num(j["camera"]["antialias_samples"], "camera.antialias_samples", 0, 16);
+      if (n != std::floor(n)) throw CliError("camera.antialias_samples must be a whole number 0..16");
+      s.antialias_samples = static_cast<int>(n);
+    }
+  }
   if (j.contains("robot_start")) {
     const json& r = j["robot_start"];
     CheckKeys(r, {"x_m", "y_m", "yaw_rad"}, "robot_start");
@@ -309,6 +319,8 @@ Transform WorldTMarkCm(const World& world, const std::string& body) {
 }
 
 RealizedScenario SetUpWorld(const Scenario& s, uint64_t seed, World* world) {
+  // Read by CameraRenderer when it makes its context, so set before it exists.
+  if (s.antialias_samples >= 0) world->mutable_model()->vis.quality.offsamples = s.antialias_samples;
   for (const auto& [body, pose] : s.objects) {
     world->SetBodyPose(body, pose.first, Eigen::Quaterniond(Eigen::AngleAxisd(pose.second, Eigen::Vector3d::UnitZ())));
   }

@@ -67,6 +67,10 @@ struct Scenario {
   std::map<std::string, std::pair<Eigen::Vector3d, double>> objects;  // body -> (p_m, yaw_rad)
   FaultConfig faults;
   RandomizeSpec randomize;
+  /// "camera": {"antialias_samples": N}: the offscreen multisampling (MuJoCo's
+  /// offsamples; home.xml has 4). 0 renders about a third faster on llvmpipe, with
+  /// aliased edges; -1 keeps the model's.
+  int antialias_samples = -1;
 };
 
 /// What the randomization drew (for the stderr report and for tests).

@@ -75,6 +75,9 @@ TEST_F(ScenarioTest, EveryKeyIsValidatedWithAClearError) {
       {R"({"randomize": {"track_slip": {"lateral": [0, 1]}}})", "randomize.track_slip: unknown key 'lateral'"},
       {R"({"randomize": {"track_slip": {"yaw": [0, 0.95]}}})", "randomize.track_slip.yaw[1] = 0.95"},
       {R"({"randomize": {"seed": 3}})", "randomize: unknown key 'seed'"},
+      {R"({"camera": {"antialias_samples": 2.5}})", "camera.antialias_samples must be a whole number"},
+      {R"({"camera": {"antialias_samples": 32}})", "camera.antialias_samples = 32 is outside [0, 16]"},
+      {R"({"camera": {"fps": 10}})", "camera: unknown key 'fps'"},
       {R"({"robot_start": {"x_m": 1}, "randomize": {"target": "cup"}})", "robot_start and randomize.target"},
       {R"({"lighting": {"scale": 1}, "randomize": {"lighting_scale": [0.5, 1]}})", "lighting.scale and randomize"},
       {R"({"track_slip": {"yaw": 0.1}, "randomize": {"track_slip": {"yaw": [0, 0.1]}}})", "track_slip and randomize"},
@@ -199,6 +202,15 @@ TEST_F(ScenarioTest, LightingAndSlipAloneLeaveThePoseAlone) {
   EXPECT_GE(r.light_scale, 0.6);
   EXPECT_LE(r.light_scale, 1.2);
   EXPECT_FALSE(r.ToJson().contains("distance_m"));
+}
+
+TEST_F(ScenarioTest, AntialiasSamplesReachTheModel) {
+  World world(World::DefaultSceneFile());
+  const int model_default = world.model()->vis.quality.offsamples;
+  SetUpWorld(ParseScenario(json::parse("{}"), world), 1, &world);
+  EXPECT_EQ(world.model()->vis.quality.offsamples, model_default);
+  SetUpWorld(ParseScenario(json::parse(R"({"camera": {"antialias_samples": 0}})"), world), 1, &world);
+  EXPECT_EQ(world.model()->vis.quality.offsamples, 0);
 }
 
 TEST_F(ScenarioTest, ImpossibleRangesAreAClearError) {
