@@ -86,46 +86,51 @@ TEST_F(CameraRendererTest, SpheresAtKnownPositionsAppearAtTheirProjectionWithinH
       ++n;
     }
   }
-  // Pass 2: render them, lit by their own emission only.
-  World world(test::WriteTestScene(
-      spheres.str(),
-      "<global offwidth=\"800\" offheight=\"600\"/><quality shadowsize=\"0\" offsamples=\"4\"/>"
-      "<headlight ambient=\"0 0 0\" diffuse=\"0 0 0\" specular=\"0 0 0\"/>",
-      "<material name=\"glow\" rgba=\"1 1 1 1\" emission=\"1\" specular=\"0\" shininess=\"0\"/>"));
-  world.SetArmPositions(kArmLookingForward);
-  CameraRenderer renderer(world.model(), world.CameraId(), k);
-  cv::Mat rgb;
-  renderer.Render(world.model(), world.data(), &rgb);
-  MaybeSave(rgb, "spheres");
-  ASSERT_EQ(rgb.cols, 640);
-  ASSERT_EQ(rgb.rows, 480);
-  cv::Mat gray, mask, labels, stats, centroids;
-  cv::cvtColor(rgb, gray, cv::COLOR_RGB2GRAY);
-  cv::threshold(gray, mask, 5, 255, cv::THRESH_BINARY);
-  const int count = cv::connectedComponentsWithStats(mask, labels, stats, centroids);
-  // Intensity-weighted centroid of each blob (anti-aliased edges carry sub-pixel
-  // information).
-  std::vector<Eigen::Vector3d> sums(count, Eigen::Vector3d::Zero());
-  for (int r = 0; r < gray.rows; ++r) {
-    for (int c = 0; c < gray.cols; ++c) {
-      const int l = labels.at<int>(r, c);
-      if (l == 0) continue;
-      const double w = gray.at<uint8_t>(r, c);
-      sums[l] += Eigen::Vector3d(w * c, w * r, w);
-    }
-  }
-  ASSERT_EQ(count - 1, static_cast<int>(targets.size())) << "one blob per sphere";
+  // Pass 2: render them, lit by their own emission only; with the scene's 4x
+  // multisampling and without it (scenario camera.antialias_samples 0).
   double worst = 0;
-  for (const Target& t : targets) {
-    double best = 1e9;
-    for (int l = 1; l < count; ++l) {
-      const Eigen::Vector2d c(sums[l].x() / sums[l].z(), sums[l].y() / sums[l].z());
-      best = std::min(best, (c - t.uv).norm());
+  for (const int samples : {4, 0}) {
+    SCOPED_TRACE("offsamples " + std::to_string(samples));
+    World world(test::WriteTestScene(
+        spheres.str(),
+        "<global offwidth=\"800\" offheight=\"600\"/><quality shadowsize=\"0\" offsamples=\"" +
+            std::to_string(samples) + "\"/>"
+        "<headlight ambient=\"0 0 0\" diffuse=\"0 0 0\" specular=\"0 0 0\"/>",
+        "<material name=\"glow\" rgba=\"1 1 1 1\" emission=\"1\" specular=\"0\" shininess=\"0\"/>"));
+    world.SetArmPositions(kArmLookingForward);
+    CameraRenderer renderer(world.model(), world.CameraId(), k);
+    cv::Mat rgb;
+    renderer.Render(world.model(), world.data(), &rgb);
+    MaybeSave(rgb, "spheres");
+    ASSERT_EQ(rgb.cols, 640);
+    ASSERT_EQ(rgb.rows, 480);
+    cv::Mat gray, mask, labels, stats, centroids;
+    cv::cvtColor(rgb, gray, cv::COLOR_RGB2GRAY);
+    cv::threshold(gray, mask, 5, 255, cv::THRESH_BINARY);
+    const int count = cv::connectedComponentsWithStats(mask, labels, stats, centroids);
+    // Intensity-weighted centroid of each blob (anti-aliased edges carry sub-pixel
+    // information).
+    std::vector<Eigen::Vector3d> sums(count, Eigen::Vector3d::Zero());
+    for (int r = 0; r < gray.rows; ++r) {
+      for (int c = 0; c < gray.cols; ++c) {
+        const int l = labels.at<int>(r, c);
+        if (l == 0) continue;
+        const double w = gray.at<uint8_t>(r, c);
+        sums[l] += Eigen::Vector3d(w * c, w * r, w);
+      }
     }
-    EXPECT_LT(best, 0.5) << "sphere expected at " << t.uv.transpose();
-    // The projection of the sphere's centre with K and the pose is the target.
-    EXPECT_LT((Project(k, world_T_cam, t.world_cm) - t.uv).norm(), 1e-6);
-    worst = std::max(worst, best);
+    ASSERT_EQ(count - 1, static_cast<int>(targets.size())) << "one blob per sphere";
+    for (const Target& t : targets) {
+      double best = 1e9;
+      for (int l = 1; l < count; ++l) {
+        const Eigen::Vector2d c(sums[l].x() / sums[l].z(), sums[l].y() / sums[l].z());
+        best = std::min(best, (c - t.uv).norm());
+      }
+      EXPECT_LT(best, 0.5) << "sphere expected at " << t.uv.transpose();
+      // The projection of the sphere's centre with K and the pose is the target.
+      EXPECT_LT((Project(k, world_T_cam, t.world_cm) - t.uv).norm(), 1e-6);
+      worst = std::max(worst, best);
+    }
   }
   RecordProperty("worst_centroid_error_px", std::to_string(worst));
   std::printf("worst sphere centroid error: %.3f px over %zu spheres\n", worst, targets.size());
