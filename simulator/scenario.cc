@@ -304,20 +304,6 @@ Scenario ParseScenario(const json& j, const World& world) {
   return s;
 }
 
-Transform WorldTMarkCm(const World& world, const std::string& body) {
-  for (const MarkInfo& mark : world.marks()) {
-    if (mark.object_body != body) continue;
-    const int g = mj_name2id(world.model(), mjOBJ_GEOM, mark.label_geom.c_str());
-    const mjtNum* xm = world.data()->geom_xmat + 9 * g;
-    const mjtNum* xp = world.data()->geom_xpos + 3 * g;
-    Transform T = Transform::Identity();
-    T.linear() << xm[0], xm[1], xm[2], xm[3], xm[4], xm[5], xm[6], xm[7], xm[8];
-    T.translation() = 100.0 * Eigen::Vector3d(xp[0], xp[1], xp[2]);
-    return T;
-  }
-  throw std::invalid_argument("no mark on body '" + body + "'");
-}
-
 RealizedScenario SetUpWorld(const Scenario& s, uint64_t seed, World* world) {
   // Read by CameraRenderer when it makes its context, so set before it exists.
   if (s.antialias_samples >= 0) world->mutable_model()->vis.quality.offsamples = s.antialias_samples;
@@ -344,9 +330,10 @@ RealizedScenario SetUpWorld(const Scenario& s, uint64_t seed, World* world) {
   if (!r.targets.empty()) {
     const size_t k = std::min(r.targets.size() - 1, static_cast<size_t>(Uniform01(rng()) * r.targets.size()));
     out.target = r.targets[k];
-    const Transform world_T_mark = WorldTMarkCm(*world, out.target);
+    // The printed mark frame has z into the label, so its outward normal is -z.
+    const Transform world_T_mark = world->world_T_mark_cm(out.target);
     const Eigen::Vector3d mark_m = world_T_mark.translation() / 100.0;
-    const Eigen::Vector3d normal = world_T_mark.linear().col(2);
+    const Eigen::Vector3d normal = -world_T_mark.linear().col(2);
     if (std::hypot(normal.x(), normal.y()) < 0.1) {
       throw CliError("randomize.target '" + out.target + "': its mark faces up or down; a bearing is undefined");
     }

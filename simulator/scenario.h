@@ -99,10 +99,6 @@ Scenario ParseScenario(const nlohmann::json& j, const World& world);
 /// after 1000 draws.
 RealizedScenario SetUpWorld(const Scenario& scenario, uint64_t seed, World* world);
 
-/// The mark's pose on `body` (cm; z out of the label). Throws std::invalid_argument
-/// if the body has no mark.
-Transform WorldTMarkCm(const World& world, const std::string& body);
-
 /// Uniform double in [0, 1) from 53 bits of one draw: portable (see the top).
 double Uniform01(uint64_t bits);
 

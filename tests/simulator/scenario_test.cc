@@ -149,11 +149,11 @@ TEST_F(ScenarioTest, RandomizationHonoursItsRangesAndTheGeometry) {
     const BasePose2d pose = world.BasePose();
     EXPECT_NEAR(pose.x_m, r.robot_start.x_m, 1e-9);
     EXPECT_NEAR(pose.y_m, r.robot_start.y_m, 1e-9);
-    const Transform world_T_mark = WorldTMarkCm(world, r.target);
+    const Transform world_T_mark = world.world_T_mark_cm(r.target);
     const Eigen::Vector3d mark_m = world_T_mark.translation() / 100.0;
     const Eigen::Vector2d to_robot(pose.x_m - mark_m.x(), pose.y_m - mark_m.y());
     EXPECT_NEAR(to_robot.norm(), r.distance_m, 1e-9);
-    const Eigen::Vector3d n = world_T_mark.linear().col(2);
+    const Eigen::Vector3d n = -world_T_mark.linear().col(2);  // out of the label
     const double bearing = WrapAngle(std::atan2(to_robot.y(), to_robot.x()) - std::atan2(n.y(), n.x()));
     EXPECT_NEAR(bearing * 180 / M_PI, r.bearing_deg, 1e-6);
     const double facing = std::atan2(-to_robot.y(), -to_robot.x());
