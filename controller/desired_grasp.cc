@@ -136,8 +136,11 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
   const double z_grasp_cm = 0.5 * payload.width_cm;
   const double cp = std::cos(style.pitch_rad), sp = std::sin(style.pitch_rad);
   const Eigen::Vector3d z_e(0.0, sp, cp);  // z_m pitched toward +y_m (down)
-  const Eigen::Vector3d x_e = style.x_e_along_mark_x ? Eigen::Vector3d::UnitX()
-                                                 : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
+  const Eigen::Vector3d x_level = style.x_e_along_mark_x ? Eigen::Vector3d::UnitX()
+                                                     : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
+  // Rolled about z_E (x_level is perpendicular to z_E).
+  const Eigen::Vector3d x_e =
+      std::cos(style.roll_rad) * x_level + std::sin(style.roll_rad) * z_e.cross(x_level);
   const Eigen::Vector3d y_e = z_e.cross(x_e);
   g.mark_T_ee_grasp.setIdentity();
   g.mark_T_ee_grasp.linear().col(0) = x_e;
@@ -201,6 +204,44 @@ JointLimits IkLimitsFromArm(const std::array<double, 3>& lower_rad,
   return limits;
 }
 
+namespace {
+
+// The straightest insertion of one style at base_T_mark (see SelectGraspStyle):
+// the least cost over the pre-grasp branches, its pre-grasp joints in *q_pre.
+// Returns the MakeDesiredGrasp status; *cost = 1e300 when unreachable.
+DesiredGraspStatus InsertionCost(const PayloadInput& payload, const GraspStyle& style,
+                                 const Transform& base_T_mark, double heading_z_m,
+                                 const Transform& ee_T_cam, const CameraIntrinsics& K,
+                                 const GraspConfig& config, const JointLimits& limits,
+                                 const JointVector& q_ref, DesiredGrasp* g, double* cost,
+                                 JointVector* q_best, char* reason) {
+  *cost = 1e300;
+  const DesiredGraspStatus s = MakeDesiredGrasp(payload, style, ee_T_cam, K, config, g, reason);
+  if (s != DesiredGraspStatus::kOk) return s;
+  const IkSolutions pre = InverseKinematics(base_T_mark * g->mark_T_ee_pregrasp, limits, q_ref);
+  // Every pre-grasp branch: the grasp may be in limits from one and not
+  // from another, and the straightest insertion may start from any.
+  for (int i_pre = 0; i_pre < pre.count; ++i_pre) {
+    if (!pre.solutions[i_pre].within_limits) continue;
+    const JointVector q_pre = pre.solutions[i_pre].q;
+    const IkSolutions grasp = InverseKinematics(base_T_mark * g->mark_T_ee_grasp, limits, q_pre);
+    const int i_grasp = SelectSolution(grasp, q_pre);
+    if (i_grasp < 0) continue;
+    // Straight insertion: the same arm joints at both, and the base facing
+    // along z_m (the horizontal back-off), so that it just drives forward.
+    double c = std::abs(WrapAngle(q_pre[0] + q_pre[2] - heading_z_m));
+    for (int j = 3; j < 6; ++j)
+      c = std::max(c, std::abs(WrapAngle(grasp.solutions[i_grasp].q[j] - q_pre[j])));
+    if (c < *cost) {
+      *cost = c;
+      *q_best = q_pre;
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
 DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform& base_T_mark,
                                     const Transform& ee_T_cam, const CameraIntrinsics& K,
                                     const GraspConfig& config, const JointLimits& limits,
@@ -209,45 +250,74 @@ DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform
   DesiredGraspStatus last = DesiredGraspStatus::kUnreachable;
   bool any_viewable = false;
   double best_cost = 1e300;
+  GraspStyle best_style;
+  JointVector best_q = JointVector::Zero();
   const Eigen::Vector3d z_m = base_T_mark.linear().col(2);
   const double heading_z_m = std::atan2(z_m.y(), z_m.x());
   for (const GraspStyle& style : config.candidate_styles) {
     DesiredGrasp g;
-    const DesiredGraspStatus s = MakeDesiredGrasp(payload, style, ee_T_cam, K, config, &g, reason);
+    double cost = 1e300;
+    JointVector q = JointVector::Zero();
+    const DesiredGraspStatus s = InsertionCost(payload, style, base_T_mark, heading_z_m, ee_T_cam,
+                                               K, config, limits, q_ref, &g, &cost, &q, reason);
     if (s == DesiredGraspStatus::kNotViewable) {
       last = s;
       continue;
     }
     if (s != DesiredGraspStatus::kOk) return s;  // a payload problem: no style helps
     any_viewable = true;
-    const IkSolutions pre = InverseKinematics(base_T_mark * g.mark_T_ee_pregrasp, limits, q_ref);
-    // Every pre-grasp branch: the grasp may be in limits from one and not
-    // from another, and the straightest insertion may start from any.
-    for (int i_pre = 0; i_pre < pre.count; ++i_pre) {
-      if (!pre.solutions[i_pre].within_limits) continue;
-      const JointVector q_pre = pre.solutions[i_pre].q;
-      const IkSolutions grasp = InverseKinematics(base_T_mark * g.mark_T_ee_grasp, limits, q_pre);
-      const int i_grasp = SelectSolution(grasp, q_pre);
-      if (i_grasp < 0) continue;
-      // Straight insertion: the same arm joints at both, and the base facing
-      // along z_m (the horizontal back-off), so that it just drives forward.
-      double cost = std::abs(WrapAngle(q_pre[0] + q_pre[2] - heading_z_m));
-      for (int j = 3; j < 6; ++j)
-        cost = std::max(cost, std::abs(WrapAngle(grasp.solutions[i_grasp].q[j] - q_pre[j])));
-      if (cost < best_cost - 1e-9) {
-        best_cost = cost;
-        *out = g;
-        if (q_pregrasp != nullptr) *q_pregrasp = q_pre;
-      }
+    if (cost < best_cost - 1e-9) {
+      best_cost = cost;
+      best_style = style;
+      best_q = q;
+      *out = g;
     }
   }
-  if (best_cost < 1e300) return DesiredGraspStatus::kOk;
-  if (any_viewable) {
-    SetReason(reason, "no grasp style reachable for a mark %.0f cm high",
-              base_T_mark.translation().z());
-    return DesiredGraspStatus::kUnreachable;
+  if (best_cost >= 1e300) {
+    if (any_viewable) {
+      SetReason(reason, "no grasp style reachable for a mark %.0f cm high",
+                base_T_mark.translation().z());
+      return DesiredGraspStatus::kUnreachable;
+    }
+    return last;
   }
-  return last;
+  // Refine the pitch between the grid's neighbours (golden section): the
+  // heading error grows with the pitch's distance from the one that matches
+  // the height, and the grid alone leaves up to ~0.15 rad.
+  if (config.refine_pitch_step_rad > 0.0 && best_cost > 1e-6) {
+    constexpr double kInvPhi = 0.6180339887498949;
+    double a = best_style.pitch_rad - config.refine_pitch_step_rad;
+    double b = best_style.pitch_rad + config.refine_pitch_step_rad;
+    auto eval = [&](double pitch, DesiredGrasp* g, JointVector* q) {
+      GraspStyle st = best_style;
+      st.pitch_rad = pitch;
+      double cost = 1e300;
+      InsertionCost(payload, st, base_T_mark, heading_z_m, ee_T_cam, K, config, limits, q_ref, g,
+                    &cost, q, nullptr);
+      return cost;
+    };
+    DesiredGrasp g1, g2;
+    JointVector q1 = JointVector::Zero(), q2 = JointVector::Zero();
+    double x1 = b - kInvPhi * (b - a), x2 = a + kInvPhi * (b - a);
+    double f1 = eval(x1, &g1, &q1), f2 = eval(x2, &g2, &q2);
+    for (int it = 0; it < 14; ++it) {
+      if (f1 < f2) {
+        if (f1 < best_cost) { best_cost = f1; *out = g1; best_q = q1; }
+        b = x2; x2 = x1; f2 = f1; g2 = g1; q2 = q1;
+        x1 = b - kInvPhi * (b - a);
+        f1 = eval(x1, &g1, &q1);
+      } else {
+        if (f2 < best_cost) { best_cost = f2; *out = g2; best_q = q2; }
+        a = x1; x1 = x2; f1 = f2; g1 = g2; q1 = q2;
+        x2 = a + kInvPhi * (b - a);
+        f2 = eval(x2, &g2, &q2);
+      }
+    }
+    if (f1 < best_cost) { best_cost = f1; *out = g1; best_q = q1; }
+    if (f2 < best_cost) { best_cost = f2; *out = g2; best_q = q2; }
+  }
+  if (q_pregrasp != nullptr) *q_pregrasp = best_q;
+  return DesiredGraspStatus::kOk;
 }
 
 }  // namespace vsgrasp

@@ -93,23 +93,31 @@ struct MarkPlacement {
 /// horizontal shoulder and wrist and a roll joint between them) a level
 /// approach with level jaws is reachable only at one height, so the controller
 /// picks a style the arm can reach (SelectGraspStyle).
+///
+/// roll_rad turns the jaws about z_E (positive: x_E toward y_E) off level.
+/// The default styles keep them level: rolled 15 deg, the 2.4 cm wide pads
+/// met a 6 cm bottle with their edges and the grip stick-slipped (simulator
+/// episode), although a roll keeps theta5 off +-90 deg, the edge of the
+/// closed-form IK's reach, where the heading is more sensitive to the pitch.
 struct GraspStyle {
   double pitch_rad = 0.0;
   bool x_e_along_mark_x = true;
+  double roll_rad = 0.0;
 };
 
 inline constexpr int kNumGraspStyles = 74;
 
 /// Pitches 0, +-2.5, ..., +-45 deg (level first, then by |pitch|, down before
-/// up), each with the jaws along +x_m, then all with -x_m.
+/// up), level jaws along +x_m, then all along -x_m.
 constexpr std::array<GraspStyle, kNumGraspStyles> DefaultGraspStyles() {
   std::array<GraspStyle, kNumGraspStyles> styles{};
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
   int n = 0;
   for (int along = 1; along >= 0; --along) {
     for (int k = 0; k <= 18; ++k) {
       for (int sign = 1; sign >= -1; sign -= 2) {
         if (k == 0 && sign < 0) continue;
-        styles[n].pitch_rad = sign * k * 2.5 * 3.14159265358979323846 / 180.0;
+        styles[n].pitch_rad = sign * k * 2.5 * kDeg;
         styles[n].x_e_along_mark_x = along == 1;
         ++n;
       }
@@ -145,6 +153,9 @@ struct GraspConfig {
   /// SomeStyleReachesEveryMarkHeightUpToHalfAMetre), and the straight
   /// insertion (see the file comment) needs the pitch that matches the height.
   std::array<GraspStyle, kNumGraspStyles> candidate_styles = DefaultGraspStyles();
+  /// SelectGraspStyle refines the best style's pitch within +- this (golden
+  /// section, 14 steps); 0 keeps the grid's.
+  double refine_pitch_step_rad = 2.5 * 3.14159265358979323846 / 180.0;
   /// The ring must project at least this far inside the image at c*.
   double image_margin_px = 4.0;
 };
@@ -210,11 +221,12 @@ JointLimits IkLimitsFromArm(const std::array<double, 3>& lower_rad,
 /// `limits` (the grasp's taken nearest the pre-grasp's), keeps the one with
 /// the straightest insertion (see the file comment): least max(|delta
 /// theta4..6| between the two, |base heading at the pre-grasp - heading of
-/// z_m|); ties go to the earlier style. Writes it
+/// z_m|); ties go to the earlier style. Its pitch is then refined between the
+/// grid's neighbours (refine_pitch_step_rad). Writes it
 /// to *out and returns kOk, else the last failure (kUnreachable if every style
 /// was viewable but unreachable). *q_pregrasp (if given) gets the kept
 /// pre-grasp solution, in base_T_mark's base frame. Runs once per plan, not
-/// per cycle: ~150 closed-form IK calls.
+/// per cycle: ~400 closed-form IK calls (~0.5 ms).
 DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform& base_T_mark,
                                     const Transform& ee_T_cam, const CameraIntrinsics& K,
                                     const GraspConfig& config, const JointLimits& limits,

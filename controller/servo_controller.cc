@@ -17,6 +17,7 @@ namespace {
 constexpr std::int32_t kStateError = 0x1;
 constexpr std::int32_t kStateHome = 0x2;
 constexpr std::int32_t kStateHalt = 0x4;
+constexpr std::int32_t kStateMotion = 0x800;
 
 constexpr std::array<int, 3> kModuleIds = {2, 3, 4};
 
@@ -568,9 +569,25 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
   cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_view.linear());
   // 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (METHOD §4.2), in the odometry frame;
   // the mark's pose follows from the pre-grasp's place in the mark frame.
-  const Transform odom_T_mark =
+  const Transform odom_T_mark_measured =
       BaseTEeStarFromCameraPose(odom_T_ee_view, config_.ee_T_cam, cam_star_T_view) *
       desired_.mark_T_ee_pregrasp.inverse();
+  // The object model's face is vertical (desired_grasp.h): keep the measured
+  // centre and facing, drop the measured tilt and roll, which are noise of a
+  // few cm-wide mark seen from 20-30 cm (~1-2 deg) and would each cost the
+  // straight insertion ~0.17 rad of base heading per degree.
+  Transform odom_T_mark = odom_T_mark_measured;
+  {
+    Eigen::Vector3d z_m = odom_T_mark_measured.linear().col(2);
+    z_m.z() = 0.0;
+    if (z_m.norm() > 0.5) {
+      z_m.normalize();
+      const Eigen::Vector3d y_m(0.0, 0.0, -1.0);
+      odom_T_mark.linear().col(0) = y_m.cross(z_m);
+      odom_T_mark.linear().col(1) = y_m;
+      odom_T_mark.linear().col(2) = z_m;
+    }
+  }
   DesiredGrasp reselected = desired_;
   JointVector q_reselected = JointVector::Zero();
   bool have_reselected = false;
@@ -585,7 +602,8 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
   char first_reason[kReasonCapacity] = {};
   for (int k = -1; k < static_cast<int>(config_.grasp.candidate_styles.size()); ++k) {
     const GraspStyle style = k < 0 ? chosen : config_.grasp.candidate_styles[k];
-    if (k >= 0 && style.pitch_rad == chosen.pitch_rad && style.x_e_along_mark_x == chosen.x_e_along_mark_x)
+    if (k >= 0 && style.pitch_rad == chosen.pitch_rad &&
+        style.x_e_along_mark_x == chosen.x_e_along_mark_x && style.roll_rad == chosen.roll_rad)
       continue;
     DesiredGrasp g = k < 0 ? (have_reselected ? reselected : desired_) : desired_;
     if (k >= 0) {
@@ -635,18 +653,58 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
   return false;
 }
 
-// LIFT: arm joints that raise the grasp centre lift_cm straight up with the
-// base still. Newton steps on the position part of FK over theta4..6 (a 3x3
+// GRASP insertion as one straight drive with the arm as it is: turn in place
+// (at the pre-grasp, the jaws still clear of the object) to the heading psi
+// from which driving straight ahead brings the grasp centre onto the grasp
+// point, then drive. With the base at B, the TCP at o in the base frame and
+// the grasp point G (horizontal components), driving along u = (cos psi,
+// sin psi) with n = (-sin psi, cos psi) reaches G iff n . (G - B) = o_y, so
+// psi = delta - asin(o_y / |G - B|) with delta the bearing of G - B, and the
+// distance is u . (G - B) - o_x. No final turn: that would sweep the jaws
+// around the object. The jaws' yaw is then off by the pre-grasp's heading
+// error (SelectGraspStyle keeps it small), their height and pitch exact. The
+// IK of the grasp (PlanMotionTo) may pick another arm branch, or turn the base
+// with the jaws at the object; it stays the fallback when this has no answer.
+bool ServoController::PlanInsertion(const ControllerInputs& in) {
+  const Eigen::Vector3d arm = ArmJoints(in);
+  const Transform base_T_ee = ForwardKinematics(ApproachJointVector(arm));
+  const Transform odom_T_base = OdomTBase(in);
+  // Same arm: the grasp must be at the pre-grasp's height and attitude, up to
+  // a yaw (the base can add only that).
+  const Transform base_T_grasp = odom_T_base.inverse() * odom_T_ee_grasp_;
+  if (std::abs(base_T_grasp.translation().z() - base_T_ee.translation().z()) > 0.5) return false;
+  const Eigen::Vector3d z_now = base_T_ee.linear().col(2), z_goal = base_T_grasp.linear().col(2);
+  if (std::abs(z_now.z() - z_goal.z()) > 0.02) return false;  // pitch differs
+  const Eigen::Vector2d o = base_T_ee.translation().head<2>();
+  const Eigen::Vector2d D = base_T_grasp.translation().head<2>();  // G - B in the base frame
+  const double dist = D.norm();
+  if (!(dist > std::abs(o.y()) + 1e-6)) return false;
+  const double psi = std::atan2(D.y(), D.x()) - std::asin(o.y() / dist);  // relative to now
+  const double drive_cm = std::cos(psi) * D.x() + std::sin(psi) * D.y() - o.x();
+  if (!(drive_cm > 0.0) || drive_cm > 2.0 * config_.grasp.standoff_cm || std::abs(psi) > 0.5) return false;
+  SetBaseGoal(in, psi, drive_cm, 0.0);
+  arm_target_ = arm;
+  return true;
+}
+
+// LIFT: arm joints that raise the grasp centre lift_cm with the base still.
+// Damped least squares on the position part of FK over theta4..6 (a 3x3
 // system; finite-difference Jacobian, since only 3 of E_J's rows and columns
-// matter and FK is cheap). The orientation is left free: it changes by a few
-// degrees over a short lift, which a closed gripper does not mind.
+// matter and FK is cheap), with the horizontal error weighted less than the
+// vertical: the straight insertion leaves the arm nearly stretched (theta6 ~ 0,
+// the forearm in line with the upper arm), where a straight-up move is
+// singular (plain Newton steps there ran theta4 off to 7 rad). The grasp
+// centre may so drift a few cm horizontally while it rises, which a lifted
+// object does not mind; the attitude is left free too.
 bool ServoController::PlanLift(const ControllerInputs& in) {
   Eigen::Vector3d q = ArmJoints(in);
-  const Eigen::Vector3d goal =
-      ForwardKinematics(ApproachJointVector(q)).translation() + Eigen::Vector3d(0, 0, config_.lift_cm);
-  for (int it = 0; it < 20; ++it) {
+  const Eigen::Vector3d start = ForwardKinematics(ApproachJointVector(q)).translation();
+  const Eigen::Vector3d goal = start + Eigen::Vector3d(0, 0, config_.lift_cm);
+  const Eigen::Vector3d weight(0.3, 0.3, 1.0);
+  constexpr double kDamping = 1.0;  // cm^2 per rad^2 of step
+  for (int it = 0; it < 40; ++it) {
     const Eigen::Vector3d p = ForwardKinematics(ApproachJointVector(q)).translation();
-    const Eigen::Vector3d e = goal - p;
+    const Eigen::Vector3d e = (goal - p).cwiseProduct(weight);
     if (e.norm() < 1e-4) break;
     Eigen::Matrix3d J;
     for (int j = 0; j < 3; ++j) {
@@ -654,12 +712,13 @@ bool ServoController::PlanLift(const ControllerInputs& in) {
       dq[j] += 1e-6;
       J.col(j) = (ForwardKinematics(ApproachJointVector(dq)).translation() - p) / 1e-6;
     }
-    const Eigen::Vector3d step = J.fullPivLu().solve(e);
+    J = weight.asDiagonal() * J;
+    const Eigen::Vector3d step =
+        (J.transpose() * J + kDamping * Eigen::Matrix3d::Identity()).ldlt().solve(J.transpose() * e);
     if (!step.allFinite()) break;
-    q += step.cwiseMax(-0.3).cwiseMin(0.3);
+    q += step.cwiseMax(-0.1).cwiseMin(0.1);
   }
-  const double err =
-      (ForwardKinematics(ApproachJointVector(q)).translation() - goal).norm();
+  const Eigen::Vector3d end = ForwardKinematics(ApproachJointVector(q)).translation();
   for (int i = 0; i < 3; ++i) {
     const double t = SaturateModuleTarget(q[i], q[i], config_.arm_limits.modules[i],
                                           config_.arm_limits);
@@ -669,9 +728,12 @@ bool ServoController::PlanLift(const ControllerInputs& in) {
       return false;
     }
   }
-  if (err > 0.2) {
-    std::snprintf(reason_, sizeof(reason_), "lift of %.1f cm unreachable (%.1f cm off)",
-                  config_.lift_cm, err);
+  const double rise = end.z() - start.z();
+  const double drift = (end - start).head<2>().norm();
+  if (std::abs(rise - config_.lift_cm) > 0.5 || drift > 8.0) {
+    std::snprintf(reason_, sizeof(reason_),
+                  "lift of %.1f cm unreachable (%.1f cm up, %.1f cm sideways)", config_.lift_cm,
+                  rise, drift);
     return false;
   }
   arm_target_ = q;
@@ -1128,7 +1190,7 @@ void ServoController::StepGrasp(const ControllerInputs& in) {
                                         config_.gripper_speed_cm_s, 0.0};
     if (in.gripper.width_cm >= desired_.open_width_cm - config_.width_tolerance_cm &&
         std::abs(in.gripper.velocity_cm_s) < 0.2) {
-      if (!PlanMotionTo(in, odom_T_ee_grasp_, "grasp")) {
+      if (!PlanInsertion(in) && !PlanMotionTo(in, odom_T_ee_grasp_, "grasp")) {
         char why[kReasonCapacity];
         std::memcpy(why, reason_, sizeof(why));
         Fail("%s", why);
@@ -1324,7 +1386,12 @@ void ServoController::Finalize(const ControllerInputs& in) {
     prev_arm_v_[i] = a.mode == ArmMode::kVelocity && !hold && !idle ? a.velocity_rad_s : measured;
   }
 
-  // Gripper: on change, repeated at 10 Hz; HALT on an e-stop.
+  // Gripper: on change; an unchanged command is repeated (in case it was lost)
+  // only every 0.5 s while the gripper shows no sign of obeying it (not in
+  // motion, no object), since a MOVE or GRIP restarts its ramp from where the
+  // jaws are: repeated at 10 Hz, a GRIP never built up its force (the
+  // simulated PG70 reset it to ~3 N every 0.1 s and never detected the
+  // bottle). HALT on an e-stop, repeated at 10 Hz.
   GripperCommandOutput g = gripper_cmd_;
   if (estop) g = GripperCommandOutput{true, GripperMode::kHalt, 0.0, 0.0, 0.0};
   g.width_cm = SanitizeFinite(g.width_cm, &sanitized_);
@@ -1333,7 +1400,11 @@ void ServoController::Finalize(const ControllerInputs& in) {
   if (g.active) {
     const bool changed = g.mode != gripper_last_.mode || g.width_cm != gripper_last_.width_cm ||
                          g.force_n != gripper_last_.force_n || !gripper_last_.active;
-    if (changed || gripper_sent_utime_ < 0 || Elapsed(gripper_sent_utime_) >= 0.1) {
+    const bool obeying = (in.gripper.state & kStateMotion) != 0 || in.gripper.object_detected;
+    const bool repeat = g.mode == GripperMode::kHalt
+                            ? Elapsed(gripper_sent_utime_) >= 0.1
+                            : Elapsed(gripper_sent_utime_) >= 0.5 && !obeying;
+    if (changed || gripper_sent_utime_ < 0 || repeat) {
       gripper_last_ = g;
       gripper_sent_utime_ = now_utime_;
     } else {

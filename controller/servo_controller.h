@@ -289,6 +289,7 @@ class ServoController {
   bool PlanFromView(const ControllerInputs& in, const Snapshot& view, const Plane& plane_in_view);
   bool ComputeDesiredPose(const Snapshot& snap, const Plane& plane_in_cam,
                           const DesiredGrasp& grasp, Transform* cam_star_T_cam);
+  bool PlanInsertion(const ControllerInputs& in);
   bool PlanLift(const ControllerInputs& in);
 
   ServoConfig config_;

@@ -218,6 +218,40 @@ TEST(DesiredGraspTest, SomeStyleReachesEveryMarkHeightUpToHalfAMetre) {
   EXPECT_NE(std::strstr(reason, "75 cm high"), nullptr) << reason;
 }
 
+TEST(DesiredGraspTest, ChosenStyleInsertsByDrivingStraightAhead) {
+  // The kept pre-grasp faces along z_m (the horizontal back-off), and the
+  // grasp has the same arm joints: the insertion is a straight drive. On the
+  // table heights of the home scene (marks at 41-48 cm) and around them.
+  const ServoConfig c;
+  const JointLimits limits = IkLimitsFromArm({-1.95, -2.85, -1.95}, {1.95, 2.85, 1.95});
+  for (double z_cm = 30.0; z_cm <= 54.0; z_cm += 3.0) {
+    test::PlantObject o = test::MakeObject("Wb", '1', 70.0, -10.0, 0.0, 6, 6, 24, 36.0);
+    o.world_T_mark.translation().z() = z_cm;
+    DesiredGrasp g;
+    JointVector q_pre;
+    ASSERT_EQ(SelectGraspStyle(o.payload, o.world_T_mark, c.ee_T_cam, c.camera, c.grasp, limits,
+                               ApproachJointVector(c.search_arm_rad), &g, nullptr, &q_pre),
+              DesiredGraspStatus::kOk)
+        << z_cm;
+    // z_m = +x here: the base must face +x.
+    EXPECT_LT(std::abs(WrapAngle(q_pre[0] + q_pre[2])), 0.03) << "mark " << z_cm << " cm high";
+    // The grasp from the pre-grasp's base frame: the same arm, 15 cm ahead.
+    Transform world_T_base_pre = Transform::Identity();
+    world_T_base_pre.linear() = RotZ(q_pre[0] + q_pre[2]);
+    world_T_base_pre.translation() =
+        Eigen::Vector3d(q_pre[1] * std::cos(q_pre[0]), q_pre[1] * std::sin(q_pre[0]), 0.0);
+    const IkSolutions grasp = InverseKinematics(
+        world_T_base_pre.inverse() * o.world_T_mark * g.mark_T_ee_grasp, limits, q_pre);
+    JointVector from = q_pre;
+    from.head<3>().setZero();
+    const int i = SelectSolution(grasp, from);
+    ASSERT_GE(i, 0);
+    EXPECT_LT((grasp.solutions[i].q.tail<3>() - q_pre.tail<3>()).cwiseAbs().maxCoeff(), 1e-6);
+    EXPECT_LT(std::abs(grasp.solutions[i].q[0]), 0.03) << "mark " << z_cm << " cm high";
+    EXPECT_NEAR(grasp.solutions[i].q[1], c.grasp.standoff_cm, 0.5);
+  }
+}
+
 TEST(LookAndMoveTest, HomographySolverRecoversThePoseAndPlane) {
   const Transform cam_T_mark = TransformFromRpyP({0.1, -0.2, 0.05}, {2.0, 3.0, 40.0});
   const Transform cam_prime_T_cam = TransformFromRpyP({0.02, 0.05, -0.01}, {4.0, -1.0, 2.0});

@@ -56,6 +56,7 @@ TEST(LcmConvertTest, EnumValuesAreTheProtocolConstants) {
   EXPECT_EQ(S::STATE_ERROR, 1);
   EXPECT_EQ(S::STATE_HOME, 2);
   EXPECT_EQ(S::STATE_HALT, 4);
+  EXPECT_EQ(S::STATE_MOTION, 0x800);
   EXPECT_STREQ(ArmErrorName(S::ERROR_TRACKING), "tracking");
   EXPECT_STREQ(ArmErrorName(S::ERROR_COMMUNICATION), "communication");
 }

@@ -193,6 +193,8 @@ class Plant {
     const double step = std::clamp(target - grip_width_cm, -speed * dt, speed * dt);
     grip_velocity = step / dt;
     grip_width_cm += step;
+    // STATE_MOTION while the jaws move (arm_module_status_t).
+    grip_state = std::abs(grip_velocity) > 1e-9 ? (grip_state | 0x800) : (grip_state & ~0x800);
     if (gripping && !object_detected) {
       const int o = ObjectBetweenJaws();
       if (o >= 0 && grip_width_cm < objects[o].payload.length_cm) grip_width_cm = objects[o].payload.length_cm;

@@ -460,8 +460,28 @@ TEST(ServoControllerTest, MoveFollowsTheLookAndMoveAnswer) {
                           loop.controller.desired_grasp().mark_T_ee_pregrasp;
   const Transform ee = loop.plant.WorldTEe();
   EXPECT_LT((ee.translation() - truth.translation()).norm(), 0.5);
-  EXPECT_LT(RotationAngleBetween(ee.linear(), truth.linear()), 0.01);
+  // Within the verification's tolerance (below it no correction is made).
+  EXPECT_LT(RotationAngleBetween(ee.linear(), truth.linear()), ServoConfig().correction_tolerance_rad);
   EXPECT_GE(fake.pose_calls, 2);  // LOOK, then the verification
+}
+
+TEST(ServoControllerTest, GripIsSentOnceNotRepeatedWhileTheGripperObeys) {
+  // A repeated GRIP restarts the gripper's ramp (the simulated PG70 never
+  // built up its force at 10 Hz): sent once, then quiet while the jaws move
+  // and once the object is detected, through LIFT.
+  Loop loop(TestConfig());
+  StandardScene(&loop);
+  loop.plant.objects[0].payload.length_cm = 4;  // the jaws close 2.5 cm: ~0.6 s
+  loop.Send(FetchTask("Bx", '1'));
+  ASSERT_TRUE(loop.RunUntil(Phase::kGrasp, 150.0)) << Reason(loop);
+  int grips = 0;
+  for (int i = 0; i < 3000 && loop.controller.phase() != Phase::kDeliver; ++i) {
+    loop.Cycle();
+    if (loop.out.gripper.active && loop.out.gripper.mode == GripperMode::kGrip) ++grips;
+    ASSERT_NE(loop.controller.phase(), Phase::kFailed) << Reason(loop);
+  }
+  EXPECT_EQ(loop.controller.phase(), Phase::kDeliver);
+  EXPECT_EQ(grips, 1);
 }
 
 TEST(ServoControllerTest, GripperClosingOnNothingFails) {
