@@ -70,6 +70,8 @@ int32_t BaseDriver::flags() const {
   if (enabled_) f |= BaseFlags::kMotorsEnabled;
   if (watchdog_stopped_) f |= BaseFlags::kWatchdogStopped;
   if (estopped_) f |= BaseFlags::kEstopped;
+  if (bumper_front_) f |= BaseFlags::kBumperFront;
+  if (bumper_rear_) f |= BaseFlags::kBumperRear;
   return f;
 }
 

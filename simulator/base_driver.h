@@ -29,6 +29,8 @@ struct BaseLimits {
 struct BaseFlags {
   static constexpr int32_t kMotorsEnabled = 1;
   static constexpr int32_t kWatchdogStopped = 2;
+  static constexpr int32_t kBumperFront = 4;
+  static constexpr int32_t kBumperRear = 8;
   static constexpr int32_t kEstopped = 64;
 };
 
@@ -48,6 +50,14 @@ class BaseDriver {
   CommandStatus CommandEnable(double now_s);
   /// Latch the e-stop: decelerate to rest, ignore motion until ENABLE.
   void EStop();
+  /// The bumpers' state this period (the world's contacts), reported in
+  /// flags(). [assumed] Only reported: the motors are not stopped by the
+  /// driver (a bumper stop is the controller's decision, as with the
+  /// ARCOS-like analogue's bumpers with its "stall on bump" option off).
+  void SetBumpers(bool front, bool rear) {
+    bumper_front_ = front;
+    bumper_rear_ = rear;
+  }
 
   /// Advances the track speeds by one control period dt (ramps, watchdog) and
   /// integrates odometry. Returns nothing; read track_v/track_w to drive the world.
@@ -68,6 +78,7 @@ class BaseDriver {
   bool enabled_ = false;
   bool estopped_ = false;
   bool watchdog_stopped_ = true;
+  bool bumper_front_ = false, bumper_rear_ = false;
   double last_command_s_ = -1;
   double v_target_ = 0, w_target_ = 0;
   double v_ = 0, w_ = 0;

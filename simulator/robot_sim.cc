@@ -57,6 +57,8 @@ void RobotSim::Step() {
       gripper_.Step(dt, w.GripperWidth(), w.GripperWidthRate(), w.GripperMotorForce());
   w.SetGripperServo(servo.width_m, servo.width_rate_m_s, servo.force_limit_n);
   w.Step();
+  const int bumpers = w.BaseBumperContacts();
+  base_.SetBumpers((bumpers & 1) != 0, (bumpers & 2) != 0);
 }
 
 }  // namespace vsgrasp::sim

@@ -412,6 +412,24 @@ bool World::TouchesOtherThanJaws(const std::string& body) const {
   return false;
 }
 
+int World::BaseBumperContacts() const {
+  const int floor = mj_name2id(model_, mjOBJ_GEOM, "floor");
+  const Transform base_T_world = world_T_base_cm().inverse();
+  int bits = 0;
+  for (int i = 0; i < data_->ncon; ++i) {
+    const mjContact& c = data_->contact[i];
+    const bool on_base1 = model_->geom_bodyid[c.geom1] == base_body_;
+    const bool on_base2 = model_->geom_bodyid[c.geom2] == base_body_;
+    if (on_base1 == on_base2) continue;  // neither, or (never) both
+    const int other = on_base1 ? c.geom2 : c.geom1;
+    if (other == floor) continue;
+    // Robot geoms never collide with each other (robot.xml), so the other is the world's.
+    const Eigen::Vector3d p = base_T_world * (100.0 * Eigen::Vector3d(c.pos[0], c.pos[1], c.pos[2]));
+    bits |= p.x() >= 0.0 ? 1 : 2;
+  }
+  return bits;
+}
+
 Transform World::world_T_mark_cm(const std::string& body) const {
   for (const MarkInfo& mark : marks_) {
     if (mark.object_body != body) continue;

@@ -149,6 +149,11 @@ class World {
 
   /// Objects with a free joint (cup, bottle, ...), by body name.
   std::vector<std::string> FreeBodies() const;
+  /// Bumper contacts of the base: any geom of the body "base" itself (chassis,
+  /// tracks, deck) touching something other than the floor (a geom named
+  /// "floor", if any) and the robot. Bit 1: a contact ahead of the turning
+  /// centre (front), bit 2: behind it (rear); 0 when clear.
+  int BaseBumperContacts() const;
   /// True if both jaw pads touch `body`.
   bool IsHeld(const std::string& body) const;
   /// True if `body` touches anything but the jaw pads (its support, another object).

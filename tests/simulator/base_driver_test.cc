@@ -88,6 +88,17 @@ TEST(BaseDriverTest, NonFiniteCommandIsRejectedAndTheLastSafeStateKept) {
   EXPECT_EQ(base.last_command_s(), 0.0);  // the rejected ones did not feed the watchdog
 }
 
+TEST(BaseDriverTest, BumpersAreReportedInTheFlags) {
+  BaseDriver base(Limits());
+  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), 0);
+  base.SetBumpers(true, false);
+  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), BaseFlags::kBumperFront);
+  base.SetBumpers(false, true);
+  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), BaseFlags::kBumperRear);
+  base.SetBumpers(false, false);
+  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), 0);
+}
+
 TEST(BaseDriverTest, EstopLatchesUntilEnable) {
   BaseDriver base(Limits());
   base.CommandEnable(0);

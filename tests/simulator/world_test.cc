@@ -115,6 +115,27 @@ TEST(WorldTest, ObjectsRestOnTheirSupports) {
   }
 }
 
+TEST(WorldTest, BumpersReportTheBaseTouchingFurniture) {
+  // The coffee table's leg at (1.04, 0.46): an episode drove the right track's
+  // front corner into it (base at (0.666, 0.411), yaw 0.647) and the tracks
+  // kept turning, so odometry drew a 1 m loop while the base stood still.
+  World world(World::DefaultSceneFile());
+  world.SetBasePose({0.0, 0.0, 0.0});
+  world.Forward();
+  EXPECT_EQ(world.BaseBumperContacts(), 0);  // on the floor only
+  world.SetBasePose({0.666, 0.411, 0.647});
+  world.Forward();
+  EXPECT_EQ(world.BaseBumperContacts(), 1);  // front
+  // Backed into it: the same corner position with the base turned round.
+  const double yaw = 0.647 + M_PI;
+  const double c0 = std::cos(0.647), s0 = std::sin(0.647), c1 = std::cos(yaw), s1 = std::sin(yaw);
+  // Front-right corner (0.30, -0.25) in the base frame -> rear-left (-0.30, 0.25) after the turn.
+  const double cx = 0.666 + 0.30 * c0 + 0.25 * s0, cy = 0.411 + 0.30 * s0 - 0.25 * c0;
+  world.SetBasePose({cx - (-0.30 * c1 - 0.25 * s1), cy - (-0.30 * s1 + 0.25 * c1), yaw});
+  world.Forward();
+  EXPECT_EQ(world.BaseBumperContacts(), 2);  // rear
+}
+
 TEST(WorldTest, BadSceneFileGivesAClearError) {
   try {
     World world("/nonexistent/scene.xml");
