@@ -148,25 +148,30 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
   g.mark_T_ee_grasp.linear().col(2) = z_e;
   g.mark_T_ee_grasp.translation() = Eigen::Vector3d(0.0, y_grasp_cm, z_grasp_cm);
   // Backed off horizontally (z_m is horizontal on the vertical face), not
-  // along z_E: see the file comment.
-  g.mark_T_ee_pregrasp =
-      Eigen::Translation3d(0.0, 0.0, -config.standoff_cm) * g.mark_T_ee_grasp;
-  g.cam_star_T_mark = (g.mark_T_ee_pregrasp * ee_T_cam).inverse();
-
-  const Eigen::Vector3d center = g.cam_star_T_mark.translation();
-  g.depth_cm = center.z();
-  if (!(g.depth_cm > 0.0)) {
-    SetReason(reason, "mark behind the camera at c*");
-    return DesiredGraspStatus::kNotViewable;
-  }
-  g.features.center_normalized = Eigen::Vector2d(center.x() / center.z(), center.y() / center.z());
-  g.features.area =
-      ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K, config.image_margin_px,
-                        &g.ring_in_view);
-  if (!g.ring_in_view || !(g.features.area > 0.0)) {
-    SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, %s)",
-              style.pitch_rad * 180.0 / M_PI, style.x_e_along_mark_x ? "x_E = x_m" : "x_E = -x_m");
-    return DesiredGraspStatus::kNotViewable;
+  // along z_E: see the file comment. The least standoff from standoff_cm up
+  // (1 cm steps, to max_standoff_cm) that shows the whole ring at c*: a deep
+  // object (a 10 cm box) puts the label closer to the camera, and a large
+  // ring then overflows the image.
+  for (double standoff = config.standoff_cm;; standoff += 1.0) {
+    g.mark_T_ee_pregrasp = Eigen::Translation3d(0.0, 0.0, -standoff) * g.mark_T_ee_grasp;
+    g.cam_star_T_mark = (g.mark_T_ee_pregrasp * ee_T_cam).inverse();
+    const Eigen::Vector3d center = g.cam_star_T_mark.translation();
+    g.depth_cm = center.z();
+    if (!(g.depth_cm > 0.0)) {
+      SetReason(reason, "mark behind the camera at c*");
+      return DesiredGraspStatus::kNotViewable;
+    }
+    g.features.center_normalized =
+        Eigen::Vector2d(center.x() / center.z(), center.y() / center.z());
+    g.features.area = ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K,
+                                        config.image_margin_px, &g.ring_in_view);
+    if (g.ring_in_view && g.features.area > 0.0) break;
+    if (standoff + 1.0 > config.max_standoff_cm + 1e-9) {
+      SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, %s, standoff up to %.0f cm)",
+                style.pitch_rad * 180.0 / M_PI, style.x_e_along_mark_x ? "x_E = x_m" : "x_E = -x_m",
+                config.max_standoff_cm);
+      return DesiredGraspStatus::kNotViewable;
+    }
   }
   *out = g;
   return DesiredGraspStatus::kOk;

@@ -131,6 +131,8 @@ struct GraspConfig {
   /// Ring diameter D when the payload is the canonical form (no ";v1;D").
   double default_diameter_mm = 80.0;
   double standoff_cm = 15.0;
+  /// The standoff grows (1 cm steps) up to this until the ring is in view at c*.
+  double max_standoff_cm = 30.0;
   /// Height of the grasp centre above the object's bottom, as a fraction of
   /// its height, for operation positions u (upper), m (middle), b (bottom).
   double upper_fraction = 0.75;

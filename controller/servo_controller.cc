@@ -681,42 +681,35 @@ bool ServoController::PlanInsertion(const ControllerInputs& in) {
   if (!(dist > std::abs(o.y()) + 1e-6)) return false;
   const double psi = std::atan2(D.y(), D.x()) - std::asin(o.y() / dist);  // relative to now
   const double drive_cm = std::cos(psi) * D.x() + std::sin(psi) * D.y() - o.x();
-  if (!(drive_cm > 0.0) || drive_cm > 2.0 * config_.grasp.standoff_cm || std::abs(psi) > 0.5) return false;
+  if (!(drive_cm > 0.0) || drive_cm > config_.grasp.max_standoff_cm + 5.0 || std::abs(psi) > 0.5) return false;
   SetBaseGoal(in, psi, drive_cm, 0.0);
   arm_target_ = arm;
   return true;
 }
 
-// LIFT: arm joints that raise the grasp centre lift_cm with the base still.
-// Damped least squares on the position part of FK over theta4..6 (a 3x3
-// system; finite-difference Jacobian, since only 3 of E_J's rows and columns
-// matter and FK is cheap), with the horizontal error weighted less than the
-// vertical: the straight insertion leaves the arm nearly stretched (theta6 ~ 0,
-// the forearm in line with the upper arm), where a straight-up move is
-// singular (plain Newton steps there ran theta4 off to 7 rad). The grasp
-// centre may so drift a few cm horizontally while it rises, which a lifted
-// object does not mind; the attitude is left free too.
+// LIFT: arm joints that raise the grasp centre lift_cm with the base still:
+// the shoulder (theta4) alone, a 1-D Newton on the height (finite-difference
+// derivative; FK is cheap). The grasp centre then rises on an arc about the
+// shoulder and comes a few cm back toward the robot (4.6 cm for 8 cm at the
+// 30 deg-up grasp of the bottle), and the jaws pitch with it (~8 deg), which a
+// lifted object does not mind. Why not the three joints for a straight-up
+// move: after the straight insertion the arm is stretched (theta6 ~ 0, the
+// forearm in line with the upper arm) and its roll theta5 = -+90 deg, where a
+// vertical move is singular; Newton there ran theta4 to 7 rad, and damped
+// least squares rolled theta5 to its limit.
 bool ServoController::PlanLift(const ControllerInputs& in) {
   Eigen::Vector3d q = ArmJoints(in);
   const Eigen::Vector3d start = ForwardKinematics(ApproachJointVector(q)).translation();
-  const Eigen::Vector3d goal = start + Eigen::Vector3d(0, 0, config_.lift_cm);
-  const Eigen::Vector3d weight(0.3, 0.3, 1.0);
-  constexpr double kDamping = 1.0;  // cm^2 per rad^2 of step
-  for (int it = 0; it < 40; ++it) {
-    const Eigen::Vector3d p = ForwardKinematics(ApproachJointVector(q)).translation();
-    const Eigen::Vector3d e = (goal - p).cwiseProduct(weight);
-    if (e.norm() < 1e-4) break;
-    Eigen::Matrix3d J;
-    for (int j = 0; j < 3; ++j) {
-      Eigen::Vector3d dq = q;
-      dq[j] += 1e-6;
-      J.col(j) = (ForwardKinematics(ApproachJointVector(dq)).translation() - p) / 1e-6;
-    }
-    J = weight.asDiagonal() * J;
-    const Eigen::Vector3d step =
-        (J.transpose() * J + kDamping * Eigen::Matrix3d::Identity()).ldlt().solve(J.transpose() * e);
-    if (!step.allFinite()) break;
-    q += step.cwiseMax(-0.1).cwiseMin(0.1);
+  const double goal_z = start.z() + config_.lift_cm;
+  for (int it = 0; it < 30; ++it) {
+    const double z = ForwardKinematics(ApproachJointVector(q)).translation().z();
+    const double e = goal_z - z;
+    if (std::abs(e) < 1e-4) break;
+    Eigen::Vector3d dq = q;
+    dq[0] += 1e-6;
+    const double dz = (ForwardKinematics(ApproachJointVector(dq)).translation().z() - z) / 1e-6;
+    if (!(std::abs(dz) > 1e-3)) break;  // the shoulder no longer lifts
+    q[0] += Clamp(e / dz, -0.1, 0.1);
   }
   const Eigen::Vector3d end = ForwardKinematics(ApproachJointVector(q)).translation();
   for (int i = 0; i < 3; ++i) {
@@ -730,7 +723,7 @@ bool ServoController::PlanLift(const ControllerInputs& in) {
   }
   const double rise = end.z() - start.z();
   const double drift = (end - start).head<2>().norm();
-  if (std::abs(rise - config_.lift_cm) > 0.5 || drift > 8.0) {
+  if (std::abs(rise - config_.lift_cm) > 0.2 || drift > 10.0) {
     std::snprintf(reason_, sizeof(reason_),
                   "lift of %.1f cm unreachable (%.1f cm up, %.1f cm sideways)", config_.lift_cm,
                   rise, drift);

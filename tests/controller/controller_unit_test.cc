@@ -183,7 +183,20 @@ TEST(DesiredGraspTest, RejectsWhatItCannotGrasp) {
   o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0);
   GraspConfig close = c.grasp;
   close.standoff_cm = 0.0;  // the camera 9 cm from the label: the ring overfills the image
+  close.max_standoff_cm = 0.0;
   EXPECT_EQ(MakeDesiredGrasp(o.payload, {}, c.ee_T_cam, c.camera, close, &g, reason),
+            DesiredGraspStatus::kNotViewable);
+  // Allowed to back off, it takes the least standoff that shows the ring.
+  close.max_standoff_cm = 30.0;
+  ASSERT_EQ(MakeDesiredGrasp(o.payload, {}, c.ee_T_cam, c.camera, close, &g, reason),
+            DesiredGraspStatus::kOk)
+      << reason;
+  EXPECT_TRUE(g.ring_in_view);
+  const double standoff = -(g.mark_T_ee_grasp.inverse() * g.mark_T_ee_pregrasp).translation().z();
+  EXPECT_GT(standoff, 0.5);
+  DesiredGrasp nearer;
+  close.standoff_cm = close.max_standoff_cm = standoff - 1.0;
+  EXPECT_EQ(MakeDesiredGrasp(o.payload, {}, c.ee_T_cam, c.camera, close, &nearer, reason),
             DesiredGraspStatus::kNotViewable);
 }
 
