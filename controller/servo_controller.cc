@@ -189,17 +189,58 @@ void ServoController::Reject(const ControllerInputs& in, const MarkInput& mark) 
       EstimateBaseTMark(mark, BaseTCam(ArmJoints(in)), diameter, config_.camera);
   // The oldest entry is overwritten once the list is full.
   rejected_odom_cm_[next_rejected_] = OdomTBase(in) * base_T_mark.translation();
+  DropCandidatesNear(rejected_odom_cm_[next_rejected_]);
   next_rejected_ = (next_rejected_ + 1) % static_cast<int>(rejected_odom_cm_.size());
   num_rejected_ = std::min<int>(num_rejected_ + 1, rejected_odom_cm_.size());
 }
 
+void ServoController::RememberCandidate(const ControllerInputs& in, const MarkInput& mark) {
+  const Transform odom_T_cam = OdomTBase(in) * BaseTCam(ArmJoints(in));
+  const Eigen::Vector2d origin = odom_T_cam.translation().head<2>();
+  const double bearing = MarkBearing(in, mark);
+  for (int i = 0; i < num_candidates_; ++i) {
+    if (std::abs(WrapAngle(bearing - candidates_[i].bearing)) < 0.05 &&
+        (origin - candidates_[i].origin_cm).norm() < 20.0) {
+      candidates_[i] = {origin, bearing};  // the same ring, seen again
+      return;
+    }
+  }
+  if (num_candidates_ < static_cast<int>(candidates_.size())) {
+    candidates_[num_candidates_++] = {origin, bearing};
+  } else {
+    for (int i = 1; i < num_candidates_; ++i) candidates_[i - 1] = candidates_[i];  // drop the oldest
+    candidates_[num_candidates_ - 1] = {origin, bearing};
+  }
+}
+
+void ServoController::DropCandidatesNear(const Eigen::Vector3d& odom_p_cm) {
+  int kept = 0;
+  for (int i = 0; i < num_candidates_; ++i) {
+    const CandidateRay& c = candidates_[i];
+    const Eigen::Vector2d u(std::cos(c.bearing), std::sin(c.bearing));
+    const Eigen::Vector2d v = odom_p_cm.head<2>() - c.origin_cm;
+    const double along = v.dot(u);
+    const bool near = along > 0.0 && std::abs(u.x() * v.y() - u.y() * v.x()) < config_.reject_radius_cm;
+    if (!near) candidates_[kept++] = c;
+  }
+  num_candidates_ = kept;
+}
+
 void ServoController::SetSearchTurn(const ControllerInputs& in, bool after_rejection) {
-  // After a rejection, turn toward the other ring seen last; after a loss,
-  // toward the side of the image where the mark was last seen (image x is the
-  // base's right in the search posture: a ring left of centre is to the left).
-  if (after_rejection && have_candidate_) {
-    search_turn_sign_ = WrapAngle(candidate_bearing_ - in.base.yaw_rad) >= 0.0 ? 1.0 : -1.0;
-  } else if (!after_rejection) {
+  // After a rejection, turn the shorter way toward the nearest remembered
+  // candidate ring; after a loss, toward the side of the image where the mark
+  // was last seen (image x is the base's right in the search posture: a ring
+  // left of centre is to the left).
+  if (after_rejection) {
+    double nearest = 1e300;
+    for (int i = 0; i < num_candidates_; ++i) {
+      const double rel = WrapAngle(candidates_[i].bearing - in.base.yaw_rad);
+      if (std::abs(rel) < nearest) {
+        nearest = std::abs(rel);
+        search_turn_sign_ = rel >= 0.0 ? 1.0 : -1.0;
+      }
+    }
+  } else {
     search_turn_sign_ = last_center_.x() <= 0.0 ? 1.0 : -1.0;
   }
 }
@@ -243,17 +284,14 @@ int ServoController::FindTarget(const ControllerInputs& in, bool* identified_now
     best = -1;
   }
   if (!identified_) {
-    // Remember the largest other candidate, where SEARCH turns after a rejection.
-    double largest = 0.0;
+    // Remember the other candidates, where SEARCH turns after a rejection.
     for (int i = 0; i < d.num_marks && i < kMaxMarks; ++i) {
       const MarkInput& m = d.marks[i];
-      if (i == best || m.payload.valid || !(m.m00_px > largest) ||
+      if (i == best || m.payload.valid || !(m.m00_px > 0.0) ||
           !m.center_normalized.allFinite() || IsRejected(in, m))
         continue;
       if (tracked_rejected_ && (m.center_normalized - last_center_).norm() < 0.15) continue;
-      largest = m.m00_px;
-      have_candidate_ = true;
-      candidate_bearing_ = MarkBearing(in, m);
+      RememberCandidate(in, m);
     }
   }
   // Once identified, keep following the undecoded ring at the tracked position:
@@ -446,7 +484,8 @@ bool ServoController::TakeSnapshot(const ControllerInputs& in, std::int64_t not_
 // The known movement: of +delta and -delta, scaled by 1, 1/2 or 1/4 (largest
 // first: the baseline is what makes METHOD §4.2 step 1 well conditioned), the
 // one that keeps the whole ring in the image, predicted at the depth estimate;
-// between the signs, the one that leaves the ring nearer the image centre.
+// between the signs, the one that leaves the ring nearer the image centre;
+// moves that lower the gripper only when no other keeps the ring in view.
 bool ServoController::PlanLookMove(const ControllerInputs& in) {
   (void)in;
   const Eigen::Vector3d arm = snap1_.arm;
@@ -455,31 +494,39 @@ bool ServoController::PlanLookMove(const ControllerInputs& in) {
   const Eigen::Vector3d p_cam(last_center_.x() * z, last_center_.y() * z, z);
   const double radius_cm = desired_.diameter_mm / 20.0;
   const CameraIntrinsics& K = config_.camera;
-  for (double scale : {1.0, 0.5, 0.25}) {
-    double best = 1e300;
-    for (double sign : {1.0, -1.0}) {
-      Eigen::Vector3d target = arm + sign * scale * config_.look_delta_rad;
-      for (int i = 0; i < 3; ++i)
-        target[i] = SaturateModuleTarget(target[i], arm[i], config_.arm_limits.modules[i],
-                                         config_.arm_limits);
-      const Transform base_T_ee2 = ForwardKinematics(ApproachJointVector(target));
-      const Transform c2_T_c1 =
-          CamPrimeTCamFromArmMotion(base_T_ee, base_T_ee2, config_.ee_T_cam);
-      const Eigen::Vector3d p2 = c2_T_c1 * p_cam;
-      if (!(p2.z() > 1.0)) continue;
-      const Eigen::Vector2d px = K.PixelFromNormalized({p2.x() / p2.z(), p2.y() / p2.z()});
-      const double r_px = 1.2 * std::max(K.fx, K.fy) * radius_cm / p2.z();  // 20% spare
-      if (px.x() - r_px < 0 || px.y() - r_px < 0 || px.x() + r_px > K.width - 1 ||
-          px.y() + r_px > K.height - 1)
-        continue;
-      const double off = (px - Eigen::Vector2d(K.cx, K.cy)).norm();
-      if (off < best) {
-        best = off;
-        arm_target_ = target;
-        predicted_center_ = Eigen::Vector2d(p2.x() / p2.z(), p2.y() / p2.z());
+  // Passes 0 and 1 (look_delta_rad, then look_delta_alt_rad) keep the gripper
+  // from going down: the mark's object stands on a surface just below it (the
+  // box's LOOK move put a finger on the coffee table, and the arm never
+  // reached its target). Passes 2 and 3 allow it.
+  for (int pass = 0; pass < 4; ++pass) {
+    const Eigen::Vector3d& delta = pass % 2 == 0 ? config_.look_delta_rad : config_.look_delta_alt_rad;
+    for (double scale : {1.0, 0.5, 0.25}) {
+      double best = 1e300;
+      for (double sign : {1.0, -1.0}) {
+        Eigen::Vector3d target = arm + sign * scale * delta;
+        for (int i = 0; i < 3; ++i)
+          target[i] = SaturateModuleTarget(target[i], arm[i], config_.arm_limits.modules[i],
+                                           config_.arm_limits);
+        const Transform base_T_ee2 = ForwardKinematics(ApproachJointVector(target));
+        if (pass < 2 && base_T_ee2.translation().z() < base_T_ee.translation().z() - 0.5) continue;
+        const Transform c2_T_c1 =
+            CamPrimeTCamFromArmMotion(base_T_ee, base_T_ee2, config_.ee_T_cam);
+        const Eigen::Vector3d p2 = c2_T_c1 * p_cam;
+        if (!(p2.z() > 1.0)) continue;
+        const Eigen::Vector2d px = K.PixelFromNormalized({p2.x() / p2.z(), p2.y() / p2.z()});
+        const double r_px = 1.2 * std::max(K.fx, K.fy) * radius_cm / p2.z();  // 20% spare
+        if (px.x() - r_px < 0 || px.y() - r_px < 0 || px.x() + r_px > K.width - 1 ||
+            px.y() + r_px > K.height - 1)
+          continue;
+        const double off = (px - Eigen::Vector2d(K.cx, K.cy)).norm();
+        if (off < best) {
+          best = off;
+          arm_target_ = target;
+          predicted_center_ = Eigen::Vector2d(p2.x() / p2.z(), p2.y() / p2.z());
+        }
       }
+      if (best < 1e300) return true;
     }
-    if (best < 1e300) return true;
   }
   return false;
 }
@@ -771,7 +818,7 @@ void ServoController::HandleTask(const ControllerInputs& in) {
   num_rejected_ = 0;
   next_rejected_ = 0;
   tracked_rejected_ = false;
-  have_candidate_ = false;
+  num_candidates_ = 0;
   search_turn_sign_ = 1.0;
   corrections_ = 0;
   snapshot_failures_ = 0;

@@ -148,6 +148,10 @@ struct ServoConfig {
   /// The known arm movement q_c' - q_c (theta4..6). theta4 and theta6 by the same
   /// angle translates the camera by ~28.5 cm * angle at nearly constant attitude.
   Eigen::Vector3d look_delta_rad = Eigen::Vector3d(0.2, 0.0, 0.2);
+  /// The other known movement, when look_delta_rad would lower the gripper or
+  /// lose the ring: the roll theta5 swings the bent forearm, and the camera,
+  /// sideways by a few cm.
+  Eigen::Vector3d look_delta_alt_rad = Eigen::Vector3d(0.0, 0.25, 0.0);
   double settle_s = 0.3;
   /// Frames averaged per snapshot: pixel noise drops by sqrt(frames), and the
   /// tilt of a small mark is what noise hurts most in METHOD §4.2.
@@ -325,9 +329,17 @@ class ServoController {
   std::array<Eigen::Vector3d, 8> rejected_odom_cm_{};
   /// FindTarget: the ring being tracked decoded as another object's this frame.
   bool tracked_rejected_ = false;
-  /// The largest other undecoded, not rejected ring of the newest frame.
-  bool have_candidate_ = false;
-  double candidate_bearing_ = 0.0;
+  /// Undecoded rings seen and not yet rejected, as rays in the odometry frame
+  /// (camera position, horizontal direction): where SEARCH turns after a
+  /// rejection. A ray that passes near a rejected mark is dropped.
+  struct CandidateRay {
+    Eigen::Vector2d origin_cm = Eigen::Vector2d::Zero();
+    double bearing = 0.0;
+  };
+  std::array<CandidateRay, 8> candidates_{};
+  int num_candidates_ = 0;
+  void RememberCandidate(const ControllerInputs& in, const MarkInput& mark);
+  void DropCandidatesNear(const Eigen::Vector3d& odom_p_cm);
   double search_turn_sign_ = 1.0;
   DesiredGrasp desired_;
   PayloadInput task_payload_;

@@ -61,8 +61,8 @@
     <numeric name="mark:cup" data="44 3"/>
     <text name="mark:bottle" data="Wb106*06*24pSmf;v1;D036"/>
     <numeric name="mark:bottle" data="36 3"/>
-    <text name="mark:box" data="Cb105*10*14zMmf;v1;D054"/>
-    <numeric name="mark:box" data="54 3"/>
+    <text name="mark:box" data="Cb105*10*14zMmf;v1;D044"/>
+    <numeric name="mark:box" data="44 3"/>
     <text name="mark:book" data="Sb103*15*21zMua;v1;D064"/>
     <numeric name="mark:book" data="64 3"/>
   </custom>
@@ -117,10 +117,17 @@
       <geom name="bottle_label" class="label" material="mark_bottle" pos="-0.0315 0 0.01" size="0.021 0.021 0.0005"
             quat="0.5 0.5 -0.5 -0.5"/>
     </body>
-    <body name="box" pos="1.2 0.35 0.43">
+    <!-- The box: 5 cm across its marked face (the payload's length, which the
+         gripper opens to: controller/desired_grasp.h), 10 cm deep (width), 14 cm
+         high; the label (44 mm mark + margins) fills the face. It stands at the
+         table's edge: its grasp centre (the box's centre, operation position m)
+         is only 7 cm above the top, and further back the gripper housing, which
+         hangs 3-4 cm below the approach axis, would rest on the table top (an
+         episode stalled so with the box at x = 1.2). -->
+    <body name="box" pos="1.07 0.35 0.43">
       <freejoint name="box"/>
-      <geom name="box" class="object" type="box" size="0.025 0.05 0.07" mass="0.2" rgba="0.95 0.8 0.3 1"/>
-      <geom name="box_label" class="label" material="mark_box" pos="-0.026 0 0" size="0.03 0.03 0.0005"
+      <geom name="box" class="object" type="box" size="0.05 0.025 0.07" mass="0.2" rgba="0.95 0.8 0.3 1"/>
+      <geom name="box_label" class="label" material="mark_box" pos="-0.051 0 0" size="0.025 0.025 0.0005"
             quat="0.5 0.5 -0.5 -0.5"/>
     </body>
     <body name="book" pos="1.4 1.4 0.605">
