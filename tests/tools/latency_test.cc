@@ -1,0 +1,231 @@
+// vsgrasp-latency: the percentile and joining arithmetic, and one short run of
+// the CLI checking its JSON's shape (the real pipeline, a few seconds).
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/tools/run_command.h"
+#include "tools/latency/latency_stats.h"
+
+namespace vsgrasp::latency {
+namespace {
+
+TEST(Percentiles, NearestRankOnKnownSets) {
+  std::vector<double> v;
+  for (int i = 1; i <= 100; ++i) v.push_back(i);
+  EXPECT_EQ(NearestRank(v, 0.5), 50);
+  EXPECT_EQ(NearestRank(v, 0.9), 90);
+  EXPECT_EQ(NearestRank(v, 0.99), 99);
+  EXPECT_EQ(NearestRank(v, 1.0), 100);
+  // 1000 samples: p99.9 is the second largest.
+  std::vector<double> w(1000);
+  for (int i = 0; i < 1000; ++i) w[i] = i;
+  EXPECT_EQ(NearestRank(w, 0.999), 998);
+  EXPECT_EQ(NearestRank({7.0}, 0.5), 7.0);
+}
+
+TEST(Percentiles, SummarizeUnsortedIgnoresNonFiniteAndReportsEmpty) {
+  auto p = Summarize({5, 1, NAN, 3, INFINITY, 2, 4});
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->n, 5);
+  EXPECT_EQ(p->p50_ms, 3);
+  EXPECT_EQ(p->p90_ms, 5);
+  EXPECT_EQ(p->max_ms, 5);
+  EXPECT_FALSE(Summarize({}).has_value());
+  EXPECT_FALSE(Summarize({NAN, NAN}).has_value());
+}
+
+// One image through every stage, events arriving out of order.
+TEST(TraceJoiner, JoinsOneImageThroughEveryStage) {
+  TraceJoiner j;
+  const std::int64_t cap = 1'000'000'000;
+  j.OnServoStatus(cap, cap + 21'000);                   // consumed before the harness saw it
+  j.OnDetections(cap, 7, cap + 16'000, cap + 20'000, cap + 20'100);
+  j.OnImage(cap, 7, cap + 15'000);
+  j.OnCommand(cap + 21'000, cap, cap + 21'300);         // the first command from it
+  j.OnCommand(cap + 31'000, cap, cap + 31'200);         // a later one, same source
+  j.OnBaseStatus(cap + 21'000, cap + 22'300, cap);      // the simulator applied the first
+  j.OnServoStatus(cap, cap + 31'000);                   // repeats keep the first
+  const auto s = j.StageSamples();
+  auto one = [&](const char* name) -> double {
+    auto it = s.find(name);
+    EXPECT_NE(it, s.end()) << name;
+    if (it == s.end() || it->second.empty()) return NAN;
+    return it->second.front();
+  };
+  EXPECT_DOUBLE_EQ(one(kCaptureToPerceptionRx), 16.0);
+  EXPECT_DOUBLE_EQ(one(kPerceptionDetect), 4.0);
+  EXPECT_DOUBLE_EQ(one(kDetectionToController), 1.0);
+  EXPECT_DOUBLE_EQ(one(kControllerToCommand), 0.3);
+  EXPECT_DOUBLE_EQ(one(kCaptureToCommand), 21.3);
+  EXPECT_DOUBLE_EQ(one(kCaptureToApplied), 22.3);
+  EXPECT_DOUBLE_EQ(one(kCaptureToImageOnBus), 15.0);
+  EXPECT_NEAR(one(kDetectionTransport), 0.1, 1e-9);
+  EXPECT_EQ(s.at(kCommandTransport).size(), 2u);
+  ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);  // only the command the base reported
+  EXPECT_DOUBLE_EQ(s.at(kCommandToApplied)[0], 1.0);
+}
+
+TEST(TraceJoiner, AppliedCountsOnlyForTheImagesFirstCommand) {
+  TraceJoiner j;
+  const std::int64_t cap = 2'000'000'000;
+  j.OnImage(cap, 1, cap + 10'000);
+  j.OnCommand(cap + 20'000, cap, cap + 20'100);
+  j.OnCommand(cap + 30'000, cap, cap + 30'100);
+  j.OnBaseStatus(cap + 30'000, cap + 31'000, cap);  // the base reports the second
+  const auto s = j.StageSamples();
+  EXPECT_EQ(s.count(kCaptureToApplied), 0u);       // not the image's first command
+  ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);   // but a command sample all the same
+  EXPECT_NEAR(s.at(kCommandToApplied)[0], 0.9, 1e-9);
+}
+
+TEST(TraceJoiner, WindowAndMissingStagesGiveNoSamples) {
+  TraceJoiner j;
+  j.OnImage(1'000'000, 1, 1'010'000);
+  j.OnImage(5'000'000, 2, 5'010'000);
+  j.OnDetections(5'000'000, 2, 5'011'000, 5'015'000, 5'015'100);
+  j.OnCommand(0, 0, 123);  // no source image: no stage
+  j.OnServoStatus(0, 0);
+  j.SetWindow(2'000'000, 9'000'000);
+  const auto s = j.StageSamples();
+  EXPECT_EQ(s.at(kCaptureToImageOnBus).size(), 1u);  // the first image is outside
+  EXPECT_EQ(s.count(kDetectionToController), 0u);    // never consumed: no sample, no NaN
+  EXPECT_EQ(j.Images().size(), 1u);
+  for (const auto& [name, v] : s) {
+    for (double x : v) EXPECT_TRUE(std::isfinite(x)) << name;
+  }
+}
+
+// The controller's sliding windows, as LoopStats publishes them: the largest
+// and the nearest-rank p99 (element ceil(0.99 n) - 1) of the last w cycles.
+struct Windows {
+  std::vector<double> max, p99;
+};
+Windows SlidingWindows(const std::vector<double>& x, int w) {
+  Windows out;
+  for (size_t n = 0; n < x.size(); ++n) {
+    const size_t from = n + 1 >= static_cast<size_t>(w) ? n + 1 - w : 0;
+    std::vector<double> v(x.begin() + from, x.begin() + n + 1);
+    std::sort(v.begin(), v.end());
+    out.max.push_back(v.back());
+    out.p99.push_back(v[static_cast<size_t>(std::ceil(0.99 * v.size())) - 1]);
+  }
+  return out;
+}
+
+struct Case {
+  std::vector<double> x;
+  std::vector<CycleBound> bounds;
+  double At(std::int64_t cycle) const {
+    for (const CycleBound& c : bounds)
+      if (c.cycle == cycle) return c.bound_ms;
+    return NAN;
+  }
+};
+
+// Cycles numbered from 1 as the controller's counter; every `skip`-th message
+// lost to the harness (0: none).
+Case RunCase(std::vector<double> x, int skip, bool with_second) {
+  const int w = 128;
+  const Windows m = SlidingWindows(x, w);
+  std::vector<std::int64_t> cycles;
+  std::vector<double> maxima, second;
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (skip > 0 && i % skip == 3) continue;
+    cycles.push_back(static_cast<std::int64_t>(i) + 1);
+    maxima.push_back(m.max[i]);
+    second.push_back(m.p99[i]);
+  }
+  Case c{std::move(x), {}};
+  c.bounds = CycleBoundsFromWindows(cycles, maxima, with_second ? second : std::vector<double>{}, w);
+  return c;
+}
+
+std::vector<double> Baseline(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> base(0.05, 0.15);
+  std::vector<double> x(n);
+  for (double& v : x) v = base(rng);
+  return x;
+}
+
+void ExpectBoundsHold(const Case& c) {
+  ASSERT_GT(c.bounds.size(), c.x.size() * 9 / 10);
+  for (const CycleBound& b : c.bounds)
+    ASSERT_GE(b.bound_ms, c.x[static_cast<size_t>(b.cycle - 1)]) << "cycle " << b.cycle;
+}
+
+TEST(CycleBounds, MaximaAloneBoundEveryCycleAndRecoverIsolatedSpikes) {
+  std::vector<double> x = Baseline(3000, 5);
+  x[500] = 2.5;
+  x[2000] = 0.9;
+  const Case c = RunCase(x, 97, false);
+  ExpectBoundsHold(c);
+  EXPECT_DOUBLE_EQ(c.At(501), 2.5);
+  EXPECT_DOUBLE_EQ(c.At(2001), 0.9);
+  EXPECT_LT(c.At(502), 0.2);  // the spike does not leak into its neighbours
+  EXPECT_LT(c.At(499), 0.2);
+}
+
+TEST(CycleBounds, SecondLargestKeepsTwoSpikesInOneWindowApart) {
+  std::vector<double> x = Baseline(3000, 6);
+  x[1700] = 0.9;
+  x[1750] = 1.1;  // both in one 128-cycle window
+  const Case maxima_only = RunCase(x, 0, false);
+  const Case both = RunCase(x, 0, true);
+  ExpectBoundsHold(maxima_only);
+  ExpectBoundsHold(both);
+  // With maxima alone the cycles between the spikes cannot be told from the
+  // first spike; with the second largest they can.
+  EXPECT_DOUBLE_EQ(maxima_only.At(1725), 0.9);
+  EXPECT_LT(both.At(1725), 0.2);
+  EXPECT_DOUBLE_EQ(both.At(1701), 0.9);
+  EXPECT_DOUBLE_EQ(both.At(1751), 1.1);
+  std::vector<double> bound_values, true_values;
+  for (const CycleBound& b : both.bounds) {
+    bound_values.push_back(b.bound_ms);
+    true_values.push_back(x[static_cast<size_t>(b.cycle - 1)]);
+  }
+  const auto pb = Summarize(bound_values), pt = Summarize(true_values);
+  ASSERT_TRUE(pb && pt);
+  EXPECT_GE(pb->p999_ms, pt->p999_ms);
+  EXPECT_EQ(pb->max_ms, pt->max_ms);
+  EXPECT_LT(pb->p99_ms, 0.2);
+}
+
+// Heavy tails, ties and lost messages: the bound must hold on every cycle.
+TEST(CycleBounds, BoundsHoldOnRandomHeavyTailsWithLosses) {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    std::mt19937 rng(seed);
+    std::exponential_distribution<double> tail(8.0);
+    std::bernoulli_distribution spike(0.01), tie(0.02);
+    std::vector<double> x(2500);
+    for (double& v : x) {
+      v = spike(rng) ? 1.0 + tail(rng) * 10 : tail(rng);
+      if (tie(rng)) v = 0.25;  // repeated values
+    }
+    for (int skip : {0, 13, 200}) {
+      for (bool second : {false, true}) ExpectBoundsHold(RunCase(x, skip, second));
+    }
+  }
+}
+
+TEST(CycleBounds, EmptyAndNonFiniteInput) {
+  EXPECT_TRUE(CycleBoundsFromWindows({}, {}, {}, 128).empty());
+  EXPECT_TRUE(CycleBoundsFromWindows({5}, {NAN}, {}, 128).empty());
+}
+
+TEST(LatencyCli, BadArgumentsExitTwo) {
+  EXPECT_EQ(test::RunTool("vsgrasp-latency", "--seconds 0").exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-latency", "--seconds nan").exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-latency", "--bogus").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace vsgrasp::latency

@@ -1,0 +1,812 @@
+// vsgrasp-latency: runs the pipeline in real time and measures where its time
+// goes (issue 6, "Latency harness"; tools/latency/README.md explains every figure).
+//
+//   vsgrasp-latency [--seconds S] [--stress] [--json] [--out DIR] [--rate HZ]
+//                   [--warmup S] [--object ID]
+//
+//   --seconds S   measurement length after the warm-up (default 30).
+//   --stress      a busy child process pinned to the last CPU, writing through a
+//                 32 MiB buffer (CPU and memory-bandwidth load beside the pipeline).
+//   --json        print only the JSON summary on stdout (progress goes to stderr).
+//   --out DIR     where the CSVs, PNG and process logs go (default
+//                 runs/latency/<UTC time>).
+//   --rate HZ     controller rate (default 100, the shipped launch file's).
+//   --warmup S    seconds of pipeline running before the measurement (default 3).
+//   --object ID   the payload the controller is asked to fetch (default Cu1), so it
+//                 servos rather than idles.
+//
+// It starts vsgrasp-sim --realtime, vsgrasp-perception and vsgrasp-controller from
+// its own bin/ folder (each after the previous one's RUNNING heartbeat), sends a
+// FETCH task, listens on LCM, and pings an echo child of its own for the LCM
+// floor on the same bus, with the sizes of the messages it hears. Exit codes: 0
+// measured (targets are reported, not judged by the exit code), 1 the run failed
+// (a process lost or never running, no data for a stage, another pipeline on the
+// bus, interrupted), 2 bad arguments, 3 internal error.
+
+#include <sched.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/runtime.h"
+#include "tools/common/cli.h"
+#include "tools/latency/latency_stats.h"
+#include "vsgrasp_lcm/base_command_t.hpp"
+#include "vsgrasp_lcm/base_status_t.hpp"
+#include "vsgrasp_lcm/heartbeat_t.hpp"
+#include "vsgrasp_lcm/mark_detections_t.hpp"
+#include "vsgrasp_lcm/servo_status_t.hpp"
+#include "vsgrasp_lcm/task_request_t.hpp"
+
+namespace vsgrasp::latency {
+namespace {
+
+using json = nlohmann::ordered_json;
+using cli::CliError;
+namespace ch = channels;
+
+constexpr char kPing[] = "VSGRASP_LATENCY_PING";
+constexpr char kPong[] = "VSGRASP_LATENCY_PONG";
+constexpr int kLoopStatsWindow = 128;  // controller's LoopStats::kWindow (lcm_convert.h)
+
+// A run failure (exit 1): a lost process, no data, a busy bus.
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Options {
+  double seconds = 30, warmup_s = 3, rate_hz = 100;
+  bool stress = false, json = false, echo = false;
+  std::string out_dir, object = "Cu1";
+};
+
+Options ParseOptions(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw CliError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--seconds") {
+      o.seconds = cli::ParseFiniteDouble(value(), "--seconds");
+      if (!(o.seconds >= 1 && o.seconds <= 3600)) throw CliError("--seconds must be in [1, 3600]");
+    } else if (a == "--warmup") {
+      o.warmup_s = cli::ParseFiniteDouble(value(), "--warmup");
+      if (!(o.warmup_s >= 0 && o.warmup_s <= 600)) throw CliError("--warmup must be in [0, 600]");
+    } else if (a == "--rate") {
+      o.rate_hz = cli::ParseFiniteDouble(value(), "--rate");
+      if (!(o.rate_hz >= 1 && o.rate_hz <= 2000)) throw CliError("--rate must be in [1, 2000] Hz");
+    } else if (a == "--stress") {
+      o.stress = true;
+    } else if (a == "--json") {
+      o.json = true;
+    } else if (a == "--out") {
+      o.out_dir = value();
+    } else if (a == "--object") {
+      o.object = value();
+      if (o.object.size() != 3) throw CliError("--object: expected name + serial, e.g. Cu1");
+    } else if (a == "--echo") {  // internal: the floor's echo child
+      o.echo = true;
+    } else if (a == "-h" || a == "--help") {
+      std::printf(
+          "usage: vsgrasp-latency [--seconds S] [--stress] [--json] [--out DIR] [--rate HZ]\n"
+          "                       [--warmup S] [--object ID]\n"
+          "Runs sim, perception and controller in real time and reports per-stage latency\n"
+          "percentiles, controller timing and the LCM floor (tools/latency/README.md).\n");
+      std::exit(0);
+    } else {
+      throw CliError("unknown argument '" + a + "' (see --help)");
+    }
+  }
+  return o;
+}
+
+std::string BinDir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) throw std::runtime_error("cannot read /proc/self/exe");
+  buf[n] = 0;
+  std::string s(buf);
+  return s.substr(0, s.rfind('/'));
+}
+
+void MakeDirs(const std::string& path) {
+  std::string partial;
+  std::stringstream ss(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') partial = "/";
+  while (std::getline(ss, part, '/')) {
+    if (part.empty()) continue;
+    partial += part + "/";
+    if (mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST)
+      throw RunError("cannot create " + partial + ": " + std::strerror(errno));
+  }
+}
+
+std::string LoadAverage() {
+  std::ifstream f("/proc/loadavg");
+  std::string a, b, c;
+  f >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+// ---------------------------------------------------------------------------
+// Child processes.
+
+struct Child {
+  std::string name, log;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+};
+
+pid_t SpawnProgram(const std::vector<std::string>& args, const std::string& out_path,
+                   const std::string& err_path) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the harness
+    FILE* out = std::fopen(out_path.c_str(), "w");
+    FILE* err = std::fopen(err_path.c_str(), "w");
+    if (out) dup2(fileno(out), 1);
+    if (err) dup2(fileno(err), 2);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    std::fprintf(stderr, "exec %s: %s\n", argv[0], std::strerror(errno));
+    _exit(127);
+  }
+  return pid;
+}
+
+// --stress: a busy loop on the last CPU, writing through a buffer larger than
+// the caches so it also competes for memory bandwidth.
+pid_t SpawnStress() {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<int>(std::max(0L, ncpu - 1)), &set);
+    sched_setaffinity(0, sizeof set, &set);
+    std::vector<unsigned char> buffer(32u << 20);
+    for (unsigned char v = 0;; ++v) {
+      for (size_t i = 0; i < buffer.size(); i += 64) buffer[i] = static_cast<unsigned char>(v + i);
+    }
+  }
+  return pid;
+}
+
+std::string DescribeExit(int status) {
+  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
+  return "ended";
+}
+
+void StopChildren(std::vector<Child>* children) {
+  for (Child& c : *children) {
+    if (c.pid > 0 && !c.exited) kill(c.pid, SIGTERM);
+  }
+  const std::int64_t give_up = runtime::WallUtime() + 2000000;
+  for (;;) {
+    bool any = false;
+    for (Child& c : *children) {
+      if (c.pid <= 0 || c.exited) continue;
+      if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
+        c.exited = true;
+      } else {
+        any = true;
+      }
+    }
+    if (!any) return;
+    if (runtime::WallUtime() > give_up) break;
+    usleep(10000);
+  }
+  for (Child& c : *children) {
+    if (c.pid > 0 && !c.exited) {
+      kill(c.pid, SIGKILL);
+      waitpid(c.pid, &c.status, 0);
+      c.exited = true;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------
+// The floor's echo child: every ping goes straight back, byte for byte.
+
+int RunEcho() {
+  runtime::InstallStopHandlers();
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  auto lcm = runtime::OpenLcm();
+  struct Echo {
+    lcm::LCM* lcm;
+    void On(const lcm::ReceiveBuffer* rb, const std::string&) {
+      lcm->publish(kPong, rb->data, rb->data_size);
+    }
+  } echo{lcm.get()};
+  lcm->subscribe(kPing, &Echo::On, &echo);
+  while (!runtime::StopRequested()) {
+    if (runtime::HandleFor(*lcm, 200) < 0) return 1;
+    if (getppid() == 1) break;
+  }
+  return 0;
+}
+
+// ---------------------------------------------------------------------------
+// What the harness hears.
+
+struct ServoSample {
+  std::int64_t utime, cycles, overruns;
+  double compute_max_ms, compute_p99_ms, lateness_max_ms, lateness_p99_ms;
+};
+
+struct FloorKind {
+  const char* name;
+  int size = 0;      // bytes on the wire (the message's encoded size)
+  std::int64_t next_seq = 0;
+  std::vector<double> rtt_ms;
+};
+
+class Listener {
+ public:
+  explicit Listener(lcm::LCM* lcm) : lcm_(lcm) {
+    lcm->subscribe(ch::kCameraImage, &Listener::OnImage, this);
+    lcm->subscribe(ch::kMarkDetections, &Listener::OnDetections, this);
+    lcm->subscribe(ch::kServoStatus, &Listener::OnServo, this);
+    lcm->subscribe(ch::kBaseCommand, &Listener::OnCommand, this);
+    lcm->subscribe(ch::kBaseStatus, &Listener::OnBase, this);
+    lcm->subscribe("HEARTBEAT_.*", &Listener::OnHeartbeat, this);
+    lcm->subscribe(kPong, &Listener::OnPong, this);
+    floor_[0].name = "image";
+    floor_[1].name = "detections";
+    floor_[2].name = "command";
+    floor_[0].size = 640 * 480 * 3 + 64;  // until the first image tells
+    floor_[1].size = 200;
+    floor_[2].size = 60;
+  }
+
+  TraceJoiner joiner;
+  std::vector<ServoSample> servo;
+  std::map<std::string, std::int64_t> last_heartbeat_rx;  // process -> harness time
+  std::map<std::string, vsgrasp_lcm::heartbeat_t> heartbeats;
+  std::int64_t images = 0, detections = 0, commands = 0, image_seq_gaps = 0;
+  std::int64_t perception_skipped = 0;
+  std::int64_t last_task_id = 0;
+  FloorKind floor_[3];
+
+  void Ping(int kind) {
+    FloorKind& k = floor_[kind];
+    std::vector<std::uint8_t> buf(static_cast<size_t>(std::max(k.size, 24)), 0);
+    const std::int64_t seq = k.next_seq++;
+    std::int64_t kind64 = kind;
+    std::memcpy(buf.data(), &kind64, 8);
+    std::memcpy(buf.data() + 16, &seq, 8);
+    const std::int64_t now = runtime::WallUtime();
+    std::memcpy(buf.data() + 8, &now, 8);
+    lcm_->publish(kPing, buf.data(), static_cast<unsigned>(buf.size()));
+  }
+
+ private:
+  static std::int64_t BigEndian64(const std::uint8_t* p) {
+    std::uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) v = (v << 8) | p[i];
+    return static_cast<std::int64_t>(v);
+  }
+  // Raw: only the header (8-byte type hash, utime, seq) is read, so the harness
+  // does not copy 0.9 MB per frame beside the pipeline.
+  void OnImage(const lcm::ReceiveBuffer* rb, const std::string&) {
+    const std::int64_t rx = runtime::WallUtime();
+    if (rb->data_size < 24) return;
+    const auto* p = static_cast<const std::uint8_t*>(rb->data);
+    const std::int64_t utime = BigEndian64(p + 8), seq = BigEndian64(p + 16);
+    if (last_image_seq_ >= 0 && seq > last_image_seq_ + 1) image_seq_gaps += seq - last_image_seq_ - 1;
+    last_image_seq_ = seq;
+    floor_[0].size = static_cast<int>(rb->data_size);
+    ++images;
+    joiner.OnImage(utime, seq, rx);
+  }
+  void OnDetections(const lcm::ReceiveBuffer* rb, const std::string&,
+                    const vsgrasp_lcm::mark_detections_t* m) {
+    const std::int64_t rx = runtime::WallUtime();
+    floor_[1].size = static_cast<int>(rb->data_size);
+    ++detections;
+    perception_skipped += m->frames_skipped;
+    joiner.OnDetections(m->image_utime, m->image_seq, m->receive_utime, m->utime, rx);
+  }
+  void OnServo(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::servo_status_t* m) {
+    last_task_id = m->task_id;
+    joiner.OnServoStatus(m->detection_image_utime, m->detection_consumed_utime);
+    servo.push_back({m->utime, m->cycles, m->overruns, m->compute_ms_max, m->compute_ms_p99,
+                     m->lateness_ms_max, m->lateness_ms_p99});
+  }
+  void OnCommand(const lcm::ReceiveBuffer* rb, const std::string&,
+                 const vsgrasp_lcm::base_command_t* m) {
+    const std::int64_t rx = runtime::WallUtime();
+    floor_[2].size = static_cast<int>(rb->data_size);
+    ++commands;
+    joiner.OnCommand(m->utime, m->source_image_utime, rx);
+  }
+  void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) {
+    joiner.OnBaseStatus(m->last_command_utime, m->last_command_applied_utime,
+                        m->last_command_source_image_utime);
+  }
+  void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&,
+                   const vsgrasp_lcm::heartbeat_t* m) {
+    last_heartbeat_rx[m->process] = runtime::WallUtime();
+    heartbeats[m->process] = *m;
+  }
+  void OnPong(const lcm::ReceiveBuffer* rb, const std::string&) {
+    const std::int64_t rx = runtime::WallUtime();
+    if (rb->data_size < 24) return;
+    std::int64_t kind, sent;
+    std::memcpy(&kind, rb->data, 8);
+    std::memcpy(&sent, static_cast<const std::uint8_t*>(rb->data) + 8, 8);
+    if (kind < 0 || kind > 2 || sent <= 0) return;
+    if (measuring) floor_[kind].rtt_ms.push_back((rx - sent) * 1e-3);
+  }
+
+  lcm::LCM* lcm_;
+  std::int64_t last_image_seq_ = -1;
+
+ public:
+  bool measuring = false;
+};
+
+// ---------------------------------------------------------------------------
+// The run.
+
+struct Run {
+  const Options& opt;
+  std::string out_dir, bin;
+  std::unique_ptr<lcm::LCM> lcm;
+  std::unique_ptr<Listener> listen;
+  std::vector<Child> children;
+  std::string load_before, load_after;
+  std::int64_t window_from = 0, window_to = 0;
+  json sim_summary;
+
+  explicit Run(const Options& o) : opt(o) {}
+
+  void Log(const std::string& s) const { std::fprintf(stderr, "vsgrasp-latency: %s\n", s.c_str()); }
+
+  Child& Start(const std::string& name, std::vector<std::string> args) {
+    Child c;
+    c.name = name;
+    c.log = out_dir + "/" + name + ".log";
+    c.pid = SpawnProgram(args, out_dir + "/" + name + ".out", c.log);
+    children.push_back(c);
+    return children.back();
+  }
+
+  // Throws RunError when a child ended or a heartbeat went silent.
+  void CheckAlive(bool heartbeats) {
+    for (Child& c : children) {
+      if (c.pid <= 0 || c.exited) continue;
+      if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
+        c.exited = true;
+        throw RunError("lost process " + c.name + " (" + DescribeExit(c.status) + "); see " + c.log);
+      }
+    }
+    if (!heartbeats) return;
+    const std::int64_t now = runtime::WallUtime();
+    for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER"}) {
+      auto it = listen->last_heartbeat_rx.find(p);
+      if (it == listen->last_heartbeat_rx.end() || now - it->second > 1000000)
+        throw RunError(std::string("lost process: no HEARTBEAT_") + p + " for over 1 s");
+    }
+  }
+
+  void Pump(int ms) {
+    if (runtime::HandleFor(*lcm, ms) < 0) throw RunError("LCM receive error");
+    if (runtime::StopRequested()) throw RunError("interrupted");
+  }
+
+  void WaitRunning(const std::string& process, double timeout_s) {
+    const std::int64_t give_up = runtime::WallUtime() + static_cast<std::int64_t>(timeout_s * 1e6);
+    while (runtime::WallUtime() < give_up) {
+      Pump(50);
+      CheckAlive(false);
+      auto it = listen->heartbeats.find(process);
+      if (it != listen->heartbeats.end() && it->second.state == vsgrasp_lcm::heartbeat_t::STATE_RUNNING)
+        return;
+    }
+    throw RunError(process + " never reported RUNNING within " + std::to_string(int(timeout_s)) +
+                   " s; see " + out_dir);
+  }
+
+  void Execute() {
+    bin = BinDir();
+    lcm = runtime::OpenLcm();
+    listen = std::make_unique<Listener>(lcm.get());
+    // Another pipeline on this bus would mix its messages into the join.
+    for (int i = 0; i < 8; ++i) Pump(100);
+    for (const auto& [p, hb] : listen->heartbeats) {
+      throw RunError("another vsgrasp process is running on " + runtime::LcmUrl() + " (heard HEARTBEAT_" +
+                     p + " from pid " + std::to_string(hb.pid) +
+                     "); stop it, or set LCM_DEFAULT_URL to another group/port for both");
+    }
+    MakeDirs(out_dir);
+    load_before = LoadAverage();
+    Log("load average " + load_before + "; output in " + out_dir);
+
+    const double total_s = opt.warmup_s + opt.seconds + 2.0;
+    Start("echo", {bin + "/vsgrasp-latency", "--echo"});
+    if (opt.stress) {
+      Child c;
+      c.name = "stress";
+      c.log = "(none)";
+      c.pid = SpawnStress();
+      children.push_back(c);
+    }
+    char rate[32];
+    std::snprintf(rate, sizeof rate, "%g", opt.rate_hz);
+    char duration[32];
+    // The simulator's own end is a backstop; the harness stops it first.
+    std::snprintf(duration, sizeof duration, "%.0f", total_s + 90);
+    Start("sim", {bin + "/vsgrasp-sim", "--realtime", "--duration", duration});
+    WaitRunning("SIM", 90);
+    Start("perception", {bin + "/vsgrasp-perception"});
+    WaitRunning("PERCEPTION", 30);
+    Start("controller", {bin + "/vsgrasp-controller", "--rate", rate});
+    WaitRunning("CONTROLLER", 30);
+    Log("pipeline running; fetching " + opt.object);
+
+    // A task, so the controller servos on the detections and drives the base.
+    std::int64_t next_task = 0;
+    const std::int64_t start = runtime::WallUtime();
+    const std::int64_t measure_from = start + static_cast<std::int64_t>(opt.warmup_s * 1e6);
+    const std::int64_t measure_to = measure_from + static_cast<std::int64_t>(opt.seconds * 1e6);
+    const std::int64_t end = measure_to + 1000000;  // let the window's last traces complete
+    std::int64_t next_ping = measure_from;
+    int ping_kind = 0;
+    while (runtime::WallUtime() < end) {
+      Pump(2);
+      const std::int64_t now = runtime::WallUtime();
+      if (listen->last_task_id != 1 && now >= next_task) {
+        if (now - start > 5000000) throw RunError("the controller never took the FETCH task");
+        vsgrasp_lcm::task_request_t task{};
+        task.utime = now;
+        task.task_id = 1;
+        task.action = vsgrasp_lcm::task_request_t::ACTION_FETCH;
+        task.object_name = opt.object.substr(0, 2);
+        task.object_serial = opt.object[2];
+        lcm->publish(ch::kTaskRequest, &task);
+        next_task = now + 500000;
+      }
+      listen->measuring = now >= measure_from && now < measure_to;
+      // The floor: one ping every 1/15 s, the three sizes in turn (5 Hz each).
+      if (listen->measuring && now >= next_ping) {
+        listen->Ping(ping_kind);
+        ping_kind = (ping_kind + 1) % 3;
+        next_ping += 1000000 / 15;
+      }
+      CheckAlive(now > start + 1000000);
+    }
+    listen->measuring = false;
+    window_from = measure_from;
+    window_to = measure_to;
+    load_after = LoadAverage();
+    StopChildren(&children);
+    std::ifstream sim_out(out_dir + "/sim.out");
+    std::string line, last;
+    while (std::getline(sim_out, line)) {
+      if (!line.empty() && line[0] == '{') last = line;
+    }
+    if (!last.empty()) sim_summary = json::parse(last, nullptr, false);
+  }
+};
+
+// ---------------------------------------------------------------------------
+// Results.
+
+struct Results {
+  std::map<std::string, Percentiles> stages;
+  std::map<std::string, Percentiles> floor_rtt;
+  Percentiles compute, lateness;
+  double overrun_fraction = 0;
+  std::int64_t cycles = 0, overruns = 0, servo_missed = 0;
+};
+
+json StageJson(const Percentiles& p) {
+  return {{"p50_ms", p.p50_ms}, {"p90_ms", p.p90_ms}, {"p99_ms", p.p99_ms}, {"max_ms", p.max_ms}};
+}
+
+void WriteCsv(const Run& run, const std::vector<CycleBound>& compute,
+              const std::vector<CycleBound>& lateness) {
+  auto ms = [](std::int64_t a, std::int64_t b) -> std::string {
+    if (a <= 0 || b <= 0) return "";
+    char s[32];
+    std::snprintf(s, sizeof s, "%.3f", (a - b) * 1e-3);
+    return s;
+  };
+  {
+    std::ofstream f(run.out_dir + "/images.csv");
+    f << "seq,capture_utime," << kCaptureToImageOnBus << "," << kCaptureToPerceptionRx << ","
+      << kPerceptionDetect << "," << kDetectionTransport << "," << kDetectionToController << ","
+      << kControllerToCommand << "," << kCaptureToCommand << "," << kCaptureToApplied << "\n";
+    for (const ImageTrace& t : run.listen->joiner.Images()) {
+      f << t.seq << "," << t.capture_utime << "," << ms(t.image_rx_utime, t.capture_utime) << ","
+        << ms(t.perception_rx_utime, t.capture_utime) << ","
+        << ms(t.detection_pub_utime, t.perception_rx_utime) << ","
+        << ms(t.detection_rx_utime, t.detection_pub_utime) << ","
+        << ms(t.consumed_utime, t.detection_pub_utime) << ","
+        << ms(t.command_rx_utime, t.consumed_utime) << "," << ms(t.command_rx_utime, t.capture_utime)
+        << "," << ms(t.applied_utime, t.capture_utime) << "\n";
+    }
+  }
+  {
+    std::ofstream f(run.out_dir + "/commands.csv");
+    f << "utime,source_image_utime," << kCommandTransport << "," << kCommandToApplied << "\n";
+    for (const CommandTrace& c : run.listen->joiner.Commands()) {
+      f << c.utime << "," << c.source_image_utime << "," << ms(c.rx_utime, c.utime) << ","
+        << ms(c.applied_utime, c.rx_utime) << "\n";
+    }
+  }
+  {
+    std::ofstream f(run.out_dir + "/controller.csv");
+    f << "cycle,compute_ms_bound,lateness_ms_bound\n";
+    std::map<std::int64_t, double> late;
+    for (const CycleBound& b : lateness) late[b.cycle] = b.bound_ms;
+    for (const CycleBound& b : compute) {
+      f << b.cycle << "," << b.bound_ms << ",";
+      if (late.count(b.cycle)) f << late[b.cycle];
+      f << "\n";
+    }
+  }
+  {
+    std::ofstream f(run.out_dir + "/floor.csv");
+    f << "kind,bytes,rtt_ms\n";
+    for (const FloorKind& k : run.listen->floor_) {
+      for (double v : k.rtt_ms) f << k.name << "," << k.size << "," << v << "\n";
+    }
+  }
+}
+
+Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
+                std::vector<CycleBound>* lateness_bounds) {
+  Listener& L = *run.listen;
+  Results r;
+  L.joiner.SetWindow(run.window_from, run.window_to);
+  const auto samples = L.joiner.StageSamples();
+  const char* required[] = {kCaptureToPerceptionRx, kPerceptionDetect,  kDetectionToController,
+                            kControllerToCommand,   kCommandToApplied,  kCaptureToCommand,
+                            kCaptureToImageOnBus,   kDetectionTransport, kCommandTransport};
+  const char* why[] = {"no detections of images captured in the window",
+                       "no detections of images captured in the window",
+                       "the controller reported no detection it consumed (servo_status_t."
+                       "detection_consumed_utime)",
+                       "no BASE_COMMAND named a consumed image (source_image_utime)",
+                       "the base never reported applying a command (motors off? "
+                       "base_status_t.last_command_applied_utime)",
+                       "no BASE_COMMAND named an image captured in the window",
+                       "the harness heard no image",
+                       "the harness heard no detections",
+                       "the harness heard no commands"};
+  for (size_t i = 0; i < std::size(required); ++i) {
+    auto it = samples.find(required[i]);
+    std::optional<Percentiles> p;
+    if (it != samples.end()) p = Summarize(it->second);
+    if (!p) throw RunError(std::string("no data for stage ") + required[i] + ": " + why[i]);
+    r.stages[required[i]] = *p;
+  }
+  if (auto it = samples.find(kCaptureToApplied); it != samples.end()) {
+    if (auto p = Summarize(it->second)) r.stages[kCaptureToApplied] = *p;
+  }
+
+  // Controller: the messages in the window.
+  std::vector<std::int64_t> cycles;
+  std::vector<double> cmax, c2, lmax, l2;
+  const ServoSample *first = nullptr, *last = nullptr;
+  for (const ServoSample& s : L.servo) {
+    if (s.utime < run.window_from || s.utime > run.window_to) continue;
+    if (!first) first = &s;
+    last = &s;
+    cycles.push_back(s.cycles);
+    cmax.push_back(s.compute_max_ms);
+    c2.push_back(s.compute_p99_ms);  // of 128: the second largest
+    lmax.push_back(s.lateness_max_ms);
+    l2.push_back(s.lateness_p99_ms);
+  }
+  if (!first || last->cycles <= first->cycles)
+    throw RunError("no data: no SERVO_STATUS in the measurement window");
+  r.cycles = last->cycles - first->cycles;
+  r.overruns = last->overruns - first->overruns;
+  r.overrun_fraction = static_cast<double>(r.overruns) / static_cast<double>(r.cycles);
+  r.servo_missed = r.cycles + 1 - static_cast<std::int64_t>(cycles.size());
+  *compute_bounds = CycleBoundsFromWindows(cycles, cmax, c2, kLoopStatsWindow);
+  *lateness_bounds = CycleBoundsFromWindows(cycles, lmax, l2, kLoopStatsWindow);
+  // Only cycles the window's messages fully cover (the first window reaches back
+  // before the measurement).
+  auto values = [&](const std::vector<CycleBound>& b) {
+    std::vector<double> v;
+    for (const CycleBound& x : b) {
+      if (x.cycle > first->cycles) v.push_back(x.bound_ms);
+    }
+    return v;
+  };
+  auto c = Summarize(values(*compute_bounds));
+  auto l = Summarize(values(*lateness_bounds));
+  if (!c || !l) throw RunError("no data: controller timing");
+  r.compute = *c;
+  r.lateness = *l;
+  r.stages["controller_cycle_compute"] = r.compute;
+  r.stages["controller_wakeup_lateness"] = r.lateness;
+
+  for (const FloorKind& k : L.floor_) {
+    auto p = Summarize(k.rtt_ms);
+    if (!p || p->n < 10)
+      throw RunError(std::string("no data: too few floor round trips for ") + k.name +
+                     " (the echo child did not answer)");
+    r.floor_rtt[k.name] = *p;
+  }
+  return r;
+}
+
+json ToJson(const Results& r) {
+  json j;
+  json stages = json::object();
+  for (const auto& [name, p] : r.stages) {
+    if (name == kCaptureToCommand) continue;
+    stages[name] = StageJson(p);
+  }
+  j["stages"] = stages;
+  const Percentiles& e = r.stages.at(kCaptureToCommand);
+  j["end_to_end"] = {{"p50_ms", e.p50_ms}, {"p99_ms", e.p99_ms}, {"max_ms", e.max_ms}};
+  json floor = json::object();
+  for (const auto& [name, p] : r.floor_rtt) floor[name] = {{"p50_ms", p.p50_ms}, {"p99_ms", p.p99_ms}};
+  j["floor"] = floor;
+  j["overrun_fraction"] = r.overrun_fraction;
+  return j;
+}
+
+void PrintTable(const Run& run, const Results& r) {
+  const Listener& L = *run.listen;
+  std::printf("vsgrasp-latency: %.0f s at %g Hz%s, load average %s (before) / %s (after)\n",
+              run.opt.seconds, run.opt.rate_hz, run.opt.stress ? ", --stress" : "",
+              run.load_before.c_str(), run.load_after.c_str());
+  std::printf("images heard %lld (seq gaps %lld), perception skipped %lld stale, detections %lld, "
+              "commands %lld\n\n",
+              static_cast<long long>(L.images), static_cast<long long>(L.image_seq_gaps),
+              static_cast<long long>(L.perception_skipped), static_cast<long long>(L.detections),
+              static_cast<long long>(L.commands));
+  auto row = [](const std::string& name, const Percentiles& p) {
+    std::printf("%-40s %6lld %8.3f %8.3f %8.3f %8.3f %8.3f\n", name.c_str(),
+                static_cast<long long>(p.n), p.p50_ms, p.p90_ms, p.p99_ms, p.p999_ms, p.max_ms);
+  };
+  std::printf("%-40s %6s %8s %8s %8s %8s %8s\n", "stage (ms)", "n", "p50", "p90", "p99", "p99.9", "max");
+  for (const char* s : {kCaptureToPerceptionRx, kPerceptionDetect, kDetectionToController,
+                        kControllerToCommand, kCommandToApplied}) {
+    row(s, r.stages.at(s));
+  }
+  std::printf("-- end to end\n");
+  row(kCaptureToCommand, r.stages.at(kCaptureToCommand));
+  if (r.stages.count(kCaptureToApplied)) row(kCaptureToApplied, r.stages.at(kCaptureToApplied));
+  std::printf("-- inside the stages\n");
+  row(kCaptureToImageOnBus, r.stages.at(kCaptureToImageOnBus));
+  row(kDetectionTransport, r.stages.at(kDetectionTransport));
+  row(kCommandTransport, r.stages.at(kCommandTransport));
+  std::printf("-- controller, per cycle (upper bounds from SERVO_STATUS window top-2)\n");
+  row("controller_cycle_compute", r.compute);
+  row("controller_wakeup_lateness", r.lateness);
+  std::printf("cycles %lld, overruns %lld (fraction %.5f), SERVO_STATUS missed by the harness %lld\n",
+              static_cast<long long>(r.cycles), static_cast<long long>(r.overruns), r.overrun_fraction,
+              static_cast<long long>(r.servo_missed));
+  std::printf("-- floor: LCM round trip on the same bus, same sizes\n");
+  for (const FloorKind& k : L.floor_) {
+    const Percentiles& p = r.floor_rtt.at(k.name);
+    std::printf("%-40s %6lld %8.3f %8.3f %8.3f %8.3f %8.3f   (%d bytes)\n",
+                (std::string("floor_rtt_") + k.name).c_str(), static_cast<long long>(p.n), p.p50_ms,
+                p.p90_ms, p.p99_ms, p.p999_ms, p.max_ms, k.size);
+  }
+  if (run.sim_summary.is_object() && run.sim_summary.contains("frame_delay_ms")) {
+    const auto& d = run.sim_summary["frame_delay_ms"];
+    std::printf("-- simulator's own summary (whole run): capture to image published p50 %.3f p99 %.3f "
+                "max %.3f ms; late frames %s, skipped %s, render share %.2f\n",
+                d.value("p50", 0.0), d.value("p99", 0.0), d.value("max", 0.0),
+                run.sim_summary.value("late_frames", json(0)).dump().c_str(),
+                run.sim_summary.value("frames_skipped", json(0)).dump().c_str(),
+                run.sim_summary.value("render_share", 0.0));
+  }
+
+  // Targets (issue 6 and 5).
+  std::printf("\n-- targets\n");
+  const Percentiles& e = r.stages.at(kCaptureToCommand);
+  std::printf("capture to command published p99 %.3f ms <= 15 ms: %s\n", e.p99_ms,
+              e.p99_ms <= 15 ? "MET" : "MISSED");
+  auto transport = [&](const char* stage, const char* kind) {
+    const Percentiles& t = r.stages.at(stage);
+    const Percentiles& f = r.floor_rtt.at(kind);
+    // One way on the floor is half its round trip.
+    const double p50 = t.p50_ms / (f.p50_ms / 2), p99 = t.p99_ms / (f.p99_ms / 2);
+    std::printf("%s: p50 %.3f ms = %.2fx one-way floor, p99 %.3f ms = %.2fx: %s\n", stage, t.p50_ms, p50,
+                t.p99_ms, p99, (p50 <= 2 && p99 <= 2) ? "MET (<= 2x)" : "MISSED (> 2x)");
+  };
+  transport(kDetectionTransport, "detections");
+  transport(kCommandTransport, "command");
+  if (run.sim_summary.is_object() && run.sim_summary.contains("frame_delay_ms")) {
+    const double pub50 = run.sim_summary["frame_delay_ms"].value("p50", 0.0);
+    const double rx50 = r.stages.at(kCaptureToPerceptionRx).p50_ms;
+    const double est = rx50 - pub50;
+    const double f = r.floor_rtt.at("image").p50_ms / 2;
+    std::printf("transport_image (estimate: median capture->perception rx minus the sim's median "
+                "capture->published; image_t has no publish time) %.3f ms = %.2fx one-way floor p50\n",
+                est, est / f);
+  }
+  std::printf("controller overruns %.3f%% of cycles <= 0.1%%: %s\n", 100 * r.overrun_fraction,
+              r.overrun_fraction <= 0.001 ? "MET" : "MISSED");
+  std::printf("controller compute p99.9 <= %.3f ms (bound) <= 0.5 ms: %s\n", r.compute.p999_ms,
+              r.compute.p999_ms <= 0.5 ? "MET" : "NOT SHOWN (bound above 0.5)");
+  std::printf("\nper-sample CSVs and latency_hist.png in %s\n", run.out_dir.c_str());
+}
+
+std::string DefaultOutDir() {
+  char buf[64];
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  std::strftime(buf, sizeof buf, "runs/latency/%Y%m%d-%H%M%S", &tm);
+  return buf;
+}
+
+int Main(int argc, char** argv) {
+  const Options opt = ParseOptions(argc, argv);
+  if (opt.echo) return RunEcho();
+  runtime::InstallStopHandlers();
+  Run run(opt);
+  run.out_dir = opt.out_dir.empty() ? DefaultOutDir() : opt.out_dir;
+  try {
+    run.Execute();
+    std::vector<CycleBound> compute, lateness;
+    const Results r = Analyse(run, &compute, &lateness);
+    WriteCsv(run, compute, lateness);
+    if (opt.json) {
+      std::printf("%s\n", ToJson(r).dump().c_str());
+    } else {
+      PrintTable(run, r);
+    }
+    std::fflush(stdout);
+    const std::string plot = std::string(VSGRASP_PYTHON) + " " + VSGRASP_LATENCY_PLOT + " '" +
+                             run.out_dir + "' >&2";
+    if (std::system(plot.c_str()) != 0) run.Log("warning: the histogram plot failed (see above)");
+    return 0;
+  } catch (const RunError& e) {
+    StopChildren(&run.children);
+    std::fprintf(stderr, "vsgrasp-latency: error: %s\n", e.what());
+    return 1;
+  } catch (...) {
+    StopChildren(&run.children);
+    throw;
+  }
+}
+
+}  // namespace
+}  // namespace vsgrasp::latency
+
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-latency", vsgrasp::latency::Main, argc, argv);
+}
