@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
@@ -195,13 +196,27 @@ json ReadScenarioJson(const std::string& path) {
   }
 }
 
+std::string SceneFileOf(const json& j) {
+  if (!j.is_object() || !j.contains("scene")) return World::DefaultSceneFile();
+  const json& scene = j["scene"];
+  if (!scene.is_string()) throw CliError("scene: expected a file name of simulator/models/, e.g. \"home.xml\"");
+  const std::string name = scene.get<std::string>();
+  const std::filesystem::path path = std::filesystem::path(World::ModelsDirectory()) / name;
+  if (name.empty() || name.find('/') != std::string::npos || name.size() < 5 ||
+      name.compare(name.size() - 4, 4, ".xml") != 0 || !std::filesystem::is_regular_file(path)) {
+    throw CliError("scene: '" + name + "' is not a model file of " + World::ModelsDirectory());
+  }
+  return path.string();
+}
+
 Scenario ParseScenario(const json& j, const World& world) {
   Scenario s;
   if (j.is_null()) return s;
   CheckKeys(j,
             {"robot_start", "arm_start", "modules_homed", "lighting", "track_slip", "objects", "faults", "randomize",
-             "camera"},
+             "camera", "scene"},
             "scenario");
+  if (j.contains("scene")) SceneFileOf(j);  // validated here too, for a clear error from either
   if (j.contains("camera")) {
     CheckKeys(j["camera"], {"antialias_samples"}, "camera");
     if (j["camera"].contains("antialias_samples")) {

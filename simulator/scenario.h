@@ -88,6 +88,13 @@ struct RealizedScenario {
 /// Reads a JSON file. Throws cli::CliError naming the file (missing, not JSON).
 nlohmann::json ReadScenarioJson(const std::string& path);
 
+/// The model file a scenario runs in: "scene": NAME names a file of
+/// simulator/models/ (e.g. "calibration.xml", a board for
+/// vsgrasp-calibrate-handeye); without it, World::DefaultSceneFile(). Read before
+/// the World is built, so it cannot go through ParseScenario. Throws
+/// cli::CliError for a name that is not a plain *.xml file name there.
+std::string SceneFileOf(const nlohmann::json& scenario);
+
 /// Validates `j` against the scene of `world` (object names, arm limits). Throws
 /// cli::CliError with the offending key's path ("faults.module_error.module_id ...").
 Scenario ParseScenario(const nlohmann::json& j, const World& world);

@@ -210,7 +210,7 @@ struct SimProcess::Impl {
   Impl(const SimOptions& o, const json& scenario_json, lcm::LCM* l)
       : opt(o),
         lcm(l),
-        world(World::DefaultSceneFile()),
+        world(SceneFileOf(scenario_json)),
         scenario(ParseScenario(scenario_json, world)),
         realized(SetUpWorld(scenario, o.seed, &world)),
         robot(&world, scenario.modules_homed),

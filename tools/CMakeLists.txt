@@ -14,3 +14,4 @@ add_subdirectory(detect)
 add_subdirectory(calibrate_camera)
 add_subdirectory(video)
 add_subdirectory(latency)
+add_subdirectory(calibrate_handeye)  # calibrate_handeye
