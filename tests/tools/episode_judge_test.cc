@@ -91,7 +91,12 @@ TEST(EpisodeJudgeTest, FullFetchAndDeliverSucceeds) {
                           "final_cam_error", "reason"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_EQ(j.size(), 7u);
+  // One extra key beside the seven: when the object was first held
+  // (closed on it at t = 8 s after the task).
+  EXPECT_EQ(j.size(), 8u);
+  ASSERT_TRUE(r.time_to_grasp_s.has_value());
+  EXPECT_NEAR(*r.time_to_grasp_s, 8.0, 0.03);
+  EXPECT_DOUBLE_EQ(j["time_to_grasp_s"].get<double>(), *r.time_to_grasp_s);
   EXPECT_TRUE(j["reason"].is_null());
   EXPECT_DOUBLE_EQ(j["final_cam_error"]["cm"].get<double>(), *r.final_cam_error_cm);
 }
@@ -140,6 +145,7 @@ TEST(EpisodeJudgeTest, ControllerFailureCarriesItsReason) {
   EXPECT_FALSE(r.final_cam_error_cm.has_value());
   const auto j = nlohmann::json::parse(EpisodeResultJson(r));
   EXPECT_TRUE(j["final_cam_error"]["cm"].is_null());  // not measured, not faked
+  EXPECT_TRUE(j["time_to_grasp_s"].is_null());        // never held
 }
 
 TEST(EpisodeJudgeTest, TimeoutAndUnknownObject) {

@@ -84,7 +84,10 @@ void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
                        180.0 / M_PI;
     }
     const bool lifted_and_held = object->held && object->lift_m >= criteria_.min_lift_m;
-    if (object->held) grasped_ = true;
+    if (object->held && !grasped_) {
+      grasped_ = true;
+      first_held_utime_ = gt.utime;
+    }
     if (lifted_and_held) {
       if (hold_start_utime_ < 0) hold_start_utime_ = gt.utime;
       if ((gt.utime - hold_start_utime_) * 1e-6 >= criteria_.min_hold_s) held_long_enough_ = true;
@@ -125,6 +128,7 @@ EpisodeResult EpisodeJudge::Result() const {
   r.phase_reached = kPhaseNames[highest_phase_];
   r.time_s = task_utime_ >= 0 ? (now_utime_ - task_utime_) * 1e-6 : 0.0;
   r.grasped = grasped_;
+  if (first_held_utime_ >= 0) r.time_to_grasp_s = (first_held_utime_ - task_utime_) * 1e-6;
   r.delivered = delivered_;
   r.final_cam_error_cm = cam_error_cm_;
   r.final_cam_error_deg = cam_error_deg_;
@@ -158,6 +162,7 @@ std::string EpisodeResultJson(const EpisodeResult& r) {
       {"cm", r.final_cam_error_cm ? nlohmann::json(*r.final_cam_error_cm) : nlohmann::json()},
       {"deg", r.final_cam_error_deg ? nlohmann::json(*r.final_cam_error_deg) : nlohmann::json()}};
   j["reason"] = r.reason ? nlohmann::json(*r.reason) : nlohmann::json();
+  j["time_to_grasp_s"] = r.time_to_grasp_s ? nlohmann::json(*r.time_to_grasp_s) : nlohmann::json();
   return j.dump();
 }
 

@@ -40,6 +40,9 @@ struct EpisodeResult {
   std::optional<double> final_cam_error_cm;
   std::optional<double> final_cam_error_deg;
   std::optional<std::string> reason;  // why it failed; nullopt on success
+  /// Sim seconds from the task to the first ground truth with the object held
+  /// (an extra key, "time_to_grasp_s"); nullopt when it never was.
+  std::optional<double> time_to_grasp_s;
 };
 
 class EpisodeJudge {
@@ -82,6 +85,7 @@ class EpisodeJudge {
 
   bool object_seen_ = false;
   bool grasped_ = false;
+  int64_t first_held_utime_ = -1;
   int64_t hold_start_utime_ = -1;  // start of the current lifted-and-held spell
   bool held_long_enough_ = false;
   bool was_held_ = false;
@@ -93,7 +97,8 @@ class EpisodeJudge {
   std::string reason_;
 };
 
-/// The JSON line vsgrasp-episode prints, keys exactly as documented.
+/// The JSON line vsgrasp-episode prints: the seven keys exactly as
+/// documented, plus "time_to_grasp_s" (number or null).
 std::string EpisodeResultJson(const EpisodeResult& result);
 
 }  // namespace vsgrasp
