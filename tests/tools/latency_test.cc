@@ -85,6 +85,19 @@ TEST(TraceJoiner, AppliedCountsOnlyForTheImagesFirstCommand) {
   EXPECT_NEAR(s.at(kCommandToApplied)[0], 0.9, 1e-9);
 }
 
+TEST(TraceJoiner, PublishedIsTheReceiveStampWhenThereIsOne) {
+  TraceJoiner j;
+  const std::int64_t cap = 3'000'000'000;
+  j.OnImage(cap, 1, cap + 12'000, cap + 11'900);
+  j.OnCommand(cap + 20'000, cap, cap + 21'000, cap + 20'200);  // woke 0.8 ms after the stamp
+  j.OnBaseStatus(cap + 20'000, cap + 22'200, cap);
+  const auto s = j.StageSamples();
+  EXPECT_NEAR(s.at(kCaptureToCommand).at(0), 20.2, 1e-9);
+  EXPECT_NEAR(s.at(kCommandToApplied).at(0), 2.0, 1e-9);
+  EXPECT_NEAR(s.at(kCommandTransport).at(0), 1.0, 1e-9);  // user space to user space
+  EXPECT_NEAR(s.at(kImageDeliveredToCommand).at(0), 8.3, 1e-9);
+}
+
 TEST(TraceJoiner, WindowAndMissingStagesGiveNoSamples) {
   TraceJoiner j;
   j.OnImage(1'000'000, 1, 1'010'000);

@@ -328,7 +328,7 @@ class Listener {
     last_image_seq_ = seq;
     floor_[0].size = static_cast<int>(rb->data_size);
     ++images;
-    joiner.OnImage(utime, seq, rx);
+    joiner.OnImage(utime, seq, rx, rb->recv_utime);
   }
   void OnDetections(const lcm::ReceiveBuffer* rb, const std::string&,
                     const vsgrasp_lcm::mark_detections_t* m) {
@@ -349,7 +349,7 @@ class Listener {
     const std::int64_t rx = runtime::WallUtime();
     floor_[2].size = static_cast<int>(rb->data_size);
     ++commands;
-    joiner.OnCommand(m->utime, m->source_image_utime, rx);
+    joiner.OnCommand(m->utime, m->source_image_utime, rx, rb->recv_utime);
   }
   void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) {
     joiner.OnBaseStatus(m->last_command_utime, m->last_command_applied_utime,
@@ -548,23 +548,26 @@ void WriteCsv(const Run& run, const std::vector<CycleBound>& compute,
     std::ofstream f(run.out_dir + "/images.csv");
     f << "seq,capture_utime," << kCaptureToImageOnBus << "," << kCaptureToPerceptionRx << ","
       << kPerceptionDetect << "," << kDetectionTransport << "," << kDetectionToController << ","
-      << kControllerToCommand << "," << kCaptureToCommand << "," << kCaptureToApplied << "\n";
+      << kControllerToCommand << "," << kCaptureToCommand << "," << kCaptureToApplied
+      << ",image_rx_minus_recv_stamp\n";
     for (const ImageTrace& t : run.listen->joiner.Images()) {
       f << t.seq << "," << t.capture_utime << "," << ms(t.image_rx_utime, t.capture_utime) << ","
         << ms(t.perception_rx_utime, t.capture_utime) << ","
         << ms(t.detection_pub_utime, t.perception_rx_utime) << ","
         << ms(t.detection_rx_utime, t.detection_pub_utime) << ","
         << ms(t.consumed_utime, t.detection_pub_utime) << ","
-        << ms(t.command_rx_utime, t.consumed_utime) << "," << ms(t.command_rx_utime, t.capture_utime)
-        << "," << ms(t.applied_utime, t.capture_utime) << "\n";
+        << ms(t.command_pub_utime, t.consumed_utime) << "," << ms(t.command_pub_utime, t.capture_utime)
+        << "," << ms(t.applied_utime, t.capture_utime) << "," << ms(t.image_rx_utime, t.image_recv_utime)
+        << "\n";
     }
   }
   {
     std::ofstream f(run.out_dir + "/commands.csv");
-    f << "utime,source_image_utime," << kCommandTransport << "," << kCommandToApplied << "\n";
+    f << "utime,source_image_utime," << kCommandTransport << "," << kCommandToApplied
+      << ",rx_minus_recv_stamp\n";
     for (const CommandTrace& c : run.listen->joiner.Commands()) {
       f << c.utime << "," << c.source_image_utime << "," << ms(c.rx_utime, c.utime) << ","
-        << ms(c.applied_utime, c.rx_utime) << "\n";
+        << ms(c.applied_utime, c.PublishedUtime()) << "," << ms(c.rx_utime, c.recv_utime) << "\n";
     }
   }
   {
@@ -614,8 +617,10 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
     if (!p) throw RunError(std::string("no data for stage ") + required[i] + ": " + why[i]);
     r.stages[required[i]] = *p;
   }
-  if (auto it = samples.find(kCaptureToApplied); it != samples.end()) {
-    if (auto p = Summarize(it->second)) r.stages[kCaptureToApplied] = *p;
+  for (const char* optional_stage : {kCaptureToApplied, kImageDeliveredToCommand}) {
+    auto it = samples.find(optional_stage);
+    if (it == samples.end()) continue;
+    if (auto p = Summarize(it->second)) r.stages[optional_stage] = *p;
   }
 
   // Controller: the messages in the window.
@@ -708,6 +713,8 @@ void PrintTable(const Run& run, const Results& r) {
   if (r.stages.count(kCaptureToApplied)) row(kCaptureToApplied, r.stages.at(kCaptureToApplied));
   std::printf("-- inside the stages\n");
   row(kCaptureToImageOnBus, r.stages.at(kCaptureToImageOnBus));
+  if (r.stages.count(kImageDeliveredToCommand))
+    row(kImageDeliveredToCommand, r.stages.at(kImageDeliveredToCommand));
   row(kDetectionTransport, r.stages.at(kDetectionTransport));
   row(kCommandTransport, r.stages.at(kCommandTransport));
   std::printf("-- controller, per cycle (upper bounds from SERVO_STATUS window top-2)\n");

@@ -38,11 +38,13 @@ ImageTrace& TraceJoiner::Image(std::int64_t capture_utime) {
   return t;
 }
 
-void TraceJoiner::OnImage(std::int64_t capture_utime, std::int64_t seq, std::int64_t rx_utime) {
+void TraceJoiner::OnImage(std::int64_t capture_utime, std::int64_t seq, std::int64_t rx_utime,
+                          std::int64_t recv_utime) {
   if (capture_utime <= 0) return;
   ImageTrace& t = Image(capture_utime);
   t.seq = seq;
   if (t.image_rx_utime < 0) t.image_rx_utime = rx_utime;
+  if (t.image_recv_utime < 0) t.image_recv_utime = recv_utime;
 }
 
 void TraceJoiner::OnDetections(std::int64_t image_utime, std::int64_t image_seq,
@@ -64,18 +66,19 @@ void TraceJoiner::OnServoStatus(std::int64_t detection_image_utime, std::int64_t
 }
 
 void TraceJoiner::OnCommand(std::int64_t utime, std::int64_t source_image_utime,
-                            std::int64_t rx_utime) {
+                            std::int64_t rx_utime, std::int64_t recv_utime) {
   CommandTrace& c = commands_[utime];
   if (c.rx_utime >= 0) return;  // a repeat
   c.utime = utime;
   c.source_image_utime = source_image_utime;
   c.rx_utime = rx_utime;
+  c.recv_utime = recv_utime;
   if (source_image_utime <= 0) return;
   ImageTrace& t = Image(source_image_utime);
   // The first command computed from this image: the earliest by its own utime.
   if (t.command_utime < 0 || utime < t.command_utime) {
     t.command_utime = utime;
-    t.command_rx_utime = rx_utime;
+    t.command_pub_utime = c.PublishedUtime();
   }
 }
 
@@ -135,14 +138,15 @@ std::map<std::string, std::vector<double>> TraceJoiner::StageSamples() const {
     add(kCaptureToPerceptionRx, Ms(t.perception_rx_utime, t.capture_utime));
     add(kPerceptionDetect, Ms(t.detection_pub_utime, t.perception_rx_utime));
     add(kDetectionToController, Ms(t.consumed_utime, t.detection_pub_utime));
-    add(kControllerToCommand, Ms(t.command_rx_utime, t.consumed_utime));
+    add(kControllerToCommand, Ms(t.command_pub_utime, t.consumed_utime));
     add(kCaptureToImageOnBus, Ms(t.image_rx_utime, t.capture_utime));
+    add(kImageDeliveredToCommand, Ms(t.command_pub_utime, t.image_recv_utime));
     add(kDetectionTransport, Ms(t.detection_rx_utime, t.detection_pub_utime));
-    add(kCaptureToCommand, Ms(t.command_rx_utime, t.capture_utime));
+    add(kCaptureToCommand, Ms(t.command_pub_utime, t.capture_utime));
     add(kCaptureToApplied, Ms(t.applied_utime, t.capture_utime));
   }
   for (const CommandTrace& c : Commands()) {
-    add(kCommandToApplied, Ms(c.applied_utime, c.rx_utime));
+    add(kCommandToApplied, Ms(c.applied_utime, c.PublishedUtime()));
     add(kCommandTransport, Ms(c.rx_utime, c.utime));
   }
   return s;

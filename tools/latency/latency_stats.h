@@ -37,12 +37,13 @@ struct ImageTrace {
   std::int64_t capture_utime = -1;      // image_t.utime
   std::int64_t seq = -1;                // image_t.seq
   std::int64_t image_rx_utime = -1;     // the harness got the image
+  std::int64_t image_recv_utime = -1;   //   LCM's receive stamp of it (ReceiveBuffer::recv_utime)
   std::int64_t perception_rx_utime = -1;  // mark_detections_t.receive_utime
   std::int64_t detection_pub_utime = -1;  // mark_detections_t.utime
   std::int64_t detection_rx_utime = -1;   // the harness got the detections
   std::int64_t consumed_utime = -1;     // servo_status_t.detection_consumed_utime
   std::int64_t command_utime = -1;      // first base_command_t with this source: its utime
-  std::int64_t command_rx_utime = -1;   //   and when the harness got it
+  std::int64_t command_pub_utime = -1;   //   and when it was published (CommandTrace::PublishedUtime)
   std::int64_t applied_utime = -1;      // the simulator applied that very command
 };
 
@@ -51,7 +52,12 @@ struct CommandTrace {
   std::int64_t utime = -1;
   std::int64_t source_image_utime = 0;
   std::int64_t rx_utime = -1;
+  std::int64_t recv_utime = -1;     // LCM's receive stamp (ReceiveBuffer::recv_utime)
   std::int64_t applied_utime = -1;  // from base_status_t, when it names this command
+  /// When it was published: LCM's receive stamp (the kernel's SO_TIMESTAMP of
+  /// the datagram, taken inside the publisher's send on loopback) when there is
+  /// one, else the harness's own receipt.
+  std::int64_t PublishedUtime() const { return recv_utime > 0 ? recv_utime : rx_utime; }
 };
 
 /// Stage names, in pipeline order (the keys of StageSamples and of the JSON).
@@ -62,6 +68,9 @@ inline constexpr char kControllerToCommand[] = "controller_to_command_published"
 inline constexpr char kCommandToApplied[] = "command_published_to_applied";
 // Side measurements.
 inline constexpr char kCaptureToImageOnBus[] = "capture_to_image_on_bus";
+// From the image's delivery (LCM's receive stamp of its last datagram at the
+// harness) to the command: the stack's own share, without render and transfer.
+inline constexpr char kImageDeliveredToCommand[] = "image_delivered_to_command_published";
 inline constexpr char kDetectionTransport[] = "transport_detections";
 inline constexpr char kCommandTransport[] = "transport_command";
 // End to end.
@@ -71,16 +80,19 @@ inline constexpr char kCaptureToApplied[] = "capture_to_command_applied";
 /// Joins the tracing fields of the protocol (lcmtypes/README.md, "Tracing") by
 /// the image's capture time. Messages may arrive in any order; an event for an
 /// image the joiner has not seen is kept (the image may come later or have
-/// been lost to the harness). "Command published" is the harness's receipt of
-/// the first BASE_COMMAND naming the image (the command's own utime is stamped
-/// before the controller's step, so the receipt is the later, honest bound).
+/// been lost to the harness). "Command published" is when the first
+/// BASE_COMMAND naming the image reached the harness's socket
+/// (CommandTrace::PublishedUtime; the command's own utime is stamped before the
+/// controller's step, so it would flatter the figure).
 class TraceJoiner {
  public:
-  void OnImage(std::int64_t capture_utime, std::int64_t seq, std::int64_t rx_utime);
+  void OnImage(std::int64_t capture_utime, std::int64_t seq, std::int64_t rx_utime,
+               std::int64_t recv_utime = -1);
   void OnDetections(std::int64_t image_utime, std::int64_t image_seq, std::int64_t receive_utime,
                     std::int64_t publish_utime, std::int64_t rx_utime);
   void OnServoStatus(std::int64_t detection_image_utime, std::int64_t consumed_utime);
-  void OnCommand(std::int64_t utime, std::int64_t source_image_utime, std::int64_t rx_utime);
+  void OnCommand(std::int64_t utime, std::int64_t source_image_utime, std::int64_t rx_utime,
+                 std::int64_t recv_utime = -1);
   /// base_status_t's trace of the last command it obeyed.
   void OnBaseStatus(std::int64_t last_command_utime, std::int64_t applied_utime,
                     std::int64_t source_image_utime);
