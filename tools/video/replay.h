@@ -81,8 +81,10 @@ class SceneReplayer {
   void Apply(const ReplayState& state);
 
   /// After Apply: how far the replayed camera frame is from the logged one (the
-  /// ground truth's world_T_camera), m and rad. Near zero when the scene is the one
-  /// recorded; large when it is not.
+  /// ground truth's world_T_camera), m and rad. Large when the scene is not the one
+  /// recorded. With vsgrasp-sim's logs it is not zero but the camera's motion in one
+  /// physics step: the logged poses are MuJoCo's kinematics from before the step's
+  /// integration, the logged joints from after it.
   double camera_mismatch_m() const { return camera_mismatch_m_; }
   double camera_mismatch_rad() const { return camera_mismatch_rad_; }
 
