@@ -48,8 +48,8 @@ TEST(TraceJoiner, JoinsOneImageThroughEveryStage) {
   j.OnServoStatus(cap, cap + 21'000);                   // consumed before the harness saw it
   j.OnDetections(cap, 7, cap + 16'000, cap + 20'000, cap + 20'100);
   j.OnImage(cap, 7, cap + 15'000);
-  j.OnCommand(cap + 21'000, cap, cap + 21'300);         // the first command from it
-  j.OnCommand(cap + 31'000, cap, cap + 31'200);         // a later one, same source
+  j.OnCommand(cap + 21'000, 100, cap, cap + 21'300);         // the first command from it
+  j.OnCommand(cap + 31'000, 101, cap, cap + 31'200);         // a later one, same source
   j.OnBaseStatus(cap + 21'000, cap + 22'300, cap);      // the simulator applied the first
   j.OnServoStatus(cap, cap + 31'000);                   // repeats keep the first
   const auto s = j.StageSamples();
@@ -69,33 +69,42 @@ TEST(TraceJoiner, JoinsOneImageThroughEveryStage) {
   EXPECT_NEAR(one(kDetectionTransport), 0.1, 1e-9);
   EXPECT_EQ(s.at(kCommandTransport).size(), 2u);
   ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);  // only the command the base reported
-  EXPECT_DOUBLE_EQ(s.at(kCommandToApplied)[0], 1.0);
+  EXPECT_DOUBLE_EQ(s.at(kCommandToApplied)[0], 1.3);  // from the command's own stamp
 }
 
 TEST(TraceJoiner, AppliedCountsOnlyForTheImagesFirstCommand) {
   TraceJoiner j;
   const std::int64_t cap = 2'000'000'000;
   j.OnImage(cap, 1, cap + 10'000);
-  j.OnCommand(cap + 20'000, cap, cap + 20'100);
-  j.OnCommand(cap + 30'000, cap, cap + 30'100);
+  j.OnCommand(cap + 20'000, 7, cap, cap + 20'100);
+  j.OnCommand(cap + 30'000, 8, cap, cap + 30'100);
   j.OnBaseStatus(cap + 30'000, cap + 31'000, cap);  // the base reports the second
   const auto s = j.StageSamples();
   EXPECT_EQ(s.count(kCaptureToApplied), 0u);       // not the image's first command
   ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);   // but a command sample all the same
-  EXPECT_NEAR(s.at(kCommandToApplied)[0], 0.9, 1e-9);
+  EXPECT_NEAR(s.at(kCommandToApplied)[0], 1.0, 1e-9);
 }
 
-TEST(TraceJoiner, PublishedIsTheReceiveStampWhenThereIsOne) {
+// "Published" is the earliest upper bound known: the harness's receipt, LCM's
+// receive stamp, the command's cycle end (utime + that cycle's compute bound).
+TEST(TraceJoiner, PublishedIsTheEarliestUpperBound) {
   TraceJoiner j;
   const std::int64_t cap = 3'000'000'000;
   j.OnImage(cap, 1, cap + 12'000, cap + 11'900);
-  j.OnCommand(cap + 20'000, cap, cap + 21'000, cap + 20'200);  // woke 0.8 ms after the stamp
+  j.OnCommand(cap + 20'000, 41, cap, cap + 21'000, cap + 20'200);  // woke 0.8 ms after the stamp
   j.OnBaseStatus(cap + 20'000, cap + 22'200, cap);
-  const auto s = j.StageSamples();
+  auto s = j.StageSamples();
   EXPECT_NEAR(s.at(kCaptureToCommand).at(0), 20.2, 1e-9);
-  EXPECT_NEAR(s.at(kCommandToApplied).at(0), 2.0, 1e-9);
   EXPECT_NEAR(s.at(kCommandTransport).at(0), 1.0, 1e-9);  // user space to user space
   EXPECT_NEAR(s.at(kImageDeliveredToCommand).at(0), 8.3, 1e-9);
+  EXPECT_NEAR(s.at(kCommandToApplied).at(0), 2.2, 1e-9);
+  j.SetComputeBounds({{42, 0.15}});  // seq 41 is the controller's cycle 42
+  s = j.StageSamples();
+  EXPECT_NEAR(s.at(kCaptureToCommand).at(0), 20.15, 1e-9);
+  EXPECT_NEAR(s.at(kImageDeliveredToCommand).at(0), 8.25, 1e-9);
+  j.SetComputeBounds({{41, 0.01}});  // another cycle's bound does not apply
+  s = j.StageSamples();
+  EXPECT_NEAR(s.at(kCaptureToCommand).at(0), 20.2, 1e-9);
 }
 
 TEST(TraceJoiner, WindowAndMissingStagesGiveNoSamples) {
@@ -103,7 +112,7 @@ TEST(TraceJoiner, WindowAndMissingStagesGiveNoSamples) {
   j.OnImage(1'000'000, 1, 1'010'000);
   j.OnImage(5'000'000, 2, 5'010'000);
   j.OnDetections(5'000'000, 2, 5'011'000, 5'015'000, 5'015'100);
-  j.OnCommand(0, 0, 123);  // no source image: no stage
+  j.OnCommand(0, 0, 0, 123);  // no source image: no stage
   j.OnServoStatus(0, 0);
   j.SetWindow(2'000'000, 9'000'000);
   const auto s = j.StageSamples();

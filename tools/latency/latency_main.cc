@@ -16,7 +16,7 @@
 //                 servos rather than idles.
 //
 // It starts vsgrasp-sim --realtime, vsgrasp-perception and vsgrasp-controller from
-// its own bin/ folder (each after the previous one's RUNNING heartbeat), sends a
+// its own bin/ folder, on $LCM_DEFAULT_URL or else a port of its own, (each after the previous one's RUNNING heartbeat), sends a
 // FETCH task, listens on LCM, and pings an echo child of its own for the LCM
 // floor on the same bus, with the sizes of the messages it hears. Exit codes: 0
 // measured (targets are reported, not judged by the exit code), 1 the run failed
@@ -152,6 +152,16 @@ std::string LoadAverage() {
   return a + " " + b + " " + c;
 }
 
+// The harness and its echo child listen at SCHED_FIFO 10 (below the
+// controller's 50) so their own wake-ups stay out of what they measure; their
+// children start at normal priority (SCHED_RESET_ON_FORK). Returns false when
+// not permitted (they then run at normal priority, and the table says so).
+bool TryListenerPriority() {
+  sched_param sp{};
+  sp.sched_priority = 10;
+  return sched_setscheduler(0, SCHED_FIFO | SCHED_RESET_ON_FORK, &sp) == 0;
+}
+
 // ---------------------------------------------------------------------------
 // Child processes.
 
@@ -242,6 +252,7 @@ void StopChildren(std::vector<Child>* children) {
 int RunEcho() {
   runtime::InstallStopHandlers();
   prctl(PR_SET_PDEATHSIG, SIGTERM);
+  TryListenerPriority();
   auto lcm = runtime::OpenLcm();
   struct Echo {
     lcm::LCM* lcm;
@@ -349,7 +360,7 @@ class Listener {
     const std::int64_t rx = runtime::WallUtime();
     floor_[2].size = static_cast<int>(rb->data_size);
     ++commands;
-    joiner.OnCommand(m->utime, m->source_image_utime, rx, rb->recv_utime);
+    joiner.OnCommand(m->utime, m->seq, m->source_image_utime, rx, rb->recv_utime);
   }
   void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) {
     joiner.OnBaseStatus(m->last_command_utime, m->last_command_applied_utime,
@@ -389,6 +400,7 @@ struct Run {
   std::string load_before, load_after;
   std::int64_t window_from = 0, window_to = 0;
   json sim_summary;
+  bool realtime_listener = false;
 
   explicit Run(const Options& o) : opt(o) {}
 
@@ -441,6 +453,7 @@ struct Run {
 
   void Execute() {
     bin = BinDir();
+    realtime_listener = TryListenerPriority();
     lcm = runtime::OpenLcm();
     listen = std::make_unique<Listener>(lcm.get());
     // Another pipeline on this bus would mix its messages into the join.
@@ -452,7 +465,7 @@ struct Run {
     }
     MakeDirs(out_dir);
     load_before = LoadAverage();
-    Log("load average " + load_before + "; output in " + out_dir);
+    Log("load average " + load_before + "; LCM " + runtime::LcmUrl() + "; output in " + out_dir);
 
     const double total_s = opt.warmup_s + opt.seconds + 2.0;
     Start("echo", {bin + "/vsgrasp-latency", "--echo"});
@@ -567,7 +580,7 @@ void WriteCsv(const Run& run, const std::vector<CycleBound>& compute,
       << ",rx_minus_recv_stamp\n";
     for (const CommandTrace& c : run.listen->joiner.Commands()) {
       f << c.utime << "," << c.source_image_utime << "," << ms(c.rx_utime, c.utime) << ","
-        << ms(c.applied_utime, c.PublishedUtime()) << "," << ms(c.rx_utime, c.recv_utime) << "\n";
+        << ms(c.applied_utime, c.utime) << "," << ms(c.rx_utime, c.recv_utime) << "\n";
     }
   }
   {
@@ -595,34 +608,6 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
   Listener& L = *run.listen;
   Results r;
   L.joiner.SetWindow(run.window_from, run.window_to);
-  const auto samples = L.joiner.StageSamples();
-  const char* required[] = {kCaptureToPerceptionRx, kPerceptionDetect,  kDetectionToController,
-                            kControllerToCommand,   kCommandToApplied,  kCaptureToCommand,
-                            kCaptureToImageOnBus,   kDetectionTransport, kCommandTransport};
-  const char* why[] = {"no detections of images captured in the window",
-                       "no detections of images captured in the window",
-                       "the controller reported no detection it consumed (servo_status_t."
-                       "detection_consumed_utime)",
-                       "no BASE_COMMAND named a consumed image (source_image_utime)",
-                       "the base never reported applying a command (motors off? "
-                       "base_status_t.last_command_applied_utime)",
-                       "no BASE_COMMAND named an image captured in the window",
-                       "the harness heard no image",
-                       "the harness heard no detections",
-                       "the harness heard no commands"};
-  for (size_t i = 0; i < std::size(required); ++i) {
-    auto it = samples.find(required[i]);
-    std::optional<Percentiles> p;
-    if (it != samples.end()) p = Summarize(it->second);
-    if (!p) throw RunError(std::string("no data for stage ") + required[i] + ": " + why[i]);
-    r.stages[required[i]] = *p;
-  }
-  for (const char* optional_stage : {kCaptureToApplied, kImageDeliveredToCommand}) {
-    auto it = samples.find(optional_stage);
-    if (it == samples.end()) continue;
-    if (auto p = Summarize(it->second)) r.stages[optional_stage] = *p;
-  }
-
   // Controller: the messages in the window.
   std::vector<std::int64_t> cycles;
   std::vector<double> cmax, c2, lmax, l2;
@@ -658,9 +643,40 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
   auto l = Summarize(values(*lateness_bounds));
   if (!c || !l) throw RunError("no data: controller timing");
   r.compute = *c;
+  std::map<std::int64_t, double> bound_by_cycle;
+  for (const CycleBound& b : *compute_bounds) bound_by_cycle[b.cycle] = b.bound_ms;
+  L.joiner.SetComputeBounds(bound_by_cycle);
   r.lateness = *l;
   r.stages["controller_cycle_compute"] = r.compute;
   r.stages["controller_wakeup_lateness"] = r.lateness;
+
+  const auto samples = L.joiner.StageSamples();
+  const char* required[] = {kCaptureToPerceptionRx, kPerceptionDetect,  kDetectionToController,
+                            kControllerToCommand,   kCommandToApplied,  kCaptureToCommand,
+                            kCaptureToImageOnBus,   kDetectionTransport, kCommandTransport};
+  const char* why[] = {"no detections of images captured in the window",
+                       "no detections of images captured in the window",
+                       "the controller reported no detection it consumed (servo_status_t."
+                       "detection_consumed_utime)",
+                       "no BASE_COMMAND named a consumed image (source_image_utime)",
+                       "the base never reported applying a command (motors off? "
+                       "base_status_t.last_command_applied_utime)",
+                       "no BASE_COMMAND named an image captured in the window",
+                       "the harness heard no image",
+                       "the harness heard no detections",
+                       "the harness heard no commands"};
+  for (size_t i = 0; i < std::size(required); ++i) {
+    auto it = samples.find(required[i]);
+    std::optional<Percentiles> p;
+    if (it != samples.end()) p = Summarize(it->second);
+    if (!p) throw RunError(std::string("no data for stage ") + required[i] + ": " + why[i]);
+    r.stages[required[i]] = *p;
+  }
+  for (const char* optional_stage : {kCaptureToApplied, kImageDeliveredToCommand}) {
+    auto it = samples.find(optional_stage);
+    if (it == samples.end()) continue;
+    if (auto p = Summarize(it->second)) r.stages[optional_stage] = *p;
+  }
 
   for (const FloorKind& k : L.floor_) {
     auto p = Summarize(k.rtt_ms);
@@ -694,6 +710,9 @@ void PrintTable(const Run& run, const Results& r) {
   std::printf("vsgrasp-latency: %.0f s at %g Hz%s, load average %s (before) / %s (after)\n",
               run.opt.seconds, run.opt.rate_hz, run.opt.stress ? ", --stress" : "",
               run.load_before.c_str(), run.load_after.c_str());
+  std::printf("harness and echo at %s\n",
+              run.realtime_listener ? "SCHED_FIFO 10 (controller 50, the rest normal)"
+                                    : "normal priority (SCHED_FIFO not permitted)");
   std::printf("images heard %lld (seq gaps %lld), perception skipped %lld stale, detections %lld, "
               "commands %lld\n\n",
               static_cast<long long>(L.images), static_cast<long long>(L.image_seq_gaps),
@@ -784,6 +803,13 @@ int Main(int argc, char** argv) {
   const Options opt = ParseOptions(argc, argv);
   if (opt.echo) return RunEcho();
   runtime::InstallStopHandlers();
+  // A bus of its own unless told otherwise: the run must not hear, nor drive,
+  // another pipeline (the children inherit the variable).
+  if (std::getenv("LCM_DEFAULT_URL") == nullptr) {
+    const std::string url = "udpm://239.255.76.67:" + std::to_string(20000 + getpid() % 20000) +
+                            "?ttl=0&recv_buf_size=4194304";
+    setenv("LCM_DEFAULT_URL", url.c_str(), 1);
+  }
   Run run(opt);
   run.out_dir = opt.out_dir.empty() ? DefaultOutDir() : opt.out_dir;
   try {

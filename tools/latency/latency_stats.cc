@@ -65,20 +65,37 @@ void TraceJoiner::OnServoStatus(std::int64_t detection_image_utime, std::int64_t
   if (t.consumed_utime < 0) t.consumed_utime = consumed_utime;
 }
 
-void TraceJoiner::OnCommand(std::int64_t utime, std::int64_t source_image_utime,
+std::int64_t CommandTrace::PublishedUtime() const {
+  std::int64_t best = -1;
+  for (std::int64_t t : {cycle_end_utime, recv_utime, rx_utime}) {
+    if (t > 0 && (best < 0 || t < best)) best = t;
+  }
+  return best;
+}
+
+void TraceJoiner::OnCommand(std::int64_t utime, std::int64_t seq, std::int64_t source_image_utime,
                             std::int64_t rx_utime, std::int64_t recv_utime) {
+  if (utime <= 0) return;
   CommandTrace& c = commands_[utime];
   if (c.rx_utime >= 0) return;  // a repeat
   c.utime = utime;
+  c.seq = seq;
   c.source_image_utime = source_image_utime;
   c.rx_utime = rx_utime;
   c.recv_utime = recv_utime;
   if (source_image_utime <= 0) return;
   ImageTrace& t = Image(source_image_utime);
   // The first command computed from this image: the earliest by its own utime.
-  if (t.command_utime < 0 || utime < t.command_utime) {
-    t.command_utime = utime;
-    t.command_pub_utime = c.PublishedUtime();
+  if (t.command_utime < 0 || utime < t.command_utime) t.command_utime = utime;
+}
+
+void TraceJoiner::SetComputeBounds(const std::map<std::int64_t, double>& bound_ms_by_cycle) {
+  for (auto& [utime, c] : commands_) {
+    if (c.seq < 0) continue;
+    auto it = bound_ms_by_cycle.find(c.seq + 1);
+    c.cycle_end_utime = it == bound_ms_by_cycle.end()
+                            ? -1
+                            : utime + static_cast<std::int64_t>(std::ceil(it->second * 1e3));
   }
 }
 
@@ -107,7 +124,10 @@ std::vector<ImageTrace> TraceJoiner::Images() const {
     // 50 Hz, so about every other first command is seen).
     if (copy.command_utime > 0) {
       auto it = commands_.find(copy.command_utime);
-      if (it != commands_.end()) copy.applied_utime = it->second.applied_utime;
+      if (it != commands_.end()) {
+        copy.applied_utime = it->second.applied_utime;
+        copy.command_pub_utime = it->second.PublishedUtime();
+      }
     }
     out.push_back(copy);
   }
@@ -146,7 +166,9 @@ std::map<std::string, std::vector<double>> TraceJoiner::StageSamples() const {
     add(kCaptureToApplied, Ms(t.applied_utime, t.capture_utime));
   }
   for (const CommandTrace& c : Commands()) {
-    add(kCommandToApplied, Ms(c.applied_utime, c.PublishedUtime()));
+    // From the command's own stamp: PublishedUtime is an upper bound, and the
+    // simulator may take the command in before it (the step's compute is inside).
+    add(kCommandToApplied, Ms(c.applied_utime, c.utime));
     add(kCommandTransport, Ms(c.rx_utime, c.utime));
   }
   return s;

@@ -43,21 +43,23 @@ struct ImageTrace {
   std::int64_t detection_rx_utime = -1;   // the harness got the detections
   std::int64_t consumed_utime = -1;     // servo_status_t.detection_consumed_utime
   std::int64_t command_utime = -1;      // first base_command_t with this source: its utime
-  std::int64_t command_pub_utime = -1;   //   and when it was published (CommandTrace::PublishedUtime)
+  std::int64_t command_pub_utime = -1;  //   and when it was published (CommandTrace::PublishedUtime)
   std::int64_t applied_utime = -1;      // the simulator applied that very command
 };
 
 /// One command as heard on BASE_COMMAND.
 struct CommandTrace {
-  std::int64_t utime = -1;
+  std::int64_t utime = -1;          // stamped by the controller after its drain, before its step
+  std::int64_t seq = -1;            // the controller's cycle: its counter is seq + 1
   std::int64_t source_image_utime = 0;
-  std::int64_t rx_utime = -1;
+  std::int64_t rx_utime = -1;       // the harness's handler got it
   std::int64_t recv_utime = -1;     // LCM's receive stamp (ReceiveBuffer::recv_utime)
+  std::int64_t cycle_end_utime = -1;  // utime + that cycle's compute bound (SetComputeBounds)
   std::int64_t applied_utime = -1;  // from base_status_t, when it names this command
-  /// When it was published: LCM's receive stamp (the kernel's SO_TIMESTAMP of
-  /// the datagram, taken inside the publisher's send on loopback) when there is
-  /// one, else the harness's own receipt.
-  std::int64_t PublishedUtime() const { return recv_utime > 0 ? recv_utime : rx_utime; }
+  /// When it was published, from above: the earliest of the times known to
+  /// come after its publication (the cycle's end, LCM's stamp, the harness's
+  /// receipt) -- -1 when none is known.
+  std::int64_t PublishedUtime() const;
 };
 
 /// Stage names, in pipeline order (the keys of StageSamples and of the JSON).
@@ -80,10 +82,10 @@ inline constexpr char kCaptureToApplied[] = "capture_to_command_applied";
 /// Joins the tracing fields of the protocol (lcmtypes/README.md, "Tracing") by
 /// the image's capture time. Messages may arrive in any order; an event for an
 /// image the joiner has not seen is kept (the image may come later or have
-/// been lost to the harness). "Command published" is when the first
-/// BASE_COMMAND naming the image reached the harness's socket
-/// (CommandTrace::PublishedUtime; the command's own utime is stamped before the
-/// controller's step, so it would flatter the figure).
+/// been lost to the harness). "Command published" is CommandTrace::PublishedUtime
+/// of the first BASE_COMMAND naming the image: an upper bound, never the
+/// command's own utime (stamped before the controller's step, it would flatter
+/// the figure).
 class TraceJoiner {
  public:
   void OnImage(std::int64_t capture_utime, std::int64_t seq, std::int64_t rx_utime,
@@ -91,8 +93,11 @@ class TraceJoiner {
   void OnDetections(std::int64_t image_utime, std::int64_t image_seq, std::int64_t receive_utime,
                     std::int64_t publish_utime, std::int64_t rx_utime);
   void OnServoStatus(std::int64_t detection_image_utime, std::int64_t consumed_utime);
-  void OnCommand(std::int64_t utime, std::int64_t source_image_utime, std::int64_t rx_utime,
-                 std::int64_t recv_utime = -1);
+  void OnCommand(std::int64_t utime, std::int64_t seq, std::int64_t source_image_utime,
+                 std::int64_t rx_utime, std::int64_t recv_utime = -1);
+  /// The controller's per-cycle compute bounds (cycle -> ms, CycleBoundsFromWindows):
+  /// a command of cycle c was published by its utime plus that bound.
+  void SetComputeBounds(const std::map<std::int64_t, double>& bound_ms_by_cycle);
   /// base_status_t's trace of the last command it obeyed.
   void OnBaseStatus(std::int64_t last_command_utime, std::int64_t applied_utime,
                     std::int64_t source_image_utime);
