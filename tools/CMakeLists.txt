@@ -10,6 +10,7 @@ add_subdirectory(launch)
 add_subdirectory(plot)
 add_subdirectory(camera)
 add_subdirectory(episode)
+add_subdirectory(campaign)  # campaign
 add_subdirectory(detect)
 add_subdirectory(calibrate_camera)
 add_subdirectory(video)

@@ -13,6 +13,8 @@ add_dependencies(plot_test vsgrasp_lcmtypes_python)
 vsgrasp_test(camera_test camera_test.cc vsgrasp_camera)
 add_dependencies(camera_test vsgrasp-camera)
 vsgrasp_test(episode_judge_test episode_judge_test.cc vsgrasp_episode)
+vsgrasp_test(campaign_test campaign_test.cc vsgrasp_campaign)  # campaign
+add_dependencies(campaign_test vsgrasp-campaign)  # campaign
 vsgrasp_test(detect_cli_test detect_cli_test.cc vsgrasp_perception vsgrasp_camera nlohmann_json::nlohmann_json)
 add_dependencies(detect_cli_test vsgrasp-detect)
 # The shipped launch files name these programs.

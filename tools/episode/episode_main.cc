@@ -1,10 +1,15 @@
 // vsgrasp-episode: one reproducible simulated fetch-and-deliver episode.
 //
-// It writes a launch file (simulator --fast, synchronous with perception and
-// controller, plus this program in --judge mode), runs it with vsgrasp-launch
+// It writes a launch file (simulator --fast, synchronous with perception,
+// controller and this program in --judge mode), runs it with vsgrasp-launch
 // (so the run is recorded like any other), and prints the judge's verdict:
 //   {"success": bool, "phase_reached": TEXT, "time_s": sim seconds, "grasped": bool,
 //    "delivered": bool, "final_cam_error": {"cm": float, "deg": float}, "reason": TEXT or null}
+// plus extra keys: "time_to_grasp_s" (the judge's), "run_folder" (the launch's
+// run folder with lcm.log), "randomized" (what the simulator's scenario
+// randomization drew, from its stderr line; null when nothing was randomized)
+// and "sim_digest" (the simulator's final-state digest, to compare two runs of
+// one seed; null when it did not print one).
 // Exit status: 0 success, 1 the episode failed, 2 bad arguments, 3 the system
 // did not run (see the launch log named in the reason).
 
@@ -18,6 +23,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "lcmtypes/channels.h"
 #include "lcmtypes/runtime/runtime.h"
@@ -36,6 +43,7 @@ constexpr char kUsage[] =
     "                       back where the robot started)\n"
     "  --timeout S          simulated seconds before the episode counts as failed (240)\n"
     "  --config NAME        controller configuration: default | paper\n"
+    "  --depth-guess-scale F  passed to the controller: its depth guess Z* times F, in [0.5, 2]\n"
     "  --run-dir DIR        where the run folder goes (default runs/episodes)\n";
 
 struct Options {
@@ -43,6 +51,7 @@ struct Options {
   long long seed = 1;
   double deliver[3] = {0, 0, 0};
   double timeout_s = 240;
+  double depth_guess_scale = 1.0;
   bool judge = false;
   std::string result_path;
 };
@@ -80,6 +89,11 @@ Options Parse(int argc, char** argv) {
     } else if (a == "--config") {
       o.config = value();
       if (o.config != "default" && o.config != "paper") throw CliError("--config: default or paper");
+    } else if (a == "--depth-guess-scale") {
+      o.depth_guess_scale = vsgrasp::cli::ParseFiniteDouble(value(), "--depth-guess-scale");
+      if (!(o.depth_guess_scale >= 0.5 && o.depth_guess_scale <= 2.0)) {
+        throw CliError("--depth-guess-scale must be in [0.5, 2]");
+      }
     } else if (a == "--run-dir") {
       o.run_dir = value();
     } else if (a == "--judge") {
@@ -101,8 +115,10 @@ Options Parse(int argc, char** argv) {
 class Judge {
  public:
   Judge(const Options& o, lcm::LCM* lcm)
-      : options_(o), lcm_(lcm), judge_(o.object, o.deliver[0], o.deliver[1], o.deliver[2],
-                                       Criteria(o)) {
+      : options_(o),
+        lcm_(lcm),
+        clock_(lcm, /*use_sim_clock=*/true, "JUDGE"),
+        judge_(o.object, o.deliver[0], o.deliver[1], o.deliver[2], Criteria(o)) {
     lcm_->subscribe(vsgrasp::channels::kSimGroundTruth, &Judge::OnTruth, this);
     lcm_->subscribe(vsgrasp::channels::kServoStatus, &Judge::OnStatus, this);
   }
@@ -115,8 +131,19 @@ class Judge {
 
   int Run() {
     const auto wall_start = std::time(nullptr);
-    while (!judge_.Finished() && !vsgrasp::runtime::StopRequested()) {
+    // Finished on the ground truth of tick N, the judge still acknowledges
+    // SIM_CLOCK N before it leaves, so the simulator always ends on tick N + 1
+    // and its final-state digest compares between runs of one seed.
+    while (!(judge_.Finished() && clock_.NowUtime() >= last_truth_utime_) &&
+           !vsgrasp::runtime::StopRequested()) {
       if (vsgrasp::runtime::HandleFor(*lcm_, 100) < 0) break;
+      // The judge is a --sync process: the task goes out in response to a
+      // SIM_CLOCK tick, before that tick's acknowledgement, so it reaches the
+      // controller after the tick on every run (sent on ground truth, it could
+      // land on either side of a controller cycle and the episode would not be
+      // reproducible from its seed).
+      if (seen_truth_ && clock_.tick() >= 0) MaybeSendTask(clock_.NowUtime());
+      clock_.Acknowledge();
       // A guard on wall time too, in case simulated time stops altogether.
       if (std::time(nullptr) - wall_start > 3 * 3600) break;
     }
@@ -127,11 +154,16 @@ class Judge {
 
  private:
   void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* gt) {
-    now_utime_ = gt->utime;
+    judge_.OnGroundTruth(*gt);
+    last_truth_utime_ = gt->utime;
+    seen_truth_ = true;  // the judge can place the object: the task may go out
+  }
+
+  void MaybeSendTask(int64_t now_utime) {
     // Send (and resend every 0.5 s of sim time) until the controller echoes it.
-    if (!acknowledged_ && (last_sent_utime_ < 0 || now_utime_ - last_sent_utime_ >= 500000)) {
+    if (!acknowledged_ && (last_sent_utime_ < 0 || now_utime - last_sent_utime_ >= 500000)) {
       vsgrasp_lcm::task_request_t task{};
-      task.utime = now_utime_;
+      task.utime = now_utime;
       task.task_id = 1;
       task.action = vsgrasp_lcm::task_request_t::ACTION_FETCH;
       task.object_name = options_.object.substr(0, 2);
@@ -140,10 +172,9 @@ class Judge {
       task.deliver_y_m = options_.deliver[1];
       task.deliver_yaw_rad = options_.deliver[2];
       lcm_->publish(vsgrasp::channels::kTaskRequest, &task);
-      if (last_sent_utime_ < 0) judge_.TaskSent(now_utime_);
-      last_sent_utime_ = now_utime_;
+      if (last_sent_utime_ < 0) judge_.TaskSent(now_utime);
+      last_sent_utime_ = now_utime;
     }
-    judge_.OnGroundTruth(*gt);
   }
 
   void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::servo_status_t* s) {
@@ -153,8 +184,11 @@ class Judge {
 
   const Options& options_;
   lcm::LCM* lcm_;
+  vsgrasp::runtime::Clock clock_;
   vsgrasp::EpisodeJudge judge_;
-  int64_t now_utime_ = 0, last_sent_utime_ = -1;
+  int64_t last_sent_utime_ = -1;
+  bool seen_truth_ = false;
+  int64_t last_truth_utime_ = 0;
   bool acknowledged_ = false;
 };
 
@@ -167,6 +201,42 @@ std::string SelfPath() {
 }
 
 std::string Quote(const std::string& s) { return "'" + s + "'"; }
+
+// Shortest text that reads back as the same double.
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  for (int precision = 1; precision <= 17; ++precision) {
+    char trial[32];
+    std::snprintf(trial, sizeof trial, "%.*g", precision, v);
+    if (std::strtod(trial, nullptr) == v) return trial;
+  }
+  return buf;
+}
+
+// What the launch log says about the run: the simulator's randomization line
+// ("[sim] vsgrasp-sim: randomized (seed N): {...}") and its final digest.
+void AddLaunchLogFacts(const std::string& log_path, nlohmann::json* out) {
+  (*out)["randomized"] = nullptr;
+  (*out)["sim_digest"] = nullptr;
+  std::ifstream in(log_path);
+  std::string line;
+  const std::string randomized = "vsgrasp-sim: randomized (seed ";
+  const std::string digest = "vsgrasp-sim: final state digest ";
+  while (std::getline(in, line)) {
+    if (line.rfind("[sim] ", 0) != 0) continue;
+    const std::string text = line.substr(6);
+    if (text.rfind(randomized, 0) == 0) {
+      const size_t brace = text.find('{');
+      if (brace != std::string::npos) {
+        const auto drawn = nlohmann::json::parse(text.substr(brace), nullptr, false);
+        if (!drawn.is_discarded()) (*out)["randomized"] = drawn;
+      }
+    } else if (text.rfind(digest, 0) == 0) {
+      (*out)["sim_digest"] = text.substr(digest.size());
+    }
+  }
+}
 
 int RunEpisode(const Options& o) {
   namespace fs = std::filesystem;
@@ -185,11 +255,12 @@ int RunEpisode(const Options& o) {
   std::ostringstream launch;
   launch << "# written by vsgrasp-episode\n[launch]\nrecord = true\nrecord_exclude = CAMERA_IMAGE\n"
          << "status_interval_s = 0\n\n"
-         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER --seed "
+         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER JUDGE --seed "
          << o.seed << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
          << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n"
          << "[process perception]\ncommand = vsgrasp-perception --sim-clock\nafter = sim\n\n"
          << "[process controller]\ncommand = vsgrasp-controller --sim-clock --config " << o.config
+         << (o.depth_guess_scale != 1.0 ? " --depth-guess-scale " + Num(o.depth_guess_scale) : "")
          << "\nafter = perception\n\n"
          << "[process judge]\ncommand = " << Quote(self) << " --judge --object " << o.object
          << " --deliver " << o.deliver[0] << "," << o.deliver[1] << "," << o.deliver[2]
@@ -200,7 +271,7 @@ int RunEpisode(const Options& o) {
 
   // Its own LCM port, so an episode never mixes with a running system or
   // another episode.
-  const int port = 7700 + static_cast<int>(getpid() % 200);
+  const int port = 7700 + static_cast<int>(getpid() % 1000);
   const std::string url = "udpm://239.255.76.67:" + std::to_string(port) +
                           "?ttl=0&recv_buf_size=4194304";
   const fs::path log = folder / "launch.log";
@@ -216,13 +287,24 @@ int RunEpisode(const Options& o) {
       std::ifstream in(result);
       std::string line;
       std::getline(in, line);
-      std::printf("%s\n", line.c_str());
-      return line.find("\"success\":true") != std::string::npos ? 0 : 1;
+      auto verdict = nlohmann::json::parse(line, nullptr, false);
+      if (!verdict.is_object()) {
+        vsgrasp::EpisodeResult failed;
+        failed.reason = "the judge wrote an unreadable verdict to " + result.string();
+        verdict = nlohmann::json::parse(vsgrasp::EpisodeResultJson(failed));
+      }
+      verdict["run_folder"] = entry.path().string();
+      AddLaunchLogFacts(log.string(), &verdict);
+      std::printf("%s\n", verdict.dump().c_str());
+      return verdict.value("success", false) ? 0 : 1;
     }
   }
   vsgrasp::EpisodeResult failed;
   failed.reason = "the system did not run to a verdict; see " + log.string();
-  std::printf("%s\n", vsgrasp::EpisodeResultJson(failed).c_str());
+  auto verdict = nlohmann::json::parse(vsgrasp::EpisodeResultJson(failed));
+  verdict["run_folder"] = nullptr;
+  AddLaunchLogFacts(log.string(), &verdict);
+  std::printf("%s\n", verdict.dump().c_str());
   return 3;
 }
 
