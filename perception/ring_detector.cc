@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <cstring>
 #include <stdexcept>
 
+#include <Eigen/Dense>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "perception/mark.h"
@@ -56,15 +59,71 @@ int CoverageBins(const Ellipse& e, const std::vector<cv::Point2f>& pts) {
   return __builtin_popcount(bins);
 }
 
+// Direct least-squares ellipse fit (Fitzgibbon, Pilu, Fisher 1999, in the
+// numerically stable form of Halir and Flusser 1998): minimise the algebraic
+// distance sum (a^T d_i)^2 subject to 4ac - b^2 = 1, which always yields an
+// ellipse. The same estimator as cv::fitEllipseDirect, written here because
+// OpenCV's goes through a general LAPACK eigensolver and costs ~35 us per call;
+// this one is a 6x6 scatter in one pass plus a 3x3 eigenproblem (the detector
+// fits ~7 times per candidate). Points are centred and scaled first.
 bool FitEllipseTo(const std::vector<cv::Point2f>& pts, Ellipse* e) {
-  if (pts.size() < 6) return false;
-  const cv::RotatedRect r = cv::fitEllipseDirect(pts);
-  if (!(r.size.width > 0) || !(r.size.height > 0) || !std::isfinite(r.center.x) ||
-      !std::isfinite(r.center.y)) {
-    return false;
+  const size_t n = pts.size();
+  if (n < 6) return false;
+  double mx = 0, my = 0;
+  for (const cv::Point2f& p : pts) {
+    mx += p.x;
+    my += p.y;
   }
-  *e = EllipseFromRotatedRect(r);
-  return true;
+  mx /= double(n);
+  my /= double(n);
+  double spread = 0;
+  for (const cv::Point2f& p : pts) spread += std::abs(p.x - mx) + std::abs(p.y - my);
+  const double scale = spread / double(n);
+  if (!(scale > 1e-9)) return false;
+  const double inv = 1.0 / scale;
+  // Scatter of d = [x^2, xy, y^2, x, y, 1] (upper triangle accumulated).
+  Eigen::Matrix<double, 6, 6> S = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const cv::Point2f& p : pts) {
+    const double x = (p.x - mx) * inv, y = (p.y - my) * inv;
+    Eigen::Matrix<double, 6, 1> d;
+    d << x * x, x * y, y * y, x, y, 1.0;
+    S.selfadjointView<Eigen::Upper>().rankUpdate(d);
+  }
+  const Eigen::Matrix<double, 6, 6> Sf = S.selfadjointView<Eigen::Upper>();
+  const Eigen::Matrix3d S1 = Sf.topLeftCorner<3, 3>();
+  const Eigen::Matrix3d S2 = Sf.topRightCorner<3, 3>();
+  const Eigen::Matrix3d S3 = Sf.bottomRightCorner<3, 3>();
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(S3);
+  if (!lu.isInvertible()) return false;
+  const Eigen::Matrix3d T = -lu.solve(S2.transpose());
+  const Eigen::Matrix3d M0 = S1 + S2 * T;
+  // Premultiply by C1^-1, C1 = [[0 0 2] [0 -1 0] [2 0 0]].
+  Eigen::Matrix3d M;
+  M.row(0) = 0.5 * M0.row(2);
+  M.row(1) = -M0.row(1);
+  M.row(2) = 0.5 * M0.row(0);
+  const Eigen::EigenSolver<Eigen::Matrix3d> eig(M);
+  if (eig.info() != Eigen::Success) return false;
+  int best = -1;
+  double best_cond = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(eig.eigenvalues()[k].imag()) > 1e-9 * (1 + std::abs(eig.eigenvalues()[k].real()))) continue;
+    const Eigen::Vector3d v = eig.eigenvectors().col(k).real();
+    const double cond = 4 * v[0] * v[2] - v[1] * v[1];
+    if (cond > best_cond) {
+      best_cond = cond;
+      best = k;
+    }
+  }
+  if (best < 0) return false;
+  const Eigen::Vector3d a1 = eig.eigenvectors().col(best).real();
+  const Eigen::Vector3d a2 = T * a1;
+  // Conic in normalised coordinates, then back to pixels: x_n = N x.
+  Eigen::Matrix3d Cn;
+  Cn << a1[0], 0.5 * a1[1], 0.5 * a2[0], 0.5 * a1[1], a1[2], 0.5 * a2[1], 0.5 * a2[0], 0.5 * a2[1], a2[2];
+  Eigen::Matrix3d N;
+  N << inv, 0, -mx * inv, 0, inv, -my * inv, 0, 0, 1;
+  return EllipseFromConic(N.transpose() * Cn * N, e);
 }
 
 // Fit, then refit to the points within max(1 px, 2.5 median distances), up to
@@ -164,61 +223,226 @@ RingDetector::RingDetector(const RingDetectorConfig& config) : config_(config) {
 void RingDetector::BuildLut() {
   lut_.assign(1 << 15, 0);
   const double t2 = config_.max_mahalanobis * config_.max_mahalanobis;
+  // Bounds of the accepted colours' chromaticity and brightness over every
+  // colour in an accepted bin (r = R/S is linear-fractional, so its extremes on
+  // a bin's colour cube are at the cube's vertices).
+  double r_lo = 1, r_hi = 0, g_lo = 1, g_hi = 0;
+  int s_min = 766;
   for (int b = 0; b < 32; ++b)
     for (int g = 0; g < 32; ++g)
       for (int r = 0; r < 32; ++r) {
         // Classify the bin by its centre colour.
         const double B = b * 8 + 4, G = g * 8 + 4, R = r * 8 + 4;
         const bool bright = B + G + R >= config_.min_intensity_sum;
-        lut_[(b << 10) | (g << 5) | r] =
-            bright && config_.colour.Mahalanobis2(B, G, R) <= t2 ? 255 : 0;
+        const bool ring = bright && config_.colour.Mahalanobis2(B, G, R) <= t2;
+        lut_[(b << 10) | (g << 5) | r] = ring ? 255 : 0;
+        if (!ring) continue;
+        for (int v = 0; v < 8; ++v) {
+          const int Bv = b * 8 + (v & 1 ? 7 : 0), Gv = g * 8 + (v & 2 ? 7 : 0), Rv = r * 8 + (v & 4 ? 7 : 0);
+          const int S = Bv + Gv + Rv;
+          s_min = std::min(s_min, S);
+          if (S == 0) continue;
+          r_lo = std::min(r_lo, double(Rv) / S);
+          r_hi = std::max(r_hi, double(Rv) / S);
+          g_lo = std::min(g_lo, double(Gv) / S);
+          g_hi = std::max(g_hi, double(Gv) / S);
+        }
       }
+  // The pre-test in 1/64 units: 64 R <= r_hi64 S etc. (all products < 2^16).
+  pre_.s_min = s_min;
+  pre_.r_lo64 = std::clamp(int(std::floor(64 * r_lo)) - 1, 0, 64);
+  pre_.r_hi64 = std::clamp(int(std::ceil(64 * r_hi)) + 1, 0, 64);
+  pre_.g_lo64 = std::clamp(int(std::floor(64 * g_lo)) - 1, 0, 64);
+  pre_.g_hi64 = std::clamp(int(std::ceil(64 * g_hi)) + 1, 0, 64);
+}
+
+// Step 1 for one row: mask = LUT(colour), with a vectorised pre-test that
+// rejects 16 pixels at a time when none of them can be in an accepted bin (the
+// pre-test's box contains every accepted colour, so the mask is exactly the
+// table's). Most of a scene is not ring blue, so most blocks end there.
+void RingDetector::SegmentRow(const std::uint8_t* p, int width, std::uint8_t* m) const {
+  int x = 0;
+#if CV_SIMD128
+  const cv::v_uint16x8 s_min = cv::v_setall_u16(std::uint16_t(std::min(pre_.s_min, 765)));
+  const cv::v_uint16x8 r_lo = cv::v_setall_u16(std::uint16_t(pre_.r_lo64));
+  const cv::v_uint16x8 r_hi = cv::v_setall_u16(std::uint16_t(pre_.r_hi64));
+  const cv::v_uint16x8 g_lo = cv::v_setall_u16(std::uint16_t(pre_.g_lo64));
+  const cv::v_uint16x8 g_hi = cv::v_setall_u16(std::uint16_t(pre_.g_hi64));
+  const bool none = pre_.s_min > 765;
+  for (; x + 16 <= width; x += 16) {
+    cv::v_uint8x16 b8, g8, r8;
+    cv::v_load_deinterleave(p + 3 * x, b8, g8, r8);
+    bool any = false;
+    if (!none) {
+      cv::v_uint16x8 b[2], g[2], r[2];
+      cv::v_expand(b8, b[0], b[1]);
+      cv::v_expand(g8, g[0], g[1]);
+      cv::v_expand(r8, r[0], r[1]);
+      cv::v_uint16x8 pass[2];
+      for (int h = 0; h < 2; ++h) {
+        const cv::v_uint16x8 sum = b[h] + g[h] + r[h];
+        const cv::v_uint16x8 r64 = r[h] << 6, g64 = g[h] << 6;
+        pass[h] = (sum >= s_min) & (r64 <= cv::v_mul_wrap(r_hi, sum)) & (r64 >= cv::v_mul_wrap(r_lo, sum)) &
+                  (g64 <= cv::v_mul_wrap(g_hi, sum)) & (g64 >= cv::v_mul_wrap(g_lo, sum));
+      }
+      any = cv::v_check_any(cv::v_pack(pass[0], pass[1]));
+    }
+    if (!any) {
+      std::memset(m + x, 0, 16);
+      continue;
+    }
+    for (int k = x; k < x + 16; ++k) {
+      const std::uint8_t* q = p + 3 * k;
+      m[k] = lut_[((q[0] >> 3) << 10) | ((q[1] >> 3) << 5) | (q[2] >> 3)];
+    }
+  }
+#endif
+  for (; x < width; ++x) {
+    const std::uint8_t* q = p + 3 * x;
+    m[x] = lut_[((q[0] >> 3) << 10) | ((q[1] >> 3) << 5) | (q[2] >> 3)];
+  }
+}
+
+int RingDetector::FindRoot(int i) {
+  while (parent_[i] != i) {
+    parent_[i] = parent_[parent_[i]];
+    i = parent_[i];
+  }
+  return i;
+}
+
+// Step 2: 8-connected components of the mask as runs of ring pixels, joined by
+// union-find with the overlapping runs of the row above. The work is
+// proportional to the number of runs, not of pixels (OpenCV's labelling writes
+// a 32-bit label for every pixel of the frame). Components get labels in the
+// raster order of their first pixel, as cv::connectedComponents numbers them.
+void RingDetector::LabelRuns() {
+  runs_.clear();
+  parent_.clear();
+  const int width = mask_.cols;
+  int prev_begin = 0, prev_end = 0;
+  for (int y = 0; y < mask_.rows; ++y) {
+    const std::uint8_t* m = mask_.ptr<std::uint8_t>(y);
+    const int row_begin = int(runs_.size());
+    int x = 0;
+    while (x < width) {
+      // Skip zero bytes eight at a time.
+      while (x + 8 <= width) {
+        std::uint64_t w;
+        std::memcpy(&w, m + x, 8);
+        if (w) break;
+        x += 8;
+      }
+      while (x < width && !m[x]) ++x;
+      if (x >= width) break;
+      const int x0 = x;
+      while (x < width && m[x]) ++x;
+      const int id = int(runs_.size());
+      runs_.push_back({y, x0, x - 1, id});
+      parent_.push_back(id);
+    }
+    const int row_end = int(runs_.size());
+    // Join with the row above: runs overlap 8-connectedly if
+    // a.x0 <= b.x1 + 1 and b.x0 <= a.x1 + 1. Both rows are sorted by x.
+    int j = prev_begin;
+    for (int i = row_begin; i < row_end; ++i) {
+      const Run& c = runs_[i];
+      while (j < prev_end && runs_[j].x1 + 1 < c.x0) ++j;
+      for (int k = j; k < prev_end && runs_[k].x0 <= c.x1 + 1; ++k) {
+        const int a = FindRoot(i), b = FindRoot(k);
+        if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+      }
+    }
+    prev_begin = row_begin;
+    prev_end = row_end;
+  }
+  // Compact labels in order of each component's first run (raster order), and
+  // gather per-component statistics.
+  components_.clear();
+  for (int i = 0; i < int(runs_.size()); ++i) {
+    const int root = FindRoot(i);
+    if (root == i) {
+      runs_[i].label = int(components_.size());
+      components_.push_back(Component());
+    } else {
+      runs_[i].label = runs_[root].label;  // root < i: already labelled
+    }
+    Component& c = components_[runs_[i].label];
+    const Run& r = runs_[i];
+    const int len = r.x1 - r.x0 + 1;
+    if (c.area == 0) {
+      c.x0 = r.x0;
+      c.x1 = r.x1;
+      c.y0 = r.y;
+    }
+    c.x0 = std::min(c.x0, r.x0);
+    c.x1 = std::max(c.x1, r.x1);
+    c.y1 = r.y;
+    c.area += len;
+    c.sum_x += 0.5 * double(r.x0 + r.x1) * len;
+    c.sum_y += double(r.y) * len;
+  }
+  // Runs grouped by component (stable: each group in raster order).
+  run_order_.resize(runs_.size());
+  for (Component& c : components_) c.first_run = 0;
+  {
+    std::vector<int>& count = count_scratch_;
+    count.assign(components_.size() + 1, 0);
+    for (const Run& r : runs_) ++count[r.label + 1];
+    for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
+    for (size_t k = 0; k < components_.size(); ++k) {
+      components_[k].first_run = count[k];
+      components_[k].n_runs = count[k + 1] - count[k];
+    }
+    for (int i = 0; i < int(runs_.size()); ++i) run_order_[count[runs_[i].label]++] = i;
+  }
+}
+
+bool RingDetector::ComponentContains(int label, int x, int y) const {
+  const Component& c = components_[label];
+  for (int k = c.first_run; k < c.first_run + c.n_runs; ++k) {
+    const Run& r = runs_[run_order_[k]];
+    if (r.y == y && r.x0 <= x && x <= r.x1) return true;
+    if (r.y > y) break;
+  }
+  return false;
 }
 
 RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetection>* detections) {
   detections->clear();
-  if (bgr.empty() || bgr.type() != CV_8UC3) return RingDetectStatus::kBadImage;
+  if (bgr.empty() || bgr.type() != CV_8UC3 || bgr.dims != 2) return RingDetectStatus::kBadImage;
   // 1. Colour segmentation through the table.
   mask_.create(bgr.size(), CV_8UC1);
-  for (int y = 0; y < bgr.rows; ++y) {
-    const std::uint8_t* p = bgr.ptr<std::uint8_t>(y);
-    std::uint8_t* m = mask_.ptr<std::uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x, p += 3) {
-      m[x] = lut_[((p[0] >> 3) << 10) | ((p[1] >> 3) << 5) | (p[2] >> 3)];
-    }
-  }
+  for (int y = 0; y < bgr.rows; ++y) SegmentRow(bgr.ptr<std::uint8_t>(y), bgr.cols, mask_.ptr<std::uint8_t>(y));
   // 2. Components, largest first.
-  const int n = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
-  std::vector<int> order;
-  for (int i = 1; i < n; ++i) {
-    const int* s = stats_.ptr<int>(i);
-    if (s[cv::CC_STAT_AREA] >= config_.min_component_area_px &&
-        s[cv::CC_STAT_WIDTH] >= 2 * config_.min_outer_semi_minor_px &&
-        s[cv::CC_STAT_HEIGHT] >= 2 * config_.min_outer_semi_minor_px) {
-      order.push_back(i);
+  LabelRuns();
+  order_.clear();
+  for (int i = 0; i < int(components_.size()); ++i) {
+    const Component& c = components_[i];
+    if (c.area >= config_.min_component_area_px && c.x1 - c.x0 + 1 >= 2 * config_.min_outer_semi_minor_px &&
+        c.y1 - c.y0 + 1 >= 2 * config_.min_outer_semi_minor_px) {
+      order_.push_back(i);
     }
   }
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return stats_.at<int>(a, cv::CC_STAT_AREA) > stats_.at<int>(b, cv::CC_STAT_AREA);
-  });
-  if (static_cast<int>(order.size()) > config_.max_candidates) order.resize(config_.max_candidates);
+  std::sort(order_.begin(), order_.end(),
+            [&](int a, int b) { return components_[a].area > components_[b].area; });
+  if (static_cast<int>(order_.size()) > config_.max_candidates) order_.resize(config_.max_candidates);
   // 3-4. Fit and check each.
-  for (int label : order) {
-    const int* s = stats_.ptr<int>(label);
-    const cv::Rect box(s[cv::CC_STAT_LEFT], s[cv::CC_STAT_TOP], s[cv::CC_STAT_WIDTH], s[cv::CC_STAT_HEIGHT]);
+  for (int label : order_) {
+    const Component& c = components_[label];
+    const cv::Rect box(c.x0, c.y0, c.x1 - c.x0 + 1, c.y1 - c.y0 + 1);
     // Cheap rejections before any contour work. A ring covers 0.36 pi/4 = 0.28
     // of its bounding box when axis-aligned, down to ~0.17 tilted 60 degrees,
     // turned 45 degrees and a quarter occluded; boxes and towels cover more.
     // And a ring's centroid lies in its hole, not on ring pixels.
-    const double box_fill = double(s[cv::CC_STAT_AREA]) / box.area();
+    const double box_fill = double(c.area) / box.area();
     if (box_fill > config_.max_bounding_box_fill || box_fill < config_.min_bounding_box_fill) continue;
     const bool box_on_border = box.x <= 0 || box.y <= 0 || box.x + box.width >= bgr.cols ||
                                box.y + box.height >= bgr.rows;
-    const cv::Point centroid(int(std::lround(centroids_.at<double>(label, 0))),
-                             int(std::lround(centroids_.at<double>(label, 1))));
-    if (!box_on_border && labels_.at<int>(centroid) == label) continue;
+    const int cx = int(std::lround(c.sum_x / c.area)), cy = int(std::lround(c.sum_y / c.area));
+    if (!box_on_border && ComponentContains(label, cx, cy)) continue;
     RingDetection d;
-    if (Examine(bgr, label, box, s[cv::CC_STAT_AREA], &d)) {
+    if (Examine(bgr, label, box, c.area, &d)) {
       detections->push_back(d);
       if (static_cast<int>(detections->size()) >= config_.max_marks) break;
     }
@@ -230,7 +454,16 @@ bool RingDetector::Examine(const cv::Mat& bgr, int label, const cv::Rect& box, i
                            RingDetection* out) {
   const cv::Size size = bgr.size();
   const cv::Rect roi = (box + cv::Size(2, 2) - cv::Point(1, 1)) & cv::Rect(cv::Point(0, 0), size);
-  cv::compare(labels_(roi), label, component_, cv::CMP_EQ);
+  // The component's own pixels (not another blue blob inside its box).
+  component_.create(roi.size(), CV_8UC1);
+  component_.setTo(0);
+  {
+    const Component& c = components_[label];
+    for (int k = c.first_run; k < c.first_run + c.n_runs; ++k) {
+      const Run& r = runs_[run_order_[k]];
+      std::memset(component_.ptr<std::uint8_t>(r.y - roi.y) + (r.x0 - roi.x), 255, size_t(r.x1 - r.x0 + 1));
+    }
+  }
   contours_.clear();
   hierarchy_.clear();
   cv::findContours(component_, contours_, hierarchy_, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE,

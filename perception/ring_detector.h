@@ -11,9 +11,12 @@
 //  1. colour: a Gaussian model in chromaticity (r, g) = (R, G) / (R + G + B),
 //     which a change of light gain leaves unchanged, plus a minimum brightness
 //     (the chromaticity of very dark pixels is noise). The Mahalanobis test is
-//     precomputed into a 32 KiB look-up table over 5-bit-per-channel colours, so
-//     segmentation is one table load per pixel.
-//  2. 8-connected components of the mask (OpenCV).
+//     precomputed into a 32 KiB look-up table over 5-bit-per-channel colours,
+//     behind a vectorised pre-test (a chromaticity box containing every colour
+//     the table accepts) that clears 16 pixels at a time, so the table is only
+//     consulted near blue things.
+//  2. 8-connected components of the mask as runs joined by union-find (work
+//     proportional to the runs, not the pixels).
 //  3. per large enough component: contours (outer boundary and holes); outer
 //     ellipse fitted to the boundary points on the region's convex hull, inner
 //     ellipse to the hole / inner-arc points near 0.8 of the outer one; both
@@ -21,7 +24,7 @@
 //  4. checks: projective radius ratio near 0.8, concentricity, fill ratio, a
 //     bright, non-blue hole, enough angular coverage of both boundaries.
 //
-// Detect never throws. Its buffers (mask, labels, contour and point lists) are
+// Detect never throws. Its buffers (mask, runs, contour and point lists) are
 // kept in the detector and reused, but OpenCV's findContours and small per-frame
 // vectors still allocate on the heap each call: it is a per-frame function of a
 // perception process, not of the math core's allocation-free loops.
@@ -121,13 +124,35 @@ class RingDetector {
   const cv::Mat& last_mask() const { return mask_; }
 
  private:
+  // A horizontal run of ring pixels [x0, x1] in row y, and its component.
+  struct Run {
+    int y, x0, x1, label;
+  };
+  struct Component {
+    int area = 0, x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+    double sum_x = 0, sum_y = 0;
+    int first_run = 0, n_runs = 0;  // into run_order_
+  };
+  // The colour box that contains every colour the table accepts (1/64 units).
+  struct PreTest {
+    int s_min = 766, r_lo64 = 0, r_hi64 = 0, g_lo64 = 0, g_hi64 = 0;
+  };
+
   void BuildLut();
+  void SegmentRow(const std::uint8_t* bgr_row, int width, std::uint8_t* mask_row) const;
+  void LabelRuns();
+  int FindRoot(int i);
+  bool ComponentContains(int label, int x, int y) const;
   bool Examine(const cv::Mat& bgr, int label, const cv::Rect& box, int area,
                RingDetection* out);
 
   RingDetectorConfig config_;
   std::vector<std::uint8_t> lut_;  // 32768 entries, index b5 << 10 | g5 << 5 | r5
-  cv::Mat mask_, labels_, stats_, centroids_, component_;
+  PreTest pre_;
+  cv::Mat mask_, component_;
+  std::vector<Run> runs_;
+  std::vector<int> parent_, run_order_, count_scratch_, order_;
+  std::vector<Component> components_;
   std::vector<std::vector<cv::Point>> contours_;
   std::vector<cv::Vec4i> hierarchy_;
   std::vector<cv::Point2f> outer_pts_, inner_pts_, work_pts_;

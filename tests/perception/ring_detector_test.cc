@@ -46,6 +46,73 @@ TEST(RingColourModelTest, FitsALabelledRegion) {
                std::invalid_argument);
 }
 
+// The vectorised pre-test must never change the mask: every one of the 2^24
+// colours (a 4096 x 4096 image) is classified exactly as the table's bin centre
+// says, for the default model and for a fitted, differently coloured one.
+TEST(RingDetectorTest, MaskIsExactlyTheColourTableForEveryColour) {
+  cv::Mat all(4096, 4096, CV_8UC3);
+  for (int y = 0; y < all.rows; ++y) {
+    cv::Vec3b* row = all.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < all.cols; ++x) {
+      const int c = y * all.cols + x;
+      row[x] = cv::Vec3b(uchar(c & 255), uchar((c >> 8) & 255), uchar(c >> 16));
+    }
+  }
+  RingDetectorConfig green;
+  green.colour.mean = cv::Vec2d(0.2, 0.6);
+  green.colour.covariance = cv::Matx22d(0.004, 0.001, 0.001, 0.002);
+  green.max_mahalanobis = 2.5;
+  for (const RingDetectorConfig& config : {RingDetectorConfig(), green}) {
+    RingDetector detector(config);
+    std::vector<RingDetection> found;
+    ASSERT_EQ(detector.Detect(all, &found), RingDetectStatus::kOk);
+    const cv::Mat& mask = detector.last_mask();
+    const double t2 = config.max_mahalanobis * config.max_mahalanobis;
+    std::vector<uchar> bin(1 << 15);
+    for (int i = 0; i < (1 << 15); ++i) {
+      const double B = (i >> 10) * 8 + 4, G = ((i >> 5) & 31) * 8 + 4, R = (i & 31) * 8 + 4;
+      bin[i] = B + G + R >= config.min_intensity_sum && config.colour.Mahalanobis2(B, G, R) <= t2 ? 255 : 0;
+    }
+    int mismatches = 0, accepted = 0;
+    for (int y = 0; y < all.rows; ++y) {
+      const cv::Vec3b* row = all.ptr<cv::Vec3b>(y);
+      const uchar* m = mask.ptr<uchar>(y);
+      for (int x = 0; x < all.cols; ++x) {
+        const cv::Vec3b p = row[x];
+        mismatches += m[x] != bin[((p[0] >> 3) << 10) | ((p[1] >> 3) << 5) | (p[2] >> 3)];
+        accepted += m[x] != 0;
+      }
+    }
+    EXPECT_EQ(mismatches, 0);
+    EXPECT_GT(accepted, 10000);
+  }
+}
+
+// The run-length components find the same rings as before on scenes whose blue
+// blobs touch diagonally (8-connectivity) and nest (a ring inside a ring's hole).
+TEST(RingDetectorTest, NestedAndDiagonallyTouchingBlobs) {
+  MarkSpec spec;
+  spec.diameter_mm = 80;
+  spec.margin_mm = 2;
+  spec.payload_text = "Cu108*08*12gMmf";
+  const cv::Mat big = RenderMark(spec, 2.0, 4);    // D = 160 px
+  const cv::Mat small = RenderMark(spec, 0.5, 4);  // D = 40 px
+  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(90, 110, 120));
+  big.copyTo(image(cv::Rect(100, 100, big.cols, big.rows)));
+  // Blue pixels touching only at corners: one component, a diagonal line.
+  for (int k = 0; k < 60; ++k) image.at<cv::Vec3b>(20 + k, 400 + k) = cv::Vec3b(200, 60, 20);
+  small.copyTo(image(cv::Rect(400, 300, small.cols, small.rows)));
+  RingDetector detector;
+  std::vector<RingDetection> found;
+  ASSERT_EQ(detector.Detect(image, &found), RingDetectStatus::kOk);
+  ASSERT_EQ(found.size(), 2u);
+  EXPECT_NEAR(found[0].center_px.x, 100 + (big.cols - 1) / 2.0, 0.3);
+  EXPECT_NEAR(found[1].center_px.x, 400 + (small.cols - 1) / 2.0, 0.3);
+  // m00 is the component's pixel count: equal to the mask's ring pixels.
+  const cv::Mat& mask = detector.last_mask();
+  EXPECT_EQ(found[0].m00, cv::countNonZero(mask(cv::Rect(100, 100, big.cols, big.rows))));
+}
+
 TEST(RingDetectorTest, BadImagesReturnAStatus) {
   RingDetector detector;
   std::vector<RingDetection> found(3);
