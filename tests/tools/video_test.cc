@@ -245,26 +245,27 @@ TEST_F(VideoTest, CliWritesTheExpectedFramesInBothContainers) {
   WriteSyntheticLog(log);
   for (const std::string name : {"episode.avi", "episode.mp4"}) {
     const std::string video = Path(name), still = Path(name + ".png");
-    const auto r = RunTool("vsgrasp-video", log + " --out " + video + " --fps 10 --still " + still + " --still-at 1.5");
+    const auto r = RunTool("vsgrasp-video", log + " --out " + video + " --fps 5 --still " + still + " --still-at 1.5");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
-    // 2 s at 10 frames a second: frames at 0, 0.1, ..., 2.0.
-    EXPECT_EQ(j["frames"], 21);
+    // 2 s at 5 frames a second: frames at 0, 0.2, ..., 2.0.
+    EXPECT_EQ(j["frames"], 11);
     EXPECT_EQ(j["width"], 1280);
     EXPECT_EQ(j["height"], 480 + EpisodeRenderer::kCaptionHeight);
     EXPECT_LT(j["camera_mismatch_mm_max"].get<double>(), 1e-3);
     EXPECT_TRUE(r.err.empty()) << r.err;
-    CheckVideo(video, 21, 1280, 520);
+    CheckVideo(video, 11, 1280, 520);
     const cv::Mat png = cv::imread(still);
     EXPECT_EQ(png.cols, 1280);
     EXPECT_EQ(png.rows, 520);
   }
-  // --speed 2 and a window of the log: 1 s of it at 10 fps and double speed.
+  // --speed 2 and a window of the log: 1 s of it at 5 fps and double speed, a frame
+  // every 0.4 s of the log: 0.5, 0.9, 1.3.
   const auto r = RunTool("vsgrasp-video", log + " --out " + Path("part.avi") +
-                                              " --fps 10 --speed 2 --start 0.5 --duration 1");
+                                              " --fps 5 --speed 2 --start 0.5 --duration 1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(nlohmann::json::parse(r.out)["frames"], 6);
-  CheckVideo(Path("part.avi"), 6, 1280, 520);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames"], 3);
+  CheckVideo(Path("part.avi"), 3, 1280, 520);
 }
 
 void ExpectExit2(const std::string& args, const std::string& says) {

@@ -10,10 +10,13 @@
 // "log_duration_s", "still", "camera_mismatch_mm_max", "camera_mismatch_deg_max",
 // "frame_ms_p50"}. Bad arguments or a log it cannot replay: one line, exit 2.
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -126,6 +129,13 @@ std::string Caption(const video::ReplayState& s, double t_s) {
 int Main(int argc, char** argv) {
   const Options o = Parse(argc, argv);
   const int fourcc = o.out.empty() ? 0 : FourccFor(o.out);
+  for (const std::string& file : {o.out, o.still}) {
+    if (file.empty()) continue;
+    const std::filesystem::path dir = std::filesystem::absolute(file).parent_path();
+    if (!std::filesystem::is_directory(dir) || access(dir.c_str(), W_OK) != 0) {
+      throw CliError("cannot open " + file + " for writing: " + dir.string() + " is not a writable folder");
+    }
+  }
   video::EpisodeLog log;
   try {
     log = video::ReadEpisodeLog(o.log);
@@ -173,7 +183,13 @@ int Main(int argc, char** argv) {
   int64_t frames = 0;
   std::vector<double> frame_ms;
   if (!o.out.empty()) {
-    cv::VideoWriter writer(o.out, cv::CAP_FFMPEG, fourcc, o.fps, cv::Size(renderer.width_px(), renderer.height_px()));
+    const cv::Size size(renderer.width_px(), renderer.height_px());
+    // FFmpeg first (both containers); OpenCV's own Motion JPEG writer otherwise
+    // (.avi), for an OpenCV built without FFmpeg.
+    cv::VideoWriter writer(o.out, cv::CAP_FFMPEG, fourcc, o.fps, size);
+    if (!writer.isOpened() && fourcc == cv::VideoWriter::fourcc('M', 'J', 'P', 'G')) {
+      writer.open(o.out, cv::CAP_OPENCV_MJPEG, fourcc, o.fps, size);
+    }
     if (!writer.isOpened()) throw CliError("--out: OpenCV cannot open " + o.out + " for writing");
     const double step_s = o.speed / o.fps;
     const int64_t n = static_cast<int64_t>(std::floor(span_s / step_s + 1e-9)) + 1;
