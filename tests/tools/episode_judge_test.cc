@@ -127,7 +127,8 @@ TEST(EpisodeJudgeTest, ReleaseAwayFromTheDeliveryPoseFails) {
   const EpisodeResult r = judge.Result();
   EXPECT_FALSE(r.success);
   EXPECT_FALSE(r.delivered);
-  EXPECT_EQ(r.reason.value_or(""), "the object was released away from the delivery pose");
+  // The base stood 1 m along its heading from the delivery pose, heading unchanged.
+  EXPECT_EQ(r.reason.value_or(""), "the object was released away from the delivery pose (base 1.00 m and 0.0 deg from it)");
 }
 
 TEST(EpisodeJudgeTest, ControllerFailureCarriesItsReason) {

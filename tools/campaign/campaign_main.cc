@@ -257,6 +257,15 @@ campaign::ProcessOutcome RunProcess(const std::vector<std::string>& args, const 
   return out;
 }
 
+// The 1, 5 and 15 minute load averages (the machine is shared: figures are
+// quoted beside the load), or null when /proc/loadavg is unreadable.
+json LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  double l1, l5, l15;
+  if (!(in >> l1 >> l5 >> l15)) return nullptr;
+  return {l1, l5, l15};
+}
+
 std::string Stamp() {
   char stamp[32];
   const std::time_t now = std::time(nullptr);
@@ -289,6 +298,7 @@ int Finish(const fs::path& out, uint64_t seed, int trials_requested, const std::
   summary["unreadable_lines"] = bad_lines;
   summary["interrupted"] = interrupted;
   summary["out"] = out.string();
+  summary["load_average_at_end"] = LoadAverage();
   summary["plots"] = json::array();
   if (plots && !records.empty()) {
     const std::string cmd = "'" + BinDir() + "/vsgrasp-campaign-plot' '" + out.string() + "' 2>'" +
@@ -384,7 +394,8 @@ int Main(int argc, char** argv) {
               {"objects", json::array()},
               {"depth_guess_scale", {o.depth_lo, o.depth_hi}},
               {"timeout_s", o.timeout_s},
-              {"wall_timeout_s", o.wall_timeout_s}};
+              {"wall_timeout_s", o.wall_timeout_s},
+              {"load_average_at_start", LoadAverage()}};
     for (const auto& obj : spec.objects) c["objects"].push_back(obj.id);
     std::ofstream(out / "campaign.json") << c.dump(2) << "\n";
   }

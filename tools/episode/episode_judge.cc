@@ -1,6 +1,7 @@
 #include "tools/episode/episode_judge.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include <nlohmann/json.hpp>
 
@@ -103,8 +104,10 @@ void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
       if (held_long_enough_ && std::hypot(dx, dy) <= criteria_.delivery_tolerance_m &&
           dyaw <= criteria_.delivery_tolerance_rad) {
         delivered_ = true;
-      } else if (!delivered_) {
+      } else if (!delivered_ && !released_elsewhere_) {
         released_elsewhere_ = true;
+        released_off_m_ = std::hypot(dx, dy);
+        released_off_deg_ = dyaw * 180.0 / M_PI;
       }
     }
     was_held_ = object->held;
@@ -143,7 +146,9 @@ EpisodeResult EpisodeJudge::Result() const {
     } else if (!held_long_enough_) {
       r.reason = "the object was not held lifted >= 5 cm for 2 s";
     } else if (released_elsewhere_) {
-      r.reason = "the object was released away from the delivery pose";
+      char where[96];
+      std::snprintf(where, sizeof where, " (base %.2f m and %.1f deg from it)", released_off_m_, released_off_deg_);
+      r.reason = "the object was released away from the delivery pose" + std::string(where);
     } else {
       r.reason = finished_ ? "the object was not delivered" : "episode not finished";
     }

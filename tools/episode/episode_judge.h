@@ -91,6 +91,7 @@ class EpisodeJudge {
   bool was_held_ = false;
   bool delivered_ = false;
   bool released_elsewhere_ = false;
+  double released_off_m_ = 0, released_off_deg_ = 0;  // first release away: how far
   std::optional<double> cam_error_cm_, cam_error_deg_;
 
   bool finished_ = false;
