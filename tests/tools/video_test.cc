@@ -71,6 +71,7 @@ class LogWriter {
 struct SyntheticOptions {
   double seconds = 2.0;
   bool ground_truth = true;
+  bool arm = true;
   std::string rename_object;  // if set, the first object gets this id
 };
 
@@ -111,7 +112,7 @@ void WriteSyntheticLog(const std::string& path, const SyntheticOptions& o = {}) 
       arm.modules.push_back(m);
     }
     arm.num_modules = 4;
-    log.Write(channels::kArmStatus, arm, utime);
+    if (o.arm) log.Write(channels::kArmStatus, arm, utime);
     if (k % 2 == 0 && o.ground_truth) {
       vsgrasp_lcm::ground_truth_t gt{};
       gt.utime = utime;
@@ -268,6 +269,19 @@ TEST_F(VideoTest, CliWritesTheExpectedFramesInBothContainers) {
   CheckVideo(Path("part.avi"), 3, 1280, 520);
 }
 
+TEST_F(VideoTest, ALogCutShortReplaysItsCompleteEvents) {
+  // A recording killed mid-write ends inside an event; what came before is kept.
+  const std::string path = Path("cut.log");
+  WriteSyntheticLog(path, {0.5});
+  const auto size = fs::file_size(path);
+  fs::resize_file(path, size - 100);
+  const EpisodeLog log = ReadEpisodeLog(path);
+  EXPECT_GE(log.ground_truth.size(), 25u);
+  EXPECT_LE(log.ground_truth.size(), 26u);
+  const auto r = RunTool("vsgrasp-video", path + " --still " + Path("cut.png"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
 void ExpectExit2(const std::string& args, const std::string& says) {
   const auto r = RunTool("vsgrasp-video", args);
   EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
@@ -286,6 +300,12 @@ TEST_F(VideoTest, LogsItCannotReplayAreRefusedWithExit2) {
   no_gt.ground_truth = false;
   WriteSyntheticLog(Path("no_gt.log"), no_gt);
   ExpectExit2(Path("no_gt.log") + out, "no SIM_GROUND_TRUTH");
+
+  SyntheticOptions no_arm;
+  no_arm.seconds = 0.2;
+  no_arm.arm = false;
+  WriteSyntheticLog(Path("no_arm.log"), no_arm);
+  ExpectExit2(Path("no_arm.log") + out, "no ARM_STATUS");
 
   {  // Another layout on a known channel.
     LogWriter w(Path("layout.log"));
