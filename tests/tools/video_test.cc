@@ -314,6 +314,19 @@ TEST_F(VideoTest, LogsItCannotReplayAreRefusedWithExit2) {
   }
   ExpectExit2(Path("layout.log") + out, "does not decode as");
 
+  {  // A ground truth with a NaN in it.
+    LogWriter w(Path("nan.log"));
+    vsgrasp_lcm::ground_truth_t gt{};
+    gt.utime = kStartUtime;
+    gt.world_T_base.orientation_wxyz[0] = 1;
+    gt.world_T_camera.orientation_wxyz[0] = 1;
+    gt.world_T_base.position_m[1] = std::nan("");
+    w.Write(channels::kSimGroundTruth, gt, kStartUtime);
+    vsgrasp_lcm::arm_status_t arm{};
+    w.Write(channels::kArmStatus, arm, kStartUtime);
+  }
+  ExpectExit2(Path("nan.log") + out, "world_T_base is not a finite pose");
+
   SyntheticOptions renamed;
   renamed.seconds = 0.2;
   renamed.rename_object = "Zz9";

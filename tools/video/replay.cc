@@ -34,6 +34,40 @@ const Msg* NewestAtOrBefore(const std::vector<Msg>& v, int64_t t) {
   return it == v.begin() ? &v.front() : &*(it - 1);
 }
 
+bool ValidPose(const vsgrasp_lcm::pose_t& p) {
+  double q2 = 0;
+  for (double v : p.position_m) {
+    if (!std::isfinite(v)) return false;
+  }
+  for (double v : p.orientation_wxyz) {
+    if (!std::isfinite(v)) return false;
+    q2 += v * v;
+  }
+  return std::abs(std::sqrt(q2) - 1.0) < 1e-3;  // a unit quaternion, as pose_t says
+}
+
+// A message replay would turn into NaN or a wild pose: refuse the log, naming it.
+void Validate(const vsgrasp_lcm::ground_truth_t& gt) {
+  auto fail = [&](const std::string& what) {
+    throw ReplayError("SIM_GROUND_TRUTH at utime " + std::to_string(gt.utime) + ": " + what);
+  };
+  if (!ValidPose(gt.world_T_base)) fail("world_T_base is not a finite pose with a unit quaternion");
+  if (!ValidPose(gt.world_T_camera)) fail("world_T_camera is not a finite pose with a unit quaternion");
+  if (!std::isfinite(gt.gripper_width_m)) fail("gripper_width_m is not finite");
+  for (const vsgrasp_lcm::object_state_t& o : gt.objects) {
+    if (!ValidPose(o.world_T_object)) fail("object " + o.id + ": world_T_object is not a finite pose");
+  }
+}
+
+void Validate(const vsgrasp_lcm::arm_status_t& arm) {
+  for (const vsgrasp_lcm::arm_module_status_t& m : arm.modules) {
+    if (!std::isfinite(m.position_rad)) {
+      throw ReplayError("ARM_STATUS seq " + std::to_string(arm.seq) + ": module " +
+                        std::to_string(m.module_id) + " position is not finite");
+    }
+  }
+}
+
 }  // namespace
 
 Transform TransformFromPoseCm(const vsgrasp_lcm::pose_t& pose) {
@@ -69,6 +103,8 @@ EpisodeLog ReadEpisodeLog(const std::string& path) {
                       " message (only simulated runs can be replayed)");
   }
   if (log.arm.empty()) throw ReplayError(path + ": no " + std::string(channels::kArmStatus) + " message");
+  for (const auto& gt : log.ground_truth) Validate(gt);
+  for (const auto& arm : log.arm) Validate(arm);
   SortByUtime(&log.ground_truth);
   SortByUtime(&log.arm);
   SortByUtime(&log.servo);

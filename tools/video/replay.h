@@ -49,8 +49,9 @@ struct EpisodeLog {
 };
 
 /// Reads `path`. Other channels are skipped. Throws ReplayError if the file is not
-/// an LCM log, has no SIM_GROUND_TRUTH or no ARM_STATUS message, or a message on
-/// one of the three channels does not decode as its type (another layout).
+/// an LCM log, has no SIM_GROUND_TRUTH or no ARM_STATUS message, a message on one
+/// of the three channels does not decode as its type (another layout), or a ground
+/// truth or arm status holds a non-finite value or a non-unit quaternion.
 EpisodeLog ReadEpisodeLog(const std::string& path);
 
 /// The newest ground truth at or before `utime`, the newest arm status at or before
