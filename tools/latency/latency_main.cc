@@ -68,6 +68,10 @@ namespace ch = channels;
 constexpr char kPing[] = "VSGRASP_LATENCY_PING";
 constexpr char kPong[] = "VSGRASP_LATENCY_PONG";
 constexpr int kLoopStatsWindow = 128;  // controller's LoopStats::kWindow (lcm_convert.h)
+// The launcher calls a process lost after 1 s without a heartbeat; on a loaded
+// machine a live process can miss that, so the harness reports the gaps it saw
+// and gives up on a process only after 3 s (or when it ends).
+constexpr std::int64_t kLostAfterUs = 3000000;
 
 // A run failure (exit 1): a lost process, no data, a busy bus.
 class RunError : public std::runtime_error {
@@ -304,6 +308,7 @@ class Listener {
   TraceJoiner joiner;
   std::vector<ServoSample> servo;
   std::map<std::string, std::int64_t> last_heartbeat_rx;  // process -> harness time
+  std::map<std::string, double> max_heartbeat_gap_s;      // during the measurement
   std::map<std::string, vsgrasp_lcm::heartbeat_t> heartbeats;
   std::int64_t images = 0, detections = 0, commands = 0, image_seq_gaps = 0;
   std::int64_t perception_skipped = 0;
@@ -368,7 +373,11 @@ class Listener {
   }
   void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&,
                    const vsgrasp_lcm::heartbeat_t* m) {
-    last_heartbeat_rx[m->process] = runtime::WallUtime();
+    const std::int64_t now = runtime::WallUtime();
+    auto it = last_heartbeat_rx.find(m->process);
+    if (measuring && it != last_heartbeat_rx.end())
+      max_heartbeat_gap_s[m->process] = std::max(max_heartbeat_gap_s[m->process], (now - it->second) * 1e-6);
+    last_heartbeat_rx[m->process] = now;
     heartbeats[m->process] = *m;
   }
   void OnPong(const lcm::ReceiveBuffer* rb, const std::string&) {
@@ -428,8 +437,9 @@ struct Run {
     const std::int64_t now = runtime::WallUtime();
     for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER"}) {
       auto it = listen->last_heartbeat_rx.find(p);
-      if (it == listen->last_heartbeat_rx.end() || now - it->second > 1000000)
-        throw RunError(std::string("lost process: no HEARTBEAT_") + p + " for over 1 s");
+      if (it == listen->last_heartbeat_rx.end() || now - it->second > kLostAfterUs)
+        throw RunError(std::string("lost process: no HEARTBEAT_") + p + " for over " +
+                       std::to_string(kLostAfterUs / 1000000) + " s");
     }
   }
 
@@ -718,6 +728,9 @@ void PrintTable(const Run& run, const Results& r) {
               static_cast<long long>(L.images), static_cast<long long>(L.image_seq_gaps),
               static_cast<long long>(L.perception_skipped), static_cast<long long>(L.detections),
               static_cast<long long>(L.commands));
+  std::printf("longest heartbeat gap while measuring (the launcher calls > 1 s lost):");
+  for (const auto& [p, gap] : L.max_heartbeat_gap_s) std::printf(" %s %.2f s", p.c_str(), gap);
+  std::printf("\n");
   auto row = [](const std::string& name, const Percentiles& p) {
     std::printf("%-40s %6lld %8.3f %8.3f %8.3f %8.3f %8.3f\n", name.c_str(),
                 static_cast<long long>(p.n), p.p50_ms, p.p90_ms, p.p99_ms, p.p999_ms, p.max_ms);
@@ -774,15 +787,9 @@ void PrintTable(const Run& run, const Results& r) {
   };
   transport(kDetectionTransport, "detections");
   transport(kCommandTransport, "command");
-  if (run.sim_summary.is_object() && run.sim_summary.contains("frame_delay_ms")) {
-    const double pub50 = run.sim_summary["frame_delay_ms"].value("p50", 0.0);
-    const double rx50 = r.stages.at(kCaptureToPerceptionRx).p50_ms;
-    const double est = rx50 - pub50;
-    const double f = r.floor_rtt.at("image").p50_ms / 2;
-    std::printf("transport_image (estimate: median capture->perception rx minus the sim's median "
-                "capture->published; image_t has no publish time) %.3f ms = %.2fx one-way floor p50\n",
-                est, est / f);
-  }
+  std::printf("transport_image: not measurable per sample (image_t carries no publish time and LCM "
+              "stamps a fragmented message with its last datagram); floor one way p50 %.3f p99 %.3f ms\n",
+              r.floor_rtt.at("image").p50_ms / 2, r.floor_rtt.at("image").p99_ms / 2);
   std::printf("controller overruns %.3f%% of cycles <= 0.1%%: %s\n", 100 * r.overrun_fraction,
               r.overrun_fraction <= 0.001 ? "MET" : "MISSED");
   std::printf("controller compute p99.9 <= %.3f ms (bound) <= 0.5 ms: %s\n", r.compute.p999_ms,
