@@ -69,22 +69,32 @@ Transform PoseFromRvecTvecMm(const cv::Mat& rvec, const cv::Mat& tvec) {
 
 // Board poses for every ordering of the corners that the board's symmetry allows
 // and that shows the board's front (its z away from the camera).
-std::vector<Transform> CandidatePoses(const std::vector<cv::Point2f>& corners, const CheckerboardSpec& board,
+struct Candidate {
+  Transform cam_T_target;
+  std::vector<cv::Point2f> corners;  // in the order of CheckerboardObjectPoints
+};
+
+bool SolvePose(const std::vector<cv::Point2f>& image, const CheckerboardSpec& board, const CameraModel& camera,
+               Transform* cam_T_target) {
+  cv::Mat rvec, tvec;
+  if (!cv::solvePnP(CheckerboardObjectPoints(board), image, cv::Mat(camera.K), camera.distortion, rvec, tvec, false,
+                    cv::SOLVEPNP_ITERATIVE)) {
+    return false;
+  }
+  *cam_T_target = PoseFromRvecTvecMm(rvec, tvec);
+  return cam_T_target->matrix().allFinite();
+}
+
+std::vector<Candidate> CandidatePoses(const std::vector<cv::Point2f>& corners, const CheckerboardSpec& board,
                                       const CameraModel& camera) {
-  const std::vector<cv::Point3f> object = CheckerboardObjectPoints(board);
-  std::vector<Transform> out;
+  std::vector<Candidate> out;
   for (const std::vector<int>& perm : GridSymmetries(board.cols, board.rows)) {
     std::vector<cv::Point2f> image(corners.size());
     for (size_t i = 0; i < corners.size(); ++i) image[i] = corners[perm[i]];
-    cv::Mat rvec, tvec;
-    if (!cv::solvePnP(object, image, cv::Mat(camera.K), camera.distortion, rvec, tvec, false,
-                      cv::SOLVEPNP_ITERATIVE)) {
-      continue;
-    }
-    const Transform T = PoseFromRvecTvecMm(rvec, tvec);
-    if (!T.matrix().allFinite() || T.translation().z() <= 0) continue;
+    Transform T;
+    if (!SolvePose(image, board, camera, &T) || T.translation().z() <= 0) continue;
     if (T.linear().col(2).dot(T.translation()) <= 0) continue;  // seen from behind
-    out.push_back(T);
+    out.push_back({T, image});
   }
   return out;
 }
@@ -142,11 +152,19 @@ void AdviseMovements(const std::vector<HandEyePose>& poses, const ArmJoints& ref
   result->translation_observability = diagnosis->observability;
   if (diagnosis->rotation_spread_deg(1) < 3.0) {
     const Eigen::Vector3d main_axis = diagnosis->rotation_axes.col(2);
-    const int along = BestModule(axes, main_axis, true);
-    // Any module whose axis is far from the main one adds a second axis.
+    // Name every module turning about (nearly) that axis: with theta5 at 0 the
+    // shoulder and wrist axes are parallel.
+    std::string along;
+    for (int k = 0; k < 4; ++k) {
+      if (std::abs(axes[k].dot(main_axis)) > std::cos(10 * M_PI / 180)) {
+        along += (along.empty() ? "" : " and ") + std::string(kModuleNames[k]);
+      }
+    }
+    if (along.empty()) along = kModuleNames[BestModule(axes, main_axis, true)];
+    // The module whose axis is the farthest from the main one adds a second axis.
     const int add = BestModule(axes, main_axis, false);
     result->problems.push_back(Format("rotations about one axis only (%.1f deg about the axis of ", diagnosis->rotation_spread_deg(2)) +
-                               std::string(kModuleNames[along]) + Format("; %.1f deg about any other)", diagnosis->rotation_spread_deg(1)));
+                               along + Format("; %.1f deg about any other)", diagnosis->rotation_spread_deg(1)));
     result->advice.push_back("add movements of " + std::string(kModuleNames[add]) +
                              " (0.2 to 0.4 rad each way) with the board kept in view");
   }
@@ -159,6 +177,158 @@ void AdviseMovements(const std::vector<HandEyePose>& poses, const ArmJoints& ref
     result->advice.push_back("add larger movements of " + std::string(kModuleNames[add]) +
                              ", whose axis is the most nearly perpendicular to that direction");
   }
+}
+
+
+int DistortionCount(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::kNone: return 0;
+    case DistortionModel::kRadial2: return 2;
+    case DistortionModel::kRadial2Tangential: return 4;
+    case DistortionModel::kRadial3Tangential: return 5;
+  }
+  return 0;
+}
+
+Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-14) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+}
+
+// The joint model: cam_T_target_i = X^-1 base_T_ee_i^-1 Y, projected through K and
+// OpenCV's distortion (k1, k2, p1, p2, k3). Parameters: fx fy cx cy, the fitted
+// distortion coefficients, then rotation-vector increments and translations of X
+// and Y (rotations about the start: R = Exp(w) R0).
+struct JointProblem {
+  const std::vector<std::vector<cv::Point2f>>* corners;
+  const std::vector<Transform>* base_T_ee;
+  std::vector<Eigen::Vector3d> object_cm;
+  int n_dist = 0;
+  Eigen::Matrix3d RX0, RY0;
+
+  int NumParams() const { return 4 + n_dist + 12; }
+
+  void Unpack(const Eigen::VectorXd& p, CameraModel* cam, Transform* X, Transform* Y) const {
+    cam->K = cv::Matx33d(p(0), 0, p(2), 0, p(1), p(3), 0, 0, 1);
+    cam->distortion = cv::Mat::zeros(1, 5, CV_64F);
+    for (int k = 0; k < n_dist; ++k) cam->distortion.at<double>(0, k) = p(4 + k);
+    const int o = 4 + n_dist;
+    *X = Transform::Identity();
+    X->linear() = ExpSO3(p.segment<3>(o)) * RX0;
+    X->translation() = p.segment<3>(o + 3);
+    *Y = Transform::Identity();
+    Y->linear() = ExpSO3(p.segment<3>(o + 6)) * RY0;
+    Y->translation() = p.segment<3>(o + 9);
+  }
+
+  Eigen::VectorXd Residuals(const Eigen::VectorXd& p) const {
+    CameraModel cam;
+    Transform X, Y;
+    Unpack(p, &cam, &X, &Y);
+    double d[5] = {0, 0, 0, 0, 0};
+    for (int k = 0; k < n_dist; ++k) d[k] = p(4 + k);
+    size_t count = 0;
+    for (const auto& c : *corners) count += c.size();
+    Eigen::VectorXd r(2 * count);
+    size_t row = 0;
+    const Transform Xinv = X.inverse();
+    for (size_t i = 0; i < corners->size(); ++i) {
+      const Transform T = Xinv * (*base_T_ee)[i].inverse() * Y;
+      for (size_t j = 0; j < (*corners)[i].size(); ++j) {
+        const Eigen::Vector3d P = T * object_cm[j];
+        const double x = P.x() / P.z(), y = P.y() / P.z();
+        const double r2 = x * x + y * y;
+        const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+        const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
+        const double yd = y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
+        r(row++) = p(0) * xd + p(2) - (*corners)[i][j].x;
+        r(row++) = p(1) * yd + p(3) - (*corners)[i][j].y;
+      }
+    }
+    return r;
+  }
+};
+
+struct JointFit {
+  bool ok = false;
+  CameraModel camera;
+  Transform ee_T_cam = Transform::Identity(), base_T_target = Transform::Identity();
+  double rms_px = 0;
+};
+
+// Levenberg-Marquardt on the reprojection error of every corner of every view,
+// over intrinsics, distortion, ee_T_cam and base_T_target together: the
+// maximum-likelihood estimate when the corners carry independent Gaussian noise
+// and the arm's kinematics are exact. The arm's known motions fix the metric
+// scale and the camera poses up to these 12 parameters, which is what makes the
+// intrinsics well determined from a small board seen at similar tilts (Zhang
+// alone, with a free pose per view, is not).
+JointFit RefineJointly(const std::vector<std::vector<cv::Point2f>>& corners, const std::vector<Transform>& base_T_ee,
+                       const CheckerboardSpec& board, const CameraModel& camera0, const Transform& X0,
+                       const Transform& Y0, DistortionModel model) {
+  JointProblem pr;
+  pr.corners = &corners;
+  pr.base_T_ee = &base_T_ee;
+  for (const cv::Point3f& q : CheckerboardObjectPoints(board)) pr.object_cm.emplace_back(q.x / 10.0, q.y / 10.0, q.z / 10.0);
+  pr.n_dist = DistortionCount(model);
+  pr.RX0 = X0.linear();
+  pr.RY0 = Y0.linear();
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(pr.NumParams());
+  p(0) = camera0.K(0, 0);
+  p(1) = camera0.K(1, 1);
+  p(2) = camera0.K(0, 2);
+  p(3) = camera0.K(1, 2);
+  for (int k = 0; k < pr.n_dist; ++k) p(4 + k) = camera0.distortion.at<double>(0, k);
+  const int o = 4 + pr.n_dist;
+  p.segment<3>(o + 3) = X0.translation();
+  p.segment<3>(o + 9) = Y0.translation();
+
+  Eigen::VectorXd r = pr.Residuals(p);
+  double cost = r.squaredNorm();
+  double lambda = 1e-3;
+  for (int iter = 0; iter < 200 && std::isfinite(cost); ++iter) {
+    Eigen::MatrixXd J(r.size(), p.size());
+    for (int k = 0; k < p.size(); ++k) {
+      const double h = k < 4 ? 1e-4 : 1e-7;
+      Eigen::VectorXd q = p;
+      q(k) += h;
+      J.col(k) = (pr.Residuals(q) - r) / h;
+    }
+    const Eigen::MatrixXd JtJ = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * r;
+    bool improved = false;
+    for (int tries = 0; tries < 20; ++tries) {
+      Eigen::MatrixXd A = JtJ;
+      A.diagonal() += lambda * JtJ.diagonal().cwiseMax(1e-12);
+      const Eigen::VectorXd step = -A.ldlt().solve(g);
+      if (!step.allFinite()) break;
+      Eigen::VectorXd q = p + step;
+      // Re-centre the rotations so increments stay small.
+      const Eigen::VectorXd rq = pr.Residuals(q);
+      const double cq = rq.squaredNorm();
+      if (std::isfinite(cq) && cq < cost) {
+        const bool converged = cost - cq < 1e-12 * cost || step.norm() < 1e-12;
+        p = q;
+        r = rq;
+        cost = cq;
+        lambda = std::max(lambda / 3, 1e-9);
+        improved = true;
+        if (converged) iter = 1000;
+        break;
+      }
+      lambda *= 4;
+    }
+    if (!improved) break;
+  }
+  JointFit fit;
+  if (!p.allFinite() || !std::isfinite(cost) || r.size() == 0) return fit;
+  pr.Unpack(p, &fit.camera, &fit.ee_T_cam, &fit.base_T_target);
+  fit.camera.width = camera0.width;
+  fit.camera.height = camera0.height;
+  fit.rms_px = std::sqrt(cost / (r.size() / 2));
+  fit.ok = fit.camera.K(0, 0) > 0 && fit.camera.K(1, 1) > 0;
+  return fit;
 }
 
 }  // namespace
@@ -189,11 +359,14 @@ MovementSet DefaultMovements() {
   MovementSet set;
   set.relative = true;
   set.configurations = {
-      {0.300, 0.000, -0.450, 0.000},   {-0.300, 0.075, 0.300, 0.075},   {-0.300, -0.225, 0.375, -0.150},
-      {0.000, -0.225, -0.150, -0.150}, {0.225, -0.225, -0.225, -0.150}, {-0.225, -0.075, 0.150, -0.075},
-      {0.150, -0.075, -0.300, -0.075}, {0.300, -0.225, -0.375, -0.150}, {-0.075, -0.150, 0.075, -0.075},
-      {-0.300, 0.075, 0.375, 0.075},   {0.225, -0.225, -0.375, -0.150}, {0.075, -0.225, -0.225, -0.225},
-      {0.300, 0.000, -0.375, 0.000},   {-0.225, -0.225, 0.300, -0.225}, {0.300, -0.150, -0.300, -0.150},
+      {0.300, 0.000, -0.450, 0.000},    {-0.300, 0.075, 0.300, 0.075},    {-0.300, -0.225, 0.375, -0.150},
+      {0.000, -0.225, -0.150, -0.150},  {0.225, -0.225, -0.225, -0.150},  {-0.225, -0.075, 0.150, -0.075},
+      {0.150, -0.075, -0.300, -0.075},  {0.300, -0.225, -0.375, -0.150},  {-0.075, -0.150, 0.075, -0.075},
+      {-0.300, 0.075, 0.375, 0.075},    {0.225, -0.225, -0.375, -0.150},  {0.075, -0.225, -0.225, -0.225},
+      {0.300, 0.000, -0.375, 0.000},    {-0.225, -0.225, 0.300, -0.225},  {0.300, -0.150, -0.300, -0.150},
+      {-0.150, -0.225, 0.075, -0.150},  {0.075, -0.150, -0.075, -0.150},  {0.075, -0.225, -0.150, -0.150},
+      {-0.075, -0.225, 0.000, -0.225},  {-0.225, -0.075, 0.225, -0.075},  {0.150, -0.150, -0.225, -0.150},
+      {-0.075, 0.000, 0.075, 0.000},    {-0.300, -0.075, 0.375, -0.075},  {0.075, -0.225, -0.075, -0.150},
   };
   return set;
 }
@@ -273,10 +446,12 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
   int reference = -1;
   std::vector<HandEyePose> poses;
   std::vector<int> pose_view;
+  std::vector<std::vector<cv::Point2f>> pose_corners;
+  std::vector<cv::Point2f> reference_corners;
   for (size_t i = 0; i < views.size(); ++i) {
     ViewReport& r = result.views[i];
     if (!result.intrinsics.images[i].used) continue;
-    const std::vector<Transform> candidates =
+    const std::vector<Candidate> candidates =
         CandidatePoses(result.intrinsics.images[i].corners_px, settings.board, camera);
     if (candidates.empty()) {
       r.reject_reason = "no board pose found (solvePnP failed)";
@@ -284,16 +459,18 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
     }
     if (reference < 0) {
       reference = static_cast<int>(i);
-      r.cam_T_target = candidates.front();
+      r.cam_T_target = candidates.front().cam_T_target;
+      reference_corners = candidates.front().corners;
     } else {
       const Transform& ref_cam_T_target = result.views[reference].cam_T_target;
       const double arm_angle = AngleOf(r.base_T_ee.linear().transpose() * result.views[reference].base_T_ee.linear());
       double best = 1e9;
-      for (const Transform& c : candidates) {
-        const double cam_angle = AngleOf(ref_cam_T_target.linear() * c.linear().transpose());
+      for (const Candidate& c : candidates) {
+        const double cam_angle = AngleOf(ref_cam_T_target.linear() * c.cam_T_target.linear().transpose());
         if (std::abs(cam_angle - arm_angle) < best) {
           best = std::abs(cam_angle - arm_angle);
-          r.cam_T_target = c;
+          r.cam_T_target = c.cam_T_target;
+          reference_corners = c.corners;
         }
       }
       if (best > settings.max_view_angle_mismatch_rad) {
@@ -304,47 +481,77 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
     r.used = true;
     poses.push_back({r.base_T_ee, r.cam_T_target});
     pose_view.push_back(static_cast<int>(i));
+    pose_corners.push_back(reference_corners);
   }
+  MotionDiagnosis diagnosis;
+  if (poses.size() >= 2) AdviseMovements(poses, views[reference].joints, settings, &diagnosis, &result);
   if (static_cast<int>(poses.size()) < settings.min_views) {
     result.problems.push_back(Format("only %.0f usable views (at least %.0f needed)", poses.size(), settings.min_views));
     result.advice.push_back("add configurations that keep the whole board in view");
     return result;
   }
-
-  MotionDiagnosis diagnosis;
-  AdviseMovements(poses, views[reference].joints, settings, &diagnosis, &result);
+  HandEyeResult linear;
   try {
     ValidateHandEyePoses(poses);
-    result.handeye = CalibrateHandEye(poses, settings.handeye);
-    result.handeye_solved = true;
+    linear = CalibrateHandEye(poses, settings.handeye);  // on Zhang's poses: the start
   } catch (const std::exception& e) {
     result.problems.push_back(std::string("hand-eye: ") + e.what());
     if (result.advice.empty()) result.advice.push_back("add movements of more than one module");
     return result;
   }
 
-  // Jackknife (leave one view out, same intrinsics): the spread of the answer.
-  const Transform& X = result.handeye.ee_T_cam;
+  // Intrinsics, ee_T_cam and the board pose together on the reprojection error.
+  std::vector<Transform> base_T_ee;
+  for (const HandEyePose& pose : poses) base_T_ee.push_back(pose.base_T_ee);
+  const JointFit fit = RefineJointly(pose_corners, base_T_ee, settings.board, camera, linear.ee_T_cam,
+                                     linear.base_T_target, settings.intrinsics.distortion);
+  if (!fit.ok) {
+    result.problems.push_back("the joint refinement of intrinsics and ee_T_cam failed");
+    return result;
+  }
+  result.camera = fit.camera;
+  result.joint_rms_px = fit.rms_px;
+  result.ee_T_cam = fit.ee_T_cam;
+  result.base_T_target = fit.base_T_target;
+
+  // Every method again on the board poses the joint intrinsics give, for
+  // comparison, and the pairwise residual of the answer on them.
+  for (size_t i = 0; i < poses.size(); ++i) {
+    Transform T;
+    if (SolvePose(pose_corners[i], settings.board, fit.camera, &T)) poses[i].cam_T_target = T;
+    result.views[pose_view[i]].cam_T_target = poses[i].cam_T_target;
+  }
+  try {
+    result.handeye = CalibrateHandEye(poses, settings.handeye);
+  } catch (const std::exception& e) {
+    result.handeye = linear;
+  }
+  result.handeye_solved = true;
+  result.residual = ComputeHandEyeResidual(poses, fit.ee_T_cam);
+
+  // Jackknife (leave one view out, the whole joint fit again).
+  const Transform& X = fit.ee_T_cam;
   double sum_rot2 = 0, sum_t2 = 0;
-  int n_jack = 0;
-  for (size_t leave = 0; leave < poses.size(); ++leave) {
-    std::vector<HandEyePose> subset;
-    for (size_t i = 0; i < poses.size(); ++i) {
-      if (i != leave) subset.push_back(poses[i]);
+  const size_t n_views = poses.size();
+  for (size_t leave = 0; leave < n_views; ++leave) {
+    std::vector<std::vector<cv::Point2f>> c;
+    std::vector<Transform> e;
+    for (size_t i = 0; i < n_views; ++i) {
+      if (i == leave) continue;
+      c.push_back(pose_corners[i]);
+      e.push_back(base_T_ee[i]);
     }
-    try {
-      const HandEyeResult sub = CalibrateHandEye(subset, settings.handeye);
-      sum_rot2 += std::pow(AngleOf(sub.ee_T_cam.linear() * X.linear().transpose()), 2);
-      sum_t2 += (sub.ee_T_cam.translation() - X.translation()).squaredNorm();
-      ++n_jack;
-    } catch (const std::exception&) {
-      // Without this view the rest is degenerate: the answer leans on it.
+    const JointFit sub = RefineJointly(c, e, settings.board, fit.camera, fit.ee_T_cam, fit.base_T_target,
+                                       settings.intrinsics.distortion);
+    if (!sub.ok) {
       sum_rot2 += 1e6;
       sum_t2 += 1e6;
-      ++n_jack;
+      continue;
     }
+    sum_rot2 += std::pow(AngleOf(sub.ee_T_cam.linear() * X.linear().transpose()), 2);
+    sum_t2 += (sub.ee_T_cam.translation() - X.translation()).squaredNorm();
   }
-  const double n = static_cast<double>(n_jack);
+  const double n = static_cast<double>(n_views);
   result.rotation_std_rad = std::sqrt((n - 1) / n * sum_rot2);
   result.translation_std_cm = std::sqrt((n - 1) / n * sum_t2);
 
@@ -352,15 +559,15 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
   double worst_t = -1;
   std::string worst_name;
   for (size_t i = 0; i < poses.size(); ++i) {
-    const Transform predicted = X.inverse() * poses[i].base_T_ee.inverse() * result.handeye.base_T_target;
-    const double e = (predicted.translation() - poses[i].cam_T_target.translation()).norm();
-    if (e > worst_t) {
-      worst_t = e;
+    const Transform predicted = X.inverse() * poses[i].base_T_ee.inverse() * fit.base_T_target;
+    const double err = (predicted.translation() - poses[i].cam_T_target.translation()).norm();
+    if (err > worst_t) {
+      worst_t = err;
       worst_name = views[pose_view[i]].name;
     }
   }
 
-  const HandEyeResidual& res = result.handeye.residual;
+  const HandEyeResidual& res = result.residual;
   bool residual_poor = false;
   if (res.rotation_rad > settings.max_rotation_residual_rad) {
     residual_poor = true;
@@ -369,6 +576,10 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
   if (res.translation_cm > settings.max_translation_residual_cm) {
     residual_poor = true;
     result.problems.push_back(Format("translation residual %.2f mm RMS > %.2f mm", 10 * res.translation_cm, 10 * settings.max_translation_residual_cm));
+  }
+  if (fit.rms_px > settings.max_joint_rms_px) {
+    residual_poor = true;
+    result.problems.push_back(Format("reprojection error of the joint fit %.2f px RMS > %.2f px", fit.rms_px, settings.max_joint_rms_px));
   }
   if (residual_poor) {
     result.advice.push_back("the views disagree with the arm's motions: check that the board and base did not move and the arm "
@@ -401,9 +612,12 @@ nlohmann::json HandEyeFileJson(const Result& result) {
     if (!v.used) j["reject_reason"] = v.reject_reason;
     views.push_back(j);
   }
-  return {{"ee_T_cam", cli::TransformToJson(result.handeye.ee_T_cam)},
-          {"method", HandEyeMethodName(result.handeye.method)},
-          {"residual", residual(result.handeye.residual)},
+  methods["joint"] = {{"ee_T_cam", cli::TransformToJson(result.ee_T_cam)}, {"residual", residual(result.residual)}};
+  return {{"ee_T_cam", cli::TransformToJson(result.ee_T_cam)},
+          {"method", "joint"},
+          {"residual", residual(result.residual)},
+          {"reprojection_rms_px", result.joint_rms_px},
+          {"base_T_target", cli::TransformToJson(result.base_T_target)},
           {"methods", methods},
           {"uncertainty", {{"rotation_std_deg", Deg(result.rotation_std_rad)}, {"translation_std_mm", 10 * result.translation_std_cm}}},
           {"translation_observability", result.translation_observability},

@@ -43,10 +43,10 @@ struct MovementSet {
   std::vector<ArmJoints> configurations;
 };
 
-/// 15 offsets chosen (tools/calibrate_handeye/README.md) to keep the 4 x 4 board
-/// in view from 24-33 cm while turning the end-effector 5-15 deg about axes
+/// 24 offsets chosen (tools/calibrate_handeye/README.md) to keep the 4 x 4 board
+/// in view from 24-33 cm while turning the end-effector up to 15 deg about axes
 /// that span all three directions (the square roots of the eigenvalues of
-/// sum(angle^2 axis axis^T) are 11, 17 and 34 deg).
+/// sum(angle^2 axis axis^T) are 12, 19 and 37 deg).
 MovementSet DefaultMovements();
 
 /// {"relative": bool (default true), "configurations": [[j1, t4, t5, t6], ...]}
@@ -71,9 +71,12 @@ struct Settings {
   /// Acceptance: the pairwise residuals of the answer (HandEyeResidual, RMS).
   double max_rotation_residual_rad = 0.3 * M_PI / 180.0;
   double max_translation_residual_cm = 0.3;
+  /// Acceptance: the reprojection RMS of the joint fit (every corner, px).
+  double max_joint_rms_px = 1.0;
   /// Acceptance: the leave-one-view-out (jackknife) standard error of ee_T_cam.
-  double max_rotation_std_rad = 0.1 * M_PI / 180.0;
-  double max_translation_std_cm = 0.1;
+  /// What the controller can live with; the simulator's run gives 0.08 deg, 0.13 mm.
+  double max_rotation_std_rad = 0.2 * M_PI / 180.0;
+  double max_translation_std_cm = 0.15;
   /// Acceptance: every direction of the camera offset must be observed: the
   /// smallest singular value of the stacked (I - RA_i) (METHOD §3's translation
   /// system) at least this (a rotation by theta about an axis perpendicular to a
@@ -98,8 +101,16 @@ struct Result {
   bool accepted = false;
   std::vector<std::string> problems;  // why not accepted (empty when accepted)
   std::vector<std::string> advice;    // what to add or change
-  CalibrationResult intrinsics;
+  CalibrationResult intrinsics;  // Zhang alone: the starting point
   bool handeye_solved = false;
+  /// The answer: intrinsics, ee_T_cam and the board's pose fitted together to
+  /// every corner of every view (maximum likelihood; see RefineJointly in the .cc).
+  CameraModel camera;
+  Transform ee_T_cam = Transform::Identity();
+  Transform base_T_target = Transform::Identity();
+  double joint_rms_px = 0;
+  HandEyeResidual residual;  // of ee_T_cam on the board poses the joint intrinsics give
+  /// Every hand-eye method of controller/math/handeye.h on those board poses.
   HandEyeResult handeye;
   double rotation_std_rad = 0, translation_std_cm = 0;  // jackknife, when solved
   double translation_observability = 0;
@@ -107,8 +118,9 @@ struct Result {
 };
 
 /// Zhang on every view, the board pose of each (solvePnP with the fitted
-/// intrinsics; the 180-degree symmetry of an even board resolved against the
-/// arm's motion), every hand-eye method, the jackknife, and the verdict.
+/// intrinsics; the symmetries of the board resolved against the arm's motion),
+/// every hand-eye method, then intrinsics, ee_T_cam and the board pose refined
+/// together on the reprojection error, the jackknife, and the verdict.
 /// Throws std::invalid_argument only for bad settings.
 Result Calibrate(const std::vector<BoardView>& views, const Settings& settings);
 

@@ -12,7 +12,7 @@
 //       [--distortion none|radial2|radial2-tangential|radial3-tangential]
 //       [--speed RAD_S] [--accel RAD_S2] [--settle-s S] [--move-timeout-s S]
 //       [--lost-timeout-s S] [--sim-clock] [--sync-name NAME] [--ground-truth]
-//       [--save-images DIR] [--max-rotation-residual-deg D]
+//       [--save-images DIR] [--from-views DIR] [--max-rotation-residual-deg D]
 //       [--max-translation-residual-mm MM] [--max-rotation-std-deg D]
 //       [--max-translation-std-mm MM]
 //
@@ -58,7 +58,7 @@ using vsgrasp_lcm::arm_module_status_t;
 constexpr const char* kUsage = R"(usage: vsgrasp-calibrate-handeye [options]
 Put the base still with the calibration board (4 x 4 squares of 22 mm on a white
 card) about 25 cm in front of the camera, facing it, then run this. The arm visits
-each configuration (default: 15 offsets from where it starts), the camera images
+each configuration (default: 24 offsets from where it starts), the camera images
 the board at each, and the camera and hand-eye files are written if the result
 passes its checks; otherwise it says what to add. The arm returns to its start.
 
@@ -68,15 +68,16 @@ passes its checks; otherwise it says what to add. The arm returns to its start.
   --board COLSxROWS      inner corners (default 3x3: 4 x 4 squares)
   --square-mm MM         square side (default 22)
   --distortion MODEL     none | radial2 | radial2-tangential (default) | radial3-tangential
-  --speed RAD_S          ramp velocity (default 0.5)    --accel RAD_S2   (default 1.0)
-  --settle-s S           the arm still this long before an image (default 0.3)
+  --speed RAD_S          ramp velocity (default 1.0)    --accel RAD_S2   (default 2.0)
+  --settle-s S           the arm still this long before an image (default 0.2)
   --move-timeout-s S     a move must settle within this (default 20, protocol time)
   --lost-timeout-s S     no ARM_STATUS (or SIM_CLOCK) this long: lost (default 2, wall)
   --startup-timeout-s S  wait this long for the first ARM_STATUS (default 30, wall)
   --sim-clock            run on SIM_CLOCK (vsgrasp-sim --fast --sync NAME)
   --sync-name NAME       the name acknowledged on SIM_CLOCK_ACK (default CALIBRATE)
   --ground-truth         simulation only: compare with SIM_GROUND_TRUTH's camera pose
-  --save-images DIR      write each view as DIR/view_NN.png
+  --save-images DIR      write each view as DIR/view_NN.png and the joints in DIR/views.json
+  --from-views DIR       calibrate from a saved DIR (no robot): try other settings offline
   --max-rotation-residual-deg D, --max-translation-residual-mm MM,
   --max-rotation-std-deg D, --max-translation-std-mm MM   acceptance limits
 Prints one JSON line on stdout (the result); progress on stderr.
@@ -87,10 +88,10 @@ struct Options {
   std::string camera_out = "camera.yaml";
   std::string handeye_out = "handeye.json";
   std::string movements_file;
-  std::string save_images;
+  std::string save_images, from_views;
   std::string sync_name = "CALIBRATE";
   Settings settings;
-  double speed = 0.5, accel = 1.0, settle_s = 0.3, move_timeout_s = 20, lost_timeout_s = 2, startup_timeout_s = 30;
+  double speed = 1.0, accel = 2.0, settle_s = 0.2, move_timeout_s = 20, lost_timeout_s = 2, startup_timeout_s = 30;
   bool sim_clock = false, ground_truth = false;
 };
 
@@ -119,6 +120,8 @@ Options ParseOptions(int argc, char** argv) {
       o.movements_file = value();
     } else if (a == "--save-images") {
       o.save_images = value();
+    } else if (a == "--from-views") {
+      o.from_views = value();
     } else if (a == "--sync-name") {
       o.sync_name = value();
     } else if (a == "--board") {
@@ -276,6 +279,9 @@ class Session {
   }
   void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* msg) {
     truth_ = PoseToTransformCm(msg->world_T_ee).inverse() * PoseToTransformCm(msg->world_T_camera);
+    const Transform base = PoseToTransformCm(msg->world_T_base);
+    if (!base0_) base0_ = base;
+    base_drift_cm_ = std::max(base_drift_cm_, (base.translation() - base0_->translation()).norm());
   }
 
   lcm::LCM* lcm_;
@@ -289,6 +295,11 @@ class Session {
   cv::Mat image_;
   int64_t image_utime_ = 0;
   std::optional<Transform> truth_;
+  std::optional<Transform> base0_;
+  double base_drift_cm_ = 0;
+
+ public:
+  double base_drift_cm() const { return base_drift_cm_; }
 };
 
 // Module states, by id 1..4 from the latest status. Throws RobotError for a module
@@ -384,6 +395,51 @@ void MoveAndSettle(Session& s, const ArmJoints& target, const Options& o, int64_
 
 double Deg(double r) { return r * 180 / M_PI; }
 
+// DIR/views.json: {"views": [{"name", "joints": [4], "image": FILE}]}, images beside it.
+void SaveViews(const std::string& dir, const std::vector<BoardView>& views) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const BoardView& v : views) {
+    const std::string file = v.name + ".png";
+    if (!cv::imwrite(dir + "/" + file, v.image)) throw std::runtime_error("cannot write " + dir + "/" + file);
+    list.push_back({{"name", v.name}, {"joints", {v.joints[0], v.joints[1], v.joints[2], v.joints[3]}}, {"image", file}});
+  }
+  std::ofstream f(dir + "/views.json");
+  f << nlohmann::json{{"views", list}}.dump(1) << "\n";
+  if (!f) throw std::runtime_error("cannot write " + dir + "/views.json");
+}
+
+std::vector<BoardView> LoadViews(const std::string& dir) {
+  std::ifstream in(dir + "/views.json");
+  if (!in) throw CliError("--from-views: cannot read '" + dir + "/views.json'");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw CliError("--from-views: " + dir + "/views.json is not valid JSON: " + e.what());
+  }
+  if (!j.is_object() || !j.contains("views") || !j["views"].is_array()) {
+    throw CliError("--from-views: " + dir + "/views.json: expected {\"views\": [...]}");
+  }
+  std::vector<BoardView> views;
+  for (size_t i = 0; i < j["views"].size(); ++i) {
+    const nlohmann::json& e = j["views"][i];
+    const std::string what = "views[" + std::to_string(i) + "]";
+    if (!e.is_object() || !e.contains("joints") || !e["joints"].is_array() || e["joints"].size() != 4 ||
+        !e.contains("image") || !e["image"].is_string()) {
+      throw CliError("--from-views: " + what + ": expected {\"name\", \"joints\": [4 numbers], \"image\": FILE}");
+    }
+    BoardView v;
+    v.name = e.value("name", what);
+    for (int k = 0; k < 4; ++k) v.joints[k] = cli::FiniteNumberFromJson(e["joints"][k], what + ".joints");
+    v.image = cv::imread(dir + "/" + e["image"].get<std::string>(), cv::IMREAD_COLOR);  // empty: rejected later
+    views.push_back(std::move(v));
+  }
+  return views;
+}
+
+int Finish(const Options& o, const std::vector<BoardView>& views, const nlohmann::json& extra,
+           const std::optional<Transform>& truth);
+
 int Run(int argc, char** argv) {
   const Options o = ParseOptions(argc, argv);
   const MovementSet movements = o.movements_file.empty() ? DefaultMovements() : ReadMovements(o.movements_file);
@@ -393,6 +449,7 @@ int Run(int argc, char** argv) {
       throw CliError("--save-images: '" + o.save_images + "' is not a directory");
     }
   }
+  if (!o.from_views.empty()) return Finish(o, LoadViews(o.from_views), nlohmann::json::object(), std::nullopt);
   runtime::InstallStopHandlers();
   std::unique_ptr<lcm::LCM> lcm = runtime::OpenLcm();
   Session s(lcm.get(), o);
@@ -400,15 +457,33 @@ int Run(int argc, char** argv) {
   std::vector<BoardView> views;
   ArmJoints start{};
   bool started = false;
+  int64_t protocol0 = 0;
   const int64_t wall0 = runtime::WallUtime();
   try {
     std::fprintf(stderr, "%s: waiting for ARM_STATUS%s\n", kTool, o.sim_clock ? " (on SIM_CLOCK)" : "");
     while (!s.have_status() || s.Now() < 0) s.Spin();
     start = ReadArm(s.status()).position;
     started = true;
+    protocol0 = s.Now();
     const std::vector<ArmJoints> targets = Targets(movements, start);
+    // Start, then always the nearest remaining target (largest joint change):
+    // the same views in a shorter tour.
     std::vector<ArmJoints> visit = {start};
-    visit.insert(visit.end(), targets.begin(), targets.end());
+    std::vector<ArmJoints> left = targets;
+    while (!left.empty()) {
+      size_t best = 0;
+      double best_d = 1e9;
+      for (size_t k = 0; k < left.size(); ++k) {
+        double d = 0;
+        for (int m = 0; m < 4; ++m) d = std::max(d, std::abs(left[k][m] - visit.back()[m]));
+        if (d < best_d) {
+          best_d = d;
+          best = k;
+        }
+      }
+      visit.push_back(left[best]);
+      left.erase(left.begin() + best);
+    }
     for (size_t i = 0; i < visit.size(); ++i) {
       MoveAndSettle(s, visit[i], o, &seq);
       s.RequestImage(s.Now());
@@ -424,7 +499,6 @@ int Run(int argc, char** argv) {
       v.name = name;
       v.joints = ReadArm(s.status()).position;  // measured, while still
       v.image = s.image();
-      if (!o.save_images.empty()) cv::imwrite(o.save_images + "/" + v.name + ".png", v.image);
       std::fprintf(stderr, "%s: %s at [%.3f %.3f %.3f %.3f] rad\n", kTool, name, v.joints[0], v.joints[1], v.joints[2],
                    v.joints[3]);
       views.push_back(std::move(v));
@@ -440,19 +514,33 @@ int Run(int argc, char** argv) {
   }
   s.Acknowledge();
   const double wall_s = (runtime::WallUtime() - wall0) * 1e-6;
+  const double protocol_s = (s.Now() - protocol0) * 1e-6;
+  std::fprintf(stderr, "%s: %zu views in %.1f s (%.1f s of %s time)\n", kTool, views.size(), wall_s, protocol_s,
+               o.sim_clock ? "simulated" : "wall");
+  if (!o.save_images.empty()) SaveViews(o.save_images, views);
+  nlohmann::json extra = {{"wall_s", wall_s}, {"protocol_s", protocol_s}};
+  if (o.ground_truth) extra["ground_truth_base_drift_mm"] = 10 * s.base_drift_cm();
+  return Finish(o, views, extra, s.truth_ee_T_cam());
+}
 
+int Finish(const Options& o, const std::vector<BoardView>& views, const nlohmann::json& extra,
+           const std::optional<Transform>& truth_opt) {
   const Result result = Calibrate(views, o.settings);
   nlohmann::json out = HandEyeFileJson(result);
-  out["wall_s"] = wall_s;
+  for (const auto& item : extra.items()) out[item.key()] = item.value();
+  auto intrinsics_json = [](const CameraModel& c) {
+    std::vector<double> d(c.distortion.begin<double>(), c.distortion.end<double>());
+    return nlohmann::json{{"fx", c.K(0, 0)}, {"fy", c.K(1, 1)}, {"cx", c.K(0, 2)}, {"cy", c.K(1, 2)}, {"distortion", d}};
+  };
   if (result.intrinsics.status != CalibrationStatus::kTooFewImages) {
-    const CameraModel& c = result.intrinsics.camera;
-    out["intrinsics"] = {{"fx", c.K(0, 0)}, {"fy", c.K(1, 1)}, {"cx", c.K(0, 2)}, {"cy", c.K(1, 2)},
-                         {"std_px", {result.intrinsics.intrinsics_std_px[0], result.intrinsics.intrinsics_std_px[1],
-                                     result.intrinsics.intrinsics_std_px[2], result.intrinsics.intrinsics_std_px[3]}}};
+    out["intrinsics_zhang"] = intrinsics_json(result.intrinsics.camera);
+    out["intrinsics_zhang"]["std_px"] = {result.intrinsics.intrinsics_std_px[0], result.intrinsics.intrinsics_std_px[1],
+                                         result.intrinsics.intrinsics_std_px[2], result.intrinsics.intrinsics_std_px[3]};
   }
-  if (o.ground_truth && s.truth_ee_T_cam() && result.handeye_solved) {
-    const Transform& truth = *s.truth_ee_T_cam();
-    const Transform& X = result.handeye.ee_T_cam;
+  if (result.handeye_solved) out["intrinsics"] = intrinsics_json(result.camera);
+  if (truth_opt && result.handeye_solved) {
+    const Transform& truth = *truth_opt;
+    const Transform& X = result.ee_T_cam;
     nlohmann::json gt = nlohmann::json::object();
     for (const HandEyeSolution& sol : result.handeye.solutions) {
       if (!sol.ok) continue;
@@ -460,6 +548,8 @@ int Run(int argc, char** argv) {
           {"translation_mm", 10 * (sol.ee_T_cam.translation() - truth.translation()).norm()},
           {"rotation_deg", Deg(Eigen::AngleAxisd(sol.ee_T_cam.linear() * truth.linear().transpose()).angle())}};
     }
+    gt["joint"] = {{"translation_mm", 10 * (X.translation() - truth.translation()).norm()},
+                   {"rotation_deg", Deg(Eigen::AngleAxisd(X.linear() * truth.linear().transpose()).angle())}};
     out["ground_truth_error"] = {
         {"translation_mm", 10 * (X.translation() - truth.translation()).norm()},
         {"rotation_deg", Deg(Eigen::AngleAxisd(X.linear() * truth.linear().transpose()).angle())},
@@ -473,7 +563,7 @@ int Run(int argc, char** argv) {
     std::fprintf(stderr, "%s: calibration refused; nothing written\n", kTool);
     return 4;
   }
-  SaveCameraFile(o.camera_out, result.intrinsics.camera);
+  SaveCameraFile(o.camera_out, result.camera);
   {
     std::ofstream f(o.handeye_out);
     f << HandEyeFileJson(result).dump(2) << "\n";
