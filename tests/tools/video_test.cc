@@ -90,10 +90,12 @@ void Pose(sim::World* w, double t) {
 }
 
 void WriteSyntheticLog(const std::string& path, const SyntheticOptions& o = {}) {
-  sim::World w(sim::World::DefaultSceneFile());
+  // One world for every log (loading it renders the mark textures, about a second);
+  // each tick sets all the state Pose() moves, so earlier logs leave nothing behind.
+  static sim::World w(sim::World::DefaultSceneFile());
+  static const Transform bottle0 = w.world_T_body_cm("bottle");
   std::map<std::string, std::string> ids;
   for (const sim::MarkInfo& m : w.marks()) ids[m.object_body] = m.payload_text.substr(0, 3);
-  const Transform bottle0 = w.world_T_body_cm("bottle");
   LogWriter log(path);
   const int ticks = static_cast<int>(std::lround(o.seconds * 100));
   for (int k = 0; k <= ticks; ++k) {
