@@ -274,6 +274,24 @@ TEST_F(CalibrateHandEyeCliTest, LostSimulatorHaltsAndFails) {
   std::filesystem::remove_all(dir);
 }
 
+TEST_F(CalibrateHandEyeCliTest, ModuleErrorHaltsAndFails) {
+  SetUpPort(7745);
+  const std::string dir = TempDir("module_error");
+  // The calibration scenario with module 3 put in error 1.5 s in (mid-move).
+  nlohmann::json scenario = sim::ReadScenarioJson(kScenario);
+  scenario["faults"] = {{"module_error", {{"module_id", 3}, {"time_s", 1.5}}}};
+  std::ofstream(dir + "/scenario.json") << scenario.dump();
+  const pid_t sim = StartSim("--fast --sync CALIBRATE --scenario " + dir + "/scenario.json");
+  const auto r = RunTool("vsgrasp-calibrate-handeye", "--sim-clock --camera-out " + dir +
+                                                          "/camera.yaml --handeye-out " + dir + "/handeye.json");
+  StopSim(sim);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("module 3 is in error"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("arm halted"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/handeye.json"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_F(CalibrateHandEyeCliTest, NoArmDriverIsAClearError) {
   SetUpPort(7743);
   const auto r = RunTool("vsgrasp-calibrate-handeye", "--startup-timeout-s 0.5 --camera-out /tmp/x.yaml");
