@@ -1,7 +1,7 @@
 // vsgrasp-controller: the fixed-rate shell around ServoController (issue 5).
 //
 //   vsgrasp-controller [--rate HZ] [--sim-clock] [--camera FILE] [--handeye FILE]
-//                      [--config default|paper]
+//                      [--config default|paper] [--depth-guess-scale F]
 //
 //   --rate HZ       control rate, default 100.
 //   --sim-clock     pace on SIM_CLOCK (vsgrasp-sim --fast): a cycle runs when the
@@ -17,6 +17,8 @@
 //   --config paper  the reference's settings: RANSAC over the correspondences,
 //                   Z* = 25 cm for the depth estimate (default: the project's
 //                   best: id correspondences, Z* from the desired grasp).
+//   --depth-guess-scale F  multiply that Z* by F in [0.5, 2] (default 1): a wrong
+//                   depth guess on purpose, as campaigns draw it.
 //
 // Each cycle: drain LCM without blocking, Step, publish BASE_COMMAND and
 // ARM_COMMAND (every cycle, also when zero: the drivers' watchdogs), and
@@ -56,6 +58,7 @@ struct Options {
   double rate_hz = 100.0;
   bool sim_clock = false;
   std::string camera_file, handeye_file, config = "default";
+  double depth_guess_scale = 1.0;
 };
 
 Options ParseOptions(int argc, char** argv) {
@@ -79,9 +82,13 @@ Options ParseOptions(int argc, char** argv) {
       o.config = value();
       if (o.config != "default" && o.config != "paper")
         throw cli::CliError("--config must be default or paper");
+    } else if (a == "--depth-guess-scale") {
+      o.depth_guess_scale = cli::ParseFiniteDouble(value(), "--depth-guess-scale");
+      if (!(o.depth_guess_scale >= 0.5 && o.depth_guess_scale <= 2.0))
+        throw cli::CliError("--depth-guess-scale must be in [0.5, 2]");
     } else if (a == "-h" || a == "--help") {
       std::printf("usage: vsgrasp-controller [--rate HZ] [--sim-clock] [--camera FILE] "
-                  "[--handeye FILE] [--config default|paper]\n");
+                  "[--handeye FILE] [--config default|paper] [--depth-guess-scale F]\n");
       std::exit(0);
     } else {
       throw cli::CliError("unknown argument '" + a + "'");
@@ -200,6 +207,7 @@ int Run(int argc, char** argv) {
     config.look_and_move.use_ransac = true;
     config.depth_from_desired_grasp = false;  // Z* = 25 cm, the reference's guess
   }
+  config.depth_guess_scale = opt.depth_guess_scale;
 
   runtime::InstallStopHandlers();
   std::unique_ptr<lcm::LCM> lcm = runtime::OpenLcm();
@@ -218,6 +226,7 @@ int Run(int argc, char** argv) {
   status_msg.failure_reason.reserve(kReasonCapacity);
   status_msg.phase_name.reserve(16);
   std::int64_t seq = 0, gripper_seq = 0;
+  std::int64_t traced_image_utime = 0, traced_consumed_utime = 0;  // 0: no image yet
 
   const std::int64_t period_us = static_cast<std::int64_t>(std::llround(1e6 / opt.rate_hz));
   heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
@@ -228,8 +237,13 @@ int Run(int argc, char** argv) {
   while (!runtime::StopRequested()) {
     double lateness_ms = 0.0;
     if (opt.sim_clock) {
-      // Wait for SIM_CLOCK; acknowledge ticks that carry no deadline at once.
-      if (runtime::HandleFor(*lcm, 20) < 0) break;
+      // Wait for SIM_CLOCK, one message at a time, and compute at the tick
+      // without draining further: a cycle then sees exactly the messages that
+      // arrived before SIM_CLOCK N (simulator/README.md, "Reproducibility"), so
+      // perception's detections published during tick N never land in tick N on
+      // one run and N+10 on another. Ticks that carry no deadline are
+      // acknowledged at once.
+      if (runtime::HandleOne(*lcm, 20) < 0) break;
       const std::int64_t now = clock.NowUtime();
       if (now < 0) continue;
       if (deadline < 0) deadline = now;
@@ -248,7 +262,7 @@ int Run(int argc, char** argv) {
       lateness_ms = (runtime::WallUtime() - deadline) * 1e-3;
     }
     const double t0 = MonoMs();
-    if (runtime::DrainLcm(*lcm) < 0) {
+    if (!opt.sim_clock && runtime::DrainLcm(*lcm) < 0) {
       std::fprintf(stderr, "vsgrasp-controller: LCM error\n");
       break;
     }
@@ -256,9 +270,16 @@ int Run(int argc, char** argv) {
     in.now_utime = clock.NowUtime();
     const ControllerOutputs& out = controller.Step(in);
     in.task.fresh = false;
+    // Tracing (lcmtypes/README.md): the image behind the detections this cycle
+    // was given, and the cycle that first took them in (traced_*).
+    const bool traced_new = in.detections.image_utime > 0 && in.detections.image_utime != traced_image_utime;
+    if (traced_new) traced_consumed_utime = in.now_utime;
+    if (traced_new) traced_image_utime = in.detections.image_utime;
     BaseCommandToLcm(out.base, in.now_utime, seq, &base_msg);
+    base_msg.source_image_utime = traced_image_utime;
     pub.Publish(ch::kBaseCommand, base_msg);
     ArmCommandToLcm(out.arm, in.now_utime, seq, &arm_msg);
+    arm_msg.source_image_utime = traced_image_utime;
     pub.Publish(ch::kArmCommand, arm_msg);
     if (out.gripper.active) {
       GripperCommandToLcm(out.gripper, in.now_utime, gripper_seq++, &gripper_msg);
@@ -270,6 +291,8 @@ int Run(int argc, char** argv) {
     stats.Record(compute_ms, lateness_ms, overrun, in.now_utime);
     const LoopStats::Summary summary = stats.Summarize();
     ServoStatusToLcm(out.status, summary, in.now_utime, &status_msg);
+    status_msg.detection_image_utime = traced_image_utime;
+    status_msg.detection_consumed_utime = traced_consumed_utime;
     pub.Publish(ch::kServoStatus, status_msg);
     heartbeat.SetLoopStats(summary.rate_hz, summary.overruns);
     heartbeat.Tick(in.now_utime);

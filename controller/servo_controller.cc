@@ -1064,7 +1064,8 @@ void ServoController::StepApproach(const ControllerInputs& in) {
         std::sqrt(ring_cm2 * config_.camera.fx * config_.camera.fy / desired_features_.area);
   } else {
     gains.desired_depth_cm =
-        config_.depth_from_desired_grasp ? desired_depth_cm_ : config_.gains.desired_depth_cm;
+        config_.depth_guess_scale *
+        (config_.depth_from_desired_grasp ? desired_depth_cm_ : config_.gains.desired_depth_cm);
   }
   const UnicycleApproachCommand cmd = ComputeUnicycleApproach(
       current, desired_features_, ArmJoints(in), config_.ee_T_cam, gains);

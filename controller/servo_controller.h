@@ -103,6 +103,10 @@ struct ServoConfig {
   /// Z* for the depth estimate: true takes it from the desired grasp (known
   /// geometry), false uses gains.desired_depth_cm (the reference's guess, 25 cm).
   bool depth_from_desired_grasp = true;
+  /// Multiplies the Z* above (for a decoded mark): 1 is the guess as is. The
+  /// reference's experiment guessed 25 cm against a true 31 cm (0.81); campaigns
+  /// draw it in [0.7, 1.3] to test the law's robustness to a wrong depth guess.
+  double depth_guess_scale = 1.0;
   GraspConfig grasp;
   TaughtImage taught;
   PowercubeLimits arm_limits;

@@ -79,7 +79,12 @@ class PerceptionNode {
         std::fprintf(stderr, "vsgrasp-perception: error: LCM failed; stopping\n");
         return 1;
       }
-      if (has_pending_) {
+      // On the simulated clock a frame is processed once the tick it came with
+      // (SIM_CLOCK N follows frame N) has been handled, never before: its
+      // detections are then sent after SIM_CLOCK N by causality and reach the
+      // controller on the same side of its cycle on every run (simulator/README.md,
+      // "Reproducibility"). On the wall clock, at once.
+      if (has_pending_ && (!clock_.is_sim() || clock_.tick() > pending_tick_)) {
         Process();
         ++frames_in_window;
       }
@@ -111,6 +116,7 @@ class PerceptionNode {
     if (has_pending_) ++skipped_;  // the older frame is dropped unprocessed
     pending_ = *msg;               // copy-assign reuses pending_'s buffer
     has_pending_ = true;
+    pending_tick_ = clock_.tick();
     receive_utime_ = Now();
   }
 
@@ -183,6 +189,7 @@ class PerceptionNode {
 
   vsgrasp_lcm::image_t pending_{};
   bool has_pending_ = false;
+  int64_t pending_tick_ = -1;  // the newest SIM_CLOCK tick when the frame arrived
   int64_t receive_utime_ = 0;
   int32_t skipped_ = 0;
   cv::Mat bgr_;

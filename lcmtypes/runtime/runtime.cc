@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -38,10 +39,20 @@ std::unique_ptr<lcm::LCM> OpenLcm() {
   return lcm;
 }
 
+int HandleOne(lcm::LCM& lcm, int timeout_ms) {
+  errno = 0;
+  const int r = lcm.handleTimeout(timeout_ms);
+  // handleTimeout passes select()'s -1 through when a signal interrupts the
+  // wait; that is SIGTERM arriving, not a broken LCM, and the caller's loop
+  // sees StopRequested() next.
+  if (r < 0 && errno == EINTR) return 0;
+  return r < 0 ? -1 : (r > 0 ? 1 : 0);
+}
+
 int DrainLcm(lcm::LCM& lcm) {
   int handled = 0;
   for (;;) {
-    const int r = lcm.handleTimeout(0);
+    const int r = HandleOne(lcm, 0);
     if (r < 0) return -1;
     if (r == 0) return handled;
     ++handled;
@@ -49,7 +60,7 @@ int DrainLcm(lcm::LCM& lcm) {
 }
 
 int HandleFor(lcm::LCM& lcm, int timeout_ms) {
-  const int r = lcm.handleTimeout(timeout_ms);
+  const int r = HandleOne(lcm, timeout_ms);
   if (r < 0) return -1;
   if (r == 0) return 0;
   const int rest = DrainLcm(lcm);

@@ -26,6 +26,12 @@ std::string LcmUrl();
 /// start (for example no multicast route: see PLATFORM.md).
 std::unique_ptr<lcm::LCM> OpenLcm();
 
+/// Waits up to `timeout_ms` for one message and handles it. Returns 1 when one
+/// was handled, 0 on timeout or when a signal (a stop request) interrupted the
+/// wait, -1 on an LCM error. Use it where messages must be taken one at a time,
+/// e.g. to stop exactly at a SIM_CLOCK tick.
+int HandleOne(lcm::LCM& lcm, int timeout_ms);
+
 /// Handles every message already queued, without blocking. Returns how many were
 /// handled, or -1 on an LCM error.
 int DrainLcm(lcm::LCM& lcm);

@@ -27,3 +27,5 @@ vsgrasp_test(video_test video_test.cc vsgrasp_video nlohmann_json::nlohmann_json
 add_dependencies(video_test vsgrasp-video)
 vsgrasp_test(calibrate_handeye_test calibrate_handeye_test.cc vsgrasp_calibrate_handeye vsgrasp_sim_process vsgrasp_camera)  # calibrate_handeye
 add_dependencies(calibrate_handeye_test vsgrasp-calibrate-handeye vsgrasp-sim)  # calibrate_handeye
+vsgrasp_test(episode_test episode_test.cc nlohmann_json::nlohmann_json)
+add_dependencies(episode_test vsgrasp-episode vsgrasp-sim vsgrasp-perception vsgrasp-controller vsgrasp-launch)

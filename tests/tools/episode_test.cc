@@ -1,0 +1,53 @@
+// vsgrasp-episode end to end: a closed-loop episode (simulator --fast, synced
+// with perception, controller and the judge) is reproducible from its seed,
+// bit for bit (issue 4: "a closed-loop episode is reproducible from its seed
+// whatever the machine's load").
+//
+// Two runs of one seed must print the same verdict and the same final-state
+// digest of the simulator (its physics state and last image, hashed). A short
+// timeout keeps the test to a few seconds of simulated time; the bottle's
+// episode has by then searched, approached and started to LOOK/MOVE, so the
+// controller has closed the loop on hundreds of detections.
+
+#include <unistd.h>
+
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/tools/run_command.h"
+
+namespace vsgrasp {
+namespace {
+
+using nlohmann::json;
+
+json RunEpisode(const std::string& args) {
+  const test::CommandResult r = test::RunTool("vsgrasp-episode", args);
+  // Exit 1 is "the episode failed", as a timeout does; 3 means the system did not run.
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code << "\n" << r.out << r.err;
+  std::string out = r.out;
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  const size_t nl = out.rfind('\n');
+  return json::parse(nl == std::string::npos ? out : out.substr(nl + 1), nullptr, false);
+}
+
+TEST(EpisodeTest, SameSeedGivesTheSameClosedLoopRunBitForBit) {
+  const std::string args = "--object Wb1 --seed 3 --timeout 8 --run-dir /tmp/vsgrasp_episode_test_" +
+                           std::to_string(getpid());
+  const json a = RunEpisode(args);
+  const json b = RunEpisode(args);
+  ASSERT_TRUE(a.is_object() && b.is_object()) << a.dump() << "\n" << b.dump();
+  ASSERT_TRUE(a.contains("sim_digest") && a["sim_digest"].is_string()) << a.dump();
+  // The loop was closed: the controller got past SEARCH on detections.
+  EXPECT_NE(a["phase_reached"], "IDLE") << a.dump();
+  EXPECT_NE(a["phase_reached"], "SEARCH") << a.dump();
+  EXPECT_EQ(a["sim_digest"], b["sim_digest"]) << a.dump() << "\n" << b.dump();
+  EXPECT_EQ(a["phase_reached"], b["phase_reached"]);
+  EXPECT_EQ(a["time_s"], b["time_s"]);
+  EXPECT_EQ(a["reason"], b["reason"]);
+}
+
+}  // namespace
+}  // namespace vsgrasp
