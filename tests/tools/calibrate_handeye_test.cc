@@ -262,7 +262,7 @@ TEST_F(CalibrateHandEyeCliTest, LostSimulatorHaltsAndFails) {
     kill(sim, SIGKILL);
     _exit(0);
   }
-  const auto r = RunTool("vsgrasp-calibrate-handeye", "--sim-clock --lost-timeout-s 1 --camera-out " + dir +
+  const auto r = RunTool("vsgrasp-calibrate-handeye", "--sim-clock --lost-timeout-s 1 --startup-timeout-s 10 --camera-out " + dir +
                                                           "/camera.yaml --handeye-out " + dir + "/handeye.json");
   waitpid(killer, nullptr, 0);
   StopSim(sim);
