@@ -362,15 +362,23 @@ bool CodeReader::Orient(CodeType type, const cv::Mat* expected, int* modules, in
   double best = -1, best_theta = theta0;
   for (int si = 0; si < n_sizes; ++si) {
     const int N = sizes[si];
+    // Coarse to fine: every 2 degrees over +-4, then the neighbours of the best
+    // (7 grid samplings where a 1 degree scan over +-5 took 11).
     double best_var = -1, theta_n = theta0;
-    for (int k = -5; k <= 5; ++k) {
+    int best_k = 0;
+    auto try_angle = [&](int k) {
       const double t = theta0 + k * M_PI / 180;
       const double var = sample(N, t);
       if (var > best_var) {
         best_var = var;
         theta_n = t;
+        best_k = k;
       }
-    }
+    };
+    for (int k = -4; k <= 4; k += 2) try_angle(k);
+    const int centre_k = best_k;
+    try_angle(centre_k - 1);
+    try_angle(centre_k + 1);
     sample(N, theta_n);
     // Threshold midway between the dark and light levels (10th/90th percentiles).
     sorted_ = samples_;
@@ -436,8 +444,8 @@ struct RefineScratch {
 // Renders the blurred ideal code and picks edge samples. The template spans the
 // code plus 1.5 modules of quiet zone, 3 template pixels per module, the module
 // boundaries on template pixel boundaries.
-void BuildTemplate(const cv::Mat& modules, double sigma_tpx, cv::Mat* raster, cv::Mat* blurred,
-                   RefineScratch* out) {
+void BuildTemplate(const cv::Mat& modules, double sigma_tpx, size_t max_samples, cv::Mat* raster,
+                   cv::Mat* blurred, RefineScratch* out) {
   const int N = modules.rows;
   constexpr int kTpx = 3;
   constexpr int kQuiet = 2;  // modules of white around (1.5 used, the rest for the blur)
@@ -474,9 +482,9 @@ void BuildTemplate(const cv::Mat& modules, double sigma_tpx, cv::Mat* raster, cv
       out->t.push_back(row[c]);
     }
   }
-  // At most kMaxSamples, evenly thinned: the fit's precision is far below what
+  // At most max_samples, evenly thinned: the fit's precision is far below what
   // the points need long before that, and the cost is linear in the count.
-  constexpr size_t kMaxSamples = 1500;
+  const size_t kMaxSamples = std::max<size_t>(100, max_samples);
   if (out->mark.size() > kMaxSamples) {
     const double step = double(out->mark.size()) / kMaxSamples;
     size_t k = 0;
@@ -578,11 +586,11 @@ bool CodeReader::Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, doub
     // Coarse: image blurred by a third of a module, template to match.
     const double sigma_img = 0.33 * module_px;
     cv::GaussianBlur(grey_roi_, blurred_roi_, cv::Size(0, 0), sigma_img);
-    BuildTemplate(modules_, std::hypot(sigma_img, 0.8) * tpx_per_img_px, &template_, &template_blur_, &scratch);
+    BuildTemplate(modules_, std::hypot(sigma_img, 0.8) * tpx_per_img_px, config_.refine_max_samples, &template_, &template_blur_, &scratch);
     ok = GaussNewton(blurred_roi_, scratch, config_.refine_iterations, &H, &d, &l);
   }
   if (ok) {
-    BuildTemplate(modules_, 0.8 * tpx_per_img_px, &template_, &template_blur_, &scratch);
+    BuildTemplate(modules_, 0.8 * tpx_per_img_px, config_.refine_max_samples, &template_, &template_blur_, &scratch);
     ok = GaussNewton(grey_roi_, scratch, config_.refine_iterations, &H, &d, &l);
   }
   if (!ok) return false;
@@ -698,6 +706,7 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
     }
 
     // Decode (or trust a known code whose grid is still what we see).
+    qr_agreement_ = 0;
     int modules = 0, quarter = 0;
     double agreement = 0, dark = patch_dark, light = patch_light;
     bool located = false;
@@ -724,6 +733,7 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
       std::string text;
       bool decoded = false;
       const bool oriented = Orient(CodeType::kQr, nullptr, &modules, &quarter, &agreement);
+      qr_agreement_ = agreement;
       if (oriented) {
         grid_.copyTo(modules_);
         for (int r = 0; r < modules; ++r)
@@ -768,7 +778,11 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
         return out->status;
       }
     }
-    if (out->type == CodeType::kNone && config_.read_apriltag && !(known && known->failed_recently)) {
+    // A symbol whose QR fixed patterns (finders, timing) are all but perfect is
+    // a QR code that did not decode, not a tag: skip the tag detector (~0.5 ms).
+    const bool surely_qr = config_.read_qr && qr_agreement_ >= config_.qr_agreement_not_tag;
+    if (out->type == CodeType::kNone && config_.read_apriltag && !surely_qr &&
+        !(known && known->failed_recently)) {
       int tag_id = -1;
       if (DecodeAprilTag(&tag_id)) {
         out->type = CodeType::kAprilTag;

@@ -67,6 +67,9 @@ enum class CodeType { kNone, kQr, kAprilTag };
 struct CodeReaderConfig {
   bool read_qr = true;
   bool read_apriltag = true;  // tried when no QR is decoded
+  /// ... unless the QR fixed patterns matched at least this well (then it is a
+  /// QR code that failed to decode; a tag does not show three finder patterns).
+  double qr_agreement_not_tag = 0.9;
   /// Decoders tried in order until one reads the code. The default is chosen
   /// by measurement (tests/perception/decoder_benchmark.cc): grid decoding alone
   /// already meets the rate targets at about a tenth of WeChat's time; zbar on the
@@ -89,6 +92,12 @@ struct CodeReaderConfig {
 
   bool refine = true;          // Gauss-Newton homography refinement (step 4)
   int refine_iterations = 6;   // per stage (two stages: coarse, fine)
+  /// Edge samples per stage (evenly thinned above this). The cost is linear in
+  /// it. Measured (tests/perception/decoder_benchmark.cc, 150 scenes): 600
+  /// instead of 1500 moves the median point error from 0.030 to 0.039 px and
+  /// saves ~0.4 ms per mark, but single corners then miss the 0.2 px of
+  /// code_reader_test; the default keeps the accuracy.
+  int refine_max_samples = 1500;
   /// Refinement is rejected (points then come from the ring's rectification)
   /// if it moves a code corner farther than this many modules.
   double max_refine_shift_modules = 1.5;
@@ -204,6 +213,7 @@ class CodeReader {
   cv::Rect roi_;
   cv::Matx33d image_H_disc_, roi_H_disc_;
   double theta_ = 0;  // code axis angle in the disc frame, modulo 90 degrees
+  double qr_agreement_ = 0;  // of the last QR orientation
   std::vector<float> samples_, sorted_;
   std::vector<cv::Point2f> corners_;
 };

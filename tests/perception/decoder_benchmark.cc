@@ -63,11 +63,25 @@ double Quantile(std::vector<double> v, double q) {
 
 int Bin(double d) { return d < 60 ? 0 : (d < 125 ? 1 : 2); }
 
+// Occlusion classes: no occluder; an occluder on the ring that leaves the QR
+// symbol's square clear; one covering up to 5 %, 5-15 %, over 15 % of it.
+constexpr int kOcclusionClasses = 5;
+const char* const kOcclusionClassNames[kOcclusionClasses] = {
+    "no occluder", "ring occluded, code clear", "code covered <= 5 %", "code covered 5-15 %",
+    "code covered > 15 %"};
+int OcclusionClass(const test::SceneMark& m) {
+  if (m.occluded_fraction == 0 && m.code_occluded_fraction == 0) return 0;
+  if (m.code_occluded_fraction == 0) return 1;
+  if (m.code_occluded_fraction <= 0.05) return 2;
+  return m.code_occluded_fraction <= 0.15 ? 3 : 4;
+}
+
 struct Method {
   explicit Method(std::string n) : name(std::move(n)) {}
   std::string name;
   int decoded[3] = {0, 0, 0};
   int decoded_clear[3] = {0, 0, 0};  // marks with no occluder
+  int decoded_split[5] = {0, 0, 0, 0, 0};  // marks >= 125 px by OcclusionClass
   int wrong = 0;          // decoded text that is not the mark's payload
   std::vector<double> ms;  // per mark (ROI) or per frame (whole image)
 };
@@ -120,6 +134,7 @@ int main(int argc, char** argv) {
   zbar_scanner.set_config(zbar::ZBAR_QRCODE, zbar::ZBAR_CFG_ENABLE, 1);
 
   int in_bin[3] = {0, 0, 0}, ring_found[3] = {0, 0, 0}, in_bin_clear[3] = {0, 0, 0};
+  int in_split[kOcclusionClasses] = {0, 0, 0, 0, 0};
   std::vector<double> ring_ms;
   // Point accuracy (px) of the default reader (WeChat+zbar, refined) vs the
   // rectification alone; and the refinement's time per mark.
@@ -163,6 +178,12 @@ int main(int argc, char** argv) {
       ++in_bin[b];
       const bool clear = m.occluded_fraction == 0;
       in_bin_clear[b] += clear;
+      const int oc = b == 2 ? OcclusionClass(m) : -1;
+      if (oc >= 0) {
+        ++in_split[oc];
+        methods[kWholeWechat].decoded_split[oc] += wechat_texts.count(m.payload_text) > 0;
+        methods[kWholeZbar].decoded_split[oc] += zbar_texts.count(m.payload_text) > 0;
+      }
       methods[kWholeWechat].decoded[b] += wechat_texts.count(m.payload_text) > 0;
       methods[kWholeZbar].decoded[b] += zbar_texts.count(m.payload_text) > 0;
       methods[kWholeWechat].decoded_clear[b] += clear && wechat_texts.count(m.payload_text) > 0;
@@ -178,6 +199,7 @@ int main(int argc, char** argv) {
           if (reading.text == m.payload_text) {
             ++methods[k].decoded[b];
             methods[k].decoded_clear[b] += clear;
+            if (oc >= 0) ++methods[k].decoded_split[oc];
           } else {
             ++methods[k].wrong;
           }
@@ -234,6 +256,20 @@ int main(int argc, char** argv) {
   for (const Method& m : methods) {
     std::printf("| %s |", m.name.c_str());
     for (int b = 0; b < 3; ++b) std::printf(" %.1f %% |", 100.0 * m.decoded_clear[b] / std::max(1, in_bin_clear[b]));
+    std::printf("\n");
+  }
+  std::printf("\nmarks >= 125 px by occlusion (the canonical payload is a version 1-L QR: 7 of its 26\n"
+              "codewords are error correction, 3 of them reserved against misdecoding, so it corrects\n"
+              "2 wrong codewords of 8 modules each, a few %% of the symbol; zbar does no erasure decoding)\n\n");
+  std::printf("| method |");
+  for (int c = 0; c < kOcclusionClasses; ++c) std::printf(" %s (%d) |", kOcclusionClassNames[c], in_split[c]);
+  std::printf("\n| --- |");
+  for (int c = 0; c < kOcclusionClasses; ++c) std::printf(" --- |");
+  std::printf("\n");
+  for (const Method& m : methods) {
+    std::printf("| %s |", m.name.c_str());
+    for (int c = 0; c < kOcclusionClasses; ++c)
+      std::printf(" %.1f %% |", 100.0 * m.decoded_split[c] / std::max(1, in_split[c]));
     std::printf("\n");
   }
   std::printf("\nratios, ROI-rectified / whole-image (decode rate per bin; time per mark / per frame)\n\n");

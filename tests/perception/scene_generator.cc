@@ -395,6 +395,21 @@ Scene GenerateScene(const SceneOptions& o, std::uint64_t seed) {
       canvas.setTo(NonBlueColour(rng), occluder);
     }
     m.occluded_fraction = cv::countNonZero(ring & occluder) / ring_area_full;
+    {
+      // The code square's image on the canvas (no random numbers drawn here, so
+      // the scenes are unchanged).
+      std::vector<cv::Point> square;
+      for (int k = 0; k < 4; ++k) {
+        const double h = 0.25 * m.diameter_mm;
+        const Eigen::Vector3d q = canvas_H_image * m.image_H_plane *
+                                  Eigen::Vector3d(k == 1 || k == 2 ? h : -h, k >= 2 ? h : -h, 1);
+        square.emplace_back(int(std::lround(q.x() / q.z())), int(std::lround(q.y() / q.z())));
+      }
+      cv::Mat code(canvas.size(), CV_8U, cv::Scalar(0));
+      cv::fillConvexPoly(code, square, cv::Scalar(255));
+      const int code_px = cv::countNonZero(code);
+      m.code_occluded_fraction = code_px > 0 ? double(cv::countNonZero(code & occluder)) / code_px : 0;
+    }
     m.visible_fraction = cv::countNonZero(ring & ~occluder) / ring_area_full;
     scene.marks.push_back(m);
   }

@@ -53,6 +53,9 @@ struct SceneMark {
   double tilt_rad = 0;
   bool border_cut = false;        // the outer ellipse is not wholly inside the image
   double occluded_fraction = 0;   // of the ring's pixels
+  /// Of the QR symbol's square (0.5 D side): the occluder is placed and sized by
+  /// the ring it covers, but a bar across the ring often reaches the code too.
+  double code_occluded_fraction = 0;
   double visible_fraction = 1;    // ring pixels inside the image and not occluded
 };
 
