@@ -249,5 +249,52 @@ TEST(LatencyCli, BadArgumentsExitTwo) {
   EXPECT_EQ(test::RunTool("vsgrasp-latency", "--bogus").exit_code, 2);
 }
 
+// The real pipeline for a few seconds: the JSON has exactly the documented
+// shape, with finite numbers. (The figures themselves are for the long run.)
+TEST(LatencyCli, ShortRunPrintsTheJsonShape) {
+  char dir[] = "/tmp/vsgrasp_latency_test_XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const test::CommandResult r =
+      test::RunTool("vsgrasp-latency", std::string("--seconds 3 --warmup 1 --json --out ") + dir);
+  if (r.exit_code == 1 && r.err.find("another vsgrasp process is running") != std::string::npos)
+    GTEST_SKIP() << "another pipeline is on the bus: " << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.is_object());
+  std::vector<std::string> top;
+  for (const auto& [k, v] : j.items()) top.push_back(k);
+  std::sort(top.begin(), top.end());
+  EXPECT_EQ(top, (std::vector<std::string>{"end_to_end", "floor", "overrun_fraction", "stages"}));
+  for (const char* s : {kCaptureToPerceptionRx, kPerceptionDetect, kDetectionToController,
+                        kControllerToCommand, kCommandToApplied}) {
+    ASSERT_TRUE(j["stages"].contains(s)) << s;
+    const auto& st = j["stages"][s];
+    EXPECT_EQ(st.size(), 4u);
+    for (const char* k : {"p50_ms", "p90_ms", "p99_ms", "max_ms"}) {
+      ASSERT_TRUE(st.contains(k) && st[k].is_number()) << s << "." << k;
+      EXPECT_TRUE(std::isfinite(st[k].get<double>()));
+      EXPECT_GE(st[k].get<double>(), -1.0) << s << "." << k;  // clocks are one host's
+    }
+    EXPECT_LE(st["p50_ms"].get<double>(), st["max_ms"].get<double>());
+  }
+  EXPECT_EQ(j["end_to_end"].size(), 3u);
+  for (const char* k : {"p50_ms", "p99_ms", "max_ms"}) {
+    ASSERT_TRUE(j["end_to_end"][k].is_number()) << k;
+    EXPECT_GT(j["end_to_end"][k].get<double>(), 0);
+  }
+  for (const char* f : {"image", "detections", "command"}) {
+    ASSERT_TRUE(j["floor"].contains(f)) << f;
+    EXPECT_EQ(j["floor"][f].size(), 2u);
+    EXPECT_GT(j["floor"][f]["p50_ms"].get<double>(), 0);
+  }
+  ASSERT_TRUE(j["overrun_fraction"].is_number());
+  const double of = j["overrun_fraction"].get<double>();
+  EXPECT_TRUE(of >= 0 && of <= 1);
+  // The per-sample files and the histogram were written.
+  for (const char* f : {"images.csv", "commands.csv", "controller.csv", "floor.csv", "latency_hist.png"}) {
+    EXPECT_EQ(access((std::string(dir) + "/" + f).c_str(), R_OK), 0) << f;
+  }
+}
+
 }  // namespace
 }  // namespace vsgrasp::latency
