@@ -22,7 +22,7 @@ add_dependencies(launch_test vsgrasp-sim vsgrasp-perception vsgrasp-controller)
 vsgrasp_test(calibrate_camera_test calibrate_camera_test.cc vsgrasp_calibrate_camera nlohmann_json::nlohmann_json)
 add_dependencies(calibrate_camera_test vsgrasp-calibrate-camera)
 vsgrasp_test(latency_test latency_test.cc vsgrasp_latency nlohmann_json::nlohmann_json)
-add_dependencies(latency_test vsgrasp-latency vsgrasp-sim vsgrasp-perception vsgrasp-controller)
+add_dependencies(latency_test vsgrasp-latency vsgrasp-sim vsgrasp-perception vsgrasp-controller fake_process)
 vsgrasp_test(video_test video_test.cc vsgrasp_video nlohmann_json::nlohmann_json)
 add_dependencies(video_test vsgrasp-video)
 vsgrasp_test(calibrate_handeye_test calibrate_handeye_test.cc vsgrasp_calibrate_handeye vsgrasp_sim_process vsgrasp_camera)  # calibrate_handeye

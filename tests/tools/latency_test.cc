@@ -249,6 +249,23 @@ TEST(LatencyCli, BadArgumentsExitTwo) {
   EXPECT_EQ(test::RunTool("vsgrasp-latency", "--bogus").exit_code, 2);
 }
 
+// Another vsgrasp process on the harness's bus: refused before anything starts,
+// exit 1 with the reason, nothing on stdout.
+TEST(LatencyCli, RefusesABusyBus) {
+  const std::string url =
+      "udpm://239.255.76.67:" + std::to_string(40000 + getpid() % 20000) + "?ttl=0";
+  const std::string fake = std::string(VSGRASP_BIN_DIR) + "/fake_process --name SIM --exit-after 4";
+  ASSERT_EQ(std::system(("LCM_DEFAULT_URL='" + url + "' " + fake + " >/dev/null 2>&1 &").c_str()), 0);
+  setenv("LCM_DEFAULT_URL", url.c_str(), 1);
+  usleep(300000);
+  const test::CommandResult r = test::RunTool("vsgrasp-latency", "--seconds 2 --json --out /tmp/vsgrasp_latency_busy");
+  unsetenv("LCM_DEFAULT_URL");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("another vsgrasp process is running"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("HEARTBEAT_SIM"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
 // The real pipeline for a few seconds: the JSON has exactly the documented
 // shape, with finite numbers. (The figures themselves are for the long run.)
 TEST(LatencyCli, ShortRunPrintsTheJsonShape) {
