@@ -1,5 +1,5 @@
-// Tests of checkerboard calibration on synthesized images: a checkerboard on a
-// sheet of paper, seen by a camera with a known K (METHOD §5's) and, in some
+// Tests of checkerboard and AprilTag grid calibration on synthesized images: a
+// board on a sheet of paper, seen by a camera with a known K (METHOD §5's) and, in some
 // tests, a known lens distortion, from 10-15 varied poses with tilts up to 40
 // degrees. Each pixel is the mean of 4 x 4 samples, each sample's ray traced
 // exactly to the board plane (through the inverse of the distortion model),
@@ -23,6 +23,11 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+}
 
 #include "tests/tools/run_command.h"
 #include "tools/camera/camera_file.h"
@@ -62,13 +67,21 @@ class BoardRenderer {
   // corner, x along a row of corners, z = 0 on the paper) in the camera frame.
   cv::Mat Render(const CheckerboardSpec& board, const cv::Matx33d& cam_R_board,
                  const cv::Vec3d& cam_p_board_mm, uint32_t noise_seed) const {
+    return RenderShaded([&](const cv::Vec3d& b) { return Shade(board, board.square_mm, b); }, cam_R_board,
+                        cam_p_board_mm, noise_seed);
+  }
+
+  // Any planar target: `shade` gives the grey level at homogeneous board
+  // coordinates (mm).
+  template <typename ShadeFn>
+  cv::Mat RenderShaded(const ShadeFn& shade, const cv::Matx33d& cam_R_board, const cv::Vec3d& cam_p_board_mm,
+                       uint32_t noise_seed) const {
     // Points of the plane z = 0 map to rays by H = [r1 r2 t]; invert it to
     // map each ray back to board coordinates.
     const cv::Matx33d H(cam_R_board(0, 0), cam_R_board(0, 1), cam_p_board_mm[0],
                         cam_R_board(1, 0), cam_R_board(1, 1), cam_p_board_mm[1],
                         cam_R_board(2, 0), cam_R_board(2, 1), cam_p_board_mm[2]);
     const cv::Matx33d board_H_ray = H.inv();
-    const double s = board.square_mm;
     cv::Mat image(camera_.height, camera_.width, CV_8UC1);
     std::mt19937 rng(noise_seed);
     std::normal_distribution<double> noise(0.0, 1.5);
@@ -78,7 +91,7 @@ class BoardRenderer {
         double sum = 0;
         for (int n = 0; n < kSamples * kSamples; ++n, ++k) {
           const cv::Vec3d b = board_H_ray * cv::Vec3d(rays_[k].x, rays_[k].y, 1.0);
-          sum += Shade(board, s, b);
+          sum += shade(b);
         }
         const double value = sum / (kSamples * kSamples) + noise(rng);
         image.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(value);
@@ -294,6 +307,113 @@ TEST(CalibrateCameraTest, ReferenceBoardOfFourByFourSquares) {
   EXPECT_GT(r.intrinsics_std_px[2], 1.0);  // and the tool says it is weak
 }
 
+// An AprilTag grid (tag36h11) of 5 x 4 tags of 30 mm, 7.5 mm apart, on a white
+// sheet, rendered with the same ray tracer. The poses come from RandomPoses for
+// a stand-in checkerboard whose sheet the grid fills (pitch 37.5 mm, 3 x 2
+// inner corners: sheet 225 x 187.5 mm); the grid's first corner then sits at
+// (-1.5, -1.5) pitches of that board frame, a translation the fit absorbs.
+const AprilGridSpec kGrid{5, 4, 30.0, 7.5, 0, 4};
+
+// The 8 x 8 modules of a tag36h11 tag inside its white border (1 = dark), as
+// libapriltag draws it.
+cv::Mat TagModules(int id) {
+  apriltag_family_t* family = tag36h11_create();
+  image_u8_t* im = apriltag_to_image(family, uint32_t(id));
+  const int start = (family->total_width - family->width_at_border) / 2, n = family->width_at_border;
+  cv::Mat dark(n, n, CV_8UC1);
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) dark.at<uchar>(r, c) = im->buf[(r + start) * im->stride + c + start] < 128;
+  image_u8_destroy(im);
+  tag36h11_destroy(family);
+  return dark;
+}
+
+std::vector<CalibrationImage> RenderGridViews(const CameraModel& camera, const AprilGridSpec& grid, int count,
+                                              uint32_t seed) {
+  const double pitch = grid.tag_size_mm + grid.spacing_mm;
+  const CheckerboardSpec sheet{grid.cols - 2, grid.rows - 2, pitch};
+  std::vector<cv::Mat> bits;
+  for (int i = 0; i < grid.cols * grid.rows; ++i) bits.push_back(TagModules(grid.first_id + i));
+  auto shade = [&](const cv::Vec3d& b) {
+    constexpr double kBackground = 70, kWhite = 215, kBlack = 25;
+    if (b[2] == 0) return kBackground;
+    const double x = b[0] / b[2], y = b[1] / b[2];
+    if (x < -2 * pitch || y < -2 * pitch || x > (sheet.cols + 1) * pitch || y > (sheet.rows + 1) * pitch) {
+      return kBackground;
+    }
+    const double u = x + 1.5 * pitch, v = y + 1.5 * pitch;  // grid frame
+    const int c = int(std::floor(u / pitch)), r = int(std::floor(v / pitch));
+    if (c < 0 || r < 0 || c >= grid.cols || r >= grid.rows) return kWhite;
+    const double du = u - c * pitch, dv = v - r * pitch;
+    if (du >= grid.tag_size_mm || dv >= grid.tag_size_mm) return kWhite;
+    const cv::Mat& m = bits[size_t(r * grid.cols + c)];
+    const int bc = std::min(7, int(du / grid.tag_size_mm * 8)), br = std::min(7, int(dv / grid.tag_size_mm * 8));
+    return m.at<uchar>(br, bc) ? kBlack : kWhite;
+  };
+  const BoardRenderer renderer(camera);
+  std::vector<CalibrationImage> images;
+  uint32_t n = 0;
+  for (const Pose& pose : RandomPoses(camera, sheet, count, seed)) {
+    images.push_back({"grid" + std::to_string(n),
+                      renderer.RenderShaded(shade, pose.cam_R_board, pose.cam_p_board_mm, seed + 1000 + n)});
+    ++n;
+  }
+  return images;
+}
+
+TEST(CalibrateCameraTest, AprilGridTagCornersAreThePrintedLayout) {
+  const std::vector<cv::Point3f> first = AprilGridTagCorners(kGrid, 0);
+  ASSERT_EQ(first.size(), 4u);
+  EXPECT_EQ(first[0], cv::Point3f(0, 0, 0));
+  EXPECT_EQ(first[2], cv::Point3f(30, 30, 0));
+  const std::vector<cv::Point3f> seventh = AprilGridTagCorners(kGrid, 6);  // row 1, column 1
+  EXPECT_EQ(seventh[0], cv::Point3f(37.5f, 37.5f, 0));
+  EXPECT_EQ(seventh[1], cv::Point3f(67.5f, 37.5f, 0));
+  EXPECT_EQ(seventh[3], cv::Point3f(37.5f, 67.5f, 0));
+}
+
+TEST(CalibrateCameraTest, RecoversIntrinsicsAndDistortionFromAnAprilGrid) {
+  const CameraModel truth = DistortedCamera();
+  const auto images = RenderGridViews(truth, kGrid, 12, 21);
+  const CalibrationResult r = CalibrateFromAprilGrid(images, kGrid);
+  ASSERT_EQ(r.status, CalibrationStatus::kOk) << r.message;
+  PrintErrors("AprilTag grid 5x4, distorted, k1k2p1p2 fit", truth, r);
+  EXPECT_GE(r.images_used, 11);
+  EXPECT_LT(r.rms_px, 0.5);
+  ExpectIntrinsicsNear(truth, r.camera, 0.01, 3.0);
+  EXPECT_NEAR(r.camera.distortion.at<double>(0), -0.12, 0.03);
+  EXPECT_LT(MaxProjectionDifferencePx(truth, r.camera), 3.0);
+  for (const ImageReport& image : r.images) {
+    if (!image.used) continue;
+    EXPECT_EQ(image.corners_px.size() % 4, 0u);
+    EXPECT_GE(image.corners_px.size(), 4u * 16) << image.name;  // most of the 20 tags
+  }
+}
+
+TEST(CalibrateCameraTest, AprilGridRejectsImagesWithoutTagsAndBadSpecs) {
+  auto images = RenderGridViews(ReferenceCamera(), kGrid, 3, 22);
+  images.push_back({"blank", cv::Mat(480, 640, CV_8UC1, cv::Scalar(128))});
+  images.push_back({"unreadable", cv::Mat()});
+  CalibrationOptions options;
+  options.distortion = DistortionModel::kNone;
+  const CalibrationResult r = CalibrateFromAprilGrid(images, kGrid, options);
+  ASSERT_EQ(r.status, CalibrationStatus::kOk) << r.message;
+  EXPECT_EQ(r.images_used, 3);
+  EXPECT_FALSE(r.images[3].used);
+  EXPECT_NE(r.images[3].reject_reason.find("0 grid tag(s) decoded"), std::string::npos) << r.images[3].reject_reason;
+  EXPECT_EQ(r.images[4].reject_reason, "unreadable");
+  // Tags of another id range are not this grid: nothing decodes.
+  AprilGridSpec other = kGrid;
+  other.first_id = 100;
+  EXPECT_EQ(CalibrateFromAprilGrid(images, other, options).status, CalibrationStatus::kTooFewImages);
+  AprilGridSpec bad = kGrid;
+  bad.tag_size_mm = 0;
+  EXPECT_THROW(CalibrateFromAprilGrid(images, bad), std::invalid_argument);
+  bad = kGrid;
+  bad.first_id = 580;  // beyond tag36h11's 587 ids
+  EXPECT_THROW(CalibrateFromAprilGrid(images, bad), std::invalid_argument);
+}
+
 TEST(CalibrateCameraTest, ResultRoundTripsThroughTheCameraFile) {
   const CameraModel truth = DistortedCamera();
   const auto images = RenderViews(truth, kBoard9x6, 10, 4);
@@ -450,6 +570,33 @@ TEST_F(CalibrateCameraCliTest, CalibratesAndWritesTheCameraFile) {
   EXPECT_DOUBLE_EQ(loaded.K(0, 0), summary["K"][0][0].get<double>());
   EXPECT_DOUBLE_EQ(loaded.distortion.at<double>(0), summary["distortion"][0].get<double>());
   EXPECT_LT(MaxProjectionDifferencePx(truth, loaded), 3.0);  // 10 views: measured 2.3 px at the corners
+}
+
+TEST_F(CalibrateCameraCliTest, CalibratesFromAnAprilGrid) {
+  const auto views = RenderGridViews(ReferenceCamera(), kGrid, 6, 31);
+  std::string paths;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const std::string path = dir_ + "/grid" + std::to_string(i) + ".png";
+    ASSERT_TRUE(cv::imwrite(path, views[i].image));
+    paths += " " + path;
+  }
+  const std::string out = dir_ + "/grid_camera.yaml";
+  const auto r = test::RunTool(
+      kTool, "--board apriltag --cols 5 --rows 4 --tag-mm 30 --spacing-mm 7.5 --distortion none --out " + out +
+                 paths);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(r.out);
+  EXPECT_EQ(summary["images_used"], 6);
+  EXPECT_LT(summary["rms_px"].get<double>(), 0.5);
+  ExpectIntrinsicsNear(ReferenceCamera(), LoadCameraFile(out), 0.01, 3.0);
+  // The wrong id range decodes no grid tag: refused.
+  const auto wrong = test::RunTool(
+      kTool, "--board apriltag --cols 5 --rows 4 --tag-mm 30 --spacing-mm 7.5 --first-id 200" + paths);
+  EXPECT_EQ(wrong.exit_code, 1);
+  const auto bad = test::RunTool(
+      kTool, "--board apriltag --cols 30 --rows 20 --tag-mm 30 --spacing-mm 7.5" + paths);  // 600 ids
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
 }
 
 TEST_F(CalibrateCameraCliTest, RefusesWithTooFewImagesAndWritesNothing) {

@@ -1,6 +1,7 @@
 #include "tools/calibrate_camera/calibrate_camera.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -8,6 +9,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "controller/math/assert.h"
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+}
 
 namespace vsgrasp {
 
@@ -24,6 +30,36 @@ std::vector<cv::Point3f> CheckerboardObjectPoints(const CheckerboardSpec& board)
 }
 
 namespace {
+
+void Fit(const std::vector<std::vector<cv::Point3f>>& object_points,
+         const std::vector<std::vector<cv::Point2f>>& image_points, const std::vector<size_t>& used_index,
+         const cv::Size& image_size, const CalibrationOptions& options, CalibrationResult* out);
+
+// An input image as 8-bit grey, or false with the reason it is rejected.
+// `image_size` is set by the first readable image; later ones must match it.
+bool PrepareGrey(const cv::Mat& image, cv::Size* image_size, cv::Mat* grey, std::string* reject_reason) {
+  if (image.empty()) {
+    *reject_reason = "unreadable";
+    return false;
+  }
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
+    *reject_reason = "not an 8-bit grey or colour image";
+    return false;
+  }
+  if (image_size->empty()) *image_size = image.size();
+  if (image.size() != *image_size) {
+    *reject_reason = "size " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                     " differs from the first image's " + std::to_string(image_size->width) + "x" +
+                     std::to_string(image_size->height);
+    return false;
+  }
+  if (image.channels() == 1) {
+    *grey = image.isContinuous() ? image : image.clone();
+  } else {
+    cv::cvtColor(image, *grey, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+  }
+  return true;
+}
 
 int CalibrateFlags(DistortionModel model) {
   switch (model) {
@@ -82,30 +118,8 @@ CalibrationResult CalibrateFromCheckerboard(const std::vector<CalibrationImage>&
   for (size_t i = 0; i < images.size(); ++i) {
     ImageReport& report = result.images[i];
     report.name = images[i].name;
-    const cv::Mat& image = images[i].image;
-    if (image.empty()) {
-      report.reject_reason = "unreadable";
-      continue;
-    }
-    if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 &&
-                                   image.channels() != 4)) {
-      report.reject_reason = "not an 8-bit grey or colour image";
-      continue;
-    }
-    if (image_size.empty()) image_size = image.size();
-    if (image.size() != image_size) {
-      report.reject_reason = "size " + std::to_string(image.cols) + "x" +
-                             std::to_string(image.rows) + " differs from the first image's " +
-                             std::to_string(image_size.width) + "x" +
-                             std::to_string(image_size.height);
-      continue;
-    }
     cv::Mat grey;
-    if (image.channels() == 1) {
-      grey = image;
-    } else {
-      cv::cvtColor(image, grey, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
-    }
+    if (!PrepareGrey(images[i].image, &image_size, &grey, &report.reject_reason)) continue;
     std::vector<cv::Point2f> corners;
     const bool found = cv::findChessboardCorners(
         grey, pattern, corners,
@@ -134,6 +148,17 @@ CalibrationResult CalibrateFromCheckerboard(const std::vector<CalibrationImage>&
 
   const std::vector<cv::Point3f> board_points = CheckerboardObjectPoints(board);
   const std::vector<std::vector<cv::Point3f>> object_points(image_points.size(), board_points);
+  Fit(object_points, image_points, used_index, image_size, options, &result);
+  return result;
+}
+
+namespace {
+
+// Zhang's fit on the views' correspondences, per-image RMS, status.
+void Fit(const std::vector<std::vector<cv::Point3f>>& object_points,
+         const std::vector<std::vector<cv::Point2f>>& image_points, const std::vector<size_t>& used_index,
+         const cv::Size& image_size, const CalibrationOptions& options, CalibrationResult* out) {
+  CalibrationResult& result = *out;
   cv::Mat K, distortion;
   std::vector<cv::Mat> rvecs, tvecs;
   cv::Mat std_intrinsics, std_extrinsics, per_view_errors;
@@ -156,7 +181,7 @@ CalibrationResult CalibrateFromCheckerboard(const std::vector<CalibrationImage>&
 
   for (size_t k = 0; k < used_index.size(); ++k) {
     std::vector<cv::Point2f> projected;
-    cv::projectPoints(board_points, rvecs[k], tvecs[k], K, distortion, projected);
+    cv::projectPoints(object_points[k], rvecs[k], tvecs[k], K, distortion, projected);
     double sum_sq = 0;
     for (size_t j = 0; j < projected.size(); ++j) {
       const cv::Point2f d = projected[j] - image_points[k][j];
@@ -171,9 +196,102 @@ CalibrationResult CalibrateFromCheckerboard(const std::vector<CalibrationImage>&
     result.status = CalibrationStatus::kRmsTooHigh;
     result.message = "reprojection RMS " + std::to_string(rms) + " px exceeds the limit of " +
                      std::to_string(options.max_rms_px) + " px";
-    return result;
+    return;
   }
   result.status = CalibrationStatus::kOk;
+}
+
+}  // namespace
+
+std::vector<cv::Point3f> AprilGridTagCorners(const AprilGridSpec& grid, int index) {
+  const int r = index / grid.cols, c = index % grid.cols;
+  const double pitch = grid.tag_size_mm + grid.spacing_mm;
+  const float x = float(c * pitch), y = float(r * pitch), s = float(grid.tag_size_mm);
+  return {{x, y, 0}, {x + s, y, 0}, {x + s, y + s, 0}, {x, y + s, 0}};
+}
+
+CalibrationResult CalibrateFromAprilGrid(const std::vector<CalibrationImage>& images,
+                                         const AprilGridSpec& grid, const CalibrationOptions& options) {
+  VSGRASP_THROW_UNLESS(grid.cols >= 1 && grid.rows >= 1 && grid.cols * grid.rows >= 2);
+  VSGRASP_THROW_UNLESS(std::isfinite(grid.tag_size_mm) && grid.tag_size_mm > 0);
+  VSGRASP_THROW_UNLESS(std::isfinite(grid.spacing_mm) && grid.spacing_mm >= 0);
+  VSGRASP_THROW_UNLESS(grid.first_id >= 0 && grid.first_id + grid.cols * grid.rows <= 587);  // tag36h11 ids
+  VSGRASP_THROW_UNLESS(grid.min_tags_per_image >= 2);
+  VSGRASP_THROW_UNLESS(options.min_images >= 3);
+  VSGRASP_THROW_UNLESS(std::isfinite(options.max_rms_px) && options.max_rms_px > 0);
+
+  CalibrationResult result;
+  result.images.resize(images.size());
+  apriltag_family_t* family = tag36h11_create();
+  apriltag_detector_t* detector = apriltag_detector_create();
+  // No bit errors: a wrong id would put four wrong correspondences into the fit.
+  apriltag_detector_add_family_bits(detector, family, 0);
+  detector->nthreads = 1;
+  detector->quad_decimate = 1.0f;  // full resolution: corner accuracy matters here
+  detector->quad_sigma = 0.0f;
+  detector->refine_edges = true;
+  const int n_tags = grid.cols * grid.rows;
+  cv::Size image_size;
+  std::vector<std::vector<cv::Point2f>> image_points;
+  std::vector<std::vector<cv::Point3f>> object_points;
+  std::vector<size_t> used_index;
+  for (size_t i = 0; i < images.size(); ++i) {
+    ImageReport& report = result.images[i];
+    report.name = images[i].name;
+    cv::Mat grey;
+    if (!PrepareGrey(images[i].image, &image_size, &grey, &report.reject_reason)) continue;
+    image_u8_t im{grey.cols, grey.rows, int(grey.step[0]), grey.data};
+    zarray_t* detections = apriltag_detector_detect(detector, &im);
+    // Per tag index, its corners (a tag seen twice is ambiguous: dropped).
+    std::vector<int> seen(size_t(n_tags), 0);
+    std::vector<std::array<cv::Point2f, 4>> corners(static_cast<size_t>(n_tags));
+    for (int k = 0; k < zarray_size(detections); ++k) {
+      apriltag_detection_t* det;
+      zarray_get(detections, k, &det);
+      const int index = det->id - grid.first_id;
+      if (det->hamming != 0 || index < 0 || index >= n_tags) continue;
+      ++seen[size_t(index)];
+      // libapriltag's p[] run BL, BR, TR, TL of the printed tag, in pixel
+      // coordinates whose pixel centres are at +0.5; ours (OpenCV's) are at
+      // integers.
+      for (int j = 0; j < 4; ++j) {
+        const double* q = det->p[3 - j];
+        corners[size_t(index)][size_t(j)] = cv::Point2f(float(q[0] - 0.5), float(q[1] - 0.5));
+      }
+    }
+    apriltag_detections_destroy(detections);
+    std::vector<cv::Point2f> img;
+    std::vector<cv::Point3f> obj;
+    for (int t = 0; t < n_tags; ++t) {
+      if (seen[size_t(t)] != 1) continue;
+      const std::vector<cv::Point3f> board = AprilGridTagCorners(grid, t);
+      for (int j = 0; j < 4; ++j) {
+        img.push_back(corners[size_t(t)][size_t(j)]);
+        obj.push_back(board[size_t(j)]);
+      }
+    }
+    const int found = int(img.size() / 4);
+    if (found < grid.min_tags_per_image) {
+      report.reject_reason = std::to_string(found) + " grid tag(s) decoded, at least " +
+                             std::to_string(grid.min_tags_per_image) + " needed";
+      continue;
+    }
+    report.corners_px = img;
+    image_points.push_back(std::move(img));
+    object_points.push_back(std::move(obj));
+    used_index.push_back(i);
+  }
+  apriltag_detector_destroy(detector);
+  tag36h11_destroy(family);
+
+  result.images_used = static_cast<int>(used_index.size());
+  if (result.images_used < options.min_images) {
+    result.status = CalibrationStatus::kTooFewImages;
+    result.message = "the grid was found in " + std::to_string(result.images_used) +
+                     " image(s); at least " + std::to_string(options.min_images) + " are needed";
+    return result;
+  }
+  Fit(object_points, image_points, used_index, image_size, options, &result);
   return result;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 
-// Camera intrinsics and lens distortion from images of a planar checkerboard:
+// Camera intrinsics and lens distortion from images of a planar checkerboard
+// (or of an AprilTag grid, CalibrateFromAprilGrid below, same fit):
 // Zhang's method as OpenCV implements it (METHOD §5: "Intrinsics from Zhang's
 // calibration"; the reference's target is 4 x 4 squares of 22 mm, i.e. 3 x 3
 // inner corners). Corners come from cv::findChessboardCorners refined with
@@ -87,6 +88,35 @@ struct CalibrationResult {
 CalibrationResult CalibrateFromCheckerboard(const std::vector<CalibrationImage>& images,
                                             const CheckerboardSpec& board,
                                             const CalibrationOptions& options = {});
+
+/// An AprilTag grid board (tag36h11, as the perception's AprilTag variant
+/// uses): cols x rows tags, row by row from the top left as printed, ids
+/// first_id, first_id + 1, ...; tag_size_mm is the side of a tag's black
+/// border square (AprilTag's "tag size"), spacing_mm the white gap between
+/// neighbouring tags. Every tag gives its four outer corners, so a view that
+/// shows only part of the board (or has some tags occluded) still counts.
+struct AprilGridSpec {
+  int cols = 0;
+  int rows = 0;
+  double tag_size_mm = 0.0;
+  double spacing_mm = 0.0;
+  int first_id = 0;
+  int min_tags_per_image = 4;  // fewer decoded tags: the image is rejected
+};
+
+/// As CalibrateFromCheckerboard, with corners from libapriltag (tag36h11, no
+/// bit errors accepted, edge refinement on, full resolution) and their
+/// board-frame positions from the tag ids. ImageReport::corners_px holds the
+/// corners of the decoded tags in order of id, four per tag (TL, TR, BR, BL
+/// as printed). Throws std::invalid_argument for a bad grid spec.
+CalibrationResult CalibrateFromAprilGrid(const std::vector<CalibrationImage>& images,
+                                         const AprilGridSpec& grid,
+                                         const CalibrationOptions& options = {});
+
+/// Board-frame corners (mm, z = 0; x right, y down as printed, origin at the
+/// first tag's top-left corner) of the grid's tag `index` (0 = first_id):
+/// TL, TR, BR, BL.
+std::vector<cv::Point3f> AprilGridTagCorners(const AprilGridSpec& grid, int index);
 
 /// Board-frame coordinates (mm, z = 0) of the inner corners in the order
 /// findChessboardCorners reports them: row by row, x fastest.

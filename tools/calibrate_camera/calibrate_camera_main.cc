@@ -1,5 +1,6 @@
 // vsgrasp-calibrate-camera: intrinsics and distortion from images of a
-// checkerboard (Zhang's method, METHOD §5), written as the OpenCV YAML camera
+// checkerboard or an AprilTag grid (tag36h11) (Zhang's method, METHOD §5),
+// written as the OpenCV YAML camera
 // file every tool reads with --camera. A thin shell over
 // tools/calibrate_camera/calibrate_camera.h.
 //
@@ -25,8 +26,14 @@ namespace {
 constexpr char kUsage[] =
     "usage: vsgrasp-calibrate-camera --board checkerboard --cols N --rows M --square-mm S\n"
     "                                [options] IMAGE...\n"
-    "  --cols N, --rows M  INNER corners of the board (4x4 squares = 3x3 inner corners)\n"
-    "  --square-mm S       side of one square in mm\n"
+    "       vsgrasp-calibrate-camera --board apriltag --cols N --rows M --tag-mm T --spacing-mm G\n"
+    "                                [--first-id K] [options] IMAGE...\n"
+    "  --cols N, --rows M  checkerboard: INNER corners (4x4 squares = 3x3 inner corners);\n"
+    "                      apriltag: tags per row and column (ids K, K+1, ... row by row)\n"
+    "  --square-mm S       checkerboard: side of one square in mm\n"
+    "  --tag-mm T          apriltag: side of a tag's black border square in mm\n"
+    "  --spacing-mm G      apriltag: white gap between neighbouring tags in mm\n"
+    "  --first-id K        apriltag: id of the top-left tag (default 0)\n"
     "  --out FILE          write the camera file (OpenCV YAML) there\n"
     "  --max-rms-px R      refuse a calibration whose reprojection RMS exceeds R (default 1.0)\n"
     "  --min-images N      refuse with fewer than N images showing the board (default 3, >= 3)\n"
@@ -56,8 +63,9 @@ int Run(int argc, char** argv) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   std::string board_type, out;
   vsgrasp::CheckerboardSpec board;
+  vsgrasp::AprilGridSpec grid;
   vsgrasp::CalibrationOptions options;
-  bool have_cols = false, have_rows = false, have_square = false;
+  bool have_cols = false, have_rows = false, have_square = false, have_tag = false, have_spacing = false;
   std::vector<std::string> paths;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -71,11 +79,21 @@ int Run(int argc, char** argv) {
     } else if (a == "--board") {
       board_type = value();
     } else if (a == "--cols") {
-      board.cols = ParseInt(value(), "--cols", 2);
+      board.cols = grid.cols = ParseInt(value(), "--cols", 1);
       have_cols = true;
     } else if (a == "--rows") {
-      board.rows = ParseInt(value(), "--rows", 2);
+      board.rows = grid.rows = ParseInt(value(), "--rows", 1);
       have_rows = true;
+    } else if (a == "--tag-mm") {
+      grid.tag_size_mm = vsgrasp::cli::ParseFiniteDouble(value(), "--tag-mm");
+      if (grid.tag_size_mm <= 0) throw CliError("--tag-mm must be > 0");
+      have_tag = true;
+    } else if (a == "--spacing-mm") {
+      grid.spacing_mm = vsgrasp::cli::ParseFiniteDouble(value(), "--spacing-mm");
+      if (grid.spacing_mm < 0) throw CliError("--spacing-mm must be >= 0");
+      have_spacing = true;
+    } else if (a == "--first-id") {
+      grid.first_id = ParseInt(value(), "--first-id", 0);
     } else if (a == "--square-mm") {
       board.square_mm = vsgrasp::cli::ParseFiniteDouble(value(), "--square-mm");
       if (board.square_mm <= 0) throw CliError("--square-mm must be > 0");
@@ -107,14 +125,26 @@ int Run(int argc, char** argv) {
       paths.push_back(a);
     }
   }
-  if (board_type.empty()) throw CliError("--board is required (checkerboard)");
-  if (board_type != "checkerboard") {
-    throw CliError("--board must be checkerboard, got '" + board_type + "'");
+  if (board_type.empty()) throw CliError("--board is required (checkerboard or apriltag)");
+  const bool apriltag = board_type == "apriltag";
+  if (board_type != "checkerboard" && !apriltag) {
+    throw CliError("--board must be checkerboard or apriltag, got '" + board_type + "'");
   }
-  if (!have_cols || !have_rows || !have_square) {
-    throw CliError("--cols, --rows and --square-mm are required");
+  if (apriltag) {
+    if (!have_cols || !have_rows || !have_tag || !have_spacing) {
+      throw CliError("--cols, --rows, --tag-mm and --spacing-mm are required with --board apriltag");
+    }
+    if (grid.cols * grid.rows < 2) throw CliError("the grid needs at least 2 tags");
+    if (grid.first_id + grid.cols * grid.rows > 587) {
+      throw CliError("tag36h11 has ids 0..586: --first-id + cols * rows must be <= 587");
+    }
+  } else {
+    if (!have_cols || !have_rows || !have_square) {
+      throw CliError("--cols, --rows and --square-mm are required");
+    }
+    if (board.cols < 2 || board.rows < 2) throw CliError("--cols and --rows must be >= 2 for a checkerboard");
+    if (board.cols * board.rows < 5) throw CliError("the board needs at least 5 inner corners");
   }
-  if (board.cols * board.rows < 5) throw CliError("the board needs at least 5 inner corners");
   if (paths.empty()) throw CliError("give at least one IMAGE (see --help)");
 
   std::vector<vsgrasp::CalibrationImage> images;
@@ -130,8 +160,8 @@ int Run(int argc, char** argv) {
     images.push_back(std::move(image));
   }
 
-  const vsgrasp::CalibrationResult result =
-      vsgrasp::CalibrateFromCheckerboard(images, board, options);
+  const vsgrasp::CalibrationResult result = apriltag ? vsgrasp::CalibrateFromAprilGrid(images, grid, options)
+                                                     : vsgrasp::CalibrateFromCheckerboard(images, board, options);
 
   nlohmann::json summary;
   const bool fitted = result.status != vsgrasp::CalibrationStatus::kTooFewImages;
