@@ -1,8 +1,16 @@
 // vsgrasp-latency: the percentile and joining arithmetic, and one short run of
 // the CLI checking its JSON's shape (the real pipeline, a few seconds).
 
+#include <dirent.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -264,6 +272,79 @@ TEST(LatencyCli, RefusesABusyBus) {
   EXPECT_NE(r.err.find("another vsgrasp process is running"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("HEARTBEAT_SIM"), std::string::npos) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+// The parent pid of a process, from /proc; -1 if gone.
+pid_t ParentOf(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  std::getline(f, stat);
+  const size_t close = stat.rfind(')');
+  if (close == std::string::npos) return -1;
+  std::istringstream rest(stat.substr(close + 2));
+  char state;
+  pid_t ppid = -1;
+  rest >> state >> ppid;
+  return ppid;
+}
+
+// The harness's child running `program`, or -1.
+pid_t ChildRunning(pid_t parent, const std::string& program) {
+  DIR* d = opendir("/proc");
+  pid_t found = -1;
+  while (dirent* e = d ? readdir(d) : nullptr) {
+    const pid_t pid = static_cast<pid_t>(std::atoi(e->d_name));
+    if (pid <= 0 || ParentOf(pid) != parent) continue;
+    std::ifstream cmd("/proc/" + std::to_string(pid) + "/cmdline");
+    std::string argv0;
+    std::getline(cmd, argv0, '\0');
+    if (argv0.size() >= program.size() &&
+        argv0.compare(argv0.size() - program.size(), program.size(), program) == 0)
+      found = pid;
+  }
+  if (d) closedir(d);
+  return found;
+}
+
+// A pipeline process that dies: the harness stops the rest and exits 1 naming
+// it, with no JSON.
+TEST(LatencyCli, LostProcessIsAnErrorNotACrash) {
+  char dir[] = "/tmp/vsgrasp_latency_lost_XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string out = std::string(dir) + "/stdout", err = std::string(dir) + "/stderr";
+  const pid_t harness = fork();
+  ASSERT_GE(harness, 0);
+  if (harness == 0) {
+    freopen(out.c_str(), "w", stdout);
+    freopen(err.c_str(), "w", stderr);
+    const std::string bin = std::string(VSGRASP_BIN_DIR) + "/vsgrasp-latency";
+    execl(bin.c_str(), bin.c_str(), "--seconds", "30", "--json", "--out", dir, nullptr);
+    _exit(127);
+  }
+  pid_t perception = -1;
+  for (int i = 0; i < 1200 && perception < 0; ++i) {  // up to 60 s for the simulator to start
+    usleep(50000);
+    perception = ChildRunning(harness, "/vsgrasp-perception");
+  }
+  int status = 0;
+  if (perception < 0) {
+    kill(harness, SIGTERM);
+    waitpid(harness, &status, 0);
+    FAIL() << "perception never started";
+  }
+  usleep(500000);
+  const pid_t sim = ChildRunning(harness, "/vsgrasp-sim");
+  ASSERT_GT(sim, 0);
+  kill(perception, SIGKILL);
+  ASSERT_EQ(waitpid(harness, &status, 0), harness);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::ifstream e(err), o(out);
+  const std::string err_text((std::istreambuf_iterator<char>(e)), {});
+  const std::string out_text((std::istreambuf_iterator<char>(o)), {});
+  EXPECT_NE(err_text.find("lost process perception (killed by signal"), std::string::npos) << err_text;
+  EXPECT_TRUE(out_text.empty()) << out_text;
+  EXPECT_NE(kill(sim, 0), 0);  // nothing left behind: the simulator was stopped and reaped
 }
 
 // The real pipeline for a few seconds: the JSON has exactly the documented
