@@ -227,6 +227,11 @@ TEST(CycleBounds, SecondLargestKeepsTwoSpikesInOneWindowApart) {
   EXPECT_GE(pb->p999_ms, pt->p999_ms);
   EXPECT_EQ(pb->max_ms, pt->max_ms);
   EXPECT_LT(pb->p99_ms, 0.2);
+  // Lost messages keep the spikes apart too, once their cycles are known.
+  const Case lossy = RunCase(x, 13, true);
+  ExpectBoundsHold(lossy);
+  EXPECT_LT(lossy.At(1725), 0.2);
+  EXPECT_LT(lossy.At(1800), 0.2);
 }
 
 // Heavy tails, ties and lost messages: the bound must hold on every cycle.

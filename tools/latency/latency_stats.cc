@@ -194,8 +194,9 @@ std::vector<CycleBound> CycleBoundsFromWindows(const std::vector<std::int64_t>& 
   // Where each window's largest value sits, where the messages tell: window n
   // is window n-1 without cycle n-window, with cycle n. A strictly larger max
   // than the previous window's can only be cycle n's own value, larger than
-  // every other in the window; it stays known while the max is unchanged and
-  // it is still inside.
+  // every other in the window (across a lost message it is one of the lost
+  // cycles, so unknown); it stays known while the max is unchanged and it is
+  // still inside.
   std::int64_t prev = -1;
   double prev_max = 0;
   std::int64_t arg = -1;
@@ -205,7 +206,9 @@ std::vector<CycleBound> CycleBoundsFromWindows(const std::vector<std::int64_t>& 
       arg = -1;  // a window not yet full: its "second" is not the second largest
     } else if (consecutive && w.max > prev_max) {
       arg = n;
-    } else if (!(consecutive && w.max == prev_max && arg > n - window)) {
+    } else if (!(arg >= 0 && w.max == prev_max && arg > n - window)) {
+      // Unchanged max with its known cycle still inside: still a largest (its
+      // value is that max), across lost messages too. Else unknown.
       arg = -1;
     }
     w.argmax = arg;
