@@ -68,8 +68,8 @@ struct Scenario {
   FaultConfig faults;
   RandomizeSpec randomize;
   /// "camera": {"antialias_samples": N}: the offscreen multisampling (MuJoCo's
-  /// offsamples; home.xml has 4). 0 renders about a third faster on llvmpipe, with
-  /// aliased edges; -1 keeps the model's.
+  /// offsamples; home.xml has 0). 4 smooths edges at about half again the render
+  /// time on llvmpipe; -1 keeps the model's.
   int antialias_samples = -1;
 };
 

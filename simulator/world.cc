@@ -267,6 +267,12 @@ void World::Step() {
   mj_step1(model_, data_);
   ApplyControls();
   mj_step2(model_, data_);
+  // mj_step2 integrates qpos but leaves the poses (xpos, geom and camera poses)
+  // of the state before it; recomputing them makes the ground truth and the
+  // rendered image describe the same instant as the joint values (they lagged
+  // by one physics step: up to 1.7 mm / 0.3 deg of camera motion). Only
+  // kinematics: the next mj_step1 recomputes everything from qpos anyway.
+  mj_kinematics(model_, data_);
 }
 
 BasePose2d World::BasePose() const {

@@ -18,7 +18,12 @@
   <size njmax="3000" nconmax="600"/>
   <visual>
     <global offwidth="800" offheight="600"/>
-    <quality shadowsize="0" offsamples="4"/>
+    <!-- No multisampling: on llvmpipe 4x MSAA costs about half again per frame
+         (14.6 against 9.6 ms) and made --realtime drop frames with perception and
+         controller beside it on two cores. The principal-point warp resamples
+         bilinearly, which softens the edges a little; a scenario's
+         "camera": {"antialias_samples": 4} brings MSAA back. -->
+    <quality shadowsize="0" offsamples="0"/>
     <map znear="0.01" zfar="50"/>
     <headlight ambient="0.25 0.25 0.25" diffuse="0.3 0.3 0.3" specular="0 0 0"/>
   </visual>
@@ -57,8 +62,8 @@
        convention the texture is mark_<body> and the label geom <body>_label;
        the label side (2 x its geom half-size) equals diameter + 2 margin. -->
   <custom>
-    <text name="mark:cup" data="Rc108*08*10pSmf;v1;D044"/>
-    <numeric name="mark:cup" data="44 3"/>
+    <text name="mark:cup" data="Rc106*06*10pSmf;v1;D036"/>
+    <numeric name="mark:cup" data="36 3"/>
     <text name="mark:bottle" data="Wb106*06*24pSmf;v1;D036"/>
     <numeric name="mark:bottle" data="36 3"/>
     <text name="mark:box" data="Cb105*10*14zMmf;v1;D044"/>
@@ -103,11 +108,15 @@
     </body>
 
     <!-- Household objects. Each label faces -x (toward the robot's start). -->
-    <body name="cup" pos="1.1 0.15 0.41">
+    <!-- A 6 cm cup (the PG70 opens 6.8 cm; an 8 cm mug cannot be grasped across
+         its body), its handle away from the robot, at the table's edge: its grasp
+         is only 5 cm above the top, and 7 cm further back the gripper housing met
+         the table and the jaws closed on the cup's front edge. -->
+    <body name="cup" pos="1.04 0.15 0.41">
       <freejoint name="cup"/>
-      <geom name="cup" class="object" type="cylinder" size="0.04 0.05" mass="0.15" rgba="0.85 0.2 0.2 1"/>
-      <geom name="cup_handle" class="object" type="box" pos="0.045 0 0" size="0.008 0.005 0.03" mass="0.01" rgba="0.85 0.2 0.2 1"/>
-      <geom name="cup_label" class="label" material="mark_cup" pos="-0.0415 0 0" size="0.025 0.025 0.0005"
+      <geom name="cup" class="object" type="cylinder" size="0.03 0.05" mass="0.15" rgba="0.85 0.2 0.2 1"/>
+      <geom name="cup_handle" class="object" type="box" pos="0.035 0 0" size="0.008 0.005 0.03" mass="0.01" rgba="0.85 0.2 0.2 1"/>
+      <geom name="cup_label" class="label" material="mark_cup" pos="-0.0315 0 0" size="0.021 0.021 0.0005"
             quat="0.5 0.5 -0.5 -0.5"/>
     </body>
     <body name="bottle" pos="1.12 -0.2 0.47">

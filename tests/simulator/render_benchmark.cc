@@ -77,7 +77,7 @@ void RunProcess(bool fast, double seconds) {
 }
 
 // Table 1: the library loop, no LCM.
-// `offsamples` >= 0 overrides the model's multisampling (home.xml: 4), to show what
+// `offsamples` >= 0 overrides the model's multisampling (home.xml: 0), to show what
 // anti-aliasing costs on llvmpipe.
 void LibraryLoop(double sim_seconds, int offsamples) {
   using namespace vsgrasp::sim;
