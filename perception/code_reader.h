@@ -71,12 +71,15 @@ struct CodeReaderConfig {
   /// QR code that failed to decode; a tag does not show three finder patterns).
   double qr_agreement_not_tag = 0.9;
   /// Decoders tried in order until one reads the code. The default is chosen
-  /// by measurement (tests/perception/decoder_benchmark.cc): grid decoding alone
-  /// already meets the rate targets at about a tenth of WeChat's time; zbar on the
-  /// patch rescues some partly occluded codes for ~0.8 ms more, only when the
-  /// grid fails. Adding kWeChat gains a few more percent (mostly 60-125 px and
-  /// occluded marks) for ~4 ms per failing mark, which the 3 ms frame budget does
-  /// not allow by default.
+  /// by measurement (tests/perception/decoder_benchmark.cc, 300 scenes, load
+  /// 14-21): grid decoding reads 99.3 % of unoccluded marks >= 125 px and 55 %
+  /// at 60-125 px, at a seventh of WeChat's time; zbar on the patch rescues
+  /// codes whose ring is occluded (grid 61 % -> 94 % of those) only when the
+  /// grid fails. Adding kWeChat reads more at 60-125 px (55.6 -> 62.2 %) and of
+  /// codes partly covered by an occluder (58 -> 74 % at <= 5 % covered), for
+  /// ~5-10 ms per failing mark, which the 3 ms frame budget does not allow by
+  /// default. Codes more than 5 % covered mostly fail with every decoder: the
+  /// canonical payload is a version 1-L symbol (2 correctable codewords).
   std::vector<QrDecoder> qr_decoders = {QrDecoder::kGrid, QrDecoder::kZbar};
   /// Side of the rectified patch that covers the inner disc (0.8 D): 136 px
   /// gives a 21-module code about 4 px per module, which both decoders read best

@@ -88,9 +88,10 @@ TEST(RingDetectorTest, MaskIsExactlyTheColourTableForEveryColour) {
   }
 }
 
-// The run-length components find the same rings as before on scenes whose blue
-// blobs touch diagonally (8-connectivity) and nest (a ring inside a ring's hole).
-TEST(RingDetectorTest, NestedAndDiagonallyTouchingBlobs) {
+// The run-length components: a blue line whose pixels touch only at corners is
+// one 8-connected component (not a ring), two rings of very different sizes are
+// both found, and m00 is the ring's pixel count in the mask.
+TEST(RingDetectorTest, DiagonallyTouchingBlobsAndTwoRings) {
   MarkSpec spec;
   spec.diameter_mm = 80;
   spec.margin_mm = 2;
