@@ -237,6 +237,17 @@ TEST(CampaignSummaryTest, QuantilesInterpolateLinearly) {
   EXPECT_DOUBLE_EQ(*Quantile({1, 2, 3}, 1), 3);
 }
 
+TEST(CampaignSummaryTest, ReasonKindsMaskNumbers) {
+  EXPECT_EQ(ReasonKind("controller FAILED: gripper closed to 0.3 cm without an object"),
+            "controller FAILED: gripper closed to # cm without an object");
+  EXPECT_EQ(ReasonKind("the object was released away from the delivery pose (base 0.25 m and 20.4 deg from it)"),
+            "the object was released away from the delivery pose (base # m and # deg from it)");
+  EXPECT_EQ(ReasonKind("arm module 4 (theta6) error 4 (tracking) in APPROACH"),
+            "arm module # (theta#) error # (tracking) in APPROACH");
+  EXPECT_EQ(ReasonKind("offset -12.5 cm, object Rc1"), "offset # cm, object Rc#");
+  EXPECT_EQ(ReasonKind("no numbers"), "no numbers");
+}
+
 TEST(CampaignSummaryTest, SuccessRateFailuresAndSpreads) {
   std::vector<TrialRecord> rs;
   for (int i = 0; i < 7; ++i) rs.push_back(Record(i, "default", true, 0.2 * (i + 1), 40.0 + i));
@@ -265,6 +276,7 @@ TEST(CampaignSummaryTest, SuccessRateFailuresAndSpreads) {
   const json j = SummaryJson(5, 10, {"default", "paper"}, rs);
   EXPECT_EQ(j["configs"]["default"]["success_rate"], 0.7);
   EXPECT_EQ(j["configs"]["default"]["failures"]["SEARCH"]["count"], 2);
+  EXPECT_EQ(j["configs"]["default"]["failures"]["SEARCH"]["kinds"]["timeout after # s in phase SEARCH"], 2);
   EXPECT_EQ(j["configs"]["paper"]["trials"], 1);
   EXPECT_TRUE(j["configs"]["paper"]["final_cam_error"]["cm"]["p50"].is_null());  // none measured
   EXPECT_EQ(j["paired"]["trials"], 1);  // only trial 0 ran under both

@@ -1,6 +1,7 @@
 #include "tools/campaign/campaign.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -340,6 +341,28 @@ Spread SpreadOf(const std::vector<double>& values) {
   return s;
 }
 
+std::string ReasonKind(const std::string& reason) {
+  std::string out;
+  for (size_t i = 0; i < reason.size();) {
+    const bool starts_number = std::isdigit(static_cast<unsigned char>(reason[i])) ||
+                               ((reason[i] == '-' || reason[i] == '.') && i + 1 < reason.size() &&
+                                std::isdigit(static_cast<unsigned char>(reason[i + 1])) &&
+                                (i == 0 || !std::isalnum(static_cast<unsigned char>(reason[i - 1]))));
+    if (!starts_number) {
+      out += reason[i++];
+      continue;
+    }
+    ++i;
+    while (i < reason.size() && (std::isdigit(static_cast<unsigned char>(reason[i])) ||
+                                 (reason[i] == '.' && i + 1 < reason.size() &&
+                                  std::isdigit(static_cast<unsigned char>(reason[i + 1]))))) {
+      ++i;
+    }
+    out += '#';
+  }
+  return out;
+}
+
 ConfigSummary Summarize(const std::vector<TrialRecord>& records, const std::string& config) {
   ConfigSummary s;
   s.config = config;
@@ -351,7 +374,9 @@ ConfigSummary Summarize(const std::vector<TrialRecord>& records, const std::stri
       ++s.successes;
       if (const auto t = r.TimeS()) time.push_back(*t);
     } else {
-      ++s.failures[r.PhaseReached()][r.Reason().value_or("no reason given")];
+      const std::string reason = r.Reason().value_or("no reason given");
+      ++s.failures[r.PhaseReached()][reason];
+      ++s.failure_kinds[r.PhaseReached()][ReasonKind(reason)];
     }
     if (const auto v = r.CamErrorCm()) cm.push_back(*v);
     if (const auto v = r.CamErrorDeg()) deg.push_back(*v);
@@ -403,7 +428,12 @@ json ConfigSummaryToJson(const ConfigSummary& s) {
       by_reason[reason] = n;
       count += n;
     }
-    failures[phase] = {{"count", count}, {"reasons", by_reason}};
+    json by_kind = json::object();
+    const auto kinds = s.failure_kinds.find(phase);
+    if (kinds != s.failure_kinds.end()) {
+      for (const auto& [kind, n] : kinds->second) by_kind[kind] = n;
+    }
+    failures[phase] = {{"count", count}, {"kinds", by_kind}, {"reasons", by_reason}};
   }
   return {{"trials", s.trials},
           {"successes", s.successes},

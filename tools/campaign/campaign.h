@@ -169,13 +169,20 @@ struct ConfigSummary {
   int trials = 0;
   int successes = 0;
   double success_rate = 0;  // successes / trials (0 for no trials)
-  /// Failures by phase_reached, and within each by reason.
+  /// Failures by phase_reached, and within each by reason (exact text) and by
+  /// kind (ReasonKind: the reason with its numbers masked).
   std::map<std::string, std::map<std::string, int>> failures;
+  std::map<std::string, std::map<std::string, int>> failure_kinds;
   Spread cam_error_cm, cam_error_deg;  // over trials where the grasp started
   Spread time_to_grasp_s;              // over trials where the object was held
   Spread success_time_s;               // episode sim time of the successes
   Spread wall_s;                       // wall time per trial
 };
+
+/// A reason with every number masked as "#" ("gripper closed to 0.3 cm without
+/// an object" -> "gripper closed to # cm without an object"), so failures that
+/// differ only in a measured figure count together.
+std::string ReasonKind(const std::string& reason);
 
 /// Summarizes the records of one configuration (others are ignored).
 ConfigSummary Summarize(const std::vector<TrialRecord>& records, const std::string& config);
