@@ -63,27 +63,23 @@ struct Options {
 
 Options ParseOptions(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw cli::CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--rate") {
-      o.rate_hz = cli::ParseFiniteDouble(value(), "--rate");
+      o.rate_hz = cli::ParseFiniteDouble(args.Value(), "--rate");
       if (!(o.rate_hz >= 1.0 && o.rate_hz <= 2000.0)) throw cli::CliError("--rate must be in [1, 2000] Hz");
     } else if (a == "--sim-clock") {
       o.sim_clock = true;
     } else if (a == "--camera") {
-      o.camera_file = value();
+      o.camera_file = args.Value();
     } else if (a == "--handeye") {
-      o.handeye_file = value();
+      o.handeye_file = args.Value();
     } else if (a == "--config") {
-      o.config = value();
+      o.config = args.Value();
       if (o.config != "default" && o.config != "paper")
         throw cli::CliError("--config must be default or paper");
     } else if (a == "--depth-guess-scale") {
-      o.depth_guess_scale = cli::ParseFiniteDouble(value(), "--depth-guess-scale");
+      o.depth_guess_scale = cli::ParseFiniteDouble(args.Value(), "--depth-guess-scale");
       if (!(o.depth_guess_scale >= 0.5 && o.depth_guess_scale <= 2.0))
         throw cli::CliError("--depth-guess-scale must be in [0.5, 2]");
     } else if (a == "-h" || a == "--help") {

@@ -203,23 +203,19 @@ int Run(int argc, char** argv) {
   std::unique_ptr<TagRegistry> registry;
   bool sim_clock = false;
   MarkDetectorConfig config;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw cli::CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       return 0;
     } else if (a == "--camera") {
       try {
-        camera = LoadCameraFile(value());
+        camera = LoadCameraFile(args.Value());
       } catch (const std::runtime_error& e) {
         throw cli::CliError(e.what());
       }
     } else if (a == "--registry") {
-      registry = std::make_unique<TagRegistry>(TagRegistry::Load(value()));
+      registry = std::make_unique<TagRegistry>(TagRegistry::Load(args.Value()));
     } else if (a == "--sim-clock") {
       sim_clock = true;
     } else if (a == "--no-cache") {

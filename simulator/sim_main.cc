@@ -39,16 +39,12 @@ double PositiveSeconds(const std::string& text, const std::string& what) {
 
 Options ParseOptions(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char* name) -> std::string {
-      if (i + 1 >= argc) throw CliError(std::string(name) + " needs a value");
-      return argv[++i];
-    };
+  for (cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--scenario") {
-      o.scenario = value("--scenario");
+      o.scenario = args.Value();
     } else if (a == "--seed") {
-      const double seed = cli::ParseFiniteDouble(value("--seed"), "--seed");
+      const double seed = cli::ParseFiniteDouble(args.Value(), "--seed");
       if (seed < 0 || seed != std::floor(seed) || seed > 9.0e15) throw CliError("--seed must be a whole number >= 0");
       o.sim.seed = static_cast<uint64_t>(seed);
     } else if (a == "--fast") {
@@ -56,13 +52,13 @@ Options ParseOptions(int argc, char** argv) {
     } else if (a == "--realtime") {
       o.sim.fast = false;
     } else if (a == "--duration") {
-      o.sim.duration_s = PositiveSeconds(value("--duration"), "--duration");
+      o.sim.duration_s = PositiveSeconds(args.Value(), "--duration");
     } else if (a == "--sync-timeout") {
-      o.sim.sync_timeout_s = PositiveSeconds(value("--sync-timeout"), "--sync-timeout");
+      o.sim.sync_timeout_s = PositiveSeconds(args.Value(), "--sync-timeout");
     } else if (a == "--sync-startup-timeout") {
-      o.sim.sync_startup_timeout_s = PositiveSeconds(value("--sync-startup-timeout"), "--sync-startup-timeout");
+      o.sim.sync_startup_timeout_s = PositiveSeconds(args.Value(), "--sync-startup-timeout");
     } else if (a == "--sync") {
-      while (i + 1 < argc && argv[i + 1][0] != '-') o.sim.sync.push_back(argv[++i]);
+      while (args.HasValue()) o.sim.sync.push_back(args.Value());
       if (o.sim.sync.empty()) throw CliError("--sync needs at least one process name");
     } else if (a == "--view") {
       o.sim.view = true;

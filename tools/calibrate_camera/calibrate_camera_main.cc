@@ -67,47 +67,43 @@ int Run(int argc, char** argv) {
   vsgrasp::CalibrationOptions options;
   bool have_cols = false, have_rows = false, have_square = false, have_tag = false, have_spacing = false;
   std::vector<std::string> paths;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (vsgrasp::cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       return 0;
     } else if (a == "--board") {
-      board_type = value();
+      board_type = args.Value();
     } else if (a == "--cols") {
-      board.cols = grid.cols = ParseInt(value(), "--cols", 1);
+      board.cols = grid.cols = ParseInt(args.Value(), "--cols", 1);
       have_cols = true;
     } else if (a == "--rows") {
-      board.rows = grid.rows = ParseInt(value(), "--rows", 1);
+      board.rows = grid.rows = ParseInt(args.Value(), "--rows", 1);
       have_rows = true;
     } else if (a == "--tag-mm") {
-      grid.tag_size_mm = vsgrasp::cli::ParseFiniteDouble(value(), "--tag-mm");
+      grid.tag_size_mm = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--tag-mm");
       if (grid.tag_size_mm <= 0) throw CliError("--tag-mm must be > 0");
       have_tag = true;
     } else if (a == "--spacing-mm") {
-      grid.spacing_mm = vsgrasp::cli::ParseFiniteDouble(value(), "--spacing-mm");
+      grid.spacing_mm = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--spacing-mm");
       if (grid.spacing_mm < 0) throw CliError("--spacing-mm must be >= 0");
       have_spacing = true;
     } else if (a == "--first-id") {
-      grid.first_id = ParseInt(value(), "--first-id", 0);
+      grid.first_id = ParseInt(args.Value(), "--first-id", 0);
     } else if (a == "--square-mm") {
-      board.square_mm = vsgrasp::cli::ParseFiniteDouble(value(), "--square-mm");
+      board.square_mm = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--square-mm");
       if (board.square_mm <= 0) throw CliError("--square-mm must be > 0");
       have_square = true;
     } else if (a == "--out") {
-      out = value();
+      out = args.Value();
       if (out.empty()) throw CliError("--out needs a file name");
     } else if (a == "--max-rms-px") {
-      options.max_rms_px = vsgrasp::cli::ParseFiniteDouble(value(), "--max-rms-px");
+      options.max_rms_px = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--max-rms-px");
       if (options.max_rms_px <= 0) throw CliError("--max-rms-px must be > 0");
     } else if (a == "--min-images") {
-      options.min_images = ParseInt(value(), "--min-images", 3);
+      options.min_images = ParseInt(args.Value(), "--min-images", 3);
     } else if (a == "--distortion") {
-      const std::string m = value();
+      const std::string m = args.Value();
       if (m == "none") {
         options.distortion = vsgrasp::DistortionModel::kNone;
       } else if (m == "k1k2") {

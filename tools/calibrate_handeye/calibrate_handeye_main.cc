@@ -103,29 +103,25 @@ double Positive(const std::string& text, const std::string& what) {
 
 Options ParseOptions(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(0);
     } else if (a == "--camera-out") {
-      o.camera_out = value();
+      o.camera_out = args.Value();
     } else if (a == "--handeye-out") {
-      o.handeye_out = value();
+      o.handeye_out = args.Value();
     } else if (a == "--movements") {
-      o.movements_file = value();
+      o.movements_file = args.Value();
     } else if (a == "--save-images") {
-      o.save_images = value();
+      o.save_images = args.Value();
     } else if (a == "--from-views") {
-      o.from_views = value();
+      o.from_views = args.Value();
     } else if (a == "--sync-name") {
-      o.sync_name = value();
+      o.sync_name = args.Value();
     } else if (a == "--board") {
-      const std::string v = value();
+      const std::string v = args.Value();
       int cols = 0, rows = 0;
       char x = 0, extra = 0;
       if (std::sscanf(v.c_str(), "%d%c%d%c", &cols, &x, &rows, &extra) != 3 || x != 'x' || cols < 2 || rows < 2 ||
@@ -135,38 +131,38 @@ Options ParseOptions(int argc, char** argv) {
       o.settings.board.cols = cols;
       o.settings.board.rows = rows;
     } else if (a == "--square-mm") {
-      o.settings.board.square_mm = Positive(value(), a);
+      o.settings.board.square_mm = Positive(args.Value(), a);
     } else if (a == "--distortion") {
-      const std::string v = value();
+      const std::string v = args.Value();
       if (v == "none") o.settings.intrinsics.distortion = DistortionModel::kNone;
       else if (v == "radial2") o.settings.intrinsics.distortion = DistortionModel::kRadial2;
       else if (v == "radial2-tangential") o.settings.intrinsics.distortion = DistortionModel::kRadial2Tangential;
       else if (v == "radial3-tangential") o.settings.intrinsics.distortion = DistortionModel::kRadial3Tangential;
       else throw CliError("--distortion: expected none, radial2, radial2-tangential or radial3-tangential, got '" + v + "'");
     } else if (a == "--speed") {
-      o.speed = Positive(value(), a);
+      o.speed = Positive(args.Value(), a);
     } else if (a == "--accel") {
-      o.accel = Positive(value(), a);
+      o.accel = Positive(args.Value(), a);
     } else if (a == "--settle-s") {
-      o.settle_s = Positive(value(), a);
+      o.settle_s = Positive(args.Value(), a);
     } else if (a == "--move-timeout-s") {
-      o.move_timeout_s = Positive(value(), a);
+      o.move_timeout_s = Positive(args.Value(), a);
     } else if (a == "--lost-timeout-s") {
-      o.lost_timeout_s = Positive(value(), a);
+      o.lost_timeout_s = Positive(args.Value(), a);
     } else if (a == "--startup-timeout-s") {
-      o.startup_timeout_s = Positive(value(), a);
+      o.startup_timeout_s = Positive(args.Value(), a);
     } else if (a == "--sim-clock") {
       o.sim_clock = true;
     } else if (a == "--ground-truth") {
       o.ground_truth = true;
     } else if (a == "--max-rotation-residual-deg") {
-      o.settings.max_rotation_residual_rad = Positive(value(), a) * M_PI / 180;
+      o.settings.max_rotation_residual_rad = Positive(args.Value(), a) * M_PI / 180;
     } else if (a == "--max-translation-residual-mm") {
-      o.settings.max_translation_residual_cm = Positive(value(), a) / 10;
+      o.settings.max_translation_residual_cm = Positive(args.Value(), a) / 10;
     } else if (a == "--max-rotation-std-deg") {
-      o.settings.max_rotation_std_rad = Positive(value(), a) * M_PI / 180;
+      o.settings.max_rotation_std_rad = Positive(args.Value(), a) * M_PI / 180;
     } else if (a == "--max-translation-std-mm") {
-      o.settings.max_translation_std_cm = Positive(value(), a) / 10;
+      o.settings.max_translation_std_cm = Positive(args.Value(), a) / 10;
     } else {
       throw CliError("unknown argument '" + a + "' (see --help)");
     }

@@ -63,35 +63,31 @@ int Run(int argc, char** argv) {
   int width = 640, height = 480;
   long long count = -1;
   bool loop = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (vsgrasp::cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       return 0;
     } else if (a == "--device") {
-      device = value();
+      device = args.Value();
     } else if (a == "--video") {
-      video = value();
+      video = args.Value();
     } else if (a == "--folder") {
-      folder = value();
+      folder = args.Value();
     } else if (a == "--camera") {
-      camera_file = value();
+      camera_file = args.Value();
     } else if (a == "--rate") {
-      rate_hz = vsgrasp::cli::ParseFiniteDouble(value(), "--rate");
+      rate_hz = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--rate");
       if (rate_hz <= 0 || rate_hz > 1000) throw CliError("--rate must be in (0, 1000]");
     } else if (a == "--size") {
-      const std::string v = value();
+      const std::string v = args.Value();
       if (std::sscanf(v.c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0) {
         throw CliError("--size: expected WxH, e.g. 640x480");
       }
     } else if (a == "--loop") {
       loop = true;
     } else if (a == "--count") {
-      count = static_cast<long long>(vsgrasp::cli::ParseFiniteDouble(value(), "--count"));
+      count = static_cast<long long>(vsgrasp::cli::ParseFiniteDouble(args.Value(), "--count"));
     } else {
       throw CliError("unknown argument '" + a + "' (see --help)");
     }

@@ -90,34 +90,30 @@ long long WholeNumber(const std::string& text, const std::string& what, double l
 
 Options Parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (vsgrasp::cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(0);
     } else if (a == "--trials") {
-      o.trials = static_cast<int>(WholeNumber(value(), "--trials", 1, 100000));
+      o.trials = static_cast<int>(WholeNumber(args.Value(), "--trials", 1, 100000));
     } else if (a == "--seed") {
-      o.seed = WholeNumber(value(), "--seed", 0, 9.0e15);
+      o.seed = WholeNumber(args.Value(), "--seed", 0, 9.0e15);
     } else if (a == "--config") {
-      const std::string c = value();
+      const std::string c = args.Value();
       if (c == "both") o.configs = {"default", "paper"};
       else if (c == "default" || c == "paper") o.configs = {c};
       else throw CliError("--config: default, paper or both");
     } else if (a == "--scenario") {
-      o.scenario = value();
+      o.scenario = args.Value();
     } else if (a == "--timeout") {
-      o.timeout_s = vsgrasp::cli::ParseFiniteDouble(value(), "--timeout");
+      o.timeout_s = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--timeout");
       if (o.timeout_s <= 0) throw CliError("--timeout must be > 0");
     } else if (a == "--wall-timeout") {
-      o.wall_timeout_s = vsgrasp::cli::ParseFiniteDouble(value(), "--wall-timeout");
+      o.wall_timeout_s = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--wall-timeout");
       if (o.wall_timeout_s <= 0) throw CliError("--wall-timeout must be > 0");
     } else if (a == "--depth-scale") {
-      const std::string v = value();
+      const std::string v = args.Value();
       const size_t comma = v.find(',');
       if (comma == std::string::npos) throw CliError("--depth-scale: expected LO,HI");
       o.depth_lo = vsgrasp::cli::ParseFiniteDouble(v.substr(0, comma), "--depth-scale");
@@ -126,13 +122,13 @@ Options Parse(int argc, char** argv) {
         throw CliError("--depth-scale: need 0.5 <= LO <= HI <= 2 (the controller's range)");
       }
     } else if (a == "--out") {
-      o.out = value();
+      o.out = args.Value();
     } else if (a == "--resume") {
       o.resume = true;
     } else if (a == "--no-plots") {
       o.plots = false;
     } else if (a == "--summarize") {
-      o.summarize = value();
+      o.summarize = args.Value();
     } else {
       throw CliError("unknown argument '" + a + "' (see --help)");
     }

@@ -35,6 +35,45 @@ nlohmann::json TransformToJson(const Transform& T);
 /// Throws CliError naming `what` and the problem.
 Transform TransformFromJson(const nlohmann::json& value, const std::string& what);
 
+/// The option loop the tools share, so each states only its options:
+///
+///   for (cli::ArgReader args(argc, argv); args.Next();) {
+///     const std::string& a = args.arg();
+///     if (a == "--seed") o.seed = cli::ParseFiniteDouble(args.Value(), a);
+///     else if (a == "--sync") while (args.HasValue()) o.sync.push_back(args.Value());
+///     else throw cli::CliError("unknown argument '" + a + "'");
+///   }
+///
+/// It borrows argv (which outlives it) and copies nothing else.
+class ArgReader {
+ public:
+  ArgReader(int argc, char** argv) : argc_(argc), argv_(argv) {}
+
+  /// Moves to the next argument; false when none is left.
+  bool Next() {
+    if (++index_ >= argc_) return false;
+    arg_ = argv_[index_];
+    return true;
+  }
+  /// The current argument (an option name or a positional argument).
+  const std::string& arg() const { return arg_; }
+  /// Consumes and returns the argument after the current option. Throws
+  /// CliError "<option> needs a value" at the end of the command line.
+  std::string Value() {
+    if (index_ + 1 >= argc_) throw CliError(arg_ + " needs a value");
+    return argv_[++index_];
+  }
+  /// True when an argument follows that is not an option (does not start with
+  /// '-'): for options that take a list, such as --sync NAME...
+  bool HasValue() const { return index_ + 1 < argc_ && argv_[index_ + 1][0] != '-'; }
+
+ private:
+  int argc_;
+  char** argv_;
+  int index_ = 0;  // argv[0] is the program
+  std::string arg_;
+};
+
 /// Runs body(); on CliError or nlohmann::json::exception prints
 /// "<tool>: error: <message>" on one line to stderr and returns 2. Other
 /// exceptions print the same way and return 3 (a bug, but never a crash).

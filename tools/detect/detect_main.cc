@@ -106,14 +106,10 @@ int Run(int argc, char** argv) {
   config.cache_codes = false;
   TagRegistry registry;
   std::vector<std::string> images;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value; " + kUsage);
-      return argv[++i];
-    };
+  for (cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--camera") {
-      const std::string path = value();
+      const std::string path = args.Value();
       // Checked first: OpenCV's FileStorage logs its own line for a missing file.
       if (!std::ifstream(path)) throw CliError("camera file " + path + ": cannot open it");
       try {
@@ -123,7 +119,7 @@ int Run(int argc, char** argv) {
       }
     } else if (a == "--registry") {
       try {
-        registry = TagRegistry::Load(value());
+        registry = TagRegistry::Load(args.Value());
       } catch (const std::invalid_argument& e) {
         throw CliError(e.what());
       }
@@ -132,7 +128,7 @@ int Run(int argc, char** argv) {
     } else if (a == "--unordered-corners") {
       config.code.unordered_corners = true;
     } else if (a == "--grid-stride") {
-      const double s = cli::ParseFiniteDouble(value(), "--grid-stride");
+      const double s = cli::ParseFiniteDouble(args.Value(), "--grid-stride");
       if (s != std::floor(s) || s < 0 || s > 64) throw CliError("--grid-stride must be an integer in 0..64");
       config.code.module_grid_stride = int(s);
     } else if (a == "--help" || a == "-h") {

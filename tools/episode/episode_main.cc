@@ -58,48 +58,44 @@ struct Options {
 
 Options Parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (vsgrasp::cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(0);
     } else if (a == "--scenario") {
-      o.scenario = value();
+      o.scenario = args.Value();
     } else if (a == "--seed") {
-      const double s = vsgrasp::cli::ParseFiniteDouble(value(), "--seed");
+      const double s = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--seed");
       if (s < 0 || s != static_cast<long long>(s)) throw CliError("--seed: expected a whole number >= 0");
       o.seed = static_cast<long long>(s);
     } else if (a == "--object") {
-      o.object = value();
+      o.object = args.Value();
       if (o.object.size() != 3) throw CliError("--object: expected name + serial, e.g. Cu1");
     } else if (a == "--deliver") {
-      std::stringstream ss(value());
+      std::stringstream ss(args.Value());
       std::string part;
       for (int k = 0; k < 3; ++k) {
         if (!std::getline(ss, part, ',')) throw CliError("--deliver: expected X,Y,YAW");
         o.deliver[k] = vsgrasp::cli::ParseFiniteDouble(part, "--deliver");
       }
     } else if (a == "--timeout") {
-      o.timeout_s = vsgrasp::cli::ParseFiniteDouble(value(), "--timeout");
+      o.timeout_s = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--timeout");
       if (o.timeout_s <= 0) throw CliError("--timeout must be > 0");
     } else if (a == "--config") {
-      o.config = value();
+      o.config = args.Value();
       if (o.config != "default" && o.config != "paper") throw CliError("--config: default or paper");
     } else if (a == "--depth-guess-scale") {
-      o.depth_guess_scale = vsgrasp::cli::ParseFiniteDouble(value(), "--depth-guess-scale");
+      o.depth_guess_scale = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--depth-guess-scale");
       if (!(o.depth_guess_scale >= 0.5 && o.depth_guess_scale <= 2.0)) {
         throw CliError("--depth-guess-scale must be in [0.5, 2]");
       }
     } else if (a == "--run-dir") {
-      o.run_dir = value();
+      o.run_dir = args.Value();
     } else if (a == "--judge") {
       o.judge = true;
     } else if (a == "--result") {
-      o.result_path = value();
+      o.result_path = args.Value();
     } else {
       throw CliError("unknown argument '" + a + "' (see --help)");
     }

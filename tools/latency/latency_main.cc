@@ -87,29 +87,25 @@ struct Options {
 
 Options ParseOptions(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--seconds") {
-      o.seconds = cli::ParseFiniteDouble(value(), "--seconds");
+      o.seconds = cli::ParseFiniteDouble(args.Value(), "--seconds");
       if (!(o.seconds >= 1 && o.seconds <= 3600)) throw CliError("--seconds must be in [1, 3600]");
     } else if (a == "--warmup") {
-      o.warmup_s = cli::ParseFiniteDouble(value(), "--warmup");
+      o.warmup_s = cli::ParseFiniteDouble(args.Value(), "--warmup");
       if (!(o.warmup_s >= 0 && o.warmup_s <= 600)) throw CliError("--warmup must be in [0, 600]");
     } else if (a == "--rate") {
-      o.rate_hz = cli::ParseFiniteDouble(value(), "--rate");
+      o.rate_hz = cli::ParseFiniteDouble(args.Value(), "--rate");
       if (!(o.rate_hz >= 1 && o.rate_hz <= 2000)) throw CliError("--rate must be in [1, 2000] Hz");
     } else if (a == "--stress") {
       o.stress = true;
     } else if (a == "--json") {
       o.json = true;
     } else if (a == "--out") {
-      o.out_dir = value();
+      o.out_dir = args.Value();
     } else if (a == "--object") {
-      o.object = value();
+      o.object = args.Value();
       if (o.object.size() != 3) throw CliError("--object: expected name + serial, e.g. Cu1");
     } else if (a == "--echo") {  // internal: the floor's echo child
       o.echo = true;

@@ -96,33 +96,29 @@ int Main(int argc, char** argv) {
   bool embed_diameter = false, replace = false;
   double diameter_mm = 0, dpi = 300, margin_mm = 0;
   int tag_id = -1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(arg + " needs a value\n" + kUsage);
-      return argv[++i];
-    };
+  for (cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& arg = args.arg();
     if (arg == "--payload") {
-      payload_text = value();
+      payload_text = args.Value();
       have_payload = true;
     } else if (arg == "--diameter-mm") {
-      diameter_mm = cli::ParseFiniteDouble(value(), "--diameter-mm");
+      diameter_mm = cli::ParseFiniteDouble(args.Value(), "--diameter-mm");
       have_diameter = true;
     } else if (arg == "--out") {
-      out_path = value();
+      out_path = args.Value();
     } else if (arg == "--dpi") {
-      dpi = cli::ParseFiniteDouble(value(), "--dpi");
+      dpi = cli::ParseFiniteDouble(args.Value(), "--dpi");
     } else if (arg == "--margin-mm") {
-      margin_mm = cli::ParseFiniteDouble(value(), "--margin-mm");
+      margin_mm = cli::ParseFiniteDouble(args.Value(), "--margin-mm");
     } else if (arg == "--embed-diameter") {
       embed_diameter = true;
     } else if (arg == "--apriltag") {
-      const double id = cli::ParseFiniteDouble(value(), "--apriltag");
+      const double id = cli::ParseFiniteDouble(args.Value(), "--apriltag");
       if (id != static_cast<int>(id)) throw CliError("--apriltag: expected an integer id");
       tag_id = static_cast<int>(id);
       have_tag = true;
     } else if (arg == "--registry") {
-      registry_path = value();
+      registry_path = args.Value();
     } else if (arg == "--replace") {
       replace = true;
     } else if (arg == "--help" || arg == "-h") {

@@ -57,34 +57,30 @@ double Positive(const std::string& text, const std::string& what) {
 
 Options Parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw CliError(a + " needs a value");
-      return argv[++i];
-    };
+  for (vsgrasp::cli::ArgReader args(argc, argv); args.Next();) {
+    const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       std::exit(0);
     } else if (a == "--out") {
-      o.out = value();
+      o.out = args.Value();
     } else if (a == "--fps") {
-      o.fps = Positive(value(), "--fps");
+      o.fps = Positive(args.Value(), "--fps");
       if (o.fps > 120) throw CliError("--fps must be at most 120");
     } else if (a == "--speed") {
-      o.speed = Positive(value(), "--speed");
+      o.speed = Positive(args.Value(), "--speed");
     } else if (a == "--start") {
-      o.start_s = vsgrasp::cli::ParseFiniteDouble(value(), "--start");
+      o.start_s = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--start");
       if (o.start_s < 0) throw CliError("--start must be >= 0");
     } else if (a == "--duration") {
-      o.duration_s = Positive(value(), "--duration");
+      o.duration_s = Positive(args.Value(), "--duration");
     } else if (a == "--still") {
-      o.still = value();
+      o.still = args.Value();
     } else if (a == "--still-at") {
-      o.still_at_s = vsgrasp::cli::ParseFiniteDouble(value(), "--still-at");
+      o.still_at_s = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--still-at");
       if (o.still_at_s < 0) throw CliError("--still-at must be >= 0");
     } else if (a == "--scene") {
-      o.scene = value();
+      o.scene = args.Value();
     } else if (!a.empty() && a[0] == '-') {
       throw CliError("unknown option " + a + " (see --help)");
     } else if (o.log.empty()) {
