@@ -26,7 +26,6 @@
 #include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,10 +37,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -133,16 +132,9 @@ std::string BinDir() {
 }
 
 void MakeDirs(const std::string& path) {
-  std::string partial;
-  std::stringstream ss(path);
-  std::string part;
-  if (!path.empty() && path[0] == '/') partial = "/";
-  while (std::getline(ss, part, '/')) {
-    if (part.empty()) continue;
-    partial += part + "/";
-    if (mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST)
-      throw RunError("cannot create " + partial + ": " + std::strerror(errno));
-  }
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw RunError("cannot create " + path + ": " + ec.message());
 }
 
 std::string LoadAverage() {
