@@ -20,7 +20,8 @@
 //   --depth-guess-scale F  multiply that Z* by F in [0.5, 2] (default 1): a wrong
 //                   depth guess on purpose, as campaigns draw it.
 //
-// Each cycle: drain LCM without blocking, Step, publish BASE_COMMAND and
+// Each cycle: drain LCM without blocking (on the simulated clock: the messages
+// taken one at a time up to the cycle's SIM_CLOCK tick), Step, publish BASE_COMMAND and
 // ARM_COMMAND (every cycle, also when zero: the drivers' watchdogs), and
 // GRIPPER_COMMAND (on change, repeated at 10 Hz), SERVO_STATUS with the loop
 // statistics; heartbeats at 5 Hz. Malformed messages are logged, counted in the
@@ -269,8 +270,10 @@ int Run(int argc, char** argv) {
     // Tracing (lcmtypes/README.md): the image behind the detections this cycle
     // was given, and the cycle that first took them in (traced_*).
     const bool traced_new = in.detections.image_utime > 0 && in.detections.image_utime != traced_image_utime;
-    if (traced_new) traced_consumed_utime = in.now_utime;
-    if (traced_new) traced_image_utime = in.detections.image_utime;
+    if (traced_new) {
+      traced_consumed_utime = in.now_utime;
+      traced_image_utime = in.detections.image_utime;
+    }
     BaseCommandToLcm(out.base, in.now_utime, seq, &base_msg);
     base_msg.source_image_utime = traced_image_utime;
     pub.Publish(ch::kBaseCommand, base_msg);
