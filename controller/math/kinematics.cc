@@ -690,20 +690,25 @@ void WrapRevoluteJoints(JointVector* q) {
   }
 }
 
+// The prologue both numeric solvers share: a non-finite goal or seed is
+// kInvalidInput with an infinite error, and the seed comes back unless it is the
+// non-finite part (never a NaN out); otherwise the iteration starts at the seed.
+bool StartNumericIk(const Transform& base_T_ee, const JointVector& q_seed,
+                    NumericIkResult* result) {
+  if (q_seed.allFinite()) result->q = q_seed;
+  if (base_T_ee.matrix().allFinite() && q_seed.allFinite()) return true;
+  result->status = NumericIkStatus::kInvalidInput;
+  result->error = std::numeric_limits<double>::infinity();
+  return false;
+}
+
 }  // namespace
 
 NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
                                          const JointVector& q_seed,
                                          const NumericIkOptions& options) {
   NumericIkResult result;
-  if (!base_T_ee.matrix().allFinite() || !q_seed.allFinite()) {
-    // The seed comes back unless it is the non-finite part: never a NaN out.
-    if (q_seed.allFinite()) result.q = q_seed;
-    result.status = NumericIkStatus::kInvalidInput;
-    result.error = std::numeric_limits<double>::infinity();
-    return result;
-  }
-  result.q = q_seed;
+  if (!StartNumericIk(base_T_ee, q_seed, &result)) return result;
   const Eigen::Matrix3d R_goal = base_T_ee.linear();
   const Eigen::Vector3d p_goal = base_T_ee.translation();
   // Levenberg-Marquardt adaptation of the damping: divided by 10 after a step
@@ -747,14 +752,7 @@ NumericIkResult NewtonRaphsonInverseKinematics(const Transform& base_T_ee,
                                                const JointVector& q_seed,
                                                const NewtonRaphsonOptions& options) {
   NumericIkResult result;
-  if (!base_T_ee.matrix().allFinite() || !q_seed.allFinite()) {
-    // The seed comes back unless it is the non-finite part: never a NaN out.
-    if (q_seed.allFinite()) result.q = q_seed;
-    result.status = NumericIkStatus::kInvalidInput;
-    result.error = std::numeric_limits<double>::infinity();
-    return result;
-  }
-  result.q = q_seed;
+  if (!StartNumericIk(base_T_ee, q_seed, &result)) return result;
   const Eigen::Matrix3d R_goal = base_T_ee.linear();
   const Eigen::Vector3d p_goal = base_T_ee.translation();
   // Eigen's fixed-size partial-pivot LU: no heap, and its U diagonal gives the
