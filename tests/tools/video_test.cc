@@ -274,7 +274,9 @@ TEST_F(VideoTest, CliWritesTheExpectedFramesInBothContainers) {
 TEST_F(VideoTest, ALogCutShortReplaysItsCompleteEvents) {
   // A recording killed mid-write ends inside an event; what came before is kept.
   const std::string path = Path("cut.log");
-  WriteSyntheticLog(path, {0.5});
+  SyntheticOptions half_second;
+  half_second.seconds = 0.5;
+  WriteSyntheticLog(path, half_second);
   const auto size = fs::file_size(path);
   fs::resize_file(path, size - 100);
   const EpisodeLog log = ReadEpisodeLog(path);
@@ -336,7 +338,9 @@ TEST_F(VideoTest, LogsItCannotReplayAreRefusedWithExit2) {
   ExpectExit2(Path("renamed.log") + out, "'Zz9'");
 
   const std::string log = Path("ok.log");
-  WriteSyntheticLog(log, {0.2});
+  SyntheticOptions short_log;
+  short_log.seconds = 0.2;
+  WriteSyntheticLog(log, short_log);
   ExpectExit2(log + " --out " + Path("x.mkv"), ".avi");
   ExpectExit2(log, "nothing to write");
   ExpectExit2(log + out + " --fps 0", "--fps");
