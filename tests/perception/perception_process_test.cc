@@ -190,7 +190,13 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   lcm_->publish("CAMERA_INFO", &info);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const cv::Mat frame(120, 160, CV_8UC3, cv::Scalar(90, 100, 110));
-  for (int i = 1; i <= 30; ++i) PublishImage(frame, i);  // a burst, faster than processing
+  // The process is stopped while the burst arrives, so all 30 frames wait in its
+  // socket when it resumes, however fast it processes one (a burst published
+  // while it ran was sometimes processed frame by frame: a flaky test).
+  ASSERT_EQ(kill(pid_, SIGSTOP), 0);
+  for (int i = 1; i <= 30; ++i) PublishImage(frame, i);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_EQ(kill(pid_, SIGCONT), 0);
   WaitFor([&] {
     return !listener_.detections.empty() && listener_.detections.back().image_seq == 30;
   }, 10);
@@ -200,7 +206,9 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   int skipped = 0;
   for (const auto& d : listener_.detections) skipped += d.frames_skipped;
   EXPECT_EQ(processed + skipped, 30);  // every frame either processed or counted
-  // A burst arrives faster than frames are processed: stale ones are dropped.
+  // Stale frames are dropped: the process drains what has arrived and works on
+  // the newest (LCM's receive thread hands the queued frames over as they are
+  // reassembled, so a drain may end early and a few more get processed).
   EXPECT_GT(skipped, 0) << processed << " processed";
 }
 

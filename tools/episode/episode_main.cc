@@ -127,12 +127,21 @@ class Judge {
 
   int Run() {
     const auto wall_start = std::time(nullptr);
-    // Finished on the ground truth of tick N, the judge still acknowledges
-    // SIM_CLOCK N before it leaves, so the simulator always ends on tick N + 1
-    // and its final-state digest compares between runs of one seed.
-    while (!(judge_.Finished() && clock_.NowUtime() >= last_truth_utime_) &&
-           !vsgrasp::runtime::StopRequested()) {
+    // Finished on the ground truth of tick N, the judge acknowledges SIM_CLOCK N
+    // and then waits, without acknowledging, for SIM_CLOCK N + 1: the simulator
+    // has then taken every acknowledgement of tick N and stepped to N + 1, where
+    // it waits, so the launcher's SIGTERM finds it on the same tick on every run
+    // and its final-state digest compares between runs of one seed. (Leaving
+    // right after the acknowledgement raced the simulator's handling of it.)
+    int64_t verdict_tick = -1;
+    std::time_t verdict_wall = 0;
+    while (!vsgrasp::runtime::StopRequested()) {
       if (vsgrasp::runtime::HandleFor(*lcm_, 100) < 0) break;
+      if (verdict_tick >= 0) {
+        // A simulator that died with the verdict must not hold the judge.
+        if (clock_.tick() > verdict_tick || std::time(nullptr) - verdict_wall > 5) break;
+        continue;
+      }
       // The judge is a --sync process: the task goes out in response to a
       // SIM_CLOCK tick, before that tick's acknowledgement, so it reaches the
       // controller after the tick on every run (sent on ground truth, it could
@@ -140,6 +149,10 @@ class Judge {
       // reproducible from its seed).
       if (seen_truth_ && clock_.tick() >= 0) MaybeSendTask(clock_.NowUtime());
       clock_.Acknowledge();
+      if (judge_.Finished() && clock_.NowUtime() >= last_truth_utime_) {
+        verdict_tick = clock_.tick();
+        verdict_wall = std::time(nullptr);
+      }
       // A guard on wall time too, in case simulated time stops altogether.
       if (std::time(nullptr) - wall_start > 3 * 3600) break;
     }
@@ -150,6 +163,7 @@ class Judge {
 
  private:
   void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* gt) {
+    if (judge_.Finished()) return;  // the verdict stands
     judge_.OnGroundTruth(*gt);
     last_truth_utime_ = gt->utime;
     seen_truth_ = true;  // the judge can place the object: the task may go out
