@@ -27,6 +27,23 @@ PinholeIntrinsics PinholeIntrinsics::Reference() {
   return k;
 }
 
+void MakeOffscreenScene(const mjModel* model, int max_geoms, const char* who,
+                        mjvScene* scene, mjrContext* context) {
+  mjv_defaultScene(scene);
+  mjv_makeScene(model, scene, max_geoms);
+  scene->flags[mjRND_SHADOW] = 0;
+  scene->flags[mjRND_REFLECTION] = 0;
+  mjr_defaultContext(context);
+  mjr_makeContext(model, context, mjFONTSCALE_100);
+  mjr_setBuffer(mjFB_OFFSCREEN, context);
+  if (context->currentBuffer != mjFB_OFFSCREEN) {
+    mjr_freeContext(context);
+    mjv_freeScene(scene);
+    throw std::runtime_error(std::string(who) +
+                             ": no offscreen framebuffer (is a GL context current?)");
+  }
+}
+
 CameraRenderer::CameraRenderer(const mjModel* model, int camera_id,
                                const PinholeIntrinsics& intrinsics)
     : intrinsics_(intrinsics), camera_id_(camera_id) {
@@ -54,19 +71,8 @@ CameraRenderer::CameraRenderer(const mjModel* model, int camera_id,
   camera_.fixedcamid = camera_id;
   mjv_defaultOption(&option_);
   for (int i = 0; i < mjNGROUP; ++i) option_.sitegroup[i] = 0;  // sites are markers, not scenery
-  mjv_defaultScene(&scene_);
-  mjv_makeScene(model, &scene_, 2000);
-  scene_.flags[mjRND_SHADOW] = 0;
-  scene_.flags[mjRND_REFLECTION] = 0;
+  MakeOffscreenScene(model, 2000, "CameraRenderer", &scene_, &context_);
   scene_.flags[mjRND_SKYBOX] = 0;
-  mjr_defaultContext(&context_);
-  mjr_makeContext(model, &context_, mjFONTSCALE_100);
-  mjr_setBuffer(mjFB_OFFSCREEN, &context_);
-  if (context_.currentBuffer != mjFB_OFFSCREEN) {
-    mjr_freeContext(&context_);
-    mjv_freeScene(&scene_);
-    throw std::runtime_error("CameraRenderer: no offscreen framebuffer (is a GL context current?)");
-  }
   raw_.create(k.height_px, render_width_, CV_8UC3);
 }
 

@@ -27,6 +27,14 @@
 
 namespace vsgrasp::sim {
 
+/// Makes `scene` (room for `max_geoms`, shadows and reflections off) and an
+/// offscreen `context` for `model` on the current GL context: the set-up every
+/// offscreen renderer of the project shares. Throws std::runtime_error naming
+/// `who` when no offscreen framebuffer is available, with both freed again. On
+/// success the caller owns both (mjr_freeContext, mjv_freeScene).
+void MakeOffscreenScene(const mjModel* model, int max_geoms, const char* who,
+                        mjvScene* scene, mjrContext* context);
+
 struct PinholeIntrinsics {
   int width_px = 640;
   int height_px = 480;

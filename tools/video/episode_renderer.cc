@@ -80,18 +80,7 @@ FreeViewRenderer::FreeViewRenderer(const mjModel* model, int width_px, int heigh
   }
   mjv_defaultOption(&option_);
   for (int i = 0; i < mjNGROUP; ++i) option_.sitegroup[i] = 0;
-  mjv_defaultScene(&scene_);
-  mjv_makeScene(model, &scene_, 4000);
-  scene_.flags[mjRND_SHADOW] = 0;
-  scene_.flags[mjRND_REFLECTION] = 0;
-  mjr_defaultContext(&context_);
-  mjr_makeContext(model, &context_, mjFONTSCALE_100);
-  mjr_setBuffer(mjFB_OFFSCREEN, &context_);
-  if (context_.currentBuffer != mjFB_OFFSCREEN) {
-    mjr_freeContext(&context_);
-    mjv_freeScene(&scene_);
-    throw std::runtime_error("FreeViewRenderer: no offscreen framebuffer (is a GL context current?)");
-  }
+  sim::MakeOffscreenScene(model, 4000, "FreeViewRenderer", &scene_, &context_);
   raw_.create(height_px, width_px, CV_8UC3);
 }
 
