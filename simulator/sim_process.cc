@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/pose.h"
 #include "lcmtypes/runtime/runtime.h"
 #include "simulator/camera_faults.h"
 #include "simulator/camera_renderer.h"
@@ -47,17 +48,6 @@ constexpr auto kWallHeartbeat = std::chrono::milliseconds(200);
 constexpr auto kViewPeriod = std::chrono::milliseconds(50);
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
-
-vsgrasp_lcm::pose_t PoseMsg(const Transform& T_cm) {
-  vsgrasp_lcm::pose_t p{};
-  for (int i = 0; i < 3; ++i) p.position_m[i] = T_cm.translation()[i] / 100.0;
-  const Eigen::Quaterniond q(T_cm.linear());
-  p.orientation_wxyz[0] = q.w();
-  p.orientation_wxyz[1] = q.x();
-  p.orientation_wxyz[2] = q.y();
-  p.orientation_wxyz[3] = q.z();
-  return p;
-}
 
 bool AllFinite(std::initializer_list<double> values) {
   for (double v : values) {
@@ -370,20 +360,20 @@ struct SimProcess::Impl {
 
       vsgrasp_lcm::ground_truth_t gt{};
       gt.utime = utime;
-      gt.world_T_base = PoseMsg(world.world_T_base_cm());
-      gt.world_T_ee = PoseMsg(world.world_T_ee_cm());
-      gt.world_T_camera = PoseMsg(world.world_T_cam_cm());
+      gt.world_T_base = runtime::PoseFromTransform(world.world_T_base_cm(), 100.0);
+      gt.world_T_ee = runtime::PoseFromTransform(world.world_T_ee_cm(), 100.0);
+      gt.world_T_camera = runtime::PoseFromTransform(world.world_T_cam_cm(), 100.0);
       for (int i = 0; i < 3; ++i) gt.q[i] = 0.0;
       for (int i = 0; i < 3; ++i) gt.q[3 + i] = world.ArmPosition(1 + i);
       gt.gripper_width_m = world.GripperWidth();
       for (const std::string& body : world.FreeBodies()) {
         vsgrasp_lcm::object_state_t o{};
         o.id = ids.count(body) ? ids[body] : body;
-        o.world_T_object = PoseMsg(world.world_T_object_bottom_cm(body));
+        o.world_T_object = runtime::PoseFromTransform(world.world_T_object_bottom_cm(body), 100.0);
         bool has_mark = false;
         for (const MarkInfo& m : world.marks()) has_mark = has_mark || m.object_body == body;
         // Objects without a mark: their own frame.
-        o.world_T_mark = has_mark ? PoseMsg(world.world_T_mark_cm(body)) : o.world_T_object;
+        o.world_T_mark = has_mark ? runtime::PoseFromTransform(world.world_T_mark_cm(body), 100.0) : o.world_T_object;
         o.held = world.IsHeld(body) && !world.TouchesOtherThanJaws(body);
         o.lift_m = (world.world_T_body_cm(body).translation().z() - start_z[body]) / 100.0;
         gt.objects.push_back(o);

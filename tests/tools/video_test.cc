@@ -19,6 +19,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/pose.h"
 #include "simulator/world.h"
 #include "tests/tools/run_command.h"
 #include "tools/video/episode_renderer.h"
@@ -32,17 +33,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using vsgrasp::test::RunTool;
-
-vsgrasp_lcm::pose_t PoseMsg(const Transform& T_cm) {
-  vsgrasp_lcm::pose_t p{};
-  for (int i = 0; i < 3; ++i) p.position_m[i] = T_cm.translation()[i] / 100.0;
-  const Eigen::Quaterniond q(T_cm.linear());
-  p.orientation_wxyz[0] = q.w();
-  p.orientation_wxyz[1] = q.x();
-  p.orientation_wxyz[2] = q.y();
-  p.orientation_wxyz[3] = q.z();
-  return p;
-}
 
 class LogWriter {
  public:
@@ -118,15 +108,15 @@ void WriteSyntheticLog(const std::string& path, const SyntheticOptions& o = {}) 
     if (k % 2 == 0 && o.ground_truth) {
       vsgrasp_lcm::ground_truth_t gt{};
       gt.utime = utime;
-      gt.world_T_base = PoseMsg(w.world_T_base_cm());
-      gt.world_T_ee = PoseMsg(w.world_T_ee_cm());
-      gt.world_T_camera = PoseMsg(w.world_T_cam_cm());
+      gt.world_T_base = runtime::PoseFromTransform(w.world_T_base_cm(), 100.0);
+      gt.world_T_ee = runtime::PoseFromTransform(w.world_T_ee_cm(), 100.0);
+      gt.world_T_camera = runtime::PoseFromTransform(w.world_T_cam_cm(), 100.0);
       gt.gripper_width_m = w.GripperWidth();
       for (const std::string& body : w.FreeBodies()) {
         vsgrasp_lcm::object_state_t obj{};
         obj.id = ids.count(body) ? ids[body] : body;
         if (gt.objects.empty() && !o.rename_object.empty()) obj.id = o.rename_object;
-        obj.world_T_object = PoseMsg(w.world_T_object_bottom_cm(body));
+        obj.world_T_object = runtime::PoseFromTransform(w.world_T_object_bottom_cm(body), 100.0);
         obj.world_T_mark = obj.world_T_object;
         obj.held = body == "bottle";
         gt.objects.push_back(obj);

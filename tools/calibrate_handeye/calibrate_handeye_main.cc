@@ -37,6 +37,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/pose.h"
 #include "lcmtypes/runtime/runtime.h"
 #include "tools/calibrate_handeye/calibrate_handeye.h"
 #include "tools/camera/camera_file.h"
@@ -188,14 +189,6 @@ class RobotError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-Transform PoseToTransformCm(const vsgrasp_lcm::pose_t& p) {
-  Transform T = Transform::Identity();
-  T.linear() = Eigen::Quaterniond(p.orientation_wxyz[0], p.orientation_wxyz[1], p.orientation_wxyz[2],
-                                  p.orientation_wxyz[3]).normalized().toRotationMatrix();
-  T.translation() = Eigen::Vector3d(p.position_m[0], p.position_m[1], p.position_m[2]) * 100.0;
-  return T;
-}
-
 // The LCM side: latest arm status, images on request, ground truth.
 class Session {
  public:
@@ -274,8 +267,8 @@ class Session {
     image_ready_ = true;
   }
   void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* msg) {
-    truth_ = PoseToTransformCm(msg->world_T_ee).inverse() * PoseToTransformCm(msg->world_T_camera);
-    const Transform base = PoseToTransformCm(msg->world_T_base);
+    truth_ = runtime::TransformFromPose(msg->world_T_ee, 100.0).inverse() * runtime::TransformFromPose(msg->world_T_camera, 100.0);
+    const Transform base = runtime::TransformFromPose(msg->world_T_base, 100.0);
     if (!base0_) base0_ = base;
     base_drift_cm_ = std::max(base_drift_cm_, (base.translation() - base0_->translation()).norm());
   }

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "controller/math/rotation.h"
+#include "lcmtypes/runtime/pose.h"
 
 namespace vsgrasp {
 
@@ -13,16 +14,6 @@ namespace {
 
 constexpr const char* kPhaseNames[] = {"IDLE", "SEARCH", "APPROACH", "LOOK", "MOVE",
                                        "GRASP", "LIFT", "DELIVER", "DONE", "FAILED"};
-
-Eigen::Isometry3d FromPose(const vsgrasp_lcm::pose_t& p) {
-  Eigen::Quaterniond q(p.orientation_wxyz[0], p.orientation_wxyz[1], p.orientation_wxyz[2],
-                       p.orientation_wxyz[3]);
-  if (!(q.norm() > 1e-9)) q = Eigen::Quaterniond::Identity();
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = Eigen::Vector3d(p.position_m[0], p.position_m[1], p.position_m[2]);
-  return T;
-}
 
 double Yaw(const Eigen::Isometry3d& T) {
   const Eigen::Vector3d x = T.linear().col(0);
@@ -48,7 +39,7 @@ void EpisodeJudge::OnServoStatus(const vsgrasp_lcm::servo_status_t& status) {
   if (phase != 9 && phase > highest_phase_) highest_phase_ = phase;
   if (status.has_goal) {
     have_goal_ = true;
-    mark_T_cam_goal_ = FromPose(status.mark_T_cam_goal);
+    mark_T_cam_goal_ = runtime::TransformFromPose(status.mark_T_cam_goal, 1.0);
   }
   if (phase >= 5 && phase <= 8) grasp_started_ = true;
   if ((phase == 8 || phase == 9) && !controller_ended_) {
@@ -64,7 +55,7 @@ void EpisodeJudge::OnServoStatus(const vsgrasp_lcm::servo_status_t& status) {
 void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
   if (finished_) return;
   now_utime_ = gt.utime;
-  const Eigen::Isometry3d world_T_base = FromPose(gt.world_T_base);
+  const Eigen::Isometry3d world_T_base = runtime::TransformFromPose(gt.world_T_base, 1.0);
   if (!have_origin_) {
     have_origin_ = true;
     world_T_odom_ = world_T_base;
@@ -79,7 +70,7 @@ void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
     // then, against where the controller meant it to be.
     if (grasp_started_ && !cam_error_cm_ && have_goal_) {
       const Eigen::Isometry3d mark_T_cam =
-          FromPose(object->world_T_mark).inverse() * FromPose(gt.world_T_camera);
+          runtime::TransformFromPose(object->world_T_mark, 1.0).inverse() * runtime::TransformFromPose(gt.world_T_camera, 1.0);
       cam_error_cm_ = 100.0 * (mark_T_cam.translation() - mark_T_cam_goal_.translation()).norm();
       cam_error_deg_ = RotationAngleBetween(mark_T_cam.linear(), mark_T_cam_goal_.linear()) *
                        180.0 / M_PI;

@@ -6,6 +6,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/pose.h"
 
 namespace vsgrasp::video {
 namespace {
@@ -70,15 +71,6 @@ void Validate(const vsgrasp_lcm::arm_status_t& arm) {
 
 }  // namespace
 
-Transform TransformFromPoseCm(const vsgrasp_lcm::pose_t& pose) {
-  const Eigen::Quaterniond q(pose.orientation_wxyz[0], pose.orientation_wxyz[1], pose.orientation_wxyz[2],
-                             pose.orientation_wxyz[3]);
-  Transform T = Transform::Identity();
-  T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = 100.0 * Eigen::Vector3d(pose.position_m[0], pose.position_m[1], pose.position_m[2]);
-  return T;
-}
-
 EpisodeLog ReadEpisodeLog(const std::string& path) {
   FILE* probe = std::fopen(path.c_str(), "rb");
   if (probe == nullptr) throw ReplayError("cannot open " + path);
@@ -142,7 +134,7 @@ SceneReplayer::SceneReplayer(sim::World* world) : world_(world) {
 void SceneReplayer::Apply(const ReplayState& state) {
   const vsgrasp_lcm::ground_truth_t& gt = *state.ground_truth;
   // Base: world_T_base = planar(x, y, yaw) * base_body_in_joint_frame.
-  const Transform planar = TransformFromPoseCm(gt.world_T_base) * base_body_in_joint_frame_cm_.inverse();
+  const Transform planar = runtime::TransformFromPose(gt.world_T_base, 100.0) * base_body_in_joint_frame_cm_.inverse();
   sim::BasePose2d base;
   base.x_m = planar.translation().x() / 100.0;
   base.y_m = planar.translation().y() / 100.0;
@@ -171,12 +163,12 @@ void SceneReplayer::Apply(const ReplayState& state) {
     if (it == bodies_by_id_.end()) {
       throw ReplayError("object '" + o.id + "' of the log is not in the scene (another scene file?)");
     }
-    const Transform body_cm = TransformFromPoseCm(o.world_T_object) * body_in_object_frame_cm_.at(it->second);
+    const Transform body_cm = runtime::TransformFromPose(o.world_T_object, 100.0) * body_in_object_frame_cm_.at(it->second);
     world_->SetBodyPose(it->second, body_cm.translation() / 100.0, Eigen::Quaterniond(body_cm.linear()));
   }
   world_->Forward();
 
-  const Transform logged = TransformFromPoseCm(gt.world_T_camera);
+  const Transform logged = runtime::TransformFromPose(gt.world_T_camera, 100.0);
   const Transform replayed = world_->world_T_cam_cm();
   camera_mismatch_m_ = (logged.translation() - replayed.translation()).norm() / 100.0;
   camera_mismatch_rad_ = Eigen::AngleAxisd(logged.linear().transpose() * replayed.linear()).angle();

@@ -66,8 +66,6 @@ struct ReplayState {
 };
 ReplayState StateAt(const EpisodeLog& log, int64_t utime);
 
-Transform TransformFromPoseCm(const vsgrasp_lcm::pose_t& pose);
-
 /// Sets a World to logged states (base, arm, gripper, objects) and runs mj_forward.
 class SceneReplayer {
  public:
