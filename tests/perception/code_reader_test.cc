@@ -13,6 +13,7 @@
 #include "perception/mark.h"
 #include "perception/registry.h"
 #include "perception/ring_detector.h"
+#include "tests/perception/detector_evaluation.h"
 #include "tests/perception/scene_generator.h"
 
 namespace vsgrasp {
@@ -22,19 +23,6 @@ namespace {
 cv::Point2d TruthPx(const test::SceneMark& m, const cv::Point2d& d) {
   const Eigen::Vector3d p = m.image_H_plane * Eigen::Vector3d(d.x * m.diameter_mm, d.y * m.diameter_mm, 1);
   return {p.x() / p.z(), p.y() / p.z()};
-}
-
-int MatchRing(const test::SceneMark& m, const std::vector<RingDetection>& rings) {
-  int best = -1;
-  double best_d = std::max(3.0, 0.15 * m.apparent_diameter_px);
-  for (size_t i = 0; i < rings.size(); ++i) {
-    const double d = std::hypot(rings[i].center_px.x - m.center_px.x, rings[i].center_px.y - m.center_px.y);
-    if (d < best_d) {
-      best_d = d;
-      best = int(i);
-    }
-  }
-  return best;
 }
 
 double Quantile(std::vector<double> v, double q) {
@@ -143,7 +131,7 @@ TEST(CodeReader, DecodesAndLocatesGeneratedMarks) {
       if (m.border_cut || m.occluded_fraction > 0) continue;
       const int b = m.apparent_diameter_px < 60 ? 0 : (m.apparent_diameter_px < 125 ? 1 : 2);
       ++n[b];
-      const int ri = MatchRing(m, rings);
+      const int ri = test::MatchRing(m, rings);
       if (ri < 0) continue;
       if (reader.Read(s.image, rings[ri], &reading) != CodeReadStatus::kDecoded) continue;
       if (reading.text != m.payload_text) {

@@ -32,6 +32,7 @@
 #include "perception/code_reader.h"
 #include "perception/mark_detector.h"
 #include "perception/ring_detector.h"
+#include "tests/perception/detector_evaluation.h"
 #include "tests/perception/scene_generator.h"
 
 namespace {
@@ -85,20 +86,6 @@ struct Method {
   int wrong = 0;          // decoded text that is not the mark's payload
   std::vector<double> ms;  // per mark (ROI) or per frame (whole image)
 };
-
-// The ground-truth mark a ring detection belongs to (detector_evaluation.h's rule).
-int MatchRing(const test::SceneMark& m, const std::vector<RingDetection>& rings) {
-  int best = -1;
-  double best_d = std::max(3.0, 0.15 * m.apparent_diameter_px);
-  for (size_t i = 0; i < rings.size(); ++i) {
-    const double d = std::hypot(rings[i].center_px.x - m.center_px.x, rings[i].center_px.y - m.center_px.y);
-    if (d < best_d) {
-      best_d = d;
-      best = int(i);
-    }
-  }
-  return best;
-}
 
 }  // namespace
 
@@ -188,7 +175,7 @@ int main(int argc, char** argv) {
       methods[kWholeZbar].decoded[b] += zbar_texts.count(m.payload_text) > 0;
       methods[kWholeWechat].decoded_clear[b] += clear && wechat_texts.count(m.payload_text) > 0;
       methods[kWholeZbar].decoded_clear[b] += clear && zbar_texts.count(m.payload_text) > 0;
-      const int ri = MatchRing(m, rings);
+      const int ri = test::MatchRing(m, rings);
       if (ri < 0) continue;
       ++ring_found[b];
       for (size_t k = 0; k < readers.size(); ++k) {

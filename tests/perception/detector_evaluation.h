@@ -31,21 +31,27 @@ struct DetectionTally {
   double MedianCentreError() const { return CentreErrorQuantile(0.5); }
 };
 
-// A detection matches a true mark when its centre is within max(3 px, 15 % of
-// the mark's apparent diameter) of the true centre.
+// The index of the ring detection that matches true mark `m` (-1: none): the
+// nearest whose centre is within max(3 px, 15 % of the mark's apparent
+// diameter) of the true centre.
+inline int MatchRing(const SceneMark& m, const std::vector<RingDetection>& found) {
+  int best = -1;
+  double best_d = std::max(3.0, 0.15 * m.apparent_diameter_px);
+  for (size_t i = 0; i < found.size(); ++i) {
+    const double d = std::hypot(found[i].center_px.x - m.center_px.x, found[i].center_px.y - m.center_px.y);
+    if (d < best_d) {
+      best_d = d;
+      best = int(i);
+    }
+  }
+  return best;
+}
+
 inline void Score(const Scene& scene, const std::vector<RingDetection>& found, DetectionTally* t) {
   std::vector<bool> used(found.size(), false);
   for (const SceneMark& m : scene.marks) {
     ++t->marks;
-    int best = -1;
-    double best_d = std::max(3.0, 0.15 * m.apparent_diameter_px);
-    for (size_t i = 0; i < found.size(); ++i) {
-      const double d = std::hypot(found[i].center_px.x - m.center_px.x, found[i].center_px.y - m.center_px.y);
-      if (d < best_d) {
-        best_d = d;
-        best = int(i);
-      }
-    }
+    const int best = MatchRing(m, found);
     if (best >= 0) used[best] = true;
     if (m.border_cut) {
       ++t->cut;
@@ -63,7 +69,8 @@ inline void Score(const Scene& scene, const std::vector<RingDetection>& found, D
       t->found_small += best >= 0;
     }
     if (best >= 0) {
-      t->centre_errors_px.push_back(best_d);
+      t->centre_errors_px.push_back(
+          std::hypot(found[best].center_px.x - m.center_px.x, found[best].center_px.y - m.center_px.y));
       t->wrongly_flagged_whole += found[best].border_cut;
     }
   }
