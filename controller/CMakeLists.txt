@@ -7,6 +7,7 @@ add_library(vsgrasp_controller
   desired_grasp.cc
   look_and_move.cc
   odometry_calibration.cc
+  search_memory.cc
   servo_controller.cc
 )
 target_link_libraries(vsgrasp_controller PUBLIC vsgrasp_math)

@@ -148,6 +148,8 @@ void ServoController::EnterStage(Stage stage) {
   stage_ = stage;
   stage_start_utime_ = now_utime_;
   rest_since_utime_ = -1;
+  turn_accum_rad_ = 0.0;
+  turn_prev_yaw_ = base_pose_.yaw_rad;
 }
 
 void ServoController::Fail(const char* fmt, ...) {
@@ -171,22 +173,26 @@ double ServoController::MarkBearing(const ControllerInputs& in, const MarkInput&
   return WrapAngle(base_pose_.yaw_rad + std::atan2(ray.y(), ray.x()));
 }
 
+void ServoController::ViewingRay(const ControllerInputs& in, const MarkInput& mark,
+                                 Eigen::Vector3d* origin_cm, Eigen::Vector3d* dir) const {
+  const Transform odom_T_cam = OdomTBase() * BaseTCam(ArmJoints(in));
+  *origin_cm = odom_T_cam.translation();
+  *dir = (odom_T_cam.linear() *
+          Eigen::Vector3d(mark.center_normalized.x(), mark.center_normalized.y(), 1.0))
+             .normalized();
+}
+
 double ServoController::RayMissCm(const ControllerInputs& in, const MarkInput& mark,
                                   const Eigen::Vector3d& odom_p_cm) const {
-  const Transform odom_T_cam = OdomTBase() * BaseTCam(ArmJoints(in));
-  const Eigen::Vector3d ray =
-      (odom_T_cam.linear() *
-       Eigen::Vector3d(mark.center_normalized.x(), mark.center_normalized.y(), 1.0))
-          .normalized();
-  const Eigen::Vector3d v = odom_p_cm - odom_T_cam.translation();
-  const double along = v.dot(ray);
-  return along > 0.0 ? (v - along * ray).norm() : 1e300;
+  Eigen::Vector3d origin, dir;
+  ViewingRay(in, mark, &origin, &dir);
+  return vsgrasp::RayMissCm(origin, dir, odom_p_cm);
 }
 
 bool ServoController::IsRejected(const ControllerInputs& in, const MarkInput& mark) const {
-  for (int i = 0; i < num_rejected_; ++i)
-    if (RayMissCm(in, mark, rejected_odom_cm_[i]) < config_.reject_radius_cm) return true;
-  return false;
+  Eigen::Vector3d origin, dir;
+  ViewingRay(in, mark, &origin, &dir);
+  return memory_.IsRejected(origin, dir, config_.reject_radius_cm);
 }
 
 void ServoController::Reject(const ControllerInputs& in, const MarkInput& mark) {
@@ -195,62 +201,102 @@ void ServoController::Reject(const ControllerInputs& in, const MarkInput& mark) 
                                                          : config_.grasp.default_diameter_mm;
   const Transform base_T_mark =
       EstimateBaseTMark(mark, BaseTCam(ArmJoints(in)), diameter, config_.camera);
-  // The oldest entry is overwritten once the list is full.
-  rejected_odom_cm_[next_rejected_] = OdomTBase() * base_T_mark.translation();
-  DropCandidatesNear(rejected_odom_cm_[next_rejected_]);
-  next_rejected_ = (next_rejected_ + 1) % static_cast<int>(rejected_odom_cm_.size());
-  num_rejected_ = std::min<int>(num_rejected_ + 1, rejected_odom_cm_.size());
+  memory_.Reject(OdomTBase() * base_T_mark.translation(), config_.reject_radius_cm);
 }
 
 void ServoController::RememberCandidate(const ControllerInputs& in, const MarkInput& mark) {
-  const Transform odom_T_cam = OdomTBase() * BaseTCam(ArmJoints(in));
-  const Eigen::Vector2d origin = odom_T_cam.translation().head<2>();
-  const double bearing = MarkBearing(in, mark);
-  for (int i = 0; i < num_candidates_; ++i) {
-    if (std::abs(WrapAngle(bearing - candidates_[i].bearing)) < 0.05 &&
-        (origin - candidates_[i].origin_cm).norm() < 20.0) {
-      candidates_[i] = {origin, bearing};  // the same ring, seen again
-      return;
-    }
-  }
-  if (num_candidates_ < static_cast<int>(candidates_.size())) {
-    candidates_[num_candidates_++] = {origin, bearing};
-  } else {
-    for (int i = 1; i < num_candidates_; ++i) candidates_[i - 1] = candidates_[i];  // drop the oldest
-    candidates_[num_candidates_ - 1] = {origin, bearing};
-  }
-}
-
-void ServoController::DropCandidatesNear(const Eigen::Vector3d& odom_p_cm) {
-  int kept = 0;
-  for (int i = 0; i < num_candidates_; ++i) {
-    const CandidateRay& c = candidates_[i];
-    const Eigen::Vector2d u(std::cos(c.bearing), std::sin(c.bearing));
-    const Eigen::Vector2d v = odom_p_cm.head<2>() - c.origin_cm;
-    const double along = v.dot(u);
-    const bool near = along > 0.0 && std::abs(u.x() * v.y() - u.y() * v.x()) < config_.reject_radius_cm;
-    if (!near) candidates_[kept++] = c;
-  }
-  num_candidates_ = kept;
+  const Transform base_T_cam = BaseTCam(ArmJoints(in));
+  const Transform base_T_mark =
+      EstimateBaseTMark(mark, base_T_cam, config_.undecoded_diameter_mm, config_.camera);
+  const Transform odom_T_base = OdomTBase();
+  memory_.Remember(odom_T_base * base_T_mark.translation(),
+                   (odom_T_base * base_T_cam.translation()).head<2>(), mark.m00_px,
+                   mark.axis_ratio < std::cos(config_.oblique_candidate_rad));
 }
 
 void ServoController::SetSearchTurn(bool after_rejection) {
-  // After a rejection, turn the shorter way toward the nearest remembered
-  // candidate ring; after a loss, toward the side of the image where the mark
-  // was last seen (image x is the base's right in the search posture: a ring
-  // left of centre is to the left).
-  if (after_rejection) {
-    double nearest = 1e300;
-    for (int i = 0; i < num_candidates_; ++i) {
-      const double rel = WrapAngle(candidates_[i].bearing - base_pose_.yaw_rad);
-      if (std::abs(rel) < nearest) {
-        nearest = std::abs(rel);
-        search_turn_sign_ = rel >= 0.0 ? 1.0 : -1.0;
-      }
-    }
-  } else {
+  // After a rejection, turn the shorter way toward the aim, else the nearest
+  // remembered candidate ring; after a loss, toward the side of the image
+  // where the mark was last seen (image x is the base's right in the search
+  // posture: a ring left of centre is to the left).
+  const Eigen::Vector2d here(base_pose_.x_cm, base_pose_.y_cm);
+  auto relative_bearing = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector2d v = p.head<2>() - here;
+    return WrapAngle(std::atan2(v.y(), v.x()) - base_pose_.yaw_rad);
+  };
+  if (!after_rejection) {
     search_turn_sign_ = last_center_.x() <= 0.0 ? 1.0 : -1.0;
+    return;
   }
+  double nearest = 1e300;
+  for (int i = -1; i < memory_.num_candidates(); ++i) {
+    if (i < 0 && !have_aim_) continue;
+    const double rel = relative_bearing(i < 0 ? aim_odom_cm_ : memory_.candidate(i).odom_p_cm);
+    if (std::abs(rel) < nearest) {
+      nearest = std::abs(rel);
+      search_turn_sign_ = rel >= 0.0 ? 1.0 : -1.0;
+    }
+    if (i < 0) return;  // the aim decides
+  }
+}
+
+void ServoController::AimNext() {
+  have_aim_ = false;
+  aim_index_ = -1;
+  if (have_target_position_ && !target_aim_tried_) {
+    have_aim_ = true;
+    aim_odom_cm_ = target_odom_cm_;
+    return;
+  }
+  if (identified_) return;  // only the target counts now
+  const int i = memory_.Best();
+  if (i >= 0) {
+    have_aim_ = true;
+    aim_index_ = i;
+    aim_odom_cm_ = memory_.candidate(i).odom_p_cm;
+  }
+}
+
+bool ServoController::MatchesAim(const ControllerInputs& in, const MarkInput& mark) const {
+  Eigen::Vector3d origin, dir;
+  ViewingRay(in, mark, &origin, &dir);
+  // The aim's depth is known to ~25 % (SearchMemory::Remember), so seen from
+  // elsewhere its ray misses by up to that much of the range times the angle
+  // between the views; from its vantage point the rays coincide.
+  const double range_cm = (aim_odom_cm_ - origin).head<2>().norm();
+  return vsgrasp::RayMissCm(origin, dir, aim_odom_cm_) <
+         std::max(config_.reject_radius_cm, 0.2 * range_cm);
+}
+
+void ServoController::SearchOn() {
+  tracking_ = false;
+  AimNext();
+  if (have_aim_ && PlanReturnToVantage()) return;
+  SetSearchTurn(true);
+  Enter(Phase::kSearch, Stage::kTurn);
+}
+
+bool ServoController::PlanReturnToVantage() {
+  if (!have_vantage_) return false;
+  const Eigen::Vector2d to_vantage = vantage_cm_ - Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
+  const double d_cm = to_vantage.norm();
+  if (d_cm < config_.vantage_return_cm) return false;
+  // Back straight up the way the approach came when facing away from the
+  // vantage point (no turn in place beside the furniture), else drive there.
+  const double toward = std::atan2(to_vantage.y(), to_vantage.x());
+  const double away = WrapAngle(toward + M_PI);
+  const bool reverse = std::abs(WrapAngle(away - base_pose_.yaw_rad)) < 0.5 * M_PI;
+  const double heading1 = reverse ? away : toward;
+  double heading3 = heading1;
+  if (have_aim_) {
+    const Eigen::Vector2d v = aim_odom_cm_.head<2>() - vantage_cm_;
+    heading3 = std::atan2(v.y(), v.x());
+  }
+  SetBaseGoal(WrapAngle(heading1 - base_pose_.yaw_rad), reverse ? -d_cm : d_cm,
+              WrapAngle(heading3 - heading1));
+  tracking_ = false;
+  Enter(Phase::kSearch, Stage::kReturn);
+  return true;
 }
 
 // The mark to servo on in the newest frame: the task's object when decoded;
@@ -277,6 +323,7 @@ int ServoController::FindTarget(const ControllerInputs& in, bool* identified_now
       target_odom_cm_ =
           OdomTBase() * EstimateBaseTMark(m, BaseTCam(ArmJoints(in)), diameter, config_.camera).translation();
       have_target_position_ = true;
+      target_aim_tried_ = target_aim_returned_ = false;
       return i;
     }
     if (m.payload.valid) {  // someone else's mark
@@ -297,6 +344,8 @@ int ServoController::FindTarget(const ControllerInputs& in, bool* identified_now
       continue;
     }
     if (IsRejected(in, m)) continue;
+    // Looking for a remembered ring (AimNext): only that one.
+    if (!tracking_ && have_aim_ && !MatchesAim(in, m)) continue;
     // Not tracking: the largest ring, oblique ones (see oblique_candidate_rad)
     // only when there is nothing else.
     const bool oblique = m.axis_ratio < std::cos(config_.oblique_candidate_rad);
@@ -852,10 +901,13 @@ void ServoController::HandleTask(const ControllerInputs& in) {
   search_attempts_ = 0;
   bumper_recoveries_ = 0;
   have_target_position_ = false;
-  num_rejected_ = 0;
-  next_rejected_ = 0;
   tracked_rejected_ = false;
-  num_candidates_ = 0;
+  memory_.Reset();
+  have_aim_ = false;
+  aim_index_ = -1;
+  target_aim_tried_ = false;
+  target_aim_returned_ = false;
+  have_vantage_ = false;
   search_turn_sign_ = 1.0;
   corrections_ = 0;
   snapshot_failures_ = 0;
@@ -989,6 +1041,8 @@ void ServoController::StepSearch(const ControllerInputs& in) {
       if (config_.survey_turn && odom_.started()) {
         StartSurvey();
       } else {
+        have_vantage_ = true;
+        vantage_cm_ = Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
         EnterStage(Stage::kTurn);
       }
     }
@@ -1003,7 +1057,10 @@ void ServoController::StepSearch(const ControllerInputs& in) {
   if (stage_ == Stage::kBackOff) {
     CommandArmHold();
     if (TrackBaseGoal(in)) {
-      if (backoff_from_approach_) SetSearchTurn(true);
+      if (backoff_from_approach_ || backoff_from_return_) {
+        SearchOn();  // the next ring, from the vantage point (again)
+        return;
+      }
       if (backoff_from_survey_) {
         StartSurvey();  // over again, the other way round, from here
         return;
@@ -1016,9 +1073,42 @@ void ServoController::StepSearch(const ControllerInputs& in) {
     }
     return;
   }
+  if (stage_ == Stage::kReturn) {
+    // Back to the vantage point, the arm back in the search posture (the
+    // approach moved it), ending turned toward the aim.
+    CommandArmRamp(config_.search_arm_rad);
+    const bool arm_ready = ArmReached(in, config_.search_arm_rad);
+    if (TrackBaseGoal(in) && arm_ready) {
+      SetSearchTurn(true);
+      EnterStage(Stage::kTurn);
+    } else if (StageTime() > config_.move_timeout_s) {
+      Fail("driving back to where SEARCH began did not finish in %.0f s", config_.move_timeout_s);
+    }
+    return;
+  }
   // kTurn: look at every fresh frame while turning in place.
   CommandArmHold();
   if (HoldWhileBlind(in)) return;
+  turn_accum_rad_ += std::abs(WrapAngle(base_pose_.yaw_rad - turn_prev_yaw_));
+  turn_prev_yaw_ = base_pose_.yaw_rad;
+  if (have_aim_ && turn_accum_rad_ > 2.0 * M_PI + 0.5) {
+    // A whole revolution without the aim in view. The target's position is
+    // looked for once more from the vantage point; a candidate ring is given
+    // up (it was already looked for from there) and the next one taken.
+    if (aim_index_ < 0 && !target_aim_returned_) {
+      target_aim_returned_ = true;
+      if (PlanReturnToVantage()) return;
+    }
+    if (aim_index_ < 0) {
+      target_aim_tried_ = true;
+    } else {
+      memory_.MarkTried(aim_index_);
+    }
+    AimNext();
+    if (have_aim_ && PlanReturnToVantage()) return;
+    SetSearchTurn(true);
+    turn_accum_rad_ = 0.0;
+  }
   if (in.detections.image_utime != last_frame_utime_) {
     last_frame_utime_ = in.detections.image_utime;
     tracking_ = false;
@@ -1069,6 +1159,9 @@ bool ServoController::HoldWhileBlind(const ControllerInputs& in) {
 
 void ServoController::StartSurvey() {
   survey_.Start(odom_.raw_unwrapped_yaw());
+  memory_.StartSurvey();
+  have_vantage_ = true;
+  vantage_cm_ = Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
   survey_anchor_yaw_ = base_pose_.yaw_rad;
   survey_frame_utime_ = -1;
   EnterStage(Stage::kSurvey);
@@ -1084,25 +1177,54 @@ void ServoController::StepSurvey(const ControllerInputs& in) {
   if (HoldWhileBlind(in)) return;
   if (in.detections.image_utime != survey_frame_utime_) {
     survey_frame_utime_ = in.detections.image_utime;
+    const double frame_raw_yaw = odom_.RawUnwrappedYawAt(in.detections.image_utime);
+    const Transform base_T_cam = BaseTCam(ArmJoints(in));
     int n = 0;
     for (int i = 0; i < in.detections.num_marks && i < kMaxMarks && n < TurnSurvey::kMaxRings; ++i) {
       const MarkInput& m = in.detections.marks[i];
-      if (!(m.m00_px > 0.0) || !m.center_px.allFinite()) continue;
+      if (!(m.m00_px > 0.0) || !m.center_px.allFinite() || !m.center_normalized.allFinite()) continue;
       survey_rings_[n++] = SurveyRing{m.center_px.x(), m.center_px.y(), m.m00_px};
+      // The panorama SEARCH chooses from afterwards (SearchMemory).
+      const SurveySightingKind kind = MatchesTask(m.payload) ? SurveySightingKind::kTarget
+                                      : m.payload.valid      ? SurveySightingKind::kOther
+                                                             : SurveySightingKind::kUndecoded;
+      const double diameter = kind == SurveySightingKind::kUndecoded ? config_.undecoded_diameter_mm
+                              : m.payload.diameter_mm > 0.0          ? m.payload.diameter_mm
+                                                                     : config_.grasp.default_diameter_mm;
+      memory_.AddSurveySighting(
+          kind, frame_raw_yaw,
+          EstimateBaseTMark(m, base_T_cam, diameter, config_.camera).translation(),
+          base_T_cam.translation().head<2>(), m.m00_px,
+          m.axis_ratio < std::cos(config_.oblique_candidate_rad), m.center_normalized.x());
     }
-    if (survey_.AddFrame(odom_.RawUnwrappedYawAt(in.detections.image_utime), survey_rings_.data(), n)) {
+    if (survey_.AddFrame(frame_raw_yaw, survey_rings_.data(), n)) {
       odom_.SetYawScale(survey_.k_yaw(), survey_.start_raw_yaw(), survey_anchor_yaw_);
       base_pose_ = odom_.corrected();
-      EnterStage(Stage::kTurn);
+      FileSurveySightings();
       return;
     }
   }
   const double raw_yaw = odom_.raw_unwrapped_yaw();
   if (survey_.exhausted(raw_yaw) || survey_.turned(raw_yaw) > config_.survey_max_turn_rad) {
-    EnterStage(Stage::kTurn);  // no ring came round twice: the yaw scale stays 1
+    FileSurveySightings();  // no ring came round twice: the yaw scale stays 1
     return;
   }
   CommandBase(0.0, search_turn_sign_ * config_.survey_w_rad_s);
+}
+
+// Ends the survey: its rings go into the memory with the measured yaw scale,
+// and SEARCH turns toward the best of them (or the target, decoded already).
+void ServoController::FileSurveySightings() {
+  Eigen::Vector3d target;
+  if (memory_.FinishSurvey(odom_.yaw_scale(), survey_.start_raw_yaw(), survey_anchor_yaw_,
+                           Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm),
+                           config_.reject_radius_cm, &target)) {
+    target_odom_cm_ = target;
+    have_target_position_ = true;
+  }
+  AimNext();
+  SetSearchTurn(true);
+  EnterStage(Stage::kTurn);
 }
 
 bool ServoController::RingWhollyInView(const MarkInput& mark) const {
@@ -1117,7 +1239,9 @@ bool ServoController::RingWhollyInView(const MarkInput& mark) const {
 
 bool ServoController::BeginBumperRecovery(const ControllerInputs& in) {
   if (bumper_recoveries_ >= config_.max_bumper_recoveries) return false;
-  const bool turning = phase_ == Phase::kSearch && (stage_ == Stage::kTurn || stage_ == Stage::kSurvey);
+  const bool turning = phase_ == Phase::kSearch && (stage_ == Stage::kTurn ||
+                                                    stage_ == Stage::kSurvey ||
+                                                    stage_ == Stage::kReturn);
   if (turning) {
     // Turning in place swept a corner of the base into something: move away
     // from it (back off from a front contact, forward from a rear one) and
@@ -1125,6 +1249,7 @@ bool ServoController::BeginBumperRecovery(const ControllerInputs& in) {
     ++bumper_recoveries_;
     backoff_from_approach_ = false;
     backoff_from_survey_ = stage_ == Stage::kSurvey;
+    backoff_from_return_ = stage_ == Stage::kReturn;
     backoff_rear_ = in.base.bumper_rear;
     search_turn_sign_ = -search_turn_sign_;
     SetBaseGoal(0.0, backoff_rear_ ? config_.backoff_cm : -config_.backoff_cm, 0.0);
@@ -1144,6 +1269,7 @@ bool ServoController::BeginBumperRecovery(const ControllerInputs& in) {
   tracking_ = false;
   backoff_from_approach_ = true;
   backoff_from_survey_ = false;
+  backoff_from_return_ = false;
   SetBaseGoal(0.0, -config_.backoff_cm, 0.0);
   Enter(Phase::kSearch, Stage::kBackOff);
   return true;
@@ -1179,10 +1305,10 @@ void ServoController::StepApproach(const ControllerInputs& in) {
       // toward the last candidate seen. A rejection is not a loss (it does
       // not count toward max_search_returns).
       tracking_ = false;
+      have_aim_ = false;  // any ring in this frame will do
       const int j = FindTarget(in, &identified_now);
       if (j < 0) {
-        SetSearchTurn(true);
-        Enter(Phase::kSearch, Stage::kTurn);
+        SearchOn();
         return;
       }
       const MarkInput& m = in.detections.marks[j];
@@ -1203,6 +1329,10 @@ void ServoController::StepApproach(const ControllerInputs& in) {
     }
     SetSearchTurn(false);
     tracking_ = false;
+    // An identified target is looked for where it was seen (and, failing
+    // that, from the vantage point); a lost undecoded ring by any ring.
+    have_aim_ = false;
+    if (identified_) AimNext();
     Enter(Phase::kSearch, Stage::kTurn);
     return;
   }

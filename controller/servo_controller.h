@@ -64,6 +64,7 @@
 #include "controller/desired_grasp.h"
 #include "controller/look_and_move.h"
 #include "controller/odometry_calibration.h"
+#include "controller/search_memory.h"
 #include "controller/math/approach_law.h"
 #include "controller/math/kinematics.h"
 #include "controller/phase.h"
@@ -181,6 +182,13 @@ struct ServoConfig {
   int max_bumper_recoveries = 3;
   double backoff_cm = 15.0;
   double backoff_timeout_s = 10.0;
+  /// After a ring turns out to be another object's (or unreachable), or a
+  /// whole revolution in place finds nothing to approach, SEARCH looks at the
+  /// next ring it remembers (SearchMemory::Best) from where it first saw the
+  /// rings, the vantage point (where SEARCH began), driving back there when
+  /// it is more than this far away: beside the rejected ring the next one is
+  /// often out of view (below the camera, a table's width off).
+  double vantage_return_cm = 30.0;
   /// Ring diameter assumed for the depth estimate of a ring whose code is not
   /// read yet (the scene's marks are 36-64 mm).
   double undecoded_diameter_mm = 50.0;
@@ -261,7 +269,7 @@ class ServoController {
   enum class Stage : std::int8_t {
     kNone,
     // SEARCH
-    kPrepare, kPosture, kSurvey, kTurn, kBackOff,
+    kPrepare, kPosture, kSurvey, kTurn, kBackOff, kReturn,
     // LOOK and verification
     kSettle1, kArmMove, kSettle2,
     // MOVE
@@ -334,8 +342,24 @@ class ServoController {
   double RayMissCm(const ControllerInputs& in, const MarkInput& mark,
                    const Eigen::Vector3d& odom_p_cm) const;
   void Reject(const ControllerInputs& in, const MarkInput& mark);
+  /// The camera's viewing ray through the mark's centre, odometry frame.
+  void ViewingRay(const ControllerInputs& in, const MarkInput& mark, Eigen::Vector3d* origin_cm,
+                  Eigen::Vector3d* dir) const;
   /// +1 turns left (w > 0), -1 right: toward where a mark may still be.
   void SetSearchTurn(bool after_rejection);
+  /// The survey turn's rings, filed once its yaw scale is known (SearchMemory).
+  void FileSurveySightings();
+  /// Sets the aim: the target's last decoded position (unless tried), else
+  /// the best remembered candidate ring (while not identified); none if neither.
+  void AimNext();
+  /// Whether the ring lies on a ray through the aim (SearchMemory's spread).
+  bool MatchesAim(const ControllerInputs& in, const MarkInput& mark) const;
+  /// SEARCH goes on after a rejection: aims at the next ring, from the
+  /// vantage point when far from it (kReturn), else turns here.
+  void SearchOn();
+  /// Drives back to the vantage point, ending turned toward the aim; false
+  /// (nothing planned) when within vantage_return_cm of it.
+  bool PlanReturnToVantage();
   bool IdentifyTarget(const ControllerInputs& in, const MarkInput& mark);
   bool BaseAtRest(const ControllerInputs& in) const;
   bool ArmAtRest(const ControllerInputs& in) const;
@@ -403,22 +427,25 @@ class ServoController {
   bool backoff_from_survey_ = false;    // from the survey turn: it starts over
   bool backoff_rear_ = false;           // the contact was the rear bumper's
   MarkInput blocked_ring_;  // scratch for BeginBumperRecovery (a member: ~5 KB)
-  int num_rejected_ = 0;
-  int next_rejected_ = 0;
-  std::array<Eigen::Vector3d, 8> rejected_odom_cm_{};
   /// FindTarget: the ring being tracked decoded as another object's this frame.
   bool tracked_rejected_ = false;
-  /// Undecoded rings seen and not yet rejected, as rays in the odometry frame
-  /// (camera position, horizontal direction): where SEARCH turns after a
-  /// rejection. A ray that passes near a rejected mark is dropped.
-  struct CandidateRay {
-    Eigen::Vector2d origin_cm = Eigen::Vector2d::Zero();
-    double bearing = 0.0;
-  };
-  std::array<CandidateRay, 8> candidates_{};
-  int num_candidates_ = 0;
+  /// Other objects' marks, undecoded rings still to look at, the survey's rings.
+  SearchMemory memory_;
   void RememberCandidate(const ControllerInputs& in, const MarkInput& mark);
-  void DropCandidatesNear(const Eigen::Vector3d& odom_p_cm);
+  /// Where SEARCH looks next (AimNext): aim_index_ is the candidate's, -1 the
+  /// target's position.
+  bool have_aim_ = false;
+  int aim_index_ = -1;
+  Eigen::Vector3d aim_odom_cm_ = Eigen::Vector3d::Zero();
+  bool target_aim_tried_ = false;  // looked for there in a whole revolution
+  bool target_aim_returned_ = false;  // ... and from the vantage point
+  /// Where SEARCH began (the survey's place): the rings were seen from here.
+  bool have_vantage_ = false;
+  Eigen::Vector2d vantage_cm_ = Eigen::Vector2d::Zero();
+  bool backoff_from_return_ = false;
+  /// Turn made in kTurn since it began (corrected odometry), rad.
+  double turn_accum_rad_ = 0.0;
+  double turn_prev_yaw_ = 0.0;
   double search_turn_sign_ = 1.0;
   DesiredGrasp desired_;
   PayloadInput task_payload_;

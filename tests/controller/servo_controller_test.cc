@@ -522,6 +522,37 @@ TEST(ServoControllerTest, OtherObjectsDecodedOnTheWayAreSkippedWithoutCountingAs
   EXPECT_LT(p.z(), 60.0);
 }
 
+// Campaign seed 2029's "not found in 40 s of search": the robot drives to the
+// largest undecoded ring (here a big mark on a shelf, 1.5 m ahead), reads
+// another object's code, and the requested mark, low on the floor beside it,
+// is now below the camera's view. Turning in place there never finds it; the
+// ring was seen from where SEARCH began, so the controller drives back there
+// and turns toward it.
+TEST(ServoControllerTest, AfterARejectionTheNextRingIsLookedForFromTheVantagePoint) {
+  for (const bool vantage : {true, false}) {
+    SCOPED_TRACE(vantage ? "return to the vantage point" : "turn in place only");
+    ServoConfig config = TestConfig();
+    if (!vantage) config.vantage_return_cm = 1e9;
+    Loop loop(config);
+    loop.plant.objects.push_back(MakeObject("Cu", '2', 130.0, 0.0, 40.0, 6, 6, 10, 50.0));
+    loop.plant.objects.push_back(MakeObject("Bx", '1', 100.0, 50.0, 10.0, 6, 6, 10, 40.0));
+    loop.plant.Start();
+    loop.Send(FetchTask("Bx", '1'));
+    PhaseTrace trace;
+    const bool looked = RunTraced(&loop, Phase::kLook, 150.0, &trace);
+    if (vantage) {
+      ASSERT_TRUE(looked) << trace.text << " " << Reason(loop);
+      EXPECT_TRUE(loop.controller.target_identified());
+      EXPECT_EQ(loop.out.status.search_attempts, 0);  // a rejection is not a loss
+      // It approached Cu2 first (the larger ring), then Bx1.
+      EXPECT_EQ(trace.text, "SEARCH>APPROACH>SEARCH>APPROACH>LOOK");
+    } else {
+      EXPECT_EQ(loop.controller.phase(), Phase::kFailed) << trace.text;
+      EXPECT_TRUE(Contains(Reason(loop), "not found")) << Reason(loop);
+    }
+  }
+}
+
 TEST(ServoControllerTest, LostMarkReturnsToSearchABoundedNumberOfTimes) {
   ServoConfig config = TestConfig();
   config.max_search_returns = 2;

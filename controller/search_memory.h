@@ -1,0 +1,116 @@
+#pragma once
+
+// What SEARCH remembers of the rings it has seen, as points of the odometry
+// frame (cm): the marks of other objects (rejected: never approached again),
+// the undecoded rings still to look at (candidates), and the rings of the
+// survey turn, whose yaw is only known once the survey has measured the
+// tracks' slip. Pure: no I/O, fixed size, no heap.
+//
+// Why it exists: an undecoded ring is approached to read its code. When it is
+// another object's, the requested mark may stand a table's width from it, and
+// from there below the camera's view (campaign seed 2029: the robot drove to
+// the book on the shelf, read "Sb1", and turned in place beside the coffee
+// table for 40 s without seeing the cup on it). The rings seen from where
+// SEARCH began, the vantage point, say which ring to look at next and from
+// where: the controller drives back there and turns toward it.
+
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+namespace vsgrasp {
+
+/// How far (cm) the ray from `origin` along the unit vector `dir` passes from
+/// `p`; huge (1e300) when p is behind the origin.
+double RayMissCm(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                 const Eigen::Vector3d& p);
+
+/// An undecoded ring, where it is estimated to be and where it was seen from.
+struct SearchCandidate {
+  Eigen::Vector3d odom_p_cm = Eigen::Vector3d::Zero();  // at the assumed diameter
+  Eigen::Vector2d seen_from_cm = Eigen::Vector2d::Zero();  // the camera, x y
+  double m00_px = 0.0;   // the largest area it was seen with
+  bool oblique = false;  // seen far off its normal (ServoConfig::oblique_candidate_rad)
+  bool tried = false;    // looked for from its vantage and not found again
+  /// Horizontal distance from where it was seen, cm.
+  double range_cm() const { return (odom_p_cm.head<2>() - seen_from_cm).norm(); }
+};
+
+/// What a ring of the survey turn was.
+enum class SurveySightingKind : std::int8_t { kUndecoded, kOther, kTarget };
+
+class SearchMemory {
+ public:
+  static constexpr int kMaxRejected = 8;
+  static constexpr int kMaxCandidates = 8;
+  static constexpr int kMaxSurveySightings = 32;
+
+  /// Forgets everything (a new task).
+  void Reset();
+
+  // -- Rejected marks (other objects', or rings found unreachable).
+  /// Remembers `odom_p_cm` (the oldest entry goes once the list is full) and
+  /// drops every candidate whose viewing ray passes within `radius_cm` of it.
+  void Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm);
+  /// Whether the ray (odometry frame) passes within radius_cm of a rejected mark.
+  bool IsRejected(const Eigen::Vector3d& origin_cm, const Eigen::Vector3d& dir,
+                  double radius_cm) const;
+  int num_rejected() const { return num_rejected_; }
+
+  // -- Candidates.
+  /// Adds an undecoded ring, or updates the one it is (estimated positions
+  /// within max(15 cm, 25 % of the range): the depth of an undecoded ring is
+  /// only known to its diameter's spread, 36-64 mm). The newest sighting's
+  /// position is kept, the largest area.
+  void Remember(const Eigen::Vector3d& odom_p_cm, const Eigen::Vector2d& seen_from_cm,
+                double m00_px, bool oblique);
+  /// The untried candidate to look at next: face-on before oblique, then the
+  /// largest area (the nearest, for marks of one size). -1 if none.
+  int Best() const;
+  void MarkTried(int i);
+  int num_candidates() const { return num_candidates_; }
+  const SearchCandidate& candidate(int i) const { return candidates_[i]; }
+
+  // -- The survey turn's sightings.
+  /// Starts collecting (forgets an interrupted survey's sightings).
+  void StartSurvey();
+  /// One ring of a survey frame: its position in the base frame (cm) and the
+  /// camera's (x y) there, at the raw unwrapped odometry yaw of the frame's
+  /// capture. Sightings of one ring in one pass are merged (the most central,
+  /// smallest |centrality|, is kept); a full list drops the new one.
+  void AddSurveySighting(SurveySightingKind kind, double raw_yaw,
+                         const Eigen::Vector3d& base_p_mark_cm,
+                         const Eigen::Vector2d& base_p_cam_cm, double m00_px, bool oblique,
+                         double centrality);
+  /// Places every sighting in the odometry frame with the yaw the survey
+  /// measured, yaw = anchor_yaw + k_yaw (raw - start_raw_yaw), the base at
+  /// base_xy_cm (it turned in place), and files it: undecoded rings as
+  /// candidates, other objects' marks as rejected (radius_cm), the target's as
+  /// *target_odom_cm (returns true then; the nearest-to-centre sighting).
+  bool FinishSurvey(double k_yaw, double start_raw_yaw, double anchor_yaw,
+                    const Eigen::Vector2d& base_xy_cm, double radius_cm,
+                    Eigen::Vector3d* target_odom_cm);
+  int num_survey_sightings() const { return num_sightings_; }
+
+ private:
+  struct Sighting {
+    SurveySightingKind kind = SurveySightingKind::kUndecoded;
+    double raw_yaw = 0.0;
+    Eigen::Vector3d base_p_mark_cm = Eigen::Vector3d::Zero();
+    Eigen::Vector2d base_p_cam_cm = Eigen::Vector2d::Zero();
+    double m00_px = 0.0;
+    bool oblique = false;
+    double centrality = 0.0;
+  };
+
+  std::array<Eigen::Vector3d, kMaxRejected> rejected_{};
+  int num_rejected_ = 0;
+  int next_rejected_ = 0;
+  std::array<SearchCandidate, kMaxCandidates> candidates_{};
+  int num_candidates_ = 0;
+  std::array<Sighting, kMaxSurveySightings> sightings_{};
+  int num_sightings_ = 0;
+};
+
+}  // namespace vsgrasp
