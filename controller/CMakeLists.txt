@@ -4,6 +4,7 @@ add_subdirectory(math)
 # its safety layer. Pure: no LCM, no I/O; stepped by the process below.
 add_library(vsgrasp_controller
   safety.cc
+  breadcrumbs.cc
   desired_grasp.cc
   look_and_move.cc
   odometry_calibration.cc

@@ -5,6 +5,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "controller/math/homography.h"
 
@@ -283,17 +284,12 @@ bool ServoController::PlanReturnToVantage() {
   if (d_cm < config_.vantage_return_cm) return false;
   // Back straight up the way the approach came when facing away from the
   // vantage point (no turn in place beside the furniture), else drive there.
-  const double toward = std::atan2(to_vantage.y(), to_vantage.x());
-  const double away = WrapAngle(toward + M_PI);
-  const bool reverse = std::abs(WrapAngle(away - base_pose_.yaw_rad)) < 0.5 * M_PI;
-  const double heading1 = reverse ? away : toward;
-  double heading3 = heading1;
+  double heading3 = std::numeric_limits<double>::quiet_NaN();
   if (have_aim_) {
     const Eigen::Vector2d v = aim_odom_cm_.head<2>() - vantage_cm_;
     heading3 = std::atan2(v.y(), v.x());
   }
-  SetBaseGoal(WrapAngle(heading1 - base_pose_.yaw_rad), reverse ? -d_cm : d_cm,
-              WrapAngle(heading3 - heading1));
+  SetBaseGoalTo(vantage_cm_, heading3, false);
   tracking_ = false;
   Enter(Phase::kSearch, Stage::kReturn);
   return true;
@@ -475,16 +471,37 @@ void ServoController::SetBaseGoal(double theta1, double d2_cm, double theta3) {
   base_goal_.y_cm = base_pose_.y_cm + d2_cm * std::sin(base_goal_.heading1);
   base_goal_.heading3 = WrapAngle(base_goal_.heading1 + theta3);
   base_goal_.stage = 0;
+  base_goal_.coarse = false;
+}
+
+void ServoController::SetBaseGoalTo(const Eigen::Vector2d& xy_cm, double final_heading_rad,
+                                    bool coarse) {
+  const Eigen::Vector2d d = xy_cm - Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
+  const double dist = d.norm();
+  double heading1 = base_pose_.yaw_rad;
+  bool reverse = false;
+  if (dist > 1.0) {
+    const double toward = std::atan2(d.y(), d.x());
+    const double away = WrapAngle(toward + M_PI);
+    reverse = std::abs(WrapAngle(away - base_pose_.yaw_rad)) < 0.5 * M_PI;
+    heading1 = reverse ? away : toward;
+  }
+  const double heading3 = std::isfinite(final_heading_rad) ? final_heading_rad : heading1;
+  SetBaseGoal(WrapAngle(heading1 - base_pose_.yaw_rad),
+              dist > 1.0 ? (reverse ? -dist : dist) : 0.0, WrapAngle(heading3 - heading1));
+  base_goal_.coarse = coarse;
 }
 
 bool ServoController::TrackBaseGoal(const ControllerInputs& in) {
   const BaseMotionConfig& c = config_.motion;
   BaseGoal& g = base_goal_;
+  const double yaw_tolerance = g.coarse ? 0.05 : c.yaw_tolerance_rad;
+  const double position_tolerance = g.coarse ? 3.0 : c.position_tolerance_cm;
   for (int guard = 0; guard < 3 && g.stage < 3; ++guard) {
     if (g.stage == 0 || g.stage == 2) {
       const double target = g.stage == 0 ? g.heading1 : g.heading3;
       const double e = WrapAngle(target - base_pose_.yaw_rad);
-      if (std::abs(e) < c.yaw_tolerance_rad && BaseAtRest(in)) {
+      if (std::abs(e) < yaw_tolerance && (g.coarse || BaseAtRest(in))) {
         ++g.stage;
         continue;
       }
@@ -496,7 +513,7 @@ bool ServoController::TrackBaseGoal(const ControllerInputs& in) {
     const double dx = g.x_cm - base_pose_.x_cm, dy = g.y_cm - base_pose_.y_cm;
     const double along = hx * dx + hy * dy;
     const double cross = -hy * dx + hx * dy;  // > 0: goal line to the left
-    if (std::abs(along) < c.position_tolerance_cm && BaseAtRest(in)) {
+    if (std::abs(along) < position_tolerance && (g.coarse || BaseAtRest(in))) {
       ++g.stage;
       continue;
     }
@@ -921,6 +938,9 @@ void ServoController::HandleTask(const ControllerInputs& in) {
   if (in.base.utime >= 0) {
     odom_.Reset({in.base.x_cm, in.base.y_cm, in.base.yaw_rad}, in.base.utime);
     base_pose_ = odom_.corrected();
+    path_.Reset(Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm));
+  } else {
+    path_ = Breadcrumbs{};
   }
   Enter(Phase::kSearch, Stage::kPrepare);
 }
@@ -1595,13 +1615,38 @@ void ServoController::StepLift(const ControllerInputs& in) {
     return;
   }
   if (StageTime() >= config_.hold_s) {
-    const double dx = deliver_x_cm_ - base_pose_.x_cm, dy = deliver_y_cm_ - base_pose_.y_cm;
-    const double dist = std::hypot(dx, dy);
-    const double heading = dist > 1.0 ? std::atan2(dy, dx) : base_pose_.yaw_rad;
-    SetBaseGoal(WrapAngle(heading - base_pose_.yaw_rad), dist > 1.0 ? dist : 0.0,
-                WrapAngle(deliver_yaw_rad_ - heading));
+    const Eigen::Vector2d here(base_pose_.x_cm, base_pose_.y_cm);
+    const Eigen::Vector2d goal(deliver_x_cm_, deliver_y_cm_);
+    route_count_ = 0;
+    if (config_.deliver_retrace) {
+      route_count_ = path_.PlanRetrace(here, config_.retrace_tolerance_cm, route_.data(),
+                                       static_cast<int>(route_.size()) - 1);
+    }
+    const Eigen::Vector2d last = route_count_ > 0 ? route_[route_count_ - 1] : here;
+    if (route_count_ == 0 || (goal - last).norm() > 1.0) route_[route_count_++] = goal;
+    route_next_ = 0;
+    StartDeliverLeg();
     Enter(Phase::kDeliver, Stage::kDrive);
   }
+}
+
+void ServoController::StartDeliverLeg() {
+  const bool last = route_next_ == route_count_ - 1;
+  if (last) {
+    // The delivery pose itself: driven forward unless it lies behind (as
+    // before the retrace), to its heading, to the controller's full precision.
+    const Eigen::Vector2d d = route_[route_next_] - Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
+    const double dist = d.norm();
+    const double heading = dist > 1.0 ? std::atan2(d.y(), d.x()) : base_pose_.yaw_rad;
+    if (!config_.deliver_retrace || route_count_ == 1) {
+      SetBaseGoal(WrapAngle(heading - base_pose_.yaw_rad), dist > 1.0 ? dist : 0.0,
+                  WrapAngle(deliver_yaw_rad_ - heading));
+      return;
+    }
+    SetBaseGoalTo(route_[route_next_], deliver_yaw_rad_, false);
+    return;
+  }
+  SetBaseGoalTo(route_[route_next_], std::numeric_limits<double>::quiet_NaN(), true);
 }
 
 void ServoController::StepDeliver(const ControllerInputs& in) {
@@ -1620,6 +1665,10 @@ void ServoController::StepDeliver(const ControllerInputs& in) {
   if (stage_ == Stage::kDrive) {
     CommandArmRamp(arm_target_);
     if (TrackBaseGoal(in)) {
+      if (++route_next_ < route_count_) {
+        StartDeliverLeg();
+        return;
+      }
       arm_target_ = grasp_arm_;
       EnterStage(Stage::kLower);
     }
@@ -1655,6 +1704,8 @@ const ControllerOutputs& ServoController::Step(const ControllerInputs& in) {
   if (in.base.utime >= 0) odom_.Update({in.base.x_cm, in.base.y_cm, in.base.yaw_rad}, in.base.utime);
   if (odom_.started()) base_pose_ = odom_.corrected();
   HandleTask(in);
+  if (task_active_ && odom_.started() && phase_ != Phase::kDeliver)
+    path_.Add(Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm));
   if (task_active_ && CheckFaults(in) && hold_reason_[0] == '\0') {
     switch (phase_) {
       case Phase::kSearch: StepSearch(in); break;

@@ -64,6 +64,7 @@
 #include "controller/desired_grasp.h"
 #include "controller/look_and_move.h"
 #include "controller/odometry_calibration.h"
+#include "controller/breadcrumbs.h"
 #include "controller/search_memory.h"
 #include "controller/math/approach_law.h"
 #include "controller/math/kinematics.h"
@@ -242,6 +243,13 @@ struct ServoConfig {
 
   // DELIVER.
   double deliver_timeout_s = 120.0;
+  /// Drive back along the path the base came by (Breadcrumbs), reversing
+  /// away from the table, to where the task began, then to the delivery pose;
+  /// false drives there in a straight line after a turn in place.
+  bool deliver_retrace = true;
+  /// A leg of the way back skips crumbs within this distance of it; the
+  /// waypoints between legs are reached to 3 cm and 0.05 rad, not stopped at.
+  double retrace_tolerance_cm = 8.0;
 };
 
 class ServoController {
@@ -288,6 +296,7 @@ class ServoController {
     double x_cm = 0.0, y_cm = 0.0;
     double heading3 = 0.0;
     int stage = 0;  // 0 turn, 1 drive, 2 turn, 3 done
+    bool coarse = false;  // a waypoint: 3 cm, 0.05 rad, no stop
   };
 
   // One snapshot of the mark for METHOD §4.2: the identified points averaged
@@ -369,6 +378,12 @@ class ServoController {
   void CommandArmHold();
   void CommandBase(double v_cm_s, double w_rad_s);
   void SetBaseGoal(double theta1, double d2_cm, double theta3);
+  /// A goal at xy_cm reached by reversing when it lies behind the base (no
+  /// turn in place), else by turning toward it; then turning to
+  /// final_heading_rad (NaN: none).
+  void SetBaseGoalTo(const Eigen::Vector2d& xy_cm, double final_heading_rad, bool coarse);
+  /// DELIVER's next leg of route_ (the last one ends at the delivery pose).
+  void StartDeliverLeg();
   bool TrackBaseGoal(const ControllerInputs& in);  // true when done
   /// Adds the newest frame (if captured after not_before_utime and new) to
   /// *snap; true once it holds config.snapshot_frames frames (then averaged).
@@ -468,6 +483,10 @@ class ServoController {
   Transform odom_T_ee_pre_ = Transform::Identity();
   Transform odom_T_ee_grasp_ = Transform::Identity();
   BaseGoal base_goal_;
+  Breadcrumbs path_;  // the base's path in this task, until DELIVER
+  std::array<Eigen::Vector2d, 17> route_{};  // DELIVER's waypoints
+  int route_count_ = 0;
+  int route_next_ = 0;
   int corrections_ = 0;
   Eigen::Vector3d grasp_arm_ = Eigen::Vector3d::Zero();
 

@@ -73,6 +73,10 @@ class Plant {
   // (within 5 cm of it) into headings (blocked_yaw_lo, blocked_yaw_hi).
   double blocked_yaw_lo = 1e9, blocked_yaw_hi = -1e9;
   bool blocked_by_rear = false;  // the rear corner meets it, not the front
+  // A table's edge: with the base beyond x = table_zone_x_cm, its front
+  // corner meets the table once the heading is more than table_zone_max_yaw
+  // off +x (turning in place there to go back).
+  double table_zone_x_cm = 1e9, table_zone_max_yaw = 0.7;
   bool bumper_front = false, bumper_rear = false;
   // Arm.
   std::array<double, 3> q{{0.9, 0.0, -0.85}};
@@ -133,7 +137,10 @@ class Plant {
     double wt = (1.0 - yaw_slip) * w;
     const bool near_start = std::hypot(x_cm - start_x_, y_cm - start_y_) < 5.0;
     const double next_yaw = WrapAngle(yaw + wt * dt);
-    const bool corner_hit = near_start && next_yaw > blocked_yaw_lo && next_yaw < blocked_yaw_hi;
+    const bool table_hit = x_cm > table_zone_x_cm && std::abs(next_yaw) > table_zone_max_yaw &&
+                           std::abs(next_yaw) > std::abs(yaw);
+    const bool corner_hit =
+        (near_start && next_yaw > blocked_yaw_lo && next_yaw < blocked_yaw_hi) || table_hit;
     if (corner_hit) wt = 0.0;
     const double mid = yaw + 0.5 * wt * dt;
     x_cm += vt * dt * std::cos(mid);
@@ -143,8 +150,8 @@ class Plant {
     odom_x_cm += v * dt * std::cos(odom_mid);
     odom_y_cm += v * dt * std::sin(odom_mid);
     odom_yaw = WrapAngle(odom_yaw + w * dt);
-    bumper_front = corner_hit && !blocked_by_rear;
-    bumper_rear = corner_hit && blocked_by_rear;
+    bumper_front = corner_hit && (!blocked_by_rear || table_hit);
+    bumper_rear = corner_hit && blocked_by_rear && !table_hit;
     if (x_cm > wall_x_cm && std::abs(y_cm) < wall_half_width_cm) {
       x_cm = wall_x_cm;
       bumper_front = true;

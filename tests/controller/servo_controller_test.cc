@@ -25,6 +25,10 @@ ServoConfig TestConfig() {
 
 std::string Reason(const Loop& loop) { return loop.out.status.failure_reason; }
 
+bool Contains(const std::string& text, const char* part) {
+  return text.find(part) != std::string::npos;
+}
+
 // Records the sequence of phases a run goes through.
 struct PhaseTrace {
   std::string text;
@@ -91,6 +95,35 @@ TEST(ServoControllerTest, FullTaskSearchToDone) {
   EXPECT_LT(loop.out.status.cam_error_cm, 1.0);
   EXPECT_LT(loop.out.status.cam_error_rad, 2.0 * M_PI / 180.0);
   EXPECT_EQ(loop.out.status.sanitized, 0);
+}
+
+// After the grasp the base stands at the table; turning in place there to
+// face the delivery pose sweeps its front corner into the table (campaign
+// seed 2029 trial 19). DELIVER reverses along the path it came by and turns
+// only where it started.
+TEST(ServoControllerTest, DeliverRetracesThePathInsteadOfTurningAtTheTable) {
+  for (const bool retrace : {true, false}) {
+    SCOPED_TRACE(retrace ? "retrace" : "straight line");
+    ServoConfig config = TestConfig();
+    config.deliver_retrace = retrace;
+    Loop loop(config);
+    loop.plant.table_zone_x_cm = 40.0;
+    loop.plant.table_zone_max_yaw = 2.0;  // MOVE turns up to ~70 deg here: allowed
+    StandardScene(&loop);
+    loop.Send(FetchTask("Bx", '1', -50.0, 0.0, M_PI));
+    PhaseTrace trace;
+    ASSERT_TRUE(RunTraced(&loop, Phase::kDeliver, 200.0, &trace)) << trace.text << Reason(loop) << " at " << loop.plant.x_cm << " " << loop.plant.y_cm << " " << loop.plant.yaw;
+    ASSERT_GT(loop.plant.x_cm, loop.plant.table_zone_x_cm);  // it grasped from inside the zone
+    const bool done = RunTraced(&loop, Phase::kDone, 200.0, &trace);
+    if (retrace) {
+      EXPECT_TRUE(done) << trace.text << " " << Reason(loop);
+      EXPECT_LT(std::hypot(loop.plant.x_cm + 50.0, loop.plant.y_cm), 1.0);
+      EXPECT_LT(std::abs(WrapAngle(loop.plant.yaw - M_PI)), 0.02);
+    } else {
+      EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
+      EXPECT_TRUE(Contains(Reason(loop), "bumper contact in DELIVER")) << Reason(loop);
+    }
+  }
 }
 
 // Tracks that lose 7 % of every turn: the survey turn measures it, and the
@@ -174,10 +207,6 @@ TEST(ServoControllerTest, AnObliqueRingIsApproachedOnlyWhenNothingElseIsInView) 
       EXPECT_LT(d.marks[centred].axis_ratio, 0.6);  // Cu, 60 deg off
     }
   }
-}
-
-bool Contains(const std::string& text, const char* part) {
-  return text.find(part) != std::string::npos;
 }
 
 // The survey turn sweeps a corner of the base into furniture: it backs off,
