@@ -57,11 +57,7 @@ bool SearchMemory::IsRejected(const Eigen::Vector3d& origin_cm, const Eigen::Vec
 
 void SearchMemory::Remember(const Eigen::Vector3d& odom_p_cm, const Eigen::Vector2d& seen_from_cm,
                             double m00_px, bool oblique) {
-  SearchCandidate fresh;
-  fresh.odom_p_cm = odom_p_cm;
-  fresh.seen_from_cm = seen_from_cm;
-  fresh.m00_px = m00_px;
-  fresh.oblique = oblique;
+  SearchCandidate fresh{odom_p_cm, seen_from_cm, m00_px, oblique, false};
   for (int i = 0; i < num_candidates_; ++i) {
     SearchCandidate& c = candidates_[i];
     if ((c.odom_p_cm.head<2>() - odom_p_cm.head<2>()).norm() <
@@ -105,14 +101,8 @@ void SearchMemory::AddSurveySighting(SurveySightingKind kind, double raw_yaw,
                                      const Eigen::Vector3d& base_p_mark_cm,
                                      const Eigen::Vector2d& base_p_cam_cm, double m00_px,
                                      bool oblique, double centrality) {
-  Sighting s;
-  s.kind = kind;
-  s.raw_yaw = raw_yaw;
-  s.base_p_mark_cm = base_p_mark_cm;
-  s.base_p_cam_cm = base_p_cam_cm;
-  s.m00_px = m00_px;
-  s.oblique = oblique;
-  s.centrality = std::abs(centrality);
+  const Sighting s{kind,   raw_yaw, base_p_mark_cm, base_p_cam_cm,
+                   m00_px, oblique, std::abs(centrality)};
   // Within one pass the raw yaw is a consistent frame (the slip scales it the
   // same way for every sighting): the same ring lands in the same place. A
   // second pass lands (1 - k_yaw) 2 pi away and stays apart until FinishSurvey.

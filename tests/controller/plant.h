@@ -103,6 +103,9 @@ class Plant {
   double decode_min_area_px = 1500.0;  // codes decode only from close by
   bool perception_alive = true;
   bool hide_marks = false;
+  /// Every mark comes flagged FLAG_BORDER_CUT (the detector's flag for a ring
+  /// the image border cuts), wherever it is.
+  bool flag_border_cut = false;
   bool arm_status_alive = true;
   std::mt19937 rng{7};
 
@@ -346,6 +349,7 @@ class Plant {
       MarkInput& m = d->marks[d->num_marks++];
       m = MarkInput{};
       m.m00_px = 0.5 * (std::abs(area[0]) - std::abs(area[1]));
+      if (flag_border_cut) m.flags |= 1;
       // Seen off its normal by the angle between the ray and -z_m (a small
       // ring: the outer ellipse's axis ratio is its cosine).
       m.axis_ratio = std::abs(cam_T_mark.translation().normalized().dot(cam_T_mark.linear().col(2)));

@@ -352,6 +352,25 @@ TEST(ServoControllerTest, WrongDepthGuessStillReachesTheSwitchCentred) {
   EXPECT_NEAR(s.depth_estimate_cm / true_depth, 25.0 / true_z_star, 0.05);
 }
 
+// LOOK takes the mark's points in two snapshots, so it waits for the ring
+// wholly in view: one the detector flags as cut by the border is servoed on
+// (the law's e2 >= 0 backs the base off a little) until it is not.
+TEST(ServoControllerTest, LookWaitsWhileTheRingIsCutByTheBorder) {
+  ServoConfig config = TestConfig();
+  Loop loop(config);
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  loop.plant.flag_border_cut = true;
+  PhaseTrace trace;
+  EXPECT_FALSE(RunTraced(&loop, Phase::kLook, 60.0, &trace)) << trace.text;
+  EXPECT_EQ(loop.controller.phase(), Phase::kApproach) << trace.text << " " << Reason(loop);
+  EXPECT_TRUE(loop.controller.target_identified());
+  // The area has long reached its goal: only the border held LOOK back.
+  EXPECT_GE(loop.out.status.e2_px, -0.05 * loop.out.status.m00_goal_px);
+  loop.plant.flag_border_cut = false;
+  EXPECT_TRUE(RunTraced(&loop, Phase::kLook, 3.0, &trace)) << trace.text << " " << Reason(loop);
+}
+
 TEST(ServoControllerTest, DetectionsStopMidApproachStopsBaseWithinThreeCycles) {
   Loop loop(TestConfig());
   StandardScene(&loop);
