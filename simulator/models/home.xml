@@ -14,7 +14,14 @@
 -->
 <mujoco model="vsgrasp_home">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="Euler" cone="elliptic" impratio="5"/>
+  <!-- jacobian="sparse": the constraint Jacobian and the Newton solver's products in
+       sparse form. MuJoCo's "auto" picks dense below 60 dofs and this scene has 51, 42
+       of them the seven free objects', whose contact rows each touch only six: sparse
+       is the same physics with another summation order (a step agrees to rounding;
+       closed-loop episodes end alike) at 55-60 instead of 76-88 us a step, measured
+       side by side on this machine. The solver converges in one Newton iteration, so
+       iterations and tolerance cost nothing here. -->
+  <option timestep="0.002" integrator="Euler" cone="elliptic" impratio="5" jacobian="sparse"/>
   <size njmax="3000" nconmax="600"/>
   <visual>
     <global offwidth="800" offheight="600"/>
