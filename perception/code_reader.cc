@@ -16,6 +16,7 @@ extern "C" {
 }
 
 #include "perception/mark.h"
+#include "perception/payload.h"
 #include "perception/qr_decode.h"
 
 namespace vsgrasp {
@@ -276,6 +277,58 @@ bool CodeReader::DecodePatch(QrDecoder decoder, std::string* text) {
   return false;
 }
 
+// Occluder mask (see Read): ROI pixels inside the white disc (radius
+// kWhiteFillRadius, through roi_H_disc_) whose chroma, max - min of B, G, R, is
+// above `max_chroma` grey levels, grown by a pixel (an occluder's blurred edge
+// is a mixture). Paints them `white` in grey_roi_. Returns whether any were
+// found (has_occluder_).
+bool CodeReader::MaskOccluders(double max_chroma, int white) {
+  has_occluder_ = false;
+  // The disc's image as a conic in ROI pixels, row by row the span inside it.
+  Eigen::Matrix3d C = ImageOfCircle(ToEigen(roi_H_disc_), kWhiteFillRadius);
+  const cv::Point2d centre = Apply(roi_H_disc_, 0, 0);
+  const Eigen::Vector3d c3(centre.x, centre.y, 1);
+  if (c3.dot(C * c3) > 0) C = -C;  // inside negative
+  const int rows = colour_roi_.rows, cols = colour_roi_.cols;
+  span_.assign(size_t(rows), {0, 0});
+  for (int y = 0; y < rows; ++y) {
+    // a x^2 + bx x + c0 <= 0
+    const double a = C(0, 0), bx = 2 * (C(0, 1) * y + C(0, 2)), c0 = C(1, 1) * y * y + 2 * C(1, 2) * y + C(2, 2);
+    const double disc = bx * bx - 4 * a * c0;
+    if (!(a > 0) || !(disc > 0)) continue;
+    const double sq = std::sqrt(disc);
+    const int x0 = std::max(0, int(std::ceil((-bx - sq) / (2 * a))));
+    const int x1 = std::min(cols, int(std::floor((-bx + sq) / (2 * a))) + 1);
+    if (x1 > x0) span_[size_t(y)] = {x0, x1};
+  }
+  const int t = std::max(1, int(max_chroma));
+  auto chromatic = [t](const uchar* p) {
+    const int hi = std::max({p[0], p[1], p[2]}), lo = std::min({p[0], p[1], p[2]});
+    return hi - lo > t;
+  };
+  // A first look at every other pixel of every other row (occluders are
+  // rare, and larger than 2 px), then the full mask only if one is there.
+  bool any = false;
+  for (int y = 0; y < rows && !any; y += 2) {
+    const uchar* p = colour_roi_.ptr<uchar>(y);
+    int found = 0;
+    for (int x = span_[size_t(y)][0]; x < span_[size_t(y)][1]; x += 2) found |= chromatic(p + 3 * x);
+    any = found != 0;
+  }
+  if (!any) return false;
+  occluder_roi_.create(grey_roi_.size(), CV_8U);
+  occluder_roi_.setTo(0);
+  for (int y = 0; y < rows; ++y) {
+    const uchar* p = colour_roi_.ptr<uchar>(y);
+    uchar* o = occluder_roi_.ptr<uchar>(y);
+    for (int x = span_[size_t(y)][0]; x < span_[size_t(y)][1]; ++x) o[x] = chromatic(p + 3 * x) ? 255 : 0;
+  }
+  cv::dilate(occluder_roi_, occluder_roi_, cv::Mat());
+  grey_roi_.setTo(cv::Scalar(white), occluder_roi_);
+  has_occluder_ = true;
+  return true;
+}
+
 // Grid decoding: the module values are sampled at the module centres through
 // the refined homography (the mean of five samples a fifth of a module apart,
 // against noise), thresholded midway between the dark and light levels the
@@ -293,6 +346,7 @@ bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, d
   const double half_contrast = std::max(1.0, 0.5 * (light - dark));
   grid_values_.create(N, N, CV_8U);
   grid_reliability_.create(N, N, CV_32F);
+  grid_image_H_mark_ = cv::Matx33d(1, 0, roi_.x, 0, 1, roi_.y, 0, 0, 1) * roi_H_mark;
   const double d = 0.2 * m;
   const double offs[5][2] = {{0, 0}, {d, 0}, {-d, 0}, {0, d}, {0, -d}};
   for (int r = 0; r < N; ++r)
@@ -311,10 +365,19 @@ bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, d
       const int py = std::clamp(int(std::lround(p.y)), 0, colour_roi_.rows - 1);
       const cv::Vec3b bgr = colour_roi_.at<cv::Vec3b>(py, px);
       const int chroma = std::max({bgr[0], bgr[1], bgr[2]}) - std::min({bgr[0], bgr[1], bgr[2]});
-      if (chroma > config_.grid_max_chroma * 2 * half_contrast) reliability = 0;
+      if (chroma > config_.grid_max_chroma * 2 * half_contrast || (has_occluder_ && occluder_roi_.at<uchar>(py, px)))
+        reliability = 0;
       grid_reliability_.at<float>(r, c) = reliability;
     }
-  QrDecodeResult r = DecodeQrModules(grid_values_, grid_reliability_);
+  QrDecodeOptions options;
+  if (config_.payload_aware_decoding) {
+    // The mark's payload forms (perception/payload.h): canonical 15 bytes, or
+    // the v1 form with the printed diameter, 23.
+    options.assumed_byte_counts = {kCanonicalPayloadBytes, kCanonicalPayloadBytes + 8};
+    options.accept_text = [](const std::string& t) { return DecodePayload(t).ok; };
+    options.min_spare_with_accepted_text = config_.min_spare_with_payload_check;
+  }
+  QrDecodeResult r = DecodeQrModules(grid_values_, grid_reliability_, options);
   if (r.ok) {
     *text = r.text;
     *upright = true;  // read in the orientation the fixed patterns chose
@@ -322,10 +385,13 @@ bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, d
   }
   // The other quarter turns: a code whose orientation the fixed patterns got
   // wrong still decodes, but without a confirmed orientation (no points).
-  cv::Mat turned_values = grid_values_, turned_reliability = grid_reliability_;
+  cv::Mat turned_values = grid_values_.clone(), turned_reliability = grid_reliability_.clone();
   for (int q = 1; q < 4; ++q) {
     cv::rotate(turned_values, turned_values, cv::ROTATE_90_CLOCKWISE);
     cv::rotate(turned_reliability, turned_reliability, cv::ROTATE_90_CLOCKWISE);
+    // The stream hypotheses and the payload check only in the chosen
+    // orientation: the other turns are for a rare wrong choice, and each
+    // hypothesis costs a few Reed-Solomon decodings.
     r = DecodeQrModules(turned_values, turned_reliability);
     if (r.ok) {
       *text = r.text;
@@ -457,12 +523,18 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
     const double m = 2 * kCodeHalf / N;
     const cv::Matx33d H = roi_H_disc_ * Rotation(theta);
     samples_.resize(size_t(N) * N);
+    sample_occluded_.assign(size_t(N) * N, 0);
     double sum = 0, sum2 = 0;
     for (int r = 0; r < N; ++r)
       for (int c = 0; c < N; ++c) {
         const cv::Point2d p = Apply(H, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
         const float v = Bilinear(grey_roi_, p.x, p.y);
         samples_[size_t(r) * N + c] = v;
+        if (has_occluder_) {
+          const int px = std::clamp(int(std::lround(p.x)), 0, occluder_roi_.cols - 1);
+          const int py = std::clamp(int(std::lround(p.y)), 0, occluder_roi_.rows - 1);
+          sample_occluded_[size_t(r) * N + c] = occluder_roi_.at<uchar>(py, px) != 0;
+        }
         sum += v;
         sum2 += double(v) * v;
       }
@@ -515,11 +587,17 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
       }
     }
     sc.threshold = 0.5f * float(lo + hi + 1);
-    std::array<int, 4> agree{};
+    // Known modules under an occluder are left out (at least half of them
+    // must be seen).
+    std::array<int, 4> agree{}, seen{};
     for (const std::array<int, 5>& k : known)
-      for (int q = 0; q < 4; ++q) agree[q] += (samples_[size_t(k[q])] < sc.threshold ? 1 : 0) == k[4];
+      for (int q = 0; q < 4; ++q) {
+        if (sample_occluded_[size_t(k[q])]) continue;
+        ++seen[q];
+        agree[q] += (samples_[size_t(k[q])] < sc.threshold ? 1 : 0) == k[4];
+      }
     for (int q = 0; q < 4; ++q) {
-      const double a = known.empty() ? 0 : double(agree[q]) / known.size();
+      const double a = 2 * seen[q] < int(known.size()) ? 0 : double(agree[q]) / seen[q];
       if (a > sc.agreement) {
         sc.agreement = a;
         sc.quarter = q;
@@ -826,6 +904,8 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
                                 const KnownCode* known) {
   *out = CodeReading();
   out->status = CodeReadStatus::kBadInput;
+  grid_values_.release();
+  has_occluder_ = false;
   if (bgr.empty() || bgr.type() != CV_8UC3 || bgr.dims != 2) return out->status;
   try {
     if (!RingRectification(ring, &image_H_disc_)) return out->status;
@@ -884,6 +964,16 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
     };
     const int patch_dark = percentile(hist, n_code, 0.05), patch_light = percentile(hist, n_code, 0.95);
     const int white = n_white > 0 ? percentile(white_hist, n_white, 0.5) : patch_light;
+    // Occluders over the disc (a finger, a tool): pixels whose colour is
+    // neither ink nor paper (both are neutral). They are painted over with the
+    // paper's white in the grey ROI, so the angle, the code's extent and the
+    // refinement see no edges of theirs, and kept as a mask, so the
+    // orientation ignores the fixed modules under them and the grid decoding
+    // erases the modules they cover.
+    if (config_.mask_occluders && MaskOccluders(config_.grid_max_chroma * (patch_light - patch_dark), white)) {
+      cv::warpPerspective(grey_roi_, patch_, roi_H_disc_ * disc_H_patch, cv::Size(S, S),
+                          cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    }
     for (int r = 0; r < S; ++r) {
       uchar* p = patch_.ptr<uchar>(r);
       const float* q = patch_radius2_.ptr<float>(r);

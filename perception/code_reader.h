@@ -37,6 +37,7 @@
 // thread-safe (one per thread). The registry pointer in the config is borrowed
 // and must outlive the reader. Read never throws: bad input gives a status.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -94,6 +95,18 @@ struct CodeReaderConfig {
   /// above this fraction of the code's contrast is taken as covered (ink and
   /// paper are neutral) and becomes an erasure.
   double grid_max_chroma = 0.3;
+  /// Occluders over the disc (pixels neither ink nor paper colour, by the
+  /// chroma test above) are masked: painted as paper for the angle, centring
+  /// and refinement, left out of the orientation's fixed-pattern agreement,
+  /// and erased in the grid decoding (CodeReader::MaskOccluders).
+  bool mask_occluders = true;
+  /// Grid decoding knows the mark's payload (perception/payload.h): a grid
+  /// that does not decode as read is tried under the payload forms' stream
+  /// hypotheses (QrDecodeOptions::assumed_byte_counts), then with only
+  /// `min_spare_with_payload_check` check symbols left unused, kept only if the
+  /// text is a valid payload (QrDecodeOptions::accept_text).
+  bool payload_aware_decoding = true;
+  int min_spare_with_payload_check = 1;
   /// Below this contrast (grey levels between the patch's dark and light
   /// percentiles) the disc holds no code worth decoding.
   double min_patch_contrast = 25;
@@ -211,9 +224,20 @@ class CodeReader {
   /// The last rectified patch (CV_8U, patch_side_px square), for debugging.
   const cv::Mat& last_patch() const { return patch_; }
 
+  /// The last grid decoding's sampled modules (CV_8U, 1 = dark) and their
+  /// reliabilities (CV_32F, 0 = erasure candidate), in the orientation the fixed
+  /// patterns chose, and the image_H_mark they were sampled through; for
+  /// diagnostics (tests/perception/decoder_benchmark.cc --failures).
+  const cv::Mat& last_grid_values() const { return grid_values_; }
+  const cv::Mat& last_grid_reliability() const { return grid_reliability_; }
+  const cv::Matx33d& last_grid_image_H_mark() const { return grid_image_H_mark_; }
+  /// Whether the last Read found occluder pixels over the disc (MaskOccluders).
+  bool last_had_occluder() const { return has_occluder_; }
+
  private:
   struct Decoders;
   bool DecodePatch(QrDecoder decoder, std::string* text);
+  bool MaskOccluders(double max_chroma, int white);
   bool DecodeGrid(int modules, const cv::Matx33d& roi_H_mark, double dark, double light, std::string* text,
                   bool* upright);
   bool Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, double* light);
@@ -229,6 +253,12 @@ class CodeReader {
   // Scratch, reused across calls.
   cv::Mat colour_roi_;  // a view into the last image read (shares its buffer)
   cv::Mat grid_values_, grid_reliability_;
+  cv::Matx33d grid_image_H_mark_ = cv::Matx33d::eye();
+  // Occluders over the disc (see MaskOccluders): ROI-sized masks.
+  cv::Mat occluder_roi_;
+  std::vector<std::array<int, 2>> span_;  // per ROI row: [x0, x1) inside the disc
+  bool has_occluder_ = false;
+  std::vector<uchar> sample_occluded_;
   cv::Mat grey_roi_, blurred_roi_, patch_, patch_radius2_, grid_, modules_, template_, template_blur_;
   cv::Rect roi_;
   cv::Matx33d image_H_disc_, roi_H_disc_;

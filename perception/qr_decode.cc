@@ -206,6 +206,28 @@ bool ParseSegments(const std::vector<std::uint8_t>& data, bool strict_end, std::
 
 }  // namespace
 
+// The data codewords fixed by the hypothesis "the stream is one byte-mode
+// segment of `count` bytes" (versions 1..9: 8-bit count): mode 0100 and the
+// count in the first 12 bits, the 4-bit terminator, zero bits to the byte
+// boundary, then 0xEC 0x11 pad codewords. Only whole codewords whose every bit
+// is fixed are returned (value, or -1) in `known`, indexed like the data
+// stream. False if the segment does not fit `data_total` codewords.
+bool KnownByteModeCodewords(int version, int data_total, int count, std::vector<int>* known) {
+  if (version < 1 || version > 9 || count < 1 || count > 255) return false;
+  const int bits = 4 + 8 + 8 * count;
+  if (bits > 8 * data_total) return false;
+  known->assign(size_t(data_total), -1);
+  // Header: 0100 cccc cccc -> byte 0 = 0x40 | count >> 4.
+  (*known)[0] = 0x40 | (count >> 4);
+  const int terminator_end = std::min(8 * data_total, bits + 4);
+  const int first_free = (terminator_end + 7) / 8;  // first codeword after the terminator's byte
+  // The codeword holding the end of the data and the terminator is fixed only
+  // when the data ends on its boundary and the terminator fills it: never for
+  // 8-bit counts (bits = 12 + 8 count ends mid-byte), so it is left unknown.
+  for (int k = first_free, j = 0; k < data_total; ++k, ++j) (*known)[size_t(k)] = (j % 2 == 0) ? 0xEC : 0x11;
+  return true;
+}
+
 namespace qr_internal {
 
 void EncodeReedSolomon(unsigned char* block, int n, int ec) {
@@ -423,41 +445,99 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
   }
 
   // Each block: errors only first; then the least reliable codewords erased,
-  // in growing numbers (only candidates below erasure_reliability).
-  const int spare = std::max(options.min_spare_check_symbols, ProtectionSymbols(version, out.level));
-  std::vector<std::uint8_t> data;
-  bool corrected = false;
-  for (Block& b : blocks) {
-    const int n = int(b.cw.size());
-    std::vector<std::uint8_t> work = b.cw;
-    int errors = qr_internal::DecodeReedSolomon(work.data(), n, ec, nullptr, 0, spare);
-    int used_erasures = 0;
-    if (errors < 0 && have_rel) {
-      std::vector<int> order;
-      for (int i = 0; i < n; ++i)
-        if (b.rel[i] < options.erasure_reliability) order.push_back(i);
-      std::stable_sort(order.begin(), order.end(), [&](int a, int c) { return b.rel[a] < b.rel[c]; });
-      const int max_f = std::min(int(order.size()), ec - spare);
-      for (int f = 1; f <= max_f && errors < 0; ++f) {
-        work = b.cw;
-        errors = qr_internal::DecodeReedSolomon(work.data(), n, ec, order.data(), f, spare);
-        if (errors >= 0) used_erasures = f;
+  // in growing numbers (only candidates below erasure_reliability). `known`
+  // (data codeword index -> value, -1 = unknown, over all blocks' data in
+  // stream order) fixes codewords a stream hypothesis determines.
+  const int standard_spare = std::max(options.min_spare_check_symbols, ProtectionSymbols(version, out.level));
+  auto decode_blocks = [&](int spare, const std::vector<int>* known, QrDecodeResult* res) {
+    std::vector<std::uint8_t> data;
+    bool corrected = false;
+    int data_offset = 0;
+    res->corrected_errors = 0;
+    res->erasures = 0;
+    for (Block& b : blocks) {
+      const int n = int(b.cw.size());
+      std::vector<std::uint8_t> read = b.cw;
+      std::vector<bool> fixed(size_t(n), false);
+      if (known) {
+        for (int i = 0; i < b.data; ++i) {
+          const int v = (*known)[size_t(data_offset + i)];
+          if (v >= 0) {
+            read[size_t(i)] = std::uint8_t(v);
+            fixed[size_t(i)] = true;
+          }
+        }
       }
+      std::vector<std::uint8_t> work = read;
+      int errors = qr_internal::DecodeReedSolomon(work.data(), n, ec, nullptr, 0, spare);
+      int used_erasures = 0;
+      if (errors < 0 && have_rel) {
+        std::vector<int> order;
+        for (int i = 0; i < n; ++i)
+          if (!fixed[size_t(i)] && b.rel[i] < options.erasure_reliability) order.push_back(i);
+        std::stable_sort(order.begin(), order.end(), [&](int a, int c) { return b.rel[a] < b.rel[c]; });
+        const int max_f = std::min(int(order.size()), ec - spare);
+        for (int f = 1; f <= max_f && errors < 0; ++f) {
+          work = read;
+          errors = qr_internal::DecodeReedSolomon(work.data(), n, ec, order.data(), f, spare);
+          if (errors >= 0) used_erasures = f;
+        }
+      }
+      if (errors < 0) {
+        res->error = "Reed-Solomon: too many errors";
+        return false;
+      }
+      // The corrected codeword must keep the fixed values (it does unless the
+      // hypothesis contradicts the check symbols, which then fails above).
+      res->corrected_errors += errors;
+      res->erasures += used_erasures;
+      for (int i = 0; i < n; ++i) corrected |= work[i] != b.cw[i];
+      data.insert(data.end(), work.begin(), work.begin() + b.data);
+      data_offset += b.data;
     }
-    if (errors < 0) {
-      out.error = "Reed-Solomon: too many errors";
-      return out;
+    if (!ParseSegments(data, corrected, &res->text, &res->error)) {
+      res->text.clear();
+      return false;
     }
-    out.corrected_errors += errors;
-    out.erasures += used_erasures;
-    for (int i = 0; i < n; ++i) corrected |= work[i] != b.cw[i];
-    data.insert(data.end(), work.begin(), work.begin() + b.data);
-  }
-  if (!ParseSegments(data, corrected, &out.text, &out.error)) {
-    out.text.clear();
+    return true;
+  };
+  if (decode_blocks(standard_spare, nullptr, &out)) {
+    out.ok = true;
     return out;
   }
-  out.ok = true;
+  // Stream hypotheses (QrDecodeOptions::assumed_byte_counts): the codewords a
+  // single byte-mode segment of that length fixes, and with accept_text the
+  // spare relaxed to min_spare_with_accepted_text.
+  const std::string first_error = out.error;
+  const int data_total = spec.count1 * spec.data1 + spec.count2 * spec.data2;
+  std::vector<std::vector<int>> hypotheses;
+  for (int count : options.assumed_byte_counts) {
+    std::vector<int> known;
+    if (KnownByteModeCodewords(version, data_total, count, &known)) hypotheses.push_back(std::move(known));
+  }
+  for (const std::vector<int>& known : hypotheses) {
+    QrDecodeResult r = out;
+    if (decode_blocks(standard_spare, &known, &r)) {
+      r.ok = true;
+      r.error.clear();
+      return r;
+    }
+  }
+  if (options.accept_text && options.min_spare_with_accepted_text < standard_spare) {
+    const int relaxed = std::max(0, options.min_spare_with_accepted_text);
+    std::vector<const std::vector<int>*> tries = {nullptr};
+    for (const std::vector<int>& known : hypotheses) tries.push_back(&known);
+    for (const std::vector<int>* known : tries) {
+      QrDecodeResult r = out;
+      if (decode_blocks(relaxed, known, &r) && options.accept_text(r.text)) {
+        r.ok = true;
+        r.error.clear();
+        return r;
+      }
+    }
+  }
+  out.error = first_error;
+  out.text.clear();
   return out;
 }
 

@@ -27,7 +27,9 @@
 // was corrected, only if the bit stream ends as the standard requires
 // (terminator, then 0xEC 0x11 pad codewords).
 
+#include <functional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -44,6 +46,24 @@ struct QrDecodeOptions {
   /// Codewords whose least reliable module is below this are erasure
   /// candidates (reliability in the units the caller gives, 0 = no idea).
   float erasure_reliability = 0.35f;
+  /// Stream hypotheses, tried only when the symbol does not decode as read:
+  /// for each byte count, "the data is one byte-mode segment of that many
+  /// bytes" fixes the codewords holding the mode and count indicator and the
+  /// pad codewords after the terminator, which are then set instead of read
+  /// (neither errors nor erasures: a covered pad costs nothing). The distance of
+  /// the code on the other codewords is unchanged, so the misdecoding guard is
+  /// too. The mark's canonical payload (15 bytes, perception/payload.h) in a
+  /// version 1-L symbol fixes 3 of its 19 data codewords.
+  std::vector<int> assumed_byte_counts;
+  /// A caller's check of the decoded text (e.g. the payload grammar). When set,
+  /// a symbol that decodes neither as read nor under a stream hypothesis within
+  /// the standard guard is retried with only `min_spare_with_accepted_text`
+  /// check symbols per block left unused (2 e + f <= ec - spare), and such a
+  /// decode is kept only if its text passes: the text check then stands in for
+  /// the check symbols given up (a misdecode yields bytes that are close to
+  /// random where it corrected, which a strict grammar rejects).
+  std::function<bool(const std::string&)> accept_text;
+  int min_spare_with_accepted_text = 1;
 };
 
 struct QrDecodeResult {

@@ -202,6 +202,51 @@ TEST(CodeReader, GridDecodingErasesModulesUnderAColouredOccluder) {
       << "the bar was meant to be more than errors-only decoding corrects";
 }
 
+TEST(CodeReader, AnOccluderOverAFinderPatternIsLeftOutOfTheOrientation) {
+  MarkSpec spec;
+  spec.payload_text = "Cu108*08*12gMmf";
+  Eigen::Matrix3d H;
+  cv::Mat image = RenderSingle(spec, 450, 0.3, 0.2, &H);
+  auto px = [&](double x_d, double y_d) {
+    const Eigen::Vector3d p = H * Eigen::Vector3d(x_d * 80, y_d * 80, 1);
+    return cv::Point(int(std::lround(p.x() / p.z())), int(std::lround(p.y() / p.z())));
+  };
+  // Two light yellow bars over the top-right finder pattern (from outside the
+  // ring) and the bottom-left one (inside the disc: two bars across the ring
+  // would cut it in two); function modules only, no data, so
+  // the symbol is decodable but a third of its fixed patterns is hidden, and
+  // their dark modules read as paper.
+  const std::vector<cv::Point> bar1 = {px(0.06, -0.47), px(0.26, -0.47), px(0.26, -0.11), px(0.06, -0.11)};
+  const std::vector<cv::Point> bar2 = {px(-0.30, 0.06), px(-0.11, 0.06), px(-0.11, 0.26), px(-0.30, 0.26)};
+  cv::fillConvexPoly(image, bar1, cv::Scalar(120, 230, 240));
+  cv::fillConvexPoly(image, bar2, cv::Scalar(120, 230, 240));
+  RingDetector rings_detector;
+  std::vector<RingDetection> rings;
+  rings_detector.Detect(image, &rings);
+  ASSERT_EQ(rings.size(), 1u);
+  CodeReaderConfig config;
+  config.qr_decoders = {QrDecoder::kGrid};
+  config.read_apriltag = false;
+  CodeReader reader(config);
+  CodeReading reading;
+  ASSERT_EQ(reader.Read(image, rings[0], &reading), CodeReadStatus::kDecoded);
+  EXPECT_EQ(reading.text, spec.payload_text);
+  EXPECT_TRUE(reading.located);
+  EXPECT_TRUE(reader.last_had_occluder());
+  // Without the mask the hidden finder drags the fixed-pattern agreement under
+  // the orientation threshold.
+  config.mask_occluders = false;
+  CodeReader unmasked(config);
+  EXPECT_NE(unmasked.Read(image, rings[0], &reading), CodeReadStatus::kDecoded);
+  EXPECT_LT(reading.orientation_agreement, config.min_orientation_agreement);
+  // A clear mark shows no occluder.
+  const cv::Mat clear = RenderSingle(spec, 450, 0.3, 0.2, &H);
+  rings_detector.Detect(clear, &rings);
+  ASSERT_EQ(rings.size(), 1u);
+  ASSERT_EQ(reader.Read(clear, rings[0], &reading), CodeReadStatus::kDecoded);
+  EXPECT_FALSE(reader.last_had_occluder());
+}
+
 TEST(CodeReader, PointIdsFollowThePrintedOrientation) {
   MarkSpec spec;
   spec.payload_text = "Cu108*08*12gMmf";

@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < n; ++i) scenes.push_back(test::GenerateScene(test::SceneOptions(), first_seed + i));
 
   RingDetector ring_detector;
-  constexpr int kWholeWechat = 5, kWholeZbar = 6, kRoi = 5;
+  constexpr int kWholeWechat = 6, kWholeZbar = 7, kRoi = 6;
   const std::vector<std::vector<QrDecoder>> roi_decoders = {
       {QrDecoder::kGrid}, {QrDecoder::kZbar}, {QrDecoder::kWeChat}, CodeReaderConfig().qr_decoders,
       {QrDecoder::kGrid, QrDecoder::kZbar, QrDecoder::kWeChat}};
@@ -117,6 +117,17 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < d.size(); ++i) name += std::string(i ? "+" : "") + QrDecoderName(d[i]);
     if (d == CodeReaderConfig().qr_decoders) name += " (default)";
     methods.emplace_back(name);
+  }
+  {
+    // The default chain without the occluder mask and the payload-aware
+    // grid decoding (the reader before them), for the side-by-side rates.
+    CodeReaderConfig c;
+    c.read_apriltag = false;
+    c.module_grid_stride = 0;
+    c.mask_occluders = false;
+    c.payload_aware_decoding = false;
+    readers.push_back(std::make_unique<CodeReader>(c));
+    methods.emplace_back("ROI-rectified grid+zbar, no occluder mask nor payload-aware decoding");
   }
   methods.emplace_back("whole-image WeChatQRCode");
   methods.emplace_back("whole-image zbar");
@@ -298,15 +309,31 @@ int main(int argc, char** argv) {
   MarkDetectorConfig cold_config;
   cold_config.cache_codes = false;
   MarkDetector cold(cold_config);
+  // The same with the occluder mask and the payload-aware decoding off (the
+  // reader before them), interleaved frame by frame for a side-by-side ratio.
+  MarkDetectorConfig plain_config = cold_config;
+  plain_config.code.mask_occluders = false;
+  plain_config.code.payload_aware_decoding = false;
+  MarkDetector plain(plain_config);
   MarkDetector warm;
   std::vector<MarkDetection> marks;
-  std::vector<double> cold_ms, warm_ms, cold_cpu, warm_cpu, rings_cpu;
+  std::vector<double> cold_ms, warm_ms, cold_cpu, warm_cpu, rings_cpu, plain_cpu;
   for (const test::Scene& s : scenes) {
+    // Which of the two runs first alternates (the first one finds the frame
+    // out of the cache).
+    auto run_plain = [&]() {
+      const double c = ThreadCpuMs();
+      plain.Detect(s.image, &marks);
+      plain_cpu.push_back(ThreadCpuMs() - c);
+    };
+    const bool plain_first = plain_cpu.size() % 2 == 0;
+    if (plain_first) run_plain();
     double c0 = ThreadCpuMs();
     auto t0 = Clock::now();
     cold.Detect(s.image, &marks);
     cold_ms.push_back(Ms(t0, Clock::now()));
     cold_cpu.push_back(ThreadCpuMs() - c0);
+    if (!plain_first) run_plain();
     warm.ResetCache();
     warm.Detect(s.image, &marks);
     c0 = ThreadCpuMs();
@@ -327,5 +354,11 @@ int main(int argc, char** argv) {
               Quantile(warm_ms, 0.9), Median(warm_cpu), Quantile(warm_cpu, 0.9));
   std::printf("| ring detector alone (for reference) | | | %.3f | %.3f | |\n", Median(rings_cpu),
               Quantile(rings_cpu, 0.9));
+  std::printf("| first sighting, no occluder mask nor payload-aware decoding | | | %.3f | %.3f | |\n",
+              Median(plain_cpu), Quantile(plain_cpu, 0.9));
+  std::vector<double> ratio;
+  for (size_t i = 0; i < cold_cpu.size(); ++i) ratio.push_back(cold_cpu[i] / std::max(1e-6, plain_cpu[i]));
+  std::printf("\nfirst sighting thread CPU, default / without the occluder mask and payload-aware decoding, "
+              "per frame: median %.3f\n", Median(ratio));
   return 0;
 }

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "perception/mark.h"
+#include "perception/payload.h"
 
 namespace vsgrasp {
 namespace {
@@ -181,6 +182,137 @@ TEST(QrDecode, CoveredModulesDecodeAsErasures) {
       EXPECT_FALSE(without.ok) << "the bar was meant to beat errors-only decoding";
     }
   }
+}
+
+// Version 1 codeword index of each module (-1: function module), in the
+// placement order of ISO/IEC 18004 §7.7.3, written out independently of the
+// decoder: two-module columns from the right, up and down alternately,
+// skipping the timing column.
+cv::Mat CodewordMap21() {
+  const int N = 21;
+  cv::Mat map(N, N, CV_32S, cv::Scalar(-1));
+  auto is_function = [&](int r, int c) {
+    return (r < 9 && c < 9) || (r < 9 && c >= N - 8) || (r >= N - 8 && c < 9) || r == 6 || c == 6;
+  };
+  int bit = 0;
+  bool up = true;
+  for (int j = N - 1; j > 0; j -= 2) {
+    if (j == 6) --j;
+    for (int count = 0; count < N; ++count) {
+      const int i = up ? N - 1 - count : count;
+      for (int col = 0; col < 2; ++col)
+        if (!is_function(i, j - col)) map.at<int>(i, j - col) = bit++ / 8 < 26 ? (bit - 1) / 8 : -1;
+    }
+    up = !up;
+  }
+  return map;
+}
+
+// The canonical payload's 1-L symbol with the given codewords wrong (every
+// module of theirs flipped) and reported unreliable.
+void Damage(const cv::Mat& clean, const std::vector<int>& codewords, cv::Mat* modules, cv::Mat* reliability) {
+  const cv::Mat map = CodewordMap21();
+  *modules = clean.clone();
+  *reliability = cv::Mat(21, 21, CV_32F, cv::Scalar(1.0f));
+  for (int r = 0; r < 21; ++r)
+    for (int c = 0; c < 21; ++c)
+      if (std::find(codewords.begin(), codewords.end(), map.at<int>(r, c)) != codewords.end()) {
+        modules->at<uchar>(r, c) ^= 1;
+        reliability->at<float>(r, c) = 0.0f;
+      }
+}
+
+QrDecodeOptions PayloadAware() {
+  QrDecodeOptions o;
+  o.assumed_byte_counts = {kCanonicalPayloadBytes, kCanonicalPayloadBytes + 8};
+  o.accept_text = [](const std::string& t) { return DecodePayload(t).ok; };
+  return o;
+}
+
+TEST(QrDecode, ByteModeHypothesisFixesTheHeaderAndPadCodewords) {
+  const std::string text = "Cu108*08*12gMmf";
+  const cv::Mat clean = QrModules(text, QrEcLevel::kL);
+  ASSERT_EQ(clean.rows, 21);
+  // The header (codeword 0), both pads (17, 18) and two data codewords erased:
+  // 5 erasures, one more than version 1-L allows (7 check symbols, 3 reserved).
+  cv::Mat modules, reliability;
+  Damage(clean, {0, 4, 9, 17, 18}, &modules, &reliability);
+  EXPECT_FALSE(DecodeQrModules(modules, reliability).ok);
+  QrDecodeOptions hypothesis;
+  hypothesis.assumed_byte_counts = {23, kCanonicalPayloadBytes};  // the wrong length first
+  const QrDecodeResult r = DecodeQrModules(modules, reliability, hypothesis);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.text, text);
+  // Only the two unfixed codewords needed correcting (fixed ones are neither
+  // erased nor errors).
+  EXPECT_EQ(r.erasures + r.corrected_errors, 2);
+  // A length that does not fit the symbol, or no length: as before.
+  hypothesis.assumed_byte_counts = {18};
+  EXPECT_FALSE(DecodeQrModules(modules, reliability, hypothesis).ok);
+}
+
+TEST(QrDecode, ATextCheckStandsInForOneCheckSymbol) {
+  const std::string text = "Cu108*08*12gMmf";
+  const cv::Mat clean = QrModules(text, QrEcLevel::kL);
+  // Six data codewords erased, none of them fixed by the byte-mode hypothesis.
+  cv::Mat modules, reliability;
+  Damage(clean, {2, 5, 7, 11, 13, 15}, &modules, &reliability);
+  EXPECT_FALSE(DecodeQrModules(modules, reliability).ok);
+  QrDecodeOptions options = PayloadAware();
+  options.accept_text = nullptr;
+  EXPECT_FALSE(DecodeQrModules(modules, reliability, options).ok) << "the hypothesis alone fixes none of them";
+  options = PayloadAware();
+  const QrDecodeResult r = DecodeQrModules(modules, reliability, options);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.text, text);
+  EXPECT_EQ(r.erasures, 6);
+  // The check is enforced: a text it refuses is not returned.
+  options.accept_text = [](const std::string&) { return false; };
+  EXPECT_FALSE(DecodeQrModules(modules, reliability, options).ok);
+  // Seven erasures stay beyond it (one check symbol is always kept).
+  Damage(clean, {2, 5, 7, 11, 13, 15, 16}, &modules, &reliability);
+  EXPECT_FALSE(DecodeQrModules(modules, reliability, PayloadAware()).ok);
+}
+
+TEST(QrDecode, PayloadAwareDecodingNeverReturnsAWrongPayload) {
+  // Symbols damaged at or beyond what can be repaired (7 to 10 codewords
+  // randomized, two of them silently, the rest reported unreliable; some are
+  // still read when the damage falls on fixed codewords), and garbage grids:
+  // the relaxed guard must never produce a valid payload that is not the
+  // printed one.
+  std::mt19937 rng(5);
+  const std::string text = "Cu108*08*12gMmf";
+  const cv::Mat clean = QrModules(text, QrEcLevel::kL);
+  const cv::Mat map = CodewordMap21();
+  int wrong = 0, right = 0;
+  for (int trial = 0; trial < 1500; ++trial) {
+    const int damaged = 7 + int(rng() % 4);
+    const std::vector<int> cws = RandomPositions(rng, 26, damaged);
+    cv::Mat modules = clean.clone();
+    cv::Mat reliability(21, 21, CV_32F, cv::Scalar(1.0f));
+    for (int r = 0; r < 21; ++r)
+      for (int c = 0; c < 21; ++c) {
+        const int k = map.at<int>(r, c);
+        const auto it = std::find(cws.begin(), cws.end(), k);
+        if (it == cws.end()) continue;
+        modules.at<uchar>(r, c) = uchar(rng() & 1);
+        // The first two are silent errors, the rest erasure candidates.
+        if (it - cws.begin() >= 2) reliability.at<float>(r, c) = float(rng() % 30) / 100.0f;
+      }
+    const QrDecodeResult r = DecodeQrModules(modules, reliability, PayloadAware());
+    if (r.ok) (r.text == text ? right : wrong)++;
+  }
+  for (int trial = 0; trial < 1500; ++trial) {
+    cv::Mat modules = clean.clone(), reliability(21, 21, CV_32F);
+    for (int r = 0; r < 21; ++r)
+      for (int c = 0; c < 21; ++c) {
+        if (map.at<int>(r, c) >= 0) modules.at<uchar>(r, c) = uchar(rng() & 1);
+        reliability.at<float>(r, c) = float(rng() % 100) / 100.0f;
+      }
+    const QrDecodeResult r = DecodeQrModules(modules, reliability, PayloadAware());
+    if (r.ok) (r.text == text ? right : wrong)++;
+  }
+  EXPECT_EQ(wrong, 0) << right << " decoded right";
 }
 
 TEST(QrDecode, GarbageAndBadGridsFailCleanly) {
