@@ -2,6 +2,7 @@
 // the CLI checking its JSON's shape (the real pipeline, a few seconds).
 
 #include <dirent.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -368,6 +369,62 @@ TEST(LatencyCli, LostProcessIsAnErrorNotACrash) {
   EXPECT_NE(err_text.find("lost process perception (killed by signal"), std::string::npos) << err_text;
   EXPECT_TRUE(out_text.empty()) << out_text;
   EXPECT_NE(kill(sim, 0), 0);  // nothing left behind: the simulator was stopped and reaped
+}
+
+// Scheduling classes of every thread of `pid` (/proc/PID/task).
+std::vector<int> ThreadPolicies(pid_t pid) {
+  std::vector<int> out;
+  DIR* d = opendir(("/proc/" + std::to_string(pid) + "/task").c_str());
+  while (dirent* e = d ? readdir(d) : nullptr) {
+    const pid_t tid = static_cast<pid_t>(std::atoi(e->d_name));
+    if (tid > 0) out.push_back(sched_getscheduler(tid) & ~SCHED_RESET_ON_FORK);
+  }
+  if (d) closedir(d);
+  return out;
+}
+
+// The harness and its echo listen at SCHED_FIFO 10 with every thread, LCM's
+// receive threads included (they read and stamp each datagram; with
+// SCHED_RESET_ON_FORK they ran at normal priority and a command's transport
+// included waiting for the CPU behind the renderer); the pipeline it starts runs
+// at normal priority (the controller raises itself).
+TEST(LatencyCli, ListenersAndOnlyListenersRunAtRealTimePriority) {
+  char dir[] = "/tmp/vsgrasp_latency_prio_XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const pid_t harness = fork();
+  ASSERT_GE(harness, 0);
+  if (harness == 0) {
+    freopen((std::string(dir) + "/stdout").c_str(), "w", stdout);
+    freopen((std::string(dir) + "/stderr").c_str(), "w", stderr);
+    const std::string bin = std::string(VSGRASP_BIN_DIR) + "/vsgrasp-latency";
+    execl(bin.c_str(), bin.c_str(), "--seconds", "30", "--json", "--out", dir, nullptr);
+    _exit(127);
+  }
+  pid_t perception = -1;
+  for (int i = 0; i < 1200 && perception < 0; ++i) {  // up to 60 s for the simulator to start
+    usleep(50000);
+    perception = ChildRunning(harness, "/vsgrasp-perception");
+  }
+  const pid_t echo = ChildRunning(harness, "/vsgrasp-latency");
+  const pid_t sim = ChildRunning(harness, "/vsgrasp-sim");
+  const std::vector<int> harness_policies = ThreadPolicies(harness), echo_policies = ThreadPolicies(echo);
+  const std::vector<int> sim_policies = ThreadPolicies(sim), perception_policies = ThreadPolicies(perception);
+  kill(harness, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(harness, &status, 0), harness);
+  ASSERT_GT(perception, 0) << "perception never started";
+  ASSERT_GT(echo, 0);
+  ASSERT_GT(sim, 0);
+  ASSERT_FALSE(harness_policies.empty());
+  // Where SCHED_FIFO is not permitted every thread runs at normal priority.
+  const bool realtime = std::count(harness_policies.begin(), harness_policies.end(), SCHED_FIFO) > 0;
+  if (!realtime) GTEST_SKIP() << "SCHED_FIFO not permitted for this user";
+  EXPECT_GE(harness_policies.size(), 3u);  // main + two LCM receive threads
+  for (int p : harness_policies) EXPECT_EQ(p, SCHED_FIFO) << "a harness thread";
+  for (int p : echo_policies) EXPECT_EQ(p, SCHED_FIFO) << "an echo thread";
+  // (Mesa's shader-cache thread in the simulator lowers itself to SCHED_BATCH.)
+  for (int p : sim_policies) EXPECT_TRUE(p != SCHED_FIFO && p != SCHED_RR) << "a simulator thread: " << p;
+  for (int p : perception_policies) EXPECT_TRUE(p != SCHED_FIFO && p != SCHED_RR) << "a perception thread: " << p;
 }
 
 // The real pipeline for a few seconds: the JSON has exactly the documented

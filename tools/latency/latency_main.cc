@@ -25,6 +25,7 @@
 
 #include <sched.h>
 #include <signal.h>
+#include <sys/select.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -41,6 +42,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -145,13 +147,70 @@ std::string LoadAverage() {
 }
 
 // The harness and its echo child listen at SCHED_FIFO 10 (below the
-// controller's 50) so their own wake-ups stay out of what they measure; their
-// children start at normal priority (SCHED_RESET_ON_FORK). Returns false when
-// not permitted (they then run at normal priority, and the table says so).
+// controller's 50) so their own wake-ups stay out of what they measure. Set
+// before the LCM instances are opened: LCM's receive thread, which reads and
+// stamps every datagram (lcm_udpm.c takes recv_utime when it reads one), inherits
+// it. (It used to be set with SCHED_RESET_ON_FORK, which resets every task the
+// process creates, threads included: the receive threads ran at normal priority
+// and a command waited for them behind the simulator's rendering, 3 ms at p99 on
+// a quiet machine, 30-100 ms at load 10.) Children start at normal priority by
+// NormalPriority() in the child instead. Returns false when not permitted (they
+// then run at normal priority, and the table says so).
 bool TryListenerPriority() {
   sched_param sp{};
   sp.sched_priority = 10;
-  return sched_setscheduler(0, SCHED_FIFO | SCHED_RESET_ON_FORK, &sp) == 0;
+  return sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+}
+
+// In a forked child: back to SCHED_OTHER, so the pipeline runs as it would
+// without the harness.
+void NormalPriority() {
+  sched_param sp{};
+  sp.sched_priority = 0;
+  sched_setscheduler(0, SCHED_OTHER, &sp);
+}
+
+// The harness and the echo each receive on two lcm::LCM (two sockets, two LCM
+// receive threads): `small` carries the short messages they time (commands,
+// detections, statuses, heartbeats, the small pings and pongs) behind a kernel
+// filter that drops every message of more than kSmallMaxFragments datagrams;
+// `big` receives everything, for the images and the image-sized pings. On one
+// socket a 49-byte command waited behind the 921 KB images queued before it
+// (three a ping: the simulator's, the ping, its echo). LCM 1.3 stamps a datagram
+// when its receive thread reads it (lcm_udpm.c: its SO_TIMESTAMP control buffer
+// exists only under MSG_EXT_HDR, which Linux lacks), so that wait showed as
+// transport. The controller and the simulator filter their own sockets the same
+// way, so this is what the pipeline's own subscribers see.
+constexpr int kSmallMaxFragments = 8;
+
+// Handles what has arrived on `small` first, then at most one message of `big`,
+// until `ms` milliseconds have passed; a command is never handled behind an image.
+void PumpTwo(lcm::LCM& small, lcm::LCM& big, int ms) {
+  const std::int64_t end = runtime::WallUtime() + static_cast<std::int64_t>(ms) * 1000;
+  const int fd_small = small.getFileno(), fd_big = big.getFileno();
+  for (;;) {
+    if (runtime::DrainLcm(small) < 0) throw std::runtime_error("LCM receive error");
+    const std::int64_t left = end - runtime::WallUtime();
+    if (left <= 0 || runtime::StopRequested()) return;
+    fd_set fds;
+    FD_ZERO(&fds);
+    FD_SET(fd_small, &fds);
+    FD_SET(fd_big, &fds);
+    timeval tv{static_cast<time_t>(left / 1000000), static_cast<suseconds_t>(left % 1000000)};
+    const int n = select(std::max(fd_small, fd_big) + 1, &fds, nullptr, nullptr, &tv);
+    if (n < 0 && errno != EINTR) throw std::runtime_error(std::string("select: ") + std::strerror(errno));
+    if (n > 0 && FD_ISSET(fd_big, &fds) && !FD_ISSET(fd_small, &fds) && runtime::HandleOne(big, 0) < 0)
+      throw std::runtime_error("LCM receive error");
+  }
+}
+
+// The short-message LCM: subscribed first, then filtered (FilterUdpmReceive needs
+// it to be this process's only receive socket on the URL besides `inherited`).
+void FilterSmall(const std::vector<std::string>& channels, const std::vector<int>& inherited,
+                 const char* who) {
+  const std::string why = runtime::FilterUdpmReceive(runtime::LcmUrl(), channels, kSmallMaxFragments, inherited);
+  if (!why.empty() && runtime::LcmUrl().rfind("udpm://", 0) == 0)
+    std::fprintf(stderr, "vsgrasp-latency: %s: short messages not filtered (%s)\n", who, why.c_str());
 }
 
 // ---------------------------------------------------------------------------
@@ -169,6 +228,7 @@ pid_t SpawnProgram(const std::vector<std::string>& args, const std::string& out_
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
+    NormalPriority();
     prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the harness
     FILE* out = std::fopen(out_path.c_str(), "w");
     FILE* err = std::fopen(err_path.c_str(), "w");
@@ -190,6 +250,7 @@ pid_t SpawnStress() {
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
+    NormalPriority();
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     cpu_set_t set;
@@ -245,17 +306,32 @@ int RunEcho() {
   runtime::InstallStopHandlers();
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   TryListenerPriority();
-  auto lcm = runtime::OpenLcm();
+  const std::vector<int> inherited = runtime::UdpmReceiveSockets(runtime::LcmUrl());
+  auto small = runtime::OpenLcm();
+  // A ping's first 8 bytes are its kind (Listener::Ping): 0 the image size, which
+  // only `big` receives; the others arrive on both sockets and are echoed from `small`.
   struct Echo {
     lcm::LCM* lcm;
+    bool image_kind;
     void On(const lcm::ReceiveBuffer* rb, const std::string&) {
-      lcm->publish(kPong, rb->data, rb->data_size);
+      if (rb->data_size < 8) return;
+      std::int64_t kind;
+      std::memcpy(&kind, rb->data, 8);
+      if ((kind == 0) == image_kind) lcm->publish(kPong, rb->data, rb->data_size);
     }
-  } echo{lcm.get()};
-  lcm->subscribe(kPing, &Echo::On, &echo);
-  while (!runtime::StopRequested()) {
-    if (runtime::HandleFor(*lcm, 200) < 0) return 1;
-    if (getppid() == 1) break;
+  } echo_small{small.get(), false}, echo_big{small.get(), true};
+  small->subscribe(kPing, &Echo::On, &echo_small);
+  FilterSmall({kPing}, inherited, "echo");
+  auto big = runtime::OpenLcm();
+  big->subscribe(kPing, &Echo::On, &echo_big);
+  try {
+    while (!runtime::StopRequested()) {
+      PumpTwo(*small, *big, 200);
+      if (getppid() == 1) break;
+    }
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "vsgrasp-latency --echo: %s\n", e.what());
+    return 1;
   }
   return 0;
 }
@@ -277,14 +353,14 @@ struct FloorKind {
 
 class Listener {
  public:
-  explicit Listener(lcm::LCM* lcm) : lcm_(lcm) {
-    lcm->subscribe(ch::kCameraImage, &Listener::OnImage, this);
-    lcm->subscribe(ch::kMarkDetections, &Listener::OnDetections, this);
-    lcm->subscribe(ch::kServoStatus, &Listener::OnServo, this);
-    lcm->subscribe(ch::kBaseCommand, &Listener::OnCommand, this);
-    lcm->subscribe(ch::kBaseStatus, &Listener::OnBase, this);
-    lcm->subscribe("HEARTBEAT_.*", &Listener::OnHeartbeat, this);
-    lcm->subscribe(kPong, &Listener::OnPong, this);
+  /// The short messages, on `small` (filtered to SmallChannels() by the caller).
+  explicit Listener(lcm::LCM* small) : lcm_(small) {
+    small->subscribe(ch::kMarkDetections, &Listener::OnDetections, this);
+    small->subscribe(ch::kServoStatus, &Listener::OnServo, this);
+    small->subscribe(ch::kBaseCommand, &Listener::OnCommand, this);
+    small->subscribe(ch::kBaseStatus, &Listener::OnBase, this);
+    for (const std::string& c : HeartbeatChannels()) small->subscribe(c, &Listener::OnHeartbeat, this);
+    small->subscribe(kPong, &Listener::OnPongSmall, this);
     floor_[0].name = "image";
     floor_[1].name = "detections";
     floor_[2].name = "command";
@@ -293,11 +369,30 @@ class Listener {
     floor_[2].size = 60;
   }
 
+  static std::vector<std::string> HeartbeatChannels() {
+    std::vector<std::string> v;
+    for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER"}) v.push_back(std::string(ch::kHeartbeatPrefix) + p);
+    return v;
+  }
+  static std::vector<std::string> SmallChannels() {
+    std::vector<std::string> v = {ch::kMarkDetections, ch::kServoStatus, ch::kBaseCommand, ch::kBaseStatus, kPong};
+    for (const std::string& c : HeartbeatChannels()) v.push_back(c);
+    return v;
+  }
+  /// The images and the image-sized pongs, on `big` (unfiltered), and any
+  /// HEARTBEAT_* on the bus (for the busy-bus check: the filter passes only ours).
+  void AttachBig(lcm::LCM* big) {
+    big->subscribe(ch::kCameraImage, &Listener::OnImage, this);
+    big->subscribe(kPong, &Listener::OnPongBig, this);
+    big->subscribe("HEARTBEAT_.*", &Listener::OnAnyHeartbeat, this);
+  }
+
   TraceJoiner joiner;
   std::vector<ServoSample> servo;
   std::map<std::string, std::int64_t> last_heartbeat_rx;  // process -> harness time
   std::map<std::string, double> max_heartbeat_gap_s;      // during the measurement
   std::map<std::string, vsgrasp_lcm::heartbeat_t> heartbeats;
+  std::map<std::string, vsgrasp_lcm::heartbeat_t> heard_on_bus;  // any HEARTBEAT_*
   std::int64_t images = 0, detections = 0, commands = 0, image_seq_gaps = 0;
   std::int64_t perception_skipped = 0;
   std::int64_t last_task_id = 0;
@@ -368,13 +463,19 @@ class Listener {
     last_heartbeat_rx[m->process] = now;
     heartbeats[m->process] = *m;
   }
-  void OnPong(const lcm::ReceiveBuffer* rb, const std::string&) {
+  void OnAnyHeartbeat(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::heartbeat_t* m) {
+    heard_on_bus[m->process] = *m;
+  }
+  // Kind 0 (the image size) arrives on `big` only; the others on both, taken from `small`.
+  void OnPongSmall(const lcm::ReceiveBuffer* rb, const std::string&) { OnPong(rb, false); }
+  void OnPongBig(const lcm::ReceiveBuffer* rb, const std::string&) { OnPong(rb, true); }
+  void OnPong(const lcm::ReceiveBuffer* rb, bool big) {
     const std::int64_t rx = runtime::WallUtime();
     if (rb->data_size < 24) return;
     std::int64_t kind, sent;
     std::memcpy(&kind, rb->data, 8);
     std::memcpy(&sent, static_cast<const std::uint8_t*>(rb->data) + 8, 8);
-    if (kind < 0 || kind > 2 || sent <= 0) return;
+    if (kind < 0 || kind > 2 || sent <= 0 || (kind == 0) != big) return;
     if (measuring) floor_[kind].rtt_ms.push_back((rx - sent) * 1e-3);
   }
 
@@ -391,7 +492,8 @@ class Listener {
 struct Run {
   const Options& opt;
   std::string out_dir, bin;
-  std::unique_ptr<lcm::LCM> lcm;
+  std::unique_ptr<lcm::LCM> lcm;      // short messages (filtered)
+  std::unique_ptr<lcm::LCM> big_lcm;  // images, image-sized pongs
   std::unique_ptr<Listener> listen;
   std::vector<Child> children;
   std::string load_before, load_after;
@@ -432,7 +534,11 @@ struct Run {
   }
 
   void Pump(int ms) {
-    if (runtime::HandleFor(*lcm, ms) < 0) throw RunError("LCM receive error");
+    try {
+      PumpTwo(*lcm, *big_lcm, ms);
+    } catch (const std::runtime_error& e) {
+      throw RunError(e.what());
+    }
     if (runtime::StopRequested()) throw RunError("interrupted");
   }
 
@@ -452,11 +558,15 @@ struct Run {
   void Execute() {
     bin = BinDir();
     realtime_listener = TryListenerPriority();
+    const std::vector<int> inherited = runtime::UdpmReceiveSockets(runtime::LcmUrl());
     lcm = runtime::OpenLcm();
     listen = std::make_unique<Listener>(lcm.get());
+    FilterSmall(Listener::SmallChannels(), inherited, "harness");
+    big_lcm = runtime::OpenLcm();
+    listen->AttachBig(big_lcm.get());
     // Another pipeline on this bus would mix its messages into the join.
     for (int i = 0; i < 8; ++i) Pump(100);
-    for (const auto& [p, hb] : listen->heartbeats) {
+    for (const auto& [p, hb] : listen->heard_on_bus) {
       throw RunError("another vsgrasp process is running on " + runtime::LcmUrl() + " (heard HEARTBEAT_" +
                      p + " from pid " + std::to_string(hb.pid) +
                      "); stop it, or set LCM_DEFAULT_URL to another group/port for both");
@@ -496,6 +606,12 @@ struct Run {
     const std::int64_t end = measure_to + 1000000;  // let the window's last traces complete
     std::int64_t next_ping = measure_from;
     int ping_kind = 0;
+    // Pings 1/30 to 1/10 s apart (15 a second on average, 5 of each size): a
+    // fixed 1/15 s is exactly two camera frames, so every ping of a kind met the
+    // pipeline at the same point of its frame cycle, and the floor sampled one
+    // phase of the image traffic while the transports it is compared with sample all.
+    std::mt19937 ping_rng(12345);
+    std::uniform_int_distribution<std::int64_t> ping_gap_us(1000000 / 30, 1000000 / 10);
     while (runtime::WallUtime() < end) {
       Pump(2);
       const std::int64_t now = runtime::WallUtime();
@@ -515,7 +631,7 @@ struct Run {
       if (listen->measuring && now >= next_ping) {
         listen->Ping(ping_kind);
         ping_kind = (ping_kind + 1) % 3;
-        next_ping += 1000000 / 15;
+        next_ping += ping_gap_us(ping_rng);
       }
       CheckAlive(now > start + 1000000);
     }
@@ -729,7 +845,7 @@ void PrintTable(const Run& run, const Results& r) {
   std::printf("vsgrasp-latency: %.0f s at %g Hz%s, load average %s (before) / %s (after)\n",
               run.opt.seconds, run.opt.rate_hz, run.opt.stress ? ", --stress" : "",
               run.load_before.c_str(), run.load_after.c_str());
-  std::printf("harness and echo at %s\n",
+  std::printf("harness and echo at %s; short messages on a socket of their own, images kept out\n",
               run.realtime_listener ? "SCHED_FIFO 10 (controller 50, the rest normal)"
                                     : "normal priority (SCHED_FIFO not permitted)");
   std::printf("images heard %lld (seq gaps %lld), perception skipped %lld stale, detections %lld, "
@@ -843,6 +959,7 @@ int Main(int argc, char** argv) {
     std::fflush(stdout);
     const std::string plot = std::string(VSGRASP_PYTHON) + " " + VSGRASP_LATENCY_PLOT + " '" +
                              run.out_dir + "' >&2";
+    NormalPriority();  // the plot is no part of the measurement
     if (std::system(plot.c_str()) != 0) run.Log("warning: the histogram plot failed (see above)");
     return 0;
   } catch (const RunError& e) {
