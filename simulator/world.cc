@@ -268,11 +268,21 @@ void World::Step() {
   ApplyControls();
   mj_step2(model_, data_);
   // mj_step2 integrates qpos but leaves the poses (xpos, geom and camera poses)
-  // of the state before it; recomputing them makes the ground truth and the
-  // rendered image describe the same instant as the joint values (they lagged
-  // by one physics step: up to 1.7 mm / 0.3 deg of camera motion). Only
-  // kinematics: the next mj_step1 recomputes everything from qpos anyway.
+  // of the state before it; UpdatePoses() recomputes them when they are read, so
+  // the ground truth and the rendered image describe the same instant as the
+  // joint values (they lagged by one physics step: up to 1.7 mm / 0.3 deg of
+  // camera motion).
+  poses_current_ = false;
+}
+
+void World::UpdatePoses() const {
+  if (poses_current_) return;
   mj_kinematics(model_, data_);
+  // The cameras' poses (cam_xpos, cam_xmat: the rendered view and world_T_cam)
+  // come from mj_camlight, not mj_kinematics: without it the image showed the
+  // geoms of the new state from the camera of the one before.
+  mj_camlight(model_, data_);
+  poses_current_ = true;
 }
 
 BasePose2d World::BasePose() const {
@@ -312,14 +322,17 @@ double World::GripperContactForce() const {
 double World::GripperMotorForce() const { return data_->ctrl[finger_act_]; }
 
 Transform World::world_T_base_cm() const {
+  UpdatePoses();
   return MakeTransformCm(data_->xpos + 3 * base_body_, RowMajor3(data_->xmat + 9 * base_body_));
 }
 
 Transform World::world_T_ee_cm() const {
+  UpdatePoses();
   return MakeTransformCm(data_->site_xpos + 3 * ee_site_, RowMajor3(data_->site_xmat + 9 * ee_site_));
 }
 
 Transform World::world_T_cam_cm() const {
+  UpdatePoses();
   return MakeTransformCm(data_->cam_xpos + 3 * camera_id_,
                          RowMajor3(data_->cam_xmat + 9 * camera_id_) * kMjCamToCvCam);
 }
@@ -327,6 +340,7 @@ Transform World::world_T_cam_cm() const {
 Transform World::ee_T_cam_cm() const { return world_T_ee_cm().inverse() * world_T_cam_cm(); }
 
 Transform World::world_T_body_cm(const std::string& body) const {
+  UpdatePoses();
   const int b = BodyId(body);
   return MakeTransformCm(data_->xpos + 3 * b, RowMajor3(data_->xmat + 9 * b));
 }
@@ -380,7 +394,10 @@ void World::SetBodyPose(const std::string& free_body, const Eigen::Vector3d& p_m
   Forward();
 }
 
-void World::Forward() { mj_forward(model_, data_); }
+void World::Forward() {
+  mj_forward(model_, data_);
+  poses_current_ = true;
+}
 
 std::vector<std::string> World::FreeBodies() const {
   std::vector<std::string> out;
@@ -420,7 +437,13 @@ bool World::TouchesOtherThanJaws(const std::string& body) const {
 
 int World::BaseBumperContacts() const {
   const int floor = mj_name2id(model_, mjOBJ_GEOM, "floor");
-  const Transform base_T_world = world_T_base_cm().inverse();
+  // The base frame from the planar joints (the body "base" has no offset in
+  // robot.xml), so this per-step check needs no pose update.
+  const BasePose2d pose = BasePose();
+  Transform world_T_base = Transform::Identity();
+  world_T_base.linear() = Eigen::AngleAxisd(pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  world_T_base.translation() = Eigen::Vector3d(pose.x_m, pose.y_m, 0.0) * kMToCm;
+  const Transform base_T_world = world_T_base.inverse();
   int bits = 0;
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
@@ -437,6 +460,7 @@ int World::BaseBumperContacts() const {
 }
 
 Transform World::world_T_mark_cm(const std::string& body) const {
+  UpdatePoses();
   for (const MarkInfo& mark : marks_) {
     if (mark.object_body != body) continue;
     const int g = mj_name2id(model_, mjOBJ_GEOM, mark.label_geom.c_str());

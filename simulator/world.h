@@ -88,8 +88,10 @@ class World {
 
   const mjModel* model() const { return model_; }
   mjModel* mutable_model() { return model_; }
-  mjData* data() { return data_; }
-  const mjData* data() const { return data_; }
+  /// The state, with the poses (bodies, geoms, sites, cameras) of its joint values:
+  /// Step() leaves them to be computed here, on the first read (see UpdatePoses).
+  mjData* data() { UpdatePoses(); return data_; }
+  const mjData* data() const { UpdatePoses(); return data_; }
   const RobotConfig& config() const { return config_; }
   const std::vector<MarkInfo>& marks() const { return marks_; }
 
@@ -108,6 +110,12 @@ class World {
 
   /// One physics step (model timestep) with the control laws above applied.
   void Step();
+  /// Computes the poses of the stepped state (mj_kinematics, mj_camlight) if a
+  /// Step() left them stale; data() and every pose accessor call it. mj_step2
+  /// integrates qpos but leaves the poses of the state before it, and the next
+  /// mj_step1 recomputes them anyway, so they are computed only when read (for a
+  /// frame at 30 Hz, the ground truth at 50 Hz): 2.2 us of a 55-60 us step.
+  void UpdatePoses() const;
 
   // ---- State read-out. ----
   BasePose2d BasePose() const;
@@ -181,6 +189,7 @@ class World {
 
   mjModel* model_ = nullptr;
   mjData* data_ = nullptr;
+  mutable bool poses_current_ = true;  // data_'s poses are those of its qpos
   RobotConfig config_;
   std::vector<MarkInfo> marks_;
   std::vector<float> light_diffuse0_;

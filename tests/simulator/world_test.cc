@@ -89,6 +89,30 @@ TEST(WorldTest, CameraIsRigidlyMountedOnTheEndEffector) {
   EXPECT_NEAR(std::acos(a.linear()(2, 2)) * 180 / M_PI, 5.0, 1e-4);
 }
 
+// The same while the world steps: after each Step() the camera (what is rendered,
+// and world_T_cam) and the end effector are poses of one instant. The camera's
+// pose is mj_camlight's, which mj_kinematics alone does not update: it lagged a
+// step behind the geoms (8 mm / 1.1 deg here, the arm slewing and the base turning).
+TEST(WorldTest, CameraAndEndEffectorPosesAreOfTheSameInstantWhileMoving) {
+  World world(World::DefaultSceneFile());
+  world.SetBasePose({0.5, 0.15, 0.0});
+  world.SetArmPositions({0, 0.25, 0, -1.75});
+  const Transform mount = world.ee_T_cam_cm();
+  world.SetBaseTrackSpeeds(0.4, 1.0);
+  world.SetArmSetpoint(1, 1.0, 1.5);
+  for (int i = 0; i < 200; ++i) {
+    world.Step();
+    const Transform now = world.ee_T_cam_cm();
+    ASSERT_LT((now.translation() - mount.translation()).norm(), 1e-9) << "step " << i;
+    ASSERT_LT(RotationAngleBetween(now.linear(), mount.linear()), 1e-9) << "step " << i;
+  }
+  // The raw state hands out current poses too (the renderer reads data()).
+  const mjData* d = world.data();
+  const int ee = mj_name2id(world.model(), mjOBJ_SITE, "ee");
+  EXPECT_LT((Eigen::Vector3d(d->site_xpos[3 * ee], d->site_xpos[3 * ee + 1], d->site_xpos[3 * ee + 2]) * 100.0 -
+             world.world_T_ee_cm().translation()).norm(), 1e-12);
+}
+
 TEST(WorldTest, HomeSceneHasFourMarkedObjectsWithValidPayloadsAndDistractors) {
   World world(World::DefaultSceneFile());
   ASSERT_EQ(world.marks().size(), 4u);
