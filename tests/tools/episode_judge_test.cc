@@ -159,11 +159,18 @@ TEST(EpisodeJudgeTest, TimeoutAndUnknownObject) {
   EXPECT_TRUE(judge.Finished());
   EXPECT_EQ(judge.Result().reason.value_or(""), "timeout after 3 s in phase SEARCH");
 
+  // Asked for an object the scene does not have (the old default, Cu1,
+  // against the home scene's Rc1 cup): the verdict comes at the first ground
+  // truth after the task, naming what the scene has, not at the timeout.
   EpisodeJudge other("Bo2", 0, 0, 0, criteria);
   Script s2(&other);
+  s2.Run(0.5, 0, false, 0);  // before the task: nothing to judge
+  EXPECT_FALSE(other.Finished());
   other.TaskSent(s2.Utime());
-  s2.Run(4, 1, false, 0);
-  EXPECT_EQ(other.Result().reason.value_or(""), "object Bo2 is not in the simulator's ground truth");
+  s2.Run(0.6, 1, false, 0);
+  ASSERT_TRUE(other.Finished());
+  EXPECT_EQ(other.Result().reason.value_or(""), "object Bo2 is not in the scene (it has Cu1)");
+  EXPECT_LT(other.Result().time_s, 0.1);
 }
 
 }  // namespace

@@ -64,6 +64,15 @@ void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
   for (const auto& o : gt.objects) {
     if (o.id == object_id_) object = &o;
   }
+  if (object == nullptr && task_utime_ >= 0 && !object_seen_) {
+    // Asked for an object the scene does not have: say so now, with what it
+    // has, rather than after the timeout.
+    std::string ids;
+    for (const auto& o : gt.objects) ids += (ids.empty() ? "" : ", ") + o.id;
+    Finish("object " + object_id_ + " is not in the scene (it has " +
+           (ids.empty() ? std::string("no objects") : ids) + ")");
+    return;
+  }
   if (object != nullptr && task_utime_ >= 0) {
     object_seen_ = true;
     // The camera error is judged when the grasp starts: where the camera is
@@ -128,10 +137,10 @@ EpisodeResult EpisodeJudge::Result() const {
   r.final_cam_error_deg = cam_error_deg_;
   r.success = delivered_ && held_long_enough_;
   if (!r.success) {
-    if (!object_seen_) {
-      r.reason = "object " + object_id_ + " is not in the simulator's ground truth";
-    } else if (!reason_.empty()) {
+    if (!reason_.empty()) {
       r.reason = reason_;
+    } else if (!object_seen_) {
+      r.reason = "object " + object_id_ + " is not in the simulator's ground truth";
     } else if (!grasped_) {
       r.reason = "the object was never held";
     } else if (!held_long_enough_) {

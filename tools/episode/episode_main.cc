@@ -38,7 +38,8 @@ using vsgrasp::cli::CliError;
 
 constexpr char kUsage[] =
     "usage: vsgrasp-episode [--scenario FILE] [--seed N] [--object ID] [options]\n"
-    "  --object ID          payload name + serial to fetch (default Cu1)\n"
+    "  --object ID          payload name + serial to fetch (default Wb1, the home\n"
+    "                       scene's bottle)\n"
     "  --deliver X,Y,YAW    delivery pose in the odometry frame, m and rad (default 0,0,0:\n"
     "                       back where the robot started)\n"
     "  --timeout S          simulated seconds before the episode counts as failed (240)\n"
@@ -47,7 +48,7 @@ constexpr char kUsage[] =
     "  --run-dir DIR        where the run folder goes (default runs/episodes)\n";
 
 struct Options {
-  std::string scenario, object = "Cu1", config = "default", run_dir = "runs/episodes";
+  std::string scenario, object = "Wb1", config = "default", run_dir = "runs/episodes";
   long long seed = 1;
   double deliver[3] = {0, 0, 0};
   double timeout_s = 240;

@@ -12,7 +12,8 @@
 //                 runs/latency/<UTC time>).
 //   --rate HZ     controller rate (default 100, the shipped launch file's).
 //   --warmup S    seconds of pipeline running before the measurement (default 3).
-//   --object ID   the payload the controller is asked to fetch (default Cu1), so it
+//   --object ID   the payload the controller is asked to fetch (default Wb1, the home
+//                 scene's bottle; Cu1 before 15 Dec, which the scene lacks), so it
 //                 servos rather than idles.
 //
 // It starts vsgrasp-sim --realtime, vsgrasp-perception and vsgrasp-controller from
@@ -83,7 +84,7 @@ class RunError : public std::runtime_error {
 struct Options {
   double seconds = 30, warmup_s = 3, rate_hz = 100;
   bool stress = false, json = false, echo = false;
-  std::string out_dir, object = "Cu1";
+  std::string out_dir, object = "Wb1";
 };
 
 Options ParseOptions(int argc, char** argv) {
