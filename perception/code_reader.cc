@@ -318,11 +318,20 @@ bool CodeReader::MaskOccluders(double max_chroma, int white) {
   if (!any) return false;
   occluder_roi_.create(grey_roi_.size(), CV_8U);
   occluder_roi_.setTo(0);
+  int n = 0, inside = 0;
   for (int y = 0; y < rows; ++y) {
     const uchar* p = colour_roi_.ptr<uchar>(y);
     uchar* o = occluder_roi_.ptr<uchar>(y);
-    for (int x = span_[size_t(y)][0]; x < span_[size_t(y)][1]; ++x) o[x] = chromatic(p + 3 * x) ? 255 : 0;
+    inside += span_[size_t(y)][1] - span_[size_t(y)][0];
+    for (int x = span_[size_t(y)][0]; x < span_[size_t(y)][1]; ++x) {
+      const bool occ = chromatic(p + 3 * x);
+      o[x] = occ ? 255 : 0;
+      n += occ;
+    }
   }
+  // A few coloured pixels (JPEG's chroma fringes, the ring's blue bleeding
+  // in) are no occluder: at least a thousandth of the disc, and 4 px.
+  if (n < std::max(4, inside / 1000)) return false;
   cv::dilate(occluder_roi_, occluder_roi_, cv::Mat());
   grey_roi_.setTo(cv::Scalar(white), occluder_roi_);
   has_occluder_ = true;
@@ -374,6 +383,13 @@ bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, d
     // The mark's payload forms (perception/payload.h): canonical 15 bytes, or
     // the v1 form with the printed diameter, 23.
     options.assumed_byte_counts = {kCanonicalPayloadBytes, kCanonicalPayloadBytes + 8};
+    // Their first 15 bytes follow the canonical grammar ('*' at 5 and 8,
+    // digits around them): two more whole codewords of a 1-L symbol known.
+    static const std::vector<std::array<std::uint8_t, 2>> kKnownBits = [] {
+      const auto bits = CanonicalPayloadKnownBits();
+      return std::vector<std::array<std::uint8_t, 2>>(bits.begin(), bits.end());
+    }();
+    options.known_byte_bits = kKnownBits;
     options.accept_text = [](const std::string& t) { return DecodePayload(t).ok; };
     options.min_spare_with_accepted_text = config_.min_spare_with_payload_check;
   }
@@ -523,7 +539,7 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
     const double m = 2 * kCodeHalf / N;
     const cv::Matx33d H = roi_H_disc_ * Rotation(theta);
     samples_.resize(size_t(N) * N);
-    sample_occluded_.assign(size_t(N) * N, 0);
+    if (has_occluder_) sample_occluded_.assign(size_t(N) * N, 0);
     double sum = 0, sum2 = 0;
     for (int r = 0; r < N; ++r)
       for (int c = 0; c < N; ++c) {
@@ -531,8 +547,9 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
         const float v = Bilinear(grey_roi_, p.x, p.y);
         samples_[size_t(r) * N + c] = v;
         if (has_occluder_) {
-          const int px = std::clamp(int(std::lround(p.x)), 0, occluder_roi_.cols - 1);
-          const int py = std::clamp(int(std::lround(p.y)), 0, occluder_roi_.rows - 1);
+          // Nearest pixel (std::lround is a library call; this runs per sample).
+          const int px = std::clamp(int(p.x + 0.5), 0, occluder_roi_.cols - 1);
+          const int py = std::clamp(int(p.y + 0.5), 0, occluder_roi_.rows - 1);
           sample_occluded_[size_t(r) * N + c] = occluder_roi_.at<uchar>(py, px) != 0;
         }
         sum += v;
@@ -590,12 +607,18 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
     // Known modules under an occluder are left out (at least half of them
     // must be seen).
     std::array<int, 4> agree{}, seen{};
-    for (const std::array<int, 5>& k : known)
-      for (int q = 0; q < 4; ++q) {
-        if (sample_occluded_[size_t(k[q])]) continue;
-        ++seen[q];
-        agree[q] += (samples_[size_t(k[q])] < sc.threshold ? 1 : 0) == k[4];
-      }
+    if (has_occluder_) {
+      for (const std::array<int, 5>& k : known)
+        for (int q = 0; q < 4; ++q) {
+          if (sample_occluded_[size_t(k[q])]) continue;
+          ++seen[q];
+          agree[q] += (samples_[size_t(k[q])] < sc.threshold ? 1 : 0) == k[4];
+        }
+    } else {
+      for (const std::array<int, 5>& k : known)
+        for (int q = 0; q < 4; ++q) agree[q] += (samples_[size_t(k[q])] < sc.threshold ? 1 : 0) == k[4];
+      seen.fill(int(known.size()));
+    }
     for (int q = 0; q < 4; ++q) {
       const double a = 2 * seen[q] < int(known.size()) ? 0 : double(agree[q]) / seen[q];
       if (a > sc.agreement) {

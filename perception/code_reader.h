@@ -76,10 +76,15 @@ struct CodeReaderConfig {
   double min_tag_border_agreement = 0.8;
   /// Decoders tried in order until one reads the code. The default is chosen
   /// by measurement (tests/perception/decoder_benchmark.cc, 300 scenes, seeds
-  /// 7000.., load 5.5): grid decoding reads 93.2 % of marks >= 125 px (99.3 %
-  /// of unoccluded ones) and 57.8 % at 60-125 px, at a fifth of WeChat's time
-  /// per mark; with its erasures it reads 84 % of codes up to 5 % covered by
-  /// an occluder, 50 % at 5-15 %, 43 % above (zbar and WeChat: 0 % above 15 %).
+  /// 7000.., loads 5-8): grid decoding, with the occluder mask and the
+  /// payload-aware decoding below, reads 96.1 % of marks >= 125 px (99.3 % of
+  /// unoccluded ones) and 61.1 % at 60-125 px (without those two: 93.2 and
+  /// 57.8 %), at a fifth of WeChat's time per mark; with its erasures it reads
+  /// 95 % of codes up to 5 % covered by an occluder, 70 % at 5-15 %, 71 %
+  /// above (zbar and WeChat: 0 % above 15 %). The remaining misses >= 125 px
+  /// (tests/perception/decoder_failures.cc): more wrong codewords than the
+  /// check symbols can repair (blur at 50-60 deg tilt, 7-17 codewords; a
+  /// near-white occluder that reads as paper), and one grid a module off.
   /// zbar on the patch is tried only when the grid could not be oriented or
   /// refined (then the grid decoder had no fair chance); on these scenes it
   /// then reads no mark the grid misses (it read one, 0.5 %, when it also ran

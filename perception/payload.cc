@@ -1,5 +1,7 @@
 #include "perception/payload.h"
 
+#include <algorithm>
+
 #include <array>
 #include <cstdio>
 #include <stdexcept>
@@ -203,6 +205,34 @@ const char* ForceName(Force f) { return kForceNames.at(static_cast<size_t>(f)); 
 const char* PositionName(GraspPosition p) { return kPositionNames.at(static_cast<size_t>(p)); }
 const char* OrientationName(GraspOrientation o) {
   return kOrientationNames.at(static_cast<size_t>(o));
+}
+
+std::array<std::array<std::uint8_t, 2>, kCanonicalPayloadBytes> CanonicalPayloadKnownBits() {
+  // Per byte, the bits every allowed character shares: mask = the bits on
+  // which no two allowed characters differ, value = those bits.
+  auto common = [](auto allowed) {
+    int first = -1, differ = 0;
+    for (int c = 0; c < 256; ++c) {
+      if (!allowed(char(c))) continue;
+      if (first < 0) first = c;
+      differ |= c ^ first;
+    }
+    const int mask = ~differ & 0xFF;
+    return std::array<std::uint8_t, 2>{std::uint8_t(mask), std::uint8_t(first & mask)};
+  };
+  auto in = [](const auto& codes) {
+    return [&codes](char c) { return std::find(codes.begin(), codes.end(), c) != codes.end(); };
+  };
+  std::array<std::array<std::uint8_t, 2>, kCanonicalPayloadBytes> bits{};
+  bits[0] = bits[1] = common(IsAsciiLetter);
+  bits[2] = common(IsSerial);
+  for (int i : {3, 4, 6, 7, 9, 10}) bits[size_t(i)] = common(IsDigit);
+  bits[5] = bits[8] = common([](char c) { return c == '*'; });
+  bits[11] = common(in(kMaterialCodes));
+  bits[12] = common(in(kForceCodes));
+  bits[13] = common(in(kPositionCodes));
+  bits[14] = common(in(kOrientationCodes));
+  return bits;
 }
 
 }  // namespace vsgrasp

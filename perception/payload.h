@@ -38,6 +38,8 @@
 // whose `error` is a one-line reason. EncodePayload throws std::invalid_argument
 // naming the bad field (a bad struct is a caller's input error).
 
+#include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -79,6 +81,12 @@ struct PayloadDecodeResult {
 
 /// Number of bytes of the canonical form.
 inline constexpr int kCanonicalPayloadBytes = 15;
+
+/// The bits of each canonical byte that every valid payload shares, {mask,
+/// value} (e.g. byte 5 is '*': mask 0xFF; a digit's high nibble is 3: mask
+/// 0xF0, value 0x30), for a decoder that fixes what it knows (the code
+/// reader's payload-aware grid decoding, perception/qr_decode.h).
+std::array<std::array<std::uint8_t, 2>, kCanonicalPayloadBytes> CanonicalPayloadKnownBits();
 
 /// Decodes canonical or versioned text. Never throws.
 PayloadDecodeResult DecodePayload(std::string_view text);

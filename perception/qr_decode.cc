@@ -208,23 +208,39 @@ bool ParseSegments(const std::vector<std::uint8_t>& data, bool strict_end, std::
 
 // The data codewords fixed by the hypothesis "the stream is one byte-mode
 // segment of `count` bytes" (versions 1..9: 8-bit count): mode 0100 and the
-// count in the first 12 bits, the 4-bit terminator, zero bits to the byte
-// boundary, then 0xEC 0x11 pad codewords. Only whole codewords whose every bit
-// is fixed are returned (value, or -1) in `known`, indexed like the data
+// count in the first 12 bits, the bits of the segment's bytes the caller knows
+// (`byte_bits`: per byte {mask, value}), the 4-bit terminator, zero bits to the
+// byte boundary, then 0xEC 0x11 pad codewords. Only whole codewords whose every
+// bit is fixed are returned (value, or -1) in `known`, indexed like the data
 // stream. False if the segment does not fit `data_total` codewords.
-bool KnownByteModeCodewords(int version, int data_total, int count, std::vector<int>* known) {
+bool KnownByteModeCodewords(int version, int data_total, int count,
+                            const std::vector<std::array<std::uint8_t, 2>>& byte_bits, std::vector<int>* known) {
   if (version < 1 || version > 9 || count < 1 || count > 255) return false;
   const int bits = 4 + 8 + 8 * count;
   if (bits > 8 * data_total) return false;
-  known->assign(size_t(data_total), -1);
-  // Header: 0100 cccc cccc -> byte 0 = 0x40 | count >> 4.
-  (*known)[0] = 0x40 | (count >> 4);
+  std::vector<int> bit(size_t(8 * data_total), -1);  // -1 unknown, else 0/1
+  auto put = [&](int at, int value, int n_bits, int mask) {
+    for (int k = 0; k < n_bits; ++k)
+      if ((mask >> (n_bits - 1 - k)) & 1) bit[size_t(at + k)] = (value >> (n_bits - 1 - k)) & 1;
+  };
+  put(0, 0x4, 4, 0xF);
+  put(4, count, 8, 0xFF);
+  for (int i = 0; i < count && i < int(byte_bits.size()); ++i) put(12 + 8 * i, byte_bits[i][1], 8, byte_bits[i][0]);
   const int terminator_end = std::min(8 * data_total, bits + 4);
-  const int first_free = (terminator_end + 7) / 8;  // first codeword after the terminator's byte
-  // The codeword holding the end of the data and the terminator is fixed only
-  // when the data ends on its boundary and the terminator fills it: never for
-  // 8-bit counts (bits = 12 + 8 count ends mid-byte), so it is left unknown.
-  for (int k = first_free, j = 0; k < data_total; ++k, ++j) (*known)[size_t(k)] = (j % 2 == 0) ? 0xEC : 0x11;
+  for (int b = bits; b < terminator_end; ++b) bit[size_t(b)] = 0;
+  const int first_pad = (terminator_end + 7) / 8;
+  for (int b = terminator_end; b < 8 * first_pad; ++b) bit[size_t(b)] = 0;
+  for (int k = first_pad, j = 0; k < data_total; ++k, ++j) put(8 * k, (j % 2 == 0) ? 0xEC : 0x11, 8, 0xFF);
+  known->assign(size_t(data_total), -1);
+  for (int k = 0; k < data_total; ++k) {
+    int v = 0;
+    bool all = true;
+    for (int b = 0; b < 8 && all; ++b) {
+      all = bit[size_t(8 * k + b)] >= 0;
+      v = (v << 1) | std::max(0, bit[size_t(8 * k + b)]);
+    }
+    if (all) (*known)[size_t(k)] = v;
+  }
   return true;
 }
 
@@ -513,7 +529,9 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
   std::vector<std::vector<int>> hypotheses;
   for (int count : options.assumed_byte_counts) {
     std::vector<int> known;
-    if (KnownByteModeCodewords(version, data_total, count, &known)) hypotheses.push_back(std::move(known));
+    if (KnownByteModeCodewords(version, data_total, count, options.known_byte_bits, &known)) {
+      hypotheses.push_back(std::move(known));
+    }
   }
   for (const std::vector<int>& known : hypotheses) {
     QrDecodeResult r = out;

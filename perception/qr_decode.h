@@ -27,6 +27,8 @@
 // was corrected, only if the bit stream ends as the standard requires
 // (terminator, then 0xEC 0x11 pad codewords).
 
+#include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -55,6 +57,10 @@ struct QrDecodeOptions {
   /// too. The mark's canonical payload (15 bytes, perception/payload.h) in a
   /// version 1-L symbol fixes 3 of its 19 data codewords.
   std::vector<int> assumed_byte_counts;
+  /// Bits of the segment's bytes the hypothesis also knows, per byte index
+  /// {mask, value} (e.g. a fixed separator character, or the high nibble of a
+  /// digit); a codeword all of whose bits are then known is fixed too.
+  std::vector<std::array<std::uint8_t, 2>> known_byte_bits;
   /// A caller's check of the decoded text (e.g. the payload grammar). When set,
   /// a symbol that decodes neither as read nor under a stream hypothesis within
   /// the standard guard is retried with only `min_spare_with_accepted_text`

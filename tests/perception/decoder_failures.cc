@@ -26,6 +26,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "perception/code_reader.h"
+#include "perception/mark_detector.h"
 #include "perception/mark.h"
 #include "perception/qr_decode.h"
 #include "perception/ring_detector.h"
@@ -140,6 +141,27 @@ int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 300;
   const int first_seed = argc > 2 ? std::atoi(argv[2]) : 7000;
   const std::string dump_dir = argc > 3 ? argv[3] : "";  // crops of the failures, if given
+  if (argc > 4) {
+    // Profiling mode (e.g. under callgrind): only MarkDetector::Detect, every
+    // ring decoded, with the reader's defaults ("default") or without the
+    // occluder mask and payload-aware decoding ("plain").
+    MarkDetectorConfig c;
+    c.cache_codes = false;
+    if (std::string(argv[4]) == "plain") {
+      c.code.mask_occluders = false;
+      c.code.payload_aware_decoding = false;
+    }
+    MarkDetector detector(c);
+    std::vector<MarkDetection> marks;
+    size_t found = 0;
+    for (int i = 0; i < n; ++i) {
+      const test::Scene s = test::GenerateScene(test::SceneOptions(), first_seed + i);
+      detector.Detect(s.image, &marks);
+      found += marks.size();
+    }
+    std::printf("%zu marks\n", found);
+    return 0;
+  }
   RingDetector ring_detector;
   CodeReaderConfig config;
   config.read_apriltag = false;
@@ -236,7 +258,7 @@ int main(int argc, char** argv) {
     }
     std::vector<double> sums(4, 0.0);
     std::vector<std::vector<double>> per(4);
-    int ring_count = 0;
+    int ring_count = 0, masked_rings = 0;
     for (int i = 0; i < n; ++i) {
       const test::Scene s = test::GenerateScene(test::SceneOptions(), first_seed + i);
       ring_detector.Detect(s.image, &rings);
@@ -247,6 +269,7 @@ int main(int argc, char** argv) {
           const double c0 = cpu_ms();
           variants[size_t(v)]->Read(s.image, ring, &reading);
           per[size_t(v)].push_back(cpu_ms() - c0);
+          if (v == 1) masked_rings += variants[1]->last_had_occluder();
           sums[size_t(v)] += per[size_t(v)].back();
         }
       }
@@ -277,6 +300,7 @@ int main(int argc, char** argv) {
       std::printf("DecodeQrModules on %d failed grids: %.4f ms plain, %.4f ms payload-aware (mean)\n", grids,
                   t_plain / 20 / grids, t_aware / 20 / grids);
     }
+    std::printf("occluder mask found on %d of %d rings\n", masked_rings, ring_count);
     const char* names[4] = {"plain", "mask", "payload-aware", "mask + payload-aware"};
     for (int v = 0; v < 4; ++v) {
       std::vector<double> x = per[size_t(v)];

@@ -191,5 +191,29 @@ TEST(PayloadTest, EncodeRejectsBadStructs) {
   ExpectEncodeThrowsNaming(p, "version");
 }
 
+TEST(PayloadTest, KnownBitsAreSharedByEveryValidPayload) {
+  const auto bits = CanonicalPayloadKnownBits();
+  EXPECT_EQ(bits[5][0], 0xFF);
+  EXPECT_EQ(bits[5][1], '*');
+  EXPECT_EQ(bits[8][1], '*');
+  EXPECT_EQ(bits[3][0], 0xF0);  // a digit: 0x30..0x39
+  EXPECT_EQ(bits[3][1], 0x30);
+  EXPECT_EQ(bits[0][0], 0xC0);  // a letter: 0x41..0x5A, 0x61..0x7A
+  EXPECT_EQ(bits[0][1], 0x40);
+  // Every valid payload matches; flipping any known bit makes it invalid.
+  for (const char* text : {"Cu108*08*12gMmf", "zZ999*99*99tTbr", "Ab101*01*01pHua"}) {
+    ASSERT_TRUE(DecodePayload(text).ok) << text;
+    for (int i = 0; i < kCanonicalPayloadBytes; ++i) {
+      EXPECT_EQ(std::uint8_t(text[i]) & bits[size_t(i)][0], bits[size_t(i)][1]) << text << " byte " << i;
+      for (int b = 0; b < 8; ++b) {
+        if (!((bits[size_t(i)][0] >> b) & 1)) continue;
+        std::string t(text);
+        t[size_t(i)] = char(t[size_t(i)] ^ (1 << b));
+        EXPECT_FALSE(DecodePayload(t).ok) << t;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vsgrasp

@@ -225,6 +225,8 @@ void Damage(const cv::Mat& clean, const std::vector<int>& codewords, cv::Mat* mo
 QrDecodeOptions PayloadAware() {
   QrDecodeOptions o;
   o.assumed_byte_counts = {kCanonicalPayloadBytes, kCanonicalPayloadBytes + 8};
+  const auto bits = CanonicalPayloadKnownBits();
+  o.known_byte_bits.assign(bits.begin(), bits.end());
   o.accept_text = [](const std::string& t) { return DecodePayload(t).ok; };
   return o;
 }
@@ -251,12 +253,38 @@ TEST(QrDecode, ByteModeHypothesisFixesTheHeaderAndPadCodewords) {
   EXPECT_FALSE(DecodeQrModules(modules, reliability, hypothesis).ok);
 }
 
+TEST(QrDecode, KnownPayloadBitsFixTheSeparatorCodewords) {
+  // In a 1-L symbol the canonical payload's byte i spans the low nibble of
+  // codeword 1 + i and the high nibble of 2 + i: codewords 7 and 10 are the
+  // '*' separators' low nibbles and the next digits' high nibbles, 0xA3.
+  const std::string text = "Cu108*08*12gMmf";
+  const cv::Mat clean = QrModules(text, QrEcLevel::kL);
+  cv::Mat modules, reliability;
+  Damage(clean, {3, 7, 10, 12, 14}, &modules, &reliability);  // 5 erasures
+  QrDecodeOptions lengths_only;
+  lengths_only.assumed_byte_counts = {kCanonicalPayloadBytes};
+  EXPECT_FALSE(DecodeQrModules(modules, reliability, lengths_only).ok);
+  QrDecodeOptions with_bits = lengths_only;
+  const auto bits = CanonicalPayloadKnownBits();
+  with_bits.known_byte_bits.assign(bits.begin(), bits.end());
+  const QrDecodeResult r = DecodeQrModules(modules, reliability, with_bits);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.text, text);
+  EXPECT_EQ(r.erasures + r.corrected_errors, 3);
+  // A payload whose separators are elsewhere would contradict the fixed
+  // values; it must then fail, not decode to something else.
+  const std::string other = "Cu1080808*12gMm";  // 15 bytes, no '*' at byte 5
+  Damage(QrModules(other, QrEcLevel::kL), {3, 12, 14}, &modules, &reliability);
+  const QrDecodeResult o = DecodeQrModules(modules, reliability, with_bits);
+  EXPECT_TRUE(!o.ok || o.text == other) << o.text;
+}
+
 TEST(QrDecode, ATextCheckStandsInForOneCheckSymbol) {
   const std::string text = "Cu108*08*12gMmf";
   const cv::Mat clean = QrModules(text, QrEcLevel::kL);
   // Six data codewords erased, none of them fixed by the byte-mode hypothesis.
   cv::Mat modules, reliability;
-  Damage(clean, {2, 5, 7, 11, 13, 15}, &modules, &reliability);
+  Damage(clean, {2, 5, 8, 11, 13, 15}, &modules, &reliability);
   EXPECT_FALSE(DecodeQrModules(modules, reliability).ok);
   QrDecodeOptions options = PayloadAware();
   options.accept_text = nullptr;
@@ -270,7 +298,7 @@ TEST(QrDecode, ATextCheckStandsInForOneCheckSymbol) {
   options.accept_text = [](const std::string&) { return false; };
   EXPECT_FALSE(DecodeQrModules(modules, reliability, options).ok);
   // Seven erasures stay beyond it (one check symbol is always kept).
-  Damage(clean, {2, 5, 7, 11, 13, 15, 16}, &modules, &reliability);
+  Damage(clean, {2, 5, 8, 11, 13, 15, 16}, &modules, &reliability);
   EXPECT_FALSE(DecodeQrModules(modules, reliability, PayloadAware()).ok);
 }
 
