@@ -13,11 +13,13 @@
 //             the base), ramp the arm to the search posture, turn once in place
 //             to measure the tracks' yaw slip (survey_turn: TurnSurvey in
 //             odometry_calibration.h; from then on every pose the controller
-//             plans and tracks on is the corrected odometry), then turn in place
-//             until a mark is seen; bounded by search_timeout_s -> FAILED.
+//             plans and tracks on is the corrected odometry), remembering every
+//             ring it passes (SearchMemory, search_memory.h); then turn toward the
+//             best of them and approach it; bounded by search_timeout_s -> FAILED.
 //             A ring whose code is not decoded yet is approached too (codes
 //             decode only from close by); a decoded mark of another object is
-//             remembered by its bearing and ignored.
+//             remembered by its position and ignored, and SEARCH drives back to
+//             where it began (the vantage point) to look at the next ring.
 //   APPROACH  METHOD §4.1 (ComputeUnicycleApproach) toward the desired features
 //             of DesiredGrasp (desired_grasp.h) or a taught image, until
 //             m00 >= alpha m00* on an identified mark. A mark unseen for
@@ -34,7 +36,8 @@
 //             grasp pose (the same turn/drive/turn + ramp); close with the
 //             payload's force (H/L/M/S/T -> N, GraspConfig::force_n).
 //   LIFT      raise the grasp centre lift_cm straight up (arm only), hold hold_s.
-//   DELIVER   turn/drive/turn to the task's delivery pose, lower, open.
+//   DELIVER   back along the path the base came by (Breadcrumbs, breadcrumbs.h),
+//             reversing, then to the task's delivery pose; lower, open.
 //   DONE / FAILED.
 //
 // Safety (every cycle, after the phase logic, in this order):
@@ -61,10 +64,10 @@
 #include <Eigen/Core>
 
 #include "controller/controller_io.h"
+#include "controller/breadcrumbs.h"
 #include "controller/desired_grasp.h"
 #include "controller/look_and_move.h"
 #include "controller/odometry_calibration.h"
-#include "controller/breadcrumbs.h"
 #include "controller/search_memory.h"
 #include "controller/math/approach_law.h"
 #include "controller/math/kinematics.h"
