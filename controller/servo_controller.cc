@@ -1633,17 +1633,20 @@ void ServoController::StepLift(const ControllerInputs& in) {
 void ServoController::StartDeliverLeg() {
   const bool last = route_next_ == route_count_ - 1;
   if (last) {
-    // The delivery pose itself: driven forward unless it lies behind (as
-    // before the retrace), to its heading, to the controller's full precision.
+    // The delivery pose itself, to its heading, at the controller's full
+    // precision: reversed to when it lies behind (a way back that is one
+    // straight leg too: campaign seed 2031 trial 9 turned in place at the
+    // table when this leg was driven forward); without the retrace, turned
+    // toward and driven forward, as before it.
+    if (config_.deliver_retrace) {
+      SetBaseGoalTo(route_[route_next_], deliver_yaw_rad_, false);
+      return;
+    }
     const Eigen::Vector2d d = route_[route_next_] - Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
     const double dist = d.norm();
     const double heading = dist > 1.0 ? std::atan2(d.y(), d.x()) : base_pose_.yaw_rad;
-    if (!config_.deliver_retrace || route_count_ == 1) {
-      SetBaseGoal(WrapAngle(heading - base_pose_.yaw_rad), dist > 1.0 ? dist : 0.0,
-                  WrapAngle(deliver_yaw_rad_ - heading));
-      return;
-    }
-    SetBaseGoalTo(route_[route_next_], deliver_yaw_rad_, false);
+    SetBaseGoal(WrapAngle(heading - base_pose_.yaw_rad), dist > 1.0 ? dist : 0.0,
+                WrapAngle(deliver_yaw_rad_ - heading));
     return;
   }
   SetBaseGoalTo(route_[route_next_], std::numeric_limits<double>::quiet_NaN(), true);

@@ -101,24 +101,33 @@ TEST(ServoControllerTest, FullTaskSearchToDone) {
 // face the delivery pose sweeps its front corner into the table (campaign
 // seed 2029 trial 19). DELIVER reverses along the path it came by and turns
 // only where it started.
+// Delivering where the task began (the campaigns' case) the route is the way
+// back alone, and must be reversed too (campaign seed 2031 trial 9 turned in
+// place at the table then: its way back was one straight leg and the only one).
 TEST(ServoControllerTest, DeliverRetracesThePathInsteadOfTurningAtTheTable) {
-  for (const bool retrace : {true, false}) {
-    SCOPED_TRACE(retrace ? "retrace" : "straight line");
+  for (const bool retrace : {true, false})
+  for (const bool at_start : {false, true}) {
+    SCOPED_TRACE(std::string(retrace ? "retrace" : "straight line") +
+                 (at_start ? ", delivered at the start" : ", delivered behind it"));
     ServoConfig config = TestConfig();
     config.deliver_retrace = retrace;
+    // Where the task began, on its heading; or behind it, turned round.
+    const double deliver_x_cm = at_start ? 0.0 : -50.0;
+    const double deliver_yaw = at_start ? 0.0 : M_PI;
+    if (at_start) config.retrace_tolerance_cm = 100.0;  // the way back: one leg
     Loop loop(config);
     loop.plant.table_zone_x_cm = 40.0;
     loop.plant.table_zone_max_yaw = 2.0;  // MOVE turns up to ~70 deg here: allowed
     StandardScene(&loop);
-    loop.Send(FetchTask("Bx", '1', -50.0, 0.0, M_PI));
+    loop.Send(FetchTask("Bx", '1', deliver_x_cm, 0.0, deliver_yaw));
     PhaseTrace trace;
-    ASSERT_TRUE(RunTraced(&loop, Phase::kDeliver, 200.0, &trace)) << trace.text << Reason(loop) << " at " << loop.plant.x_cm << " " << loop.plant.y_cm << " " << loop.plant.yaw;
+    ASSERT_TRUE(RunTraced(&loop, Phase::kDeliver, 200.0, &trace)) << trace.text << Reason(loop);
     ASSERT_GT(loop.plant.x_cm, loop.plant.table_zone_x_cm);  // it grasped from inside the zone
     const bool done = RunTraced(&loop, Phase::kDone, 200.0, &trace);
     if (retrace) {
       EXPECT_TRUE(done) << trace.text << " " << Reason(loop);
-      EXPECT_LT(std::hypot(loop.plant.x_cm + 50.0, loop.plant.y_cm), 1.0);
-      EXPECT_LT(std::abs(WrapAngle(loop.plant.yaw - M_PI)), 0.02);
+      EXPECT_LT(std::hypot(loop.plant.x_cm - deliver_x_cm, loop.plant.y_cm), 1.0);
+      EXPECT_LT(std::abs(WrapAngle(loop.plant.yaw - deliver_yaw)), 0.02);
     } else {
       EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
       EXPECT_TRUE(Contains(Reason(loop), "bumper contact in DELIVER")) << Reason(loop);
