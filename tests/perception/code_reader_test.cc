@@ -58,6 +58,13 @@ cv::Mat RenderSingle(const MarkSpec& spec, double distance_mm, double tilt, doub
   return image;
 }
 
+// The image pixel of a point of an 80 mm mark given in mark diameters (mark mm
+// / 80) from its centre, through the mark-plane homography RenderSingle returns.
+cv::Point MarkPx(const Eigen::Matrix3d& H, double x_d, double y_d) {
+  const Eigen::Vector3d p = H * Eigen::Vector3d(x_d * 80, y_d * 80, 1);
+  return cv::Point(int(std::lround(p.x() / p.z())), int(std::lround(p.y() / p.z())));
+}
+
 TEST(RingRectification, MapsTheMarkPlaneUpToARotation) {
   // With the exact images of the circles and of the centre, image_H_disc^-1
   // image_H_plane diag(D, D, 1) must be a rotation about the centre.
@@ -175,13 +182,10 @@ TEST(CodeReader, GridDecodingErasesModulesUnderAColouredOccluder) {
   spec.payload_text = "Cu108*08*12gMmf";
   Eigen::Matrix3d H;
   cv::Mat image = RenderSingle(spec, 450, 0.3, 0.2, &H);
-  auto px = [&](double x_d, double y_d) {
-    const Eigen::Vector3d p = H * Eigen::Vector3d(x_d * 80, y_d * 80, 1);
-    return cv::Point(int(std::lround(p.x() / p.z())), int(std::lround(p.y() / p.z())));
-  };
   // From outside the ring at the lower right into the code's data corner
   // (modules 17..20 of 21 across, 15..20 down: clear of the finder patterns).
-  const std::vector<cv::Point> bar = {px(0.155, 0.45), px(0.23, 0.45), px(0.23, 0.11), px(0.155, 0.11)};
+  const std::vector<cv::Point> bar = {MarkPx(H, 0.155, 0.45), MarkPx(H, 0.23, 0.45),
+                                      MarkPx(H, 0.23, 0.11), MarkPx(H, 0.155, 0.11)};
   cv::fillConvexPoly(image, bar, cv::Scalar(40, 160, 210));  // skin-like, not blue
   RingDetector rings_detector;
   std::vector<RingDetection> rings;
@@ -207,17 +211,15 @@ TEST(CodeReader, AnOccluderOverAFinderPatternIsLeftOutOfTheOrientation) {
   spec.payload_text = "Cu108*08*12gMmf";
   Eigen::Matrix3d H;
   cv::Mat image = RenderSingle(spec, 450, 0.3, 0.2, &H);
-  auto px = [&](double x_d, double y_d) {
-    const Eigen::Vector3d p = H * Eigen::Vector3d(x_d * 80, y_d * 80, 1);
-    return cv::Point(int(std::lround(p.x() / p.z())), int(std::lround(p.y() / p.z())));
-  };
   // Two light yellow bars over the top-right finder pattern (from outside the
   // ring) and the bottom-left one (inside the disc: two bars across the ring
   // would cut it in two); function modules only, no data, so
   // the symbol is decodable but a third of its fixed patterns is hidden, and
   // their dark modules read as paper.
-  const std::vector<cv::Point> bar1 = {px(0.06, -0.47), px(0.26, -0.47), px(0.26, -0.11), px(0.06, -0.11)};
-  const std::vector<cv::Point> bar2 = {px(-0.30, 0.06), px(-0.11, 0.06), px(-0.11, 0.26), px(-0.30, 0.26)};
+  const std::vector<cv::Point> bar1 = {MarkPx(H, 0.06, -0.47), MarkPx(H, 0.26, -0.47),
+                                       MarkPx(H, 0.26, -0.11), MarkPx(H, 0.06, -0.11)};
+  const std::vector<cv::Point> bar2 = {MarkPx(H, -0.30, 0.06), MarkPx(H, -0.11, 0.06),
+                                       MarkPx(H, -0.11, 0.26), MarkPx(H, -0.30, 0.26)};
   cv::fillConvexPoly(image, bar1, cv::Scalar(120, 230, 240));
   cv::fillConvexPoly(image, bar2, cv::Scalar(120, 230, 240));
   RingDetector rings_detector;

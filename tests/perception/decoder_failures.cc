@@ -31,41 +31,17 @@
 #include "perception/qr_decode.h"
 #include "perception/ring_detector.h"
 #include "tests/perception/detector_evaluation.h"
+#include "tests/perception/qr_codeword_map.h"
 #include "tests/perception/scene_generator.h"
 
 namespace {
 
 using namespace vsgrasp;
+using vsgrasp::test::CodewordMap21;
 
 cv::Point2d Apply(const cv::Matx33d& H, double x, double y) {
   const cv::Vec3d p = H * cv::Vec3d(x, y, 1);
   return {p[0] / p[2], p[1] / p[2]};
-}
-
-// Version 1 codeword index of each module (-1: function module), in the
-// placement order of ISO/IEC 18004 §7.7.3 (one block, so stream order).
-cv::Mat CodewordMap21() {
-  const int N = 21;
-  cv::Mat map(N, N, CV_32S, cv::Scalar(-1));
-  auto is_function = [&](int r, int c) {
-    return (r < 9 && c < 9) || (r < 9 && c >= N - 8) || (r >= N - 8 && c < 9) || r == 6 || c == 6;
-  };
-  int bit = 0;
-  bool up = true;
-  for (int j = N - 1; j > 0; j -= 2) {
-    if (j == 6) --j;
-    for (int count = 0; count < N; ++count) {
-      const int i = up ? N - 1 - count : count;
-      for (int col = 0; col < 2; ++col) {
-        const int c = j - col;
-        if (is_function(i, c)) continue;
-        if (bit / 8 < 26) map.at<int>(i, c) = bit / 8;
-        ++bit;
-      }
-    }
-    up = !up;
-  }
-  return map;
 }
 
 struct GridStats {

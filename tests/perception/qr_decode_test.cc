@@ -14,12 +14,14 @@
 
 #include "perception/mark.h"
 #include "perception/payload.h"
+#include "tests/perception/qr_codeword_map.h"
 
 namespace vsgrasp {
 namespace {
 
 using qr_internal::DecodeReedSolomon;
 using qr_internal::EncodeReedSolomon;
+using test::CodewordMap21;
 
 std::vector<unsigned char> RandomCodeword(std::mt19937& rng, int n, int ec) {
   std::vector<unsigned char> block(static_cast<size_t>(n));
@@ -182,30 +184,6 @@ TEST(QrDecode, CoveredModulesDecodeAsErasures) {
       EXPECT_FALSE(without.ok) << "the bar was meant to beat errors-only decoding";
     }
   }
-}
-
-// Version 1 codeword index of each module (-1: function module), in the
-// placement order of ISO/IEC 18004 §7.7.3, written out independently of the
-// decoder: two-module columns from the right, up and down alternately,
-// skipping the timing column.
-cv::Mat CodewordMap21() {
-  const int N = 21;
-  cv::Mat map(N, N, CV_32S, cv::Scalar(-1));
-  auto is_function = [&](int r, int c) {
-    return (r < 9 && c < 9) || (r < 9 && c >= N - 8) || (r >= N - 8 && c < 9) || r == 6 || c == 6;
-  };
-  int bit = 0;
-  bool up = true;
-  for (int j = N - 1; j > 0; j -= 2) {
-    if (j == 6) --j;
-    for (int count = 0; count < N; ++count) {
-      const int i = up ? N - 1 - count : count;
-      for (int col = 0; col < 2; ++col)
-        if (!is_function(i, j - col)) map.at<int>(i, j - col) = bit++ / 8 < 26 ? (bit - 1) / 8 : -1;
-    }
-    up = !up;
-  }
-  return map;
 }
 
 // The canonical payload's 1-L symbol with the given codewords wrong (every

@@ -330,26 +330,40 @@ pid_t ChildRunning(pid_t parent, const std::string& program) {
   return found;
 }
 
+// Starts `vsgrasp-latency --seconds 30 --json --out dir` with its stdout and
+// stderr in dir/stdout and dir/stderr; its pid (-1 if fork failed).
+pid_t StartHarness(const char* dir) {
+  const pid_t harness = fork();
+  if (harness == 0) {
+    freopen((std::string(dir) + "/stdout").c_str(), "w", stdout);
+    freopen((std::string(dir) + "/stderr").c_str(), "w", stderr);
+    const std::string bin = std::string(VSGRASP_BIN_DIR) + "/vsgrasp-latency";
+    execl(bin.c_str(), bin.c_str(), "--seconds", "30", "--json", "--out", dir, nullptr);
+    _exit(127);
+  }
+  return harness;
+}
+
+// The harness's perception child once it runs (up to 60 s for the simulator
+// to start before it), else -1.
+pid_t WaitForPerception(pid_t harness) {
+  pid_t perception = -1;
+  for (int i = 0; i < 1200 && perception < 0; ++i) {
+    usleep(50000);
+    perception = ChildRunning(harness, "/vsgrasp-perception");
+  }
+  return perception;
+}
+
 // A pipeline process that dies: the harness stops the rest and exits 1 naming
 // it, with no JSON.
 TEST(LatencyCli, LostProcessIsAnErrorNotACrash) {
   char dir[] = "/tmp/vsgrasp_latency_lost_XXXXXX";
   ASSERT_NE(mkdtemp(dir), nullptr);
   const std::string out = std::string(dir) + "/stdout", err = std::string(dir) + "/stderr";
-  const pid_t harness = fork();
+  const pid_t harness = StartHarness(dir);
   ASSERT_GE(harness, 0);
-  if (harness == 0) {
-    freopen(out.c_str(), "w", stdout);
-    freopen(err.c_str(), "w", stderr);
-    const std::string bin = std::string(VSGRASP_BIN_DIR) + "/vsgrasp-latency";
-    execl(bin.c_str(), bin.c_str(), "--seconds", "30", "--json", "--out", dir, nullptr);
-    _exit(127);
-  }
-  pid_t perception = -1;
-  for (int i = 0; i < 1200 && perception < 0; ++i) {  // up to 60 s for the simulator to start
-    usleep(50000);
-    perception = ChildRunning(harness, "/vsgrasp-perception");
-  }
+  const pid_t perception = WaitForPerception(harness);
   int status = 0;
   if (perception < 0) {
     kill(harness, SIGTERM);
@@ -391,20 +405,9 @@ std::vector<int> ThreadPolicies(pid_t pid) {
 TEST(LatencyCli, ListenersAndOnlyListenersRunAtRealTimePriority) {
   char dir[] = "/tmp/vsgrasp_latency_prio_XXXXXX";
   ASSERT_NE(mkdtemp(dir), nullptr);
-  const pid_t harness = fork();
+  const pid_t harness = StartHarness(dir);
   ASSERT_GE(harness, 0);
-  if (harness == 0) {
-    freopen((std::string(dir) + "/stdout").c_str(), "w", stdout);
-    freopen((std::string(dir) + "/stderr").c_str(), "w", stderr);
-    const std::string bin = std::string(VSGRASP_BIN_DIR) + "/vsgrasp-latency";
-    execl(bin.c_str(), bin.c_str(), "--seconds", "30", "--json", "--out", dir, nullptr);
-    _exit(127);
-  }
-  pid_t perception = -1;
-  for (int i = 0; i < 1200 && perception < 0; ++i) {  // up to 60 s for the simulator to start
-    usleep(50000);
-    perception = ChildRunning(harness, "/vsgrasp-perception");
-  }
+  const pid_t perception = WaitForPerception(harness);
   const pid_t echo = ChildRunning(harness, "/vsgrasp-latency");
   const pid_t sim = ChildRunning(harness, "/vsgrasp-sim");
   const std::vector<int> harness_policies = ThreadPolicies(harness), echo_policies = ThreadPolicies(echo);
