@@ -15,6 +15,16 @@ Eigen::Vector2d Rotate(double yaw, const Eigen::Vector2d& v) {
   return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
 }
 
+// Whether the horizontal ray from `from` through `through` passes within
+// radius_cm of p, ahead of `from` (the height of an undecoded ring is as
+// uncertain as its depth, so rays are compared in the floor plane).
+bool HorizontalRayPassesNear(const Eigen::Vector2d& from, const Eigen::Vector2d& through,
+                             const Eigen::Vector2d& p, double radius_cm) {
+  const Eigen::Vector2d u = (through - from).normalized();
+  const Eigen::Vector2d v = p - from;
+  return v.dot(u) > 0.0 && std::abs(u.x() * v.y() - u.y() * v.x()) < radius_cm;
+}
+
 }  // namespace
 
 double RayMissCm(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
@@ -34,16 +44,13 @@ void SearchMemory::Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm) {
   rejected_[next_rejected_] = odom_p_cm;
   next_rejected_ = (next_rejected_ + 1) % kMaxRejected;
   num_rejected_ = std::min(num_rejected_ + 1, kMaxRejected);
-  // A candidate is that mark when its viewing ray (horizontal: the height of
-  // an undecoded ring is as uncertain as its depth) passes near it.
+  // A candidate is that mark when its viewing ray passes near it.
   int kept = 0;
   for (int i = 0; i < num_candidates_; ++i) {
     const SearchCandidate& c = candidates_[i];
-    const Eigen::Vector2d u = (c.odom_p_cm.head<2>() - c.seen_from_cm).normalized();
-    const Eigen::Vector2d v = odom_p_cm.head<2>() - c.seen_from_cm;
-    const double along = v.dot(u);
-    const bool near = along > 0.0 && std::abs(u.x() * v.y() - u.y() * v.x()) < radius_cm;
-    if (!near) candidates_[kept++] = c;
+    if (!HorizontalRayPassesNear(c.seen_from_cm, c.odom_p_cm.head<2>(), odom_p_cm.head<2>(),
+                                 radius_cm))
+      candidates_[kept++] = c;
   }
   num_candidates_ = kept;
 }
@@ -151,13 +158,9 @@ bool SearchMemory::FinishSurvey(double k_yaw, double start_raw_yaw, double ancho
           const Eigen::Vector2d cam = base_xy_cm + Rotate(yaw, s.base_p_cam_cm);
           // A ring on the ray of a rejected mark is that mark, seen too small
           // to decode in another frame.
-          const Eigen::Vector3d dir =
-              Eigen::Vector3d(xy.x() - cam.x(), xy.y() - cam.y(), 0.0).normalized();
           bool rejected = false;
-          for (int j = 0; j < num_rejected_ && !rejected; ++j) {
-            const Eigen::Vector3d r(rejected_[j].x(), rejected_[j].y(), 0.0);
-            rejected = RayMissCm(Eigen::Vector3d(cam.x(), cam.y(), 0.0), dir, r) < radius_cm;
-          }
+          for (int j = 0; j < num_rejected_ && !rejected; ++j)
+            rejected = HorizontalRayPassesNear(cam, xy, rejected_[j].head<2>(), radius_cm);
           if (!rejected) Remember(p, cam, s.m00_px, s.oblique);
           break;
         }
