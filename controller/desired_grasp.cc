@@ -1,6 +1,7 @@
 #include "controller/desired_grasp.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -49,18 +50,60 @@ Eigen::Vector2d DesiredGrasp::DesiredPoint(const Eigen::Vector2d& mark_mm) const
   return {p.x() / p.z(), p.y() / p.z()};
 }
 
+namespace {
+
+constexpr int kRingSides = 90;
+
+// The 90-gon's vertices on the unit circle, computed once: SelectGraspStyle
+// projects the ring ~1000 times per call (74 styles, up to 16 standoffs each),
+// and the 182 sin/cos a call made were most of a 3 ms control cycle.
+const std::array<Eigen::Vector2d, kRingSides>& UnitCircle() {
+  static const std::array<Eigen::Vector2d, kRingSides> circle = [] {
+    std::array<Eigen::Vector2d, kRingSides> c;
+    for (int i = 0; i < kRingSides; ++i) {
+      const double a = 2.0 * M_PI * i / kRingSides;
+      c[i] = Eigen::Vector2d(std::cos(a), std::sin(a));
+    }
+    return c;
+  }();
+  return circle;
+}
+
+// Whether the whole outer circle (radius D/2) of the mark at cam_T_mark lies in
+// the image with margin_px, in front of the camera: ProjectedRingArea's in_view
+// without the areas, stopping at the first vertex outside. MakeDesiredGrasp's
+// standoff search asks this at every standoff and needs the area only once.
+bool OuterCircleInView(const Transform& cam_T_mark, double diameter_mm, const CameraIntrinsics& K,
+                       double margin_px) {
+  const double r_cm = diameter_mm / 20.0;
+  const Eigen::Vector3d x_m = cam_T_mark.linear().col(0), y_m = cam_T_mark.linear().col(1);
+  const Eigen::Vector3d t = cam_T_mark.translation();
+  for (const Eigen::Vector2d& u : UnitCircle()) {
+    const Eigen::Vector3d p = t + r_cm * (u.x() * x_m + u.y() * y_m);
+    if (!(p.z() > 1e-6)) return false;
+    const Eigen::Vector2d px = K.PixelFromNormalized({p.x() / p.z(), p.y() / p.z()});
+    if (px.x() < margin_px || px.y() < margin_px || px.x() > K.width - 1 - margin_px ||
+        px.y() > K.height - 1 - margin_px)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
                          const CameraIntrinsics& K, double margin_px, bool* in_view) {
-  constexpr int kSides = 90;
+  const std::array<Eigen::Vector2d, kRingSides>& unit = UnitCircle();
   const double radii_cm[2] = {diameter_mm / 20.0, 0.4 * diameter_mm / 10.0};
+  const Eigen::Vector3d x_m = cam_T_mark.linear().col(0), y_m = cam_T_mark.linear().col(1);
+  const Eigen::Vector3d t = cam_T_mark.translation();
   double areas[2] = {0.0, 0.0};
   bool view = true;
   for (int c = 0; c < 2; ++c) {
-    Eigen::Vector2d first = Eigen::Vector2d::Zero(), prev = Eigen::Vector2d::Zero();
-    for (int i = 0; i <= kSides; ++i) {
-      const double a = 2.0 * M_PI * (i % kSides) / kSides;
-      const Eigen::Vector3d p =
-          cam_T_mark * Eigen::Vector3d(radii_cm[c] * std::cos(a), radii_cm[c] * std::sin(a), 0.0);
+    Eigen::Vector2d prev = Eigen::Vector2d::Zero();
+    for (int i = 0; i <= kRingSides; ++i) {
+      const Eigen::Vector2d& u = unit[i % kRingSides];
+      const Eigen::Vector3d p = t + radii_cm[c] * (u.x() * x_m + u.y() * y_m);
       if (!(p.z() > 1e-6)) {
         if (in_view != nullptr) *in_view = false;
         return 0.0;
@@ -70,14 +113,9 @@ double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
                      px.x() > K.width - 1 - margin_px || px.y() > K.height - 1 - margin_px)) {
         view = false;
       }
-      if (i == 0) {
-        first = px;
-      } else {
-        areas[c] += prev.x() * px.y() - px.x() * prev.y();  // shoelace
-      }
+      if (i > 0) areas[c] += prev.x() * px.y() - px.x() * prev.y();  // shoelace
       prev = px;
     }
-    (void)first;
     areas[c] = 0.5 * std::abs(areas[c]);
   }
   if (in_view != nullptr) *in_view = view;
@@ -163,9 +201,11 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
     }
     g.features.center_normalized =
         Eigen::Vector2d(center.x() / center.z(), center.y() / center.z());
-    g.features.area = ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K,
-                                        config.image_margin_px, &g.ring_in_view);
-    if (g.ring_in_view && g.features.area > 0.0) break;
+    if (OuterCircleInView(g.cam_star_T_mark, g.diameter_mm, K, config.image_margin_px)) {
+      g.features.area = ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K,
+                                          config.image_margin_px, &g.ring_in_view);
+      if (g.ring_in_view && g.features.area > 0.0) break;
+    }
     if (standoff + 1.0 > config.max_standoff_cm + 1e-9) {
       SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, %s, standoff up to %.0f cm)",
                 style.pitch_rad * 180.0 / M_PI, style.x_e_along_mark_x ? "x_E = x_m" : "x_E = -x_m",

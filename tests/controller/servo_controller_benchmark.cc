@@ -1,23 +1,39 @@
 // Per-cycle cost of ServoController::Step over a whole closed-loop task on the
 // kinematic plant (tests/controller/plant.h), per phase: median, p99, p99.9
-// and max in microseconds. Table-printing harness (run by hand):
+// and max in microseconds of the thread's CPU time (CLOCK_THREAD_CPUTIME_ID:
+// what the cycle computes, without the preemptions a shared machine adds,
+// which the latency harness measures on the real process), then the slowest
+// cycles with their phase. Table-printing harness (run by hand):
 //
 //   build/bin/servo_controller_benchmark [trials]
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <vector>
 
 #include "tests/controller/plant.h"
+
+namespace {
+double ThreadCpuUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace vsgrasp;
   const int trials = argc > 1 ? std::atoi(argv[1]) : 5;
   std::map<int, std::vector<double>> us_by_phase;
   std::vector<double> all;
+  struct Cycle {
+    double us;
+    int phase, trial, cycle;
+  };
+  std::vector<Cycle> slowest;
   int done = 0;
   for (int t = 0; t < trials; ++t) {
     test::Loop loop{ServoConfig{}};
@@ -33,12 +49,12 @@ int main(int argc, char** argv) {
         loop.have_task = false;
       }
       const int phase = static_cast<int>(loop.controller.phase());
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = ThreadCpuUs();
       loop.out = loop.controller.Step(loop.in);
-      const double us =
-          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+      const double us = ThreadCpuUs() - t0;
       us_by_phase[phase].push_back(us);
       all.push_back(us);
+      slowest.push_back({us, phase, t, i});
       const Phase p = loop.controller.phase();
       if (p == Phase::kDone || p == Phase::kFailed) {
         done += p == Phase::kDone;
@@ -56,5 +72,10 @@ int main(int argc, char** argv) {
               "phase", "cycles", "p50", "p99", "p99.9", "max");
   for (auto& [phase, v] : us_by_phase) row(PhaseName(static_cast<Phase>(phase)), v);
   row("all", all);
+  std::sort(slowest.begin(), slowest.end(), [](const Cycle& a, const Cycle& b) { return a.us > b.us; });
+  std::printf("\nslowest cycles (us, phase it began in, trial, cycle):\n");
+  for (size_t k = 0; k < std::min<size_t>(12, slowest.size()); ++k)
+    std::printf("  %8.2f  %-9s trial %d cycle %d\n", slowest[k].us,
+                PhaseName(static_cast<Phase>(slowest[k].phase)), slowest[k].trial, slowest[k].cycle);
   return 0;
 }
