@@ -391,16 +391,17 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
   out.version = version;
 
   // Codewords in placement order (§7.7.3), unmasked, with the least
-  // reliability of their modules.
+  // reliability of their modules and the sum of their modules' doubt
+  // (1 - reliability, reliabilities above 1 counted as 1).
   const BlockSpec& spec = kBlocks[version - 1][int(out.level)];
   const int n_blocks = spec.count1 + spec.count2;
   const int total = spec.count1 * spec.total1 + spec.count2 * spec.total2;
   std::vector<std::uint8_t> stream;
-  std::vector<float> stream_rel;
+  std::vector<float> stream_rel, stream_doubt;
   stream.reserve(size_t(total));
   {
     int bits = 0, current = 0;
-    float rel = 1e30f;
+    float rel = 1e30f, doubt = 0;
     bool up = true;
     for (int j = N - 1; j > 0 && int(stream.size()) < total; j -= 2) {
       if (j == 6) --j;
@@ -410,13 +411,19 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
           const int c = j - col;
           if (IsFunction(N, version, i, c)) continue;
           current = (current << 1) | (dark(i, c) ^ (Masked(out.mask, i, c) ? 1 : 0));
-          if (have_rel) rel = std::min(rel, reliability.at<float>(i, c));
+          if (have_rel) {
+            const float q = reliability.at<float>(i, c);
+            rel = std::min(rel, q);
+            doubt += 1 - std::clamp(q, 0.0f, 1.0f);
+          }
           if (++bits == 8) {
             stream.push_back(std::uint8_t(current));
             stream_rel.push_back(have_rel ? rel : 1e30f);
+            stream_doubt.push_back(doubt);
             bits = 0;
             current = 0;
             rel = 1e30f;
+            doubt = 0;
             if (int(stream.size()) == total) break;
           }
         }
@@ -433,7 +440,7 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
   // shorter blocks come first and run out first), then the check codewords.
   struct Block {
     std::vector<std::uint8_t> cw;
-    std::vector<float> rel;
+    std::vector<float> rel, doubt;
     int data = 0;
   };
   std::vector<Block> blocks(static_cast<size_t>(n_blocks));
@@ -441,6 +448,7 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
     const bool first = b < spec.count1;
     blocks[b].cw.resize(size_t(first ? spec.total1 : spec.total2));
     blocks[b].rel.resize(blocks[b].cw.size());
+    blocks[b].doubt.resize(blocks[b].cw.size());
     blocks[b].data = first ? spec.data1 : spec.data2;
   }
   const int ec = spec.total1 - spec.data1;  // the same for both sizes
@@ -451,17 +459,25 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
       for (Block& b : blocks)
         if (i < b.data) {
           b.cw[i] = stream[k];
+          b.doubt[i] = stream_doubt[k];
           b.rel[i] = stream_rel[k++];
         }
     for (int i = 0; i < ec; ++i)
       for (Block& b : blocks) {
         b.cw[b.data + i] = stream[k];
+        b.doubt[b.data + i] = stream_doubt[k];
         b.rel[b.data + i] = stream_rel[k++];
       }
   }
 
   // Each block: errors only first; then the least reliable codewords erased,
-  // in growing numbers (only candidates below erasure_reliability). `known`
+  // in growing numbers (only candidates below erasure_reliability), ranked by
+  // their least reliable module; if that fails, ranked by their summed doubt.
+  // The two rankings disagree where many codewords have one unsure module: an
+  // occluder's edge or blur leaves a single grey module in a codeword that
+  // is right, while a codeword under the occluder has all eight unsure, and
+  // a tie on the least reliability (both 0) is then broken by stream order,
+  // which can spend the erasures on the wrong ones. `known`
   // (data codeword index -> value, -1 = unknown, over all blocks' data in
   // stream order) fixes codewords a stream hypothesis determines.
   const int standard_spare = std::max(options.min_spare_check_symbols, ProtectionSymbols(version, out.level));
@@ -493,10 +509,21 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
           if (!fixed[size_t(i)] && b.rel[i] < options.erasure_reliability) order.push_back(i);
         std::stable_sort(order.begin(), order.end(), [&](int a, int c) { return b.rel[a] < b.rel[c]; });
         const int max_f = std::min(int(order.size()), ec - spare);
-        for (int f = 1; f <= max_f && errors < 0; ++f) {
-          work = read;
-          errors = qr_internal::DecodeReedSolomon(work.data(), n, ec, order.data(), f, spare);
-          if (errors >= 0) used_erasures = f;
+        auto try_order = [&]() {
+          for (int f = 1; f <= max_f && errors < 0; ++f) {
+            work = read;
+            errors = qr_internal::DecodeReedSolomon(work.data(), n, ec, order.data(), f, spare);
+            if (errors >= 0) used_erasures = f;
+          }
+        };
+        try_order();
+        if (errors < 0 && max_f > 1) {
+          const std::vector<int> by_least = order;
+          std::stable_sort(order.begin(), order.end(), [&](int a, int c) { return b.doubt[a] > b.doubt[c]; });
+          // Only the erasure sets the first ranking did not already try.
+          bool same = true;
+          for (int f = 0; f < max_f && same; ++f) same = order[size_t(f)] == by_least[size_t(f)];
+          if (!same) try_order();
         }
       }
       if (errors < 0) {

@@ -209,6 +209,38 @@ QrDecodeOptions PayloadAware() {
   return o;
 }
 
+TEST(QrDecode, ErasuresGoToTheCodewordsWithTheMostUnsureModules) {
+  // Four codewords wholly wrong and unsure (under an occluder), and two right
+  // ones earlier in the stream with a single unsure module each (its edge):
+  // every candidate's least reliability is 0, so ranking by it alone erases
+  // the two right ones first and leaves two errors (4 + 2 * 2 > 7 - 3). Ranked
+  // by the summed doubt, the four wrong ones are erased and it decodes.
+  const std::string text = "Cu108*08*12gMmf";
+  const cv::Mat clean = QrModules(text, QrEcLevel::kL);
+  ASSERT_EQ(clean.rows, 21);
+  cv::Mat modules, reliability;
+  Damage(clean, {11, 12, 13, 14}, &modules, &reliability);
+  const cv::Mat map = CodewordMap21();
+  for (int decoy : {2, 3}) {
+    bool done = false;
+    for (int r = 0; r < 21 && !done; ++r)
+      for (int c = 0; c < 21 && !done; ++c)
+        if (map.at<int>(r, c) == decoy) {
+          reliability.at<float>(r, c) = 0.0f;
+          done = true;
+        }
+    ASSERT_TRUE(done);
+  }
+  const QrDecodeResult r = DecodeQrModules(modules, reliability);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.text, text);
+  EXPECT_EQ(r.erasures, 4);
+  EXPECT_EQ(r.corrected_errors, 0);
+  // One wrong codeword more than the check symbols allow still fails.
+  Damage(clean, {11, 12, 13, 14, 15}, &modules, &reliability);
+  EXPECT_FALSE(DecodeQrModules(modules, reliability).ok);
+}
+
 TEST(QrDecode, ByteModeHypothesisFixesTheHeaderAndPadCodewords) {
   const std::string text = "Cu108*08*12gMmf";
   const cv::Mat clean = QrModules(text, QrEcLevel::kL);
