@@ -348,8 +348,7 @@ bool CodeReader::MaskOccluders(double max_chroma, int white) {
 // (a grey mixture is unsure), and zero where its colour is neither ink nor
 // paper (both are neutral; an occluder over the code usually is not), with the
 // chroma measured as (max - min) of B, G, R against the contrast.
-bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, double light, std::string* text,
-                            bool* upright) {
+void CodeReader::SampleGrid(int N, const cv::Matx33d& roi_H_mark, double dark, double light) {
   const double m = 2 * kCodeHalf / N;
   const double thr = 0.5 * (dark + light);
   const double half_contrast = std::max(1.0, 0.5 * (light - dark));
@@ -378,6 +377,92 @@ bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, d
         reliability = 0;
       grid_reliability_.at<float>(r, c) = reliability;
     }
+}
+
+// Second grid hypothesis (after a failed decoding): the refinement can settle
+// a module off on one side of the code (a local minimum of its cost, when the
+// template it fits, the sampled grid, is itself a module off there). Each of
+// the three finder patterns, 7 x 7 modules plus the light ring around them, is
+// matched (correlation of the module-centre samples with the pattern, against
+// the threshold) at whole-module offsets -1..1 in both axes; if one fits
+// better off its place by at least `finder_shift_min_gain` of the pattern's
+// full score, the affine map taking the three finder centres to their best
+// places corrects roi_H_mark (in the mark plane), which covers a shift, a
+// scale and a shear by a module. Returns false when every finder is best where
+// it is (then there is nothing to retry).
+bool CodeReader::FinderCorrection(int N, const cv::Matx33d& roi_H_mark, double dark, double light,
+                                  cv::Matx33d* corrected) const {
+  const double m = 2 * kCodeHalf / N;
+  const double thr = 0.5 * (dark + light);
+  const double half_contrast = std::max(1.0, 0.5 * (light - dark));
+  // Per finder, its 9 x 9 modules (with the light ring) at every offset: the
+  // 11 x 11 module centres around it, each sampled once, in half contrasts
+  // from the threshold (> 0 dark), clamped to one.
+  constexpr int kSpan = 11;
+  std::array<double, kSpan * kSpan> v{};
+  // Finder pattern with its separator, i, j in -1..7 from its top-left module:
+  // dark on the outer 7 x 7 square's border and the 3 x 3 centre.
+  auto expected_dark = [](int i, int j) {
+    if (i < 0 || j < 0 || i > 6 || j > 6) return false;
+    const int ring = std::min({i, j, 6 - i, 6 - j});
+    return ring != 1;
+  };
+  const int origin[3][2] = {{0, 0}, {0, N - 7}, {N - 7, 0}};  // TL, TR, BL (row, col)
+  constexpr int kCells = 81;
+  std::array<cv::Point2d, 3> from, to;
+  bool any = false;
+  for (int k = 0; k < 3; ++k) {
+    for (int i = 0; i < kSpan; ++i)
+      for (int j = 0; j < kSpan; ++j) {
+        const int r = origin[k][0] - 2 + i, c = origin[k][1] - 2 + j;
+        const cv::Point2d p = Apply(roi_H_mark, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
+        v[size_t(i * kSpan + j)] = std::clamp((thr - Bilinear(grey_roi_, p.x, p.y)) / half_contrast, -1.0, 1.0);
+      }
+    double best = -1e30, at_zero = 0;
+    int best_dr = 0, best_dc = 0;
+    for (int dr = -1; dr <= 1; ++dr)
+      for (int dc = -1; dc <= 1; ++dc) {
+        double score = 0;
+        for (int i = -1; i <= 7; ++i)
+          for (int j = -1; j <= 7; ++j) {
+            const double x = v[size_t((i + dr + 2) * kSpan + (j + dc + 2))];
+            score += expected_dark(i, j) ? x : -x;
+          }
+        if (dr == 0 && dc == 0) at_zero = score;
+        if (score > best) {
+          best = score;
+          best_dr = dr;
+          best_dc = dc;
+        }
+      }
+    if ((best_dr != 0 || best_dc != 0) && best - at_zero < config_.finder_shift_min_gain * kCells) {
+      best_dr = best_dc = 0;
+    }
+    any |= best_dr != 0 || best_dc != 0;
+    from[size_t(k)] = cv::Point2d(-kCodeHalf + (origin[k][1] + 3.5) * m, -kCodeHalf + (origin[k][0] + 3.5) * m);
+    to[size_t(k)] = from[size_t(k)] + cv::Point2d(best_dc * m, best_dr * m);
+  }
+  if (!any) return false;
+  // The affine map from -> to: 6 unknowns from 3 point pairs.
+  cv::Matx66d A = cv::Matx66d::zeros();
+  cv::Vec6d b;
+  for (int k = 0; k < 3; ++k) {
+    const double x = from[size_t(k)].x, y = from[size_t(k)].y;
+    A(2 * k, 0) = x, A(2 * k, 1) = y, A(2 * k, 2) = 1;
+    A(2 * k + 1, 3) = x, A(2 * k + 1, 4) = y, A(2 * k + 1, 5) = 1;
+    b[2 * k] = to[size_t(k)].x;
+    b[2 * k + 1] = to[size_t(k)].y;
+  }
+  cv::Vec6d a;
+  if (!cv::solve(A, b, a, cv::DECOMP_LU)) return false;
+  *corrected = roi_H_mark * cv::Matx33d(a[0], a[1], a[2], a[3], a[4], a[5], 0, 0, 1);
+  return true;
+}
+
+bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double light, std::string* text,
+                            bool* upright, bool* relocated) {
+  if (relocated) *relocated = false;
+  SampleGrid(N, *roi_H_mark, dark, light);
   QrDecodeOptions options;
   if (config_.payload_aware_decoding) {
     // The mark's payload forms (perception/payload.h): canonical 15 bytes, or
@@ -414,6 +499,27 @@ bool CodeReader::DecodeGrid(int N, const cv::Matx33d& roi_H_mark, double dark, d
       *upright = false;
       return true;
     }
+  }
+  // The grid a module off on a side (FinderCorrection): resampled through the
+  // corrected homography, in the chosen orientation. Only here, after every
+  // other try failed, so a mark that decodes pays nothing for it.
+  cv::Matx33d corrected;
+  if (relocated && config_.finder_shift_hypothesis && FinderCorrection(N, *roi_H_mark, dark, light, &corrected)) {
+    const cv::Mat values = grid_values_.clone(), reliability = grid_reliability_.clone();
+    const cv::Matx33d image_H_mark = grid_image_H_mark_;
+    SampleGrid(N, corrected, dark, light);
+    r = DecodeQrModules(grid_values_, grid_reliability_, options);
+    if (r.ok) {
+      *text = r.text;
+      *upright = true;
+      *roi_H_mark = corrected;
+      *relocated = true;
+      return true;
+    }
+    // Keep the first grid for the diagnostics (last_grid_values).
+    values.copyTo(grid_values_);
+    reliability.copyTo(grid_reliability_);
+    grid_image_H_mark_ = image_H_mark;
   }
   return false;
 }
@@ -1088,12 +1194,24 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
         if (cheap_only && d != QrDecoder::kGrid) continue;
         if (d == QrDecoder::kZbar && grid_trusted) continue;
         if (d == QrDecoder::kGrid) {
-          decoded = oriented && DecodeGrid(modules, roi_H_mark, dark, light, &text, &upright);
+          bool relocated = false;
+          decoded = oriented && DecodeGrid(modules, &roi_H_mark, dark, light, &text, &upright, &relocated);
+          if (decoded && relocated) {
+            // The grid read a module away from where the refinement put it:
+            // refine again from there, on the template of the grid just read.
+            grid_values_.copyTo(modules_);
+            for (int r = 0; r < modules; ++r)
+              for (int c = 0; c < modules; ++c) {
+                const int f = QrFixedModule(modules, r, c);
+                if (f >= 0) modules_.at<uchar>(r, c) = uchar(f);
+              }
+            out->refined = config_.refine && Refine(modules, &roi_H_mark, &dark, &light);
+          }
         } else {
           decoded = DecodePatch(d, &text);
           if (decoded && oriented) {
             std::string grid_text;
-            const bool confirmed = DecodeGrid(modules, roi_H_mark, dark, light, &grid_text, &upright) &&
+            const bool confirmed = DecodeGrid(modules, &roi_H_mark, dark, light, &grid_text, &upright, nullptr) &&
                                    upright && grid_text == text;
             // The grid did not read (that is why the patch decoder ran): trust
             // the fixed patterns only when they agree almost perfectly.

@@ -112,6 +112,17 @@ struct CodeReaderConfig {
   /// text is a valid payload (QrDecodeOptions::accept_text).
   bool payload_aware_decoding = true;
   int min_spare_with_payload_check = 1;
+  /// Grid decoding that failed in every way above is retried once on a second
+  /// grid hypothesis: each QR finder pattern matched at whole-module offsets
+  /// (-1..1 modules in each axis) around where the homography puts it; if one
+  /// fits better elsewhere by at least `finder_shift_min_gain` of the pattern's
+  /// full correlation (81 modules at one full contrast each), the homography
+  /// is corrected by the affine map taking the finders there and the grid is
+  /// resampled and decoded (and, when it reads, refined again from there).
+  /// Cost only on failed decodings: the match (~2,200 samples) and at most one
+  /// more sampling and decoding.
+  bool finder_shift_hypothesis = true;
+  double finder_shift_min_gain = 0.1;
   /// Below this contrast (grey levels between the patch's dark and light
   /// percentiles) the disc holds no code worth decoding.
   double min_patch_contrast = 25;
@@ -243,8 +254,11 @@ class CodeReader {
   struct Decoders;
   bool DecodePatch(QrDecoder decoder, std::string* text);
   bool MaskOccluders(double max_chroma, int white);
-  bool DecodeGrid(int modules, const cv::Matx33d& roi_H_mark, double dark, double light, std::string* text,
-                  bool* upright);
+  void SampleGrid(int modules, const cv::Matx33d& roi_H_mark, double dark, double light);
+  bool FinderCorrection(int modules, const cv::Matx33d& roi_H_mark, double dark, double light,
+                        cv::Matx33d* corrected) const;
+  bool DecodeGrid(int modules, cv::Matx33d* roi_H_mark, double dark, double light, std::string* text, bool* upright,
+                  bool* relocated);
   bool Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, double* light);
   bool DecodeAprilTag(int* id);
   void CentreOnCode(double threshold);

@@ -206,6 +206,81 @@ TEST(CodeReader, GridDecodingErasesModulesUnderAColouredOccluder) {
       << "the bar was meant to be more than errors-only decoding corrects";
 }
 
+// A code whose module grid is a module off on one side of where the homography
+// puts it (what the refinement does when it settles in a local minimum, as on
+// the decoder benchmark's seed 7186): printed sheared, so the top-right finder
+// sits one module lower than the ring's geometry says, and read without the
+// refinement. The grid sampled through the ring's homography does not decode;
+// the finder-pattern hypothesis finds the top-right finder a module down,
+// corrects the homography and reads it.
+TEST(CodeReader, AGridAModuleOffOnOneSideDecodesOnTheFinderHypothesis) {
+  MarkSpec spec;
+  spec.payload_text = "Cu108*08*12gMmf";
+  const double ppm = 8;
+  cv::Mat texture = RenderMark(spec, ppm, 2);
+  const cv::Matx33d tex_H_plane = MarkPlaneToRenderPixels(spec, ppm);
+  const double code_px = 0.5 * spec.diameter_mm * ppm, module_px = code_px / 21;
+  const cv::Point2d centre(tex_H_plane(0, 2), tex_H_plane(1, 2));
+  // The code and two modules of its quiet zone, sheared: y += (x - x_TL) / 14,
+  // x_TL the top-left finder's centre column, so the top-right finder's centre
+  // (14 modules right of it) is one module lower.
+  const int margin = int(2 * module_px);
+  const cv::Rect box(int(centre.x - code_px / 2) - margin, int(centre.y - code_px / 2) - margin,
+                     int(code_px) + 2 * margin, int(code_px) + 2 * margin);
+  const cv::Mat code = texture(box).clone();
+  const double shear = 1.0 / 14, x_tl = margin + 3.5 * module_px;
+  const cv::Matx23d M(1, 0, 0, shear, 1, -shear * x_tl);
+  cv::warpAffine(code, texture(box), M, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                 cv::Scalar(255, 255, 255));
+  // Seen by the reference camera, as RenderSingle does.
+  const cv::Matx33d Kc = test::ReferenceCameraK();
+  Eigen::Matrix3d K;
+  K << Kc(0, 0), 0, Kc(0, 2), 0, Kc(1, 1), Kc(1, 2), 0, 0, 1;
+  const Eigen::Matrix3d R = RotX(0.3) * RotZ(0.2);
+  const Eigen::Vector3d ray = (K.inverse() * Eigen::Vector3d(320, 240, 1)).normalized();
+  Eigen::Matrix3d P;
+  P << R.col(0), R.col(1), 450 * ray;
+  Eigen::Matrix3d T;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) T(r, c) = tex_H_plane(r, c);
+  const Eigen::Matrix3d W = K * P * T.inverse();
+  cv::Matx33d warp;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) warp(r, c) = W(r, c);
+  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(110, 120, 130));
+  cv::warpPerspective(texture, image, warp, image.size(), cv::INTER_AREA, cv::BORDER_TRANSPARENT);
+
+  RingDetector rings_detector;
+  std::vector<RingDetection> rings;
+  rings_detector.Detect(image, &rings);
+  ASSERT_EQ(rings.size(), 1u);
+  CodeReaderConfig config;
+  config.qr_decoders = {QrDecoder::kGrid};
+  config.read_apriltag = false;
+  config.refine = false;
+  CodeReaderConfig without = config;
+  without.finder_shift_hypothesis = false;
+  CodeReading reading;
+  EXPECT_NE(CodeReader(without).Read(image, rings[0], &reading), CodeReadStatus::kDecoded)
+      << "the shear was meant to be more than the grid decoding repairs as read";
+  CodeReader reader(config);
+  ASSERT_EQ(reader.Read(image, rings[0], &reading), CodeReadStatus::kDecoded);
+  EXPECT_EQ(reading.text, spec.payload_text);
+  EXPECT_TRUE(reading.located);
+  // The corrected homography puts the top-right finder's centre (id 11) where
+  // it is printed: one module below its unsheared place.
+  const cv::Point2d tr_sheared(0.25 - 3.5 / 42.0, -0.25 + 3.5 / 42.0 + 1.0 / 42.0);  // units of D
+  const Eigen::Matrix3d image_H_plane = K * P;
+  const Eigen::Vector3d t = image_H_plane * Eigen::Vector3d(tr_sheared.x * 80, tr_sheared.y * 80, 1);
+  bool found = false;
+  for (const MarkPoint& p : reading.points)
+    if (p.id == kPointIdFinderCenter + 1) {
+      found = true;
+      EXPECT_LT(std::hypot(p.px.x - t.x() / t.z(), p.px.y - t.y() / t.z()), 1.0);
+    }
+  EXPECT_TRUE(found);
+}
+
 TEST(CodeReader, AnOccluderOverAFinderPatternIsLeftOutOfTheOrientation) {
   MarkSpec spec;
   spec.payload_text = "Cu108*08*12gMmf";
