@@ -474,6 +474,22 @@ void ServoController::SetBaseGoal(double theta1, double d2_cm, double theta3) {
   base_goal_.coarse = false;
 }
 
+BaseMove FewestTurns(const BaseMove& move) {
+  BaseMove a{WrapAngle(move.theta1_rad), move.d2_cm, WrapAngle(move.theta3_rad)};
+  // u(h -+ pi) = -u(h): -d2 along the flipped heading is +d2 along theta1's.
+  const double flip = a.theta1_rad > 0.0 ? -M_PI : M_PI;
+  const BaseMove b{WrapAngle(a.theta1_rad + flip), -a.d2_cm, WrapAngle(a.theta3_rad - flip)};
+  const double turn_a = std::abs(a.theta1_rad) + std::abs(a.theta3_rad);
+  const double turn_b = std::abs(b.theta1_rad) + std::abs(b.theta3_rad);
+  return turn_b < turn_a - 1e-9 ? b : a;
+}
+
+void ServoController::SetBaseGoalFromIk(double theta1, double d2_cm, double theta3) {
+  BaseMove m{theta1, d2_cm, theta3};
+  if (config_.move_may_reverse) m = FewestTurns(m);
+  SetBaseGoal(m.theta1_rad, m.d2_cm, m.theta3_rad);
+}
+
 void ServoController::SetBaseGoalTo(const Eigen::Vector2d& xy_cm, double final_heading_rad,
                                     bool coarse) {
   const Eigen::Vector2d d = xy_cm - Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
@@ -671,7 +687,7 @@ bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& 
     return false;
   }
   const JointVector& q = ik.solutions[best].q;
-  SetBaseGoal(q[0], q[1], q[2]);
+  SetBaseGoalFromIk(q[0], q[1], q[2]);
   arm_target_ = q.tail<3>();
   return true;
 }
@@ -766,7 +782,7 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
     if (k < 0 && have_reselected) {
       // The pre-grasp branch SelectGraspStyle kept (base facing along z_m),
       // not merely the nearest: the insertion is then a straight drive.
-      SetBaseGoal(q_reselected[0], q_reselected[1], q_reselected[2]);
+      SetBaseGoalFromIk(q_reselected[0], q_reselected[1], q_reselected[2]);
       arm_target_ = q_reselected.tail<3>();
       planned = true;
     } else {
@@ -1489,6 +1505,16 @@ void ServoController::StepMove(const ControllerInputs& in) {
     if (base_done && ArmReached(in, arm_target_)) {
       snap_verify_.frames = 0;
       last_center_ = desired_.features.center_normalized;  // where c* sees it
+      sweep_stop_ = 0;
+      EnterStage(Stage::kVerifySettle);
+    }
+    return;
+  }
+  if (stage_ == Stage::kVerifySweep) {
+    CommandArmRamp(arm_target_);
+    if (TrackBaseGoal(in)) {
+      snap_verify_.frames = 0;
+      rest_since_utime_ = -1;
       EnterStage(Stage::kVerifySettle);
     }
     return;
@@ -1505,10 +1531,28 @@ void ServoController::StepMove(const ControllerInputs& in) {
   if (Elapsed(rest_since_utime_) < config_.settle_s) return;
   Snapshot& snap = snap_verify_;
   if (!TakeSnapshot(in, rest_since_utime_, &snap)) {
-    if (StageTime() > 3.0) Enter(Phase::kGrasp, Stage::kOpen);  // no view: trust the plan
+    // Waiting for the first frame of the mark; once one came, for the rest.
+    const double look_s = sweep_stop_ == 0 ? config_.verify_look_s : config_.verify_sweep_look_s;
+    if (snap.frames > 0 || Elapsed(rest_since_utime_) < config_.settle_s + look_s) return;
+    // No view of the mark where c* should show it whole: the move missed by
+    // more than the image's half width (a turn's slip, mostly). Look around.
+    if (sweep_stop_ >= 2 * config_.verify_sweep_steps) {
+      Fail("MOVE: the mark is not in view at the pre-grasp, nor with the base turned up to "
+           "%.0f deg either way (odometry yaw scale %.3f)",
+           config_.verify_sweep_steps * config_.verify_sweep_step_rad * 180.0 / M_PI,
+           odom_.yaw_scale());
+      return;
+    }
+    if (sweep_stop_ == 0) sweep_yaw0_ = base_pose_.yaw_rad;
+    ++sweep_stop_;
+    const double side = sweep_stop_ % 2 == 1 ? 1.0 : -1.0;
+    const double offset = side * ((sweep_stop_ + 1) / 2) * config_.verify_sweep_step_rad;
+    SetBaseGoal(WrapAngle(sweep_yaw0_ + offset - base_pose_.yaw_rad), 0.0, 0.0);
+    EnterStage(Stage::kVerifySweep);
     return;
   }
   snap.frames = 0;  // the next verification starts afresh
+  sweep_stop_ = 0;
   if (snap.count < config_.min_points) {
     Enter(Phase::kGrasp, Stage::kOpen);
     return;

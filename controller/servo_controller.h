@@ -229,6 +229,24 @@ struct ServoConfig {
   int max_corrections = 3;
   double correction_tolerance_cm = 0.5;
   double correction_tolerance_rad = 0.02;
+  /// MOVE drives an IK answer (theta1, d2, theta3) as FewestTurns does: a goal
+  /// behind the base is reached by reversing instead of two turns of ~pi. A track's slip makes the turns the
+  /// least accurate part of a move on odometry (campaign seed 2031 trial 2: a
+  /// 167 deg turn there and back, on a yaw scale the survey had measured 10 %
+  /// off, left the camera 5 cm and 17 deg from c*, the mark out of view).
+  bool move_may_reverse = true;
+  /// When the verification at the pre-grasp sees no frame of the mark for
+  /// verify_look_s, the base turns in place to look around the planned
+  /// heading, by +-verify_sweep_step_rad, +-2x, ... +-verify_sweep_steps x,
+  /// waiting verify_sweep_look_s at each stop for a frame of the mark, then
+  /// verifies and corrects from the first view of it. Seen nowhere: FAILED (a
+  /// grasp without a view closed the gripper on nothing). 0 steps: no sweep.
+  /// The defaults reach +-0.51 rad, more than the image's half width (0.37
+  /// rad), in ~20 s.
+  double verify_look_s = 3.0;
+  int verify_sweep_steps = 3;
+  double verify_sweep_step_rad = 0.17;
+  double verify_sweep_look_s = 0.6;
   /// Beyond this camera error after the last correction the grasp would miss
   /// (the jaws leave ~1 cm each side): FAILED instead of a blind grasp.
   double grasp_max_error_cm = 1.5;
@@ -254,6 +272,21 @@ struct ServoConfig {
   /// waypoints between legs are reached to 3 cm and 0.05 rad, not stopped at.
   double retrace_tolerance_cm = 8.0;
 };
+
+/// A base motion of the generalized manipulator (METHOD §2's theta1, d2,
+/// theta3): turn theta1 in place, drive d2 cm (negative: in reverse), turn
+/// theta3.
+struct BaseMove {
+  double theta1_rad = 0.0;
+  double d2_cm = 0.0;
+  double theta3_rad = 0.0;
+};
+
+/// Of `move` and (theta1 -+ pi, -d2, theta3 +- pi), which end at the same
+/// pose, the one that turns less in all (|theta1| + |theta3|, wrapped): a
+/// goal behind the base is reached by reversing instead of two turns of ~pi.
+/// The IK's d2 is never negative, so MOVE asks this of every answer.
+BaseMove FewestTurns(const BaseMove& move);
 
 class ServoController {
  public:
@@ -284,7 +317,7 @@ class ServoController {
     // LOOK and verification
     kSettle1, kArmMove, kSettle2,
     // MOVE
-    kMotion, kVerifySettle,
+    kMotion, kVerifySettle, kVerifySweep,
     // GRASP
     kOpen, kInsert, kClose,
     // LIFT
@@ -381,6 +414,9 @@ class ServoController {
   void CommandArmHold();
   void CommandBase(double v_cm_s, double w_rad_s);
   void SetBaseGoal(double theta1, double d2_cm, double theta3);
+  /// The base joints of an IK answer, as FewestTurns drives them
+  /// (ServoConfig::move_may_reverse).
+  void SetBaseGoalFromIk(double theta1, double d2_cm, double theta3);
   /// A goal at xy_cm reached by reversing when it lies behind the base (no
   /// turn in place), else by turning toward it; then turning to
   /// final_heading_rad (NaN: none).
@@ -491,6 +527,9 @@ class ServoController {
   int route_count_ = 0;
   int route_next_ = 0;
   int corrections_ = 0;
+  // The verification's sweep: stops made (0: none), and the heading it is about.
+  int sweep_stop_ = 0;
+  double sweep_yaw0_ = 0.0;
   Eigen::Vector3d grasp_arm_ = Eigen::Vector3d::Zero();
 
   // Commands being built this cycle (before safety).

@@ -137,6 +137,40 @@ TEST(DesiredGraspTest, CameraAtCStarSeesTheDesiredFeatures) {
   }
 }
 
+// Where a base motion (turn theta1, drive d2, turn theta3) ends, from the origin.
+Eigen::Vector3d EndOfBaseMove(const BaseMove& m) {
+  return {m.d2_cm * std::cos(m.theta1_rad), m.d2_cm * std::sin(m.theta1_rad),
+          WrapAngle(m.theta1_rad + m.theta3_rad)};
+}
+
+TEST(FewestTurnsTest, ReversesToAGoalBehindAndEndsAtTheSamePose) {
+  // Behind: turn about, drive, turn back (2 x 170 deg) becomes a reverse drive.
+  const BaseMove behind{170.0 * M_PI / 180.0, 12.0, -175.0 * M_PI / 180.0};
+  const BaseMove r = FewestTurns(behind);
+  EXPECT_NEAR(r.d2_cm, -12.0, 1e-12);
+  EXPECT_NEAR(r.theta1_rad, -10.0 * M_PI / 180.0, 1e-12);
+  EXPECT_NEAR(r.theta3_rad, 5.0 * M_PI / 180.0, 1e-12);
+  // Ahead, or beside with a turn the other way that would cost more: kept.
+  for (const BaseMove m : {BaseMove{0.3, 20.0, -0.2}, BaseMove{100.0 * M_PI / 180.0, 5.0, -10.0 * M_PI / 180.0}}) {
+    const BaseMove k = FewestTurns(m);
+    EXPECT_EQ(k.d2_cm, m.d2_cm);
+    EXPECT_NEAR(k.theta1_rad, m.theta1_rad, 1e-12);
+    EXPECT_NEAR(k.theta3_rad, m.theta3_rad, 1e-12);
+  }
+  // Any motion: the same end pose, never more turning.
+  for (double t1 = -3.1; t1 <= 3.1; t1 += 0.37) {
+    for (double t3 = -3.1; t3 <= 3.1; t3 += 0.41) {
+      const BaseMove m{t1, 17.0, t3};
+      const BaseMove f = FewestTurns(m);
+      const Eigen::Vector3d a = EndOfBaseMove(m), b = EndOfBaseMove(f);
+      EXPECT_NEAR((a.head<2>() - b.head<2>()).norm(), 0.0, 1e-9) << t1 << " " << t3;
+      EXPECT_NEAR(WrapAngle(a.z() - b.z()), 0.0, 1e-9) << t1 << " " << t3;
+      EXPECT_LE(std::abs(f.theta1_rad) + std::abs(f.theta3_rad),
+                std::abs(WrapAngle(t1)) + std::abs(WrapAngle(t3)) + 1e-9);
+    }
+  }
+}
+
 TEST(DesiredGraspTest, GraspCentreFollowsThePayload) {
   const ServoConfig c;
   test::PlantObject o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0, 5, 6, 12);

@@ -755,6 +755,37 @@ TEST(ServoControllerTest, MoveFollowsTheLookAndMoveAnswer) {
   EXPECT_GE(fake.pose_calls, 2);  // LOOK, then the verification
 }
 
+// The move ends with the mark out of view: at its start the base turned
+// 0.35 rad more than its odometry says (as a turn's slip does), so it drives
+// and turns on a wrong heading. The verification looks around, finds the
+// mark, corrects from that view and the task completes. With the mark gone
+// the task fails with the reason instead of grasping blind.
+TEST(ServoControllerTest, VerificationWithoutAViewLooksAroundThenCorrects) {
+  for (const bool hide : {false, true}) {
+    SCOPED_TRACE(hide ? "mark gone" : "heading off");
+    Loop loop(TestConfig());
+    StandardScene(&loop);
+    loop.Send(FetchTask("Bx", '1'));
+    ASSERT_TRUE(loop.RunUntil(Phase::kMove, 150.0)) << Reason(loop);
+    if (hide) {
+      loop.plant.objects.clear();
+    } else {
+      loop.plant.yaw += 0.35;  // the true heading only: the odometry does not see it
+    }
+    PhaseTrace trace;
+    if (hide) {
+      ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 100.0, &trace)) << trace.text;
+      EXPECT_EQ(trace.text, "MOVE>FAILED");
+      EXPECT_TRUE(Contains(Reason(loop), "not in view at the pre-grasp")) << Reason(loop);
+    } else {
+      ASSERT_TRUE(RunTraced(&loop, Phase::kGrasp, 100.0, &trace)) << trace.text << Reason(loop);
+      EXPECT_EQ(trace.text, "MOVE>GRASP");
+      EXPECT_LT(loop.out.status.cam_error_cm, 1.0);
+      ASSERT_TRUE(loop.RunUntil(Phase::kDone, 200.0)) << Reason(loop);
+    }
+  }
+}
+
 TEST(ServoControllerTest, GripIsSentOnceNotRepeatedWhileTheGripperObeys) {
   // A repeated GRIP restarts the gripper's ramp (the simulated PG70 never
   // built up its force at 10 Hz): sent once, then quiet while the jaws move
