@@ -3,6 +3,7 @@
 # (testable without LCM). vsgrasp-sim is the thin process that wires them to LCM.
 add_library(vsgrasp_sim
   world.cc
+  contact_filter.cc
   gl_context.cc
   camera_renderer.cc
   base_driver.cc

@@ -9,6 +9,7 @@
 
 #include "controller/math/assert.h"
 #include "perception/mark.h"
+#include "simulator/contact_filter.h"
 
 #ifndef VSGRASP_SIM_MODELS_DIR
 #error "VSGRASP_SIM_MODELS_DIR must be defined by simulator/CMakeLists.txt"
@@ -65,6 +66,9 @@ std::string World::ModelsDirectory() { return VSGRASP_SIM_MODELS_DIR; }
 std::string World::DefaultSceneFile() { return ModelsDirectory() + "/home.xml"; }
 
 World::World(const std::string& scene_file) {
+  // Skips the narrow phase of pairs that cannot touch; the same contacts
+  // (simulator/contact_filter.h).
+  InstallContactFilter();
   char error[1000] = "";
   model_ = mj_loadXML(scene_file.c_str(), nullptr, error, sizeof(error));
   if (model_ == nullptr) {
@@ -147,6 +151,7 @@ void World::ReadConfig() {
   pad_r_geom_ = RequireId(m, mjOBJ_GEOM, "pad_r");
   ee_site_ = RequireId(m, mjOBJ_SITE, "ee");
   base_body_ = RequireId(m, mjOBJ_BODY, "base");
+  floor_geom_ = mj_name2id(m, mjOBJ_GEOM, "floor");  // -1 if the scene has none
   camera_id_ = RequireId(m, mjOBJ_CAMERA, "eye_in_hand");
 
   // Marks: paint each declared mark into its blank texture (see home.xml).
@@ -436,7 +441,7 @@ bool World::TouchesOtherThanJaws(const std::string& body) const {
 }
 
 int World::BaseBumperContacts() const {
-  const int floor = mj_name2id(model_, mjOBJ_GEOM, "floor");
+  const int floor = floor_geom_;
   // The base frame from the planar joints (the body "base" has no offset in
   // robot.xml), so this per-step check needs no pose update.
   const BasePose2d pose = BasePose();

@@ -201,6 +201,7 @@ class World {
   int finger_act_ = -1;
   int pad_l_geom_ = -1, pad_r_geom_ = -1;
   int ee_site_ = -1, base_body_ = -1, camera_id_ = -1;
+  int floor_geom_ = -1;  // the geom named "floor", or -1
   double robot_mass_kg_ = 0, robot_yaw_inertia_ = 0;
 
   double track_v_ = 0, track_w_ = 0;

@@ -1,8 +1,10 @@
 # Simulator tests (issue 4): world model and kinematics, camera intrinsics, driver
-# behaviour; the render benchmark is built, not run by ctest.
+# behaviour; the render and step benchmarks are built, not run by ctest.
 vsgrasp_test(sim_world_test world_test.cc vsgrasp_sim)
+vsgrasp_test(sim_contact_filter_test contact_filter_test.cc vsgrasp_sim)
 vsgrasp_test(sim_camera_renderer_test camera_renderer_test.cc vsgrasp_sim)
 vsgrasp_benchmark(sim_render_benchmark render_benchmark.cc vsgrasp_sim_process)
+vsgrasp_benchmark(sim_step_benchmark step_benchmark.cc vsgrasp_sim)
 vsgrasp_test(sim_base_driver_test base_driver_test.cc vsgrasp_sim)
 vsgrasp_test(sim_powercube_module_test powercube_module_test.cc vsgrasp_sim)
 vsgrasp_test(sim_robot_sim_test robot_sim_test.cc vsgrasp_sim)
