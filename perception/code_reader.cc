@@ -459,6 +459,109 @@ bool CodeReader::FinderCorrection(int N, const cv::Matx33d& roi_H_mark, double d
   return true;
 }
 
+// Third grid hypothesis (after a failed decoding): the modules equalised for
+// the blur. A blurred code seen at a steep tilt spreads each module over its
+// neighbours along the foreshortened axis, so a light module between dark ones
+// samples dark (and the reverse), whatever the threshold. The spread is
+// measured on the code itself: the module-centre samples u (0 dark level, 1
+// light) are fitted, by least squares over the unoccluded modules, as
+//   u(r, c) = a + sum over the 3 x 3 neighbourhood of k(i, j) L(r + i, c + j),
+// L the lightness (1 light, 0 dark) and k point-symmetric (6 unknowns), with
+// L known exactly on the fixed patterns and the light ring outside the code,
+// and the current decisions elsewhere. Then the data modules are solved for,
+// L = (u - a - sum of the neighbours' k L) / k(0, 0), in Gauss-Seidel sweeps
+// (clamped to 0..1 as neighbours), refitting k once on the new decisions.
+// The reliabilities are |L - 1/2| in half contrasts, as for the plain grid;
+// occluded modules stay erasures. Returns false when the fit is degenerate
+// (the centre weight k(0, 0) too small to solve for).
+bool CodeReader::EqualisedGrid(int N, const cv::Matx33d& roi_H_mark, double dark, double light) {
+  const double m = 2 * kCodeHalf / N;
+  const double contrast = std::max(1.0, light - dark);
+  const int E = N + 2;  // with the ring of quiet-zone modules around the code
+  std::vector<double> u(size_t(E * E), 1.0), L(size_t(E * E), 1.0);
+  std::vector<int> fixed(size_t(E * E), 0);  // 1 known, 0 data, -1 occluded data
+  std::vector<uchar> covered(size_t(E * E), 0);  // an erasure (occluder or colour)
+  auto at = [E](int r, int c) { return size_t((r + 1) * E + (c + 1)); };
+  for (int r = -1; r <= N; ++r)
+    for (int c = -1; c <= N; ++c) {
+      const size_t k = at(r, c);
+      const bool inside = r >= 0 && c >= 0 && r < N && c < N;
+      if (!inside) {
+        fixed[k] = 1;
+        continue;
+      }
+      const cv::Point2d p = Apply(roi_H_mark, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
+      u[k] = (Bilinear(grey_roi_, p.x, p.y) - dark) / contrast;
+      const int f = QrFixedModule(N, r, c);
+      covered[k] = grid_reliability_.at<float>(r, c) == 0;
+      if (covered[k] && f < 0) {
+        fixed[k] = -1;  // its value is unknown: no side taken for its neighbours
+        L[k] = 0.5;
+      } else if (f >= 0) {
+        fixed[k] = 1;
+        L[k] = f ? 0.0 : 1.0;
+      } else {
+        L[k] = grid_values_.at<uchar>(r, c) ? 0.0 : 1.0;
+      }
+    }
+  auto regressors = [&](int r, int c, double x[6]) {
+    x[0] = 1;
+    x[1] = L[at(r, c)];
+    x[2] = L[at(r, c - 1)] + L[at(r, c + 1)];
+    x[3] = L[at(r - 1, c)] + L[at(r + 1, c)];
+    x[4] = L[at(r - 1, c - 1)] + L[at(r + 1, c + 1)];
+    x[5] = L[at(r - 1, c + 1)] + L[at(r + 1, c - 1)];
+  };
+  cv::Vec6d kk;
+  for (int round = 0; round < 2; ++round) {
+    cv::Matx66d A = cv::Matx66d::zeros();
+    cv::Vec6d b = cv::Vec6d::all(0);
+    for (int r = 0; r < N; ++r)
+      for (int c = 0; c < N; ++c) {
+        // Rows only where the 3 x 3 neighbourhood is clear of erasures (the
+        // occluder is painted as paper in the grey image: no blur model holds).
+        const size_t k = at(r, c);
+        bool near_covered = false;
+        for (int i = -1; i <= 1; ++i)
+          for (int j = -1; j <= 1; ++j) near_covered |= covered[at(r + i, c + j)] != 0;
+        if (near_covered) continue;
+        double x[6];
+        regressors(r, c, x);
+        const double w = fixed[k] > 0 ? 1.0 : 0.5;  // a decision may be wrong
+        for (int i = 0; i < 6; ++i) {
+          for (int j = 0; j < 6; ++j) A(i, j) += w * x[i] * x[j];
+          b[i] += w * x[i] * u[k];
+        }
+      }
+    if (!cv::solve(A, b, kk, cv::DECOMP_CHOLESKY)) return false;
+    if (!(kk[1] > 0.15)) return false;
+    for (int sweep = 0; sweep < 4; ++sweep)
+      for (int r = 0; r < N; ++r)
+        for (int c = 0; c < N; ++c) {
+          const size_t k = at(r, c);
+          if (fixed[k] != 0) continue;
+          double x[6];
+          regressors(r, c, x);
+          const double others = kk[0] + kk[2] * x[2] + kk[3] * x[3] + kk[4] * x[4] + kk[5] * x[5];
+          L[k] = std::clamp((u[k] - others) / kk[1], 0.0, 1.0);
+        }
+  }
+  // Decisions and reliabilities from the unclamped solution with the final
+  // neighbours.
+  for (int r = 0; r < N; ++r)
+    for (int c = 0; c < N; ++c) {
+      const size_t k = at(r, c);
+      if (fixed[k] < 0) continue;  // keeps its erasure
+      double x[6];
+      regressors(r, c, x);
+      const double others = kk[0] + kk[2] * x[2] + kk[3] * x[3] + kk[4] * x[4] + kk[5] * x[5];
+      const double l = (u[k] - others) / kk[1];
+      grid_values_.at<uchar>(r, c) = l < 0.5 ? 1 : 0;
+      grid_reliability_.at<float>(r, c) = float(std::min(1.0, 2 * std::abs(l - 0.5)));
+    }
+  return true;
+}
+
 bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double light, std::string* text,
                             bool* upright, bool* relocated) {
   if (relocated) *relocated = false;
@@ -520,6 +623,20 @@ bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double 
     values.copyTo(grid_values_);
     reliability.copyTo(grid_reliability_);
     grid_image_H_mark_ = image_H_mark;
+  }
+  // The grid equalised for the blur (EqualisedGrid), in the chosen orientation.
+  if (relocated && config_.equalise_blur) {
+    const cv::Mat values = grid_values_.clone(), reliability = grid_reliability_.clone();
+    if (EqualisedGrid(N, *roi_H_mark, dark, light)) {
+      r = DecodeQrModules(grid_values_, grid_reliability_, options);
+      if (r.ok) {
+        *text = r.text;
+        *upright = true;
+        return true;
+      }
+    }
+    values.copyTo(grid_values_);
+    reliability.copyTo(grid_reliability_);
   }
   return false;
 }

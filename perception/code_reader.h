@@ -123,6 +123,11 @@ struct CodeReaderConfig {
   /// more sampling and decoding.
   bool finder_shift_hypothesis = true;
   double finder_shift_min_gain = 0.1;
+  /// ... and then on the grid equalised for the blur (a blurred code at a
+  /// steep tilt smears each module into its neighbours): the spread measured
+  /// on the code's own fixed patterns and decisions, the data modules solved
+  /// for (CodeReader::EqualisedGrid in the .cc). Cost only on failed grids.
+  bool equalise_blur = true;
   /// Below this contrast (grey levels between the patch's dark and light
   /// percentiles) the disc holds no code worth decoding.
   double min_patch_contrast = 25;
@@ -257,6 +262,7 @@ class CodeReader {
   void SampleGrid(int modules, const cv::Matx33d& roi_H_mark, double dark, double light);
   bool FinderCorrection(int modules, const cv::Matx33d& roi_H_mark, double dark, double light,
                         cv::Matx33d* corrected) const;
+  bool EqualisedGrid(int modules, const cv::Matx33d& roi_H_mark, double dark, double light);
   bool DecodeGrid(int modules, cv::Matx33d* roi_H_mark, double dark, double light, std::string* text, bool* upright,
                   bool* relocated);
   bool Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, double* light);

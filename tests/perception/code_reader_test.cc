@@ -281,6 +281,45 @@ TEST(CodeReader, AGridAModuleOffOnOneSideDecodesOnTheFinderHypothesis) {
   EXPECT_TRUE(found);
 }
 
+// Blur at a steep tilt (46-57 degrees, Gaussian sigma 0.9-1.3 px, D 120 px,
+// the decoder benchmark's hardest misses): each module is smeared into its
+// neighbours along the foreshortened axis, so thresholding the module centres
+// gets more codewords wrong than Reed-Solomon repairs. The grid equalised for
+// the blur (its spread measured on the code's own fixed patterns) reads them.
+TEST(CodeReader, BlurredTiltedCodesDecodeOnTheEqualisedGrid) {
+  MarkSpec spec;
+  spec.payload_text = "Cu108*08*12gMmf";
+  RingDetector rings_detector;
+  std::vector<RingDetection> rings;
+  CodeReaderConfig config;
+  config.read_apriltag = false;
+  CodeReaderConfig without = config;
+  without.equalise_blur = false;
+  CodeReader reader(config), plain_reader(without);
+  CodeReading reading;
+  int cases = 0, read = 0, read_plain = 0;
+  for (double tilt : {0.8, 0.9, 1.0})
+    for (double blur : {0.9, 1.1, 1.3}) {
+      Eigen::Matrix3d H;
+      cv::Mat image = RenderSingle(spec, 550, tilt, 0.3, &H);
+      cv::GaussianBlur(image, image, cv::Size(0, 0), blur);
+      rings_detector.Detect(image, &rings);
+      ASSERT_EQ(rings.size(), 1u) << tilt << " " << blur;
+      ++cases;
+      if (reader.Read(image, rings[0], &reading) == CodeReadStatus::kDecoded) {
+        EXPECT_EQ(reading.text, spec.payload_text);  // never a wrong text
+        read += reading.text == spec.payload_text;
+        EXPECT_TRUE(reading.located);
+      }
+      if (plain_reader.Read(image, rings[0], &reading) == CodeReadStatus::kDecoded) {
+        EXPECT_EQ(reading.text, spec.payload_text);
+        read_plain += reading.text == spec.payload_text;
+      }
+    }
+  EXPECT_LE(read_plain, 2) << "the blur was meant to beat the plain grid";
+  EXPECT_GE(read, 7) << read << " of " << cases;
+}
+
 TEST(CodeReader, AnOccluderOverAFinderPatternIsLeftOutOfTheOrientation) {
   MarkSpec spec;
   spec.payload_text = "Cu108*08*12gMmf";

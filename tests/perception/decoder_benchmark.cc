@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < n; ++i) scenes.push_back(test::GenerateScene(test::SceneOptions(), first_seed + i));
 
   RingDetector ring_detector;
-  constexpr int kWholeWechat = 6, kWholeZbar = 7, kRoi = 6;
+  constexpr int kWholeWechat = 7, kWholeZbar = 8, kRoi = 7;
   const std::vector<std::vector<QrDecoder>> roi_decoders = {
       {QrDecoder::kGrid}, {QrDecoder::kZbar}, {QrDecoder::kWeChat}, CodeReaderConfig().qr_decoders,
       {QrDecoder::kGrid, QrDecoder::kZbar, QrDecoder::kWeChat}};
@@ -128,6 +128,17 @@ int main(int argc, char** argv) {
     c.payload_aware_decoding = false;
     readers.push_back(std::make_unique<CodeReader>(c));
     methods.emplace_back("ROI-rectified grid+zbar, no occluder mask nor payload-aware decoding");
+  }
+  {
+    // The default chain without the grid hypotheses tried only after a failed
+    // decoding (finder-pattern shift, blur equalisation), side by side.
+    CodeReaderConfig c;
+    c.read_apriltag = false;
+    c.module_grid_stride = 0;
+    c.finder_shift_hypothesis = false;
+    c.equalise_blur = false;
+    readers.push_back(std::make_unique<CodeReader>(c));
+    methods.emplace_back("ROI-rectified grid+zbar, no finder-shift nor blur-equalised grid");
   }
   methods.emplace_back("whole-image WeChatQRCode");
   methods.emplace_back("whole-image zbar");
@@ -315,9 +326,15 @@ int main(int argc, char** argv) {
   plain_config.code.mask_occluders = false;
   plain_config.code.payload_aware_decoding = false;
   MarkDetector plain(plain_config);
+  // And without the failure-only grid hypotheses (finder shift, equalised
+  // blur), also interleaved, for their cost per frame.
+  MarkDetectorConfig nohyp_config = cold_config;
+  nohyp_config.code.finder_shift_hypothesis = false;
+  nohyp_config.code.equalise_blur = false;
+  MarkDetector nohyp(nohyp_config);
   MarkDetector warm;
   std::vector<MarkDetection> marks;
-  std::vector<double> cold_ms, warm_ms, cold_cpu, warm_cpu, rings_cpu, plain_cpu;
+  std::vector<double> cold_ms, warm_ms, cold_cpu, warm_cpu, rings_cpu, plain_cpu, nohyp_cpu;
   for (const test::Scene& s : scenes) {
     // Which of the two runs first alternates (the first one finds the frame
     // out of the cache).
@@ -326,14 +343,21 @@ int main(int argc, char** argv) {
       plain.Detect(s.image, &marks);
       plain_cpu.push_back(ThreadCpuMs() - c);
     };
+    auto run_nohyp = [&]() {
+      const double c = ThreadCpuMs();
+      nohyp.Detect(s.image, &marks);
+      nohyp_cpu.push_back(ThreadCpuMs() - c);
+    };
     const bool plain_first = plain_cpu.size() % 2 == 0;
     if (plain_first) run_plain();
+    if (!plain_first) run_nohyp();
     double c0 = ThreadCpuMs();
     auto t0 = Clock::now();
     cold.Detect(s.image, &marks);
     cold_ms.push_back(Ms(t0, Clock::now()));
     cold_cpu.push_back(ThreadCpuMs() - c0);
     if (!plain_first) run_plain();
+    if (plain_first) run_nohyp();
     warm.ResetCache();
     warm.Detect(s.image, &marks);
     c0 = ThreadCpuMs();
@@ -356,9 +380,14 @@ int main(int argc, char** argv) {
               Quantile(rings_cpu, 0.9));
   std::printf("| first sighting, no occluder mask nor payload-aware decoding | | | %.3f | %.3f | |\n",
               Median(plain_cpu), Quantile(plain_cpu, 0.9));
-  std::vector<double> ratio;
+  std::printf("| first sighting, no finder-shift nor blur-equalised grid | | | %.3f | %.3f | |\n",
+              Median(nohyp_cpu), Quantile(nohyp_cpu, 0.9));
+  std::vector<double> ratio, ratio_hyp;
   for (size_t i = 0; i < cold_cpu.size(); ++i) ratio.push_back(cold_cpu[i] / std::max(1e-6, plain_cpu[i]));
+  for (size_t i = 0; i < cold_cpu.size(); ++i) ratio_hyp.push_back(cold_cpu[i] / std::max(1e-6, nohyp_cpu[i]));
   std::printf("\nfirst sighting thread CPU, default / without the occluder mask and payload-aware decoding, "
               "per frame: median %.3f\n", Median(ratio));
+  std::printf("first sighting thread CPU, default / without the finder-shift and blur-equalised grids, "
+              "per frame: median %.3f\n", Median(ratio_hyp));
   return 0;
 }
