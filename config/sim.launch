@@ -9,6 +9,9 @@ record = true
 record_exclude = CAMERA_IMAGE   # images are 27 MB/s; every other channel is kept
 status_interval_s = 5
 
+# In real time the simulator and perception raise themselves to SCHED_FIFO 40
+# and 30, the controller to 50 (--rt-priority 0: normal priority; see
+# tools/latency/README.md, "Real-time scheduling").
 [process sim]
 command = vsgrasp-sim --realtime
 heartbeat = SIM

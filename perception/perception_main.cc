@@ -10,9 +10,21 @@
 //    frames are skipped with an error rather than normalized with a guess.
 //  - --sim-clock: runs on SIM_CLOCK and acknowledges each tick after processing
 //    every frame received before it, so a --fast simulation is reproducible.
+//  - On the wall clock: SCHED_FIFO 30 (--rt-priority) with its memory locked,
+//    the lowest of the pipeline's real-time processes (controller 50, latency
+//    harness 45, simulator 40, which stands for the robot's hardware): a frame
+//    is 1-5 ms of work every 33 ms, which at normal priority waited for
+//    whatever else ran (tools/latency/README.md, "Real-time scheduling").
 
+#include <dirent.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <string>
@@ -36,10 +48,42 @@ namespace {
 
 constexpr char kUsage[] =
     "usage: vsgrasp-perception [--camera FILE] [--registry FILE] [--sim-clock] [--no-cache]\n"
+    "                          [--rt-priority P]\n"
     "  --camera FILE    intrinsics until CAMERA_INFO arrives (OpenCV YAML)\n"
     "  --registry FILE  AprilTag id -> payload registry, for tag36h11 marks\n"
     "  --sim-clock      run on the simulator's SIM_CLOCK and acknowledge its ticks\n"
-    "  --no-cache       decode every frame's codes afresh\n";
+    "  --no-cache       decode every frame's codes afresh\n"
+    "  --rt-priority P  SCHED_FIFO P on the wall clock (default 30; 0: normal priority)\n";
+
+constexpr int kDefaultRtPriority = 30;
+
+// SCHED_FIFO for every thread of the process that runs at normal priority (the
+// main thread and OpenBLAS's pool, which its library constructor starts before
+// main) and, since it is set before LCM is opened, every thread created
+// afterwards (LCM's receive thread, which copies each 921 KB image in). Memory
+// locked as it is touched (MCL_ONFAULT: the libraries' pages never read stay
+// unloaded). As the controller: a one-line warning when not permitted.
+void TryRealtime(int priority) {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) != 0)
+    std::fprintf(stderr, "vsgrasp-perception: warning: mlockall not allowed (%s); memory may page\n",
+                 std::strerror(errno));
+  int failed_errno = 0;
+  if (DIR* tasks = opendir("/proc/self/task")) {
+    while (const dirent* e = readdir(tasks)) {
+      const int tid = std::atoi(e->d_name);
+      if (tid <= 0 || sched_getscheduler(tid) != SCHED_OTHER) continue;
+      sched_param sp{};
+      sp.sched_priority = priority;
+      if (sched_setscheduler(tid, SCHED_FIFO, &sp) != 0) failed_errno = errno;
+    }
+    closedir(tasks);
+  } else {
+    failed_errno = errno;
+  }
+  if (failed_errno != 0)
+    std::fprintf(stderr, "vsgrasp-perception: warning: SCHED_FIFO not allowed (%s); running at normal priority\n",
+                 std::strerror(failed_errno));
+}
 
 // Logs the first few occurrences of a kind of error, then every 100th.
 class RateLimitedLog {
@@ -114,9 +158,17 @@ class PerceptionNode {
     detector_ = std::make_unique<MarkDetector>(config_);
   }
 
-  void OnImage(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::image_t* msg) {
+  // Raw, decoded straight into pending_ (whose pixel buffer is reused): LCM's
+  // typed handler decodes each message into a new local image_t first, a 921 KB
+  // allocation and copy per frame before the copy into pending_.
+  void OnImage(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     if (has_pending_) ++skipped_;  // the older frame is dropped unprocessed
-    pending_ = *msg;               // copy-assign reuses pending_'s buffer
+    if (pending_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
+      has_pending_ = false;  // pending_ may be half overwritten
+      image_log_.Error("undecodable CAMERA_IMAGE (" + std::to_string(rbuf->data_size) + " bytes) ignored");
+      heartbeat_.CountError();
+      return;
+    }
     has_pending_ = true;
     pending_tick_ = clock_.tick();
     receive_utime_ = Now();
@@ -204,6 +256,7 @@ int Run(int argc, char** argv) {
   std::optional<CameraModel> camera;
   std::unique_ptr<TagRegistry> registry;
   bool sim_clock = false;
+  int rt_priority = -1;  // -1: the default
   MarkDetectorConfig config;
   for (cli::ArgReader args(argc, argv); args.Next();) {
     const std::string& a = args.arg();
@@ -222,10 +275,18 @@ int Run(int argc, char** argv) {
       sim_clock = true;
     } else if (a == "--no-cache") {
       config.cache_codes = false;
+    } else if (a == "--rt-priority") {
+      const double p = cli::ParseFiniteDouble(args.Value(), "--rt-priority");
+      if (p < 0 || p > 99 || p != std::floor(p)) throw cli::CliError("--rt-priority must be a whole number in [0, 99]");
+      rt_priority = static_cast<int>(p);
     } else {
       throw cli::CliError("unknown argument '" + a + "' (see --help)");
     }
   }
+  // On SIM_CLOCK the pace is the simulator's --fast, flat out: no real time to keep.
+  if (sim_clock && rt_priority > 0) throw cli::CliError("--rt-priority needs the wall clock (not --sim-clock)");
+  if (rt_priority < 0) rt_priority = sim_clock ? 0 : kDefaultRtPriority;
+  if (rt_priority > 0) TryRealtime(rt_priority);
   runtime::InstallStopHandlers();
   const std::vector<int> inherited_sockets = runtime::UdpmReceiveSockets(runtime::LcmUrl());
   auto lcm = runtime::OpenLcm();

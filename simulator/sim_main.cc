@@ -4,14 +4,20 @@
 //
 //   vsgrasp-sim [--scenario FILE] [--seed N] [--realtime | --fast] [--duration S]
 //               [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] [--view]
-//               [--frame-log FILE]
+//               [--frame-log FILE] [--rt-priority P]
 //
 // Exit codes: 0 done, 2 bad arguments or scenario (or --view without a display),
 // 3 an internal error, 4 a --sync process stopped acknowledging.
 
+#include <dirent.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -28,10 +34,59 @@ namespace {
 
 using cli::CliError;
 
+// --realtime's default scheduling (simulator/README.md, "Real-time scheduling"):
+// SCHED_FIFO below the controller (50) and the latency harness (45), above
+// perception (30). The simulator stands for the robot's hardware: its 1 kHz
+// loop applies commands and steps the world, and it is the camera, whose frame
+// must be out when it is due. llvmpipe splits each frame between its rasterizer
+// threads, so a frame waits for the last of them: at normal priority any other
+// runnable task on either core delayed it (tools/latency/README.md).
+constexpr int kDefaultRtPriority = 40;
+
 struct Options {
   std::string scenario;
   SimOptions sim;
+  int rt_priority = -1;  // -1: the default (kDefaultRtPriority in --realtime); 0: normal priority
 };
+
+// Raises every thread of this process that runs at normal priority to
+// SCHED_FIFO `priority`: the loop, LCM's receive thread and llvmpipe's
+// rasterizer threads, which exist once the renderer has drawn its warm-up frame
+// (so the scene's compilation and the shaders' never ran at real-time priority).
+// Threads that lowered themselves (Mesa's shader-cache queue runs SCHED_BATCH)
+// are left as they are; threads created later inherit the creator's policy.
+// Memory is locked as it is touched (MCL_ONFAULT: the 100 MB of libLLVM and
+// Mesa the process maps but never reads stay unloaded). Failures are one-line
+// warnings: the run goes on at normal priority, as the controller's does.
+void TryRealtime(int priority) {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) != 0)
+    std::fprintf(stderr, "vsgrasp-sim: warning: mlockall not allowed (%s); memory may page\n", std::strerror(errno));
+  DIR* tasks = opendir("/proc/self/task");
+  if (tasks == nullptr) {
+    std::fprintf(stderr, "vsgrasp-sim: warning: cannot list /proc/self/task (%s); running at normal priority\n",
+                 std::strerror(errno));
+    return;
+  }
+  int raised = 0, failed_errno = 0;
+  while (const dirent* e = readdir(tasks)) {
+    const int tid = std::atoi(e->d_name);
+    if (tid <= 0 || sched_getscheduler(tid) != SCHED_OTHER) continue;
+    sched_param sp{};
+    sp.sched_priority = priority;
+    if (sched_setscheduler(tid, SCHED_FIFO, &sp) == 0) {
+      ++raised;
+    } else {
+      failed_errno = errno;
+    }
+  }
+  closedir(tasks);
+  if (failed_errno != 0) {
+    std::fprintf(stderr, "vsgrasp-sim: warning: SCHED_FIFO not allowed (%s); %s\n", std::strerror(failed_errno),
+                 raised > 0 ? "some threads at normal priority" : "running at normal priority");
+  } else {
+    std::fprintf(stderr, "vsgrasp-sim: SCHED_FIFO %d for %d threads (--rt-priority)\n", priority, raised);
+  }
+}
 
 double PositiveSeconds(const std::string& text, const std::string& what) {
   const double v = cli::ParseFiniteDouble(text, what);
@@ -64,18 +119,23 @@ Options ParseOptions(int argc, char** argv) {
       if (o.sim.sync.empty()) throw CliError("--sync needs at least one process name");
     } else if (a == "--frame-log") {
       o.sim.frame_log = args.Value();
+    } else if (a == "--rt-priority") {
+      const double p = cli::ParseFiniteDouble(args.Value(), "--rt-priority");
+      if (p < 0 || p > 99 || p != std::floor(p)) throw CliError("--rt-priority must be a whole number in [0, 99]");
+      o.rt_priority = static_cast<int>(p);
     } else if (a == "--view") {
       o.sim.view = true;
     } else if (a == "--help" || a == "-h") {
       std::printf(
           "usage: vsgrasp-sim [--scenario FILE] [--seed N] [--realtime | --fast] [--duration S]\n"
           "                   [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] [--view]\n"
-          "                   [--frame-log FILE]\n"
+          "                   [--frame-log FILE] [--rt-priority P]\n"
           "  --fast --sync NAME...   wait for SIM_CLOCK_ACK from each NAME every tick\n"
           "  --sync-startup-timeout  seconds to wait for the first ack of each (default 60)\n"
           "  --sync-timeout          seconds per tick after that (default 10)\n"
           "  --view                  a window (needs DISPLAY)\n"
           "  --frame-log FILE        CSV: each published frame's render and publish wall times\n"
+          "  --rt-priority P         --realtime: SCHED_FIFO P for every thread (default 40; 0: normal priority)\n"
           "see simulator/README.md\n");
       std::exit(0);
     } else {
@@ -83,6 +143,9 @@ Options ParseOptions(int argc, char** argv) {
     }
   }
   if (!o.sim.sync.empty() && !o.sim.fast) throw CliError("--sync needs --fast (real time is paced by the wall clock)");
+  // --fast runs flat out: at SCHED_FIFO it would take a core from everything else.
+  if (o.sim.fast && o.rt_priority > 0) throw CliError("--rt-priority needs --realtime (--fast never sleeps)");
+  if (o.rt_priority < 0) o.rt_priority = o.sim.fast ? 0 : kDefaultRtPriority;
   if (o.sim.view && !Viewer::DisplayAvailable()) {
     throw CliError("--view needs a display, and DISPLAY is not set (run without --view for headless rendering, "
                    "or under xvfb-run)");
@@ -106,6 +169,7 @@ int Run(int argc, char** argv) {
     const std::string why = runtime::FilterUdpmReceive(url, process.subscribed_channels(), 4, inherited_sockets);
     if (!why.empty()) std::fprintf(stderr, "vsgrasp-sim: receiving every message on the bus: %s\n", why.c_str());
   }
+  if (opt.rt_priority > 0) TryRealtime(opt.rt_priority);  // after the warm-up frame (SimProcess's constructor)
   const SimSummary summary = process.Run();
   std::fprintf(stderr, "vsgrasp-sim: final state digest %016llx\n", static_cast<unsigned long long>(summary.digest));
   if (!opt.sim.fast) {

@@ -17,6 +17,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "perception/detection_message.h"
+#include "tests/tools/run_command.h"
 #include "perception/mark.h"
 #include "tools/camera/camera_file.h"
 #include "tools/camera/image_message.h"
@@ -210,6 +211,16 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   // the newest (LCM's receive thread hands the queued frames over as they are
   // reassembled, so a drain may end early and a few more get processed).
   EXPECT_GT(skipped, 0) << processed << " processed";
+}
+
+// --rt-priority: a whole number in [0, 99], and only on the wall clock (on
+// SIM_CLOCK the simulator's --fast sets the pace, flat out).
+TEST(PerceptionCli, RealTimePriorityArgumentsAreChecked) {
+  const test::CommandResult sim_clock = test::RunTool("vsgrasp-perception", "--sim-clock --rt-priority 10");
+  EXPECT_EQ(sim_clock.exit_code, 2);
+  EXPECT_NE(sim_clock.err.find("--rt-priority needs the wall clock"), std::string::npos) << sim_clock.err;
+  EXPECT_EQ(test::RunTool("vsgrasp-perception", "--rt-priority 100").exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-perception", "--rt-priority 2.5").exit_code, 2);
 }
 
 }  // namespace

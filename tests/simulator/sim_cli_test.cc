@@ -124,6 +124,12 @@ TEST_F(SimCliTest, BadArgumentsAreErrors) {
   const auto r = RunTool("vsgrasp-sim", "--sync CONTROLLER --duration 1");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--fast"), std::string::npos);
+  // --rt-priority: [0, 99], and not with --fast (which never sleeps).
+  const auto fast = RunTool("vsgrasp-sim", "--fast --rt-priority 10 --duration 1");
+  EXPECT_EQ(fast.exit_code, 2);
+  EXPECT_NE(fast.err.find("--rt-priority needs --realtime"), std::string::npos) << fast.err;
+  EXPECT_EQ(RunTool("vsgrasp-sim", "--rt-priority 100").exit_code, 2);
+  EXPECT_EQ(RunTool("vsgrasp-sim", "--rt-priority 1.5").exit_code, 2);
 }
 
 TEST_F(SimCliTest, SilentSyncProcessIsAClearError) {

@@ -385,49 +385,80 @@ TEST(LatencyCli, LostProcessIsAnErrorNotACrash) {
   EXPECT_NE(kill(sim, 0), 0);  // nothing left behind: the simulator was stopped and reaped
 }
 
-// Scheduling classes of every thread of `pid` (/proc/PID/task).
-std::vector<int> ThreadPolicies(pid_t pid) {
-  std::vector<int> out;
+// Scheduling class and real-time priority of every thread of `pid` (/proc/PID/task).
+struct ThreadSched {
+  int policy = -1, priority = 0;
+};
+std::vector<ThreadSched> ThreadPolicies(pid_t pid) {
+  std::vector<ThreadSched> out;
   DIR* d = opendir(("/proc/" + std::to_string(pid) + "/task").c_str());
   while (dirent* e = d ? readdir(d) : nullptr) {
     const pid_t tid = static_cast<pid_t>(std::atoi(e->d_name));
-    if (tid > 0) out.push_back(sched_getscheduler(tid) & ~SCHED_RESET_ON_FORK);
+    if (tid <= 0) continue;
+    ThreadSched t;
+    t.policy = sched_getscheduler(tid) & ~SCHED_RESET_ON_FORK;
+    sched_param sp{};
+    if (sched_getparam(tid, &sp) == 0) t.priority = sp.sched_priority;
+    out.push_back(t);
   }
   if (d) closedir(d);
   return out;
 }
 
-// The harness and its echo listen at SCHED_FIFO 10 with every thread, LCM's
+// The priority order of a run (tools/latency/README.md, "How the harness
+// listens"): the harness and its echo at SCHED_FIFO 45 with every thread, LCM's
 // receive threads included (they read and stamp each datagram; with
 // SCHED_RESET_ON_FORK they ran at normal priority and a command's transport
-// included waiting for the CPU behind the renderer); the pipeline it starts runs
-// at normal priority (the controller raises itself).
-TEST(LatencyCli, ListenersAndOnlyListenersRunAtRealTimePriority) {
+// included waiting for the CPU behind the renderer), above the simulator (40,
+// every thread but Mesa's shader-cache queue, which lowers itself to
+// SCHED_BATCH) and perception (30, every thread), below the controller (50): a
+// listener below a pipeline process would count its wait for it as transport.
+TEST(LatencyCli, ThreadsRunInTheDocumentedPriorityOrder) {
   char dir[] = "/tmp/vsgrasp_latency_prio_XXXXXX";
   ASSERT_NE(mkdtemp(dir), nullptr);
   const pid_t harness = StartHarness(dir);
   ASSERT_GE(harness, 0);
-  const pid_t perception = WaitForPerception(harness);
+  // The controller starts once perception reported RUNNING, long after it raised itself.
+  pid_t controller = -1;
+  for (int i = 0; i < 1800 && controller < 0; ++i) {
+    usleep(50000);
+    controller = ChildRunning(harness, "/vsgrasp-controller");
+  }
+  const pid_t perception = ChildRunning(harness, "/vsgrasp-perception");
   const pid_t echo = ChildRunning(harness, "/vsgrasp-latency");
   const pid_t sim = ChildRunning(harness, "/vsgrasp-sim");
-  const std::vector<int> harness_policies = ThreadPolicies(harness), echo_policies = ThreadPolicies(echo);
-  const std::vector<int> sim_policies = ThreadPolicies(sim), perception_policies = ThreadPolicies(perception);
+  const std::vector<ThreadSched> harness_threads = ThreadPolicies(harness), echo_threads = ThreadPolicies(echo);
+  const std::vector<ThreadSched> sim_threads = ThreadPolicies(sim), perception_threads = ThreadPolicies(perception);
   kill(harness, SIGTERM);
   int status = 0;
   ASSERT_EQ(waitpid(harness, &status, 0), harness);
-  ASSERT_GT(perception, 0) << "perception never started";
+  ASSERT_GT(controller, 0) << "the controller never started";
+  ASSERT_GT(perception, 0);
   ASSERT_GT(echo, 0);
   ASSERT_GT(sim, 0);
-  ASSERT_FALSE(harness_policies.empty());
+  ASSERT_FALSE(harness_threads.empty());
   // Where SCHED_FIFO is not permitted every thread runs at normal priority.
-  const bool realtime = std::count(harness_policies.begin(), harness_policies.end(), SCHED_FIFO) > 0;
+  const bool realtime = std::count_if(harness_threads.begin(), harness_threads.end(),
+                                      [](const ThreadSched& t) { return t.policy == SCHED_FIFO; }) > 0;
   if (!realtime) GTEST_SKIP() << "SCHED_FIFO not permitted for this user";
-  EXPECT_GE(harness_policies.size(), 3u);  // main + two LCM receive threads
-  for (int p : harness_policies) EXPECT_EQ(p, SCHED_FIFO) << "a harness thread";
-  for (int p : echo_policies) EXPECT_EQ(p, SCHED_FIFO) << "an echo thread";
-  // (Mesa's shader-cache thread in the simulator lowers itself to SCHED_BATCH.)
-  for (int p : sim_policies) EXPECT_TRUE(p != SCHED_FIFO && p != SCHED_RR) << "a simulator thread: " << p;
-  for (int p : perception_policies) EXPECT_TRUE(p != SCHED_FIFO && p != SCHED_RR) << "a perception thread: " << p;
+  auto expect_all = [](const std::vector<ThreadSched>& threads, int priority, const char* who) {
+    EXPECT_FALSE(threads.empty()) << who;
+    int fifo = 0;
+    for (const ThreadSched& t : threads) {
+      if (t.policy == SCHED_BATCH || t.policy == SCHED_IDLE) continue;  // lowered itself
+      EXPECT_EQ(t.policy, SCHED_FIFO) << "a " << who << " thread";
+      EXPECT_EQ(t.priority, priority) << "a " << who << " thread";
+      ++fifo;
+    }
+    EXPECT_GE(fifo, 2) << who << ": the main thread and LCM's receive thread at least";
+  };
+  EXPECT_GE(harness_threads.size(), 3u);  // main + two LCM receive threads
+  for (const ThreadSched& t : harness_threads) EXPECT_EQ(t.policy, SCHED_FIFO) << "a harness thread";
+  expect_all(harness_threads, 45, "harness");
+  expect_all(echo_threads, 45, "echo");
+  expect_all(perception_threads, 30, "perception");
+  expect_all(sim_threads, 40, "simulator");
+  EXPECT_GE(sim_threads.size(), 3u);  // the loop, LCM's receive thread, llvmpipe's rasterizers
 }
 
 // The real pipeline for a few seconds: the JSON has exactly the documented

@@ -2,7 +2,8 @@
 // goes (issue 6, "Latency harness"; tools/latency/README.md explains every figure).
 //
 //   vsgrasp-latency [--seconds S] [--stress] [--json] [--out DIR] [--rate HZ]
-//                   [--warmup S] [--object ID]
+//                   [--warmup S] [--object ID] [--normal-priority]
+//                   [--sim-rt-priority P] [--perception-rt-priority P]
 //
 //   --seconds S   measurement length after the warm-up (default 30).
 //   --stress      a busy child process pinned to the last CPU, writing through a
@@ -15,6 +16,12 @@
 //   --object ID   the payload the controller is asked to fetch (default Wb1, the home
 //                 scene's bottle; Cu1 before 15 Dec, which the scene lacks), so it
 //                 servos rather than idles.
+//   --normal-priority  start the simulator and perception with --rt-priority 0
+//                 (normal priority, as before 2026-12-15) instead of their
+//                 default SCHED_FIFO 40 and 30: for side-by-side comparisons.
+//   --sim-rt-priority P, --perception-rt-priority P  pass --rt-priority P to
+//                 that process instead (0: normal priority; keep P below 45,
+//                 the harness's, or its stamps wait for that process).
 //
 // It starts vsgrasp-sim --realtime, vsgrasp-perception and vsgrasp-controller from
 // its own bin/ folder, on $LCM_DEFAULT_URL or else a port of its own, (each after the previous one's RUNNING heartbeat), sends a
@@ -41,9 +48,11 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -84,6 +93,7 @@ class RunError : public std::runtime_error {
 struct Options {
   double seconds = 30, warmup_s = 3, rate_hz = 100;
   bool stress = false, json = false, echo = false;
+  int sim_rt_priority = -1, perception_rt_priority = -1;  // -1: the process's default
   std::string out_dir, object = "Wb1";
 };
 
@@ -109,12 +119,19 @@ Options ParseOptions(int argc, char** argv) {
     } else if (a == "--object") {
       o.object = args.Value();
       if (o.object.size() != 3) throw CliError("--object: expected name + serial, e.g. Cu1");
+    } else if (a == "--normal-priority") {
+      o.sim_rt_priority = o.perception_rt_priority = 0;
+    } else if (a == "--sim-rt-priority" || a == "--perception-rt-priority") {
+      const double p = cli::ParseFiniteDouble(args.Value(), a);
+      if (!(p >= 0 && p <= 99 && p == std::floor(p))) throw CliError(a + " must be a whole number in [0, 99]");
+      (a == "--sim-rt-priority" ? o.sim_rt_priority : o.perception_rt_priority) = static_cast<int>(p);
     } else if (a == "--echo") {  // internal: the floor's echo child
       o.echo = true;
     } else if (a == "-h" || a == "--help") {
       std::printf(
           "usage: vsgrasp-latency [--seconds S] [--stress] [--json] [--out DIR] [--rate HZ]\n"
-          "                       [--warmup S] [--object ID]\n"
+          "                       [--warmup S] [--object ID] [--normal-priority]\n"
+          "                       [--sim-rt-priority P] [--perception-rt-priority P]\n"
           "Runs sim, perception and controller in real time and reports per-stage latency\n"
           "percentiles, controller timing and the LCM floor (tools/latency/README.md).\n");
       std::exit(0);
@@ -147,8 +164,13 @@ std::string LoadAverage() {
   return a + " " + b + " " + c;
 }
 
-// The harness and its echo child listen at SCHED_FIFO 10 (below the
-// controller's 50) so their own wake-ups stay out of what they measure. Set
+// The harness and its echo child listen at SCHED_FIFO 45: below the
+// controller's 50, above the simulator's 40 and perception's 30 (their
+// defaults in real time), so their own wake-ups stay out of what they
+// measure: a harness below them would stamp a command only once perception's
+// frame or llvmpipe's rasterizers let go of a core, and call that transport.
+// They sleep nearly all the time (a few hundred short messages and 30 images a
+// second: under 5 % of a core, the table's CPU line). Set
 // before the LCM instances are opened: LCM's receive thread, which reads and
 // stamps every datagram (lcm_udpm.c takes recv_utime when it reads one), inherits
 // it. (It used to be set with SCHED_RESET_ON_FORK, which resets every task the
@@ -157,9 +179,10 @@ std::string LoadAverage() {
 // a quiet machine, 30-100 ms at load 10.) Children start at normal priority by
 // NormalPriority() in the child instead. Returns false when not permitted (they
 // then run at normal priority, and the table says so).
+constexpr int kListenerPriority = 45;
 bool TryListenerPriority() {
   sched_param sp{};
-  sp.sched_priority = 10;
+  sp.sched_priority = kListenerPriority;
   return sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
 }
 
@@ -501,6 +524,37 @@ struct Run {
   std::int64_t window_from = 0, window_to = 0;
   json sim_summary;
   bool realtime_listener = false;
+  // CPU seconds (user + system, all threads) of each child at the start and the
+  // end of the measurement, for the table's CPU line: what runs at SCHED_FIFO
+  // must sleep most of the time.
+  std::map<std::string, double> cpu_from, cpu_to;
+  double harness_cpu_from = -1, harness_cpu_share = 0, cpu_window_s = 0;
+  std::int64_t cpu_from_utime = 0;
+  static double ProcessCpuSeconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+  }
+  std::map<std::string, double> ChildCpuSeconds() const {
+    std::map<std::string, double> out;
+    const double tick_s = 1.0 / static_cast<double>(sysconf(_SC_CLK_TCK));
+    for (const Child& c : children) {
+      if (c.pid <= 0 || c.exited) continue;
+      std::ifstream f("/proc/" + std::to_string(c.pid) + "/stat");
+      std::string stat((std::istreambuf_iterator<char>(f)), {});
+      const size_t paren = stat.rfind(')');  // the name may hold spaces
+      if (paren == std::string::npos) continue;
+      std::istringstream rest(stat.substr(paren + 2));
+      std::string field;
+      double utime = 0, stime = 0;
+      for (int i = 3; i <= 15 && rest >> field; ++i) {  // fields 14 and 15: utime, stime
+        if (i == 14) utime = std::atof(field.c_str());
+        if (i == 15) stime = std::atof(field.c_str());
+      }
+      out[c.name] = (utime + stime) * tick_s;
+    }
+    return out;
+  }
 
   explicit Run(const Options& o) : opt(o) {}
 
@@ -590,10 +644,15 @@ struct Run {
     char duration[32];
     // The simulator's own end is a backstop; the harness stops it first.
     std::snprintf(duration, sizeof duration, "%.0f", total_s + 90);
-    Start("sim", {bin + "/vsgrasp-sim", "--realtime", "--duration", duration, "--frame-log",
-                  out_dir + "/sim_frames.csv"});
+    std::vector<std::string> sim_args = {bin + "/vsgrasp-sim", "--realtime", "--duration", duration, "--frame-log",
+                                         out_dir + "/sim_frames.csv"};
+    std::vector<std::string> perception_args = {bin + "/vsgrasp-perception"};
+    if (opt.sim_rt_priority >= 0) sim_args.insert(sim_args.end(), {"--rt-priority", std::to_string(opt.sim_rt_priority)});
+    if (opt.perception_rt_priority >= 0)
+      perception_args.insert(perception_args.end(), {"--rt-priority", std::to_string(opt.perception_rt_priority)});
+    Start("sim", sim_args);
     WaitRunning("SIM", 90);
-    Start("perception", {bin + "/vsgrasp-perception"});
+    Start("perception", perception_args);
     WaitRunning("PERCEPTION", 30);
     Start("controller", {bin + "/vsgrasp-controller", "--rate", rate});
     WaitRunning("CONTROLLER", 30);
@@ -628,6 +687,15 @@ struct Run {
         next_task = now + 500000;
       }
       listen->measuring = now >= measure_from && now < measure_to;
+      if (listen->measuring && cpu_from.empty()) {
+        cpu_from = ChildCpuSeconds();
+        harness_cpu_from = ProcessCpuSeconds();
+        cpu_from_utime = now;
+      } else if (!listen->measuring && !cpu_from.empty() && cpu_to.empty()) {
+        cpu_to = ChildCpuSeconds();
+        cpu_window_s = (now - cpu_from_utime) * 1e-6;
+        harness_cpu_share = (ProcessCpuSeconds() - harness_cpu_from) / cpu_window_s;
+      }
       // The floor: one ping every 1/15 s, the three sizes in turn (5 Hz each).
       if (listen->measuring && now >= next_ping) {
         listen->Ping(ping_kind);
@@ -846,9 +914,21 @@ void PrintTable(const Run& run, const Results& r) {
   std::printf("vsgrasp-latency: %.0f s at %g Hz%s, load average %s (before) / %s (after)\n",
               run.opt.seconds, run.opt.rate_hz, run.opt.stress ? ", --stress" : "",
               run.load_before.c_str(), run.load_after.c_str());
-  std::printf("harness and echo at %s; short messages on a socket of their own, images kept out\n",
-              run.realtime_listener ? "SCHED_FIFO 10 (controller 50, the rest normal)"
-                                    : "normal priority (SCHED_FIFO not permitted)");
+  auto prio = [](int p, int default_p) {
+    if (p < 0) p = default_p;
+    return p == 0 ? std::string("normal") : std::to_string(p);
+  };
+  std::printf("harness and echo at %s (controller 50, perception %s, sim %s); short messages on a socket of their "
+              "own, images kept out\n",
+              run.realtime_listener ? "SCHED_FIFO 45" : "normal priority (SCHED_FIFO not permitted)",
+              prio(run.opt.perception_rt_priority, 30).c_str(), prio(run.opt.sim_rt_priority, 40).c_str());
+  std::printf("CPU while measuring, share of one core:");
+  for (const auto& [name, to] : run.cpu_to) {
+    auto from = run.cpu_from.find(name);
+    if (from != run.cpu_from.end() && run.cpu_window_s > 0)
+      std::printf(" %s %.3f", name.c_str(), (to - from->second) / run.cpu_window_s);
+  }
+  std::printf(" (harness itself %.3f)\n", run.harness_cpu_share);
   std::printf("images heard %lld (seq gaps %lld), perception skipped %lld stale, detections %lld, "
               "commands %lld\n\n",
               static_cast<long long>(L.images), static_cast<long long>(L.image_seq_gaps),
