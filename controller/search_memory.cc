@@ -34,14 +34,32 @@ double RayMissCm(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
   return along > 0.0 ? (v - along * dir).norm() : 1e300;
 }
 
+double RaySegmentMissCm(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                        const Eigen::Vector3d& a, const Eigen::Vector3d& b, double* s_out) {
+  // Closest points of o + t d (t >= 0) and a + s e (0 <= s <= 1): the
+  // unconstrained s, clamped; t for it, clamped; s again for that t.
+  const Eigen::Vector3d e = b - a, w = origin - a;
+  const double A = dir.dot(dir), B = dir.dot(e), C = e.dot(e), D = dir.dot(w), E = e.dot(w);
+  const double denom = A * C - B * B;
+  double s = denom > 1e-12 * A * C ? std::clamp((A * E - B * D) / denom, 0.0, 1.0) : 0.0;
+  const double t = std::max(0.0, (s * B - D) / A);
+  if (C > 1e-12) s = std::clamp((E + t * B) / C, 0.0, 1.0);
+  if (s_out != nullptr) *s_out = s;
+  return (w + t * dir - s * e).norm();
+}
+
 void SearchMemory::Reset() {
   num_rejected_ = next_rejected_ = 0;
   num_candidates_ = 0;
   num_sightings_ = 0;
 }
 
-void SearchMemory::Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm) {
-  rejected_[next_rejected_] = odom_p_cm;
+void SearchMemory::Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm,
+                          const Eigen::Vector3d& seen_from_cm, double depth_tolerance) {
+  const Eigen::Vector3d ray = odom_p_cm - seen_from_cm;
+  const double tol = std::clamp(depth_tolerance, 0.0, 0.9);
+  rejected_[next_rejected_] = {seen_from_cm + (1.0 - tol) * ray, seen_from_cm + (1.0 + tol) * ray,
+                               1.0 - tol, 1.0 + tol};
   next_rejected_ = (next_rejected_ + 1) % kMaxRejected;
   num_rejected_ = std::min(num_rejected_ + 1, kMaxRejected);
   // A candidate is that mark when its viewing ray passes near it.
@@ -57,8 +75,12 @@ void SearchMemory::Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm) {
 
 bool SearchMemory::IsRejected(const Eigen::Vector3d& origin_cm, const Eigen::Vector3d& dir,
                               double radius_cm) const {
-  for (int i = 0; i < num_rejected_; ++i)
-    if (RayMissCm(origin_cm, dir, rejected_[i]) < radius_cm) return true;
+  for (int i = 0; i < num_rejected_; ++i) {
+    const Rejected& r = rejected_[i];
+    double s = 0.0;
+    const double miss = RaySegmentMissCm(origin_cm, dir, r.near_cm, r.far_cm, &s);
+    if (miss < radius_cm * (r.near_scale + s * (r.far_scale - r.near_scale))) return true;
+  }
   return false;
 }
 
@@ -144,9 +166,14 @@ bool SearchMemory::FinishSurvey(double k_yaw, double start_raw_yaw, double ancho
       const Eigen::Vector2d xy = base_xy_cm + Rotate(yaw, s.base_p_mark_cm.head<2>());
       const Eigen::Vector3d p(xy.x(), xy.y(), s.base_p_mark_cm.z());
       switch (s.kind) {
-        case SurveySightingKind::kOther:
-          Reject(p, radius_cm);
+        case SurveySightingKind::kOther: {
+          // Its depth from its decoded diameter; the camera's height is not
+          // kept, so the segment is taken level at the mark's (the survey's
+          // rays rise or fall a few degrees: ~3 cm over the tolerance).
+          const Eigen::Vector2d cam = base_xy_cm + Rotate(yaw, s.base_p_cam_cm);
+          Reject(p, radius_cm, Eigen::Vector3d(cam.x(), cam.y(), p.z()), kDecodedDepthTolerance);
           break;
+        }
         case SurveySightingKind::kTarget:
           if (s.centrality < target_centrality) {
             target_centrality = s.centrality;
@@ -160,7 +187,8 @@ bool SearchMemory::FinishSurvey(double k_yaw, double start_raw_yaw, double ancho
           // to decode in another frame.
           bool rejected = false;
           for (int j = 0; j < num_rejected_ && !rejected; ++j)
-            rejected = HorizontalRayPassesNear(cam, xy, rejected_[j].head<2>(), radius_cm);
+            rejected = HorizontalRayPassesNear(
+                cam, xy, (0.5 * (rejected_[j].near_cm + rejected_[j].far_cm)).head<2>(), radius_cm);
           if (!rejected) Remember(p, cam, s.m00_px, s.oblique);
           break;
         }

@@ -26,6 +26,19 @@ namespace vsgrasp {
 double RayMissCm(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                  const Eigen::Vector3d& p);
 
+/// Depth tolerances of SearchMemory::Reject: a decoded mark's depth from its
+/// printed diameter and area; an undecoded ring's from an assumed diameter
+/// (36-64 mm in the scene against 50) and an area shrunk by the cosine of an
+/// oblique view.
+inline constexpr double kDecodedDepthTolerance = 0.2;
+inline constexpr double kUndecodedDepthTolerance = 0.5;
+
+/// The closest approach of the ray from `origin` along the unit vector `dir`
+/// (ahead of the origin only) to the segment [a, b]: the distance (cm), and in
+/// *s the segment's parameter there (0 at a, 1 at b).
+double RaySegmentMissCm(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                        const Eigen::Vector3d& a, const Eigen::Vector3d& b, double* s = nullptr);
+
 /// An undecoded ring, where it is estimated to be and where it was seen from.
 struct SearchCandidate {
   Eigen::Vector3d odom_p_cm = Eigen::Vector3d::Zero();  // at the assumed diameter
@@ -50,10 +63,29 @@ class SearchMemory {
   void Reset();
 
   // -- Rejected marks (other objects', or rings found unreachable).
-  /// Remembers `odom_p_cm` (the oldest entry goes once the list is full) and
-  /// drops every candidate whose viewing ray passes within `radius_cm` of it.
-  void Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm);
-  /// Whether the ray (odometry frame) passes within radius_cm of a rejected mark.
+  /// Remembers a mark estimated at `odom_p_cm` from a camera at `seen_from_cm`,
+  /// its depth known to +-depth_tolerance (a fraction): the mark is somewhere
+  /// on the segment of that viewing ray between (1 -+ depth_tolerance) times
+  /// the estimated range. A ray passes near it when it passes within
+  /// radius_cm, scaled by the range there over the estimated one, of a point of
+  /// the segment: a cone about the first view, so that from near where it was
+  /// first seen the test is one of direction (rays from one place all meet at
+  /// it, and a neighbouring ring's would cross the segment's near end). A decoded mark's depth comes from its printed
+  /// diameter (~10-20 %); an undecoded ring's from an assumed one, and it may
+  /// be seen obliquely, its area shrunk by the cosine (~50 %). Compared as a
+  /// point, the estimate seen from elsewhere missed: campaign seed 2031 trial
+  /// 2 approached the book on the shelf twice, its blocked ring remembered
+  /// 0.4 m beyond it and the ray from the vantage point passing 10 cm below.
+  /// The oldest entry goes once the list is full; every candidate whose
+  /// viewing ray passes within `radius_cm` of the estimate is dropped.
+  void Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm,
+              const Eigen::Vector3d& seen_from_cm, double depth_tolerance);
+  /// A point (no depth uncertainty).
+  void Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm) {
+    Reject(odom_p_cm, radius_cm, odom_p_cm, 0.0);
+  }
+  /// Whether the ray (odometry frame) passes within radius_cm of a rejected
+  /// mark's segment.
   bool IsRejected(const Eigen::Vector3d& origin_cm, const Eigen::Vector3d& dir,
                   double radius_cm) const;
   int num_rejected() const { return num_rejected_; }
@@ -104,7 +136,14 @@ class SearchMemory {
     double centrality = 0.0;
   };
 
-  std::array<Eigen::Vector3d, kMaxRejected> rejected_{};
+  // Each rejected mark as its segment of possible positions.
+  struct Rejected {
+    Eigen::Vector3d near_cm = Eigen::Vector3d::Zero();
+    Eigen::Vector3d far_cm = Eigen::Vector3d::Zero();
+    double near_scale = 1.0;  // range at near_cm over the estimated range
+    double far_scale = 1.0;
+  };
+  std::array<Rejected, kMaxRejected> rejected_{};
   int num_rejected_ = 0;
   int next_rejected_ = 0;
   std::array<SearchCandidate, kMaxCandidates> candidates_{};

@@ -198,11 +198,19 @@ bool ServoController::IsRejected(const ControllerInputs& in, const MarkInput& ma
 
 void ServoController::Reject(const ControllerInputs& in, const MarkInput& mark) {
   if (IsRejected(in, mark)) return;
-  const double diameter = mark.payload.diameter_mm > 0.0 ? mark.payload.diameter_mm
-                                                         : config_.grasp.default_diameter_mm;
+  // A decoded mark at its printed diameter (the canonical payload's default
+  // when it has none); an undecoded ring (blocked on the way) at the assumed
+  // one, its depth far less certain.
+  const bool decoded = mark.payload.valid;
+  const double diameter = !decoded ? config_.undecoded_diameter_mm
+                          : mark.payload.diameter_mm > 0.0 ? mark.payload.diameter_mm
+                                                           : config_.grasp.default_diameter_mm;
+  const Transform odom_T_cam = OdomTBase() * BaseTCam(ArmJoints(in));
   const Transform base_T_mark =
       EstimateBaseTMark(mark, BaseTCam(ArmJoints(in)), diameter, config_.camera);
-  memory_.Reject(OdomTBase() * base_T_mark.translation(), config_.reject_radius_cm);
+  memory_.Reject(OdomTBase() * base_T_mark.translation(), config_.reject_radius_cm,
+                 odom_T_cam.translation(),
+                 decoded ? kDecodedDepthTolerance : kUndecodedDepthTolerance);
 }
 
 void ServoController::RememberCandidate(const ControllerInputs& in, const MarkInput& mark) {

@@ -21,6 +21,50 @@ TEST(RayMissTest, PerpendicularDistanceAheadAndHugeBehind) {
   EXPECT_GT(RayMissCm(o, dir, {-100, 0, 0}), 1e299);
 }
 
+TEST(RaySegmentMissTest, ClosestApproachAndWhereOnTheSegment) {
+  const Eigen::Vector3d o(0, 0, 0), dir(1, 0, 0);
+  double s = -1.0;
+  // Crossing it: 0, at the crossing's parameter.
+  EXPECT_NEAR(RaySegmentMissCm(o, dir, {50, -10, 0}, {50, 30, 0}, &s), 0.0, 1e-12);
+  EXPECT_NEAR(s, 0.25, 1e-12);
+  // Skew: the vertical offset.
+  EXPECT_NEAR(RaySegmentMissCm(o, dir, {50, -10, 4}, {50, 30, 4}, &s), 4.0, 1e-12);
+  // Parallel: the offset; beyond the segment's end: to the end point.
+  EXPECT_NEAR(RaySegmentMissCm(o, dir, {10, 3, 0}, {90, 3, 0}), 3.0, 1e-12);
+  EXPECT_NEAR(RaySegmentMissCm(o, dir, {50, 10, 0}, {50, 20, 0}, &s), 10.0, 1e-12);
+  EXPECT_NEAR(s, 0.0, 1e-12);
+  // Behind the origin: to the origin.
+  EXPECT_NEAR(RaySegmentMissCm(o, dir, {-50, -3, 4}, {-50, 3, 4}), std::hypot(50.0, 4.0), 1e-9);
+  // A degenerate segment is the point.
+  EXPECT_NEAR(RaySegmentMissCm(o, dir, {70, 5, 0}, {70, 5, 0}), 5.0, 1e-12);
+}
+
+// Campaign seed 2031 trial 2: the ring of the book on the shelf (60 cm high)
+// was blocked 35 cm short of it, where the camera (44 cm high) looked up at
+// it; its depth, from an assumed diameter (80 mm, the book's is smaller) and
+// an oblique view, came out about twice the true one. From the vantage point
+// 1.45 m back the ring's ray rises less: it passes 13 cm below the point
+// estimate, so the point test took the ring for a new one. The segment of
+// the first view's ray (depth +-50 %: its near end at the ring) is met.
+TEST(SearchMemoryTest, ARejectedRingIsRecognisedFromAfarDespiteItsDepthError) {
+  const Eigen::Vector3d ring(240, 0, 60);
+  const Eigen::Vector3d close_cam(205, 0, 44), vantage(60, 0, 44);
+  const Eigen::Vector3d estimate = close_cam + 2.0 * (ring - close_cam);
+  const Eigen::Vector3d from_vantage = (ring - vantage).normalized();
+  SearchMemory point, segment;
+  point.Reject(estimate, 10.0);
+  segment.Reject(estimate, 10.0, close_cam, kUndecodedDepthTolerance);
+  EXPECT_GT(RayMissCm(vantage, from_vantage, estimate), 12.0);
+  EXPECT_FALSE(point.IsRejected(vantage, from_vantage, 10.0));
+  EXPECT_TRUE(segment.IsRejected(vantage, from_vantage, 10.0));
+  // A ring 8 cm beside it, seen from where the first was: its ray passes the
+  // segment's near end ~7 cm off, inside a fixed 10 cm but not inside the
+  // cone about the first view (5 cm there, half the range).
+  const Eigen::Vector3d beside(240, 8, 60);
+  EXPECT_FALSE(segment.IsRejected(close_cam, (beside - close_cam).normalized(), 10.0));
+  EXPECT_TRUE(segment.IsRejected(close_cam, (ring - close_cam).normalized(), 10.0));
+}
+
 TEST(SearchMemoryTest, TheSameRingSeenAgainIsOneCandidateWithItsLargestArea) {
   SearchMemory m;
   m.Remember({150, 0, 40}, {0, 0}, 300, false);
