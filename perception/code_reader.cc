@@ -587,25 +587,9 @@ bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double 
     *upright = true;  // read in the orientation the fixed patterns chose
     return true;
   }
-  // The other quarter turns: a code whose orientation the fixed patterns got
-  // wrong still decodes, but without a confirmed orientation (no points).
-  cv::Mat turned_values = grid_values_.clone(), turned_reliability = grid_reliability_.clone();
-  for (int q = 1; q < 4; ++q) {
-    cv::rotate(turned_values, turned_values, cv::ROTATE_90_CLOCKWISE);
-    cv::rotate(turned_reliability, turned_reliability, cv::ROTATE_90_CLOCKWISE);
-    // The stream hypotheses and the payload check only in the chosen
-    // orientation: the other turns are for a rare wrong choice, and each
-    // hypothesis costs a few Reed-Solomon decodings.
-    r = DecodeQrModules(turned_values, turned_reliability);
-    if (r.ok) {
-      *text = r.text;
-      *upright = false;
-      return true;
-    }
-  }
   // The grid a module off on a side (FinderCorrection): resampled through the
-  // corrected homography, in the chosen orientation. Only here, after every
-  // other try failed, so a mark that decodes pays nothing for it.
+  // corrected homography, in the chosen orientation. Only after the grid as
+  // sampled failed, so a mark that decodes pays nothing for it.
   cv::Matx33d corrected;
   if (relocated && config_.finder_shift_hypothesis && FinderCorrection(N, *roi_H_mark, dark, light, &corrected)) {
     const cv::Mat values = grid_values_.clone(), reliability = grid_reliability_.clone();
@@ -637,6 +621,29 @@ bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double 
     }
     values.copyTo(grid_values_);
     reliability.copyTo(grid_reliability_);
+  }
+  // The other quarter turns: a code whose orientation the fixed patterns got
+  // wrong still decodes, but without a confirmed orientation (no points).
+  // Last, and only when the fixed patterns did not match almost perfectly: a
+  // wrong quarter turn expects a finder pattern on the data corner (64 of the
+  // 203 fixed modules of version 1, half of them wrong by chance), which keeps
+  // its agreement near 0.84, so at qr_agreement_not_tag (0.9) and above the
+  // chosen turn is the printed one and the three decodings (~0.1 ms per
+  // failed grid, measured) would be wasted.
+  if (qr_agreement_ >= config_.qr_agreement_not_tag) return false;
+  cv::Mat turned_values = grid_values_.clone(), turned_reliability = grid_reliability_.clone();
+  for (int q = 1; q < 4; ++q) {
+    cv::rotate(turned_values, turned_values, cv::ROTATE_90_CLOCKWISE);
+    cv::rotate(turned_reliability, turned_reliability, cv::ROTATE_90_CLOCKWISE);
+    // The stream hypotheses and the payload check only in the chosen
+    // orientation: the other turns are for a rare wrong choice, and each
+    // hypothesis costs a few Reed-Solomon decodings.
+    r = DecodeQrModules(turned_values, turned_reliability);
+    if (r.ok) {
+      *text = r.text;
+      *upright = false;
+      return true;
+    }
   }
   return false;
 }

@@ -76,21 +76,24 @@ struct CodeReaderConfig {
   double min_tag_border_agreement = 0.8;
   /// Decoders tried in order until one reads the code. The default is chosen
   /// by measurement (tests/perception/decoder_benchmark.cc, 300 scenes, seeds
-  /// 7000.., loads 5-8): grid decoding, with the occluder mask and the
-  /// payload-aware decoding below, reads 96.1 % of marks >= 125 px (99.3 % of
-  /// unoccluded ones) and 61.1 % at 60-125 px (without those two: 93.2 and
-  /// 57.8 %), at a fifth of WeChat's time per mark; with its erasures it reads
-  /// 95 % of codes up to 5 % covered by an occluder, 70 % at 5-15 %, 71 %
-  /// above (zbar and WeChat: 0 % above 15 %). The remaining misses >= 125 px
-  /// (tests/perception/decoder_failures.cc): more wrong codewords than the
-  /// check symbols can repair (blur at 50-60 deg tilt, 7-17 codewords; a
-  /// near-white occluder that reads as paper), and one grid a module off.
+  /// 7000..): grid decoding, with the occluder mask, the payload-aware
+  /// decoding and the failure-only grid hypotheses below (finder shift, blur
+  /// equalisation), reads 99.0 % of marks >= 125 px (100 % of unoccluded
+  /// ones), 82.8 % at 60-125 px and 24.6 % at 40-60 px (without the two
+  /// hypotheses 97.6, 61.1 and 8.8 %; load 3-4, 07:48 UTC), at a fifth of
+  /// WeChat's time per mark; with its erasures it reads 100 % of codes up to
+  /// 5 % covered by an occluder, 90 % at 5-15 %, 86 % above (zbar and WeChat:
+  /// 0 % above 15 %). The remaining misses >= 125 px
+  /// (tests/perception/decoder_failures.cc): a near-white occluder that reads
+  /// as paper (9 wrong codewords none of them unsure), and blur at 52 deg tilt
+  /// with 18 % of the code covered.
   /// zbar on the patch is tried only when the grid could not be oriented or
   /// refined (then the grid decoder had no fair chance); on these scenes it
   /// then reads no mark the grid misses (it read one, 0.5 %, when it also ran
   /// after refined grids, at ~7 % of the frame time).
-  /// Adding kWeChat reads more at 60-125 px (57.8 -> 64.4 %) for ~5 ms per
-  /// failing mark, which the 3 ms frame budget does not allow by default.
+  /// Adding kWeChat read more at 60-125 px before the equalised grid (57.8 ->
+  /// 64.4 %); now it reads no mark more (the same 24.6 / 82.8 / 99.0 %), for
+  /// ~5 ms per failing mark.
   std::vector<QrDecoder> qr_decoders = {QrDecoder::kGrid, QrDecoder::kZbar};
   /// Side of the rectified patch that covers the inner disc (0.8 D): 136 px
   /// gives a 21-module code about 4 px per module, which both decoders read best
