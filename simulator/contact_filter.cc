@@ -28,9 +28,7 @@ double PairMargin(const mjModel* m, int g1, int g2) {
   return std::max(m->geom_margin[g1], m->geom_margin[g2]);
 }
 
-}  // namespace
-
-bool BuiltinFilterDiscards(const mjModel* m, int g1, int g2) {
+inline bool BuiltinDiscards(const mjModel* m, int g1, int g2) {
   const int contype1 = m->geom_contype[g1], conaffinity1 = m->geom_conaffinity[g1];
   const int contype2 = m->geom_contype[g2], conaffinity2 = m->geom_conaffinity[g2];
   if (!(contype1 & conaffinity2) && !(contype2 & conaffinity1)) return true;
@@ -46,7 +44,7 @@ bool BuiltinFilterDiscards(const mjModel* m, int g1, int g2) {
   return false;
 }
 
-bool GeomBoxesApart(const mjModel* m, const mjData* d, int g1, int g2, double distance_m) {
+inline bool BoxesApart(const mjModel* m, const mjData* d, int g1, int g2, double distance_m) {
   // The larger geom's face axes first: a pair apart from a wall or the ceiling is
   // apart along its normal, so most pairs end after one axis.
   if (m->geom_rbound[g2] > m->geom_rbound[g1]) std::swap(g1, g2);
@@ -60,9 +58,13 @@ bool GeomBoxesApart(const mjModel* m, const mjData* d, int g1, int g2, double di
   const double t[3] = {p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]};
   // C[i][j] = |axis i of geom 1 . axis j of geom 2|, row by row as needed.
   double C[3][3];
-  // Geom 1's face axes: the centres' distance along the axis against the sum of
-  // the boxes' half widths along it.
-  for (int i = 0; i < 3; ++i) {
+  // Geom 1's face axes, its thinnest first (a wall's or the ceiling's normal):
+  // the centres' distance along the axis against the sum of the boxes' half
+  // widths along it.
+  int order[3] = {0, 1, 2};
+  if (h1[order[1]] < h1[order[0]]) std::swap(order[0], order[1]);
+  if (h1[order[2]] < h1[order[0]]) std::swap(order[0], order[2]);
+  for (const int i : order) {
     for (int j = 0; j < 3; ++j) {
       C[i][j] = std::abs(R1[i] * R2[j] + R1[3 + i] * R2[3 + j] + R1[6 + i] * R2[6 + j]);
     }
@@ -78,8 +80,16 @@ bool GeomBoxesApart(const mjModel* m, const mjData* d, int g1, int g2, double di
   return false;
 }
 
+}  // namespace
+
+bool BuiltinFilterDiscards(const mjModel* m, int g1, int g2) { return BuiltinDiscards(m, g1, g2); }
+
+bool GeomBoxesApart(const mjModel* m, const mjData* d, int g1, int g2, double distance_m) {
+  return BoxesApart(m, d, g1, g2, distance_m);
+}
+
 int ContactFilter(const mjModel* m, mjData* d, int g1, int g2) {
-  if (BuiltinFilterDiscards(m, g1, g2)) return 1;
+  if (BuiltinDiscards(m, g1, g2)) return 1;
   const double distance_m = PairMargin(m, g1, g2) + kApartSlackM;
   // The bounding spheres first, as MuJoCo tests them next anyway (cheap, and most
   // pairs end here); then the boxes.
@@ -91,7 +101,7 @@ int ContactFilter(const mjModel* m, mjData* d, int g1, int g2) {
     const double reach = r1 + r2 + distance_m;
     if (dx * dx + dy * dy + dz * dz > reach * reach) return 1;
   }
-  return GeomBoxesApart(m, d, g1, g2, distance_m) ? 1 : 0;
+  return BoxesApart(m, d, g1, g2, distance_m) ? 1 : 0;
 }
 
 void InstallContactFilter() {

@@ -168,4 +168,14 @@
       <geom name="blue_cushion" class="object" type="box" size="0.12 0.12 0.06" mass="0.3" material="blue_mat"/>
     </body>
   </worldbody>
+
+  <!-- The room, the table and the shelf are all welded to the world, so MuJoCo never
+       lets them collide with each other; it still paired them in its broad phase (90
+       geom pairs a step, each rejected). Excluding the body pairs skips that: the same
+       contacts. (simulator/contact_filter.h does the same for pairs apart.) -->
+  <contact>
+    <exclude body1="world" body2="table"/>
+    <exclude body1="world" body2="shelf"/>
+    <exclude body1="table" body2="shelf"/>
+  </contact>
 </mujoco>

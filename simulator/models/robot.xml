@@ -161,6 +161,42 @@
     </body>
   </worldbody>
 
+  <!-- The robot's links never collide with each other (class "robot": contype 2,
+       conaffinity 1), but MuJoCo's broad phase still paired every two links whose
+       bounding boxes overlap (about 100 geom pairs a step, each rejected). Excluding
+       every pair of robot bodies skips that: the same contacts. A link that is to
+       collide with another one needs its pair removed here as well as its contype. -->
+  <contact>
+    <exclude body1="base" body2="arm_mount"/>
+    <exclude body1="base" body2="link4"/>
+    <exclude body1="base" body2="link5"/>
+    <exclude body1="base" body2="link6"/>
+    <exclude body1="base" body2="ee"/>
+    <exclude body1="base" body2="finger_l"/>
+    <exclude body1="base" body2="finger_r"/>
+    <exclude body1="arm_mount" body2="link4"/>
+    <exclude body1="arm_mount" body2="link5"/>
+    <exclude body1="arm_mount" body2="link6"/>
+    <exclude body1="arm_mount" body2="ee"/>
+    <exclude body1="arm_mount" body2="finger_l"/>
+    <exclude body1="arm_mount" body2="finger_r"/>
+    <exclude body1="link4" body2="link5"/>
+    <exclude body1="link4" body2="link6"/>
+    <exclude body1="link4" body2="ee"/>
+    <exclude body1="link4" body2="finger_l"/>
+    <exclude body1="link4" body2="finger_r"/>
+    <exclude body1="link5" body2="link6"/>
+    <exclude body1="link5" body2="ee"/>
+    <exclude body1="link5" body2="finger_l"/>
+    <exclude body1="link5" body2="finger_r"/>
+    <exclude body1="link6" body2="ee"/>
+    <exclude body1="link6" body2="finger_l"/>
+    <exclude body1="link6" body2="finger_r"/>
+    <exclude body1="ee" body2="finger_l"/>
+    <exclude body1="ee" body2="finger_r"/>
+    <exclude body1="finger_l" body2="finger_r"/>
+  </contact>
+
   <equality>
     <joint name="jaw_coupling" joint1="finger_r" joint2="finger_l" polycoef="0 1 0 0 0"/>
   </equality>

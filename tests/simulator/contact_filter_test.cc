@@ -118,6 +118,24 @@ TEST(ContactFilterTest, SkipsTheWallsButNotTheTableUnderTheCup) {
   EXPECT_EQ(ContactFilter(m, d, mj_name2id(m, mjOBJ_GEOM, "chassis"), mj_name2id(m, mjOBJ_GEOM, "track_l")), 1);
 }
 
+// home.xml and robot.xml exclude body pairs from the broad phase to save MuJoCo
+// the work; they must be pairs MuJoCo's own rules never let collide anyway.
+TEST(ContactFilterTest, ExcludedBodyPairsNeverCollideAnyway) {
+  World world(World::DefaultSceneFile());
+  const mjModel* m = world.model();
+  ASSERT_GE(m->nexclude, 31);  // the robot's 28 and the scene's 3
+  for (int e = 0; e < m->nexclude; ++e) {
+    const int b1 = (m->exclude_signature[e] >> 16) - 1, b2 = (m->exclude_signature[e] & 0xFFFF) - 1;
+    for (int g1 = m->body_geomadr[b1]; g1 < m->body_geomadr[b1] + m->body_geomnum[b1]; ++g1) {
+      for (int g2 = m->body_geomadr[b2]; g2 < m->body_geomadr[b2] + m->body_geomnum[b2]; ++g2) {
+        EXPECT_TRUE(BuiltinFilterDiscards(m, g1, g2))
+            << mj_id2name(m, mjOBJ_BODY, b1) << " - " << mj_id2name(m, mjOBJ_BODY, b2) << ": geoms " << g1 << ", "
+            << g2;
+      }
+    }
+  }
+}
+
 // Two Worlds of one scene, one stepped with MuJoCo's built-in filter and one with
 // ours, driven alike from `base_x_m`: after every step the same contacts and the
 // same state. Returns the number of steps with a contact of the robot's.

@@ -66,10 +66,18 @@ int TimedCollision(const mjModel* m, const mjData* d, mjContact* con, int g1, in
 }
 
 double g_filter_calls = 0, g_filter_us = 0;
+struct BodyPairCalls {
+  double calls = 0, passed = 0;
+};
+std::map<std::pair<int, int>, BodyPairCalls> g_body_pairs;
 int TimedFilter(const mjModel* m, mjData* d, int g1, int g2) {
   const auto t0 = Clock::now();
   const int r = vsgrasp::sim::ContactFilter(m, d, g1, g2);
   if (m == g_profiled) {
+    const int b1 = m->geom_bodyid[g1], b2 = m->geom_bodyid[g2];
+    BodyPairCalls& bp = g_body_pairs[{std::min(b1, b2), std::max(b1, b2)}];
+    bp.calls += 1;
+    bp.passed += r == 0;
     g_filter_calls += 1;
     g_filter_us += std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
   }
@@ -272,6 +280,14 @@ int main(int argc, char** argv) {
     std::printf("\nnarrow phase of %s: %.1f us a step in %zu geom pairs (timed; the timing adds ~0.05 us a call)\n",
                 contenders[0]->spec.empty() ? "home.xml" : contenders[0]->spec.c_str(), total / n, sorted.size());
     std::printf("contact filter: %.1f calls a step, %.2f us a step (timed)\n", g_filter_calls / n, g_filter_us / n);
+    std::vector<std::pair<std::pair<int, int>, BodyPairCalls>> bodies(g_body_pairs.begin(), g_body_pairs.end());
+    std::sort(bodies.begin(), bodies.end(), [](const auto& a, const auto& b) { return a.second.calls > b.second.calls; });
+    std::printf("| body pair | filter calls a step | passed to the narrow phase a step |\n| --- | --- | --- |\n");
+    for (size_t i = 0; i < bodies.size() && i < 40; ++i) {
+      std::printf("| %s - %s | %.1f | %.3f |\n", mj_id2name(m, mjOBJ_BODY, bodies[i].first.first),
+                  mj_id2name(m, mjOBJ_BODY, bodies[i].first.second), bodies[i].second.calls / n,
+                  bodies[i].second.passed / n);
+    }
     std::printf("| geom pair | types | calls a step | us a step | us a call | contacts a step |\n"
                 "| --- | --- | --- | --- | --- | --- |\n");
     for (size_t i = 0; i < sorted.size() && i < 25; ++i) {
