@@ -108,7 +108,8 @@ ServoController::ServoController(const ServoConfig& config, LookAndMoveSolver* s
       dt_s_(config.rate_hz > 0.0 ? 1.0 / config.rate_hz : 0.01),
       default_solver_(config.look_and_move),
       solver_(solver != nullptr ? solver : &default_solver_),
-      survey_(config.survey, config.camera.cx, config.camera.fx) {
+      survey_(config.survey, config.camera.cx, config.camera.fx),
+      resurvey_(config.survey, config.camera.cx, config.camera.fx) {
   std::array<double, 3> lo{}, hi{};
   for (int i = 0; i < 3; ++i) {
     const ModuleLimits& m = config_.arm_limits.modules[i];
@@ -1133,6 +1134,7 @@ void ServoController::StepSearch(const ControllerInputs& in) {
   // kTurn: look at every fresh frame while turning in place.
   CommandArmHold();
   if (HoldWhileBlind(in)) return;
+  if (config_.resurvey_turns && config_.survey_turn) FeedResurvey(in);
   turn_accum_rad_ += std::abs(WrapAngle(base_pose_.yaw_rad - turn_prev_yaw_));
   turn_prev_yaw_ = base_pose_.yaw_rad;
   if (have_aim_ && turn_accum_rad_ > 2.0 * M_PI + 0.5) {
@@ -1211,6 +1213,37 @@ void ServoController::StartSurvey() {
   EnterStage(Stage::kSurvey);
 }
 
+int ServoController::SurveyRingsOf(const ControllerInputs& in, SurveyRing* rings) const {
+  int n = 0;
+  for (int i = 0; i < in.detections.num_marks && i < kMaxMarks && n < TurnSurvey::kMaxRings; ++i) {
+    const MarkInput& m = in.detections.marks[i];
+    if (!(m.m00_px > 0.0) || !m.center_px.allFinite() || !m.center_normalized.allFinite()) continue;
+    rings[n++] = SurveyRing{m.center_px.x(), m.center_px.y(), m.m00_px};
+  }
+  return n;
+}
+
+void ServoController::FeedResurvey(const ControllerInputs& in) {
+  if (resurvey_stage_utime_ != stage_start_utime_ || resurvey_sign_ != search_turn_sign_) {
+    resurvey_.Start(odom_.raw_unwrapped_yaw());
+    resurvey_anchor_yaw_ = base_pose_.yaw_rad;
+    resurvey_stage_utime_ = stage_start_utime_;
+    resurvey_sign_ = search_turn_sign_;
+    resurvey_frame_utime_ = -1;
+  }
+  if (resurvey_.done() || in.detections.image_utime == resurvey_frame_utime_) return;
+  resurvey_frame_utime_ = in.detections.image_utime;
+  const int n = SurveyRingsOf(in, survey_rings_.data());
+  if (resurvey_.AddFrame(odom_.RawUnwrappedYawAt(in.detections.image_utime), survey_rings_.data(), n) &&
+      (!yaw_scale_measured_ || resurvey_.k_yaw() > odom_.yaw_scale() + config_.resurvey_min_gain)) {
+    yaw_scale_measured_ = true;
+    // Re-based on this turn: its own yaw is recomputed with the new scale.
+    odom_.SetYawScale(resurvey_.k_yaw(), resurvey_.start_raw_yaw(), resurvey_anchor_yaw_);
+    base_pose_ = odom_.corrected();
+    turn_prev_yaw_ = base_pose_.yaw_rad;
+  }
+}
+
 // The survey turn (TurnSurvey): one revolution in place with the arm still,
 // every fresh frame's rings fed with the odometry yaw at its capture time.
 // Which marks they are does not matter here; the search proper (kTurn) starts
@@ -1223,11 +1256,10 @@ void ServoController::StepSurvey(const ControllerInputs& in) {
     survey_frame_utime_ = in.detections.image_utime;
     const double frame_raw_yaw = odom_.RawUnwrappedYawAt(in.detections.image_utime);
     const Transform base_T_cam = BaseTCam(ArmJoints(in));
-    int n = 0;
-    for (int i = 0; i < in.detections.num_marks && i < kMaxMarks && n < TurnSurvey::kMaxRings; ++i) {
+    const int n = SurveyRingsOf(in, survey_rings_.data());
+    for (int i = 0; i < in.detections.num_marks && i < kMaxMarks; ++i) {
       const MarkInput& m = in.detections.marks[i];
       if (!(m.m00_px > 0.0) || !m.center_px.allFinite() || !m.center_normalized.allFinite()) continue;
-      survey_rings_[n++] = SurveyRing{m.center_px.x(), m.center_px.y(), m.m00_px};
       // The panorama SEARCH chooses from afterwards (SearchMemory).
       const SurveySightingKind kind = MatchesTask(m.payload) ? SurveySightingKind::kTarget
                                       : m.payload.valid      ? SurveySightingKind::kOther
@@ -1242,6 +1274,7 @@ void ServoController::StepSurvey(const ControllerInputs& in) {
           m.axis_ratio < std::cos(config_.oblique_candidate_rad), m.center_normalized.x());
     }
     if (survey_.AddFrame(frame_raw_yaw, survey_rings_.data(), n)) {
+      yaw_scale_measured_ = true;
       odom_.SetYawScale(survey_.k_yaw(), survey_.start_raw_yaw(), survey_anchor_yaw_);
       base_pose_ = odom_.corrected();
       FileSurveySightings();

@@ -147,6 +147,15 @@ struct ServoConfig {
   /// TurnSurvey::exhausted says so (no ring in sight, or none came round
   /// alike), and at the latest after this much odometric turn.
   double survey_max_turn_rad = 6.0 * M_PI;
+  /// Every later turn in place of SEARCH (kTurn) measures the yaw scale again
+  /// the same way, and a larger one than held by resurvey_min_gain replaces
+  /// it: an obstruction only takes turn away, and a survey the arm brushed
+  /// furniture in measured low. (Campaign seed 2031 trial 2: stalled for 4 s
+  /// of the survey, k 0.840 where the tracks' slip gave 0.941 in every later
+  /// turn; each revolution then rotated the odometry frame by ~35 deg, SEARCH's
+  /// memory with it, and the rejected book was approached three times.)
+  bool resurvey_turns = true;
+  double resurvey_min_gain = 0.01;
   TurnSurveyOptions survey;
   /// theta4..6 while searching: z_E forward and level (theta6 = theta4 - pi/2
   /// with theta5 = 0), so the camera, tilted 5 deg down from z_E
@@ -424,6 +433,10 @@ class ServoController {
   /// DELIVER's next leg of route_ (the last one ends at the delivery pose).
   void StartDeliverLeg();
   bool TrackBaseGoal(const ControllerInputs& in);  // true when done
+  /// The rings of the newest frame for a TurnSurvey; returns how many.
+  int SurveyRingsOf(const ControllerInputs& in, SurveyRing* rings) const;
+  /// Feeds a frame of a turn in place to resurvey_ (resurvey_turns).
+  void FeedResurvey(const ControllerInputs& in);
   /// Adds the newest frame (if captured after not_before_utime and new) to
   /// *snap; true once it holds config.snapshot_frames frames (then averaged).
   bool TakeSnapshot(const ControllerInputs& in, std::int64_t not_before_utime, Snapshot* snap);
@@ -459,6 +472,14 @@ class ServoController {
   double survey_anchor_yaw_ = 0.0;  // the corrected yaw where the survey started
   std::int64_t survey_frame_utime_ = -1;
   std::array<SurveyRing, TurnSurvey::kMaxRings> survey_rings_{};
+  // The survey of SEARCH's later turns in place (resurvey_turns), restarted
+  // with each stage or turn direction.
+  TurnSurvey resurvey_;
+  double resurvey_anchor_yaw_ = 0.0;
+  std::int64_t resurvey_stage_utime_ = -1;
+  std::int64_t resurvey_frame_utime_ = -1;
+  double resurvey_sign_ = 0.0;
+  bool yaw_scale_measured_ = false;  // by the survey or a later turn, this task
 
   // Task.
   bool task_active_ = false;

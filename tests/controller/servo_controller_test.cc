@@ -167,6 +167,49 @@ TEST(ServoControllerTest, SurveyTurnTakesTheTrackSlipOutOfTheDelivery) {
   }
 }
 
+// The survey turn stalls for 3 s (the arm brushing furniture, the tracks
+// spinning) and measures a yaw scale ~0.1 low. Only another object's mark is
+// in the room, so SEARCH goes on turning in place: that turn measures the
+// scale the tracks' slip gives (0.94) and, being larger, it replaces the
+// survey's. (Campaign seed 2031 trial 2 stalled so; SEARCH's later turns,
+// looking for a remembered ring, then drifted ~35 deg a revolution.)
+TEST(ServoControllerTest, ALaterTurnInPlaceCorrectsASurveyThatStalled) {
+  for (const bool resurvey : {true, false}) {
+    SCOPED_TRACE(resurvey ? "resurvey" : "survey only");
+    ServoConfig config = TestConfig();
+    config.resurvey_turns = resurvey;
+    Loop loop(config);
+    loop.plant.yaw_slip = 0.06;
+    loop.plant.decode_min_area_px = 0.0;
+    loop.plant.objects.push_back(MakeObject("Cu", '2', 150.0, 20.0, 10.0));
+    loop.plant.Start();
+    loop.Send(FetchTask("Bx", '1'));
+    double turning_s = 0.0;
+    for (int i = 0; i < 6000 && loop.controller.odometry_yaw_scale() == 1.0; ++i) {
+      loop.Cycle();
+      if (std::abs(loop.out.base.w_rad_s) > 0.1) turning_s += loop.dt;
+      loop.plant.yaw_slip = turning_s > 4.0 && turning_s < 7.0 ? 0.6 : 0.06;
+    }
+    const double k_survey = loop.controller.odometry_yaw_scale();
+    EXPECT_LT(k_survey, 0.9);
+    EXPECT_GT(k_survey, 0.7);
+    PhaseTrace trace;
+    double k_max = 0.0;
+    for (int i = 0; i < 20000 && loop.controller.phase() != Phase::kFailed; ++i) {
+      loop.Cycle();
+      trace.Add(loop.controller.phase());
+      k_max = std::max(k_max, loop.controller.odometry_yaw_scale());
+    }
+    EXPECT_EQ(trace.text, "SEARCH>FAILED") << Reason(loop);
+    EXPECT_TRUE(Contains(Reason(loop), "not found")) << Reason(loop);
+    if (resurvey) {
+      EXPECT_NEAR(k_max, 0.94, 0.005);
+    } else {
+      EXPECT_EQ(k_max, k_survey);
+    }
+  }
+}
+
 // Two undecoded rings in view: a big one seen 60 degrees off its normal (the
 // book on the shelf, seen from beside the coffee table) and a smaller one seen
 // face-on. The face-on one is approached; with both oblique rules off, the big
