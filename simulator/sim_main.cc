@@ -9,8 +9,6 @@
 // Exit codes: 0 done, 2 bad arguments or scenario (or --view without a display),
 // 3 an internal error, 4 a --sync process stopped acknowledging.
 
-#include <dirent.h>
-#include <sched.h>
 #include <sys/mman.h>
 
 #include <cerrno>
@@ -61,25 +59,8 @@ struct Options {
 void TryRealtime(int priority) {
   if (mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) != 0)
     std::fprintf(stderr, "vsgrasp-sim: warning: mlockall not allowed (%s); memory may page\n", std::strerror(errno));
-  DIR* tasks = opendir("/proc/self/task");
-  if (tasks == nullptr) {
-    std::fprintf(stderr, "vsgrasp-sim: warning: cannot list /proc/self/task (%s); running at normal priority\n",
-                 std::strerror(errno));
-    return;
-  }
-  int raised = 0, failed_errno = 0;
-  while (const dirent* e = readdir(tasks)) {
-    const int tid = std::atoi(e->d_name);
-    if (tid <= 0 || sched_getscheduler(tid) != SCHED_OTHER) continue;
-    sched_param sp{};
-    sp.sched_priority = priority;
-    if (sched_setscheduler(tid, SCHED_FIFO, &sp) == 0) {
-      ++raised;
-    } else {
-      failed_errno = errno;
-    }
-  }
-  closedir(tasks);
+  int failed_errno = 0;
+  const int raised = RaiseThreadsToFifo(priority, &failed_errno);
   if (failed_errno != 0) {
     std::fprintf(stderr, "vsgrasp-sim: warning: SCHED_FIFO not allowed (%s); %s\n", std::strerror(failed_errno),
                  raised > 0 ? "some threads at normal priority" : "running at normal priority");
@@ -146,6 +127,10 @@ Options ParseOptions(int argc, char** argv) {
   // --fast runs flat out: at SCHED_FIFO it would take a core from everything else.
   if (o.sim.fast && o.rt_priority > 0) throw CliError("--rt-priority needs --realtime (--fast never sleeps)");
   if (o.rt_priority < 0) o.rt_priority = o.sim.fast ? 0 : kDefaultRtPriority;
+  // At SCHED_FIFO the loop must sleep most of the time: it waits for its next
+  // tick about 75 % of the time in the pipeline (a frame every 33 ms renders in
+  // 4-6 ms); busier than 75 % for 3 s, it returns to normal priority.
+  if (o.rt_priority > 0) o.sim.rt_overload_busy_fraction = 0.75;
   if (o.sim.view && !Viewer::DisplayAvailable()) {
     throw CliError("--view needs a display, and DISPLAY is not set (run without --view for headless rendering, "
                    "or under xvfb-run)");

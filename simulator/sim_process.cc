@@ -1,6 +1,11 @@
 #include "simulator/sim_process.h"
 
+#include <dirent.h>
+#include <sched.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -182,7 +187,52 @@ class CommandHandler {
   BaseCommandTrace trace_;
 };
 
+// Calls f(tid) for every thread of this process.
+template <typename F>
+void ForEachThread(F f) {
+  DIR* tasks = opendir("/proc/self/task");
+  if (tasks == nullptr) return;
+  while (const dirent* e = readdir(tasks)) {
+    const int tid = std::atoi(e->d_name);
+    if (tid > 0) f(tid);
+  }
+  closedir(tasks);
+}
+
 }  // namespace
+
+int RaiseThreadsToFifo(int priority, int* failed_errno) {
+  int raised = 0;
+  *failed_errno = 0;
+  if (DIR* probe = opendir("/proc/self/task")) {
+    closedir(probe);
+  } else {
+    *failed_errno = errno;
+    return 0;
+  }
+  ForEachThread([&](int tid) {
+    if (sched_getscheduler(tid) != SCHED_OTHER) return;
+    sched_param sp{};
+    sp.sched_priority = priority;
+    if (sched_setscheduler(tid, SCHED_FIFO, &sp) == 0) {
+      ++raised;
+    } else {
+      *failed_errno = errno;
+    }
+  });
+  return raised;
+}
+
+int LowerThreadsToNormal() {
+  int lowered = 0;
+  ForEachThread([&](int tid) {
+    const int policy = sched_getscheduler(tid);
+    if (policy != SCHED_FIFO && policy != SCHED_RR) return;
+    sched_param sp{};
+    if (sched_setscheduler(tid, SCHED_OTHER, &sp) == 0) ++lowered;
+  });
+  return lowered;
+}
 
 json SimSummary::ToJson() const {
   return {{"sim_s", sim_s},
@@ -557,6 +607,8 @@ struct SimProcess::Impl {
         // Real time: sleep until this tick's wall time, handling messages meanwhile,
         // then step the physics up to it and publish.
         const auto due = wall_start + std::chrono::microseconds(sim_us);
+        GuardOverload();
+        const auto wait_start = Clock::now();
         while (Clock::now() < due && !runtime::StopRequested()) {
           const int ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(due - Clock::now()).count());
           if (ms > 0) {
@@ -565,6 +617,7 @@ struct SimProcess::Impl {
             std::this_thread::sleep_until(due);
           }
         }
+        guard_wait_s += Seconds(Clock::now() - wait_start);
         runtime::DrainLcm(*lcm);
         const double t = sim_us * 1e-6;
         const auto s0 = Clock::now();
@@ -597,6 +650,7 @@ struct SimProcess::Impl {
     summary.physics_s = physics_s;
     summary.image_s = image_s;
     summary.receive_s = receive_s;
+    summary.rt_overload_fallback = rt_fallen_back;
     // A digest of the final physical state and the last image, so runs can be
     // compared bit for bit (FNV-1a).
     uint64_t digest = 1469598103934665603ull;
@@ -608,6 +662,32 @@ struct SimProcess::Impl {
     if (rendered_any) mix(rgb.data, rgb.total() * rgb.elemSize());
     summary.digest = digest;
     return summary;
+  }
+
+  // --realtime at SCHED_FIFO: the loop must sleep most of the time. Each second
+  // of wall time, the share it did not spend waiting for its next tick; over
+  // opt.rt_overload_busy_fraction three seconds in a row, back to normal
+  // priority (SimOptions).
+  void GuardOverload() {
+    if (opt.rt_overload_busy_fraction <= 0 || rt_fallen_back) return;
+    const auto now = Clock::now();
+    if (guard_window_start == Clock::time_point()) {
+      guard_window_start = now;
+      return;
+    }
+    const double window_s = Seconds(now - guard_window_start);
+    if (window_s < 1.0) return;
+    const double busy = 1.0 - guard_wait_s / window_s;
+    busy_windows = busy > opt.rt_overload_busy_fraction ? busy_windows + 1 : 0;
+    guard_window_start = now;
+    guard_wait_s = 0;
+    if (busy_windows < 3) return;
+    rt_fallen_back = true;
+    const int lowered = LowerThreadsToNormal();
+    std::fprintf(stderr,
+                 "vsgrasp-sim: warning: the loop was busy %.0f %% of the last 3 s (over %.0f %%): too slow for real "
+                 "time at SCHED_FIFO; %d threads back to normal priority\n",
+                 100 * busy, 100 * opt.rt_overload_busy_fraction, lowered);
   }
 
   void InjectFaults(double t) {
@@ -641,6 +721,10 @@ struct SimProcess::Impl {
   int64_t seq_base = 0, seq_arm = 0, seq_grip = 0;
   double render_s = 0, physics_s = 0, image_s = 0, receive_s = 0;
   bool error_injected = false;
+  Clock::time_point guard_window_start{};  // GuardOverload's current second
+  double guard_wait_s = 0;                 // waited for ticks in it
+  int busy_windows = 0;                    // consecutive seconds over the limit
+  bool rt_fallen_back = false;
   vsgrasp_lcm::image_t frame_msg{};  // the frame being captured; its data are rgb's pixels
   cv::Mat rgb;                        // a header on frame_msg.data
   bool rendered_any = false;

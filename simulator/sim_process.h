@@ -33,7 +33,24 @@ struct SimOptions {
   /// measurement can split capture-to-delivery into render, send and transport
   /// (image_t carries only the capture time). Empty: none.
   std::string frame_log;
+  /// --realtime at SCHED_FIFO (vsgrasp-sim --rt-priority): when the loop's
+  /// thread was busy (not waiting for its next tick) for more than this fraction
+  /// of wall time in each of 3 consecutive seconds, every SCHED_FIFO/SCHED_RR
+  /// thread of the process goes back to normal priority, with one warning on
+  /// stderr: on a machine too slow for real time the simulator would otherwise
+  /// keep both cores from everything else. <= 0: never (normal priority).
+  double rt_overload_busy_fraction = 0;
 };
+
+/// Raises every thread of this process that runs at SCHED_OTHER to SCHED_FIFO
+/// `priority` (threads that lowered themselves, e.g. to SCHED_BATCH, are left).
+/// Returns how many were raised; `*failed_errno` is the errno of the last
+/// refusal, else 0.
+int RaiseThreadsToFifo(int priority, int* failed_errno);
+
+/// Every SCHED_FIFO or SCHED_RR thread of this process back to SCHED_OTHER.
+/// Returns how many.
+int LowerThreadsToNormal();
 
 /// What a run did. In --realtime a frame's delay is its wall publication time minus
 /// its due time (capture + added latency, on the wall clock of the run); a frame is
@@ -56,6 +73,7 @@ struct SimSummary {
   double physics_s = 0;          // stepping the world and the drivers (mj_step, the driver models)
   double image_s = 0;            // a rendered frame to CAMERA_IMAGE sent: copy, faults, encode, publish
   double receive_s = 0;          // --fast: handling received messages after each tick
+  bool rt_overload_fallback = false;  // the overload guard returned the threads to normal priority
   uint64_t digest = 0;           // FNV-1a of qpos, qvel and the last frame
   /// The stdout line: {"sim_s", "wall_s", "frames", "real_time_factor", ...}.
   nlohmann::json ToJson() const;

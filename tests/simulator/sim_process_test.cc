@@ -7,6 +7,7 @@
 
 #include "simulator/sim_process.h"
 
+#include <sched.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -396,4 +397,35 @@ TEST(SimProcessTest, PublishedMessagesAreByteIdenticalAcrossRuns) {
 }
 
 }  // namespace
+// --realtime at SCHED_FIFO: a loop busier than rt_overload_busy_fraction in 3
+// consecutive seconds returns every real-time thread of the process to normal
+// priority (so a machine too slow for real time keeps its cores); a loop under
+// it keeps its priority. (The loop renders a frame every 33 ms: busy well over
+// 1 % and well under 95 % of the time.)
+TEST(SimProcessTest, OverloadedRealTimeLoopReturnsToNormalPriority) {
+  int failed_errno = 0;
+  RaiseThreadsToFifo(1, &failed_errno);
+  if (failed_errno != 0 || sched_getscheduler(0) != SCHED_FIFO) {
+    LowerThreadsToNormal();
+    GTEST_SKIP() << "SCHED_FIFO not permitted";
+  }
+  auto lcm = std::make_unique<lcm::LCM>("memq://");
+  SimOptions o;
+  o.fast = false;
+  o.duration_s = 3.6;
+  o.rt_overload_busy_fraction = 0.95;
+  {
+    SimProcess sim(o, json(), lcm.get());
+    EXPECT_FALSE(sim.Run().rt_overload_fallback);
+  }
+  EXPECT_EQ(sched_getscheduler(0), SCHED_FIFO);
+  o.rt_overload_busy_fraction = 0.01;
+  {
+    SimProcess sim(o, json(), lcm.get());
+    EXPECT_TRUE(sim.Run().rt_overload_fallback);
+  }
+  EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER);
+  LowerThreadsToNormal();
+}
+
 }  // namespace vsgrasp::sim
