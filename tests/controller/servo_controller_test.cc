@@ -168,11 +168,12 @@ TEST(ServoControllerTest, SurveyTurnTakesTheTrackSlipOutOfTheDelivery) {
 }
 
 // The survey turn stalls for 3 s (the arm brushing furniture, the tracks
-// spinning) and measures a yaw scale ~0.1 low. Only another object's mark is
-// in the room, so SEARCH goes on turning in place: that turn measures the
-// scale the tracks' slip gives (0.94) and, being larger, it replaces the
-// survey's. (Campaign seed 2031 trial 2 stalled so; SEARCH's later turns,
-// looking for a remembered ring, then drifted ~35 deg a revolution.)
+// spinning) while no ring is in view, and measures a yaw scale ~0.1 low.
+// Only another object's mark is in the room, so SEARCH goes on turning in
+// place: that turn measures the scale the tracks' slip gives (0.94) and,
+// being larger, it replaces the survey's. (Campaign seed 2031 trial 2 stalled
+// so, with no ring in view either; SEARCH's later turns, looking for a
+// remembered ring, then drifted ~35 deg a revolution.)
 TEST(ServoControllerTest, ALaterTurnInPlaceCorrectsASurveyThatStalled) {
   for (const bool resurvey : {true, false}) {
     SCOPED_TRACE(resurvey ? "resurvey" : "survey only");
