@@ -280,9 +280,14 @@ struct SimProcess::Impl {
     frame_msg.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
     frame_msg.size = static_cast<int32_t>(rgb.total() * 3);
     frame_msg.data.assign(static_cast<size_t>(frame_msg.size), 0);
-    // From now on the renderer writes into the message (Render reuses a buffer
-    // of the right size and type).
-    rgb = cv::Mat(frame_msg.height, frame_msg.width, CV_8UC3, frame_msg.data.data());
+    // From now on the renderer writes each frame straight into the pixels of an
+    // encoded CAMERA_IMAGE (a reused buffer), whose utime and seq are then set in
+    // place: no copy by the encoder.
+    frame_template.resize(static_cast<size_t>(frame_msg.getEncodedSize()));
+    frame_msg.encode(frame_template.data(), 0, static_cast<int>(frame_template.size()));
+    frame_pixels_offset = frame_template.size() - frame_msg.data.size();
+    frame_msg.data.clear();
+    CheckFrameHeaderLayout();
     lcm->subscribe(channels::kBaseCommand, &CommandHandler::OnBase, &handler);
     lcm->subscribe(channels::kArmCommand, &CommandHandler::OnArm, &handler);
     lcm->subscribe(channels::kGripperCommand, &CommandHandler::OnGripper, &handler);
@@ -472,6 +477,10 @@ struct SimProcess::Impl {
       ++frames_skipped;
       return;
     }
+    // The frame is rendered into the pixels of an encoded message (a reused
+    // buffer: 921,600 bytes a frame, 30 to 200 times a second, never copied).
+    std::vector<uint8_t> bytes = TakeBuffer();
+    rgb = cv::Mat(frame_msg.height, frame_msg.width, CV_8UC3, bytes.data() + frame_pixels_offset);
     const int64_t render_start_utime = runtime::WallUtime();
     const auto r0 = Clock::now();
     renderer.Render(world.model(), world.data(), &rgb);
@@ -479,29 +488,45 @@ struct SimProcess::Impl {
     const int64_t render_end_utime = runtime::WallUtime();
     render_s += Seconds(r1 - r0);
     rendered_any = true;
-    VSGRASP_DEMAND(rgb.data == frame_msg.data.data());  // rendered in place
+    VSGRASP_DEMAND(rgb.data == bytes.data() + frame_pixels_offset);  // rendered in place
     const bool dropped = faults.NextFrameDropped(n);
     if (!dropped) {
       faults.AddNoise(&rgb);
-      // rgb's pixels are frame_msg.data (set up in the constructor), so the image
-      // is rendered in place and copied once, by the encoder, into a buffer that
-      // is reused: 921,600 bytes a frame, 30 to 200 times a second.
-      frame_msg.utime = utime;
-      frame_msg.seq = n;  // the source's frame counter: a dropped frame leaves a gap
-      std::vector<uint8_t> bytes = TakeBuffer();
-      bytes.resize(static_cast<size_t>(frame_msg.getEncodedSize()));
-      frame_msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+      SetFrameHeader(&bytes, utime, n);  // seq: the source's frame counter; a dropped frame leaves a gap
       pending.push_back({sim_us + faults.publish_delay_us(), std::move(bytes), n, utime, render_start_utime,
                          render_end_utime});
+    } else {
+      // Its pixels stay rgb's (the viewer's and the digest's last image) until
+      // the buffer is reused.
+      free_buffers.push_back(std::move(bytes));
     }
     image_s += Seconds(Clock::now() - r1);
   }
 
+  // A buffer holding an encoded CAMERA_IMAGE of this camera: a published one, or
+  // a copy of the template.
   std::vector<uint8_t> TakeBuffer() {
-    if (free_buffers.empty()) return {};
+    if (free_buffers.empty()) return frame_template;
     std::vector<uint8_t> b = std::move(free_buffers.back());
     free_buffers.pop_back();
     return b;
+  }
+
+  // utime and seq are image_t's first two fields: big-endian int64s after LCM's
+  // 8-byte fingerprint (CheckFrameHeaderLayout verifies that at start-up).
+  static void SetFrameHeader(std::vector<uint8_t>* bytes, int64_t utime, int64_t seq) {
+    __int64_t_encode_array(bytes->data(), 8, 8, &utime, 1);
+    __int64_t_encode_array(bytes->data(), 16, 8, &seq, 1);
+  }
+
+  void CheckFrameHeaderLayout() const {
+    std::vector<uint8_t> bytes = frame_template;
+    SetFrameHeader(&bytes, 0x0123456789abcdefLL, 0x7edcba9876543210LL);
+    bytes[frame_pixels_offset] = 0x5a;
+    vsgrasp_lcm::image_t decoded;
+    VSGRASP_DEMAND(decoded.decode(bytes.data(), 0, static_cast<int>(bytes.size())) == static_cast<int>(bytes.size()));
+    VSGRASP_DEMAND(decoded.utime == 0x0123456789abcdefLL && decoded.seq == 0x7edcba9876543210LL);
+    VSGRASP_DEMAND(decoded.size == frame_msg.size && decoded.data[0] == 0x5a && decoded.width == frame_msg.width);
   }
 
   void PublishPending(int64_t sim_us) {
@@ -725,8 +750,10 @@ struct SimProcess::Impl {
   double guard_wait_s = 0;                 // waited for ticks in it
   int busy_windows = 0;                    // consecutive seconds over the limit
   bool rt_fallen_back = false;
-  vsgrasp_lcm::image_t frame_msg{};  // the frame being captured; its data are rgb's pixels
-  cv::Mat rgb;                        // a header on frame_msg.data
+  vsgrasp_lcm::image_t frame_msg{};   // the frames' fields (its data are empty)
+  std::vector<uint8_t> frame_template;  // frame_msg encoded with black pixels
+  size_t frame_pixels_offset = 0;       // where the pixels start in an encoded frame
+  cv::Mat rgb;                          // the last frame: a header on a buffer's pixels
   bool rendered_any = false;
   struct PendingImage {
     int64_t publish_at_us;
