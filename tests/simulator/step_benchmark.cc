@@ -3,7 +3,9 @@
 // CONTENDER is SCENE_FILE[,key=value...] (default: simulator/models/home.xml);
 // keys override the loaded model's <option>: mpr_tolerance, mpr_iterations,
 // tolerance, iterations, noslip_iterations; filter=0 steps it with MuJoCo's
-// built-in contact filter instead of simulator/contact_filter.h's. Every contender runs the same scripted
+// built-in contact filter instead of simulator/contact_filter.h's; idle=1 starts
+// it as vsgrasp-sim without a scenario (base at the origin, arm at 0) and sends no
+// commands (the first contender decides which drive the others get compared in). Every contender runs the same scripted
 // drive (the base weaving forward/back and turning, the arm ramping between two
 // poses, the gripper opening and closing) with the real drivers (RobotSim), in
 // blocks of 1 simulated second alternated between contenders, so a changing load
@@ -113,8 +115,9 @@ struct Contender {
   double ncon_sum = 0, nefc_sum = 0;
   double max_part_mm = 0, end_part_mm = 0;
   long steps = 0;
-  bool filter = true;
-  bool identical = true;  // qpos and qvel equal to the first contender's, bit for bit, after every block  // simulator/contact_filter.h's filter, else MuJoCo's own
+  bool filter = true;     // simulator/contact_filter.h's filter, else MuJoCo's own
+  bool idle = false;      // vsgrasp-sim's start without a scenario: origin, arm at 0, no commands
+  bool identical = true;  // qpos and qvel equal to the first contender's after every block
 };
 
 void ApplyOverride(Contender* c, const std::string& kv) {
@@ -125,6 +128,8 @@ void ApplyOverride(Contender* c, const std::string& kv) {
   const double value = std::atof(kv.c_str() + eq + 1);
   if (key == "filter") {
     c->filter = value != 0;
+  } else if (key == "idle") {
+    c->idle = value != 0;
   } else if (key == "mpr_tolerance") {
     m->opt.mpr_tolerance = value;
   } else if (key == "mpr_iterations") {
@@ -148,8 +153,13 @@ std::unique_ptr<Contender> MakeContender(const std::string& spec) {
   std::getline(parts, file, ',');
   c->world = std::make_unique<World>(file.empty() ? World::DefaultSceneFile() : file);
   for (std::string kv; std::getline(parts, kv, ',');) ApplyOverride(c.get(), kv);
-  c->world->SetBasePose({0.5, 0.15, 0.0});
-  c->world->SetArmPositions({0, 0.25, 0, -1.75});
+  if (c->idle) {
+    c->world->SetArmPositions({0, 0, 0, 0});
+    c->world->SetBasePose({0, 0, 0});
+  } else {
+    c->world->SetBasePose({0.5, 0.15, 0.0});
+    c->world->SetArmPositions({0, 0.25, 0, -1.75});
+  }
   c->sim = std::make_unique<RobotSim>(c->world.get(), true);
   c->sim->base().CommandEnable(0.0);
   return c;
@@ -219,7 +229,7 @@ int main(int argc, char** argv) {
       RobotSim& sim = *c->sim;
       mjcb_contactfilter = c->filter ? (pairs ? TimedFilter : vsgrasp::sim::ContactFilter) : nullptr;
       for (int s = 0; s < per_block; ++s) {
-        if (c->steps % command_every == 0) Command(sim, sim.now_s());
+        if (!c->idle && c->steps % command_every == 0) Command(sim, sim.now_s());
         const auto t0 = Clock::now();
         sim.Step();
         c->step_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
