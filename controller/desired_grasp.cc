@@ -52,74 +52,79 @@ Eigen::Vector2d DesiredGrasp::DesiredPoint(const Eigen::Vector2d& mark_mm) const
 
 namespace {
 
-constexpr int kRingSides = 90;
+// The image of the circle of radius r_cm about the mark's centre, in the
+// mark's plane, as a dual conic of normalized image coordinates: with the
+// plane's homography H = [x_m y_m t] (camera frame), the circle's dual conic
+// diag(r^2, r^2, -1) maps to H diag(r^2, r^2, -1) H^T (Hartley & Zisserman,
+// 2nd ed., result 2.14). Closed form rather than a projected polygon:
+// SelectGraspStyle asks ~1000 of these a call, inside one control cycle, and
+// the 90-gon's 182 projections were most of its time (and 1e-3 off).
+struct ProjectedCircle {
+  bool in_front = false;  // the whole circle ahead of the camera: an ellipse
+  Eigen::Matrix3d dual = Eigen::Matrix3d::Zero();
+};
 
-// The 90-gon's vertices on the unit circle, computed once: SelectGraspStyle
-// projects the ring ~1000 times per call (74 styles, up to 16 standoffs each),
-// and the 182 sin/cos a call made were most of a 3 ms control cycle.
-const std::array<Eigen::Vector2d, kRingSides>& UnitCircle() {
-  static const std::array<Eigen::Vector2d, kRingSides> circle = [] {
-    std::array<Eigen::Vector2d, kRingSides> c;
-    for (int i = 0; i < kRingSides; ++i) {
-      const double a = 2.0 * M_PI * i / kRingSides;
-      c[i] = Eigen::Vector2d(std::cos(a), std::sin(a));
-    }
-    return c;
-  }();
-  return circle;
+ProjectedCircle ProjectCircle(const Transform& cam_T_mark, double r_cm) {
+  const Eigen::Vector3d x_m = cam_T_mark.linear().col(0), y_m = cam_T_mark.linear().col(1);
+  const Eigen::Vector3d t = cam_T_mark.translation();
+  ProjectedCircle pc;
+  // The circle's point nearest the image plane: z = t_z - r |(x_m.z, y_m.z)|.
+  pc.in_front = t.z() - r_cm * std::hypot(x_m.z(), y_m.z()) > 1e-6;
+  Eigen::Matrix3d H;
+  H.col(0) = x_m;
+  H.col(1) = y_m;
+  H.col(2) = t;
+  pc.dual = H * Eigen::Vector3d(r_cm * r_cm, r_cm * r_cm, -1.0).asDiagonal() * H.transpose();
+  return pc;
+}
+
+// Area of the ellipse with dual conic D: pi sqrt|det D| / |D_33|^(3/2) (for
+// x^2/a^2 + y^2/b^2 = 1, D = diag(a^2, b^2, -1): pi a b; invariant to D's scale).
+double EllipseArea(const Eigen::Matrix3d& D) {
+  return M_PI * std::sqrt(std::abs(D.determinant())) / std::pow(std::abs(D(2, 2)), 1.5);
+}
+
+// The ellipse's extent along image axis i (0: x, 1: y), normalized: the
+// tangent lines x_i = c, i.e. l = e_i - c e_3 with l^T D l = 0, solve
+// D_33 c^2 - 2 D_i3 c + D_ii = 0.
+void EllipseExtent(const Eigen::Matrix3d& D, int i, double* lo, double* hi) {
+  const double a = D(2, 2), b = D(i, 2), c = D(i, i);
+  const double root = std::sqrt(std::max(0.0, b * b - a * c));
+  const double c1 = (b - root) / a, c2 = (b + root) / a;
+  *lo = std::min(c1, c2);
+  *hi = std::max(c1, c2);
+}
+
+// Whether the projected circle lies wholly in the image, margin_px inside.
+bool EllipseInImage(const ProjectedCircle& pc, const CameraIntrinsics& K, double margin_px) {
+  if (!pc.in_front) return false;
+  double x_lo, x_hi, y_lo, y_hi;
+  EllipseExtent(pc.dual, 0, &x_lo, &x_hi);
+  EllipseExtent(pc.dual, 1, &y_lo, &y_hi);
+  return K.fx * x_lo + K.cx >= margin_px && K.fy * y_lo + K.cy >= margin_px &&
+         K.fx * x_hi + K.cx <= K.width - 1 - margin_px &&
+         K.fy * y_hi + K.cy <= K.height - 1 - margin_px;
 }
 
 // Whether the whole outer circle (radius D/2) of the mark at cam_T_mark lies in
-// the image with margin_px, in front of the camera: ProjectedRingArea's in_view
-// without the areas, stopping at the first vertex outside. MakeDesiredGrasp's
-// standoff search asks this at every standoff and needs the area only once.
+// the image with margin_px, in front of the camera: ProjectedRingArea's
+// in_view without the areas (MakeDesiredGrasp's standoff search asks it at
+// every standoff and needs the area only once).
 bool OuterCircleInView(const Transform& cam_T_mark, double diameter_mm, const CameraIntrinsics& K,
                        double margin_px) {
-  const double r_cm = diameter_mm / 20.0;
-  const Eigen::Vector3d x_m = cam_T_mark.linear().col(0), y_m = cam_T_mark.linear().col(1);
-  const Eigen::Vector3d t = cam_T_mark.translation();
-  for (const Eigen::Vector2d& u : UnitCircle()) {
-    const Eigen::Vector3d p = t + r_cm * (u.x() * x_m + u.y() * y_m);
-    if (!(p.z() > 1e-6)) return false;
-    const Eigen::Vector2d px = K.PixelFromNormalized({p.x() / p.z(), p.y() / p.z()});
-    if (px.x() < margin_px || px.y() < margin_px || px.x() > K.width - 1 - margin_px ||
-        px.y() > K.height - 1 - margin_px)
-      return false;
-  }
-  return true;
+  return EllipseInImage(ProjectCircle(cam_T_mark, diameter_mm / 20.0), K, margin_px);
 }
 
 }  // namespace
 
 double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
                          const CameraIntrinsics& K, double margin_px, bool* in_view) {
-  const std::array<Eigen::Vector2d, kRingSides>& unit = UnitCircle();
-  const double radii_cm[2] = {diameter_mm / 20.0, 0.4 * diameter_mm / 10.0};
-  const Eigen::Vector3d x_m = cam_T_mark.linear().col(0), y_m = cam_T_mark.linear().col(1);
-  const Eigen::Vector3d t = cam_T_mark.translation();
-  double areas[2] = {0.0, 0.0};
-  bool view = true;
-  for (int c = 0; c < 2; ++c) {
-    Eigen::Vector2d prev = Eigen::Vector2d::Zero();
-    for (int i = 0; i <= kRingSides; ++i) {
-      const Eigen::Vector2d& u = unit[i % kRingSides];
-      const Eigen::Vector3d p = t + radii_cm[c] * (u.x() * x_m + u.y() * y_m);
-      if (!(p.z() > 1e-6)) {
-        if (in_view != nullptr) *in_view = false;
-        return 0.0;
-      }
-      const Eigen::Vector2d px = K.PixelFromNormalized({p.x() / p.z(), p.y() / p.z()});
-      if (c == 0 && (px.x() < margin_px || px.y() < margin_px ||
-                     px.x() > K.width - 1 - margin_px || px.y() > K.height - 1 - margin_px)) {
-        view = false;
-      }
-      if (i > 0) areas[c] += prev.x() * px.y() - px.x() * prev.y();  // shoelace
-      prev = px;
-    }
-    areas[c] = 0.5 * std::abs(areas[c]);
-  }
-  if (in_view != nullptr) *in_view = view;
-  return areas[0] - areas[1];
+  const ProjectedCircle outer = ProjectCircle(cam_T_mark, diameter_mm / 20.0);
+  if (in_view != nullptr) *in_view = EllipseInImage(outer, K, margin_px);
+  if (!outer.in_front) return 0.0;
+  const ProjectedCircle inner = ProjectCircle(cam_T_mark, 0.4 * diameter_mm / 10.0);
+  // K is affine on normalized coordinates: areas scale by fx fy.
+  return K.fx * K.fy * (EllipseArea(outer.dual) - EllipseArea(inner.dual));
 }
 
 DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyle& style,

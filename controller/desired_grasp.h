@@ -199,10 +199,10 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
                                     char* reason = nullptr);
 
 /// Projected area (px^2) of the ring {0.4 D <= r <= D/2} of the mark seen from
-/// a camera at cam_T_mark: the outer minus the inner circle, each projected as
-/// a 90-gon (relative error ~1e-3, fine for a switching threshold). Sets
-/// *in_view to whether the whole outer circle lies in the image with `margin_px`,
-/// and returns 0 if any of it is behind the camera.
+/// a camera at cam_T_mark: the outer minus the inner circle's image ellipse,
+/// in closed form (their dual conics). Sets *in_view to whether the whole
+/// outer circle lies in the image with `margin_px`, and returns 0 (not in
+/// view) if any of it is behind the camera.
 double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
                          const CameraIntrinsics& K, double margin_px, bool* in_view);
 

@@ -171,6 +171,61 @@ TEST(FewestTurnsTest, ReversesToAGoalBehindAndEndsAtTheSamePose) {
   }
 }
 
+// The closed form (dual conics) against the ring projected as a 20000-gon,
+// over poses from face-on at 15 cm to 60 deg off at 80 cm, off-centre; and
+// the in-view answer against the polygon's, wherever the polygon is not
+// within half a pixel of the margin.
+TEST(DesiredGraspTest, ProjectedRingAreaMatchesADensePolygon) {
+  const CameraIntrinsics K;
+  const double diameter_mm = 50.0, margin_px = 4.0;
+  auto polygon = [&](const Transform& cam_T_mark, double r_cm, double* min_edge_px) {
+    constexpr int kSides = 20000;
+    double area = 0.0;
+    *min_edge_px = 1e300;
+    Eigen::Vector2d prev = Eigen::Vector2d::Zero();
+    for (int i = 0; i <= kSides; ++i) {
+      const double a = 2.0 * M_PI * i / kSides;
+      const Eigen::Vector3d p = cam_T_mark * Eigen::Vector3d(r_cm * std::cos(a), r_cm * std::sin(a), 0.0);
+      const Eigen::Vector2d px = K.PixelFromNormalized({p.x() / p.z(), p.y() / p.z()});
+      *min_edge_px = std::min({*min_edge_px, px.x(), px.y(), K.width - 1 - px.x(), K.height - 1 - px.y()});
+      if (i > 0) area += prev.x() * px.y() - px.x() * prev.y();
+      prev = px;
+    }
+    return 0.5 * std::abs(area);
+  };
+  int compared = 0, in_view_seen = 0, out_of_view_seen = 0;
+  for (double depth_cm : {15.0, 30.0, 80.0}) {
+    for (double tilt_rad : {0.0, 0.5, 1.05}) {
+      for (double off : {-0.25, 0.0, 0.2}) {
+        Transform cam_T_mark = Transform::Identity();
+        cam_T_mark.linear() = RotY(tilt_rad) * RotX(0.3 * tilt_rad);
+        cam_T_mark.translation() = Eigen::Vector3d(off * depth_cm, -0.5 * off * depth_cm, depth_cm);
+        double edge_outer = 0.0, edge_inner = 0.0;
+        const double expected = polygon(cam_T_mark, diameter_mm / 20.0, &edge_outer) -
+                                polygon(cam_T_mark, 0.4 * diameter_mm / 10.0, &edge_inner);
+        bool in_view = false;
+        const double area = ProjectedRingArea(cam_T_mark, diameter_mm, K, margin_px, &in_view);
+        EXPECT_NEAR(area / expected, 1.0, 1e-6) << depth_cm << " " << tilt_rad << " " << off;
+        if (std::abs(edge_outer - margin_px) > 0.5) {
+          EXPECT_EQ(in_view, edge_outer >= margin_px) << depth_cm << " " << tilt_rad << " " << off;
+          (in_view ? in_view_seen : out_of_view_seen)++;
+        }
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 27);
+  EXPECT_GT(in_view_seen, 5);
+  EXPECT_GE(out_of_view_seen, 3);
+  // Partly behind the camera: not in view, no area.
+  Transform behind = Transform::Identity();
+  behind.linear() = RotY(1.5);
+  behind.translation() = Eigen::Vector3d(0.0, 0.0, 1.0);
+  bool in_view = true;
+  EXPECT_EQ(ProjectedRingArea(behind, diameter_mm, K, margin_px, &in_view), 0.0);
+  EXPECT_FALSE(in_view);
+}
+
 TEST(DesiredGraspTest, GraspCentreFollowsThePayload) {
   const ServoConfig c;
   test::PlantObject o = test::MakeObject("Bx", '1', 100.0, 0.0, 10.0, 5, 6, 12);
