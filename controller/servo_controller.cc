@@ -1536,8 +1536,9 @@ void ServoController::StepLook(const ControllerInputs& in) {
 }
 
 void ServoController::StepMove(const ControllerInputs& in) {
-  if (PhaseTime() > config_.move_timeout_s) {
-    Fail("MOVE timed out after %.0f s", config_.move_timeout_s);
+  if (StageTime() > config_.move_timeout_s || PhaseTime() > config_.move_phase_timeout_s) {
+    Fail("MOVE timed out after %.0f s (%.0f s in its %s)", PhaseTime(), StageTime(),
+         stage_ == Stage::kMotion ? "motion" : stage_ == Stage::kVerifySweep ? "sweep" : "verification");
     return;
   }
   if (stage_ == Stage::kMotion) {
@@ -1576,19 +1577,26 @@ void ServoController::StepMove(const ControllerInputs& in) {
     const double look_s = sweep_stop_ == 0 ? config_.verify_look_s : config_.verify_sweep_look_s;
     if (snap.frames > 0 || Elapsed(rest_since_utime_) < config_.settle_s + look_s) return;
     // No view of the mark where c* should show it whole: the move missed by
-    // more than the image's half width (a turn's slip, mostly). Look around.
-    if (sweep_stop_ >= 2 * config_.verify_sweep_steps) {
-      Fail("MOVE: the mark is not in view at the pre-grasp, nor with the base turned up to "
-           "%.0f deg either way (odometry yaw scale %.3f)",
+    // more than the image's half width. Back off, then look around.
+    const bool back_off = config_.verify_backoff_cm > 0.0;
+    if (sweep_stop_ >= (back_off ? 1 : 0) + 2 * config_.verify_sweep_steps) {
+      Fail("MOVE: the mark is not in view at the pre-grasp, nor backed off %.0f cm and turned up "
+           "to %.0f deg either way (odometry yaw scale %.3f)",
+           back_off ? config_.verify_backoff_cm : 0.0,
            config_.verify_sweep_steps * config_.verify_sweep_step_rad * 180.0 / M_PI,
            odom_.yaw_scale());
       return;
     }
     if (sweep_stop_ == 0) sweep_yaw0_ = base_pose_.yaw_rad;
     ++sweep_stop_;
-    const double side = sweep_stop_ % 2 == 1 ? 1.0 : -1.0;
-    const double offset = side * ((sweep_stop_ + 1) / 2) * config_.verify_sweep_step_rad;
-    SetBaseGoal(WrapAngle(sweep_yaw0_ + offset - base_pose_.yaw_rad), 0.0, 0.0);
+    const int turn_stop = sweep_stop_ - (back_off ? 1 : 0);  // 0: the back-off
+    if (turn_stop == 0) {
+      SetBaseGoal(0.0, -config_.verify_backoff_cm, 0.0);
+    } else {
+      const double side = turn_stop % 2 == 1 ? 1.0 : -1.0;
+      const double offset = side * ((turn_stop + 1) / 2) * config_.verify_sweep_step_rad;
+      SetBaseGoal(WrapAngle(sweep_yaw0_ + offset - base_pose_.yaw_rad), 0.0, 0.0);
+    }
     EnterStage(Stage::kVerifySweep);
     return;
   }

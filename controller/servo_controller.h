@@ -232,7 +232,10 @@ struct ServoConfig {
   // MOVE.
   double arm_tolerance_rad = 0.01;
   double arm_rest_rad_s = 0.02;
+  /// A motion (or a stage of one) taking longer than this fails; MOVE as a
+  /// whole, its corrections and sweeps included, gets move_phase_timeout_s.
   double move_timeout_s = 60.0;
+  double move_phase_timeout_s = 150.0;
   /// Verification snapshots at the pre-grasp and corrective moves (an
   /// iterative look-and-move: each measures the camera's error to c* afresh).
   int max_corrections = 3;
@@ -245,13 +248,18 @@ struct ServoConfig {
   /// off, left the camera 5 cm and 17 deg from c*, the mark out of view).
   bool move_may_reverse = true;
   /// When the verification at the pre-grasp sees no frame of the mark for
-  /// verify_look_s, the base turns in place to look around the planned
-  /// heading, by +-verify_sweep_step_rad, +-2x, ... +-verify_sweep_steps x,
-  /// waiting verify_sweep_look_s at each stop for a frame of the mark, then
-  /// verifies and corrects from the first view of it. Seen nowhere: FAILED (a
-  /// grasp without a view closed the gripper on nothing). 0 steps: no sweep.
-  /// The defaults reach +-0.51 rad, more than the image's half width (0.37
-  /// rad), in ~20 s.
+  /// verify_look_s, the base backs off verify_backoff_cm (straight, 0: not),
+  /// then turns in place to look around the planned heading, by
+  /// +-verify_sweep_step_rad, +-2x, ... +-verify_sweep_steps x, waiting
+  /// verify_sweep_look_s at each stop for a frame of the mark, then verifies
+  /// and corrects from the first view of it. Seen nowhere: FAILED (a grasp
+  /// without a view closed the gripper on nothing). The defaults reach +-0.51
+  /// rad, more than the image's half width (0.37 rad), in ~25 s. Why back off
+  /// first: at the pre-grasp the mark is 20-30 cm from the camera, which the
+  /// arm holds ~50 cm ahead of the turning axis; a mark 11 cm beside its
+  /// place (campaign seed 2032 trial 7) stayed out of view with the base
+  /// turned 34 deg toward it, and is in view 15 cm further back.
+  double verify_backoff_cm = 15.0;
   double verify_look_s = 3.0;
   int verify_sweep_steps = 3;
   double verify_sweep_step_rad = 0.17;

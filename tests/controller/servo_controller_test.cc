@@ -799,30 +799,37 @@ TEST(ServoControllerTest, MoveFollowsTheLookAndMoveAnswer) {
   EXPECT_GE(fake.pose_calls, 2);  // LOOK, then the verification
 }
 
-// The move ends with the mark out of view: at its start the base turned
-// 0.35 rad more than its odometry says (as a turn's slip does), so it drives
-// and turns on a wrong heading. The verification looks around, finds the
-// mark, corrects from that view and the task completes. With the mark gone
-// the task fails with the reason instead of grasping blind.
+// The move ends with the mark out of view. "heading off": at its start the
+// base turned 0.35 rad more than its odometry says (as a turn's slip does),
+// so it drives and turns on a wrong heading. "beside": the base is 12 cm to
+// the side of where its odometry has it (in the simulator such a miss left
+// the mark out of view with the base turned 34 deg toward it, and backing
+// off found it; in this plant turning would do too). The verification looks
+// around, finds the mark, corrects from that view and the task completes.
+// With the mark gone the task fails with the reason instead of grasping blind.
 TEST(ServoControllerTest, VerificationWithoutAViewLooksAroundThenCorrects) {
-  for (const bool hide : {false, true}) {
-    SCOPED_TRACE(hide ? "mark gone" : "heading off");
+  for (const char* mode : {"heading off", "beside", "mark gone"}) {
+    SCOPED_TRACE(mode);
+    const std::string m = mode;
     Loop loop(TestConfig());
     StandardScene(&loop);
     loop.Send(FetchTask("Bx", '1'));
     ASSERT_TRUE(loop.RunUntil(Phase::kMove, 150.0)) << Reason(loop);
-    if (hide) {
+    if (m == "mark gone") {
       loop.plant.objects.clear();
+    } else if (m == "heading off") {
+      loop.plant.yaw += 0.35;  // the true pose only: the odometry does not see it
     } else {
-      loop.plant.yaw += 0.35;  // the true heading only: the odometry does not see it
+      loop.plant.x_cm -= 12.0 * std::sin(loop.plant.yaw);
+      loop.plant.y_cm += 12.0 * std::cos(loop.plant.yaw);
     }
     PhaseTrace trace;
-    if (hide) {
-      ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 100.0, &trace)) << trace.text;
+    if (m == "mark gone") {
+      ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 150.0, &trace)) << trace.text;
       EXPECT_EQ(trace.text, "MOVE>FAILED");
       EXPECT_TRUE(Contains(Reason(loop), "not in view at the pre-grasp")) << Reason(loop);
     } else {
-      ASSERT_TRUE(RunTraced(&loop, Phase::kGrasp, 100.0, &trace)) << trace.text << Reason(loop);
+      ASSERT_TRUE(RunTraced(&loop, Phase::kGrasp, 150.0, &trace)) << trace.text << Reason(loop);
       EXPECT_EQ(trace.text, "MOVE>GRASP");
       EXPECT_LT(loop.out.status.cam_error_cm, 1.0);
       ASSERT_TRUE(loop.RunUntil(Phase::kDone, 200.0)) << Reason(loop);
