@@ -31,10 +31,12 @@ double Quantile(std::vector<double> v, double q) {
   return v[k];
 }
 
-// A single mark of `spec` seen by the reference camera at `distance_mm`,
-// tilted by `tilt` about the image x axis and spun by `spin` about its normal,
-// pasted on a mid-grey background. Returns the image and mark-mm -> image H.
-cv::Mat RenderSingle(const MarkSpec& spec, double distance_mm, double tilt, double spin, Eigen::Matrix3d* image_H_plane) {
+// `texture` (a rendered mark, tex_H_plane its mark-mm -> texture px) seen by the
+// reference camera at `distance_mm`, tilted by `tilt` about the image x axis and
+// spun by `spin` about its normal, pasted on a mid-grey background. Returns the
+// image and mark-mm -> image H.
+cv::Mat RenderTextureSingle(const cv::Mat& texture, const cv::Matx33d& tex_H_plane, double distance_mm,
+                            double tilt, double spin, Eigen::Matrix3d* image_H_plane) {
   const cv::Matx33d Kc = test::ReferenceCameraK();
   Eigen::Matrix3d K;
   K << Kc(0, 0), 0, Kc(0, 2), 0, Kc(1, 1), Kc(1, 2), 0, 0, 1;
@@ -43,9 +45,6 @@ cv::Mat RenderSingle(const MarkSpec& spec, double distance_mm, double tilt, doub
   Eigen::Matrix3d P;
   P << R.col(0), R.col(1), distance_mm * ray;
   *image_H_plane = K * P;
-  const double ppm = 8;
-  const cv::Mat texture = RenderMark(spec, ppm, 2);
-  const cv::Matx33d tex_H_plane = MarkPlaneToRenderPixels(spec, ppm);
   Eigen::Matrix3d T;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) T(r, c) = tex_H_plane(r, c);
@@ -56,6 +55,13 @@ cv::Mat RenderSingle(const MarkSpec& spec, double distance_mm, double tilt, doub
   cv::Mat image(480, 640, CV_8UC3, cv::Scalar(110, 120, 130));
   cv::warpPerspective(texture, image, warp, image.size(), cv::INTER_AREA, cv::BORDER_TRANSPARENT);
   return image;
+}
+
+// A single mark of `spec`, rendered at 8 px/mm, as RenderTextureSingle sees it.
+cv::Mat RenderSingle(const MarkSpec& spec, double distance_mm, double tilt, double spin, Eigen::Matrix3d* image_H_plane) {
+  const double ppm = 8;
+  return RenderTextureSingle(RenderMark(spec, ppm, 2), MarkPlaneToRenderPixels(spec, ppm), distance_mm,
+                             tilt, spin, image_H_plane);
 }
 
 // The image pixel of a point of an 80 mm mark given in mark diameters (mark mm
@@ -232,23 +238,9 @@ TEST(CodeReader, AGridAModuleOffOnOneSideDecodesOnTheFinderHypothesis) {
   const cv::Matx23d M(1, 0, 0, shear, 1, -shear * x_tl);
   cv::warpAffine(code, texture(box), M, box.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                  cv::Scalar(255, 255, 255));
-  // Seen by the reference camera, as RenderSingle does.
-  const cv::Matx33d Kc = test::ReferenceCameraK();
-  Eigen::Matrix3d K;
-  K << Kc(0, 0), 0, Kc(0, 2), 0, Kc(1, 1), Kc(1, 2), 0, 0, 1;
-  const Eigen::Matrix3d R = RotX(0.3) * RotZ(0.2);
-  const Eigen::Vector3d ray = (K.inverse() * Eigen::Vector3d(320, 240, 1)).normalized();
-  Eigen::Matrix3d P;
-  P << R.col(0), R.col(1), 450 * ray;
-  Eigen::Matrix3d T;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) T(r, c) = tex_H_plane(r, c);
-  const Eigen::Matrix3d W = K * P * T.inverse();
-  cv::Matx33d warp;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) warp(r, c) = W(r, c);
-  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(110, 120, 130));
-  cv::warpPerspective(texture, image, warp, image.size(), cv::INTER_AREA, cv::BORDER_TRANSPARENT);
+  // Seen by the reference camera as RenderSingle sees a mark.
+  Eigen::Matrix3d image_H_plane;
+  const cv::Mat image = RenderTextureSingle(texture, tex_H_plane, 450, 0.3, 0.2, &image_H_plane);
 
   RingDetector rings_detector;
   std::vector<RingDetection> rings;
@@ -270,7 +262,6 @@ TEST(CodeReader, AGridAModuleOffOnOneSideDecodesOnTheFinderHypothesis) {
   // The corrected homography puts the top-right finder's centre (id 11) where
   // it is printed: one module below its unsheared place.
   const cv::Point2d tr_sheared(0.25 - 3.5 / 42.0, -0.25 + 3.5 / 42.0 + 1.0 / 42.0);  // units of D
-  const Eigen::Matrix3d image_H_plane = K * P;
   const Eigen::Vector3d t = image_H_plane * Eigen::Vector3d(tr_sheared.x * 80, tr_sheared.y * 80, 1);
   bool found = false;
   for (const MarkPoint& p : reading.points)
