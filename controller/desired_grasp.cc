@@ -106,15 +106,6 @@ bool EllipseInImage(const ProjectedCircle& pc, const CameraIntrinsics& K, double
          K.fy * y_hi + K.cy <= K.height - 1 - margin_px;
 }
 
-// Whether the whole outer circle (radius D/2) of the mark at cam_T_mark lies in
-// the image with margin_px, in front of the camera: ProjectedRingArea's
-// in_view without the areas (MakeDesiredGrasp's standoff search asks it at
-// every standoff and needs the area only once).
-bool OuterCircleInView(const Transform& cam_T_mark, double diameter_mm, const CameraIntrinsics& K,
-                       double margin_px) {
-  return EllipseInImage(ProjectCircle(cam_T_mark, diameter_mm / 20.0), K, margin_px);
-}
-
 }  // namespace
 
 double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
@@ -206,11 +197,9 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
     }
     g.features.center_normalized =
         Eigen::Vector2d(center.x() / center.z(), center.y() / center.z());
-    if (OuterCircleInView(g.cam_star_T_mark, g.diameter_mm, K, config.image_margin_px)) {
-      g.features.area = ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K,
-                                          config.image_margin_px, &g.ring_in_view);
-      if (g.ring_in_view && g.features.area > 0.0) break;
-    }
+    g.features.area = ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K,
+                                        config.image_margin_px, &g.ring_in_view);
+    if (g.ring_in_view && g.features.area > 0.0) break;
     if (standoff + 1.0 > config.max_standoff_cm + 1e-9) {
       SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, %s, standoff up to %.0f cm)",
                 style.pitch_rad * 180.0 / M_PI, style.x_e_along_mark_x ? "x_E = x_m" : "x_E = -x_m",
