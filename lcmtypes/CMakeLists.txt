@@ -55,6 +55,8 @@ add_custom_target(vsgrasp_lcmtypes_python ALL DEPENDS ${py_out})
 # add_jar builds by default (ALL) already.
 
 # vsgrasp_runtime: what every process needs on the protocol (LCM URL, stop
-# signals, heartbeats, wall or simulated clock). See runtime/runtime.h.
-add_library(vsgrasp_runtime runtime/runtime.cc)
-target_link_libraries(vsgrasp_runtime PUBLIC vsgrasp_lcmtypes)
+# signals, heartbeats, wall or simulated clock; a publishing thread fed by a
+# lock-free queue). See runtime/runtime.h, runtime/publish_queue.h.
+find_package(Threads REQUIRED)
+add_library(vsgrasp_runtime runtime/runtime.cc runtime/publish_queue.cc)
+target_link_libraries(vsgrasp_runtime PUBLIC vsgrasp_lcmtypes Threads::Threads)

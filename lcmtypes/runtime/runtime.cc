@@ -267,14 +267,18 @@ void HeartbeatPublisher::SetLoopStats(double loop_rate_hz, int64_t overruns) {
 }
 
 void HeartbeatPublisher::Tick(int64_t now_utime, bool force) {
-  if (!force && now_utime < next_utime_) return;
+  if (const vsgrasp_lcm::heartbeat_t* msg = Due(now_utime, force)) lcm_->publish(channel_, msg);
+}
+
+const vsgrasp_lcm::heartbeat_t* HeartbeatPublisher::Due(int64_t now_utime, bool force) {
+  if (!force && now_utime < next_utime_) return nullptr;
   // Stay on the period grid, but never try to catch up a backlog.
   next_utime_ = (now_utime - next_utime_ > period_us_) ? now_utime + period_us_
                                                        : next_utime_ + period_us_;
   msg_.utime = now_utime;
   msg_.errors = errors_;
-  lcm_->publish(channel_, &msg_);
-  ++msg_.seq;
+  msg_.seq = sent_++;
+  return &msg_;
 }
 
 Clock::Clock(lcm::LCM* lcm, bool use_sim_clock, std::string process)

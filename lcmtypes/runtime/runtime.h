@@ -99,6 +99,10 @@ class HeartbeatPublisher {
 
   /// Publishes when one is due at `now_utime` (or always when `force`).
   void Tick(int64_t now_utime, bool force = false);
+  /// Tick's bookkeeping without the publishing: the heartbeat due at
+  /// `now_utime` (or now when `force`), for the caller to publish on
+  /// channel() its own way (a PublishQueue), or nullptr when none is due.
+  const vsgrasp_lcm::heartbeat_t* Due(int64_t now_utime, bool force = false);
 
   const std::string& channel() const { return channel_; }
 
@@ -109,6 +113,7 @@ class HeartbeatPublisher {
   int64_t next_utime_ = 0;
   vsgrasp_lcm::heartbeat_t msg_{};
   int64_t errors_ = 0;
+  int64_t sent_ = 0;
 };
 
 /// The protocol's time: the wall clock, or SIM_CLOCK when `use_sim_clock`. In
