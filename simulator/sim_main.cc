@@ -4,7 +4,7 @@
 //
 //   vsgrasp-sim [--scenario FILE] [--seed N] [--realtime | --fast] [--duration S]
 //               [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] [--view]
-//               [--frame-log FILE] [--rt-priority P]
+//               [--frame-log FILE] [--rt-priority P] [--clock-every MS]
 //
 // Exit codes: 0 done, 2 bad arguments or scenario (or --view without a display),
 // 3 an internal error, 4 a --sync process stopped acknowledging.
@@ -98,6 +98,12 @@ Options ParseOptions(int argc, char** argv) {
     } else if (a == "--sync") {
       while (args.HasValue()) o.sim.sync.push_back(args.Value());
       if (o.sim.sync.empty()) throw CliError("--sync needs at least one process name");
+    } else if (a == "--clock-every") {
+      const double ms = cli::ParseFiniteDouble(args.Value(), "--clock-every");
+      if (ms < 0 || ms > 1000 || ms != std::floor(ms)) {
+        throw CliError("--clock-every must be a whole number of ms in [0, 1000] (0: every tick)");
+      }
+      o.sim.clock_every_ticks = static_cast<int>(ms);
     } else if (a == "--frame-log") {
       o.sim.frame_log = args.Value();
     } else if (a == "--rt-priority") {
@@ -110,10 +116,13 @@ Options ParseOptions(int argc, char** argv) {
       std::printf(
           "usage: vsgrasp-sim [--scenario FILE] [--seed N] [--realtime | --fast] [--duration S]\n"
           "                   [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] [--view]\n"
-          "                   [--frame-log FILE] [--rt-priority P]\n"
+          "                   [--frame-log FILE] [--rt-priority P] [--clock-every MS]\n"
           "  --fast --sync NAME...   wait for SIM_CLOCK_ACK from each NAME every tick\n"
           "  --sync-startup-timeout  seconds to wait for the first ack of each (default 60)\n"
           "  --sync-timeout          seconds per tick after that (default 10)\n"
+          "  --clock-every MS        --fast: SIM_CLOCK (and the --sync wait) only on multiples of MS ms,\n"
+          "                          ticks that publish state or a frame, and the tick after each\n"
+          "                          ground truth (default 0: every tick; README, \"Sparse SIM_CLOCK\")\n"
           "  --view                  a window (needs DISPLAY)\n"
           "  --frame-log FILE        CSV: each published frame's render and publish wall times\n"
           "  --rt-priority P         --realtime: SCHED_FIFO P for every thread (default 40; 0: normal priority)\n"
@@ -124,6 +133,7 @@ Options ParseOptions(int argc, char** argv) {
     }
   }
   if (!o.sim.sync.empty() && !o.sim.fast) throw CliError("--sync needs --fast (real time is paced by the wall clock)");
+  if (o.sim.clock_every_ticks > 0 && !o.sim.fast) throw CliError("--clock-every needs --fast (there is no SIM_CLOCK in real time)");
   // --fast runs flat out: at SCHED_FIFO it would take a core from everything else.
   if (o.sim.fast && o.rt_priority > 0) throw CliError("--rt-priority needs --realtime (--fast never sleeps)");
   if (o.rt_priority < 0) o.rt_priority = o.sim.fast ? 0 : kDefaultRtPriority;

@@ -247,7 +247,8 @@ json SimSummary::ToJson() const {
           {"render_share", wall_s > 0 ? render_s / wall_s : 0.0},
           {"physics_share", wall_s > 0 ? physics_s / wall_s : 0.0},
           {"image_share", wall_s > 0 ? image_s / wall_s : 0.0},
-          {"receive_share", wall_s > 0 ? receive_s / wall_s : 0.0}};
+          {"receive_share", wall_s > 0 ? receive_s / wall_s : 0.0},
+          {"clock_ticks", clock_ticks}};
 }
 
 struct SimProcess::Impl {
@@ -334,6 +335,17 @@ struct SimProcess::Impl {
     heartbeat_tick = tick;
   }
 
+  // Whether `tick` (--fast) gets a SIM_CLOCK and the --sync wait: every tick, or
+  // with --clock-every MS only tick 0 (the start-up hello), the multiples of MS,
+  // the ticks on which state messages or a frame went out (`published`), and
+  // the tick after each SIM_GROUND_TRUTH (simulator/README.md, "Sparse
+  // SIM_CLOCK"). Which ticks these are depends on simulated time alone, so the
+  // choice is the same on every run.
+  bool ClockTick(int64_t tick, bool published) const {
+    const int every = opt.clock_every_ticks;
+    return every <= 0 || tick == 0 || tick % every == 0 || published || tick == ground_truth_tick + 1;
+  }
+
   // Waits for every --sync process to acknowledge `tick`. The first
   // acknowledgement of each process falls under the start-up timeout, during which
   // heartbeats and (for tick 0) SIM_CLOCK are repeated every 100 ms of wall time, so
@@ -405,6 +417,7 @@ struct SimProcess::Impl {
         msg.modules.push_back(m);
       }
       lcm->publish(channels::kArmStatus, &msg);
+      ++state_messages;
     }
     if (tick_now % 20 == 0) {  // BASE_STATUS, GRIPPER_STATUS, SIM_GROUND_TRUTH: 50 Hz
       vsgrasp_lcm::base_status_t b{};
@@ -422,6 +435,7 @@ struct SimProcess::Impl {
       b.last_command_applied_utime = trace.applied_utime;
       b.last_command_source_image_utime = trace.source_image_utime;
       lcm->publish(channels::kBaseStatus, &b);
+      ++state_messages;
 
       vsgrasp_lcm::gripper_status_t g{};
       g.utime = utime;
@@ -433,6 +447,7 @@ struct SimProcess::Impl {
       g.error_code = 0;
       g.object_detected = robot.gripper().object_detected();
       lcm->publish(channels::kGripperStatus, &g);
+      ++state_messages;
 
       vsgrasp_lcm::ground_truth_t gt{};
       gt.utime = utime;
@@ -456,6 +471,8 @@ struct SimProcess::Impl {
       }
       gt.num_objects = static_cast<int32_t>(gt.objects.size());
       lcm->publish(channels::kSimGroundTruth, &gt);
+      ++state_messages;
+      ground_truth_tick = tick_now;
     }
     // CAMERA_IMAGE at 30 Hz: frame n is captured at n / 30 s (the tick it falls in).
     const int64_t frame_us = (frames * kFramePeriodNumUs + kFrameRateHz - 1) / kFrameRateHz;
@@ -535,6 +552,7 @@ struct SimProcess::Impl {
         const std::vector<uint8_t>& bytes = pending[i].bytes;
         const int64_t publish_start_utime = runtime::WallUtime();
         lcm->publish(channels::kCameraImage, bytes.data(), static_cast<unsigned int>(bytes.size()));
+        ++state_messages;
         if (frame_log != nullptr) {
           const PendingImage& f = pending[i];
           std::fprintf(frame_log, "%lld,%lld,%lld,%lld,%lld,%lld\n", static_cast<long long>(f.seq),
@@ -572,6 +590,7 @@ struct SimProcess::Impl {
       info.num_distortion = 5;
       info.distortion.assign(5, 0.0);  // the simulated lens is an ideal pinhole
       lcm->publish(channels::kCameraInfo, &info);
+      ++state_messages;
     }
   }
 
@@ -613,11 +632,15 @@ struct SimProcess::Impl {
         while (world.time_s() < t - 1e-9) robot.Step();
         physics_s += Seconds(Clock::now() - s0);
         InjectFaults(t);
+        const int64_t messages_before = state_messages;
         if (tick > 0) PublishState(sim_us);
-        PublishClock(tick);
-        if (!WaitForAcks(tick)) {
-          summary.exit_code = 4;
-          break;
+        if (ClockTick(tick, state_messages != messages_before)) {
+          PublishClock(tick);
+          ++clock_ticks;
+          if (!WaitForAcks(tick)) {
+            summary.exit_code = 4;
+            break;
+          }
         }
         if (!synced_once) {
           synced_once = true;
@@ -663,6 +686,7 @@ struct SimProcess::Impl {
     summary.wall_s = Seconds(Clock::now() - wall_start);
     summary.sim_s = world.time_s();
     summary.ticks = tick;
+    summary.clock_ticks = clock_ticks;
     summary.frames = frames;
     summary.frames_published = frames_published;
     summary.frames_dropped = faults.dropped();
@@ -743,6 +767,9 @@ struct SimProcess::Impl {
   Clock::time_point wall_start, last_heartbeat, last_view;
   int64_t wall_start_utime = 0;
   int64_t tick = 0, heartbeat_tick = 0, frames = 0, frames_published = 0, frames_skipped = 0, late_frames = 0;
+  // --clock-every: state messages and frames published so far, and the tick of
+  // the latest SIM_GROUND_TRUTH (which tick is a clock tick: ClockTick).
+  int64_t state_messages = 0, ground_truth_tick = -1, clock_ticks = 0;
   int64_t seq_base = 0, seq_arm = 0, seq_grip = 0;
   double render_s = 0, physics_s = 0, image_s = 0, receive_s = 0;
   bool error_injected = false;

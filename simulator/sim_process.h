@@ -40,6 +40,12 @@ struct SimOptions {
   /// stderr: on a machine too slow for real time the simulator would otherwise
   /// keep both cores from everything else. <= 0: never (normal priority).
   double rt_overload_busy_fraction = 0;
+  /// --fast --clock-every MS (simulator/README.md, "Sparse SIM_CLOCK"): > 0
+  /// publishes SIM_CLOCK, and waits for the --sync acknowledgements, only on
+  /// tick 0, ticks that are multiples of MS, ticks on which the simulator
+  /// publishes a state message or a frame, and the tick after each
+  /// SIM_GROUND_TRUTH; the other ticks are stepped in silence. 0: every tick.
+  int clock_every_ticks = 0;
 };
 
 /// Raises every thread of this process that runs at SCHED_OTHER to SCHED_FIFO
@@ -63,6 +69,7 @@ struct SimSummary {
   int exit_code = 0;     // 0, or 4 for a --sync timeout
   double sim_s = 0, wall_s = 0;
   int64_t ticks = 0;
+  int64_t clock_ticks = 0;       // --fast: ticks on which SIM_CLOCK was published
   int64_t frames = 0;            // captured (rendered)
   int64_t frames_published = 0;
   int64_t frames_dropped = 0;    // by the scenario's faults

@@ -9,6 +9,10 @@
 // by then made its survey turn (about 16 s, measuring the track slip on every
 // frame) and approached, so the controller has closed the loop on hundreds of
 // detections.
+//
+// The simulator publishes SIM_CLOCK only on the ticks a process acts on
+// (simulator/README.md, "Sparse SIM_CLOCK"); a third run with every 1 ms tick
+// (--every-tick, the full protocol) must be the same run, verdict and digest.
 
 #include <unistd.h>
 
@@ -48,6 +52,13 @@ TEST(EpisodeTest, SameSeedGivesTheSameClosedLoopRunBitForBit) {
   EXPECT_EQ(a["phase_reached"], b["phase_reached"]);
   EXPECT_EQ(a["time_s"], b["time_s"]);
   EXPECT_EQ(a["reason"], b["reason"]);
+
+  json full = RunEpisode(args + " --every-tick");
+  ASSERT_TRUE(full.is_object()) << full.dump();
+  json sparse = a;
+  sparse.erase("run_folder");
+  full.erase("run_folder");
+  EXPECT_EQ(sparse, full) << sparse.dump() << "\n" << full.dump();
 }
 
 }  // namespace

@@ -21,8 +21,11 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -45,7 +48,11 @@ constexpr char kUsage[] =
     "  --timeout S          simulated seconds before the episode counts as failed (240)\n"
     "  --config NAME        controller configuration: default | paper\n"
     "  --depth-guess-scale F  passed to the controller: its depth guess Z* times F, in [0.5, 2]\n"
-    "  --run-dir DIR        where the run folder goes (default runs/episodes)\n";
+    "  --run-dir DIR        where the run folder goes (default runs/episodes)\n"
+    "  --every-tick         SIM_CLOCK on every 1 ms tick (the full protocol; the default\n"
+    "                       publishes it only on the ticks a process acts on: the same run)\n"
+    "  --lcm-port P         the episode's own udpm port (default: the first free one from\n"
+    "                       7700 + pid % 1000 on; an episode never shares a bus)\n";
 
 struct Options {
   std::string scenario, object = "Wb1", config = "default", run_dir = "runs/episodes";
@@ -55,6 +62,8 @@ struct Options {
   double depth_guess_scale = 1.0;
   bool judge = false;
   std::string result_path;
+  int lcm_port = 0;  // 0: chosen (FreeUdpPort)
+  bool every_tick = false;
 };
 
 Options Parse(int argc, char** argv) {
@@ -93,6 +102,14 @@ Options Parse(int argc, char** argv) {
       }
     } else if (a == "--run-dir") {
       o.run_dir = args.Value();
+    } else if (a == "--lcm-port") {
+      const double port = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--lcm-port");
+      if (port < 1024 || port > 65535 || port != static_cast<int>(port)) {
+        throw CliError("--lcm-port: expected a whole number in [1024, 65535]");
+      }
+      o.lcm_port = static_cast<int>(port);
+    } else if (a == "--every-tick") {
+      o.every_tick = true;
     } else if (a == "--judge") {
       o.judge = true;
     } else if (a == "--result") {
@@ -118,6 +135,11 @@ class Judge {
         judge_(o.object, o.deliver[0], o.deliver[1], o.deliver[2], Criteria(o)) {
     lcm_->subscribe(vsgrasp::channels::kSimGroundTruth, &Judge::OnTruth, this);
     lcm_->subscribe(vsgrasp::channels::kServoStatus, &Judge::OnStatus, this);
+  }
+
+  /// Every channel the judge subscribes to (its own and its Clock's).
+  static std::vector<std::string> Channels() {
+    return {vsgrasp::channels::kSimGroundTruth, vsgrasp::channels::kServoStatus, vsgrasp::channels::kSimClock};
   }
 
   static vsgrasp::EpisodeCriteria Criteria(const Options& o) {
@@ -213,6 +235,41 @@ std::string SelfPath() {
 
 std::string Quote(const std::string& s) { return "'" + s + "'"; }
 
+// The UDP ports some socket on this machine is bound to (/proc/net/udp and
+// udp6: "sl local_address:port ..." in hex). Every member of an LCM udpm bus
+// binds the bus's port, so a port in this set is somebody's bus.
+std::set<int> BoundUdpPorts() {
+  std::set<int> ports;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    std::ifstream in(table);
+    std::string line;
+    std::getline(in, line);  // the header
+    while (std::getline(in, line)) {
+      std::istringstream fields(line);
+      std::string slot, local;
+      if (!(fields >> slot >> local)) continue;
+      const size_t colon = local.rfind(':');
+      if (colon == std::string::npos) continue;
+      ports.insert(static_cast<int>(std::strtol(local.c_str() + colon + 1, nullptr, 16)));
+    }
+  }
+  return ports;
+}
+
+// The episode's udpm port: the first one in [7700, 8700) from 7700 + pid % 1000
+// on that no socket is bound to, so an episode never joins a running system's
+// or another episode's bus (on Linux a udpm socket hears every group on its
+// port, so the port, not the group address, is what separates buses).
+int FreeUdpPort() {
+  const std::set<int> bound = BoundUdpPorts();
+  const int first = static_cast<int>(getpid() % 1000);
+  for (int k = 0; k < 1000; ++k) {
+    const int port = 7700 + (first + k) % 1000;
+    if (!bound.count(port)) return port;
+  }
+  throw std::runtime_error("no free UDP port in [7700, 8700) for the episode's LCM bus");
+}
+
 // Shortest text that reads back as the same double.
 std::string Num(double v) {
   char buf[32];
@@ -263,10 +320,17 @@ int RunEpisode(const Options& o) {
   fs::create_directories(folder, ec);
   if (ec) throw CliError("cannot create " + folder.string() + ": " + ec.message());
 
+  // The simulator publishes SIM_CLOCK only on the ticks a synced process acts
+  // on (simulator/README.md, "Sparse SIM_CLOCK"): the controller's 100 Hz cycle
+  // (--clock-every 10: its default rate, which the episode never changes),
+  // perception's frames, the judge's tick after each ground truth. The episode
+  // is the same tick for tick as with every 1 ms tick, at a sixth of the
+  // round trips.
   std::ostringstream launch;
   launch << "# written by vsgrasp-episode\n[launch]\nrecord = true\nrecord_exclude = CAMERA_IMAGE\n"
          << "status_interval_s = 0\n\n"
-         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER JUDGE --seed "
+         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER JUDGE --clock-every "
+         << (o.every_tick ? 0 : 10) << " --seed "
          << o.seed << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
          << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n"
          << "[process perception]\ncommand = vsgrasp-perception --sim-clock\nafter = sim\n\n"
@@ -281,8 +345,11 @@ int RunEpisode(const Options& o) {
   std::ofstream(launch_file) << launch.str();
 
   // Its own LCM port, so an episode never mixes with a running system or
-  // another episode.
-  const int port = 7700 + static_cast<int>(getpid() % 1000);
+  // another episode (FreeUdpPort; vsgrasp-campaign --jobs passes one per job).
+  if (o.lcm_port > 0 && BoundUdpPorts().count(o.lcm_port)) {
+    throw CliError("--lcm-port " + std::to_string(o.lcm_port) + ": a socket is already bound to it (another LCM bus?)");
+  }
+  const int port = o.lcm_port > 0 ? o.lcm_port : FreeUdpPort();
   const std::string url = "udpm://239.255.76.67:" + std::to_string(port) +
                           "?ttl=0&recv_buf_size=4194304";
   const fs::path log = folder / "launch.log";
@@ -324,8 +391,16 @@ int Main(int argc, char** argv) {
   if (o.judge) {
     if (o.result_path.empty()) throw CliError("--judge needs --result FILE");
     vsgrasp::runtime::InstallStopHandlers();
+    const std::string url = vsgrasp::runtime::LcmUrl();
+    const std::vector<int> inherited = vsgrasp::runtime::UdpmReceiveSockets(url);
     auto lcm = vsgrasp::runtime::OpenLcm();
     Judge judge(o, lcm.get());
+    // Only its inputs reach the judge: on udpm the kernel otherwise hands it
+    // every camera image and every process's SIM_CLOCK_ACK, three a tick.
+    if (url.rfind("udpm://", 0) == 0) {
+      const std::string why = vsgrasp::runtime::FilterUdpmReceive(url, Judge::Channels(), 4, inherited);
+      if (!why.empty()) std::fprintf(stderr, "vsgrasp-episode --judge: receiving every message: %s\n", why.c_str());
+    }
     return judge.Run();
   }
   return RunEpisode(o);
