@@ -331,6 +331,21 @@ std::vector<json> ReadJsonl(const fs::path& path) {
   return lines;
 }
 
+TEST(CampaignPortsTest, ReadsTheBoundPortsOfProcNetUdp) {
+  const std::string text =
+      "   sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  timeout inode ref pointer "
+      "drops\n"
+      "  120: 00000000:1E14 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 4221 2 "
+      "0000000000000000 0\n"
+      "  931: 3500007F:0035 00000000:0000 07 00000000:00000000 00:00000000 00000000   102        0 1712 2 "
+      "0000000000000000 0\n"
+      "  57: 00000000000000000000000000000000:22C4 00000000000000000000000000000000:0000 07 00000000:00000000 "
+      "00:00000000 00000000 0 0 99 2 0000000000000000 0\n"
+      "garbage line\n";
+  EXPECT_EQ(PortsOfProcNetUdp(text), (std::set<int>{0x1E14, 53, 0x22C4}));
+  EXPECT_TRUE(PortsOfProcNetUdp("").empty());
+}
+
 class CampaignCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -425,6 +440,43 @@ TEST_F(CampaignCliTest, AWallClockTimeoutStopsTheEpisode) {
   EXPECT_LT(lines[0]["wall_s"].get<double>(), 40.0);
   const json summary = LastJsonLine(r.out);
   EXPECT_EQ(summary["configs"]["default"]["failures"]["UNKNOWN"]["count"], 1);
+}
+
+// --jobs 2 runs two episodes at once, each on its own LCM bus: the trials are
+// the same as one at a time (verdicts and simulator digests equal; a bus shared
+// by the two would mix their commands and clocks), recorded in trial order,
+// and --resume adds the missing trial after them. 2 simulated seconds a trial.
+TEST_F(CampaignCliTest, JobsRunTheSameTrialsAsOneAtATime) {
+  const std::string common = "--seed 11 --timeout 2 --no-plots ";
+  const fs::path one = dir_ / "one", two = dir_ / "two";
+  const auto a = test::RunTool("vsgrasp-campaign", common + "--trials 2 --jobs 1 --out " + one.string());
+  ASSERT_EQ(a.exit_code, 0) << a.out << a.err;
+  const auto b = test::RunTool("vsgrasp-campaign", common + "--trials 2 --jobs 2 --out " + two.string());
+  ASSERT_EQ(b.exit_code, 0) << b.out << b.err;
+  const auto c = test::RunTool("vsgrasp-campaign", common + "--trials 3 --jobs 2 --resume --out " + two.string());
+  ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
+  EXPECT_EQ(c.err.find("trial 0 default: seed"), std::string::npos) << c.err;  // not rerun
+  const auto serial = ReadJsonl(one / "trials.jsonl");
+  const auto parallel = ReadJsonl(two / "trials.jsonl");
+  ASSERT_EQ(serial.size(), 2u);
+  ASSERT_EQ(parallel.size(), 3u);
+  // What may differ between runs: where the files went and how long it took.
+  auto outcome = [](json t) {
+    t.erase("wall_s");
+    t.erase("trial_dir");
+    t["episode"].erase("run_folder");
+    return t;
+  };
+  std::set<std::string> digests;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(parallel[k]["trial"], k);
+    EXPECT_TRUE(parallel[k]["episode"]["sim_digest"].is_string()) << parallel[k].dump();
+    EXPECT_TRUE(parallel[k]["process_failure"].is_null()) << parallel[k].dump();
+    digests.insert(parallel[k]["episode"]["sim_digest"].dump());
+    if (k < 2) EXPECT_EQ(outcome(serial[k]), outcome(parallel[k])) << serial[k].dump() << "\n" << parallel[k].dump();
+  }
+  EXPECT_EQ(digests.size(), 3u);  // three different trials
+  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 1 --seed 1 --jobs 0").exit_code, 2);
 }
 
 // vsgrasp-episode hands its --depth-guess-scale to the controller (and only

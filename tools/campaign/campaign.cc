@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -257,6 +258,25 @@ std::optional<double> TrialRecord::TimeS() const { return NumberAt(episode, "tim
 std::optional<double> TrialRecord::Drawn(const std::string& key) const {
   if (!episode.is_object() || !episode.contains("randomized")) return std::nullopt;
   return NumberAt(episode["randomized"], key);
+}
+
+
+std::set<int> PortsOfProcNetUdp(const std::string& text) {
+  std::set<int> ports;
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);  // the header
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string slot, local;
+    if (!(fields >> slot >> local) || slot.empty() || slot.back() != ':') continue;
+    const size_t colon = local.rfind(':');
+    if (colon == std::string::npos || colon + 1 >= local.size()) continue;
+    char* end = nullptr;
+    const long port = std::strtol(local.c_str() + colon + 1, &end, 16);
+    if (*end == '\0' && port > 0 && port <= 65535) ports.insert(static_cast<int>(port));
+  }
+  return ports;
 }
 
 json TrialToJson(const TrialRecord& r) {

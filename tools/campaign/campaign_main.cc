@@ -1,14 +1,16 @@
 // vsgrasp-campaign: N randomized simulated episodes, a table and a JSON summary.
 //
 //   vsgrasp-campaign --trials N --seed S [--config default|paper|both] [--scenario FILE]
-//                    [--timeout S] [--wall-timeout S] [--out DIR] [--resume]
+//                    [--timeout S] [--wall-timeout S] [--out DIR] [--resume] [--jobs N]
 //   vsgrasp-campaign --summarize DIR
 //
 // Trial i runs vsgrasp-episode with the seed TrialSeed(S, i) and what
 // DrawTrial(S, i) drew (object, depth guess scale; tools/campaign/campaign.h),
 // on a scenario whose randomize.target is that object (the simulator draws the
-// start pose, lighting and slip from the seed). Each finished trial is appended
-// to DIR/trials.jsonl at once, so an interrupted campaign keeps its trials
+// start pose, lighting and slip from the seed). --jobs N runs N episodes at
+// once, each on its own LCM port. Each finished trial is appended to
+// DIR/trials.jsonl as soon as the trials before it are (trial order), so an
+// interrupted campaign keeps its trials
 // (--resume continues it, --summarize summarizes it). At the end: the table
 // (stdout), DIR/summary.json, PNG plots in DIR (vsgrasp-campaign-plot) and, as
 // the last stdout line, the summary JSON.
@@ -34,7 +36,9 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -62,6 +66,9 @@ constexpr char kUsage[] =
     "  --out DIR          where trials.jsonl, summary.json, plots and trial folders go\n"
     "                     (default runs/campaigns/campaign-<time>-seed<S>)\n"
     "  --resume           continue the campaign in --out (same seed), skipping finished trials\n"
+    "  --jobs N           run N episodes at once, each on its own LCM port (default 1); the\n"
+    "                     results are the same as one at a time, recorded in trial order\n"
+    "                     (README, \"Several episodes at once\", has what 2 gains on 2 cores)\n"
     "  --no-plots         do not write the PNG plots\n";
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -77,6 +84,7 @@ struct Options {
   double depth_lo = 0.7, depth_hi = 1.3;
   std::string out, summarize;
   bool resume = false, plots = true;
+  int jobs = 1;
 };
 
 long long WholeNumber(const std::string& text, const std::string& what, double lo, double hi) {
@@ -123,6 +131,8 @@ Options Parse(int argc, char** argv) {
       }
     } else if (a == "--out") {
       o.out = args.Value();
+    } else if (a == "--jobs") {
+      o.jobs = static_cast<int>(WholeNumber(args.Value(), "--jobs", 1, 16));
     } else if (a == "--resume") {
       o.resume = true;
     } else if (a == "--no-plots") {
@@ -152,105 +162,151 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Runs argv[0] with stdout captured and stderr to `stderr_path`, in its own
-// process group, stopped (SIGTERM to the group, SIGKILL 15 s later) at the
-// wall deadline or when the campaign is interrupted. Never throws.
-campaign::ProcessOutcome RunProcess(const std::vector<std::string>& args, const std::string& stderr_path,
-                                    double wall_timeout_s, bool* interrupted) {
-  campaign::ProcessOutcome out;
-  out.wall_timeout_s = wall_timeout_s;
-  int pipe_fd[2];
-  if (pipe(pipe_fd) != 0) {
-    out.spawn_failed = true;
-    out.spawn_error = std::string("pipe: ") + std::strerror(errno);
-    return out;
-  }
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid < 0) {
-    out.spawn_failed = true;
-    out.spawn_error = std::string("fork: ") + std::strerror(errno);
-    close(pipe_fd[0]);
+// One episode process: argv[0] run with stdout captured (a non-blocking pipe)
+// and stderr to a file, in its own process group, so it can be stopped as a
+// whole (SIGTERM to the group, SIGKILL 15 s later) at its wall deadline or when
+// the campaign is interrupted. Several run at once under --jobs; the campaign
+// polls them all. Never throws.
+class EpisodeProcess {
+ public:
+  EpisodeProcess(const std::vector<std::string>& args, const std::string& stderr_path, double wall_timeout_s)
+      : stderr_path_(stderr_path), start_(Now()) {
+    out_.wall_timeout_s = wall_timeout_s;
+    int pipe_fd[2];
+    if (pipe(pipe_fd) != 0) {
+      Fail(std::string("pipe: ") + std::strerror(errno));
+      return;
+    }
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    pid_ = fork();
+    if (pid_ < 0) {
+      Fail(std::string("fork: ") + std::strerror(errno));
+      close(pipe_fd[0]);
+      close(pipe_fd[1]);
+      return;
+    }
+    if (pid_ == 0) {
+      setpgid(0, 0);
+      signal(SIGINT, SIG_DFL);
+      signal(SIGTERM, SIG_DFL);
+      dup2(pipe_fd[1], STDOUT_FILENO);
+      close(pipe_fd[0]);
+      close(pipe_fd[1]);
+      const int err = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (err >= 0) dup2(err, STDERR_FILENO);
+      const int in = open("/dev/null", O_RDONLY);
+      if (in >= 0) dup2(in, STDIN_FILENO);
+      execv(argv[0], argv.data());
+      std::fprintf(stderr, "vsgrasp-campaign: cannot run %s: %s\n", argv[0], std::strerror(errno));
+      _exit(127);
+    }
+    setpgid(pid_, pid_);  // also here: no race with an early kill
     close(pipe_fd[1]);
-    return out;
+    fd_ = pipe_fd[0];
+    fcntl(fd_, F_SETFL, fcntl(fd_, F_GETFL) | O_NONBLOCK);
+    fcntl(fd_, F_SETFD, FD_CLOEXEC);  // the next episode must not hold this one's pipe
   }
-  if (pid == 0) {
-    setpgid(0, 0);
-    signal(SIGINT, SIG_DFL);
-    signal(SIGTERM, SIG_DFL);
-    dup2(pipe_fd[1], STDOUT_FILENO);
-    close(pipe_fd[0]);
-    close(pipe_fd[1]);
-    const int err = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (err >= 0) dup2(err, STDERR_FILENO);
-    const int in = open("/dev/null", O_RDONLY);
-    if (in >= 0) dup2(in, STDIN_FILENO);
-    execv(argv[0], argv.data());
-    std::fprintf(stderr, "vsgrasp-campaign: cannot run %s: %s\n", argv[0], std::strerror(errno));
-    _exit(127);
+  ~EpisodeProcess() {
+    if (fd_ >= 0) close(fd_);
   }
-  setpgid(pid, pid);  // also here: no race with an early kill
-  close(pipe_fd[1]);
-  fcntl(pipe_fd[0], F_SETFL, fcntl(pipe_fd[0], F_GETFL) | O_NONBLOCK);
+  EpisodeProcess(const EpisodeProcess&) = delete;
+  EpisodeProcess& operator=(const EpisodeProcess&) = delete;
 
-  const double start = Now();
-  double kill_at = -1;
-  bool open_pipe = true, exited = false;
-  int status = 0;
-  while (!exited) {
-    if (kill_at < 0 && (Now() - start > wall_timeout_s || g_stop)) {
-      if (g_stop) *interrupted = true;
-      else out.wall_timeout = true;
-      kill(-pid, SIGTERM);  // the episode and its vsgrasp-launch, which stops its children
-      kill_at = Now() + 15;
+  /// The pipe to poll (-1 once it is closed).
+  int fd() const { return fd_; }
+  bool done() const { return done_; }
+  bool stopped_by_campaign() const { return interrupted_; }
+  double wall_s() const { return Now() - start_; }
+
+  /// Reads what is in the pipe, reaps the process, enforces the wall deadline;
+  /// `stop`: the campaign is interrupted (the episode is stopped, not recorded).
+  void Service(bool stop) {
+    if (done_) return;
+    if (kill_at_ < 0 && (Now() - start_ > out_.wall_timeout_s || stop)) {
+      if (stop) interrupted_ = true;
+      else out_.wall_timeout = true;
+      kill(-pid_, SIGTERM);  // the episode and its vsgrasp-launch, which stops its children
+      kill_at_ = Now() + 15;
     }
-    if (kill_at >= 0 && Now() > kill_at) {
-      kill(-pid, SIGKILL);
-      kill_at = Now() + 1e9;
+    if (kill_at_ >= 0 && Now() > kill_at_) {
+      kill(-pid_, SIGKILL);
+      kill_at_ = Now() + 1e9;
     }
-    if (open_pipe) {
-      pollfd p{pipe_fd[0], POLLIN, 0};
-      poll(&p, 1, 200);
-      char buf[4096];
-      for (;;) {
-        const ssize_t n = read(pipe_fd[0], buf, sizeof buf);
-        if (n > 0) {
-          if (out.stdout_text.size() < (1u << 20)) out.stdout_text.append(buf, n);
-          continue;
-        }
-        if (n == 0) open_pipe = false;
-        break;
+    ReadPipe();
+    if (!exited_ && waitpid(pid_, &status_, WNOHANG) == pid_) {
+      exited_ = true;
+      stopping_since_ = Now();
+    }
+    if (!exited_) return;
+    // A stopped episode's vsgrasp-launch may still be stopping its children:
+    // wait (bounded) until the group is gone, so no process of it outlives it.
+    if (kill_at_ >= 0 && kill(-pid_, 0) == 0 && Now() - stopping_since_ < 20) return;
+    if (kill_at_ >= 0) kill(-pid_, SIGKILL);
+    ReadPipe();
+    if (fd_ >= 0) {
+      close(fd_);
+      fd_ = -1;
+    }
+    if (WIFEXITED(status_)) {
+      out_.exit_code = WEXITSTATUS(status_);
+      if (out_.exit_code == 127 && out_.stdout_text.empty()) {
+        out_.spawn_failed = true;
+        out_.spawn_error = "exit code 127 (see " + stderr_path_ + ")";
       }
-    } else {
-      usleep(100000);
+    } else if (WIFSIGNALED(status_)) {
+      out_.term_signal = WTERMSIG(status_);
     }
-    const pid_t w = waitpid(pid, &status, WNOHANG);
-    if (w == pid) exited = true;
+    done_ = true;
   }
-  // A stopped episode's vsgrasp-launch may still be stopping its children:
-  // wait (bounded) until the group is gone, so the next trial starts clean.
-  if (kill_at >= 0) {
-    const double give_up = Now() + 20;
-    while (kill(-pid, 0) == 0 && Now() < give_up) usleep(100000);
-    kill(-pid, SIGKILL);
+
+  const campaign::ProcessOutcome& outcome() const { return out_; }
+
+ private:
+  void Fail(const std::string& why) {
+    out_.spawn_failed = true;
+    out_.spawn_error = why;
+    done_ = true;
   }
-  // Whatever is still in the pipe.
-  char buf[4096];
-  ssize_t n;
-  while (open_pipe && (n = read(pipe_fd[0], buf, sizeof buf)) > 0) out.stdout_text.append(buf, n);
-  close(pipe_fd[0]);
-  if (WIFEXITED(status)) {
-    out.exit_code = WEXITSTATUS(status);
-    if (out.exit_code == 127 && out.stdout_text.empty()) {
-      out.spawn_failed = true;
-      out.spawn_error = "exit code 127 (see " + stderr_path + ")";
+  void ReadPipe() {
+    char buf[4096];
+    while (fd_ >= 0) {
+      const ssize_t n = read(fd_, buf, sizeof buf);
+      if (n > 0) {
+        if (out_.stdout_text.size() < (1u << 20)) out_.stdout_text.append(buf, n);
+        continue;
+      }
+      if (n == 0) {
+        close(fd_);
+        fd_ = -1;
+      }
+      break;
     }
-  } else if (WIFSIGNALED(status)) {
-    out.term_signal = WTERMSIG(status);
   }
-  return out;
+
+  std::string stderr_path_;
+  double start_;
+  campaign::ProcessOutcome out_;
+  pid_t pid_ = -1;
+  int fd_ = -1;
+  int status_ = 0;
+  bool exited_ = false, done_ = false, interrupted_ = false;
+  double kill_at_ = -1, stopping_since_ = 0;
+};
+
+// The UDP ports bound on this machine (/proc/net/udp, udp6): every member of an
+// LCM udpm bus binds the bus's port.
+std::set<int> BoundUdpPorts() {
+  std::set<int> ports;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    std::ifstream in(table);
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::set<int> these = campaign::PortsOfProcNetUdp(text.str());
+    ports.insert(these.begin(), these.end());
+  }
+  return ports;
 }
 
 // The 1, 5 and 15 minute load averages (the machine is shared: figures are
@@ -391,6 +447,7 @@ int Main(int argc, char** argv) {
               {"depth_guess_scale", {o.depth_lo, o.depth_hi}},
               {"timeout_s", o.timeout_s},
               {"wall_timeout_s", o.wall_timeout_s},
+              {"jobs", o.jobs},
               {"load_average_at_start", LoadAverage()}};
     for (const auto& obj : spec.objects) c["objects"].push_back(obj.id);
     std::ofstream(out / "campaign.json") << c.dump(2) << "\n";
@@ -403,56 +460,148 @@ int Main(int argc, char** argv) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  const std::string episode = BinDir() + "/vsgrasp-episode";
-  bool interrupted = false;
-  std::fprintf(stderr, "vsgrasp-campaign: %d trials x %zu configuration(s), seed %llu, into %s\n", o.trials,
-               o.configs.size(), static_cast<unsigned long long>(seed), out.string().c_str());
-  for (int i = 0; i < o.trials && !interrupted && !g_stop; ++i) {
+  // The (trial, config) pairs to run, in trial order; --jobs N runs up to N at
+  // once, each on its own LCM port, and records them in this order whatever
+  // order they finish in (a finished trial waits for the ones before it).
+  struct Work {
+    int trial = 0;
+    std::string config;
+    campaign::TrialDraw draw;
+    fs::path dir;
+    std::string scale;
+    std::unique_ptr<EpisodeProcess> process;
+    int port = 0;
+    bool handled = false;   // its end is taken into account
+    bool finished = false;  // it ran to a record
+    campaign::TrialRecord record;
+  };
+  std::vector<Work> work;
+  for (int i = 0; i < o.trials; ++i) {
     const campaign::TrialDraw draw = campaign::DrawTrial(seed, i, spec);
     for (const std::string& config : o.configs) {
-      if (done.count({i, config}) || g_stop) continue;
-      char name[64];
-      std::snprintf(name, sizeof name, "%04d-%s", i, config.c_str());
-      const fs::path dir = out / "trials" / name;
-      fs::create_directories(dir, ec);
-      const fs::path scenario = dir / "scenario.json";
-      std::ofstream(scenario) << campaign::TrialScenario(base, draw.object).dump(2) << "\n";
-      char scale[32], timeout[32];
-      std::snprintf(scale, sizeof scale, "%.6f", draw.depth_guess_scale);
-      std::snprintf(timeout, sizeof timeout, "%.17g", o.timeout_s);
-      const std::vector<std::string> args = {episode, "--scenario", scenario.string(), "--seed",
-                                             std::to_string(draw.episode_seed), "--object", draw.object.id,
-                                             "--depth-guess-scale", scale, "--config", config, "--timeout",
-                                             timeout, "--run-dir", dir.string()};
-      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: seed %llu, %s, depth guess x%s ...\n", i,
-                   config.c_str(), static_cast<unsigned long long>(draw.episode_seed), draw.object.id.c_str(),
-                   scale);
-      const double t0 = Now();
-      bool stopped = false;
-      const campaign::ProcessOutcome outcome =
-          RunProcess(args, (dir / "episode.stderr").string(), o.wall_timeout_s, &stopped);
-      if (stopped) {  // interrupted: this trial is not recorded, --resume reruns it
-        interrupted = true;
-        break;
+      if (done.count({i, config})) continue;
+      Work w;
+      w.trial = i;
+      w.config = config;
+      w.draw = draw;
+      work.push_back(std::move(w));
+    }
+  }
+
+  const std::string episode = BinDir() + "/vsgrasp-episode";
+  bool interrupted = false;
+  std::fprintf(stderr, "vsgrasp-campaign: %d trials x %zu configuration(s), seed %llu, %d at a time, into %s\n",
+               o.trials, o.configs.size(), static_cast<unsigned long long>(seed), o.jobs, out.string().c_str());
+  // Ports for the jobs' buses: from a range apart from vsgrasp-episode's own
+  // choice (7700-8699), starting at a place of this campaign's, never one
+  // that is bound (another bus) or given to a running job.
+  const int port_base = 8700, port_count = 1000;
+  int port_next = static_cast<int>(getpid() % port_count);
+  auto choose_port = [&](const std::set<int>& in_use) {
+    const std::set<int> bound = BoundUdpPorts();
+    for (int k = 0; k < port_count; ++k) {
+      const int port = port_base + (port_next + k) % port_count;
+      if (!bound.count(port) && !in_use.count(port)) {
+        port_next = (port - port_base + 1) % port_count;
+        return port;
       }
-      campaign::TrialRecord r;
-      r.trial = i;
-      r.config = config;
+    }
+    return 0;  // none free: the episode chooses its own
+  };
+  size_t next_start = 0, next_record = 0;
+  int running = 0;
+  while (next_record < work.size()) {
+    const bool stop = g_stop != 0;
+    // Start what the slots allow.
+    while (!stop && running < o.jobs && next_start < work.size()) {
+      Work& w = work[next_start++];
+      char name[64];
+      std::snprintf(name, sizeof name, "%04d-%s", w.trial, w.config.c_str());
+      w.dir = out / "trials" / name;
+      fs::create_directories(w.dir, ec);
+      const fs::path scenario = w.dir / "scenario.json";
+      std::ofstream(scenario) << campaign::TrialScenario(base, w.draw.object).dump(2) << "\n";
+      char scale[32], timeout[32];
+      std::snprintf(scale, sizeof scale, "%.6f", w.draw.depth_guess_scale);
+      std::snprintf(timeout, sizeof timeout, "%.17g", o.timeout_s);
+      w.scale = scale;
+      std::set<int> in_use;
+      for (const Work& other : work) {
+        if (other.process && !other.handled) in_use.insert(other.port);
+      }
+      w.port = choose_port(in_use);
+      std::vector<std::string> args = {episode, "--scenario", scenario.string(), "--seed",
+                                       std::to_string(w.draw.episode_seed), "--object", w.draw.object.id,
+                                       "--depth-guess-scale", scale, "--config", w.config, "--timeout",
+                                       timeout, "--run-dir", w.dir.string()};
+      if (w.port > 0) {
+        args.push_back("--lcm-port");
+        args.push_back(std::to_string(w.port));
+      }
+      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: seed %llu, %s, depth guess x%s ...\n", w.trial,
+                   w.config.c_str(), static_cast<unsigned long long>(w.draw.episode_seed),
+                   w.draw.object.id.c_str(), scale);
+      w.process = std::make_unique<EpisodeProcess>(args, (w.dir / "episode.stderr").string(), o.wall_timeout_s);
+      ++running;
+    }
+    if (running == 0) break;  // stopped: nothing runs, nothing more starts
+    // Wait for output from any running episode (or 200 ms), then service them all.
+    std::vector<pollfd> fds;
+    for (size_t k = next_record; k < next_start; ++k) {
+      const Work& w = work[k];
+      if (w.process && !w.handled && w.process->fd() >= 0) fds.push_back({w.process->fd(), POLLIN, 0});
+    }
+    if (fds.empty()) {
+      usleep(100000);
+    } else {
+      poll(fds.data(), fds.size(), 200);
+    }
+    for (size_t k = next_record; k < next_start; ++k) {
+      Work& w = work[k];
+      if (!w.process || w.handled) continue;
+      w.process->Service(stop);
+      if (!w.process->done()) continue;
+      w.handled = true;
+      --running;
+      if (w.process->stopped_by_campaign()) {
+        interrupted = true;  // not recorded: --resume reruns it
+        continue;
+      }
+      campaign::TrialRecord& r = w.record;
+      r.trial = w.trial;
+      r.config = w.config;
       r.campaign_seed = seed;
-      r.draw = draw;
+      r.draw = w.draw;
       // Draw rounded as passed on the command line, so the record says what ran.
-      r.draw.depth_guess_scale = std::strtod(scale, nullptr);
-      const campaign::EpisodeVerdict v = campaign::ReadEpisodeOutput(outcome);
+      r.draw.depth_guess_scale = std::strtod(w.scale.c_str(), nullptr);
+      const campaign::EpisodeVerdict v = campaign::ReadEpisodeOutput(w.process->outcome());
       r.episode = v.episode;
       r.process_failure = v.process_failure;
-      r.wall_s = Now() - t0;
-      r.trial_dir = dir.string();
-      std::ofstream(jsonl, std::ios::app) << campaign::TrialToJson(r).dump() << "\n";
-      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: %s in %.0f s wall%s%s\n", i, config.c_str(),
+      r.wall_s = w.process->wall_s();
+      r.trial_dir = w.dir.string();
+      w.finished = true;
+      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: %s in %.0f s wall%s%s\n", w.trial, w.config.c_str(),
                    r.Success() ? "success" : "FAILED", r.wall_s, r.Success() ? "" : ": ",
                    r.Success() ? "" : r.Reason().value_or("").c_str());
-      records.push_back(r);
     }
+    // Record, in trial order, every finished trial whose predecessors are recorded.
+    while (next_record < next_start && work[next_record].finished) {
+      const Work& w = work[next_record++];
+      std::ofstream(jsonl, std::ios::app) << campaign::TrialToJson(w.record).dump() << "\n";
+      records.push_back(w.record);
+    }
+    if (stop && running == 0) break;
+  }
+  if (next_record < work.size()) {
+    int lost = 0;
+    for (size_t k = next_record; k < work.size(); ++k) lost += work[k].finished ? 1 : 0;
+    if (lost > 0) {
+      std::fprintf(stderr,
+                   "vsgrasp-campaign: interrupted: %d finished trial(s) after the first unfinished one are not "
+                   "recorded (trials.jsonl stays in trial order); --resume reruns them\n",
+                   lost);
+    }
+    interrupted = true;
   }
   if (g_stop) interrupted = true;
   return Finish(out, seed, o.trials, o.configs, records, o.plots, bad, interrupted);
