@@ -30,15 +30,33 @@
 // statistics; heartbeats at 5 Hz. Malformed messages are logged, counted in the
 // heartbeat and ignored. SIGINT/SIGTERM: a final zero command, then exit 0.
 //
-// Allocation: Step allocates nothing; commands are encoded into preallocated
-// buffers and published raw. Decoding received messages (lcm-gen's code) does
-// allocate, in the drain.
+// Publishing: on the wall clock the cycle encodes every message it sends
+// (commands, status, heartbeat) into a slot of a preallocated lock-free ring
+// (runtime::PublishQueue) and a sender thread, one real-time priority below the
+// cycle, makes the lcm_publish calls (sendmsg to loopback multicast, which
+// delivers to every subscriber inside the call: most of a cycle's time before),
+// on an lcm::LCM of its own. A full ring blocks nothing and loses no channel's
+// newest message: the newest of each channel waits and older ones of that
+// channel are dropped, counted and logged (publish_queue.h); the counts are in
+// the exit line. On the simulated clock the cycle publishes synchronously, as
+// before: the lockstep needs the commands of tick N out before the tick's
+// SIM_CLOCK_ACK, on one socket, and an episode stays reproducible bit for bit.
+//
+// Compute time (servo status, overruns) is from the cycle's start to its last
+// command enqueued: the drain, Step, the encoding and the enqueueing (on the
+// simulated clock, the publishing). The exit line gives it exactly (p50 / p99 /
+// p99.9 / max) and its parts: drain, Step, encode and enqueue (or send).
+//
+// Allocation: Step allocates nothing; messages are encoded into preallocated
+// slots or buffers. Decoding received messages (lcm-gen's code) does allocate,
+// in the drain.
 
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -49,6 +67,7 @@
 #include "controller/lcm_convert.h"
 #include "controller/servo_controller.h"
 #include "lcmtypes/channels.h"
+#include "lcmtypes/runtime/publish_queue.h"
 #include "lcmtypes/runtime/runtime.h"
 #include "tools/common/cli.h"
 
@@ -157,19 +176,115 @@ class Inputs {
   char why_[kReasonCapacity] = {};
 };
 
-// Encodes into a preallocated buffer and publishes raw: no per-cycle heap.
+// What the cycle sends. Wall clock: through a PublishQueue to its sender thread,
+// which publishes on an lcm::LCM of its own (publish-only: no receive socket),
+// so the cycle makes no system call to send. Simulated clock: encoded into a
+// preallocated buffer and published at once on the process's lcm::LCM, the
+// socket SIM_CLOCK_ACK leaves on, so commands precede the tick's ack.
 class Publisher {
  public:
-  explicit Publisher(lcm::LCM* lcm) : lcm_(lcm), buffer_(1 << 16) {}
+  enum Channel { kBase, kArm, kGripper, kStatus, kHeartbeat, kChannels };
+
+  Publisher(lcm::LCM* lcm, bool threaded, const std::string& heartbeat_channel)
+      : lcm_(lcm), buffer_(1 << 16) {
+    names_[kBase] = ch::kBaseCommand;
+    names_[kArm] = ch::kArmCommand;
+    names_[kGripper] = ch::kGripperCommand;
+    names_[kStatus] = ch::kServoStatus;
+    names_[kHeartbeat] = heartbeat_channel;
+    if (!threaded) return;
+    send_lcm_ = runtime::OpenLcm();
+    runtime::PublishQueue::Options o;
+    // 5 messages a cycle at most: 64 slots ride out 120 ms of a starved sender
+    // at 100 Hz before a channel's older messages give way to its newest.
+    o.slots = 64;
+    o.slot_bytes = 4096;  // servo_status_t with a full reason: under 600 bytes
+    o.log_name = "vsgrasp-controller";
+    queue_ = std::make_unique<runtime::PublishQueue>(send_lcm_.get(), o);
+    for (int c = 0; c < kChannels; ++c) ids_[c] = queue_->AddChannel(names_[c]);
+  }
+  /// Starts the sender, after the process took its real-time priority (the
+  /// sender runs one below it).
+  void Start() {
+    if (queue_ == nullptr) return;
+    queue_->Start();
+  }
   template <typename Msg>
-  void Publish(const char* channel, const Msg& msg) {
+  void Publish(Channel c, const Msg& msg) {
+    if (queue_ != nullptr) {
+      queue_->Publish(ids_[c], msg);  // false: larger than a slot, counted in too_large
+      return;
+    }
     const int n = msg.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
-    if (n > 0) lcm_->publish(channel, buffer_.data(), static_cast<unsigned>(n));
+    if (n > 0) lcm_->publish(names_[c], buffer_.data(), static_cast<unsigned>(n));
+  }
+  /// Sends what is queued and stops the sender (at exit).
+  void Close() {
+    if (queue_ != nullptr) queue_->Close();
+  }
+  /// For the exit line: "" on the simulated clock.
+  std::string Describe() const {
+    if (queue_ == nullptr) return "";
+    const runtime::PublishQueue::Counters k = queue_->counters();
+    char line[256];
+    std::snprintf(line, sizeof(line),
+                  "; sender thread (%s %d): %lld sent, %lld failed, %lld held (queue full), %lld "
+                  "superseded, %lld too large",
+                  queue_->sender_policy() == SCHED_FIFO ? "SCHED_FIFO" : "normal",
+                  queue_->sender_priority(), static_cast<long long>(k.published),
+                  static_cast<long long>(k.failed), static_cast<long long>(k.held),
+                  static_cast<long long>(k.superseded), static_cast<long long>(k.too_large));
+    return line;
   }
 
  private:
   lcm::LCM* lcm_;
   std::vector<std::uint8_t> buffer_;
+  std::string names_[kChannels];
+  std::unique_ptr<lcm::LCM> send_lcm_;
+  std::unique_ptr<runtime::PublishQueue> queue_;
+  int ids_[kChannels] = {};
+};
+
+// The cycle's compute time and its parts, kept for the exit line: preallocated,
+// the newest kCapacity cycles (exact, where SERVO_STATUS has windows' top 2).
+class CycleParts {
+ public:
+  static constexpr int kCapacity = 1 << 16;  // 11 minutes at 100 Hz
+  enum Part { kTotal, kDrain, kStep, kSend, kParts };
+  CycleParts() {
+    for (std::vector<float>& v : ms_) v.resize(kCapacity);
+  }
+  void Record(double total_ms, double drain_ms, double step_ms, double send_ms) {
+    const size_t i = static_cast<size_t>(n_ % kCapacity);
+    ms_[kTotal][i] = static_cast<float>(total_ms);
+    ms_[kDrain][i] = static_cast<float>(drain_ms);
+    ms_[kStep][i] = static_cast<float>(step_ms);
+    ms_[kSend][i] = static_cast<float>(send_ms);
+    ++n_;
+  }
+  std::string Describe() const {
+    const size_t n = static_cast<size_t>(std::min<long long>(n_, kCapacity));
+    if (n == 0) return "no cycle";
+    auto quantiles = [n](std::vector<float> v) {
+      v.resize(n);
+      std::sort(v.begin(), v.end());
+      auto at = [&v, n](double p) {  // nearest rank, as LoopStats
+        const size_t k = static_cast<size_t>(std::ceil(p * static_cast<double>(n)));
+        return v[std::min(n - 1, k == 0 ? 0 : k - 1)];
+      };
+      char s[96];
+      std::snprintf(s, sizeof(s), "%.3f / %.3f / %.3f / %.3f", at(0.5), at(0.99), at(0.999), v[n - 1]);
+      return std::string(s);
+    };
+    return "compute ms p50 / p99 / p99.9 / max over the last " + std::to_string(n) + " cycles: " +
+           quantiles(ms_[kTotal]) + "; drain " + quantiles(ms_[kDrain]) + ", step " +
+           quantiles(ms_[kStep]) + ", encode+send " + quantiles(ms_[kSend]);
+  }
+
+ private:
+  std::vector<float> ms_[kParts];
+  long long n_ = 0;
 };
 
 void TryRealtime() {
@@ -219,7 +334,9 @@ int Run(int argc, char** argv) {
   std::unique_ptr<lcm::LCM> lcm = runtime::OpenLcm();
   runtime::HeartbeatPublisher heartbeat(lcm.get(), "CONTROLLER");
   runtime::Clock clock(lcm.get(), opt.sim_clock, "CONTROLLER");
+  Publisher pub(lcm.get(), !opt.sim_clock, heartbeat.channel());
   TryRealtime();
+  pub.Start();
 
   Inputs inputs(lcm.get(), &heartbeat, &config.camera);
   // Only the inputs reach this process: on udpm the kernel otherwise hands it every
@@ -231,8 +348,8 @@ int Run(int argc, char** argv) {
     if (!why.empty()) std::fprintf(stderr, "vsgrasp-controller: receiving every message on the bus: %s\n", why.c_str());
   }
   ServoController controller(config);  // copies config: CAMERA_INFO updates reach the shell only
-  Publisher pub(lcm.get());
   LoopStats stats;
+  CycleParts parts;
   vsgrasp_lcm::base_command_t base_msg{};
   vsgrasp_lcm::arm_command_t arm_msg{};
   vsgrasp_lcm::gripper_command_t gripper_msg{};
@@ -280,9 +397,11 @@ int Run(int argc, char** argv) {
       std::fprintf(stderr, "vsgrasp-controller: LCM error\n");
       break;
     }
+    const double t_drained = MonoMs();
     ControllerInputs& in = inputs.in;
     in.now_utime = clock.NowUtime();
     const ControllerOutputs& out = controller.Step(in);
+    const double t_stepped = MonoMs();
     in.task.fresh = false;
     // Tracing (lcmtypes/README.md): the image behind the detections this cycle
     // was given, and the cycle that first took them in (traced_*).
@@ -293,15 +412,17 @@ int Run(int argc, char** argv) {
     }
     BaseCommandToLcm(out.base, in.now_utime, seq, &base_msg);
     base_msg.source_image_utime = traced_image_utime;
-    pub.Publish(ch::kBaseCommand, base_msg);
+    pub.Publish(Publisher::kBase, base_msg);
     ArmCommandToLcm(out.arm, in.now_utime, seq, &arm_msg);
     arm_msg.source_image_utime = traced_image_utime;
-    pub.Publish(ch::kArmCommand, arm_msg);
+    pub.Publish(Publisher::kArm, arm_msg);
     if (out.gripper.active) {
       GripperCommandToLcm(out.gripper, in.now_utime, gripper_seq++, &gripper_msg);
-      pub.Publish(ch::kGripperCommand, gripper_msg);
+      pub.Publish(Publisher::kGripper, gripper_msg);
     }
-    const double compute_ms = MonoMs() - t0;
+    const double t_end = MonoMs();
+    const double compute_ms = t_end - t0;
+    parts.Record(compute_ms, t_drained - t0, t_stepped - t_drained, t_end - t_stepped);
     // An overrun: this cycle finished after the next deadline was due.
     const bool overrun = lateness_ms + compute_ms > period_us * 1e-3;
     stats.Record(compute_ms, lateness_ms, overrun, in.now_utime);
@@ -309,9 +430,9 @@ int Run(int argc, char** argv) {
     ServoStatusToLcm(out.status, summary, in.now_utime, &status_msg);
     status_msg.detection_image_utime = traced_image_utime;
     status_msg.detection_consumed_utime = traced_consumed_utime;
-    pub.Publish(ch::kServoStatus, status_msg);
+    pub.Publish(Publisher::kStatus, status_msg);
     heartbeat.SetLoopStats(summary.rate_hz, summary.overruns);
-    heartbeat.Tick(in.now_utime);
+    if (const vsgrasp_lcm::heartbeat_t* hb = heartbeat.Due(in.now_utime)) pub.Publish(Publisher::kHeartbeat, *hb);
     ++seq;
     if (opt.sim_clock) clock.Acknowledge();
     // Next deadline on the grid; after a long stall skip the missed ones
@@ -324,16 +445,18 @@ int Run(int argc, char** argv) {
   // A final zero command: base stopped, arm modules at zero velocity.
   const std::int64_t now = clock.NowUtime();
   BaseCommandToLcm(BaseCommandOutput{BaseMode::kStop, 0.0, 0.0}, now, seq, &base_msg);
-  pub.Publish(ch::kBaseCommand, base_msg);
+  pub.Publish(Publisher::kBase, base_msg);
   std::array<ArmModuleCommandOutput, 3> zero{};
   ArmCommandToLcm(zero, now, seq, &arm_msg);
-  pub.Publish(ch::kArmCommand, arm_msg);
+  pub.Publish(Publisher::kArm, arm_msg);
   heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_STOPPING);
-  heartbeat.Tick(now, true);
+  pub.Publish(Publisher::kHeartbeat, *heartbeat.Due(now, true));
+  pub.Close();  // the zero command is out before the ack and the exit
   if (opt.sim_clock) clock.Acknowledge();
-  std::fprintf(stderr, "vsgrasp-controller: stopped after %lld cycles, %lld overruns\n",
+  std::fprintf(stderr, "vsgrasp-controller: stopped after %lld cycles, %lld overruns%s\n",
                static_cast<long long>(stats.Summarize().cycles),
-               static_cast<long long>(stats.Summarize().overruns));
+               static_cast<long long>(stats.Summarize().overruns), pub.Describe().c_str());
+  std::fprintf(stderr, "vsgrasp-controller: %s\n", parts.Describe().c_str());
   return 0;
 }
 
