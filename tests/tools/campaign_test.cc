@@ -446,6 +446,7 @@ TEST_F(CampaignCliTest, AWallClockTimeoutStopsTheEpisode) {
 // the same as one at a time (verdicts and simulator digests equal; a bus shared
 // by the two would mix their commands and clocks), recorded in trial order,
 // and --resume adds the missing trial after them. 2 simulated seconds a trial.
+// (--jobs 2 also renders with one llvmpipe thread per simulator: the same images.)
 TEST_F(CampaignCliTest, JobsRunTheSameTrialsAsOneAtATime) {
   const std::string common = "--seed 11 --timeout 2 --no-plots ";
   const fs::path one = dir_ / "one", two = dir_ / "two";

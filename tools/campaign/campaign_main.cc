@@ -489,6 +489,10 @@ int Main(int argc, char** argv) {
   }
 
   const std::string episode = BinDir() + "/vsgrasp-episode";
+  // Several simulators at once: one llvmpipe rasterizer thread each rather
+  // than one per core (README, "Several episodes at once": faster on 2 cores,
+  // the same images), unless the caller chose.
+  if (o.jobs > 1 && std::getenv("LP_NUM_THREADS") == nullptr) setenv("LP_NUM_THREADS", "1", 1);
   bool interrupted = false;
   std::fprintf(stderr, "vsgrasp-campaign: %d trials x %zu configuration(s), seed %llu, %d at a time, into %s\n",
                o.trials, o.configs.size(), static_cast<unsigned long long>(seed), o.jobs, out.string().c_str());
