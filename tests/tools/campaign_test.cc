@@ -474,7 +474,9 @@ TEST_F(CampaignCliTest, JobsRunTheSameTrialsAsOneAtATime) {
     EXPECT_TRUE(parallel[k]["episode"]["sim_digest"].is_string()) << parallel[k].dump();
     EXPECT_TRUE(parallel[k]["process_failure"].is_null()) << parallel[k].dump();
     digests.insert(parallel[k]["episode"]["sim_digest"].dump());
-    if (k < 2) EXPECT_EQ(outcome(serial[k]), outcome(parallel[k])) << serial[k].dump() << "\n" << parallel[k].dump();
+    if (k < 2) {
+      EXPECT_EQ(outcome(serial[k]), outcome(parallel[k])) << serial[k].dump() << "\n" << parallel[k].dump();
+    }
   }
   EXPECT_EQ(digests.size(), 3u);  // three different trials
   EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 1 --seed 1 --jobs 0").exit_code, 2);
