@@ -158,8 +158,14 @@ struct GraspConfig {
   /// SelectGraspStyle refines the best style's pitch within +- this (golden
   /// section, 14 steps); 0 keeps the grid's.
   double refine_pitch_step_rad = 2.5 * 3.14159265358979323846 / 180.0;
-  /// The ring must project at least this far inside the image at c*.
-  double image_margin_px = 4.0;
+  /// The ring must project at least this far inside the image at c* (the
+  /// standoff grows until it does). The pre-grasp is reached on odometry and
+  /// misses c* by up to a few cm and degrees; with 4 px the ring of a camera-
+  /// rolled style sat at the image's edge there, cut, its code unread, and no
+  /// turn of the base brings back a ring cut at the top or bottom of the world
+  /// (campaign seed 2032 trial 11). The cost: above ~50 cm no straight
+  /// insertion keeps 40 px, and SelectGraspStyle turns at the pre-grasp there.
+  double image_margin_px = 40.0;
 };
 
 enum class DesiredGraspStatus : std::uint8_t {

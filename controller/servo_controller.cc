@@ -481,6 +481,7 @@ void ServoController::SetBaseGoal(double theta1, double d2_cm, double theta3) {
   base_goal_.heading3 = WrapAngle(base_goal_.heading1 + theta3);
   base_goal_.stage = 0;
   base_goal_.coarse = false;
+  base_goal_.has_next = false;
 }
 
 BaseMove FewestTurns(const BaseMove& move) {
@@ -493,10 +494,58 @@ BaseMove FewestTurns(const BaseMove& move) {
   return turn_b < turn_a - 1e-9 ? b : a;
 }
 
-void ServoController::SetBaseGoalFromIk(double theta1, double d2_cm, double theta3) {
-  BaseMove m{theta1, d2_cm, theta3};
-  if (config_.move_may_reverse) m = FewestTurns(m);
-  SetBaseGoal(m.theta1_rad, m.d2_cm, m.theta3_rad);
+BaseRoute RouteWithFewestTurns(const BaseMove& move, double back_cm, double min_saving_rad) {
+  BaseRoute direct;
+  direct.first = FewestTurns(move);
+  if (!(back_cm > 0.0)) return direct;
+  // In the start frame (base at the origin, heading 0): the end pose G and its
+  // heading, and the point W back_cm behind G on that heading.
+  const double end_heading = WrapAngle(move.theta1_rad + move.theta3_rad);
+  const Eigen::Vector2d g = move.d2_cm * Eigen::Vector2d(std::cos(move.theta1_rad),
+                                                         std::sin(move.theta1_rad));
+  const Eigen::Vector2d w =
+      g - back_cm * Eigen::Vector2d(std::cos(end_heading), std::sin(end_heading));
+  BaseRoute via;
+  via.then_drive_cm = back_cm;
+  const double dist = w.norm();
+  double heading1 = 0.0;
+  if (dist > 1e-6) {
+    const double toward = std::atan2(w.y(), w.x());
+    const double away = WrapAngle(toward + M_PI);
+    const bool reverse = std::abs(away) < std::abs(toward);
+    heading1 = reverse ? away : toward;
+    via.first.d2_cm = reverse ? -dist : dist;
+  }
+  via.first.theta1_rad = heading1;
+  via.first.theta3_rad = WrapAngle(end_heading - heading1);
+  const double turn_direct = std::abs(direct.first.theta1_rad) + std::abs(direct.first.theta3_rad);
+  const double turn_via = std::abs(via.first.theta1_rad) + std::abs(via.first.theta3_rad);
+  return turn_via + min_saving_rad <= turn_direct ? via : direct;
+}
+
+void ServoController::SetBaseGoalFromIk(double theta1, double d2_cm, double theta3,
+                                        bool may_route) {
+  const BaseMove m{theta1, d2_cm, theta3};
+  if (!config_.move_may_reverse) {
+    SetBaseGoal(m.theta1_rad, m.d2_cm, m.theta3_rad);
+    return;
+  }
+  const BaseRoute r = RouteWithFewestTurns(
+      m, may_route ? config_.move_via_back_cm : 0.0,
+      move_route_via_ ? -config_.move_via_recovery_extra_rad : config_.move_via_min_saving_rad);
+  // The end pose, from the move as the IK gave it (before SetBaseGoal moves
+  // the goal): the second leg drives to it on odometry, whatever the first
+  // leg's stop left.
+  const double end_heading = WrapAngle(base_pose_.yaw_rad + theta1 + theta3);
+  const double h1 = base_pose_.yaw_rad + theta1;
+  const Eigen::Vector2d end_xy_cm(base_pose_.x_cm + d2_cm * std::cos(h1),
+                                  base_pose_.y_cm + d2_cm * std::sin(h1));
+  SetBaseGoal(r.first.theta1_rad, r.first.d2_cm, r.first.theta3_rad);
+  if (r.then_drive_cm > 0.0) {
+    base_goal_.has_next = true;
+    base_goal_.next_xy_cm = end_xy_cm;
+    base_goal_.next_heading = end_heading;
+  }
 }
 
 void ServoController::SetBaseGoalTo(const Eigen::Vector2d& xy_cm, double final_heading_rad,
@@ -547,6 +596,14 @@ bool ServoController::TrackBaseGoal(const ControllerInputs& in) {
     const double w = c.heading_gain_per_s * WrapAngle(g.heading1 - base_pose_.yaw_rad) +
                      dir * c.cross_gain_rad_s_per_cm * cross;
     CommandBase(v, Clamp(w, -c.max_w_rad_s, c.max_w_rad_s));
+    return false;
+  }
+  if (g.stage >= 3 && g.has_next) {
+    // The route's second leg: straight on into the end pose.
+    const Eigen::Vector2d xy = g.next_xy_cm;
+    const double heading = g.next_heading;
+    SetBaseGoalTo(xy, heading, false);
+    CommandBase(0.0, 0.0);
     return false;
   }
   CommandBase(0.0, 0.0);
@@ -682,10 +739,38 @@ bool ServoController::ComputeDesiredPose(const Snapshot& snap, const Plane& plan
   return true;
 }
 
+// The mark's plane in a snapshot's camera frame from that view alone, when its
+// points carry their place on the print (a payload with the printed diameter):
+// the homography from the print (cm) to the image, PlaneFromMetricHomography.
+// After the base has moved, the plane LOOK measured has to be carried into the
+// camera frame on odometry, and each turn's slip tilts it: after three lateral
+// corrections (campaign seed 2032 trial 0: ~90 deg turns there and back) the
+// carried plane put the camera 1.1 cm from c* when it was 2.5 cm off, and the
+// gripper closed beside the cup.
+bool ServoController::PlaneFromSnapshot(const Snapshot& snap, Plane* plane_in_cam) {
+  if (!config_.verify_plane_from_view) return false;
+  int n = 0;
+  for (int k = 0; k < snap.count; ++k) {
+    if (snap.mark_mm[k].squaredNorm() == 0.0) continue;  // no place on the print
+    mark_cm_[n] = snap.mark_mm[k] / 10.0;
+    image_normalized_[n] = snap.normalized[k];
+    ++n;
+  }
+  if (n < config_.min_points) return false;
+  const Eigen::Map<const Eigen::Matrix2Xd> from(mark_cm_[0].data(), 2, n);
+  const Eigen::Map<const Eigen::Matrix2Xd> to(image_normalized_[0].data(), 2, n);
+  const HomographyEstimate h = HomographyDlt(from, to);
+  if (h.status != HomographyStatus::kOk) return false;
+  const PlaneFromViewEstimate p = PlaneFromMetricHomography(h.H);
+  if (p.status != HomographyStatus::kOk) return false;
+  *plane_in_cam = p.plane_in_cam;
+  return true;
+}
+
 // IK of odom_T_ee_goal from the current base pose; sets the base goal and the
 // arm target. Writes reason_ and returns false when unreachable.
 bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
-                                   const char* what) {
+                                   const char* what, bool may_route) {
   const Transform base_T_ee = OdomTBase().inverse() * odom_T_ee_goal;
   const JointVector q_from = ApproachJointVector(ArmJoints(in));
   const IkSolutions ik = InverseKinematics(base_T_ee, ik_limits_, q_from);
@@ -696,7 +781,7 @@ bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& 
     return false;
   }
   const JointVector& q = ik.solutions[best].q;
-  SetBaseGoalFromIk(q[0], q[1], q[2]);
+  SetBaseGoalFromIk(q[0], q[1], q[2], may_route);
   arm_target_ = q.tail<3>();
   return true;
 }
@@ -791,11 +876,11 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
     if (k < 0 && have_reselected) {
       // The pre-grasp branch SelectGraspStyle kept (base facing along z_m),
       // not merely the nearest: the insertion is then a straight drive.
-      SetBaseGoalFromIk(q_reselected[0], q_reselected[1], q_reselected[2]);
+      SetBaseGoalFromIk(q_reselected[0], q_reselected[1], q_reselected[2], /*may_route=*/true);
       arm_target_ = q_reselected.tail<3>();
       planned = true;
     } else {
-      planned = PlanMotionTo(in, odom_T_ee_pre, "pre-grasp");
+      planned = PlanMotionTo(in, odom_T_ee_pre, "pre-grasp", /*may_route=*/true);
     }
     if (planned) {
       // The insertion must be reachable too. The arm joints of a pose depend
@@ -1003,7 +1088,8 @@ bool ServoController::CheckFaults(const ControllerInputs& in) {
   if (in.base.utime >= 0 && in.base.bumper && phase_ != Phase::kGrasp) {
     // Backing off from a contact, that side may still touch for a moment;
     // the other side touching means something is there too.
-    const bool backing_off = phase_ == Phase::kSearch && stage_ == Stage::kBackOff &&
+    const bool backing_off = ((phase_ == Phase::kSearch && stage_ == Stage::kBackOff) ||
+                              (phase_ == Phase::kMove && stage_ == Stage::kMoveBackOff)) &&
                              in.base.bumper_rear == backoff_rear_;
     if (!(backing_off || BeginBumperRecovery(in))) {
       Fail("bumper contact in %s", PhaseName(phase_));
@@ -1333,6 +1419,14 @@ bool ServoController::BeginBumperRecovery(const ControllerInputs& in) {
     EnterStage(Stage::kBackOff);
     return true;
   }
+  if (phase_ == Phase::kMove && (stage_ == Stage::kMotion || stage_ == Stage::kVerifySweep) &&
+      !in.base.bumper_rear) {
+    ++bumper_recoveries_;
+    backoff_rear_ = false;
+    SetBaseGoal(0.0, -config_.backoff_cm, 0.0);
+    EnterStage(Stage::kMoveBackOff);
+    return true;
+  }
   if (phase_ != Phase::kApproach || identified_ || !tracking_ || in.base.bumper_rear) return false;
   ++bumper_recoveries_;
   backoff_rear_ = false;
@@ -1538,7 +1632,10 @@ void ServoController::StepLook(const ControllerInputs& in) {
 void ServoController::StepMove(const ControllerInputs& in) {
   if (StageTime() > config_.move_timeout_s || PhaseTime() > config_.move_phase_timeout_s) {
     Fail("MOVE timed out after %.0f s (%.0f s in its %s)", PhaseTime(), StageTime(),
-         stage_ == Stage::kMotion ? "motion" : stage_ == Stage::kVerifySweep ? "sweep" : "verification");
+         stage_ == Stage::kMotion        ? "motion"
+         : stage_ == Stage::kVerifySweep ? "sweep"
+         : stage_ == Stage::kMoveBackOff ? "back-off"
+                                         : "verification");
     return;
   }
   if (stage_ == Stage::kMotion) {
@@ -1552,6 +1649,29 @@ void ServoController::StepMove(const ControllerInputs& in) {
     }
     return;
   }
+  if (stage_ == Stage::kMoveBackOff) {
+    // Away from what the bumper touched, the arm held; then the same pre-grasp
+    // again, by the route that turns away from the table.
+    CommandArmHold();
+    if (!TrackBaseGoal(in)) {
+      if (StageTime() > config_.backoff_timeout_s)
+        Fail("bumper contact in MOVE, and backing off %.0f cm did not finish in %.0f s",
+             config_.backoff_cm, config_.backoff_timeout_s);
+      return;
+    }
+    move_route_via_ = true;
+    const bool planned = PlanMotionTo(in, odom_T_ee_pre_, "pre-grasp", /*may_route=*/true);
+    move_route_via_ = false;
+    if (!planned) {
+      char why[kReasonCapacity];
+      std::memcpy(why, reason_, sizeof(why));
+      Fail("bumper contact in MOVE, and after backing off: %s", why);
+      return;
+    }
+    sweep_stop_ = 0;
+    EnterStage(Stage::kMotion);
+    return;
+  }
   if (stage_ == Stage::kVerifySweep) {
     CommandArmRamp(arm_target_);
     if (TrackBaseGoal(in)) {
@@ -1561,8 +1681,10 @@ void ServoController::StepMove(const ControllerInputs& in) {
     }
     return;
   }
-  // kVerifySettle: measure the camera's error to c* from a fresh snapshot, via
-  // the plane (known from LOOK) carried into the current camera frame.
+  // kVerifySettle: measure the camera's error to c* from a fresh snapshot and
+  // the mark's plane: from this view when the mark's printed size is known
+  // (PlaneFromSnapshot), else the plane known from LOOK carried into the
+  // current camera frame on odometry.
   CommandBase(0.0, 0.0);
   CommandArmRamp(arm_target_);
   if (!BaseAtRest(in) || !ArmAtRest(in)) {
@@ -1606,9 +1728,12 @@ void ServoController::StepMove(const ControllerInputs& in) {
     Enter(Phase::kGrasp, Stage::kOpen);
     return;
   }
-  const Transform odom_T_cam = snap.odom_T_base *
-                               ForwardKinematics(ApproachJointVector(snap.arm)) * config_.ee_T_cam;
-  const Plane plane = TransformPlane(odom_T_cam.inverse() * odom_T_cam_prime_, plane_in_cam_prime_);
+  Plane plane;
+  if (!PlaneFromSnapshot(snap, &plane)) {
+    const Transform odom_T_cam = snap.odom_T_base *
+                                 ForwardKinematics(ApproachJointVector(snap.arm)) * config_.ee_T_cam;
+    plane = TransformPlane(odom_T_cam.inverse() * odom_T_cam_prime_, plane_in_cam_prime_);
+  }
   Transform cam_star_T_cam;
   if (!ComputeDesiredPose(snap, plane, desired_, &cam_star_T_cam)) {
     Enter(Phase::kGrasp, Stage::kOpen);

@@ -191,7 +191,13 @@ struct ServoConfig {
   /// SEARCH turns in place (a corner of the base swept into the table): move
   /// backoff_cm away from it (back from a front contact, forward from a rear
   /// one) and turn the other way. At most max_bumper_recoveries times per task;
-  /// any other contact fails the task.
+  /// So is a front contact while MOVE drives to the pre-grasp (turning in
+  /// place beside the table swept a corner of the base into it): the base
+  /// backs off backoff_cm and plans the motion again from there, through the
+  /// point move_via_back_cm behind the pre-grasp (turning there, away from
+  /// the table, and driving straight in) unless that turns
+  /// move_via_recovery_extra_rad more than the direct way.
+  /// Any other contact fails the task.
   int max_bumper_recoveries = 3;
   double backoff_cm = 15.0;
   double backoff_timeout_s = 10.0;
@@ -247,6 +253,15 @@ struct ServoConfig {
   /// 167 deg turn there and back, on a yaw scale the survey had measured 10 %
   /// off, left the camera 5 cm and 17 deg from c*, the mark out of view).
   bool move_may_reverse = true;
+  /// MOVE's motions to the pre-grasp (the first and each correction) take
+  /// RouteWithFewestTurns with this back_cm (0: the direct move always) and
+  /// min_saving_rad. Campaign seed 2032 trial 0: three lateral corrections of
+  /// 1-3 cm, each a turn of ~85 deg there and back, left the camera 2.5 cm
+  /// from c*; trial 18: a 60 deg turn in place beside the table ran the
+  /// base's corner into it.
+  double move_via_back_cm = 20.0;
+  double move_via_min_saving_rad = 0.2;
+  double move_via_recovery_extra_rad = 1.0;
   /// When the verification at the pre-grasp sees no frame of the mark for
   /// verify_look_s, the base backs off verify_backoff_cm (straight, 0: not),
   /// then turns in place to look around the planned heading, by
@@ -260,6 +275,10 @@ struct ServoConfig {
   /// place (campaign seed 2032 trial 7) stayed out of view with the base
   /// turned 34 deg toward it, and is in view 15 cm further back.
   double verify_backoff_cm = 15.0;
+  /// The verification takes the mark's plane from its own view when the
+  /// payload gives the printed diameter (PlaneFromMetricHomography): no
+  /// odometry between LOOK and the pre-grasp enters the camera's error.
+  bool verify_plane_from_view = true;
   double verify_look_s = 3.0;
   int verify_sweep_steps = 3;
   double verify_sweep_step_rad = 0.17;
@@ -305,6 +324,22 @@ struct BaseMove {
 /// The IK's d2 is never negative, so MOVE asks this of every answer.
 BaseMove FewestTurns(const BaseMove& move);
 
+/// MOVE's route to the end pose of `move` (from the base's pose): `first`,
+/// then, when then_drive_cm > 0, a straight drive of that length along the
+/// final heading. Either `move` as FewestTurns drives it (then_drive_cm 0),
+/// or, when that turns at least min_saving_rad less in all, a first leg to the
+/// point back_cm behind the end pose on its final heading (in reverse when
+/// that point lies behind) and a straight drive into the end pose. A goal a
+/// few cm to the side costs ~pi of turning the direct way (a quarter turn,
+/// a few cm, a quarter turn back) and 2 atan(offset / back_cm) this way; and
+/// what the tracks' slip does to the out-and-back drive cancels, since the
+/// controller drives both legs on the same odometry.
+struct BaseRoute {
+  BaseMove first;
+  double then_drive_cm = 0.0;
+};
+BaseRoute RouteWithFewestTurns(const BaseMove& move, double back_cm, double min_saving_rad);
+
 class ServoController {
  public:
   /// `solver` is borrowed (tests pass a fake); nullptr uses the built-in
@@ -334,7 +369,7 @@ class ServoController {
     // LOOK and verification
     kSettle1, kArmMove, kSettle2,
     // MOVE
-    kMotion, kVerifySettle, kVerifySweep,
+    kMotion, kVerifySettle, kVerifySweep, kMoveBackOff,
     // GRASP
     kOpen, kInsert, kClose,
     // LIFT
@@ -350,6 +385,11 @@ class ServoController {
     double heading3 = 0.0;
     int stage = 0;  // 0 turn, 1 drive, 2 turn, 3 done
     bool coarse = false;  // a waypoint: 3 cm, 0.05 rad, no stop
+    // A second leg (BaseRoute::then_drive_cm): once this goal is reached,
+    // SetBaseGoalTo(next_xy_cm, next_heading) follows.
+    bool has_next = false;
+    Eigen::Vector2d next_xy_cm = Eigen::Vector2d::Zero();
+    double next_heading = 0.0;
   };
 
   // One snapshot of the mark for METHOD §4.2: the identified points averaged
@@ -433,7 +473,7 @@ class ServoController {
   void SetBaseGoal(double theta1, double d2_cm, double theta3);
   /// The base joints of an IK answer, as FewestTurns drives them
   /// (ServoConfig::move_may_reverse).
-  void SetBaseGoalFromIk(double theta1, double d2_cm, double theta3);
+  void SetBaseGoalFromIk(double theta1, double d2_cm, double theta3, bool may_route = false);
   /// A goal at xy_cm reached by reversing when it lies behind the base (no
   /// turn in place), else by turning toward it; then turning to
   /// final_heading_rad (NaN: none).
@@ -451,8 +491,11 @@ class ServoController {
   bool PlanLookMove(const ControllerInputs& in);
   bool PlanToPregrasp(const ControllerInputs& in);
   bool PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
-                    const char* what);
+                    const char* what, bool may_route = false);
   bool PlanFromView(const ControllerInputs& in, const Snapshot& view, const Plane& plane_in_view);
+  /// The mark's plane from the snapshot's view alone (ServoConfig::
+  /// verify_plane_from_view); false when its points have no place on the print.
+  bool PlaneFromSnapshot(const Snapshot& snap, Plane* plane_in_cam);
   bool ComputeDesiredPose(const Snapshot& snap, const Plane& plane_in_cam,
                           const DesiredGrasp& grasp, Transform* cam_star_T_cam);
   bool PlanInsertion(const ControllerInputs& in);
@@ -526,6 +569,9 @@ class ServoController {
   bool have_vantage_ = false;
   Eigen::Vector2d vantage_cm_ = Eigen::Vector2d::Zero();
   bool backoff_from_return_ = false;
+  // MOVE's bumper recovery: the next plan to the pre-grasp takes the route
+  // through the point behind it (RouteWithFewestTurns) unless that turns far more.
+  bool move_route_via_ = false;
   /// Turn made in kTurn since it began (corrected odometry), rad.
   double turn_accum_rad_ = 0.0;
   double turn_prev_yaw_ = 0.0;
@@ -547,6 +593,9 @@ class ServoController {
   Eigen::Vector3d arm_target_ = Eigen::Vector3d::Zero();
   Eigen::Vector2d predicted_center_ = Eigen::Vector2d::Zero();
   Plane plane_in_cam_prime_;
+  // PlaneFromSnapshot's point lists, held so a cycle never allocates.
+  std::array<Eigen::Vector2d, kMaxMarkPoints> mark_cm_{};
+  std::array<Eigen::Vector2d, kMaxMarkPoints> image_normalized_{};
   Transform odom_T_cam_prime_ = Transform::Identity();
   Transform odom_T_ee_pre_ = Transform::Identity();
   Transform odom_T_ee_grasp_ = Transform::Identity();

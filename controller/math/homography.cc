@@ -545,6 +545,37 @@ Eigen::Matrix3d RotationTakingNormalToZ(const Eigen::Vector3d& normal) {
   return c * Eigen::Matrix3d::Identity() + s * Skew(k) + (1.0 - c) * k * k.transpose();
 }
 
+PlaneFromViewEstimate PlaneFromMetricHomography(const Eigen::Matrix3d& cam_H_mark) {
+  PlaneFromViewEstimate out;
+  if (!cam_H_mark.allFinite()) {
+    out.status = HomographyStatus::kNonFiniteInput;
+    return out;
+  }
+  const double h_norm = cam_H_mark.norm();
+  if (!(h_norm > 0) || !(SingularValueRatio(cam_H_mark / h_norm) > kRankTolerance)) return out;
+  const Eigen::Matrix3d H = cam_H_mark / h_norm;
+  const double n1 = H.col(0).norm(), n2 = H.col(1).norm();
+  // lambda [h1 h2 h3] = [r1 r2 t]: |r1| = |r2| = 1 fixes |lambda|, the mark in
+  // front of the camera (t_z > 0) its sign.
+  double lambda = 2.0 / (n1 + n2);
+  if (H(2, 2) < 0.0) lambda = -lambda;
+  const Eigen::Vector3d r1 = lambda * H.col(0);
+  const Eigen::Vector3d r2 = lambda * H.col(1);
+  const Eigen::Vector3d t_cm = lambda * H.col(2);
+  if (!(t_cm.z() > 0.0)) return out;
+  Eigen::Vector3d n = r1.cross(r2);
+  if (!(n.norm() > 0.0)) return out;
+  n.normalize();
+  // Toward the camera: the camera (the origin) on the side n points to.
+  if (n.dot(t_cm) > 0.0) n = -n;
+  out.plane_in_cam.normal = n;
+  out.plane_in_cam.distance_cm = -n.dot(t_cm);
+  if (!(out.plane_in_cam.distance_cm > 0.0)) return out;
+  out.column_norm_mismatch = std::abs(n1 - n2) / (n1 + n2);
+  out.status = HomographyStatus::kOk;
+  return out;
+}
+
 PoseFromHomographyEstimate PoseFromHomographyAndPlane(
     const Eigen::Matrix3d& cam_star_H_cam_prime, const Plane& plane_in_cam_prime) {
   PoseFromHomographyEstimate out;

@@ -6,6 +6,7 @@
 //   * HomographyRansac  seeded, adaptive RANSAC over the DLT with a final refit;
 //   * PlaneFromKnownMotion            step 1: the mark's plane from a known motion;
 //   * PoseFromHomographyAndPlane      step 2: the camera pose from H and a known plane;
+//   * PlaneFromMetricHomography       the plane from one view of a mark of known size;
 //   * CamPrimeTCamFromArmMotion, BaseTEeStarFromCameraPose   the pose chain.
 //
 // Every function is pure, does not throw and does not allocate on the heap: bad
@@ -150,6 +151,24 @@ struct PlaneFromMotionEstimate {
 /// least squares for (lambda, n/d), then n' = R n, d' = d - n'^T t.
 PlaneFromMotionEstimate PlaneFromKnownMotion(const Eigen::Matrix3d& cam_prime_H_cam,
                                              const Transform& cam_prime_T_cam);
+
+/// The mark's plane in a camera frame from one view of it at known size:
+/// cam_H_mark maps points of the mark's plane, (x, y) in cm in the mark's frame
+/// (z = 0), to the camera's normalized image coordinates (any scale and sign).
+/// It is H ~ [r1 r2 t] of cam_T_mark = [r1 r2 r3 t] (Zhang's planar pose), so
+/// the plane through t with normal +-r1 x r2 follows without a second view.
+/// METHOD §4.2 gets the plane from a known motion because the reference's mark
+/// had no printed size; a mark whose payload carries its diameter needs no
+/// motion, and none of the odometry a motion of the base would bring in.
+/// kInvalidHomography for a singular or non-finite H, or one putting the mark
+/// behind the camera.
+struct PlaneFromViewEstimate {
+  HomographyStatus status = HomographyStatus::kInvalidHomography;
+  Plane plane_in_cam;
+  /// |r1| and |r2| should be equal; their relative mismatch (0 noiseless).
+  double column_norm_mismatch = 0.0;
+};
+PlaneFromViewEstimate PlaneFromMetricHomography(const Eigen::Matrix3d& cam_H_mark);
 
 struct PoseFromHomographyEstimate {
   HomographyStatus status = HomographyStatus::kInvalidHomography;

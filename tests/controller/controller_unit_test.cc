@@ -117,7 +117,7 @@ TEST(DesiredGraspTest, CameraAtCStarSeesTheDesiredFeatures) {
   test::Plant plant;
   plant.objects.push_back(test::MakeObject("Bx", '1', 100.0, 0.0, 10.0));
   plant.pixel_noise = 0.0;
-  for (GraspStyle style : {GraspStyle{0.0, true}, GraspStyle{0.2618, true}, GraspStyle{-0.2618, false}}) {
+  for (GraspStyle style : {GraspStyle{0.0, true}, GraspStyle{0.1309, true}, GraspStyle{-0.1309, false}}) {
     const DesiredGrasp g = MakeGrasp(plant.objects[0], style);
     // world_T_cam* = world_T_mark * (cam*_T_mark)^-1; move the base so the camera is there.
     const Transform world_T_cam = plant.objects[0].world_T_mark * g.cam_star_T_mark.inverse();
@@ -167,6 +167,58 @@ TEST(FewestTurnsTest, ReversesToAGoalBehindAndEndsAtTheSamePose) {
       EXPECT_NEAR(WrapAngle(a.z() - b.z()), 0.0, 1e-9) << t1 << " " << t3;
       EXPECT_LE(std::abs(f.theta1_rad) + std::abs(f.theta3_rad),
                 std::abs(WrapAngle(t1)) + std::abs(WrapAngle(t3)) + 1e-9);
+    }
+  }
+}
+
+// Where a route (its first leg, then a straight drive) ends, from the origin.
+Eigen::Vector3d EndOfRoute(const BaseRoute& r) {
+  Eigen::Vector3d e = EndOfBaseMove(r.first);
+  e.x() += r.then_drive_cm * std::cos(e.z());
+  e.y() += r.then_drive_cm * std::sin(e.z());
+  return e;
+}
+
+TEST(RouteWithFewestTurnsTest, ALateralGoalIsReachedBackingUpInsteadOfTurningAQuarter) {
+  // 3 cm to the left, same heading: the IK's way is a quarter turn, 3 cm, a
+  // quarter turn back.
+  const BaseMove lateral{M_PI / 2, 3.0, -M_PI / 2};
+  const BaseRoute r = RouteWithFewestTurns(lateral, 20.0, 0.2);
+  EXPECT_EQ(r.then_drive_cm, 20.0);
+  EXPECT_LT(r.first.d2_cm, 0.0);  // in reverse, away from the table
+  const double turn = std::abs(r.first.theta1_rad) + std::abs(r.first.theta3_rad);
+  EXPECT_NEAR(turn, 2.0 * std::atan2(3.0, 20.0), 1e-9);
+  EXPECT_LT((EndOfRoute(r) - EndOfBaseMove(lateral)).norm(), 1e-9);
+  // No back_cm: the direct move (as FewestTurns drives it).
+  const BaseRoute direct = RouteWithFewestTurns(lateral, 0.0, 0.2);
+  EXPECT_EQ(direct.then_drive_cm, 0.0);
+  EXPECT_NEAR(direct.first.theta1_rad, FewestTurns(lateral).theta1_rad, 1e-12);
+  // Straight ahead, or turning in place only: nothing to save, direct.
+  for (const BaseMove m : {BaseMove{0.0, 25.0, 0.0}, BaseMove{0.7, 0.0, 0.0}}) {
+    const BaseRoute k = RouteWithFewestTurns(m, 20.0, 0.2);
+    EXPECT_EQ(k.then_drive_cm, 0.0);
+    EXPECT_LT((EndOfRoute(k) - EndOfBaseMove(m)).norm(), 1e-9);
+  }
+  // Any motion: the same end pose, and never more turning than the direct
+  // way less min_saving_rad when the route is taken; with a negative saving
+  // (MOVE's bumper recovery) the route is taken up to that much more.
+  for (const double saving : {0.2, -1.0}) {
+    for (double t1 = -3.1; t1 <= 3.1; t1 += 0.37) {
+      for (double t3 = -3.1; t3 <= 3.1; t3 += 0.41) {
+        for (const double d2 : {0.0, 4.0, 35.0}) {
+          const BaseMove m{t1, d2, t3};
+          const BaseRoute k = RouteWithFewestTurns(m, 20.0, saving);
+          const Eigen::Vector3d a = EndOfBaseMove(m), b = EndOfRoute(k);
+          EXPECT_NEAR((a.head<2>() - b.head<2>()).norm(), 0.0, 1e-9) << t1 << " " << t3;
+          EXPECT_NEAR(WrapAngle(a.z() - b.z()), 0.0, 1e-9) << t1 << " " << t3;
+          const BaseMove f = FewestTurns(m);
+          const double direct_turn = std::abs(f.theta1_rad) + std::abs(f.theta3_rad);
+          const double turn = std::abs(k.first.theta1_rad) + std::abs(k.first.theta3_rad);
+          if (k.then_drive_cm > 0.0) {
+            EXPECT_LE(turn, direct_turn - saving + 1e-9);
+          }
+        }
+      }
     }
   }
 }
@@ -239,9 +291,14 @@ TEST(DesiredGraspTest, GraspCentreFollowsThePayload) {
     EXPECT_NEAR(g.mark_T_ee_grasp.translation().z(), 3.0, 1e-12);  // width / 2 behind the label
     EXPECT_NEAR(g.mark_T_ee_grasp.translation().x(), 0.0, 1e-12);
     EXPECT_NEAR(g.open_width_cm, 5.0 + c.grasp.clearance_cm, 1e-12);
-    // The pre-grasp backs off along -z_E.
-    EXPECT_NEAR((g.mark_T_ee_grasp.inverse() * g.mark_T_ee_pregrasp).translation().z(),
-                -c.grasp.standoff_cm, 1e-12);
+    // The pre-grasp backs off along -z_m (horizontally), by standoff_cm or the whole cm
+    // more that keep the ring image_margin_px inside the image at c*.
+    const double backoff_cm =
+        g.mark_T_ee_grasp.translation().z() - g.mark_T_ee_pregrasp.translation().z();
+    EXPECT_GE(backoff_cm, c.grasp.standoff_cm - 1e-9);
+    EXPECT_LE(backoff_cm, c.grasp.max_standoff_cm + 1e-9);
+    EXPECT_NEAR(backoff_cm, std::round(backoff_cm), 1e-9);
+    EXPECT_TRUE(g.ring_in_view);
   }
   double last = 1e9;
   for (char f : {'H', 'L', 'M', 'S', 'T'}) {
@@ -323,10 +380,12 @@ TEST(DesiredGraspTest, SomeStyleReachesEveryMarkHeightUpToHalfAMetre) {
 TEST(DesiredGraspTest, ChosenStyleInsertsByDrivingStraightAhead) {
   // The kept pre-grasp faces along z_m (the horizontal back-off), and the
   // grasp has the same arm joints: the insertion is a straight drive. On the
-  // table heights of the home scene (marks at 41-48 cm) and around them.
+  // table heights of the home scene (marks at 41-48 cm) and below them; above
+  // ~50 cm no straight insertion keeps the ring GraspConfig::image_margin_px
+  // inside the image at c*.
   const ServoConfig c;
   const JointLimits limits = IkLimitsFromArm({-1.95, -2.85, -1.95}, {1.95, 2.85, 1.95});
-  for (double z_cm = 30.0; z_cm <= 54.0; z_cm += 3.0) {
+  for (double z_cm = 30.0; z_cm <= 48.0; z_cm += 3.0) {
     test::PlantObject o = test::MakeObject("Wb", '1', 70.0, -10.0, 0.0, 6, 6, 24, 36.0);
     o.world_T_mark.translation().z() = z_cm;
     DesiredGrasp g;
@@ -350,7 +409,9 @@ TEST(DesiredGraspTest, ChosenStyleInsertsByDrivingStraightAhead) {
     ASSERT_GE(i, 0);
     EXPECT_LT((grasp.solutions[i].q.tail<3>() - q_pre.tail<3>()).cwiseAbs().maxCoeff(), 1e-6);
     EXPECT_LT(std::abs(grasp.solutions[i].q[0]), 0.03) << "mark " << z_cm << " cm high";
-    EXPECT_NEAR(grasp.solutions[i].q[1], c.grasp.standoff_cm, 0.5);
+    const double backoff_cm =
+        g.mark_T_ee_grasp.translation().z() - g.mark_T_ee_pregrasp.translation().z();
+    EXPECT_NEAR(grasp.solutions[i].q[1], backoff_cm, 0.5);
   }
 }
 

@@ -70,7 +70,9 @@ class Plant {
   // wall_x_cm while |y| < wall_half_width_cm, and the front bumper reports it.
   double wall_x_cm = 1e9, wall_half_width_cm = 0.0;
   // A corner of the base meets furniture when it turns in place at the start
-  // (within 5 cm of it) into headings (blocked_yaw_lo, blocked_yaw_hi).
+  // (within 5 cm of it; BlockTurnsHere moves that place) into headings
+  // (blocked_yaw_lo, blocked_yaw_hi), counter-clockwise from lo (the range may
+  // pass pi).
   double blocked_yaw_lo = 1e9, blocked_yaw_hi = -1e9;
   bool blocked_by_rear = false;  // the rear corner meets it, not the front
   // A table's edge: with the base beyond x = table_zone_x_cm, its front
@@ -143,7 +145,9 @@ class Plant {
     const bool table_hit = x_cm > table_zone_x_cm && std::abs(next_yaw) > table_zone_max_yaw &&
                            std::abs(next_yaw) > std::abs(yaw);
     const bool corner_hit =
-        (near_start && next_yaw > blocked_yaw_lo && next_yaw < blocked_yaw_hi) || table_hit;
+        (near_start && WrapAngle(next_yaw - blocked_yaw_lo) > 0.0 &&
+         WrapAngle(next_yaw - blocked_yaw_lo) < blocked_yaw_hi - blocked_yaw_lo) ||
+        table_hit;
     if (corner_hit) wt = 0.0;
     const double mid = yaw + 0.5 * wt * dt;
     x_cm += vt * dt * std::cos(mid);
@@ -258,6 +262,15 @@ class Plant {
         return static_cast<int>(i);
     }
     return -1;
+  }
+
+  /// Turns in place within 5 cm of the base's current place into headings
+  /// (lo, hi) meet furniture from now on (instead of those at the start).
+  void BlockTurnsHere(double lo, double hi) {
+    start_x_ = x_cm;
+    start_y_ = y_cm;
+    blocked_yaw_lo = lo;
+    blocked_yaw_hi = hi;
   }
 
   /// Call after setting the start pose: the odometry starts there.
@@ -382,7 +395,7 @@ class Plant {
   std::deque<DetectionsInput> pending_;
   std::int64_t seq_ = 0;
   std::vector<double> start_z_;
-  double start_x_ = 0.0, start_y_ = 0.0;
+  double start_x_ = 0.0, start_y_ = 0.0;  // where turns may be blocked
 };
 
 inline TaskInput FetchTask(const char* name, char serial, double dx = 0, double dy = 0,

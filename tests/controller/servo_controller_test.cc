@@ -299,6 +299,53 @@ TEST(ServoControllerTest, ABumperContactWhileTurningInPlaceIsBackedOffFrom) {
   }
 }
 
+// MOVE turns in place beside the table to face the mark's normal (the direct
+// move: move_via_back_cm 0), and a front corner of the base meets the table:
+// the base backs off 15 cm, plans again from there, where turning is free,
+// and the grasp goes on. (Campaign seed 2032 trial 18 failed with "bumper
+// contact in MOVE".) With the recoveries used up, the same contact fails the
+// task with its reason.
+TEST(ServoControllerTest, ABumperContactWhileMovingToThePregraspIsBackedOffFrom) {
+  for (const int recoveries : {3, 0}) {
+    SCOPED_TRACE(recoveries > 0 ? "recovers" : "no recoveries left");
+    ServoConfig config = TestConfig();
+    config.max_bumper_recoveries = recoveries;
+    config.move_via_back_cm = 0.0;  // MOVE turns in place where LOOK stood
+    Loop loop(config);
+    // The mark faces 0.6 rad off the way the robot comes: MOVE turns there.
+    test::PlantObject bx = MakeObject("Bx", '1', 150.0, 20.0, 10.0);
+    const Eigen::Vector3d at = bx.world_T_mark.translation();
+    bx.world_T_mark.linear() = RotZ(-0.6) * bx.world_T_mark.linear();
+    bx.world_T_mark.translation() = at;
+    loop.plant.objects.push_back(bx);
+    loop.plant.Start();
+    loop.Send(FetchTask("Bx", '1'));
+    PhaseTrace trace;
+    bool bumped_in_move = false, blocked = false;
+    for (int i = 0; i < static_cast<int>(200.0 / loop.dt); ++i) {
+      const Phase before = loop.controller.phase();
+      loop.Cycle();
+      trace.Add(loop.controller.phase());
+      if (loop.controller.phase() == Phase::kLook && !blocked) {
+        // Where the approach ended, a turn of more than 0.1 rad either way
+        // meets the table; 15 cm back, none does.
+        blocked = true;
+        loop.plant.BlockTurnsHere(loop.plant.yaw + 0.1, loop.plant.yaw + 2.0 * M_PI - 0.1);
+      }
+      bumped_in_move |= before == Phase::kMove && loop.plant.bumper_front;
+      const Phase p = loop.controller.phase();
+      if (p == Phase::kFailed || p == Phase::kLift) break;
+    }
+    EXPECT_TRUE(bumped_in_move) << trace.text << " " << Reason(loop);
+    if (recoveries > 0) {
+      EXPECT_EQ(loop.controller.phase(), Phase::kLift) << Reason(loop) << " " << trace.text;
+    } else {
+      EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
+      EXPECT_TRUE(Contains(Reason(loop), "bumper contact in MOVE")) << Reason(loop);
+    }
+  }
+}
+
 // Furniture the camera cannot see stands between the robot and the first ring
 // it approaches (not decoded yet): the front bumper touches it. The base
 // backs off, that ring is given up, and the search goes on to the other ring;

@@ -698,6 +698,70 @@ TEST(PlaneFromKnownMotionTest, UnobservableAndInvalidInputGiveAStatus) {
 
 // ---------------------------------------------------------------- step 2
 
+// One view of a mark of known size: points of its plane (cm, z = 0) and their
+// normalized images from cam_T_mark poses 15-60 cm away, tilted up to ~50 deg.
+TEST(PlaneFromMetricHomographyTest, RecoversThePlaneOfOneViewAtKnownSize) {
+  std::mt19937 rng(30);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Transform cam_T_mark = TransformFromRpyP(
+        {Uniform(rng, -0.6, 0.6), Uniform(rng, -0.6, 0.6), Uniform(rng, -M_PI, M_PI)},
+        {Uniform(rng, -5, 5), Uniform(rng, -5, 5), Uniform(rng, 15, 60)});
+    Matrix2Xd on_mark(2, 12);
+    for (int i = 0; i < 12; ++i) on_mark.col(i) = Vector2d(Uniform(rng, -2, 2), Uniform(rng, -2, 2));
+    Matrix3Xd X(3, 12);
+    for (int i = 0; i < 12; ++i) X.col(i) = cam_T_mark * Vector3d(on_mark(0, i), on_mark(1, i), 0.0);
+    const HomographyEstimate H = HomographyDlt(on_mark, Project(X));
+    ASSERT_EQ(H.status, HomographyStatus::kOk);
+    // The truth: through the mark's origin, normal +-z_mark toward the camera.
+    Vector3d n = cam_T_mark.linear().col(2);
+    if (n.dot(cam_T_mark.translation()) > 0) n = -n;
+    const double d = -n.dot(cam_T_mark.translation());
+    for (const double scale : {1.0, -3.0}) {  // H's scale and sign do not matter
+      const PlaneFromViewEstimate est = PlaneFromMetricHomography(scale * H.H);
+      ASSERT_EQ(est.status, HomographyStatus::kOk);
+      EXPECT_LT((est.plane_in_cam.normal - n).norm(), 1e-8);
+      EXPECT_NEAR(est.plane_in_cam.distance_cm, d, 1e-7);
+      EXPECT_LT(est.column_norm_mismatch, 1e-9);
+    }
+  }
+  // With pixel noise (0.1 px at f ~ 800 px: 0.3 px averaged over a snapshot's
+  // 8 frames) on 24 points of a 5 cm mark at 25 cm: the distance within 2 %,
+  // the normal within 3 deg.
+  const Transform cam_T_mark = TransformFromRpyP({0.3, -0.2, 0.4}, {1.0, -2.0, 25.0});
+  Matrix2Xd on_mark(2, 24);
+  for (int i = 0; i < 24; ++i) on_mark.col(i) = Vector2d(Uniform(rng, -2.5, 2.5), Uniform(rng, -2.5, 2.5));
+  Matrix3Xd X(3, 24);
+  for (int i = 0; i < 24; ++i) X.col(i) = cam_T_mark * Vector3d(on_mark(0, i), on_mark(1, i), 0.0);
+  const HomographyEstimate H = HomographyDlt(on_mark, AddNoise(Project(X), 0.1 / 800.0, rng));
+  ASSERT_EQ(H.status, HomographyStatus::kOk);
+  const PlaneFromViewEstimate est = PlaneFromMetricHomography(H.H);
+  ASSERT_EQ(est.status, HomographyStatus::kOk);
+  Vector3d n = -cam_T_mark.linear().col(2);
+  if (n.dot(cam_T_mark.translation()) > 0) n = -n;
+  EXPECT_NEAR(est.plane_in_cam.distance_cm, -n.dot(cam_T_mark.translation()),
+              0.02 * cam_T_mark.translation().z());
+  EXPECT_LT(std::acos(std::min(1.0, est.plane_in_cam.normal.dot(n))), 3.0 * M_PI / 180.0);
+}
+
+TEST(PlaneFromMetricHomographyTest, BadInputGivesAStatusNeverNan) {
+  Matrix3d nan = Matrix3d::Identity();
+  nan(0, 1) = std::nan("");
+  EXPECT_EQ(PlaneFromMetricHomography(nan).status, HomographyStatus::kNonFiniteInput);
+  EXPECT_EQ(PlaneFromMetricHomography(Matrix3d::Zero()).status, HomographyStatus::kInvalidHomography);
+  Matrix3d rank2 = Matrix3d::Identity();
+  rank2(2, 2) = 0.0;  // the mark's origin at infinity
+  EXPECT_EQ(PlaneFromMetricHomography(rank2).status, HomographyStatus::kInvalidHomography);
+  // [r1 r2 t] with t_z <= 0 whatever the sign: the mark in the camera's plane.
+  Matrix3d edge = Matrix3d::Identity();
+  edge(2, 2) = 0.0;
+  edge(2, 0) = 1.0;
+  edge(0, 2) = 5.0;
+  const PlaneFromViewEstimate e = PlaneFromMetricHomography(edge);
+  EXPECT_NE(e.status, HomographyStatus::kOk);
+  EXPECT_TRUE(e.plane_in_cam.normal.allFinite());
+  EXPECT_TRUE(std::isfinite(e.plane_in_cam.distance_cm));
+}
+
 TEST(RotationTakingNormalToZTest, FollowsMethodsDefinitionAndHandlesTheAxis) {
   std::mt19937 rng(30);
   for (int trial = 0; trial < 1000; ++trial) {
