@@ -1,6 +1,7 @@
 #include "perception/ring_detector.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <cstring>
@@ -259,54 +260,155 @@ void RingDetector::BuildLut() {
   pre_.g_hi64 = std::clamp(int(std::ceil(64 * g_hi)) + 1, 0, 64);
 }
 
-// Step 1 for one row: mask = LUT(colour), with a vectorised pre-test that
-// rejects 16 pixels at a time when none of them can be in an accepted bin (the
-// pre-test's box contains every accepted colour, so the mask is exactly the
-// table's). Most of a scene is not ring blue, so most blocks end there.
-void RingDetector::SegmentRow(const std::uint8_t* p, int width, std::uint8_t* m) const {
-  int x = 0;
+// Step 1 for 16 pixels (their B, G, R in three vectors): mask = LUT(colour),
+// behind a vectorised pre-test that rejects all 16 when none of them can be in
+// an accepted bin (the pre-test's box contains every accepted colour, so the
+// mask is exactly the table's). Most of a scene is not ring blue, so most
+// blocks end there.
 #if CV_SIMD128
-  const cv::v_uint16x8 s_min = cv::v_setall_u16(std::uint16_t(std::min(pre_.s_min, 765)));
+inline void RingDetector::Classify16(const cv::v_uint8x16& b8, const cv::v_uint8x16& g8, const cv::v_uint8x16& r8,
+                                     std::uint8_t* m) const {
+  if (pre_.s_min > 765) {
+    std::memset(m, 0, 16);
+    return;
+  }
+  const cv::v_uint16x8 s_min = cv::v_setall_u16(std::uint16_t(pre_.s_min));
   const cv::v_uint16x8 r_lo = cv::v_setall_u16(std::uint16_t(pre_.r_lo64));
   const cv::v_uint16x8 r_hi = cv::v_setall_u16(std::uint16_t(pre_.r_hi64));
   const cv::v_uint16x8 g_lo = cv::v_setall_u16(std::uint16_t(pre_.g_lo64));
   const cv::v_uint16x8 g_hi = cv::v_setall_u16(std::uint16_t(pre_.g_hi64));
-  const bool none = pre_.s_min > 765;
+  cv::v_uint16x8 b[2], g[2], r[2];
+  cv::v_expand(b8, b[0], b[1]);
+  cv::v_expand(g8, g[0], g[1]);
+  cv::v_expand(r8, r[0], r[1]);
+  cv::v_uint16x8 pass[2];
+  for (int h = 0; h < 2; ++h) {
+    const cv::v_uint16x8 sum = b[h] + g[h] + r[h];
+    const cv::v_uint16x8 r64 = r[h] << 6, g64 = g[h] << 6;
+    pass[h] = (sum >= s_min) & (r64 <= cv::v_mul_wrap(r_hi, sum)) & (r64 >= cv::v_mul_wrap(r_lo, sum)) &
+              (g64 <= cv::v_mul_wrap(g_hi, sum)) & (g64 >= cv::v_mul_wrap(g_lo, sum));
+  }
+  if (!cv::v_check_any(cv::v_pack(pass[0], pass[1]))) {
+    std::memset(m, 0, 16);
+    return;
+  }
+  // The table indices of the 16 pixels computed in the vector registers
+  // (near blue things, e.g. a towel, whole rows of blocks get here).
+  alignas(16) std::uint16_t index[16];
+  for (int h = 0; h < 2; ++h) {
+    const cv::v_uint16x8 i = ((b[h] >> 3) << 10) | ((g[h] >> 3) << 5) | (r[h] >> 3);
+    cv::v_store_aligned(index + 8 * h, i);
+  }
+  for (int k = 0; k < 16; ++k) m[k] = lut_[index[k]];
+}
+#endif
+
+// Step 1 for `width` pixels of a row.
+void RingDetector::SegmentRow(const std::uint8_t* p, int width, std::uint8_t* m) const {
+  int x = 0;
+#if CV_SIMD128
   for (; x + 16 <= width; x += 16) {
     cv::v_uint8x16 b8, g8, r8;
     cv::v_load_deinterleave(p + 3 * x, b8, g8, r8);
-    bool any = false;
-    cv::v_uint16x8 b[2], g[2], r[2];
-    if (!none) {
-      cv::v_expand(b8, b[0], b[1]);
-      cv::v_expand(g8, g[0], g[1]);
-      cv::v_expand(r8, r[0], r[1]);
-      cv::v_uint16x8 pass[2];
-      for (int h = 0; h < 2; ++h) {
-        const cv::v_uint16x8 sum = b[h] + g[h] + r[h];
-        const cv::v_uint16x8 r64 = r[h] << 6, g64 = g[h] << 6;
-        pass[h] = (sum >= s_min) & (r64 <= cv::v_mul_wrap(r_hi, sum)) & (r64 >= cv::v_mul_wrap(r_lo, sum)) &
-                  (g64 <= cv::v_mul_wrap(g_hi, sum)) & (g64 >= cv::v_mul_wrap(g_lo, sum));
-      }
-      any = cv::v_check_any(cv::v_pack(pass[0], pass[1]));
-    }
-    if (!any) {
-      std::memset(m + x, 0, 16);
-      continue;
-    }
-    // The table indices of the 16 pixels computed in the vector registers
-    // (near blue things, e.g. a towel, whole rows of blocks get here).
-    alignas(16) std::uint16_t index[16];
-    for (int h = 0; h < 2; ++h) {
-      const cv::v_uint16x8 i = ((b[h] >> 3) << 10) | ((g[h] >> 3) << 5) | (r[h] >> 3);
-      cv::v_store_aligned(index + 8 * h, i);
-    }
-    for (int k = 0; k < 16; ++k) m[x + k] = lut_[index[k]];
+    Classify16(b8, g8, r8, m + x);
   }
 #endif
   for (; x < width; ++x) {
     const std::uint8_t* q = p + 3 * x;
     m[x] = lut_[((q[0] >> 3) << 10) | ((q[1] >> 3) << 5) | (q[2] >> 3)];
+  }
+}
+
+// Step 1 at half resolution: m[x] classifies pixel 2x of the row, for x <
+// half_width (the coarse pass of SegmentCoarseToFine).
+void RingDetector::SegmentRowHalf(const std::uint8_t* p, int half_width, std::uint8_t* m) const {
+  int x = 0;
+#if CV_SIMD128
+  // The even pixels of 32: the low byte of each 16-bit lane, packed.
+  const cv::v_uint16x8 low = cv::v_setall_u16(0x00FF);
+  auto even = [&low](const cv::v_uint8x16& a, const cv::v_uint8x16& b) {
+    return cv::v_pack(cv::v_reinterpret_as_u16(a) & low, cv::v_reinterpret_as_u16(b) & low);
+  };
+  for (; x + 16 <= half_width; x += 16) {
+    cv::v_uint8x16 b0, g0, r0, b1, g1, r1;
+    cv::v_load_deinterleave(p + 6 * x, b0, g0, r0);
+    cv::v_load_deinterleave(p + 6 * x + 48, b1, g1, r1);
+    Classify16(even(b0, b1), even(g0, g1), even(r0, r1), m + x);
+  }
+#endif
+  for (; x < half_width; ++x) {
+    const std::uint8_t* q = p + 6 * x;
+    m[x] = lut_[((q[0] >> 3) << 10) | ((q[1] >> 3) << 5) | (q[2] >> 3)];
+  }
+}
+
+// Step 1, coarse to fine: the colour test on every other pixel of every other
+// row (a quarter of the pixels) finds where ring-coloured things are; the full
+// resolution mask is then computed only in a box around each of them that is
+// big enough to hold a candidate (>= 4 x 4 coarse pixels, i.e. >= 8 x 8 px;
+// a candidate needs 2 min_outer_semi_minor_px = 12 px), with a margin. A box
+// whose full-resolution mask reaches its edge (a component continuing
+// outside, through pixels the coarse pass did not look at) is grown on that
+// side and recomputed until none does, so every component in the boxes is
+// whole: the same pixels, runs, m00 and contours as the full-frame mask.
+// Everything outside the boxes is 0 in mask_. What this can miss is a
+// component none of whose coarse pieces is 4 x 4 (a line or speck a pixel or
+// two wide), which the candidate tests would reject anyway.
+void RingDetector::SegmentCoarseToFine(const cv::Mat& bgr) {
+  const int rows = bgr.rows, cols = bgr.cols;
+  const int half_w = cols / 2, half_h = (rows + 1) / 2;
+  half_mask_.create(half_h, half_w, CV_8UC1);
+  for (int y = 0; y < half_h; ++y) SegmentRowHalf(bgr.ptr<std::uint8_t>(2 * y), half_w, half_mask_.ptr<std::uint8_t>(y));
+  LabelRuns(half_mask_);
+  const cv::Rect image(0, 0, cols, rows);
+  boxes_.clear();
+  for (const Component& c : components_) {
+    if (c.x1 - c.x0 + 1 < 4 || c.y1 - c.y0 + 1 < 4) continue;
+    constexpr int kMargin = 4;  // full-resolution pixels around the coarse samples
+    boxes_.push_back(cv::Rect(2 * c.x0 - kMargin, 2 * c.y0 - kMargin, 2 * (c.x1 - c.x0) + 2 * kMargin + 1,
+                              2 * (c.y1 - c.y0) + 2 * kMargin + 1) &
+                     image);
+  }
+  mask_.create(bgr.size(), CV_8UC1);
+  mask_.setTo(0);
+  auto segment = [&](const cv::Rect& r) {
+    for (int y = r.y; y < r.y + r.height; ++y) {
+      SegmentRow(bgr.ptr<std::uint8_t>(y) + 3 * r.x, r.width, mask_.ptr<std::uint8_t>(y) + r.x);
+    }
+  };
+  done_.clear();  // boxes whose components are whole
+  for (cv::Rect box : boxes_) {
+    // A box inside one already done has nothing left to find.
+    if (std::any_of(done_.begin(), done_.end(), [&](const cv::Rect& d) { return (box & d) == box; })) continue;
+    segment(box);
+    for (;;) {
+      // Ring pixels on an edge of the box that is not the image's.
+      auto row_set = [&](int y) {
+        const std::uint8_t* m = mask_.ptr<std::uint8_t>(y) + box.x;
+        return std::any_of(m, m + box.width, [](std::uint8_t v) { return v != 0; });
+      };
+      auto col_set = [&](int x) {
+        for (int y = box.y; y < box.y + box.height; ++y)
+          if (mask_.at<std::uint8_t>(y, x)) return true;
+        return false;
+      };
+      const int x0 = box.x, y0 = box.y, x1 = box.x + box.width, y1 = box.y + box.height;
+      const bool left = x0 > 0 && col_set(x0), right = x1 < cols && col_set(x1 - 1);
+      const bool top = y0 > 0 && row_set(y0), bottom = y1 < rows && row_set(y1 - 1);
+      if (!(left || right || top || bottom)) break;
+      // Grown by half its size (at least 16 px) on each side it leaves, so a
+      // large thing is covered in a few rounds; only the new strips are tested.
+      const int gx = std::max(16, box.width / 2), gy = std::max(16, box.height / 2);
+      const cv::Rect grown = cv::Rect(cv::Point(left ? x0 - gx : x0, top ? y0 - gy : y0),
+                                      cv::Point(right ? x1 + gx : x1, bottom ? y1 + gy : y1)) &
+                             image;
+      segment(cv::Rect(cv::Point(grown.x, grown.y), cv::Point(grown.br().x, y0)));          // above
+      segment(cv::Rect(cv::Point(grown.x, y1), cv::Point(grown.br().x, grown.br().y)));     // below
+      segment(cv::Rect(cv::Point(grown.x, y0), cv::Point(x0, y1)));                         // left
+      segment(cv::Rect(cv::Point(x1, y0), cv::Point(grown.br().x, y1)));                    // right
+      box = grown;
+    }
+    done_.push_back(box);
   }
 }
 
@@ -323,13 +425,13 @@ int RingDetector::FindRoot(int i) {
 // proportional to the number of runs, not of pixels (OpenCV's labelling writes
 // a 32-bit label for every pixel of the frame). Components get labels in the
 // raster order of their first pixel, as cv::connectedComponents numbers them.
-void RingDetector::LabelRuns() {
+void RingDetector::LabelRuns(const cv::Mat& mask) {
   runs_.clear();
   parent_.clear();
-  const int width = mask_.cols;
+  const int width = mask.cols;
   int prev_begin = 0, prev_end = 0;
-  for (int y = 0; y < mask_.rows; ++y) {
-    const std::uint8_t* m = mask_.ptr<std::uint8_t>(y);
+  for (int y = 0; y < mask.rows; ++y) {
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
     const int row_begin = int(runs_.size());
     int x = 0;
     while (x < width) {
@@ -417,12 +519,23 @@ bool RingDetector::ComponentContains(int label, int x, int y) const {
 
 RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetection>* detections) {
   detections->clear();
+  stage_ms_ = StageMs();
   if (bgr.empty() || bgr.type() != CV_8UC3 || bgr.dims != 2) return RingDetectStatus::kBadImage;
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  const Clock::time_point t0 = Clock::now();
   // 1. Colour segmentation through the table.
-  mask_.create(bgr.size(), CV_8UC1);
-  for (int y = 0; y < bgr.rows; ++y) SegmentRow(bgr.ptr<std::uint8_t>(y), bgr.cols, mask_.ptr<std::uint8_t>(y));
+  if (config_.coarse_to_fine_segmentation) {
+    SegmentCoarseToFine(bgr);
+  } else {
+    mask_.create(bgr.size(), CV_8UC1);
+    for (int y = 0; y < bgr.rows; ++y) SegmentRow(bgr.ptr<std::uint8_t>(y), bgr.cols, mask_.ptr<std::uint8_t>(y));
+  }
+  const Clock::time_point t1 = Clock::now();
   // 2. Components, largest first.
-  LabelRuns();
+  LabelRuns(mask_);
   order_.clear();
   for (int i = 0; i < int(components_.size()); ++i) {
     const Component& c = components_[i];
@@ -434,6 +547,9 @@ RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetect
   std::sort(order_.begin(), order_.end(),
             [&](int a, int b) { return components_[a].area > components_[b].area; });
   if (static_cast<int>(order_.size()) > config_.max_candidates) order_.resize(config_.max_candidates);
+  const Clock::time_point t2 = Clock::now();
+  stage_ms_.segment = ms(t0, t1);
+  stage_ms_.components = ms(t1, t2);
   // 3-4. Fit and check each.
   for (int label : order_) {
     const Component& c = components_[label];
@@ -454,6 +570,7 @@ RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetect
       if (static_cast<int>(detections->size()) >= config_.max_marks) break;
     }
   }
+  stage_ms_.candidates = ms(t2, Clock::now());
   return RingDetectStatus::kOk;
 }
 

@@ -7,7 +7,7 @@
 // ring's true centre (ConcentricCirclesCentre, not the blob centroid) and its
 // normalized coordinates through K.
 //
-// Pipeline, one pass over the image:
+// Pipeline:
 //  1. colour: a Gaussian model in chromaticity (r, g) = (R, G) / (R + G + B),
 //     which a change of light gain leaves unchanged, plus a minimum brightness
 //     (the chromaticity of very dark pixels is noise). The Mahalanobis test is
@@ -34,6 +34,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/hal/intrin.hpp>
 
 #include "perception/ellipse.h"
 
@@ -68,6 +69,13 @@ struct RingDetectorConfig {
   RingColourModel colour = RingColourModel::Default();
   double max_mahalanobis = 3.0;  // colour threshold (standard deviations)
   int min_intensity_sum = 60;    // R+G+B below this is never ring
+  /// Colour test on a quarter of the pixels first (every other pixel of every
+  /// other row), then at full resolution only in boxes around what it found,
+  /// grown until every component in them is whole (RingDetector's
+  /// SegmentCoarseToFine): the same components, m00 and fits as the full-frame
+  /// mask, for about a third of its colour tests. last_mask() is then 0 outside
+  /// the boxes. false: every pixel tested.
+  bool coarse_to_fine_segmentation = true;
 
   int min_component_area_px = 40;   // smaller blue blobs are ignored
   double min_outer_semi_minor_px = 6;
@@ -120,8 +128,18 @@ class RingDetector {
   /// type. Never throws.
   RingDetectStatus Detect(const cv::Mat& bgr, std::vector<RingDetection>* detections);
 
-  /// The segmentation mask of the last Detect (CV_8U, 255 = ring colour).
+  /// The segmentation mask of the last Detect (CV_8U, 255 = ring colour; with
+  /// coarse_to_fine_segmentation, 0 outside the boxes it tested).
   const cv::Mat& last_mask() const { return mask_; }
+
+  /// Wall time of the last Detect's stages (ms, steady clock), for profiling
+  /// (tests/perception/pipeline_benchmark.cc).
+  struct StageMs {
+    double segment = 0;     // 1. colour segmentation
+    double components = 0;  // 2. connected components
+    double candidates = 0;  // 3-4. contours, ellipse fits, checks
+  };
+  const StageMs& last_stage_ms() const { return stage_ms_; }
 
  private:
   // A horizontal run of ring pixels [x0, x1] in row y, and its component.
@@ -139,17 +157,25 @@ class RingDetector {
   };
 
   void BuildLut();
+#if CV_SIMD128
+  void Classify16(const cv::v_uint8x16& b8, const cv::v_uint8x16& g8, const cv::v_uint8x16& r8,
+                  std::uint8_t* mask) const;
+#endif
   void SegmentRow(const std::uint8_t* bgr_row, int width, std::uint8_t* mask_row) const;
-  void LabelRuns();
+  void SegmentRowHalf(const std::uint8_t* bgr_row, int half_width, std::uint8_t* half_mask_row) const;
+  void SegmentCoarseToFine(const cv::Mat& bgr);
+  void LabelRuns(const cv::Mat& mask);
   int FindRoot(int i);
   bool ComponentContains(int label, int x, int y) const;
   bool Examine(const cv::Mat& bgr, int label, const cv::Rect& box, int area,
                RingDetection* out);
 
   RingDetectorConfig config_;
+  StageMs stage_ms_;
   std::vector<std::uint8_t> lut_;  // 32768 entries, index b5 << 10 | g5 << 5 | r5
   PreTest pre_;
-  cv::Mat mask_, component_;
+  cv::Mat mask_, half_mask_, component_;
+  std::vector<cv::Rect> boxes_, done_;  // SegmentCoarseToFine's full-resolution boxes
   std::vector<Run> runs_;
   std::vector<int> parent_, run_order_, count_scratch_, order_;
   std::vector<Component> components_;

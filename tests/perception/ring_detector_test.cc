@@ -62,7 +62,8 @@ TEST(RingDetectorTest, MaskIsExactlyTheColourTableForEveryColour) {
   green.colour.mean = cv::Vec2d(0.2, 0.6);
   green.colour.covariance = cv::Matx22d(0.004, 0.001, 0.001, 0.002);
   green.max_mahalanobis = 2.5;
-  for (const RingDetectorConfig& config : {RingDetectorConfig(), green}) {
+  for (RingDetectorConfig config : {RingDetectorConfig(), green}) {
+    config.coarse_to_fine_segmentation = false;  // every pixel in the mask
     RingDetector detector(config);
     std::vector<RingDetection> found;
     ASSERT_EQ(detector.Detect(all, &found), RingDetectStatus::kOk);
@@ -189,6 +190,37 @@ TEST(RingDetectorTest, FlagsARingCutByTheBorder) {
   EXPECT_TRUE(found[0].border_cut);
   EXPECT_NEAR(found[0].center_px.x, 30, 1.0);
   EXPECT_NEAR(found[0].center_px.y, 240, 1.0);
+}
+
+// The coarse-to-fine segmentation finds the same rings as the full-frame
+// mask, bit for bit (the components in its boxes are whole), on generated
+// scenes with blue distractors, occluders and marks cut by the border.
+TEST(RingDetectorTest, CoarseToFineGivesTheFullResolutionDetections) {
+  RingDetectorConfig full_config;
+  full_config.coarse_to_fine_segmentation = false;
+  RingDetector coarse, full(full_config);
+  std::vector<RingDetection> a, b;
+  int rings = 0;
+  for (int seed = 0; seed < 30; ++seed) {
+    const Scene scene = GenerateScene(SceneOptions(), 61000 + seed);
+    ASSERT_EQ(coarse.Detect(scene.image, &a), RingDetectStatus::kOk);
+    ASSERT_EQ(full.Detect(scene.image, &b), RingDetectStatus::kOk);
+    ASSERT_EQ(a.size(), b.size()) << "seed " << seed;
+    for (size_t i = 0; i < a.size(); ++i) {
+      ++rings;
+      EXPECT_EQ(a[i].m00, b[i].m00) << "seed " << seed;
+      EXPECT_EQ(a[i].center_px, b[i].center_px) << "seed " << seed;
+      EXPECT_EQ(a[i].outer.semi_major, b[i].outer.semi_major) << "seed " << seed;
+      EXPECT_EQ(a[i].inner.semi_minor, b[i].inner.semi_minor) << "seed " << seed;
+      EXPECT_EQ(a[i].border_cut, b[i].border_cut) << "seed " << seed;
+    }
+    // Where the coarse pass looked, its mask is the full one.
+    const cv::Mat& mask = coarse.last_mask();
+    cv::Mat full_mask = full.last_mask().clone();
+    full_mask.setTo(0, mask == 0);
+    EXPECT_EQ(cv::countNonZero(full_mask != mask), 0) << "seed " << seed;
+  }
+  EXPECT_GT(rings, 30);
 }
 
 // The targets on generated scenes (tilt up to 60 degrees, D 40-400 px,
