@@ -82,6 +82,38 @@ inline float Bilinear(const cv::Mat& img, double x, double y) {
   return (1 - fy) * ((1 - fx) * p0[0] + fx * p0[1]) + fy * ((1 - fx) * p1[0] + fx * p1[1]);
 }
 
+// Step 2's warp: patch pixel (c, r) = the bilinear sample of `src` at
+// src_H_patch (c, r), borders replicated, rounded to the nearest grey level;
+// only on each patch row's span [c0, c1) (the white disc: the reader paints
+// everything outside it white). cv::warpPerspective does the same on the
+// whole square, on coordinates quantised to 1/32 px, at ~5 ns a pixel with
+// its per-block coordinate maps (~95 us per 136 px patch, thread CPU, one
+// thread); this is one division and one bilinear lookup per pixel.
+void WarpSpans(const cv::Mat& src, const cv::Matx33d& src_H_patch, const std::vector<std::array<int, 2>>& spans,
+               cv::Mat* patch) {
+  const cv::Matx33d& M = src_H_patch;
+  const float max_x = float(src.cols - 1), max_y = float(src.rows - 1);
+  for (int r = 0; r < patch->rows; ++r) {
+    uchar* out = patch->ptr<uchar>(r);
+    const int c0 = spans[size_t(r)][0], c1 = spans[size_t(r)][1];
+    double X = M(0, 0) * c0 + M(0, 1) * r + M(0, 2);
+    double Y = M(1, 0) * c0 + M(1, 1) * r + M(1, 2);
+    double W = M(2, 0) * c0 + M(2, 1) * r + M(2, 2);
+    for (int c = c0; c < c1; ++c, X += M(0, 0), Y += M(1, 0), W += M(2, 0)) {
+      const double iw = 1.0 / W;
+      const float x = std::clamp(float(X * iw), 0.0f, max_x), y = std::clamp(float(Y * iw), 0.0f, max_y);
+      const int x0 = int(x), y0 = int(y);
+      const int x1 = std::min(x0 + 1, src.cols - 1);
+      const uchar* p0 = src.ptr<uchar>(y0);
+      const uchar* p1 = src.ptr<uchar>(std::min(y0 + 1, src.rows - 1));
+      const float fx = x - float(x0), fy = y - float(y0);
+      const float top = float(p0[x0]) + fx * (float(p0[x1]) - float(p0[x0]));
+      const float bottom = float(p1[x0]) + fx * (float(p1[x1]) - float(p1[x0]));
+      out[c] = uchar(top + fy * (bottom - top) + 0.5f);
+    }
+  }
+}
+
 // QR fixed patterns (ISO/IEC 18004 §6.3): the three finder patterns with their
 // light separators, the timing patterns on row and column 6, and the dark
 // module at (4 V + 9, 8) = (N - 8, 8). Returns 1 dark, 0 light, -1 data (not
@@ -226,6 +258,17 @@ CodeReader::CodeReader(const CodeReaderConfig& config) : config_(config), decode
       const double x = (c - (S - 1) / 2.0) * k, y = (r - (S - 1) / 2.0) * k;
       patch_radius2_.at<float>(r, c) = float(x * x + y * y);
     }
+  // Per patch row, the columns inside the white disc (radius kWhiteFillRadius).
+  patch_spans_.assign(size_t(S), {0, 0});
+  const float r2_white = float(kWhiteFillRadius * kWhiteFillRadius);
+  for (int r = 0; r < S; ++r) {
+    const float* q = patch_radius2_.ptr<float>(r);
+    int c0 = 0;
+    while (c0 < S && q[c0] >= r2_white) ++c0;
+    int c1 = S;
+    while (c1 > c0 && q[c1 - 1] >= r2_white) --c1;
+    patch_spans_[size_t(r)] = {c0, c1};
+  }
 }
 
 CodeReader::~CodeReader() = default;
@@ -1011,34 +1054,34 @@ bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv:
   Eigen::Matrix<double, 8, 1> h;
   h << (*H)(0, 0), (*H)(0, 1), (*H)(0, 2), (*H)(1, 0), (*H)(1, 1), (*H)(1, 2), (*H)(2, 0), (*H)(2, 1);
   double gain = 1, offset = 0;
-  // The image and its central differences in one interleaved float image: the
-  // bilinear interpolation of a difference image equals the difference of
-  // interpolations a pixel apart, so one lookup gives I, dI/du, dI/dv.
-  thread_local cv::Mat igg;
-  igg.create(img.size(), CV_32FC3);
-  for (int r = 0; r < img.rows; ++r) {
-    const uchar* p = img.ptr<uchar>(r);
-    const uchar* up = img.ptr<uchar>(std::max(0, r - 1));
-    const uchar* dn = img.ptr<uchar>(std::min(img.rows - 1, r + 1));
-    float* o = igg.ptr<float>(r);
-    for (int c = 0; c < img.cols; ++c) {
-      const int cl = std::max(0, c - 1), cr = std::min(img.cols - 1, c + 1);
-      o[3 * c] = p[c];
-      o[3 * c + 1] = 0.5f * (float(p[cr]) - float(p[cl]));
-      o[3 * c + 2] = 0.5f * (float(dn[c]) - float(up[c]));
-    }
-  }
+  // The image and its central differences at the four pixels around (u, v),
+  // bilinearly interpolated: one lookup gives I, dI/du, dI/dv. The differences
+  // are taken on the fly from the 12 pixels around the cell (borders
+  // replicated), not from a gradient image of the whole ROI: the samples touch
+  // a few thousand cells, the ROI has ten thousands of pixels, two fits a Read.
+  const int cols = img.cols, rows = img.rows;
   auto lookup = [&](double u, double v, float* out) {
-    u = std::clamp(u, 0.0, img.cols - 1.001);
-    v = std::clamp(v, 0.0, img.rows - 1.001);
+    u = std::clamp(u, 0.0, cols - 1.001);
+    v = std::clamp(v, 0.0, rows - 1.001);
     const int x0 = int(u), y0 = int(v);
     const float fx = float(u - x0), fy = float(v - y0);
-    const float* p0 = igg.ptr<float>(y0) + 3 * x0;
-    const float* p1 = igg.ptr<float>(y0 + 1) + 3 * x0;
+    const int xm = std::max(0, x0 - 1), x2 = std::min(cols - 1, x0 + 2);
+    const uchar* r0 = img.ptr<uchar>(y0);
+    const uchar* r1 = img.ptr<uchar>(y0 + 1);
+    const uchar* rm = img.ptr<uchar>(std::max(0, y0 - 1));
+    const uchar* r2 = img.ptr<uchar>(std::min(rows - 1, y0 + 2));
     const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
-    for (int k = 0; k < 3; ++k) out[k] = w00 * p0[k] + w01 * p0[3 + k] + w10 * p1[k] + w11 * p1[3 + k];
+    const float i00 = r0[x0], i01 = r0[x0 + 1], i10 = r1[x0], i11 = r1[x0 + 1];
+    const float gx00 = 0.5f * (float(r0[x0 + 1]) - float(r0[xm])), gx01 = 0.5f * (float(r0[x2]) - float(r0[x0]));
+    const float gx10 = 0.5f * (float(r1[x0 + 1]) - float(r1[xm])), gx11 = 0.5f * (float(r1[x2]) - float(r1[x0]));
+    const float gy00 = 0.5f * (float(r1[x0]) - float(rm[x0])), gy01 = 0.5f * (float(r1[x0 + 1]) - float(rm[x0 + 1]));
+    const float gy10 = 0.5f * (float(r2[x0]) - float(r0[x0])), gy11 = 0.5f * (float(r2[x0 + 1]) - float(r0[x0 + 1]));
+    out[0] = w00 * i00 + w01 * i01 + w10 * i10 + w11 * i11;
+    out[1] = w00 * gx00 + w01 * gx01 + w10 * gx10 + w11 * gx11;
+    out[2] = w00 * gy00 + w01 * gy01 + w10 * gy10 + w11 * gy11;
   };
   thread_local std::vector<float> I, GX, GY;
+  thread_local std::vector<double> U, V, W;  // the samples' projections, for the normal equations
   for (int it = 0; it < iterations; ++it) {
     // Photometric part: weighted least squares of I ~ gain t + offset.
     const size_t n = s.mark.size();
@@ -1046,10 +1089,16 @@ bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv:
     I.resize(n);
     GX.resize(n);
     GY.resize(n);
+    U.resize(n);
+    V.resize(n);
+    W.resize(n);
     for (size_t j = 0; j < n; ++j) {
       const double x = s.mark[j].x, y = s.mark[j].y;
       const double w = h[6] * x + h[7] * y + 1;
       const double u = (h[0] * x + h[1] * y + h[2]) / w, v = (h[3] * x + h[4] * y + h[5]) / w;
+      U[j] = u;
+      V[j] = v;
+      W[j] = w;
       float sample[3];
       lookup(u, v, sample);
       I[j] = sample[0];
@@ -1074,8 +1123,7 @@ bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv:
     Eigen::Matrix<double, 8, 1> b = Eigen::Matrix<double, 8, 1>::Zero();
     for (size_t j = 0; j < n; ++j) {
       const double x = s.mark[j].x, y = s.mark[j].y;
-      const double w = h[6] * x + h[7] * y + 1;
-      const double u = (h[0] * x + h[1] * y + h[2]) / w, v = (h[3] * x + h[4] * y + h[5]) / w;
+      const double w = W[j], u = U[j], v = V[j];
       const double gx = GX[j], gy = GY[j];
       const double r = I[j] - (gain * s.t[j] + offset);
       const double wt = std::abs(r) < huber ? 1.0 : huber / std::abs(r);
@@ -1185,8 +1233,8 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
     const int S = config_.patch_side_px;
     const double k = 2 * kInnerRadius / S;
     const cv::Matx33d disc_H_patch(k, 0, -k * (S - 1) / 2.0, 0, k, -k * (S - 1) / 2.0, 0, 0, 1);
-    cv::warpPerspective(grey_roi_, patch_, roi_H_disc_ * disc_H_patch, cv::Size(S, S),
-                        cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    patch_.create(S, S, CV_8U);
+    WarpSpans(grey_roi_, roi_H_disc_ * disc_H_patch, patch_spans_, &patch_);
     // Levels inside the code region, and the paper's white just inside the ring.
     std::array<int, 256> hist{};
     std::array<int, 256> white_hist{};
@@ -1224,14 +1272,14 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
     // orientation ignores the fixed modules under them and the grid decoding
     // erases the modules they cover.
     if (config_.mask_occluders && MaskOccluders(config_.grid_max_chroma * (patch_light - patch_dark), white)) {
-      cv::warpPerspective(grey_roi_, patch_, roi_H_disc_ * disc_H_patch, cv::Size(S, S),
-                          cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+      WarpSpans(grey_roi_, roi_H_disc_ * disc_H_patch, patch_spans_, &patch_);
     }
     for (int r = 0; r < S; ++r) {
+      // Outside the white disc (patch_spans_: where patch_radius2_ >= r2_w1).
       uchar* p = patch_.ptr<uchar>(r);
-      const float* q = patch_radius2_.ptr<float>(r);
-      for (int c = 0; c < S; ++c)
-        if (q[c] >= r2_w1) p[c] = uchar(white);
+      const int c0 = patch_spans_[size_t(r)][0], c1 = patch_spans_[size_t(r)][1];
+      std::memset(p, white, size_t(c0));
+      std::memset(p + c1, white, size_t(S - c1));
     }
     if (patch_light - patch_dark < config_.min_patch_contrast) {
       out->status = CodeReadStatus::kNoCode;

@@ -287,6 +287,7 @@ class CodeReader {
   std::vector<std::array<int, 2>> span_;  // per ROI row: [x0, x1) inside the disc
   bool has_occluder_ = false;
   std::vector<uchar> sample_occluded_;
+  std::vector<std::array<int, 2>> patch_spans_;  // per patch row: [c0, c1) inside the white disc
   cv::Mat grey_roi_, blurred_roi_, patch_, patch_radius2_, grid_, modules_, template_, template_blur_;
   cv::Rect roi_;
   cv::Matx33d image_H_disc_, roi_H_disc_;
