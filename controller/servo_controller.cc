@@ -105,7 +105,8 @@ Transform DefaultEeTCam() {
 
 ServoController::ServoController(const ServoConfig& config, LookAndMoveSolver* solver)
     : config_(config),
-      dt_s_(config.rate_hz > 0.0 ? 1.0 / config.rate_hz : 0.01),
+      nominal_dt_s_(config.rate_hz > 0.0 ? 1.0 / config.rate_hz : 0.01),
+      dt_s_(nominal_dt_s_),
       default_solver_(config.look_and_move),
       solver_(solver != nullptr ? solver : &default_solver_),
       survey_(config.survey, config.camera.cx, config.camera.fx),
@@ -1915,6 +1916,11 @@ void ServoController::StepDeliver(const ControllerInputs& in) {
 
 const ControllerOutputs& ServoController::Step(const ControllerInputs& in) {
   now_utime_ = in.now_utime;
+  dt_s_ = prev_step_utime_ >= 0 && now_utime_ > prev_step_utime_
+              ? std::min(static_cast<double>(now_utime_ - prev_step_utime_) / 1e6,
+                         2.0 * nominal_dt_s_)
+              : nominal_dt_s_;
+  prev_step_utime_ = now_utime_;
   base_mode_ = BaseMode::kVelocity;
   cmd_v_cm_s_ = cmd_w_rad_s_ = 0.0;
   CommandArmHold();

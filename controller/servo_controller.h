@@ -502,7 +502,15 @@ class ServoController {
   bool PlanLift(const ControllerInputs& in);
 
   ServoConfig config_;
+  // The acceleration limits' time step: the time since the previous Step,
+  // at most two periods (nominal_dt_s_ on the first Step, or when the time
+  // did not advance). vsgrasp-controller runs a period's cycle early when a
+  // detection arrives, so two commands may follow each other by much less
+  // than a period, and a fixed 1/rate would let the base accelerate up to
+  // period / gap times its limit between them.
+  double nominal_dt_s_;
   double dt_s_;
+  std::int64_t prev_step_utime_ = -1;
   JointLimits ik_limits_;
   HomographyLookAndMove default_solver_;
   LookAndMoveSolver* solver_;

@@ -962,6 +962,36 @@ TEST(ServoControllerTest, NonFiniteInputsNeverReachACommand) {
   EXPECT_TRUE(Contains(Reason(loop), "bad_gains")) << Reason(loop);
 }
 
+// vsgrasp-controller runs a period's cycle early when a detection arrives, so
+// a command may follow the previous one by 1 ms instead of 10: the
+// acceleration limits must act over the time that passed, not over a period.
+TEST(ServoControllerTest, AccelerationLimitsActOverTheTimeSinceTheLastCommand) {
+  ServoConfig config = TestConfig();
+  Loop loop(config);
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  ASSERT_TRUE(loop.RunUntil(Phase::kApproach, 60.0)) << Reason(loop);
+  // The base speeds up from rest into the approach: each command is the last
+  // one plus at most max_acc * dt.
+  const BaseLimits& lim = config.base_limits;
+  const double a_v = lim.max_acc_cm_s2;
+  int accelerating = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double v0 = loop.out.base.v_cm_s, w0 = loop.out.base.w_rad_s;
+    // A cycle 1 ms after the last: the inputs as they are, the time 1 ms on.
+    ControllerInputs early = loop.in;
+    early.now_utime += 1000;
+    loop.in = early;
+    loop.out = loop.controller.Step(loop.in);
+    EXPECT_LE(std::abs(loop.out.base.v_cm_s - v0), a_v * 0.001 + 1e-9) << i;
+    EXPECT_LE(std::abs(loop.out.base.w_rad_s - w0),
+              lim.max_wacc_rad_s2 * 0.001 + 1e-9) << i;
+    accelerating += std::abs(loop.out.base.v_cm_s - v0) > 0.5 * a_v * 0.001;
+    loop.Cycle();  // and a regular one, 10 ms on
+  }
+  EXPECT_GT(accelerating, 10);  // the limit was what bounded the change
+}
+
 TEST(ServoControllerTest, CancelReturnsToIdle) {
   Loop loop(TestConfig());
   StandardScene(&loop);
