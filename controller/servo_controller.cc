@@ -525,15 +525,16 @@ BaseRoute RouteWithFewestTurns(const BaseMove& move, double back_cm, double min_
 }
 
 void ServoController::SetBaseGoalFromIk(double theta1, double d2_cm, double theta3,
-                                        bool may_route) {
+                                        Route route) {
   const BaseMove m{theta1, d2_cm, theta3};
   if (!config_.move_may_reverse) {
     SetBaseGoal(m.theta1_rad, m.d2_cm, m.theta3_rad);
     return;
   }
   const BaseRoute r = RouteWithFewestTurns(
-      m, may_route ? config_.move_via_back_cm : 0.0,
-      move_route_via_ ? -config_.move_via_recovery_extra_rad : config_.move_via_min_saving_rad);
+      m, route == Route::kDirect ? 0.0 : config_.move_via_back_cm,
+      route == Route::kPreferred ? -config_.move_via_recovery_extra_rad
+                                 : config_.move_via_min_saving_rad);
   // The end pose, from the move as the IK gave it (before SetBaseGoal moves
   // the goal): the second leg drives to it on odometry, whatever the first
   // leg's stop left.
@@ -771,7 +772,7 @@ bool ServoController::PlaneFromSnapshot(const Snapshot& snap, Plane* plane_in_ca
 // IK of odom_T_ee_goal from the current base pose; sets the base goal and the
 // arm target. Writes reason_ and returns false when unreachable.
 bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
-                                   const char* what, bool may_route) {
+                                   const char* what, Route route) {
   const Transform base_T_ee = OdomTBase().inverse() * odom_T_ee_goal;
   const JointVector q_from = ApproachJointVector(ArmJoints(in));
   const IkSolutions ik = InverseKinematics(base_T_ee, ik_limits_, q_from);
@@ -782,7 +783,7 @@ bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& 
     return false;
   }
   const JointVector& q = ik.solutions[best].q;
-  SetBaseGoalFromIk(q[0], q[1], q[2], may_route);
+  SetBaseGoalFromIk(q[0], q[1], q[2], route);
   arm_target_ = q.tail<3>();
   return true;
 }
@@ -877,11 +878,11 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
     if (k < 0 && have_reselected) {
       // The pre-grasp branch SelectGraspStyle kept (base facing along z_m),
       // not merely the nearest: the insertion is then a straight drive.
-      SetBaseGoalFromIk(q_reselected[0], q_reselected[1], q_reselected[2], /*may_route=*/true);
+      SetBaseGoalFromIk(q_reselected[0], q_reselected[1], q_reselected[2], Route::kWhenShorter);
       arm_target_ = q_reselected.tail<3>();
       planned = true;
     } else {
-      planned = PlanMotionTo(in, odom_T_ee_pre, "pre-grasp", /*may_route=*/true);
+      planned = PlanMotionTo(in, odom_T_ee_pre, "pre-grasp", Route::kWhenShorter);
     }
     if (planned) {
       // The insertion must be reachable too. The arm joints of a pose depend
@@ -1660,9 +1661,7 @@ void ServoController::StepMove(const ControllerInputs& in) {
              config_.backoff_cm, config_.backoff_timeout_s);
       return;
     }
-    move_route_via_ = true;
-    const bool planned = PlanMotionTo(in, odom_T_ee_pre_, "pre-grasp", /*may_route=*/true);
-    move_route_via_ = false;
+    const bool planned = PlanMotionTo(in, odom_T_ee_pre_, "pre-grasp", Route::kPreferred);
     if (!planned) {
       char why[kReasonCapacity];
       std::memcpy(why, reason_, sizeof(why));

@@ -473,7 +473,12 @@ class ServoController {
   void SetBaseGoal(double theta1, double d2_cm, double theta3);
   /// The base joints of an IK answer, as FewestTurns drives them
   /// (ServoConfig::move_may_reverse).
-  void SetBaseGoalFromIk(double theta1, double d2_cm, double theta3, bool may_route = false);
+  /// How SetBaseGoalFromIk may drive a MOVE to the pre-grasp
+  /// (RouteWithFewestTurns): never through the point behind it; when that
+  /// saves move_via_min_saving_rad of turning; or unless it turns
+  /// move_via_recovery_extra_rad more (after a bumper contact in MOVE).
+  enum class Route : std::int8_t { kDirect, kWhenShorter, kPreferred };
+  void SetBaseGoalFromIk(double theta1, double d2_cm, double theta3, Route route = Route::kDirect);
   /// A goal at xy_cm reached by reversing when it lies behind the base (no
   /// turn in place), else by turning toward it; then turning to
   /// final_heading_rad (NaN: none).
@@ -491,7 +496,7 @@ class ServoController {
   bool PlanLookMove(const ControllerInputs& in);
   bool PlanToPregrasp(const ControllerInputs& in);
   bool PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
-                    const char* what, bool may_route = false);
+                    const char* what, Route route = Route::kDirect);
   bool PlanFromView(const ControllerInputs& in, const Snapshot& view, const Plane& plane_in_view);
   /// The mark's plane from the snapshot's view alone (ServoConfig::
   /// verify_plane_from_view); false when its points have no place on the print.
@@ -577,9 +582,6 @@ class ServoController {
   bool have_vantage_ = false;
   Eigen::Vector2d vantage_cm_ = Eigen::Vector2d::Zero();
   bool backoff_from_return_ = false;
-  // MOVE's bumper recovery: the next plan to the pre-grasp takes the route
-  // through the point behind it (RouteWithFewestTurns) unless that turns far more.
-  bool move_route_via_ = false;
   /// Turn made in kTurn since it began (corrected odometry), rad.
   double turn_accum_rad_ = 0.0;
   double turn_prev_yaw_ = 0.0;
