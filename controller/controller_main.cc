@@ -23,7 +23,8 @@
 //   --handeye FILE  JSON as printed by vsgrasp-handeye ({"ee_T_cam": POSE}); default
 //                   the simulated camera mount (DefaultEeTCam, robot.xml).
 //   --config paper  the reference's settings: RANSAC over the correspondences,
-//                   Z* = 25 cm for the depth estimate (default: the project's
+//                   Z* = 25 cm for the depth estimate, LOOK's plane from its
+//                   two views (default: the project's
 //                   best: id correspondences, Z* from the desired grasp). The
 //                   search (survey turn, slip-corrected odometry, oblique
 //                   rings, bumper back-off) is the same in both, so the two
@@ -470,6 +471,7 @@ int Run(int argc, char** argv) {
   if (opt.config == "paper") {
     config.look_and_move.use_ransac = true;
     config.depth_from_desired_grasp = false;  // Z* = 25 cm, the reference's guess
+    config.look_plane_from_view = false;      // LOOK's plane from its two views
   }
   config.depth_guess_scale = opt.depth_guess_scale;
 

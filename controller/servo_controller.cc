@@ -741,6 +741,49 @@ bool ServoController::ComputeDesiredPose(const Snapshot& snap, const Plane& plan
   return true;
 }
 
+// At a pre-grasp where the mark shows only cut by the image border, the ring
+// that the detector still fits (its ellipse from the arcs off the border, so
+// its centre is the mark's, METHOD §3) tells how far the move missed: its
+// centre against c*'s image of the mark's centre, both at c*'s depth, is the
+// mark's displacement across the view. The mark pose is shifted by it and the
+// style chosen again (PlanForMark): a 4-DOF arm holds a pitch over only 5-10 cm
+// of height, so the same style shifted is often out of reach. (Campaign seed
+// 2033 at 3c2d6fc: in 8 of its 10 MOVE failures a cut ring showed; LOOK had
+// the mark 3-6 cm too high, and with the camera rolled the cut edge was the
+// world's bottom, which the sweep's turns cannot bring back.) Rings decoded
+// as another object's are not taken; of the rest, the one nearest where c*
+// shows the mark.
+bool ServoController::RecenterOnCutRing(const ControllerInputs& in) {
+  if (recenters_ >= config_.max_recenters || config_.taught.enabled) return false;
+  if (in.detections.image_utime <= rest_since_utime_) return false;
+  const Eigen::Vector2d want = desired_.features.center_normalized;
+  int best = -1;
+  double best_dist = 0.0;
+  for (int i = 0; i < in.detections.num_marks; ++i) {
+    const MarkInput& m = in.detections.marks[i];
+    if (!(m.flags & kFlagBorderCut) || !m.center_normalized.allFinite()) continue;
+    if (m.payload.valid && !MatchesTask(m.payload)) continue;
+    const double dist = (m.center_normalized - want).norm();
+    if (best < 0 || dist < best_dist) {
+      best = i;
+      best_dist = dist;
+    }
+  }
+  if (best < 0) return false;
+  const Eigen::Vector2d seen = in.detections.marks[best].center_normalized;
+  const double depth_cm = desired_.depth_cm;
+  const Eigen::Vector3d miss_in_cam(depth_cm * (seen.x() - want.x()),
+                                    depth_cm * (seen.y() - want.y()), 0.0);
+  const Transform odom_T_cam = OdomTBase() * BaseTCam(ArmJoints(in));
+  const Eigen::Vector3d miss_in_odom = odom_T_cam.linear() * miss_in_cam;
+  if (!miss_in_odom.allFinite() || miss_in_odom.norm() > config_.recenter_max_cm) return false;
+  Transform odom_T_mark = odom_T_mark_;
+  odom_T_mark.translation() += miss_in_odom;
+  if (!PlanForMark(in, odom_T_mark, odom_T_cam)) return false;
+  ++recenters_;
+  return true;
+}
+
 // The mark's plane in a snapshot's camera frame from that view alone, when its
 // points carry their place on the print (a payload with the printed diameter):
 // the homography from the print (cm) to the image, PlaneFromMetricHomography.
@@ -750,7 +793,6 @@ bool ServoController::ComputeDesiredPose(const Snapshot& snap, const Plane& plan
 // carried plane put the camera 1.1 cm from c* when it was 2.5 cm off, and the
 // gripper closed beside the cup.
 bool ServoController::PlaneFromSnapshot(const Snapshot& snap, Plane* plane_in_cam) {
-  if (!config_.verify_plane_from_view) return false;
   int n = 0;
   for (int k = 0; k < snap.count; ++k) {
     if (snap.mark_mm[k].squaredNorm() == 0.0) continue;  // no place on the print
@@ -789,12 +831,20 @@ bool ServoController::PlanMotionTo(const ControllerInputs& in, const Transform& 
 }
 
 // METHOD §4.2 step 1 from the two LOOK snapshots, then step 2 and the motion
-// to the pre-grasp (PlanFromView).
+// to the pre-grasp (PlanFromView). With the printed size known (and
+// ServoConfig::look_plane_from_view), the second view alone gives the plane
+// instead, as the verification takes it (PlaneFromMetricHomography): from two
+// views a few cm apart, LOOK put the 3.6 cm mark of the cup 3-6 cm too high,
+// its normal 8-36 deg off, in the 10 MOVE failures of campaign seed 2033
+// (100 trials at 3c2d6fc); the plant test shows the same at 0.3 px of noise.
 bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
   const Transform odom_T_L = snap1_.odom_T_base;
-  const Transform L_T_ee1 = ForwardKinematics(ApproachJointVector(snap1_.arm));
   const Transform L_T_ee2 = odom_T_L.inverse() * snap2_.odom_T_base *
                             ForwardKinematics(ApproachJointVector(snap2_.arm));
+  odom_T_cam_prime_ = odom_T_L * L_T_ee2 * config_.ee_T_cam;
+  if (config_.look_plane_from_view && PlaneFromSnapshot(snap2_, &plane_in_cam_prime_))
+    return PlanFromView(in, snap2_, plane_in_cam_prime_);
+  const Transform L_T_ee1 = ForwardKinematics(ApproachJointVector(snap1_.arm));
   const Transform c2_T_c1 = CamPrimeTCamFromArmMotion(L_T_ee1, L_T_ee2, config_.ee_T_cam);
   Correspondences& c = corr_;
   c.Clear();
@@ -810,16 +860,12 @@ bool ServoController::PlanToPregrasp(const ControllerInputs& in) {
                   ToString(s1), c.count);
     return false;
   }
-  odom_T_cam_prime_ = odom_T_L * L_T_ee2 * config_.ee_T_cam;
   return PlanFromView(in, snap2_, plane_in_cam_prime_);
 }
 
 // METHOD §4.2 step 2 from a view (a snapshot and the mark's plane in its camera
-// frame), then IK of the pre-grasp and of the grasp from the current base pose.
-// The grasp style is chosen again on the mark pose this measures (the first
-// choice, in IdentifyTarget, rested on a rough one-image estimate): the
-// straightest reachable insertion (SelectGraspStyle). Then the current style
-// and the others in order are tried until one plans.
+// frame), then IK of the pre-grasp and of the grasp from the current base pose
+// for the mark pose this measures (PlanForMark).
 bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& view,
                                    const Plane& plane_in_view) {
   const Transform odom_T_ee_view = view.odom_T_base * ForwardKinematics(ApproachJointVector(view.arm));
@@ -848,6 +894,16 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
       odom_T_mark.linear().col(2) = z_m;
     }
   }
+  return PlanForMark(in, odom_T_mark, odom_T_ee_view * config_.ee_T_cam);
+}
+
+// The grasp style chosen again for a mark pose in the odometry frame (the first
+// choice, in IdentifyTarget, rested on a rough one-image estimate): the
+// straightest reachable insertion (SelectGraspStyle); then the current style
+// and the others in order until one plans. odom_T_cam_now is the camera whose
+// error to the planned style's c* is reported.
+bool ServoController::PlanForMark(const ControllerInputs& in, const Transform& odom_T_mark,
+                                  const Transform& odom_T_cam_now) {
   DesiredGrasp reselected = desired_;
   JointVector q_reselected = JointVector::Zero();
   bool have_reselected = false;
@@ -893,12 +949,13 @@ bool ServoController::PlanFromView(const ControllerInputs& in, const Snapshot& v
       if (SelectSolution(ik, q_pre) >= 0) {
         if (k >= 0 || have_reselected) {
           // The error is to the c* of the style now planned.
-          const Transform cam_star_T_cam = g.cam_star_T_mark * odom_T_mark.inverse() *
-                                           odom_T_ee_view * config_.ee_T_cam;
+          const Transform cam_star_T_cam =
+              g.cam_star_T_mark * odom_T_mark.inverse() * odom_T_cam_now;
           cam_error_cm_ = cam_star_T_cam.translation().norm();
           cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_cam.linear());
         }
         desired_ = g;
+        odom_T_mark_ = odom_T_mark;
         odom_T_ee_pre_ = odom_T_ee_pre;
         odom_T_ee_grasp_ = odom_T_ee_grasp;
         return true;
@@ -1039,6 +1096,7 @@ void ServoController::HandleTask(const ControllerInputs& in) {
   have_vantage_ = false;
   search_turn_sign_ = 1.0;
   corrections_ = 0;
+  recenters_ = 0;
   snapshot_failures_ = 0;
   cam_error_cm_ = cam_error_rad_ = -1.0;
   last_seen_utime_ = -1;
@@ -1698,6 +1756,11 @@ void ServoController::StepMove(const ControllerInputs& in) {
     // Waiting for the first frame of the mark; once one came, for the rest.
     const double look_s = sweep_stop_ == 0 ? config_.verify_look_s : config_.verify_sweep_look_s;
     if (snap.frames > 0 || Elapsed(rest_since_utime_) < config_.settle_s + look_s) return;
+    // The mark cut by the border: move by what its ring shows of the miss.
+    if (sweep_stop_ == 0 && RecenterOnCutRing(in)) {
+      EnterStage(Stage::kMotion);
+      return;
+    }
     // No view of the mark where c* should show it whole: the move missed by
     // more than the image's half width. Back off, then look around.
     const bool back_off = config_.verify_backoff_cm > 0.0;
@@ -1729,7 +1792,7 @@ void ServoController::StepMove(const ControllerInputs& in) {
     return;
   }
   Plane plane;
-  if (!PlaneFromSnapshot(snap, &plane)) {
+  if (!config_.verify_plane_from_view || !PlaneFromSnapshot(snap, &plane)) {
     const Transform odom_T_cam = snap.odom_T_base *
                                  ForwardKinematics(ApproachJointVector(snap.arm)) * config_.ee_T_cam;
     plane = TransformPlane(odom_T_cam.inverse() * odom_T_cam_prime_, plane_in_cam_prime_);

@@ -26,12 +26,16 @@
 //             lost_timeout_s goes back to SEARCH, at most max_search_returns times.
 //   LOOK      base still; snapshot 1; the known arm movement q_c -> q_c'
 //             (look_delta_rad, sign chosen to keep the mark in view); snapshot 2;
-//             METHOD §4.2 steps 1 and 2 through a LookAndMoveSolver.
+//             METHOD §4.2 steps 1 and 2 through a LookAndMoveSolver (step 1's
+//             plane from snapshot 2 alone when the printed size is known:
+//             look_plane_from_view).
 //   MOVE      IK (InverseKinematics + SelectSolution) of the pre-grasp pose from
 //             the current base pose: the base turns theta1, drives d2, turns
 //             theta3 on odometry feedback while the arm ramps to theta4..6; then a
 //             verification snapshot measures the camera's error to c* and, above
-//             tolerance, corrects (max_corrections times).
+//             tolerance, corrects (max_corrections times). A mark that shows
+//             only cut by the border moves the plan by the cut ring's offset
+//             (max_recenters); none at all: back off, then turn to look.
 //   GRASP     open to the payload's length + clearance; insert along z_E to the
 //             grasp pose (the same turn/drive/turn + ramp); close with the
 //             payload's force (H/L/M/S/T -> N, GraspConfig::force_n).
@@ -279,10 +283,21 @@ struct ServoConfig {
   /// payload gives the printed diameter (PlaneFromMetricHomography): no
   /// odometry between LOOK and the pre-grasp enters the camera's error.
   bool verify_plane_from_view = true;
+  /// LOOK likewise takes the plane from its second view alone, when the
+  /// payload gives the printed diameter, instead of from the two views and the
+  /// arm's movement between them (METHOD §4.2 step 1, the reference's way).
+  bool look_plane_from_view = true;
   double verify_look_s = 3.0;
   int verify_sweep_steps = 3;
   double verify_sweep_step_rad = 0.17;
   double verify_sweep_look_s = 0.6;
+  /// Before that: a ring cut by the image border where the mark should show
+  /// whole is taken for the mark, its offset from c*'s image of the mark (at
+  /// c*'s depth) for the move's miss, and the grasp planned again for the mark
+  /// shifted by it, up to max_recenters times a task, when the shift is at most
+  /// recenter_max_cm (beyond that the ring is another's, or the view too wrong).
+  int max_recenters = 3;
+  double recenter_max_cm = 12.0;
   /// Beyond this camera error after the last correction the grasp would miss
   /// (the jaws leave ~1 cm each side): FAILED instead of a blind grasp.
   double grasp_max_error_cm = 1.5;
@@ -493,13 +508,21 @@ class ServoController {
   /// Adds the newest frame (if captured after not_before_utime and new) to
   /// *snap; true once it holds config.snapshot_frames frames (then averaged).
   bool TakeSnapshot(const ControllerInputs& in, std::int64_t not_before_utime, Snapshot* snap);
+  /// At a pre-grasp that shows the mark only cut by the image border: plans
+  /// the grasp again for the mark shifted by where that ring is seen against
+  /// where c* shows the mark (ServoConfig::max_recenters).
+  bool RecenterOnCutRing(const ControllerInputs& in);
   bool PlanLookMove(const ControllerInputs& in);
   bool PlanToPregrasp(const ControllerInputs& in);
   bool PlanMotionTo(const ControllerInputs& in, const Transform& odom_T_ee_goal,
                     const char* what, Route route = Route::kDirect);
   bool PlanFromView(const ControllerInputs& in, const Snapshot& view, const Plane& plane_in_view);
-  /// The mark's plane from the snapshot's view alone (ServoConfig::
-  /// verify_plane_from_view); false when its points have no place on the print.
+  /// Chooses the style again for the mark at odom_T_mark and plans the motion
+  /// to its pre-grasp; the error reported is odom_T_cam_now's to its c*.
+  bool PlanForMark(const ControllerInputs& in, const Transform& odom_T_mark,
+                   const Transform& odom_T_cam_now);
+  /// The mark's plane from the snapshot's view alone (PlaneFromMetricHomography);
+  /// false when its points have no place on the print.
   bool PlaneFromSnapshot(const Snapshot& snap, Plane* plane_in_cam);
   bool ComputeDesiredPose(const Snapshot& snap, const Plane& plane_in_cam,
                           const DesiredGrasp& grasp, Transform* cam_star_T_cam);
@@ -607,6 +630,7 @@ class ServoController {
   std::array<Eigen::Vector2d, kMaxMarkPoints> mark_cm_{};
   std::array<Eigen::Vector2d, kMaxMarkPoints> image_normalized_{};
   Transform odom_T_cam_prime_ = Transform::Identity();
+  Transform odom_T_mark_ = Transform::Identity();  // the mark pose last planned for
   Transform odom_T_ee_pre_ = Transform::Identity();
   Transform odom_T_ee_grasp_ = Transform::Identity();
   BaseGoal base_goal_;
@@ -615,6 +639,7 @@ class ServoController {
   int route_count_ = 0;
   int route_next_ = 0;
   int corrections_ = 0;
+  int recenters_ = 0;  // RecenterOnCutRing moves this task
   // The verification's sweep: stops made (0: none), and the heading it is about.
   int sweep_stop_ = 0;
   double sweep_yaw0_ = 0.0;

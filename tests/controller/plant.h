@@ -108,6 +108,10 @@ class Plant {
   /// Every mark comes flagged FLAG_BORDER_CUT (the detector's flag for a ring
   /// the image border cuts), wherever it is.
   bool flag_border_cut = false;
+  /// A ring the image border cuts is reported as the detector does: flagged
+  /// FLAG_BORDER_CUT, its code unread, no points, its centre the true one with
+  /// pixel noise (the fit of its visible arcs); false drops it.
+  bool report_cut_rings = false;
   bool arm_status_alive = true;
   std::mt19937 rng{7};
 
@@ -342,6 +346,7 @@ class Plant {
       const double r_out = o.payload.diameter_mm / 20.0;
       double area[2] = {0, 0};
       bool visible = true;
+      int outer_inside = 0;  // of the outer circle's 361 points
       for (int c = 0; c < 2 && visible; ++c) {
         const double r = c == 0 ? r_out : 0.8 * r_out;
         Eigen::Vector2d prev;
@@ -351,12 +356,40 @@ class Plant {
           if (p.z() < 1.0) { visible = false; break; }
           const Eigen::Vector2d px(K.fx * p.x() / p.z() + K.cx, K.fy * p.y() / p.z() + K.cy);
           if (c == 0 && (px.x() < 0 || px.y() < 0 || px.x() > K.width - 1 || px.y() > K.height - 1)) {
+            if (report_cut_rings) {
+              // Count what stays inside; the ring is reported cut below.
+              for (int j = 0; j <= 360; ++j) {
+                const double b = j * M_PI / 180.0;
+                const Eigen::Vector3d q =
+                    cam_T_mark * Eigen::Vector3d(r * std::cos(b), r * std::sin(b), 0);
+                const Eigen::Vector2d qx(K.fx * q.x() / q.z() + K.cx, K.fy * q.y() / q.z() + K.cy);
+                outer_inside += q.z() >= 1.0 && qx.x() >= 0 && qx.y() >= 0 &&
+                                qx.x() <= K.width - 1 && qx.y() <= K.height - 1;
+              }
+            }
             visible = false;
             break;
           }
           if (k > 0) area[c] += prev.x() * px.y() - px.x() * prev.y();
           prev = px;
         }
+      }
+      // The detector keeps a cut ring when at least 5 of the outer boundary's
+      // 16 sectors are off the border (RingDetectorConfig), and fits its
+      // ellipses to the arcs it sees, so its centre is the mark's, with noise.
+      if (!visible && outer_inside >= 361 * 5 / 16 && d->num_marks < kMaxMarks) {
+        const Eigen::Vector3d c = cam_T_mark.translation();
+        if (c.z() < 1.0) continue;
+        MarkInput& m = d->marks[d->num_marks++];
+        m = MarkInput{};
+        m.flags = 1 | 2;  // FLAG_BORDER_CUT | FLAG_OCCLUDED
+        const double r_px = K.fx * r_out / c.z();
+        m.m00_px = 0.36 * M_PI * r_px * r_px * outer_inside / 361.0;
+        const Eigen::Vector2d true_px(K.fx * c.x() / c.z() + K.cx, K.fy * c.y() / c.z() + K.cy);
+        m.center_px = true_px + Eigen::Vector2d(noise(rng), noise(rng));
+        m.center_normalized = K.NormalizedFromPixel(m.center_px);
+        m.code_failed = true;
+        continue;
       }
       if (!visible || d->num_marks >= kMaxMarks) continue;
       MarkInput& m = d->marks[d->num_marks++];

@@ -346,6 +346,83 @@ TEST(ServoControllerTest, ABumperContactWhileMovingToThePregraspIsBackedOffFrom)
   }
 }
 
+// LOOK's two views are a few cm apart, so with 0.3 px of noise on the points
+// of a 5 cm mark the plane from the two views and the arm's movement (METHOD
+// §4.2 step 1) puts the pre-grasp cm off; the second view alone, with the
+// printed size, puts it within a cm (look_plane_from_view, the default).
+TEST(ServoControllerTest, LookTakesThePlaneFromOneViewWhenThePrintIsMetric) {
+  for (const bool one_view : {true, false}) {
+    SCOPED_TRACE(one_view ? "one view" : "two views");
+    ServoConfig config = TestConfig();
+    config.look_plane_from_view = one_view;
+    Loop loop(config);
+    loop.plant.pixel_noise = 0.3;
+    StandardScene(&loop);
+    loop.Send(FetchTask("Bx", '1'));
+    ASSERT_TRUE(loop.RunUntil(Phase::kMove, 150.0)) << Reason(loop);
+    const Transform truth = loop.plant.objects[0].world_T_mark *
+                            loop.controller.desired_grasp().mark_T_ee_pregrasp;
+    const double error_cm =
+        (loop.controller.odom_T_ee_pregrasp().translation() - truth.translation()).norm();
+    if (one_view) {
+      EXPECT_LT(error_cm, 1.0);
+    } else {
+      EXPECT_GT(error_cm, 3.0);  // what the option is for
+    }
+  }
+}
+
+// The mark moves after LOOK (here: the object slides 4 cm sideways, or rises
+// 5 cm, as MOVE starts), as if LOOK had it that far off, so at the pre-grasp
+// the border cuts the ring and its code is unread. The controller takes the
+// cut ring for the mark, plans again for the mark shifted by the ring's offset
+// from c*'s image of it, verifies from a whole view, and grasps. The back-off
+// and turns that follow when no view comes are off here, so that without
+// recentring the task fails where it stood.
+TEST(ServoControllerTest, AMarkCutByTheBorderAtThePregraspIsRecentred) {
+  struct Shift {
+    const char* what;
+    int axis;  // of the world frame: 1 across the view, 2 up
+    double cm;
+  };
+  for (const Shift shift : {Shift{"sideways", 1, -4.0}, Shift{"up", 2, 5.0}}) {
+    for (const int recenters : {3, 0}) {
+      SCOPED_TRACE(std::string(shift.what) + (recenters > 0 ? ", recentred" : ", no recentring"));
+      ServoConfig config = TestConfig();
+      config.max_recenters = recenters;
+      config.verify_backoff_cm = 0.0;
+      config.verify_sweep_steps = 0;
+      Loop loop(config);
+      loop.plant.report_cut_rings = true;
+      StandardScene(&loop);
+      loop.Send(FetchTask("Bx", '1'));
+      PhaseTrace trace;
+      bool moved = false, cut_seen_in_move = false;
+      for (int i = 0; i < static_cast<int>(200.0 / loop.dt); ++i) {
+        loop.Cycle();
+        trace.Add(loop.controller.phase());
+        const Phase p = loop.controller.phase();
+        if (p == Phase::kMove && !moved) {
+          moved = true;
+          loop.plant.objects[0].world_T_mark.translation()[shift.axis] += shift.cm;
+        }
+        if (p == Phase::kMove && loop.in.detections.num_marks > 0 &&
+            (loop.in.detections.marks[0].flags & 1))
+          cut_seen_in_move = true;
+        if (p == Phase::kFailed || p == Phase::kLift) break;
+      }
+      EXPECT_TRUE(cut_seen_in_move) << trace.text;
+      if (recenters > 0) {
+        EXPECT_EQ(loop.controller.phase(), Phase::kLift) << Reason(loop) << " " << trace.text;
+        EXPECT_LT(loop.out.status.cam_error_cm, 1.0);
+      } else {
+        EXPECT_EQ(loop.controller.phase(), Phase::kFailed) << trace.text;
+        EXPECT_TRUE(Contains(Reason(loop), "not in view at the pre-grasp")) << Reason(loop);
+      }
+    }
+  }
+}
+
 // Furniture the camera cannot see stands between the robot and the first ring
 // it approaches (not decoded yet): the front bumper touches it. The base
 // backs off, that ring is given up, and the search goes on to the other ring;
@@ -817,7 +894,9 @@ class FakeSolver : public LookAndMoveSolver {
 TEST(ServoControllerTest, LookAndMoveStepOneFailureFails) {
   FakeSolver fake;
   fake.plane_status = LookStatus::kPlaneFailed;
-  Loop loop(TestConfig(), &fake);
+  ServoConfig config = TestConfig();
+  config.look_plane_from_view = false;  // step 1 from the two views
+  Loop loop(config, &fake);
   fake.plant = &loop.plant;
   fake.controller = &loop.controller;
   StandardScene(&loop);
