@@ -1221,6 +1221,7 @@ void ServoController::StepSearch(const ControllerInputs& in) {
   }
   // kTurn: look at every fresh frame while turning in place.
   CommandArmHold();
+  if (HandleArmContact(in)) return;
   if (HoldWhileBlind(in)) return;
   if (config_.resurvey_turns && config_.survey_turn) FeedResurvey(in);
   turn_accum_rad_ += std::abs(WrapAngle(base_pose_.yaw_rad - turn_prev_yaw_));
@@ -1339,6 +1340,7 @@ void ServoController::FeedResurvey(const ControllerInputs& in) {
 // remembers are not skewed by the slip.
 void ServoController::StepSurvey(const ControllerInputs& in) {
   CommandArmHold();
+  if (HandleArmContact(in)) return;
   if (HoldWhileBlind(in)) return;
   if (in.detections.image_utime != survey_frame_utime_) {
     survey_frame_utime_ = in.detections.image_utime;
@@ -1402,23 +1404,57 @@ bool ServoController::RingWhollyInView(const MarkInput& mark) const {
          mark.center_px.x() + margin <= K.width - 1 && mark.center_px.y() + margin <= K.height - 1;
 }
 
+void ServoController::BackOffFromTurnContact(bool rear) {
+  // Turning in place swept a corner of the base (or the arm) into something:
+  // move away from it (back off from a front contact, forward from a rear
+  // one) and turn the other way.
+  ++bumper_recoveries_;
+  backoff_from_approach_ = false;
+  backoff_from_survey_ = stage_ == Stage::kSurvey;
+  backoff_from_return_ = stage_ == Stage::kReturn;
+  backoff_rear_ = rear;
+  search_turn_sign_ = -search_turn_sign_;
+  SetBaseGoal(0.0, backoff_rear_ ? config_.backoff_cm : -config_.backoff_cm, 0.0);
+  EnterStage(Stage::kBackOff);
+}
+
+bool ServoController::ArmContactWhileTurning(const ControllerInputs& in, double* deviation_rad) {
+  *deviation_rad = 0.0;
+  if (!(config_.arm_contact_rad > 0.0)) return false;
+  const Eigen::Vector3d q = ArmJoints(in);
+  if (!q.allFinite()) return false;
+  if (arm_hold_stage_utime_ != stage_start_utime_) {
+    // Held from where it comes to rest: an arm still braking from the
+    // previous phase's motion moves by itself.
+    if (!ArmAtRest(in)) return false;
+    arm_hold_stage_utime_ = stage_start_utime_;
+    arm_hold_ref_ = q;
+    return false;
+  }
+  *deviation_rad = (q - arm_hold_ref_).cwiseAbs().maxCoeff();
+  return *deviation_rad > config_.arm_contact_rad;
+}
+
+bool ServoController::HandleArmContact(const ControllerInputs& in) {
+  double deviation_rad = 0.0;
+  if (!ArmContactWhileTurning(in, &deviation_rad)) return false;
+  if (bumper_recoveries_ >= config_.max_bumper_recoveries) {
+    Fail("arm contact while turning in SEARCH (the held arm moved %.1f mrad) after %d recoveries",
+         1e3 * deviation_rad, bumper_recoveries_);
+    return true;
+  }
+  // The gripper leads in the search posture: a contact is in front.
+  BackOffFromTurnContact(false);
+  return true;
+}
+
 bool ServoController::BeginBumperRecovery(const ControllerInputs& in) {
   if (bumper_recoveries_ >= config_.max_bumper_recoveries) return false;
   const bool turning = phase_ == Phase::kSearch && (stage_ == Stage::kTurn ||
                                                     stage_ == Stage::kSurvey ||
                                                     stage_ == Stage::kReturn);
   if (turning) {
-    // Turning in place swept a corner of the base into something: move away
-    // from it (back off from a front contact, forward from a rear one) and
-    // turn the other way.
-    ++bumper_recoveries_;
-    backoff_from_approach_ = false;
-    backoff_from_survey_ = stage_ == Stage::kSurvey;
-    backoff_from_return_ = stage_ == Stage::kReturn;
-    backoff_rear_ = in.base.bumper_rear;
-    search_turn_sign_ = -search_turn_sign_;
-    SetBaseGoal(0.0, backoff_rear_ ? config_.backoff_cm : -config_.backoff_cm, 0.0);
-    EnterStage(Stage::kBackOff);
+    BackOffFromTurnContact(in.base.bumper_rear);
     return true;
   }
   if (phase_ == Phase::kMove && (stage_ == Stage::kMotion || stage_ == Stage::kVerifySweep) &&

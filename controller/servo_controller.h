@@ -52,6 +52,9 @@
 //                            yet, or either while SEARCH turns: move away and
 //                            search on (max_bumper_recoveries).
 //                            (GRASP ignores the bumpers: its insertion may touch.)
+//   held arm pushed off   while SEARCH turns in place (arm_contact_rad): like a
+//                            front bumper contact there; once the recoveries are
+//                            spent, FAILED "arm contact while turning in SEARCH".
 //   limits                -> every arm velocity saturated (position braking
 //                            bound, velocity, acceleration: safety.h), every ramp
 //                            target and ramp rate clamped, base (v, w) saturated.
@@ -200,6 +203,19 @@ struct ServoConfig {
   /// Any other contact fails the task.
   int max_bumper_recoveries = 3;
   double backoff_cm = 15.0;
+  /// A held arm pushed off its position by more than this while SEARCH turns
+  /// in place (the survey or kTurn) is a contact like a front bumper's: the
+  /// gripper, ~48 cm out in the search posture, swept into a wall the base
+  /// clears (no bumper sees it). It counts against max_bumper_recoveries and
+  /// is recovered from in the same way (back off, turn the other way, a
+  /// survey over again). Unnoticed, the tracks went on turning while the base
+  /// stalled: campaign seed 2033 trials 30, 37, 78, 85, 94 lost 29-138 deg of
+  /// heading that no later correction sees (the survey re-bases the yaw from
+  /// its start, or measured its scale across the stall), and released the
+  /// object that far from the delivery pose. There the held modules moved
+  /// 10-12 mrad in the contact and < 0.01 mrad in every other turn; <= 0
+  /// disables the check.
+  double arm_contact_rad = 0.004;
   double backoff_timeout_s = 10.0;
   /// After a ring turns out to be another object's (or unreachable), or a
   /// whole revolution in place finds nothing to approach, SEARCH looks at the
@@ -419,6 +435,16 @@ class ServoController {
   /// Starts the back-off after a front bumper contact (see
   /// max_bumper_recoveries); false when it does not apply.
   bool BeginBumperRecovery(const ControllerInputs& in);
+  /// SEARCH's turn in place touched something (a bumper, or the held arm
+  /// pushed off: ArmContactWhileTurning): backs off from it, away from the
+  /// rear bumper when `rear`, and turns the other way.
+  void BackOffFromTurnContact(bool rear);
+  /// The held arm moved more than arm_contact_rad from where it first came to
+  /// rest in this stage (kSurvey, kTurn); writes the largest deviation, rad.
+  bool ArmContactWhileTurning(const ControllerInputs& in, double* deviation_rad);
+  /// In a turning stage: true when ArmContactWhileTurning (then backing off,
+  /// or FAILED once max_bumper_recoveries are spent), else false.
+  bool HandleArmContact(const ControllerInputs& in);
   bool RingWhollyInView(const MarkInput& mark) const;
   void StepApproach(const ControllerInputs& in);
   void StepLook(const ControllerInputs& in);
@@ -560,6 +586,10 @@ class ServoController {
   std::int64_t last_frame_utime_ = -1;
   int search_attempts_ = 0;
   int bumper_recoveries_ = 0;
+  // Where the arm was held when the current turning stage began
+  // (ArmContactWhileTurning), and that stage's start.
+  Eigen::Vector3d arm_hold_ref_ = Eigen::Vector3d::Zero();
+  std::int64_t arm_hold_stage_utime_ = -1;
   Eigen::Vector3d target_odom_cm_ = Eigen::Vector3d::Zero();  // last decoded sighting
   bool have_target_position_ = false;
   bool backoff_from_approach_ = false;  // else from a SEARCH turn

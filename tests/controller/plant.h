@@ -75,6 +75,15 @@ class Plant {
   // pass pi).
   double blocked_yaw_lo = 1e9, blocked_yaw_hi = -1e9;
   bool blocked_by_rear = false;  // the rear corner meets it, not the front
+  // Something only the gripper (out in front of the base) meets, a wall the
+  // base clears: turning in place within 5 cm of the start into headings
+  // (arm_blocked_yaw_lo, arm_blocked_yaw_hi) it drags along it, so the base
+  // turns arm_blocked_turn_fraction of what it would, no bumper sees it, and
+  // modules 0 and 2 report arm_push_rad off their positions while it touches.
+  double arm_blocked_yaw_lo = 1e9, arm_blocked_yaw_hi = -1e9;
+  double arm_blocked_turn_fraction = 0.3;
+  double arm_push_rad = 0.011;
+  bool arm_contact = false;
   // A table's edge: with the base beyond x = table_zone_x_cm, its front
   // corner meets the table once the heading is more than table_zone_max_yaw
   // off +x (turning in place there to go back).
@@ -149,6 +158,9 @@ class Plant {
          WrapAngle(next_yaw - blocked_yaw_lo) < blocked_yaw_hi - blocked_yaw_lo) ||
         table_hit;
     if (corner_hit) wt = 0.0;
+    arm_contact = near_start && WrapAngle(next_yaw - arm_blocked_yaw_lo) > 0.0 &&
+                  WrapAngle(next_yaw - arm_blocked_yaw_lo) < arm_blocked_yaw_hi - arm_blocked_yaw_lo;
+    if (arm_contact) wt *= arm_blocked_turn_fraction;
     const double mid = yaw + 0.5 * wt * dt;
     x_cm += vt * dt * std::cos(mid);
     y_cm += vt * dt * std::sin(mid);
@@ -302,7 +314,7 @@ class Plant {
       for (int i = 0; i < 3; ++i) {
         ArmModuleInput& m = in->arm.modules[i];
         m.present = true;
-        m.position_rad = q[i];
+        m.position_rad = q[i] + (arm_contact && i != 1 ? -arm_push_rad : 0.0);
         m.velocity_rad_s = qd[i];
         m.state = state[i];
         m.error_code = error[i];

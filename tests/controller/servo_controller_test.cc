@@ -299,6 +299,82 @@ TEST(ServoControllerTest, ABumperContactWhileTurningInPlaceIsBackedOffFrom) {
   }
 }
 
+// The survey turn drags the gripper along a wall the base clears (no bumper
+// sees it): the base turns at 40 % of the tracks' rate for a while. The held
+// arm, pushed off its position, tells the controller: it backs off, turns
+// the other way, surveys again and delivers on the pose. Unnoticed (the check
+// off), the survey measures the yaw scale across the stall and the heading
+// ends far off the delivery pose. (Campaign seed 2033 trials 30, 37, 78, 85
+// and 94: released 29-138 deg from it.)
+TEST(ServoControllerTest, AnArmContactWhileTurningInPlaceIsBackedOffFrom) {
+  for (const bool check : {true, false}) {
+    SCOPED_TRACE(check ? "arm contact check" : "no check");
+    ServoConfig config = TestConfig();
+    if (!check) config.arm_contact_rad = 0.0;
+    Loop loop(config);
+    loop.plant.yaw_slip = 0.05;
+    loop.plant.arm_blocked_yaw_lo = 0.8;  // turning left from 0 meets it at 0.8 rad
+    loop.plant.arm_blocked_yaw_hi = 1.4;
+    loop.plant.arm_blocked_turn_fraction = 0.4;
+    StandardScene(&loop);
+    loop.Send(FetchTask("Bx", '1', -50.0, 0.0, M_PI));
+    PhaseTrace trace;
+    bool touched = false;
+    double touched_s = 0.0;
+    const int n = static_cast<int>(300.0 / loop.dt);
+    for (int i = 0; i < n; ++i) {
+      loop.Cycle();
+      trace.Add(loop.controller.phase());
+      // The gripper reaches the wall in the search posture only (not in
+      // DELIVER's turn at the start, with the object held up).
+      if (loop.controller.phase() != Phase::kSearch) loop.plant.arm_blocked_yaw_lo = 1e9;
+      // Time spent turning at speed against it (the controller's commanded
+      // rate still above most of the survey's).
+      if (loop.plant.arm_contact) {
+        touched = true;
+        if (std::abs(loop.out.base.w_rad_s) > 0.3) touched_s += loop.dt;
+      }
+      if (loop.controller.phase() == Phase::kDone || loop.controller.phase() == Phase::kFailed) break;
+    }
+    EXPECT_TRUE(touched);
+    EXPECT_FALSE(loop.plant.bumper_front || loop.plant.bumper_rear);
+    const double yaw_error = std::abs(WrapAngle(loop.plant.yaw - M_PI));
+    const double miss_cm = std::hypot(loop.plant.x_cm + 50.0, loop.plant.y_cm);
+    if (check) {
+      ASSERT_EQ(loop.controller.phase(), Phase::kDone) << Reason(loop) << " " << trace.text;
+      EXPECT_LT(touched_s, 0.1);  // braking within a few cycles
+      EXPECT_NEAR(loop.controller.odometry_yaw_scale(), 0.95, 0.002);
+      // What is left: the turn lost while braking in the contact (~2 deg).
+      EXPECT_LT(yaw_error, 0.06);
+      EXPECT_LT(miss_cm, 4.0);
+    } else {
+      EXPECT_GT(touched_s, 1.0);
+      EXPECT_LT(loop.controller.odometry_yaw_scale(), 0.92);
+      if (loop.controller.phase() == Phase::kDone) {
+        EXPECT_GT(yaw_error, 0.1);
+      }
+    }
+  }
+}
+
+// A held arm pushed off its position in every turn in place (something
+// always in the gripper's way) uses up the recoveries and fails with the
+// reason.
+TEST(ServoControllerTest, RepeatedArmContactsWhileTurningFailWithTheReason) {
+  ServoConfig config = TestConfig();
+  config.max_bumper_recoveries = 0;
+  Loop loop(config);
+  loop.plant.arm_blocked_yaw_lo = 0.3;
+  loop.plant.arm_blocked_yaw_hi = 0.6;
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1'));
+  PhaseTrace trace;
+  ASSERT_TRUE(RunTraced(&loop, Phase::kFailed, 60.0, &trace)) << trace.text;
+  EXPECT_EQ(trace.text, "SEARCH>FAILED");
+  EXPECT_TRUE(Contains(Reason(loop), "arm contact while turning in SEARCH")) << Reason(loop);
+  EXPECT_EQ(loop.out.base.v_cm_s, 0.0);
+}
+
 // MOVE turns in place beside the table to face the mark's normal (the direct
 // move: move_via_back_cm 0), and a front corner of the base meets the table:
 // the base backs off 15 cm, plans again from there, where turning is free,
