@@ -1195,7 +1195,10 @@ void ServoController::StepSearch(const ControllerInputs& in) {
         return;
       }
       if (backoff_from_survey_) {
-        StartSurvey();  // over again, the other way round, from here
+        // Over again, the other way round, from here; its scale re-bases
+        // the yaw from where the first one began, so the turn made before
+        // the contact (on the raw scale so far) is corrected too.
+        StartSurvey(/*keep_anchor=*/true);
         return;
       }
       EnterStage(Stage::kTurn);
@@ -1292,12 +1295,15 @@ bool ServoController::HoldWhileBlind(const ControllerInputs& in) {
   return true;
 }
 
-void ServoController::StartSurvey() {
+void ServoController::StartSurvey(bool keep_anchor) {
   survey_.Start(odom_.raw_unwrapped_yaw());
   memory_.StartSurvey();
   have_vantage_ = true;
   vantage_cm_ = Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
-  survey_anchor_yaw_ = base_pose_.yaw_rad;
+  if (!keep_anchor) {
+    survey_anchor_raw_ = odom_.raw_unwrapped_yaw();
+    survey_anchor_yaw_ = base_pose_.yaw_rad;
+  }
   survey_frame_utime_ = -1;
   EnterStage(Stage::kSurvey);
 }
@@ -1365,7 +1371,7 @@ void ServoController::StepSurvey(const ControllerInputs& in) {
     }
     if (survey_.AddFrame(frame_raw_yaw, survey_rings_.data(), n)) {
       yaw_scale_measured_ = true;
-      odom_.SetYawScale(survey_.k_yaw(), survey_.start_raw_yaw(), survey_anchor_yaw_);
+      odom_.SetYawScale(survey_.k_yaw(), survey_anchor_raw_, survey_anchor_yaw_);
       base_pose_ = odom_.corrected();
       FileSurveySightings();
       return;
@@ -1383,7 +1389,7 @@ void ServoController::StepSurvey(const ControllerInputs& in) {
 // and SEARCH turns toward the best of them (or the target, decoded already).
 void ServoController::FileSurveySightings() {
   Eigen::Vector3d target;
-  if (memory_.FinishSurvey(odom_.yaw_scale(), survey_.start_raw_yaw(), survey_anchor_yaw_,
+  if (memory_.FinishSurvey(odom_.yaw_scale(), survey_anchor_raw_, survey_anchor_yaw_,
                            Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm),
                            config_.reject_radius_cm, &target)) {
     target_odom_cm_ = target;

@@ -430,7 +430,9 @@ class ServoController {
   bool CheckFaults(const ControllerInputs& in);
   void StepSearch(const ControllerInputs& in);
   void StepSurvey(const ControllerInputs& in);
-  void StartSurvey();  // anchored at the current raw and corrected yaw
+  /// Anchored at the current raw and corrected yaw, or (keep_anchor: a
+  /// survey started over after a contact) where the first one began.
+  void StartSurvey(bool keep_anchor = false);
   bool HoldWhileBlind(const ControllerInputs& in);
   /// Starts the back-off after a front bumper contact (see
   /// max_bumper_recoveries); false when it does not apply.
@@ -559,7 +561,10 @@ class ServoController {
   OdometryCorrector odom_;
   PlanarPose base_pose_;
   TurnSurvey survey_;
-  double survey_anchor_yaw_ = 0.0;  // the corrected yaw where the survey started
+  // The raw unwrapped and the corrected yaw where the survey started (the
+  // first one, when it started over after a contact).
+  double survey_anchor_raw_ = 0.0;
+  double survey_anchor_yaw_ = 0.0;
   std::int64_t survey_frame_utime_ = -1;
   std::array<SurveyRing, TurnSurvey::kMaxRings> survey_rings_{};
   // The survey of SEARCH's later turns in place (resurvey_turns), restarted

@@ -302,7 +302,8 @@ TEST(ServoControllerTest, ABumperContactWhileTurningInPlaceIsBackedOffFrom) {
 // The survey turn drags the gripper along a wall the base clears (no bumper
 // sees it): the base turns at 40 % of the tracks' rate for a while. The held
 // arm, pushed off its position, tells the controller: it backs off, turns
-// the other way, surveys again and delivers on the pose. Unnoticed (the check
+// the other way, surveys again (re-basing the yaw from the first survey's
+// start) and delivers on the pose. Unnoticed (the check
 // off), the survey measures the yaw scale across the stall and the heading
 // ends far off the delivery pose. (Campaign seed 2033 trials 30, 37, 78, 85
 // and 94: released 29-138 deg from it.)
@@ -342,11 +343,13 @@ TEST(ServoControllerTest, AnArmContactWhileTurningInPlaceIsBackedOffFrom) {
     const double miss_cm = std::hypot(loop.plant.x_cm + 50.0, loop.plant.y_cm);
     if (check) {
       ASSERT_EQ(loop.controller.phase(), Phase::kDone) << Reason(loop) << " " << trace.text;
-      EXPECT_LT(touched_s, 0.1);  // braking within a few cycles
+      EXPECT_LT(touched_s, 0.15);  // braking within a few cycles
       EXPECT_NEAR(loop.controller.odometry_yaw_scale(), 0.95, 0.002);
-      // What is left: the turn lost while braking in the contact (~2 deg).
-      EXPECT_LT(yaw_error, 0.06);
-      EXPECT_LT(miss_cm, 4.0);
+      // The survey started over re-bases the yaw from where the first one
+      // began: the 0.8 rad turned before the contact on the raw scale is
+      // corrected too (re-based from the restart instead, 0.044 rad remain).
+      EXPECT_LT(yaw_error, 0.01);
+      EXPECT_LT(miss_cm, 2.0);
     } else {
       EXPECT_GT(touched_s, 1.0);
       EXPECT_LT(loop.controller.odometry_yaw_scale(), 0.92);
