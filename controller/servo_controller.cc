@@ -1253,7 +1253,10 @@ void ServoController::StepSearch(const ControllerInputs& in) {
         return;
       }
       if (backoff_from_survey_) {
-        StartSurvey();  // over again, the other way round, from here
+        // Over again, the other way round, from here; its scale re-bases
+        // the yaw from where the first one began, so the turn made before
+        // the contact (on the raw scale so far) is corrected too.
+        StartSurvey(/*keep_anchor=*/true);
         return;
       }
       EnterStage(Stage::kTurn);
@@ -1279,6 +1282,7 @@ void ServoController::StepSearch(const ControllerInputs& in) {
   }
   // kTurn: look at every fresh frame while turning in place.
   CommandArmHold();
+  if (HandleArmContact(in)) return;
   if (HoldWhileBlind(in)) return;
   if (config_.resurvey_turns && config_.survey_turn) FeedResurvey(in);
   turn_accum_rad_ += std::abs(WrapAngle(base_pose_.yaw_rad - turn_prev_yaw_));
@@ -1349,12 +1353,15 @@ bool ServoController::HoldWhileBlind(const ControllerInputs& in) {
   return true;
 }
 
-void ServoController::StartSurvey() {
+void ServoController::StartSurvey(bool keep_anchor) {
   survey_.Start(odom_.raw_unwrapped_yaw());
   memory_.StartSurvey();
   have_vantage_ = true;
   vantage_cm_ = Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm);
-  survey_anchor_yaw_ = base_pose_.yaw_rad;
+  if (!keep_anchor) {
+    survey_anchor_raw_ = odom_.raw_unwrapped_yaw();
+    survey_anchor_yaw_ = base_pose_.yaw_rad;
+  }
   survey_frame_utime_ = -1;
   EnterStage(Stage::kSurvey);
 }
@@ -1397,6 +1404,7 @@ void ServoController::FeedResurvey(const ControllerInputs& in) {
 // remembers are not skewed by the slip.
 void ServoController::StepSurvey(const ControllerInputs& in) {
   CommandArmHold();
+  if (HandleArmContact(in)) return;
   if (HoldWhileBlind(in)) return;
   if (in.detections.image_utime != survey_frame_utime_) {
     survey_frame_utime_ = in.detections.image_utime;
@@ -1421,7 +1429,7 @@ void ServoController::StepSurvey(const ControllerInputs& in) {
     }
     if (survey_.AddFrame(frame_raw_yaw, survey_rings_.data(), n)) {
       yaw_scale_measured_ = true;
-      odom_.SetYawScale(survey_.k_yaw(), survey_.start_raw_yaw(), survey_anchor_yaw_);
+      odom_.SetYawScale(survey_.k_yaw(), survey_anchor_raw_, survey_anchor_yaw_);
       base_pose_ = odom_.corrected();
       FileSurveySightings();
       return;
@@ -1439,7 +1447,7 @@ void ServoController::StepSurvey(const ControllerInputs& in) {
 // and SEARCH turns toward the best of them (or the target, decoded already).
 void ServoController::FileSurveySightings() {
   Eigen::Vector3d target;
-  if (memory_.FinishSurvey(odom_.yaw_scale(), survey_.start_raw_yaw(), survey_anchor_yaw_,
+  if (memory_.FinishSurvey(odom_.yaw_scale(), survey_anchor_raw_, survey_anchor_yaw_,
                            Eigen::Vector2d(base_pose_.x_cm, base_pose_.y_cm),
                            config_.reject_radius_cm, &target)) {
     target_odom_cm_ = target;
@@ -1460,23 +1468,57 @@ bool ServoController::RingWhollyInView(const MarkInput& mark) const {
          mark.center_px.x() + margin <= K.width - 1 && mark.center_px.y() + margin <= K.height - 1;
 }
 
+void ServoController::BackOffFromTurnContact(bool rear) {
+  // Turning in place swept a corner of the base (or the arm) into something:
+  // move away from it (back off from a front contact, forward from a rear
+  // one) and turn the other way.
+  ++bumper_recoveries_;
+  backoff_from_approach_ = false;
+  backoff_from_survey_ = stage_ == Stage::kSurvey;
+  backoff_from_return_ = stage_ == Stage::kReturn;
+  backoff_rear_ = rear;
+  search_turn_sign_ = -search_turn_sign_;
+  SetBaseGoal(0.0, backoff_rear_ ? config_.backoff_cm : -config_.backoff_cm, 0.0);
+  EnterStage(Stage::kBackOff);
+}
+
+bool ServoController::ArmContactWhileTurning(const ControllerInputs& in, double* deviation_rad) {
+  *deviation_rad = 0.0;
+  if (!(config_.arm_contact_rad > 0.0)) return false;
+  const Eigen::Vector3d q = ArmJoints(in);
+  if (!q.allFinite()) return false;
+  if (arm_hold_stage_utime_ != stage_start_utime_) {
+    // Held from where it comes to rest: an arm still braking from the
+    // previous phase's motion moves by itself.
+    if (!ArmAtRest(in)) return false;
+    arm_hold_stage_utime_ = stage_start_utime_;
+    arm_hold_ref_ = q;
+    return false;
+  }
+  *deviation_rad = (q - arm_hold_ref_).cwiseAbs().maxCoeff();
+  return *deviation_rad > config_.arm_contact_rad;
+}
+
+bool ServoController::HandleArmContact(const ControllerInputs& in) {
+  double deviation_rad = 0.0;
+  if (!ArmContactWhileTurning(in, &deviation_rad)) return false;
+  if (bumper_recoveries_ >= config_.max_bumper_recoveries) {
+    Fail("arm contact while turning in SEARCH (the held arm moved %.1f mrad) after %d recoveries",
+         1e3 * deviation_rad, bumper_recoveries_);
+    return true;
+  }
+  // The gripper leads in the search posture: a contact is in front.
+  BackOffFromTurnContact(false);
+  return true;
+}
+
 bool ServoController::BeginBumperRecovery(const ControllerInputs& in) {
   if (bumper_recoveries_ >= config_.max_bumper_recoveries) return false;
   const bool turning = phase_ == Phase::kSearch && (stage_ == Stage::kTurn ||
                                                     stage_ == Stage::kSurvey ||
                                                     stage_ == Stage::kReturn);
   if (turning) {
-    // Turning in place swept a corner of the base into something: move away
-    // from it (back off from a front contact, forward from a rear one) and
-    // turn the other way.
-    ++bumper_recoveries_;
-    backoff_from_approach_ = false;
-    backoff_from_survey_ = stage_ == Stage::kSurvey;
-    backoff_from_return_ = stage_ == Stage::kReturn;
-    backoff_rear_ = in.base.bumper_rear;
-    search_turn_sign_ = -search_turn_sign_;
-    SetBaseGoal(0.0, backoff_rear_ ? config_.backoff_cm : -config_.backoff_cm, 0.0);
-    EnterStage(Stage::kBackOff);
+    BackOffFromTurnContact(in.base.bumper_rear);
     return true;
   }
   if (phase_ == Phase::kMove && (stage_ == Stage::kMotion || stage_ == Stage::kVerifySweep) &&
