@@ -30,6 +30,9 @@
 #include <string>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <lcm/lcm_coretypes.h>
 
 #include "lcmtypes/channels.h"
 #include "lcmtypes/runtime/runtime.h"
@@ -39,6 +42,7 @@
 #include "tools/camera/camera_file.h"
 #include "tools/camera/image_message.h"
 #include "tools/common/cli.h"
+#include "controller/math/assert.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/image_t.hpp"
 #include "vsgrasp_lcm/mark_detections_t.hpp"
@@ -85,6 +89,67 @@ void TryRealtime(int priority) {
                  std::strerror(failed_errno));
 }
 
+// The fields of an encoded image_t read where they lie, the pixels left in
+// LCM's receive buffer. LCM's wire format: the type's 8-byte fingerprint, then
+// the fields in declaration order, big-endian, a string as an int32 length
+// counting its NUL and the bytes; `data` is the last field, so it ends the
+// message. lcm-gen's decode would copy the 921,600 pixels into a vector first.
+struct ImageView {
+  int64_t utime = 0, seq = 0;
+  int32_t width = 0, height = 0, stride = 0, size = 0;
+  int8_t pixel_format = 0;
+  const uint8_t* data = nullptr;
+};
+
+// False when the bytes are not a whole image_t (wrong fingerprint, short, or
+// data not ending the message): the caller then decodes the usual way and
+// reports what is wrong.
+bool ViewImage(const void* buf, size_t bytes, ImageView* v) {
+  if (bytes > static_cast<size_t>(INT32_MAX)) return false;
+  const int n = static_cast<int>(bytes);
+  int pos = 0;
+  auto take = [&](int len) {
+    if (len < 0) return false;
+    pos += len;
+    return true;
+  };
+  int64_t hash = 0;
+  if (!take(__int64_t_decode_array(buf, pos, n - pos, &hash, 1)) || hash != vsgrasp_lcm::image_t::getHash()) return false;
+  if (!take(__int64_t_decode_array(buf, pos, n - pos, &v->utime, 1))) return false;
+  if (!take(__int64_t_decode_array(buf, pos, n - pos, &v->seq, 1))) return false;
+  int32_t id_len = 0;  // camera_id, skipped
+  if (!take(__int32_t_decode_array(buf, pos, n - pos, &id_len, 1)) || id_len < 1 || id_len > n - pos) return false;
+  pos += id_len;
+  if (!take(__int32_t_decode_array(buf, pos, n - pos, &v->width, 1))) return false;
+  if (!take(__int32_t_decode_array(buf, pos, n - pos, &v->height, 1))) return false;
+  if (!take(__int32_t_decode_array(buf, pos, n - pos, &v->stride, 1))) return false;
+  if (!take(__int8_t_decode_array(buf, pos, n - pos, &v->pixel_format, 1))) return false;
+  if (!take(__int32_t_decode_array(buf, pos, n - pos, &v->size, 1))) return false;
+  if (v->size < 0 || v->size != n - pos) return false;
+  v->data = static_cast<const uint8_t*>(buf) + pos;
+  return true;
+}
+
+// At start-up: ViewImage reads what lcm-gen's encoder wrote.
+void CheckImageView() {
+  vsgrasp_lcm::image_t msg{};
+  msg.utime = 0x0123456789abcdefLL;
+  msg.seq = 0x7edcba9876543210LL;
+  msg.camera_id = "check";
+  msg.width = 2;
+  msg.height = 1;
+  msg.stride = 6;
+  msg.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
+  msg.data = {1, 2, 3, 4, 5, 6};
+  msg.size = 6;
+  std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
+  VSGRASP_DEMAND(msg.encode(bytes.data(), 0, static_cast<int>(bytes.size())) == static_cast<int>(bytes.size()));
+  ImageView v;
+  VSGRASP_DEMAND(ViewImage(bytes.data(), bytes.size(), &v));
+  VSGRASP_DEMAND(v.utime == msg.utime && v.seq == msg.seq && v.width == 2 && v.height == 1 && v.stride == 6 &&
+                 v.pixel_format == msg.pixel_format && v.size == 6 && v.data[0] == 1 && v.data[5] == 6);
+}
+
 // Logs the first few occurrences of a kind of error, then every 100th.
 class RateLimitedLog {
  public:
@@ -110,6 +175,7 @@ class PerceptionNode {
         registry_(std::move(registry)),
         camera_(std::move(camera)) {
     config_.code.registry = registry_.get();
+    CheckImageView();
     if (camera_) RebuildDetector();
     lcm_->subscribe(channels::kCameraImage, &PerceptionNode::OnImage, this);
     lcm_->subscribe(channels::kCameraInfo, &PerceptionNode::OnInfo, this);
@@ -158,20 +224,50 @@ class PerceptionNode {
     detector_ = std::make_unique<MarkDetector>(config_);
   }
 
-  // Raw, decoded straight into pending_ (whose pixel buffer is reused): LCM's
-  // typed handler decodes each message into a new local image_t first, a 921 KB
-  // allocation and copy per frame before the copy into pending_.
+  // Raw. A well-formed RGB8 or BGR8 frame (every camera of the project sends
+  // one) is read in place (ViewImage) and converted to BGR straight from LCM's
+  // receive buffer into bgr_, one pass over the pixels; decoding it into an
+  // image_t first copied the 921,600 bytes once more. Anything else is decoded
+  // into pending_ and converted, or rejected with its reason, by
+  // FromImageMessage in Process. Received at the handler's start: where a
+  // transport ends, as for the latency harness's floor (tools/latency/README.md);
+  // the conversion counts as perception's work.
   void OnImage(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    const int64_t receive_utime = Now();
     if (has_pending_) ++skipped_;  // the older frame is dropped unprocessed
-    if (pending_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
-      has_pending_ = false;  // pending_ may be half overwritten
+    has_pending_ = false;
+    ImageView v;
+    if (ViewImage(rbuf->data, rbuf->data_size, &v) && ConvertInPlace(v)) {
+      pending_.utime = v.utime;
+      pending_.seq = v.seq;
+      pending_converted_ = true;
+    } else if (pending_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
       image_log_.Error("undecodable CAMERA_IMAGE (" + std::to_string(rbuf->data_size) + " bytes) ignored");
       heartbeat_.CountError();
       return;
+    } else {
+      pending_converted_ = false;
     }
     has_pending_ = true;
     pending_tick_ = clock_.tick();
-    receive_utime_ = Now();
+    receive_utime_ = receive_utime;
+  }
+
+  // bgr_ from a view whose rows FromImageMessage would accept as they are (the
+  // same checks); false leaves the frame to it.
+  bool ConvertInPlace(const ImageView& v) {
+    using M = vsgrasp_lcm::image_t;
+    if (v.pixel_format != M::FORMAT_RGB8 && v.pixel_format != M::FORMAT_BGR8) return false;
+    if (v.width <= 0 || v.height <= 0 || v.width > kMaxImageSide || v.height > kMaxImageSide) return false;
+    const int64_t row_bytes = static_cast<int64_t>(v.width) * 3;
+    if (v.stride < row_bytes || v.size < static_cast<int64_t>(v.stride) * (v.height - 1) + row_bytes) return false;
+    const cv::Mat view(v.height, v.width, CV_8UC3, const_cast<uint8_t*>(v.data), static_cast<size_t>(v.stride));
+    if (v.pixel_format == M::FORMAT_RGB8) {
+      cv::cvtColor(view, bgr_, cv::COLOR_RGB2BGR);
+    } else {
+      view.copyTo(bgr_);
+    }
+    return true;
   }
 
   void OnInfo(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::camera_info_t* msg) {
@@ -204,7 +300,7 @@ class PerceptionNode {
       return;
     }
     std::string error;
-    if (!FromImageMessage(pending_, &bgr_, &error)) {
+    if (!pending_converted_ && !FromImageMessage(pending_, &bgr_, &error)) {
       image_log_.Error("malformed image (seq " + std::to_string(pending_.seq) + "): " + error);
       heartbeat_.CountError();
       return;
@@ -243,6 +339,7 @@ class PerceptionNode {
 
   vsgrasp_lcm::image_t pending_{};
   bool has_pending_ = false;
+  bool pending_converted_ = false;  // bgr_ holds the pending frame already (OnImage); pending_ only its header
   int64_t pending_tick_ = -1;  // the newest SIM_CLOCK tick when the frame arrived
   int64_t receive_utime_ = 0;
   int32_t skipped_ = 0;

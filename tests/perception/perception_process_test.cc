@@ -10,11 +10,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "perception/detection_message.h"
 #include "tests/tools/run_command.h"
@@ -211,6 +213,58 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   // the newest (LCM's receive thread hands the queued frames over as they are
   // reassembled, so a drain may end early and a few more get processed).
   EXPECT_GT(skipped, 0) << processed << " processed";
+}
+
+// Frames are read in place from LCM's buffer (perception_main.cc, OnImage): an
+// RGB8 frame with padded rows gives exactly the detection of the same scene
+// sent as BGR8, and bytes that are no image_t are counted, not read.
+TEST_F(PerceptionProcessTest, ReadsRgbAndPaddedRowsInPlace) {
+  PublishInfo();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const cv::Mat bgr = SceneWithMark();
+  PublishImage(bgr, 10);
+  WaitFor([&] { return !listener_.detections.empty(); }, 10);
+  ASSERT_EQ(listener_.detections.size(), 1u);
+
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  vsgrasp_lcm::image_t msg{};
+  msg.utime = 1011;
+  msg.seq = 11;
+  msg.camera_id = "test";
+  msg.width = rgb.cols;
+  msg.height = rgb.rows;
+  msg.stride = rgb.cols * 3 + 7;  // padded rows
+  msg.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
+  msg.data.assign(static_cast<size_t>(msg.stride) * msg.height, 0xee);
+  for (int r = 0; r < rgb.rows; ++r) std::memcpy(&msg.data[static_cast<size_t>(r) * msg.stride], rgb.ptr(r), rgb.cols * 3);
+  msg.size = static_cast<int32_t>(msg.data.size());
+  lcm_->publish("CAMERA_IMAGE", &msg);
+  WaitFor([&] { return listener_.detections.size() >= 2; }, 10);
+  ASSERT_EQ(listener_.detections.size(), 2u);
+  const auto& a = listener_.detections[0];
+  const auto& b = listener_.detections[1];
+  EXPECT_EQ(b.image_seq, 11);
+  EXPECT_EQ(b.image_utime, 1011);
+  ASSERT_EQ(a.num_marks, 1);
+  ASSERT_EQ(b.num_marks, 1);
+  EXPECT_EQ(b.marks[0].payload.raw, kPayload);
+  EXPECT_EQ(a.marks[0].center_px[0], b.marks[0].center_px[0]);
+  EXPECT_EQ(a.marks[0].center_px[1], b.marks[0].center_px[1]);
+  EXPECT_EQ(a.marks[0].m00_px, b.marks[0].m00_px);
+  EXPECT_EQ(a.marks[0].num_points, b.marks[0].num_points);
+
+  // An image_t whose camera_id length runs past the end: neither read in
+  // place nor decodable; counted, and the process goes on.
+  std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
+  msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  bytes[24] = 0x7f;  // after the fingerprint, utime and seq: the string's length
+  const int64_t before = listener_.last_heartbeat.errors;
+  lcm_->publish("CAMERA_IMAGE", bytes.data(), static_cast<unsigned int>(bytes.size()));
+  WaitFor([&] { return listener_.last_heartbeat.errors > before; }, 5);
+  EXPECT_GT(listener_.last_heartbeat.errors, before);
+  EXPECT_EQ(listener_.detections.size(), 2u);
+  EXPECT_EQ(kill(pid_, 0), 0) << "the process died";
 }
 
 // --rt-priority: a whole number in [0, 99], and only on the wall clock (on
