@@ -95,7 +95,7 @@ void TurnSurvey::Start(double raw_yaw_start) {
   start_ = raw_yaw_start;
   done_ = false;
   k_yaw_ = 1.0;
-  have_prev_ = false;
+  have_prev_ = have_prev2_ = false;
   prev_count_ = 0;
   num_crossings_ = 0;
   num_hypotheses_ = 0;
@@ -106,39 +106,65 @@ bool TurnSurvey::AddFrame(double raw_yaw, const SurveyRing* rings, int count) {
   if (!std::isfinite(raw_yaw)) return false;
   count = std::max(0, std::min(count, kMaxRings));
   if (have_prev_ && raw_yaw != prev_yaw_) {
-    // Image x grows to the base's right, so a left turn (yaw up) moves the
-    // scene toward +x by about fx per radian.
-    const double shift = fx_px_ * (raw_yaw - prev_yaw_);
     for (int i = 0; i < count && !done_; ++i) {
-      const SurveyRing& r = rings[i];
-      int best = -1;
-      double best_err = 1e300;
-      for (int j = 0; j < prev_count_; ++j) {
-        const SurveyRing& p = prev_[j];
-        if (std::abs(r.y_px - p.y_px) > options_.max_row_step_px) continue;
-        const double err = std::abs((r.x_px - p.x_px) - shift);
-        if (err > options_.col_shift_tolerance * std::abs(shift) + options_.max_col_slack_px) continue;
-        if (err < best_err) {
-          best_err = err;
-          best = j;
-        }
+      // The ring in the previous frame, else (the detector missed it there:
+      // campaign seed 2033 trial 38 lost both crossings of the only ring that
+      // came round so) in the one before.
+      for (int back = 1; back <= 2; ++back) {
+        const bool one = back == 1;
+        if (!one && !have_prev2_) break;
+        const double from_yaw = one ? prev_yaw_ : prev2_yaw_;
+        const SurveyRing* from = one ? prev_.data() : prev2_.data();
+        const int from_count = one ? prev_count_ : prev2_count_;
+        const int j = MatchRing(rings[i], raw_yaw, from_yaw, from, from_count);
+        if (j < 0) continue;
+        CheckCrossing(from[j], from_yaw, rings[i], raw_yaw);
+        break;
       }
-      if (best < 0) continue;
-      const SurveyRing& p = prev_[best];
-      const double a = p.x_px - cx_px_, b = r.x_px - cx_px_;
-      // Crossing in the direction of motion only (a < 0 <= b for a left turn).
-      const bool crossed = shift > 0.0 ? (a < 0.0 && b >= 0.0) : (a > 0.0 && b <= 0.0);
-      if (!crossed) continue;
-      const double t = a / (a - b);
-      AddCrossing(Crossing{prev_yaw_ + t * (raw_yaw - prev_yaw_), p.y_px + t * (r.y_px - p.y_px),
-                           0.5 * (p.m00_px + r.m00_px)});
     }
+  }
+  if (have_prev_) {
+    prev2_ = prev_;
+    prev2_count_ = prev_count_;
+    prev2_yaw_ = prev_yaw_;
+    have_prev2_ = true;
   }
   for (int i = 0; i < count; ++i) prev_[i] = rings[i];
   prev_count_ = count;
   prev_yaw_ = raw_yaw;
   have_prev_ = true;
   return done_;
+}
+
+int TurnSurvey::MatchRing(const SurveyRing& r, double raw_yaw, double from_yaw,
+                          const SurveyRing* from, int from_count) const {
+  // Image x grows to the base's right, so a left turn (yaw up) moves the
+  // scene toward +x by about fx per radian.
+  const double shift = fx_px_ * (raw_yaw - from_yaw);
+  int best = -1;
+  double best_err = 1e300;
+  for (int j = 0; j < from_count; ++j) {
+    const SurveyRing& p = from[j];
+    if (std::abs(r.y_px - p.y_px) > options_.max_row_step_px) continue;
+    const double err = std::abs((r.x_px - p.x_px) - shift);
+    if (err > options_.col_shift_tolerance * std::abs(shift) + options_.max_col_slack_px) continue;
+    if (err < best_err) {
+      best_err = err;
+      best = j;
+    }
+  }
+  return best;
+}
+
+void TurnSurvey::CheckCrossing(const SurveyRing& p, double p_yaw, const SurveyRing& r,
+                               double r_yaw) {
+  const double a = p.x_px - cx_px_, b = r.x_px - cx_px_;
+  // Crossing in the direction of motion only (a < 0 <= b for a left turn).
+  const bool crossed = r_yaw > p_yaw ? (a < 0.0 && b >= 0.0) : (a > 0.0 && b <= 0.0);
+  if (!crossed) return;
+  const double t = a / (a - b);
+  AddCrossing(Crossing{p_yaw + t * (r_yaw - p_yaw), p.y_px + t * (r.y_px - p.y_px),
+                       0.5 * (p.m00_px + r.m00_px)});
 }
 
 void TurnSurvey::AddCrossing(const Crossing& c) {

@@ -156,6 +156,12 @@ class TurnSurvey {
 
  private:
   void AddCrossing(const Crossing& c);
+  /// The ring of `from` (a frame at from_yaw) that r (at raw_yaw) continues,
+  /// or -1.
+  int MatchRing(const SurveyRing& r, double raw_yaw, double from_yaw, const SurveyRing* from,
+                int from_count) const;
+  /// Adds a crossing when the ring went over the centre column from p to r.
+  void CheckCrossing(const SurveyRing& p, double p_yaw, const SurveyRing& r, double r_yaw);
 
   TurnSurveyOptions options_;
   double cx_px_ = 0.0, fx_px_ = 0.0;
@@ -166,6 +172,12 @@ class TurnSurvey {
   double prev_yaw_ = 0.0;
   int prev_count_ = 0;
   std::array<SurveyRing, kMaxRings> prev_{};
+  // The frame before prev_: a ring the detector missed for one frame is
+  // tracked across the gap.
+  bool have_prev2_ = false;
+  double prev2_yaw_ = 0.0;
+  int prev2_count_ = 0;
+  std::array<SurveyRing, kMaxRings> prev2_{};
   std::array<Crossing, kMaxCrossings> crossings_{};
   int num_crossings_ = 0;
   // Periods of ambiguous crossings, waiting for a second crossing to agree.

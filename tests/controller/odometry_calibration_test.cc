@@ -145,6 +145,40 @@ TEST(TurnSurveyTest, MeasuresTheYawScaleFromARingComingRound) {
   }
 }
 
+// The detector misses the only ring in the frame where it crosses the centre
+// column, both times round (campaign seed 2033 trial 38: a 14 px ring at
+// 1.9 m, dropped at the column twice): the ring is tracked across the gap.
+TEST(TurnSurveyTest, ARingMissedInTheFrameOfItsCrossingStillCounts) {
+  const RingWorld world{{{0.3, 200, 70}}};
+  const double k = 0.938, w = 0.5;
+  for (const bool drop : {false, true}) {
+    TurnSurvey survey(TurnSurveyOptions{}, world.cx, world.fx);
+    survey.Start(0.0);
+    double raw = 0.0, prev_x = 1e9;
+    bool done = false;
+    int dropped = 0;
+    for (int f = 0; f < 2000 && !done; ++f) {
+      raw += w / 30.0;
+      std::array<SurveyRing, TurnSurvey::kMaxRings> rings{};
+      int n = world.Frame(k * raw, &rings);
+      // Drop the first frame past the column (the crossing's).
+      const double x = n > 0 ? rings[0].x_px : 1e9;
+      if (drop && n > 0 && prev_x < world.cx && x >= world.cx) {
+        n = 0;
+        ++dropped;
+      }
+      prev_x = x;
+      done = survey.AddFrame(raw, rings.data(), n);
+    }
+    SCOPED_TRACE(drop ? "dropped at the column" : "every frame");
+    ASSERT_TRUE(done);
+    EXPECT_NEAR(survey.k_yaw(), k, 2e-3);
+    if (drop) {
+      EXPECT_EQ(dropped, 2);
+    }
+  }
+}
+
 TEST(TurnSurveyTest, TwoLookAlikeRingsSideBySideAreResolvedByTheCommonPeriod) {
   // Two 36 mm marks side by side: same row, same size, 8 degrees apart. Each
   // second crossing alone matches both first ones; the period both agree on
