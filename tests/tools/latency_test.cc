@@ -405,6 +405,15 @@ std::vector<ThreadSched> ThreadPolicies(pid_t pid) {
   return out;
 }
 
+// The image-sized floor's ports: the bus's + 1 and + 2, group and options kept.
+TEST(FloorUrl, NextPortsOfTheBusWithItsOptions) {
+  EXPECT_EQ(FloorUrl("udpm://239.255.76.67:20003?ttl=0&recv_buf_size=4194304", 1),
+            "udpm://239.255.76.67:20004?ttl=0&recv_buf_size=4194304");
+  EXPECT_EQ(FloorUrl("udpm://239.255.76.67:20003", 2), "udpm://239.255.76.67:20005");
+  EXPECT_EQ(FloorUrl("udpm://239.255.76.68?ttl=1", 1), "udpm://239.255.76.68:7668?ttl=1");
+  EXPECT_EQ(FloorUrl("memq://", 1), "memq://");
+}
+
 // The priority order of a run (tools/latency/README.md, "How the harness
 // listens"): the harness and its echo at SCHED_FIFO 45 with every thread, LCM's
 // receive threads included (they read and stamp each datagram; with

@@ -90,6 +90,19 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The image-sized floor on ports of its own (FloorUrl). On the bus itself a
+// 921 KB ping was reassembled by perception too, and every image by the
+// harness's and the echo's unfiltered sockets, at SCHED_FIFO 45, ahead of
+// perception's receive thread (30): the observer's own load inside the image
+// transport it measured, and a floor whose ping met one such receiver fewer.
+constexpr int kImagePingPort = 1, kImagePongPort = 2;
+
+std::unique_ptr<lcm::LCM> OpenLcmOn(const std::string& url) {
+  auto l = std::make_unique<lcm::LCM>(url);
+  if (!l->good()) throw std::runtime_error("cannot open LCM on " + url);
+  return l;
+}
+
 struct Options {
   double seconds = 30, warmup_s = 3, rate_hz = 100;
   bool stress = false, json = false, echo = false;
@@ -333,7 +346,8 @@ int RunEcho() {
   const std::vector<int> inherited = runtime::UdpmReceiveSockets(runtime::LcmUrl());
   auto small = runtime::OpenLcm();
   // A ping's first 8 bytes are its kind (Listener::Ping): 0 the image size, which
-  // only `big` receives; the others arrive on both sockets and are echoed from `small`.
+  // comes on the floor's ping port and goes back on its pong port (FloorUrl); the
+  // short ones on the bus, behind the filter, as detections and commands travel.
   struct Echo {
     lcm::LCM* lcm;
     bool image_kind;
@@ -343,10 +357,12 @@ int RunEcho() {
       std::memcpy(&kind, rb->data, 8);
       if ((kind == 0) == image_kind) lcm->publish(kPong, rb->data, rb->data_size);
     }
-  } echo_small{small.get(), false}, echo_big{small.get(), true};
+  };
+  auto pong = OpenLcmOn(FloorUrl(runtime::LcmUrl(), kImagePongPort));  // publish only: no receive socket
+  Echo echo_small{small.get(), false}, echo_big{pong.get(), true};
   small->subscribe(kPing, &Echo::On, &echo_small);
   FilterSmall({kPing}, inherited, "echo");
-  auto big = runtime::OpenLcm();
+  auto big = OpenLcmOn(FloorUrl(runtime::LcmUrl(), kImagePingPort));
   big->subscribe(kPing, &Echo::On, &echo_big);
   try {
     while (!runtime::StopRequested()) {
@@ -403,13 +419,16 @@ class Listener {
     for (const std::string& c : HeartbeatChannels()) v.push_back(c);
     return v;
   }
-  /// The images and the image-sized pongs, on `big` (unfiltered), and any
-  /// HEARTBEAT_* on the bus (for the busy-bus check: the filter passes only ours).
-  void AttachBig(lcm::LCM* big) {
-    big->subscribe(ch::kCameraImage, &Listener::OnImage, this);
-    big->subscribe(kPong, &Listener::OnPongBig, this);
-    big->subscribe("HEARTBEAT_.*", &Listener::OnAnyHeartbeat, this);
+  /// Until the measurement: an unfiltered socket on the bus for the images (their
+  /// encoded size, for the floor's pings) and any HEARTBEAT_* (for the busy-bus
+  /// check: the filter passes only ours). Closed when the measurement starts, so
+  /// the harness takes no image while it measures.
+  void AttachBus(lcm::LCM* bus) {
+    bus->subscribe(ch::kCameraImage, &Listener::OnImage, this);
+    bus->subscribe("HEARTBEAT_.*", &Listener::OnAnyHeartbeat, this);
   }
+  /// The image-sized pongs, on the floor's pong port.
+  void AttachPong(lcm::LCM* pong) { pong->subscribe(kPong, &Listener::OnPongBig, this); }
 
   TraceJoiner joiner;
   std::vector<ServoSample> servo;
@@ -422,6 +441,9 @@ class Listener {
   std::int64_t last_task_id = 0;
   FloorKind floor_[3];
 
+  /// Where the image-sized pings go (the floor's ping port; publish only).
+  void SetImagePingLcm(lcm::LCM* l) { image_ping_lcm_ = l; }
+
   void Ping(int kind) {
     FloorKind& k = floor_[kind];
     std::vector<std::uint8_t> buf(static_cast<size_t>(std::max(k.size, 24)), 0);
@@ -431,7 +453,8 @@ class Listener {
     std::memcpy(buf.data() + 16, &seq, 8);
     const std::int64_t now = runtime::WallUtime();
     std::memcpy(buf.data() + 8, &now, 8);
-    lcm_->publish(kPing, buf.data(), static_cast<unsigned>(buf.size()));
+    lcm::LCM* out = kind == 0 && image_ping_lcm_ != nullptr ? image_ping_lcm_ : lcm_;
+    out->publish(kPing, buf.data(), static_cast<unsigned>(buf.size()));
   }
 
  private:
@@ -504,6 +527,7 @@ class Listener {
   }
 
   lcm::LCM* lcm_;
+  lcm::LCM* image_ping_lcm_ = nullptr;
   std::int64_t last_image_seq_ = -1;
 
  public:
@@ -517,7 +541,10 @@ struct Run {
   const Options& opt;
   std::string out_dir, bin;
   std::unique_ptr<lcm::LCM> lcm;      // short messages (filtered)
-  std::unique_ptr<lcm::LCM> big_lcm;  // images, image-sized pongs
+  std::unique_ptr<lcm::LCM> bus_lcm;    // unfiltered on the bus, until the measurement (AttachBus)
+  std::unique_ptr<lcm::LCM> pong_lcm;   // the image-sized pongs (FloorUrl)
+  std::unique_ptr<lcm::LCM> ping_lcm;   // the image-sized pings, publish only
+  std::int64_t frames_published = 0, frame_seq_gaps = 0;  // in the window, from the frame log
   std::unique_ptr<Listener> listen;
   std::vector<Child> children;
   std::string load_before, load_after;
@@ -590,7 +617,7 @@ struct Run {
 
   void Pump(int ms) {
     try {
-      PumpTwo(*lcm, *big_lcm, ms);
+      PumpTwo(*lcm, bus_lcm ? *bus_lcm : *pong_lcm, ms);
     } catch (const std::runtime_error& e) {
       throw RunError(e.what());
     }
@@ -617,8 +644,12 @@ struct Run {
     lcm = runtime::OpenLcm();
     listen = std::make_unique<Listener>(lcm.get());
     FilterSmall(Listener::SmallChannels(), inherited, "harness");
-    big_lcm = runtime::OpenLcm();
-    listen->AttachBig(big_lcm.get());
+    bus_lcm = runtime::OpenLcm();
+    listen->AttachBus(bus_lcm.get());
+    pong_lcm = OpenLcmOn(FloorUrl(runtime::LcmUrl(), kImagePongPort));
+    listen->AttachPong(pong_lcm.get());
+    ping_lcm = OpenLcmOn(FloorUrl(runtime::LcmUrl(), kImagePingPort));
+    listen->SetImagePingLcm(ping_lcm.get());
     // Another pipeline on this bus would mix its messages into the join.
     for (int i = 0; i < 8; ++i) Pump(100);
     for (const auto& [p, hb] : listen->heard_on_bus) {
@@ -687,6 +718,10 @@ struct Run {
         next_task = now + 500000;
       }
       listen->measuring = now >= measure_from && now < measure_to;
+      if (listen->measuring && bus_lcm) {
+        if (listen->images == 0) throw RunError("the harness heard no image during the warm-up");
+        bus_lcm.reset();  // from now on perception is the images' only receiver
+      }
       if (listen->measuring && cpu_from.empty()) {
         cpu_from = ChildCpuSeconds();
         harness_cpu_from = ProcessCpuSeconds();
@@ -722,12 +757,17 @@ struct Run {
   void ReadSimFrames(const std::string& path) {
     std::ifstream f(path);
     std::string line;
+    long long last_seq = -1;
     std::getline(f, line);  // header
     while (std::getline(f, line)) {
       long long v[6];
       if (std::sscanf(line.c_str(), "%lld,%lld,%lld,%lld,%lld,%lld", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]) != 6)
         continue;
       listen->joiner.OnSimFrame(v[1], v[0], v[2], v[3], v[4], v[5]);
+      if (v[1] < window_from || v[1] > window_to) continue;
+      if (frames_published > 0 && v[0] > last_seq + 1) frame_seq_gaps += v[0] - last_seq - 1;
+      last_seq = v[0];
+      ++frames_published;
     }
   }
 };
@@ -757,19 +797,19 @@ void WriteCsv(const Run& run, const std::vector<CycleBound>& compute,
   };
   {
     std::ofstream f(run.out_dir + "/images.csv");
-    f << "seq,capture_utime," << kCaptureToImageOnBus << "," << kCaptureToPerceptionRx << ","
-      << kPerceptionDetect << "," << kDetectionTransport << "," << kDetectionToController << ","
-      << kControllerToCommand << "," << kCaptureToCommand << "," << kCaptureToApplied
-      << ",image_rx_minus_recv_stamp\n";
+    f << "seq,capture_utime," << kCaptureToPerceptionRx << "," << kPerceptionDetect << ","
+      << kDetectionTransport << "," << kDetectionToController << "," << kControllerToCommand << ","
+      << kCaptureToCommand << "," << kCaptureToApplied << "," << kCaptureToRenderStart << "," << kRender << ","
+      << kImagePublish << "," << kImageTransport << "\n";
     for (const ImageTrace& t : run.listen->joiner.Images()) {
-      f << t.seq << "," << t.capture_utime << "," << ms(t.image_rx_utime, t.capture_utime) << ","
-        << ms(t.perception_rx_utime, t.capture_utime) << ","
+      f << t.seq << "," << t.capture_utime << "," << ms(t.perception_rx_utime, t.capture_utime) << ","
         << ms(t.detection_pub_utime, t.perception_rx_utime) << ","
         << ms(t.detection_rx_utime, t.detection_pub_utime) << ","
         << ms(t.consumed_utime, t.detection_pub_utime) << ","
         << ms(t.command_pub_utime, t.consumed_utime) << "," << ms(t.command_pub_utime, t.capture_utime)
-        << "," << ms(t.applied_utime, t.capture_utime) << "," << ms(t.image_rx_utime, t.image_recv_utime)
-        << "\n";
+        << "," << ms(t.applied_utime, t.capture_utime) << "," << ms(t.render_start_utime, t.capture_utime) << ","
+        << ms(t.render_end_utime, t.render_start_utime) << "," << ms(t.publish_end_utime, t.publish_start_utime)
+        << "," << ms(t.perception_rx_utime, t.publish_start_utime) << "\n";
     }
   }
   {
@@ -851,7 +891,7 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
   const auto samples = L.joiner.StageSamples();
   const char* required[] = {kCaptureToPerceptionRx, kPerceptionDetect,  kDetectionToController,
                             kControllerToCommand,   kCommandToApplied,  kCaptureToCommand,
-                            kCaptureToImageOnBus,   kDetectionTransport, kCommandTransport,
+                            kDetectionTransport,    kCommandTransport,
                             kCaptureToRenderStart,  kRender,            kImagePublish,
                             kImageTransport};
   const char* why[] = {"no detections of images captured in the window",
@@ -862,7 +902,6 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
                        "the base never reported applying a command (motors off? "
                        "base_status_t.last_command_applied_utime)",
                        "no BASE_COMMAND named an image captured in the window",
-                       "the harness heard no image",
                        "the harness heard no detections",
                        "the harness heard no commands",
                        "the simulator's --frame-log (sim_frames.csv) has no frame captured in the window",
@@ -876,7 +915,9 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
     if (!p) throw RunError(std::string("no data for stage ") + required[i] + ": " + why[i]);
     r.stages[required[i]] = *p;
   }
-  for (const char* optional_stage : {kCaptureToApplied, kImageDeliveredToCommand}) {
+  // The harness takes no image while it measures (Listener::AttachBus): the two
+  // stages timed by its own receipt of an image have samples only from tests.
+  for (const char* optional_stage : {kCaptureToApplied, kImageDeliveredToCommand, kCaptureToImageOnBus}) {
     auto it = samples.find(optional_stage);
     if (it == samples.end()) continue;
     if (auto p = Summarize(it->second)) r.stages[optional_stage] = *p;
@@ -919,7 +960,7 @@ void PrintTable(const Run& run, const Results& r) {
     return p == 0 ? std::string("normal") : std::to_string(p);
   };
   std::printf("harness and echo at %s (controller 50, perception %s, sim %s); short messages on a socket of their "
-              "own, images kept out\n",
+              "own, no image taken while measuring, image-sized floor on ports +1/+2\n",
               run.realtime_listener ? "SCHED_FIFO 45" : "normal priority (SCHED_FIFO not permitted)",
               prio(run.opt.perception_rt_priority, 30).c_str(), prio(run.opt.sim_rt_priority, 40).c_str());
   std::printf("CPU while measuring, share of one core:");
@@ -929,9 +970,9 @@ void PrintTable(const Run& run, const Results& r) {
       std::printf(" %s %.3f", name.c_str(), (to - from->second) / run.cpu_window_s);
   }
   std::printf(" (harness itself %.3f)\n", run.harness_cpu_share);
-  std::printf("images heard %lld (seq gaps %lld), perception skipped %lld stale, detections %lld, "
+  std::printf("images published %lld (frame log; seq gaps %lld), perception skipped %lld stale, detections %lld, "
               "commands %lld\n\n",
-              static_cast<long long>(L.images), static_cast<long long>(L.image_seq_gaps),
+              static_cast<long long>(run.frames_published), static_cast<long long>(run.frame_seq_gaps),
               static_cast<long long>(L.perception_skipped), static_cast<long long>(L.detections),
               static_cast<long long>(L.commands));
   std::printf("longest heartbeat gap while measuring (the launcher calls > 1 s lost):");
@@ -950,7 +991,7 @@ void PrintTable(const Run& run, const Results& r) {
   row(kCaptureToCommand, r.stages.at(kCaptureToCommand));
   if (r.stages.count(kCaptureToApplied)) row(kCaptureToApplied, r.stages.at(kCaptureToApplied));
   std::printf("-- inside the stages\n");
-  row(kCaptureToImageOnBus, r.stages.at(kCaptureToImageOnBus));
+  if (r.stages.count(kCaptureToImageOnBus)) row(kCaptureToImageOnBus, r.stages.at(kCaptureToImageOnBus));
   row(kCaptureToRenderStart, r.stages.at(kCaptureToRenderStart));
   row(kRender, r.stages.at(kRender));
   row(kImagePublish, r.stages.at(kImagePublish));
@@ -1021,7 +1062,8 @@ int Main(int argc, char** argv) {
   // A bus of its own unless told otherwise: the run must not hear, nor drive,
   // another pipeline (the children inherit the variable).
   if (std::getenv("LCM_DEFAULT_URL") == nullptr) {
-    const std::string url = "udpm://239.255.76.67:" + std::to_string(20000 + getpid() % 20000) +
+    // Ports 3 apart: the image floor takes the next two (FloorUrl).
+    const std::string url = "udpm://239.255.76.67:" + std::to_string(20000 + 3 * (getpid() % 6666)) +
                             "?ttl=0&recv_buf_size=4194304";
     setenv("LCM_DEFAULT_URL", url.c_str(), 1);
   }

@@ -36,7 +36,7 @@ def main(run_dir):
     panels = []
     for k in ("capture_to_perception_rx", "perception_rx_to_detection_published",
               "detection_published_to_controller", "controller_to_command_published",
-              "capture_to_command_published", "capture_to_image_on_bus",
+              "capture_to_command_published", "sim_render", "transport_image",
               "transport_detections"):
         panels.append((k, images.get(k, [])))
     for k in ("command_published_to_applied", "transport_command"):

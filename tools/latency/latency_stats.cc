@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 
@@ -244,6 +245,19 @@ std::vector<CycleBound> CycleBoundsFromWindows(const std::vector<std::int64_t>& 
     if (std::isfinite(bound)) out.push_back({c, bound});
   }
   return out;
+}
+
+std::string FloorUrl(const std::string& bus_url, int port_offset) {
+  const std::string scheme = "udpm://";
+  if (bus_url.compare(0, scheme.size(), scheme) != 0) return bus_url;
+  const size_t query = bus_url.find('?');
+  const std::string network =
+      bus_url.substr(scheme.size(), query == std::string::npos ? std::string::npos : query - scheme.size());
+  const std::string options = query == std::string::npos ? "" : bus_url.substr(query);
+  const size_t colon = network.find(':');
+  const std::string group = colon == std::string::npos ? network : network.substr(0, colon);
+  const long port = colon == std::string::npos ? 7667 : std::strtol(network.c_str() + colon + 1, nullptr, 10);
+  return scheme + group + ":" + std::to_string(port + port_offset) + options;
 }
 
 }  // namespace vsgrasp::latency

@@ -159,4 +159,12 @@ std::vector<CycleBound> CycleBoundsFromWindows(const std::vector<std::int64_t>& 
                                                const std::vector<double>& max_ms,
                                                const std::vector<double>& second_ms, int window);
 
+/// The image-sized floor's own ports (README, "The floor"): `bus_url` with its
+/// port + `port_offset`, same group and options (a udpm URL without a port has
+/// LCM's 7667). The ping travels on the bus's port + 1, the pong on + 2, so each
+/// datagram of either reaches exactly one full receiver, as an image reaches
+/// only perception on the bus, where every other socket filters it out. Other
+/// providers (memq://) are returned as they are: one bus.
+std::string FloorUrl(const std::string& bus_url, int port_offset);
+
 }  // namespace vsgrasp::latency
