@@ -474,7 +474,13 @@ struct SimProcess::Impl {
       ++state_messages;
       ground_truth_tick = tick_now;
     }
-    // CAMERA_IMAGE at 30 Hz: frame n is captured at n / 30 s (the tick it falls in).
+    // --realtime captured and published its frames before the state (Run).
+    if (opt.fast) CaptureAndPublishFrames(sim_us);
+  }
+
+  // CAMERA_IMAGE at 30 Hz: frame n is captured at n / 30 s (the tick it falls
+  // in), then every queued frame due is published.
+  void CaptureAndPublishFrames(int64_t sim_us) {
     const int64_t frame_us = (frames * kFramePeriodNumUs + kFrameRateHz - 1) / kFrameRateHz;
     if (sim_us >= frame_us) CaptureFrame(frames++, sim_us);
     const auto p0 = Clock::now();
@@ -672,6 +678,14 @@ struct SimProcess::Impl {
         while (world.time_s() < t - 1e-9) robot.Step();
         physics_s += Seconds(Clock::now() - s0);
         InjectFaults(t);
+        // The frame first: its render starts at the capture instant, not after
+        // the tick's state messages (whose sends wake the controller and the
+        // harness, above this loop's priority); a frame tick's state then
+        // follows the frame, as the next ticks' always did (the render holds
+        // the loop). --fast keeps its order, state then frame, and so its
+        // images and digest. (A drawing thread, which would not hold the loop,
+        // made the render itself slower: tools/latency/README.md, 2026-12-15.)
+        CaptureAndPublishFrames(sim_us);
         PublishState(sim_us);
         HeartbeatNow(UtimeOfSim(sim_us));
       }

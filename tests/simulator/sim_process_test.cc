@@ -12,8 +12,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <fstream>
 #include <functional>
 #include <map>
+#include <set>
 #include <memory>
 #include <random>
 #include <string>
@@ -394,6 +397,68 @@ TEST(SimProcessTest, PublishedMessagesAreByteIdenticalAcrossRuns) {
   EXPECT_EQ(per_channel[ch::kCameraImage], 4);
   EXPECT_EQ(per_channel[ch::kArmStatus], 12);
   EXPECT_EQ(per_channel[ch::kBaseStatus], 6);
+}
+
+// --realtime renders a due frame first in its tick, before the state messages
+// (sim_process.cc, Run): the faults still apply frame by frame in order, each
+// frame is published once, stamped with its capture tick, and the frame log's
+// times are in order (capture, render start, render end, publish).
+TEST(SimProcessTest, RealTimeFramesKeepTheirFaultsStampsAndOrder) {
+  Harness h;
+  const json scenario = json::parse(R"({"faults": {"drop_every_nth_frame": 3, "image_noise_std": 2}})");
+  SimOptions o;
+  o.fast = false;
+  o.duration_s = 1.0;
+  o.seed = 5;
+  char log_path[] = "/tmp/vsgrasp_sim_frames_XXXXXX";
+  const int fd = mkstemp(log_path);
+  ASSERT_GE(fd, 0);
+  close(fd);
+  o.frame_log = log_path;
+  SimSummary s;
+  {
+    SimProcess sim(o, scenario, h.lcm());
+    s = sim.Run();
+  }
+  ASSERT_EQ(s.exit_code, 0);
+  // Everything published was handled by the loop's last drain but the frames
+  // of its last tick: take them in.
+  while (h.lcm()->handleTimeout(0) > 0) {
+  }
+  EXPECT_GE(s.frames, 29);
+  std::set<int64_t> seen;
+  int64_t last = -1;
+  for (const ImageSeen& im : h.images) {
+    EXPECT_NE((im.seq + 1) % 3, 0) << "frame " << im.seq << " should have been dropped";
+    EXPECT_GT(im.seq, last);
+    last = im.seq;
+    seen.insert(im.seq);
+  }
+  EXPECT_EQ(static_cast<int64_t>(h.images.size()), s.frames_published);
+  if (s.frames_skipped == 0) {
+    for (int64_t n = 0; n < s.frames; ++n) EXPECT_EQ(seen.count(n), (n + 1) % 3 != 0 ? 1u : 0u) << "frame " << n;
+  }
+  // Consecutive captures one frame period of ticks apart, on the wall clock.
+  for (size_t i = 1; i < h.images.size(); ++i) {
+    const int64_t a = h.images[i - 1].seq, b = h.images[i].seq;
+    const int64_t expected_us = ((b * 1000000 + 29) / 30 + 999) / 1000 * 1000 - ((a * 1000000 + 29) / 30 + 999) / 1000 * 1000;
+    EXPECT_EQ(h.images[i].utime - h.images[i - 1].utime, expected_us);
+  }
+  std::ifstream log(log_path);
+  std::string line;
+  std::getline(log, line);
+  int lines = 0;
+  while (std::getline(log, line)) {
+    long long v[6];
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lld,%lld,%lld,%lld,%lld,%lld", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]), 6);
+    EXPECT_LE(v[1], v[2] + 1000) << line;  // the render starts at the capture tick (its loop's wake-up aside)
+    EXPECT_LE(v[2], v[3]) << line;
+    EXPECT_LE(v[3], v[4]) << line;
+    EXPECT_LE(v[4], v[5]) << line;
+    ++lines;
+  }
+  EXPECT_EQ(lines, s.frames_published);
+  std::remove(log_path);
 }
 
 }  // namespace
