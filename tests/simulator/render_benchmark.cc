@@ -8,6 +8,10 @@
 //    outside it (the targets: >= 1.5x; outside rendering < 1/4).
 // 3. SimProcess in --realtime: late frames (published more than 5 ms after their
 //    33.3 ms slot) and the publication delay after capture.
+// 4. A frame's steps timed apart (CameraRenderer::Render's: scene update, MuJoCo's
+//    own render calls, llvmpipe's rasterization waited for with glFinish, the
+//    read-back in RGB and in RGBA, the K warp); set LP_NUM_THREADS to compare
+//    llvmpipe's thread counts (tools/latency/README.md, "The image's path").
 // LCM: $LCM_DEFAULT_URL when set (e.g. the project's udpm URL, to include the
 // multicast send of each 921,600-byte image), else memq:// (in process).
 // Shadows and reflections are off (CameraRenderer), per shared/PLATFORM.md.
@@ -21,7 +25,10 @@
 #include <memory>
 #include <string>
 
+#include <EGL/egl.h>
+#include <GL/gl.h>
 #include <lcm/lcm-cpp.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "lcmtypes/runtime/runtime.h"
 #include "simulator/camera_renderer.h"
@@ -124,6 +131,81 @@ void LibraryLoop(double sim_seconds, int offsamples) {
   std::printf("| real-time factor (physics + camera 30 Hz) | %.2f | | |\n", rtf);
 }
 
+// Table 4: the steps of a frame, apart. GL entry points through EGL (the
+// project links no GL library; libmujoco resolves its own the same way).
+void FrameSteps(int frames) {
+  using namespace vsgrasp::sim;
+  World world(World::DefaultSceneFile());
+  HeadlessGlContext gl;
+  const PinholeIntrinsics k = PinholeIntrinsics::Reference();
+  CameraRenderer renderer(world.model(), world.CameraId(), k);  // for its render width
+  const int width = renderer.render_width_px(), height = k.height_px;
+  mjvScene scene;
+  mjrContext context;
+  MakeOffscreenScene(world.model(), 2000, "sim_render_benchmark", &scene, &context);
+  scene.flags[mjRND_SKYBOX] = 0;
+  mjvCamera camera;
+  mjv_defaultCamera(&camera);
+  camera.type = mjCAMERA_FIXED;
+  camera.fixedcamid = world.CameraId();
+  mjvOption option;
+  mjv_defaultOption(&option);
+  for (int i = 0; i < mjNGROUP; ++i) option.sitegroup[i] = 0;
+  world.SetBasePose({0.5, 0.15, 0.0});
+  world.SetArmPositions({0, 0.25, 0, -1.75});
+  world.SetBaseTrackSpeeds(0.05, 0.05);
+  auto gl_finish = reinterpret_cast<void (*)()>(eglGetProcAddress("glFinish"));
+  auto gl_read = reinterpret_cast<void (*)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void*)>(
+      eglGetProcAddress("glReadPixels"));
+  if (gl_finish == nullptr || gl_read == nullptr) {
+    std::printf("sim_render_benchmark: no glFinish/glReadPixels through EGL; table 4 skipped\n");
+    return;
+  }
+  cv::Mat rgb(height, width, CV_8UC3), rgba(height, width, CV_8UC4), out(k.height_px, k.width_px, CV_8UC3);
+  const double s = k.fx_px / k.fy_px;
+  const cv::Matx23d dst_to_raw(1.0 / s, 0.0, 2.0, 0.0, -1.0, height - 1.0);
+  const mjrRect viewport = {0, 0, width, height};
+  std::vector<double> update_ms, render_ms, finish_ms, read_rgb_ms, read_rgba_ms, warp_ms;
+  for (int i = 0; i < frames + 10; ++i) {
+    for (int j = 0; j < 33; ++j) world.Step();
+    const auto t0 = Clock::now();
+    mjv_updateScene(world.model(), world.data(), &option, nullptr, &camera, mjCAT_ALL, &scene);
+    const auto t1 = Clock::now();
+    mjr_render(viewport, &scene, &context);
+    const auto t2 = Clock::now();
+    gl_finish();
+    const auto t3 = Clock::now();
+    gl_read(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, rgb.data);
+    const auto t4 = Clock::now();
+    gl_read(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+    const auto t5 = Clock::now();
+    cv::warpAffine(rgb, out, dst_to_raw, out.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    const auto t6 = Clock::now();
+    if (i < 10) continue;  // llvmpipe compiles its shaders on the first frames
+    update_ms.push_back(Ms(t1 - t0));
+    render_ms.push_back(Ms(t2 - t1));
+    finish_ms.push_back(Ms(t3 - t2));
+    read_rgb_ms.push_back(Ms(t4 - t3));
+    read_rgba_ms.push_back(Ms(t5 - t4));
+    warp_ms.push_back(Ms(t6 - t5));
+  }
+  mjr_freeContext(&context);
+  mjv_freeScene(&scene);
+  const char* lp = std::getenv("LP_NUM_THREADS");
+  std::printf("\n| a frame's steps, %d frames, %d x %d rendered, LP_NUM_THREADS %s, OpenCV threads %d | median ms | p90 | max |\n"
+              "| --- | --- | --- | --- |\n",
+              frames, width, height, lp != nullptr ? lp : "(default)", cv::getNumThreads());
+  auto row = [](const char* what, const std::vector<double>& v) {
+    std::printf("| %s | %.3f | %.3f | %.3f |\n", what, Percentile(v, 0.5), Percentile(v, 0.9), Percentile(v, 1.0));
+  };
+  row("mjv_updateScene", update_ms);
+  row("mjr_render (its own calls)", render_ms);
+  row("rasterization (glFinish)", finish_ms);
+  row("glReadPixels RGB (the message's format)", read_rgb_ms);
+  row("glReadPixels RGBA (the framebuffer's)", read_rgba_ms);
+  row("cv::warpAffine, RGB, flip and K stretch", warp_ms);
+}
+
 int main(int argc, char** argv) {
   const double sim_seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
   const double realtime_seconds = argc > 2 ? std::atof(argv[2]) : 20.0;
@@ -131,5 +213,6 @@ int main(int argc, char** argv) {
   if (argc > 3) LibraryLoop(sim_seconds, std::atoi(argv[3]));
   RunProcess(/*fast=*/true, sim_seconds);
   if (realtime_seconds > 0) RunProcess(/*fast=*/false, realtime_seconds);
+  FrameSteps(200);
   return 0;
 }
