@@ -95,8 +95,7 @@ void TurnSurvey::Start(double raw_yaw_start) {
   start_ = raw_yaw_start;
   done_ = false;
   k_yaw_ = 1.0;
-  have_prev_ = have_prev2_ = false;
-  prev_count_ = 0;
+  num_recent_ = 0;
   num_crossings_ = 0;
   num_hypotheses_ = 0;
 }
@@ -105,46 +104,37 @@ bool TurnSurvey::AddFrame(double raw_yaw, const SurveyRing* rings, int count) {
   if (done_) return true;
   if (!std::isfinite(raw_yaw)) return false;
   count = std::max(0, std::min(count, kMaxRings));
-  if (have_prev_ && raw_yaw != prev_yaw_) {
+  if (num_recent_ > 0 && raw_yaw != recent_[0].raw_yaw) {
     for (int i = 0; i < count && !done_; ++i) {
       // The ring in the previous frame, else (the detector missed it there:
       // campaign seed 2033 trial 38 lost both crossings of the only ring that
       // came round so) in the one before.
-      for (int back = 1; back <= 2; ++back) {
-        const bool one = back == 1;
-        if (!one && !have_prev2_) break;
-        const double from_yaw = one ? prev_yaw_ : prev2_yaw_;
-        const SurveyRing* from = one ? prev_.data() : prev2_.data();
-        const int from_count = one ? prev_count_ : prev2_count_;
-        const int j = MatchRing(rings[i], raw_yaw, from_yaw, from, from_count);
+      for (int back = 0; back < num_recent_; ++back) {
+        const Frame& from = recent_[back];
+        const int j = MatchRing(rings[i], raw_yaw, from);
         if (j < 0) continue;
-        CheckCrossing(from[j], from_yaw, rings[i], raw_yaw);
+        CheckCrossing(from.rings[j], from.raw_yaw, rings[i], raw_yaw);
         break;
       }
     }
   }
-  if (have_prev_) {
-    prev2_ = prev_;
-    prev2_count_ = prev_count_;
-    prev2_yaw_ = prev_yaw_;
-    have_prev2_ = true;
-  }
-  for (int i = 0; i < count; ++i) prev_[i] = rings[i];
-  prev_count_ = count;
-  prev_yaw_ = raw_yaw;
-  have_prev_ = true;
+  recent_[1] = recent_[0];
+  Frame& now = recent_[0];
+  now.raw_yaw = raw_yaw;
+  now.count = count;
+  for (int i = 0; i < count; ++i) now.rings[i] = rings[i];
+  num_recent_ = std::min(num_recent_ + 1, static_cast<int>(recent_.size()));
   return done_;
 }
 
-int TurnSurvey::MatchRing(const SurveyRing& r, double raw_yaw, double from_yaw,
-                          const SurveyRing* from, int from_count) const {
+int TurnSurvey::MatchRing(const SurveyRing& r, double raw_yaw, const Frame& from) const {
   // Image x grows to the base's right, so a left turn (yaw up) moves the
   // scene toward +x by about fx per radian.
-  const double shift = fx_px_ * (raw_yaw - from_yaw);
+  const double shift = fx_px_ * (raw_yaw - from.raw_yaw);
   int best = -1;
   double best_err = 1e300;
-  for (int j = 0; j < from_count; ++j) {
-    const SurveyRing& p = from[j];
+  for (int j = 0; j < from.count; ++j) {
+    const SurveyRing& p = from.rings[j];
     if (std::abs(r.y_px - p.y_px) > options_.max_row_step_px) continue;
     const double err = std::abs((r.x_px - p.x_px) - shift);
     if (err > options_.col_shift_tolerance * std::abs(shift) + options_.max_col_slack_px) continue;

@@ -155,11 +155,15 @@ class TurnSurvey {
   int num_crossings() const { return num_crossings_; }
 
  private:
+  struct Frame {
+    double raw_yaw = 0.0;
+    int count = 0;
+    std::array<SurveyRing, kMaxRings> rings{};
+  };
+
   void AddCrossing(const Crossing& c);
-  /// The ring of `from` (a frame at from_yaw) that r (at raw_yaw) continues,
-  /// or -1.
-  int MatchRing(const SurveyRing& r, double raw_yaw, double from_yaw, const SurveyRing* from,
-                int from_count) const;
+  /// The ring of the earlier frame `from` that r (at raw_yaw) continues, or -1.
+  int MatchRing(const SurveyRing& r, double raw_yaw, const Frame& from) const;
   /// Adds a crossing when the ring went over the centre column from p to r.
   void CheckCrossing(const SurveyRing& p, double p_yaw, const SurveyRing& r, double r_yaw);
 
@@ -168,16 +172,10 @@ class TurnSurvey {
   double start_ = 0.0;
   bool done_ = false;
   double k_yaw_ = 1.0;
-  bool have_prev_ = false;
-  double prev_yaw_ = 0.0;
-  int prev_count_ = 0;
-  std::array<SurveyRing, kMaxRings> prev_{};
-  // The frame before prev_: a ring the detector missed for one frame is
-  // tracked across the gap.
-  bool have_prev2_ = false;
-  double prev2_yaw_ = 0.0;
-  int prev2_count_ = 0;
-  std::array<SurveyRing, kMaxRings> prev2_{};
+  // The last two frames, newest first, num_recent_ of them held: a ring the
+  // detector missed for one frame is tracked across the gap.
+  std::array<Frame, 2> recent_{};
+  int num_recent_ = 0;
   std::array<Crossing, kMaxCrossings> crossings_{};
   int num_crossings_ = 0;
   // Periods of ambiguous crossings, waiting for a second crossing to agree.

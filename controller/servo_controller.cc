@@ -777,7 +777,8 @@ bool ServoController::RecenterOnCutRing(const ControllerInputs& in) {
   const Transform odom_T_cam = OdomTBase() * BaseTCam(ArmJoints(in));
   const Eigen::Vector3d miss_in_odom = odom_T_cam.linear() * miss_in_cam;
   if (!miss_in_odom.allFinite() || miss_in_odom.norm() > config_.recenter_max_cm) return false;
-  Transform odom_T_mark = odom_T_mark_;
+  // The mark pose the pre-grasp was planned for, shifted.
+  Transform odom_T_mark = odom_T_ee_pre_ * desired_.mark_T_ee_pregrasp.inverse();
   odom_T_mark.translation() += miss_in_odom;
   if (!PlanForMark(in, odom_T_mark, odom_T_cam)) return false;
   ++recenters_;
@@ -955,7 +956,6 @@ bool ServoController::PlanForMark(const ControllerInputs& in, const Transform& o
           cam_error_rad_ = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_cam.linear());
         }
         desired_ = g;
-        odom_T_mark_ = odom_T_mark;
         odom_T_ee_pre_ = odom_T_ee_pre;
         odom_T_ee_grasp_ = odom_T_ee_grasp;
         return true;

@@ -665,7 +665,6 @@ class ServoController {
   std::array<Eigen::Vector2d, kMaxMarkPoints> mark_cm_{};
   std::array<Eigen::Vector2d, kMaxMarkPoints> image_normalized_{};
   Transform odom_T_cam_prime_ = Transform::Identity();
-  Transform odom_T_mark_ = Transform::Identity();  // the mark pose last planned for
   Transform odom_T_ee_pre_ = Transform::Identity();
   Transform odom_T_ee_grasp_ = Transform::Identity();
   BaseGoal base_goal_;
