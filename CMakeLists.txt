@@ -2,12 +2,15 @@ cmake_minimum_required(VERSION 3.25)
 project(vsgrasp VERSION 0.1.0 LANGUAGES C CXX)
 
 # vsgrasp: visual-servo grasping for a mobile manipulator.
-# Layout (see README.md, "Code map"):
+# Layout (see README.md, "Code map"); each layer uses only the layers below it
+# (tests/layering keeps it so):
 #   lcmtypes/    the LCM protocol; C++, Java and Python generated at build time
-#   controller/  math/ (pure math core shared by every process) and the controller
-#   perception/  ring and code detector, the perception process and camera source
+#   common/      the ground floor: math core, process runtime, parsing and files,
+#                the mark's codec
+#   perception/  ring and code detector, the perception process
+#   controller/  the switching servo and the controller process
 #   simulator/   the MuJoCo 2.2 stand-in for base, arm, gripper and camera
-#   tools/       command-line tools (vsgrasp-kin, vsgrasp-handeye, ...)
+#   tools/       command-line tools and the launcher (may use every layer)
 #   tests/       GoogleTest tests and benchmarks, mirroring the source folders
 
 set(CMAKE_CXX_STANDARD 17)
@@ -20,7 +23,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
-# Every executable goes to <build>/bin, libraries to <build>/lib.
+# Every program a user runs goes to <build>/bin, libraries to <build>/lib; tests
+# and benchmarks to folders of their own (tests/CMakeLists.txt).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -29,13 +33,12 @@ add_compile_options(-Wall -Wextra)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(VsgraspDependencies)
+include(VsgraspTargets)
 
 enable_testing()
 
-# Headers are included from the repository root: #include "controller/math/kinematics.h".
-include_directories(${CMAKE_SOURCE_DIR})
-
 add_subdirectory(lcmtypes)
+add_subdirectory(common)
 add_subdirectory(controller)
 add_subdirectory(perception)
 add_subdirectory(simulator)

@@ -1,8 +1,6 @@
-add_subdirectory(math)
-
 # vsgrasp_controller: the phase machine of the switching servo (METHOD §4) and
 # its safety layer. Pure: no LCM, no I/O; stepped by the process below.
-add_library(vsgrasp_controller
+vsgrasp_library(vsgrasp_controller
   safety.cc
   breadcrumbs.cc
   desired_grasp.cc
@@ -15,8 +13,8 @@ target_link_libraries(vsgrasp_controller PUBLIC vsgrasp_math)
 
 # The process's protocol pieces (message conversion, loop statistics, the
 # --camera and --handeye files), tested in-process.
-add_library(vsgrasp_controller_lcm lcm_convert.cc)
-target_link_libraries(vsgrasp_controller_lcm PUBLIC vsgrasp_controller vsgrasp_lcmtypes vsgrasp_cli)
+vsgrasp_library(vsgrasp_controller_lcm lcm_convert.cc)
+target_link_libraries(vsgrasp_controller_lcm PUBLIC vsgrasp_controller vsgrasp_lcmtypes vsgrasp_io)
 
 add_executable(vsgrasp-controller controller_main.cc)
 target_link_libraries(vsgrasp-controller PRIVATE vsgrasp_controller_lcm vsgrasp_runtime)

@@ -106,9 +106,9 @@
 #include "controller/lcm_convert.h"
 #include "controller/servo_controller.h"
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/publish_queue.h"
-#include "lcmtypes/runtime/runtime.h"
-#include "tools/common/cli.h"
+#include "common/runtime/publish_queue.h"
+#include "common/runtime/runtime.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp {
 namespace {

@@ -56,9 +56,9 @@
 #include <Eigen/Core>
 
 #include "controller/controller_io.h"
-#include "controller/math/approach_law.h"
-#include "controller/math/kinematics.h"
-#include "controller/math/rotation.h"
+#include "common/math/approach_law.h"
+#include "common/math/kinematics.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp {
 

@@ -13,7 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "controller/phase.h"
-#include "tools/common/cli.h"
+#include "common/io/cli.h"
 #include "vsgrasp_lcm/arm_module_status_t.hpp"
 
 namespace vsgrasp::controller_lcm {

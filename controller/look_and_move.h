@@ -2,7 +2,7 @@
 
 // The look-and-move computation of METHOD §4.2 behind an interface, so the
 // phase machine can be tested with a fake and run with the homography method
-// (HomographyLookAndMove, on controller/math/homography.h).
+// (HomographyLookAndMove, on common/math/homography.h).
 //
 // Correspondences are identified mark points (mark_point_t ids): the same id in
 // two images is the same physical point, so no matching step is needed (the
@@ -17,8 +17,8 @@
 #include <Eigen/Core>
 
 #include "controller/controller_io.h"
-#include "controller/math/homography.h"
-#include "controller/math/rotation.h"
+#include "common/math/homography.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp {
 
@@ -74,7 +74,7 @@ struct HomographyLookAndMoveOptions {
   }();
 };
 
-/// METHOD §4.2 on controller/math/homography.h: DLT (or RANSAC) homographies of
+/// METHOD §4.2 on common/math/homography.h: DLT (or RANSAC) homographies of
 /// normalized points, PlaneFromKnownMotion, PoseFromHomographyAndPlane.
 class HomographyLookAndMove final : public LookAndMoveSolver {
  public:

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "controller/math/rotation.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp {
 

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <limits>
 
-#include "controller/math/homography.h"
+#include "common/math/homography.h"
 
 namespace vsgrasp {
 

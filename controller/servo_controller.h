@@ -76,8 +76,8 @@
 #include "controller/look_and_move.h"
 #include "controller/odometry_calibration.h"
 #include "controller/search_memory.h"
-#include "controller/math/approach_law.h"
-#include "controller/math/kinematics.h"
+#include "common/math/approach_law.h"
+#include "common/math/kinematics.h"
 #include "controller/phase.h"
 #include "controller/safety.h"
 

@@ -41,7 +41,8 @@ add_custom_command(
 add_custom_target(vsgrasp_lcmtypes_cpp DEPENDS ${cpp_out})
 add_library(vsgrasp_lcmtypes INTERFACE)
 add_dependencies(vsgrasp_lcmtypes vsgrasp_lcmtypes_cpp)
-target_include_directories(vsgrasp_lcmtypes INTERFACE ${gen}/cpp ${CMAKE_SOURCE_DIR})
+# The generated headers ("vsgrasp_lcm/image_t.hpp") and lcmtypes/channels.h.
+target_include_directories(vsgrasp_lcmtypes INTERFACE ${gen}/cpp $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(vsgrasp_lcmtypes INTERFACE PkgConfig::LCM)
 
 # The jar lcm-spy loads (scripts/spy puts it on the class path).
@@ -53,10 +54,3 @@ add_jar(vsgrasp_lcmtypes_jar
   OUTPUT_DIR ${CMAKE_BINARY_DIR}/share/java)
 add_custom_target(vsgrasp_lcmtypes_python ALL DEPENDS ${py_out})
 # add_jar builds by default (ALL) already.
-
-# vsgrasp_runtime: what every process needs on the protocol (LCM URL, stop
-# signals, heartbeats, wall or simulated clock; a publishing thread fed by a
-# lock-free queue). See runtime/runtime.h, runtime/publish_queue.h.
-find_package(Threads REQUIRED)
-add_library(vsgrasp_runtime runtime/runtime.cc runtime/publish_queue.cc)
-target_link_libraries(vsgrasp_runtime PUBLIC vsgrasp_lcmtypes Threads::Threads)

@@ -1,11 +1,7 @@
-# vsgrasp_perception: the object mark (payload codec, geometry, rendering, AprilTag
-# registry) and the ring detector (METHOD §1, §5). A library; the tools and the
-# perception process are thin shells over it.
-find_package(ZLIB REQUIRED)  # CRC-32 of the PNG pHYs chunk; OpenCV already needs zlib
-add_library(vsgrasp_perception
-  payload.cc
-  mark.cc
-  registry.cc
+# vsgrasp_perception: the ring detector, the code reader and MarkDetector
+# (METHOD §4.1's features, §1's code). A library; the tools and the perception
+# process are thin shells over it. The mark itself is common/mark.
+vsgrasp_library(vsgrasp_perception
   ellipse.cc
   ring_detector.cc
   qr_decode.cc
@@ -13,14 +9,11 @@ add_library(vsgrasp_perception
   mark_detector.cc
 )
 target_link_libraries(vsgrasp_perception PUBLIC
-  vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  apriltag::apriltag apriltag::apriltag-utils ZLIB::ZLIB)
-target_link_libraries(vsgrasp_perception PUBLIC PkgConfig::ZBAR)  # code_reader.cc
-target_include_directories(vsgrasp_perception PUBLIC ${CMAKE_SOURCE_DIR})
+  vsgrasp_mark vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  apriltag::apriltag apriltag::apriltag-utils PkgConfig::ZBAR)
 
 # The perception process: a thin LCM shell over MarkDetector.
-add_library(vsgrasp_perception_lcm detection_message.cc)
+vsgrasp_library(vsgrasp_perception_lcm detection_message.cc)
 target_link_libraries(vsgrasp_perception_lcm PUBLIC vsgrasp_perception vsgrasp_lcmtypes)
 add_executable(vsgrasp-perception perception_main.cc)
-target_link_libraries(vsgrasp-perception PRIVATE
-  vsgrasp_perception_lcm vsgrasp_camera vsgrasp_runtime vsgrasp_cli)
+target_link_libraries(vsgrasp-perception PRIVATE vsgrasp_perception_lcm vsgrasp_io vsgrasp_runtime)

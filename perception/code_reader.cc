@@ -15,8 +15,8 @@ extern "C" {
 #include <apriltag/tag36h11.h>
 }
 
-#include "perception/mark.h"
-#include "perception/payload.h"
+#include "common/mark/mark.h"
+#include "common/mark/payload.h"
 #include "perception/qr_decode.h"
 
 namespace vsgrasp {
@@ -611,7 +611,7 @@ bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double 
   SampleGrid(N, *roi_H_mark, dark, light);
   QrDecodeOptions options;
   if (config_.payload_aware_decoding) {
-    // The mark's payload forms (perception/payload.h): canonical 15 bytes, or
+    // The mark's payload forms (common/mark/payload.h): canonical 15 bytes, or
     // the v1 form with the printed diameter, 23.
     options.assumed_byte_counts = {kCanonicalPayloadBytes, kCanonicalPayloadBytes + 8};
     // Their first 15 bytes follow the canonical grammar ('*' at 5 and 8,

@@ -1,7 +1,7 @@
 #pragma once
 
 // The code reader (issue 3): decodes the code inside a detected ring (a QR
-// symbol or, in the AprilTag variant, a tag36h11 tag; perception/mark.h) after
+// symbol or, in the AprilTag variant, a tag36h11 tag; common/mark/mark.h) after
 // rectifying the ring's interior with the ring's own geometry, and returns the
 // mark's identified correspondence points (lcmtypes/mark_point_t.lcm ids).
 //
@@ -45,7 +45,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "perception/registry.h"
+#include "common/mark/registry.h"
 #include "perception/ring_detector.h"
 
 namespace vsgrasp {
@@ -108,7 +108,7 @@ struct CodeReaderConfig {
   /// and refinement, left out of the orientation's fixed-pattern agreement,
   /// and erased in the grid decoding (CodeReader::MaskOccluders).
   bool mask_occluders = true;
-  /// Grid decoding knows the mark's payload (perception/payload.h): a grid
+  /// Grid decoding knows the mark's payload (common/mark/payload.h): a grid
   /// that does not decode as read is tried under the payload forms' stream
   /// hypotheses (QrDecodeOptions::assumed_byte_counts), then with only
   /// `min_spare_with_payload_check` check symbols left unused, kept only if the

@@ -2,7 +2,7 @@
 
 // The full mark detector (issue 3): RingDetector (perception/ring_detector.h)
 // + CodeReader (perception/code_reader.h) + the payload codec
-// (perception/payload.h). Per mark: both ellipses, m00, the image of the true
+// (common/mark/payload.h). Per mark: both ellipses, m00, the image of the true
 // centre and its normalized coordinates, flags, the code type, the raw payload
 // text and its decoded Payload (or the validation error), and the identified
 // correspondence points. The perception process and vsgrasp-detect are thin
@@ -32,7 +32,7 @@
 #include <opencv2/core.hpp>
 
 #include "perception/code_reader.h"
-#include "perception/payload.h"
+#include "common/mark/payload.h"
 #include "perception/ring_detector.h"
 
 namespace vsgrasp {

@@ -7,16 +7,6 @@
 
 namespace vsgrasp {
 
-const char* QrEcLevelName(QrEcLevel level) {
-  switch (level) {
-    case QrEcLevel::kL: return "L";
-    case QrEcLevel::kM: return "M";
-    case QrEcLevel::kQ: return "Q";
-    case QrEcLevel::kH: return "H";
-  }
-  return "?";
-}
-
 namespace {
 
 // GF(256) with the QR field polynomial x^8 + x^4 + x^3 + x^2 + 1 (0x11D),

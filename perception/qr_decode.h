@@ -35,10 +35,9 @@
 
 #include <opencv2/core.hpp>
 
-namespace vsgrasp {
+#include "common/mark/mark.h"  // QrEcLevel
 
-enum class QrEcLevel { kL, kM, kQ, kH };
-const char* QrEcLevelName(QrEcLevel level);
+namespace vsgrasp {
 
 struct QrDecodeOptions {
   /// Check symbols per block left unused by the correction (see the file
@@ -54,7 +53,7 @@ struct QrDecodeOptions {
   /// pad codewords after the terminator, which are then set instead of read
   /// (neither errors nor erasures: a covered pad costs nothing). The distance of
   /// the code on the other codewords is unchanged, so the misdecoding guard is
-  /// too. The mark's canonical payload (15 bytes, perception/payload.h) in a
+  /// too. The mark's canonical payload (15 bytes, common/mark/payload.h) in a
   /// version 1-L symbol fixes 3 of its 19 data codewords.
   std::vector<int> assumed_byte_counts;
   /// Bits of the segment's bytes the hypothesis also knows, per byte index

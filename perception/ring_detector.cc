@@ -11,7 +11,7 @@
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "perception/mark.h"
+#include "common/mark/mark.h"
 
 namespace vsgrasp {
 namespace {

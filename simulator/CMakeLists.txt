@@ -1,7 +1,7 @@
 # vsgrasp_sim: the MuJoCo 2.2 world (simulator/models/), headless camera rendering
 # with exact intrinsics, and the simulated drivers' behaviour as plain classes
 # (testable without LCM). vsgrasp-sim is the thin process that wires them to LCM.
-add_library(vsgrasp_sim
+vsgrasp_library(vsgrasp_sim
   world.cc
   contact_filter.cc
   gl_context.cc
@@ -12,8 +12,7 @@ add_library(vsgrasp_sim
   robot_sim.cc
 )
 target_link_libraries(vsgrasp_sim PUBLIC
-  vsgrasp_math vsgrasp_perception mujoco::mujoco OpenGL::EGL ${OpenCV_LIBS})
-target_include_directories(vsgrasp_sim PUBLIC ${CMAKE_SOURCE_DIR})
+  vsgrasp_math vsgrasp_mark mujoco::mujoco OpenGL::EGL ${OpenCV_LIBS})
 # The models are read from the source tree (they are text; nothing is generated).
 target_compile_definitions(vsgrasp_sim PRIVATE
   VSGRASP_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
@@ -21,14 +20,14 @@ target_compile_definitions(vsgrasp_sim PRIVATE
 # vsgrasp_sim_process: scenarios (JSON, randomization), camera faults, the --view
 # window and the process loop on LCM; tests run the loop in process on memq://.
 find_package(glfw3 3.3 REQUIRED)
-add_library(vsgrasp_sim_process
+vsgrasp_library(vsgrasp_sim_process
   scenario.cc
   camera_faults.cc
   viewer.cc
   sim_process.cc
 )
 target_link_libraries(vsgrasp_sim_process PUBLIC
-  vsgrasp_sim vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_cli nlohmann_json::nlohmann_json
+  vsgrasp_sim vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_io nlohmann_json::nlohmann_json
   PRIVATE glfw)
 
 # vsgrasp-sim: the process on the LCM protocol (lcmtypes/README.md).

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "controller/math/assert.h"
-#include "controller/math/rotation.h"
+#include "common/base/assert.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp::sim {
 namespace {

@@ -6,7 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "controller/math/assert.h"
+#include "common/base/assert.h"
 
 namespace vsgrasp::sim {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "controller/math/assert.h"
+#include "common/base/assert.h"
 
 namespace vsgrasp::sim {
 

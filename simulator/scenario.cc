@@ -9,8 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "controller/math/rotation.h"
-#include "tools/common/cli.h"
+#include "common/math/rotation.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp::sim {
 namespace {

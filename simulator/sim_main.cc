@@ -21,11 +21,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/runtime.h"
 #include "simulator/scenario.h"
 #include "simulator/sim_process.h"
 #include "simulator/viewer.h"
-#include "tools/common/cli.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp::sim {
 namespace {

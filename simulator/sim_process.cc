@@ -16,17 +16,17 @@
 
 #include <opencv2/core.hpp>
 
-#include "controller/math/assert.h"
+#include "common/base/assert.h"
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/pose.h"
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/pose.h"
+#include "common/runtime/runtime.h"
 #include "simulator/camera_faults.h"
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
 #include "simulator/robot_sim.h"
 #include "simulator/viewer.h"
 #include "simulator/world.h"
-#include "tools/common/cli.h"
+#include "common/io/cli.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
 #include "vsgrasp_lcm/arm_status_t.hpp"
 #include "vsgrasp_lcm/base_command_t.hpp"

@@ -7,8 +7,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "controller/math/assert.h"
-#include "perception/mark.h"
+#include "common/base/assert.h"
+#include "common/mark/mark.h"
 #include "simulator/contact_filter.h"
 
 #ifndef VSGRASP_SIM_MODELS_DIR

@@ -33,8 +33,8 @@
 
 #include <mujoco/mujoco.h>
 
-#include "controller/math/kinematics.h"
-#include "controller/math/rotation.h"
+#include "common/math/kinematics.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp::sim {
 
@@ -75,7 +75,7 @@ class World {
   /// Loads `scene_file` (an MJCF in a directory whose *.xml it may include). Mark
   /// textures the scene declares in <custom> (text "mark:<file>" = payload,
   /// numeric "mark:<file>" = [diameter_mm, margin_mm]) are rendered with
-  /// perception/mark.h and handed to MuJoCo in memory. Throws
+  /// common/mark/mark.h and handed to MuJoCo in memory. Throws
   /// std::invalid_argument with MuJoCo's message if the model does not load.
   explicit World(const std::string& scene_file);
   ~World();

@@ -1,7 +1,6 @@
-# Command-line tools, one folder each. Shared helpers (strict number parsing,
-# pose JSON) live in common/.
-add_library(vsgrasp_cli common/cli.cc)
-target_link_libraries(vsgrasp_cli PUBLIC vsgrasp_math nlohmann_json::nlohmann_json)
+# Command-line tools, one folder each, on top of every layer: a tool may use any
+# library of the project; nothing below tools/ uses a tool's code. Their shared
+# strict parsing and pose JSON is common/io.
 
 add_subdirectory(kin)
 add_subdirectory(handeye)

@@ -5,7 +5,7 @@
 
   Mark textures are not files: each mark_<object> texture is declared blank here
   and World (simulator/world.cc) paints the mark into it after loading, rendered by
-  the project's mark generator (perception/mark.h) from the payload in <custom>. Each label is a thin box whose +z face carries the
+  the project's mark generator (common/mark/mark.h) from the payload in <custom>. Each label is a thin box whose +z face carries the
   mark; the box's local x is the mark image's right, y its up (checked by the QR
   decoding test in tests/simulator/world_test.cc).
 

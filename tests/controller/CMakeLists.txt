@@ -1,4 +1,3 @@
-add_subdirectory(math)
 vsgrasp_test(servo_controller_test servo_controller_test.cc vsgrasp_controller)
 vsgrasp_test(controller_unit_test controller_unit_test.cc vsgrasp_controller)
 vsgrasp_test(odometry_calibration_test odometry_calibration_test.cc vsgrasp_controller)

@@ -26,7 +26,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/runtime.h"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/mark_detections_t.hpp"
 

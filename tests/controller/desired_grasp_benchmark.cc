@@ -4,7 +4,7 @@
 // one ProjectedRingArea. The issue 5 budget is 0.5 ms for a whole cycle at
 // p99.9, so these set the worst cycle. Google Benchmark:
 //
-//   build/bin/desired_grasp_benchmark
+//   build/benchmarks/desired_grasp_benchmark
 
 #include <benchmark/benchmark.h>
 

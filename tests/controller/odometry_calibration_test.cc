@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/math/rotation.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp {
 namespace {

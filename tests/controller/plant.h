@@ -18,8 +18,8 @@
 
 #include "controller/controller_io.h"
 #include "controller/desired_grasp.h"
-#include "controller/math/approach_law.h"
-#include "controller/math/kinematics.h"
+#include "common/math/approach_law.h"
+#include "common/math/kinematics.h"
 #include "controller/servo_controller.h"
 
 namespace vsgrasp::test {

@@ -5,7 +5,7 @@
 // which the latency harness measures on the real process), then the slowest
 // cycles with their phase. Table-printing harness (run by hand):
 //
-//   build/bin/servo_controller_benchmark [trials]
+//   build/benchmarks/servo_controller_benchmark [trials]
 
 #include <algorithm>
 #include <cstdio>

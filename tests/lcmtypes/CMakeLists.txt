@@ -10,6 +10,3 @@ add_test(NAME lcmtypes_jar_holds_every_type
 set_tests_properties(lcmtypes_jar_holds_every_type PROPERTIES
   PASS_REGULAR_EXPRESSION "vsgrasp_lcm/mark_detections_t.class.*vsgrasp_lcm/servo_status_t.class"
   TIMEOUT 60)
-vsgrasp_test(runtime_test runtime_test.cc vsgrasp_runtime)
-vsgrasp_test(publish_queue_test publish_queue_test.cc vsgrasp_runtime)
-vsgrasp_benchmark(publish_queue_benchmark publish_queue_benchmark.cc vsgrasp_runtime)

@@ -1,8 +1,4 @@
 # Perception tests (issue 3).
-vsgrasp_test(payload_test payload_test.cc vsgrasp_perception)
-vsgrasp_test(mark_test mark_test.cc vsgrasp_perception)
-vsgrasp_test(mark_cli_test mark_cli_test.cc vsgrasp_perception)
-add_dependencies(mark_cli_test vsgrasp-mark)
 vsgrasp_test(ellipse_test ellipse_test.cc vsgrasp_perception)
 vsgrasp_test(qr_decode_test qr_decode_test.cc vsgrasp_perception)
 
@@ -15,7 +11,7 @@ vsgrasp_test(ring_detector_test ring_detector_test.cc vsgrasp_scene_generator)
 vsgrasp_benchmark(decoder_benchmark decoder_benchmark.cc vsgrasp_scene_generator)
 vsgrasp_test(code_reader_test code_reader_test.cc vsgrasp_scene_generator)
 vsgrasp_test(mark_detector_test mark_detector_test.cc vsgrasp_scene_generator)
-vsgrasp_test(perception_process_test perception_process_test.cc vsgrasp_perception_lcm vsgrasp_camera)
+vsgrasp_test(perception_process_test perception_process_test.cc vsgrasp_perception_lcm vsgrasp_io)
 add_dependencies(perception_process_test vsgrasp-perception)
 vsgrasp_benchmark(decoder_failures decoder_failures.cc vsgrasp_scene_generator)
 vsgrasp_benchmark(pipeline_benchmark pipeline_benchmark.cc vsgrasp_scene_generator)

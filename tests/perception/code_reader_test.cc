@@ -9,9 +9,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "controller/math/rotation.h"
-#include "perception/mark.h"
-#include "perception/registry.h"
+#include "common/math/rotation.h"
+#include "common/mark/mark.h"
+#include "common/mark/registry.h"
 #include "perception/ring_detector.h"
 #include "tests/perception/detector_evaluation.h"
 #include "tests/perception/scene_generator.h"

@@ -7,7 +7,7 @@
 // with the ratios; then the point accuracy of the located codes against the
 // scene's ground truth, and the full MarkDetector per-frame time.
 //
-//   build-<name>/bin/decoder_benchmark [scenes=300] [first_seed=7000]
+//   build-<name>/benchmarks/decoder_benchmark [scenes=300] [first_seed=7000]
 //
 // A mark counts in its bin if it is wholly in the image (not border-cut); the
 // ROI decoders need the ring detector to find it first, so a missed ring is a

@@ -10,7 +10,7 @@
 //   - the largest code-corner distance (px) between the reader's homography and
 //     the truth.
 //
-//   build-<name>/bin/decoder_failures [scenes=300] [first_seed=7000]
+//   build-<name>/benchmarks/decoder_failures [scenes=300] [first_seed=7000]
 
 #include <cmath>
 #include <ctime>
@@ -27,7 +27,7 @@
 
 #include "perception/code_reader.h"
 #include "perception/mark_detector.h"
-#include "perception/mark.h"
+#include "common/mark/mark.h"
 #include "perception/qr_decode.h"
 #include "perception/ring_detector.h"
 #include "tests/perception/detector_evaluation.h"

@@ -1,7 +1,7 @@
 // Ring detector benchmark on generated scenes (issue 3 targets): detection rate
 // for marks >= 60 px, centre error, false marks, per-frame time. Prints a table.
 //
-//   build-<name>/bin/detector_benchmark [scenes=400] [runs_per_frame=3]
+//   build-<name>/benchmarks/detector_benchmark [scenes=400] [runs_per_frame=3]
 //
 // Scenes are generated first (not timed), then each is detected once, timed
 // with a steady clock on one thread.

@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "controller/math/rotation.h"
-#include "perception/mark.h"
+#include "common/math/rotation.h"
+#include "common/mark/mark.h"
 #include "tests/perception/scene_generator.h"
 
 namespace vsgrasp {

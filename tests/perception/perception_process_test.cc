@@ -20,9 +20,9 @@
 
 #include "perception/detection_message.h"
 #include "tests/tools/run_command.h"
-#include "perception/mark.h"
-#include "tools/camera/camera_file.h"
-#include "tools/camera/image_message.h"
+#include "common/mark/mark.h"
+#include "common/io/camera_file.h"
+#include "common/io/image_message.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/mark_detections_t.hpp"

@@ -10,7 +10,7 @@
 // each stage's median and its share of the median frame (the frames within
 // 10 % of the median total).
 //
-//   build-<name>/bin/pipeline_benchmark [scenes=300] [first_seed=7000] [repeats=1]
+//   build-<name>/benchmarks/pipeline_benchmark [scenes=300] [first_seed=7000] [repeats=1]
 //
 // `repeats` runs every frame that many times (for a profiler); times are the
 // minimum over the repeats (the run least disturbed on a shared machine).

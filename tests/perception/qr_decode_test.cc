@@ -1,6 +1,6 @@
 // QR grid decoding (perception/qr_decode.h): Reed-Solomon errors and erasures,
 // and whole symbols made by an independent encoder (OpenCV's, through
-// perception/mark.h's QrModules) at every level, version 1..6, damaged.
+// common/mark/mark.h's QrModules) at every level, version 1..6, damaged.
 
 #include "perception/qr_decode.h"
 
@@ -12,8 +12,8 @@
 
 #include <gtest/gtest.h>
 
-#include "perception/mark.h"
-#include "perception/payload.h"
+#include "common/mark/mark.h"
+#include "common/mark/payload.h"
 #include "tests/perception/qr_codeword_map.h"
 
 namespace vsgrasp {

@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "perception/mark.h"
+#include "common/mark/mark.h"
 #include "tests/perception/detector_evaluation.h"
 #include "tests/perception/scene_generator.h"
 

@@ -9,9 +9,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "controller/math/rotation.h"
-#include "perception/mark.h"
-#include "perception/payload.h"
+#include "common/math/rotation.h"
+#include "common/mark/mark.h"
+#include "common/mark/payload.h"
 
 namespace vsgrasp::test {
 namespace {

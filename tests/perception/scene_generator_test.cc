@@ -6,7 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "perception/payload.h"
+#include "common/mark/payload.h"
 
 namespace vsgrasp::test {
 namespace {

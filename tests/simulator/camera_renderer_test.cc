@@ -12,7 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "perception/mark.h"
+#include "common/mark/mark.h"
 #include "perception/mark_detector.h"
 #include "simulator/gl_context.h"
 #include "simulator/world.h"
@@ -180,7 +180,7 @@ TEST_F(CameraRendererTest, MarkLabelAppearsWhereProjectedAndNotMirrored) {
   const std::vector<cv::Point2f> mark_corners = {{-0.5f, -0.5f}, {s - 0.5f, -0.5f}, {s - 0.5f, s - 0.5f}, {-0.5f, s - 0.5f}};
   const cv::Mat H = cv::getPerspectiveTransform(mark_corners, image_corners);
 
-  // Compare over the code square only (side 0.5 D, perception/mark.h): the ring is
+  // Compare over the code square only (side 0.5 D, common/mark/mark.h): the ring is
   // symmetric and would correlate with a mirrored mark too.
   const double c = 0.5 * kMarkCodeSideToOuterDiameter * cup->diameter_mm / 1000.0;
   const std::vector<cv::Point2f> code_corners = {corner(-c, c), corner(c, c), corner(c, -c), corner(-c, -c)};

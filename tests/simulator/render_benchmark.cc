@@ -1,5 +1,5 @@
 // Render benchmark (issue 4). Prints three tables; run by hand on a quiet machine:
-//   build/bin/sim_render_benchmark [seconds_simulated=10] [realtime_seconds=20] [offsamples]
+//   build/benchmarks/sim_render_benchmark [seconds_simulated=10] [realtime_seconds=20] [offsamples]
 // 1. The library loop alone: ms per rendered 640x480 frame, World::Step cost, and the
 //    real-time factor of the home scene stepped at its timestep with the camera at
 //    30 Hz (no LCM).
@@ -30,7 +30,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/runtime.h"
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
 #include "simulator/sim_process.h"

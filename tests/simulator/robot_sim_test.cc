@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/math/rotation.h"
+#include "common/math/rotation.h"
 #include "tests/simulator/test_scene.h"
 
 namespace vsgrasp::sim {

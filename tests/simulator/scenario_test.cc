@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tools/common/cli.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp::sim {
 namespace {

@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/runtime.h"
 #include "tests/tools/run_command.h"
 #include "vsgrasp_lcm/base_command_t.hpp"
 #include "vsgrasp_lcm/base_status_t.hpp"

@@ -1,5 +1,5 @@
 // Physics step benchmark (issue 4: time outside rendering in --fast). Run by hand:
-//   build/bin/sim_step_benchmark [--pairs] [seconds=20] [CONTENDER...]
+//   build/benchmarks/sim_step_benchmark [--pairs] [seconds=20] [CONTENDER...]
 // CONTENDER is SCENE_FILE[,key=value...] (default: simulator/models/home.xml);
 // keys override the loaded model's <option>: mpr_tolerance, mpr_iterations,
 // tolerance, iterations, noslip_iterations; filter=0 steps it with MuJoCo's

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "controller/math/kinematics.h"
-#include "controller/math/rotation.h"
-#include "perception/payload.h"
+#include "common/math/kinematics.h"
+#include "common/math/rotation.h"
+#include "common/mark/payload.h"
 
 namespace vsgrasp::sim {
 namespace {

@@ -30,7 +30,7 @@ extern "C" {
 }
 
 #include "tests/tools/run_command.h"
-#include "tools/camera/camera_file.h"
+#include "common/io/camera_file.h"
 
 namespace vsgrasp {
 namespace {

@@ -19,15 +19,15 @@
 #include <opencv2/imgproc.hpp>
 #include <nlohmann/json.hpp>
 
-#include "controller/math/kinematics.h"
+#include "common/math/kinematics.h"
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
 #include "simulator/scenario.h"
 #include "simulator/world.h"
 #include "tests/tools/run_command.h"
 #include "tools/calibrate_handeye/calibrate_handeye.h"
-#include "tools/camera/camera_file.h"
-#include "tools/common/cli.h"
+#include "common/io/camera_file.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp::handeye_cal {
 namespace {

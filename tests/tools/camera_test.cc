@@ -18,9 +18,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "tools/camera/camera_file.h"
+#include "common/io/camera_file.h"
 #include "tools/camera/frame_source.h"
-#include "tools/camera/image_message.h"
+#include "common/io/image_message.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 
 namespace vsgrasp {

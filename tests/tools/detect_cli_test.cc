@@ -16,10 +16,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "controller/math/rotation.h"
-#include "perception/mark.h"
+#include "common/math/rotation.h"
+#include "common/mark/mark.h"
 #include "tests/tools/run_command.h"
-#include "tools/camera/camera_file.h"
+#include "common/io/camera_file.h"
 
 namespace vsgrasp {
 namespace {

@@ -13,7 +13,7 @@
 #include <string>
 #include <thread>
 
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/runtime.h"
 
 int main(int argc, char** argv) {
   std::string name = "FAKE", count_file;

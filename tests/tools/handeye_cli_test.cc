@@ -13,8 +13,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "controller/math/handeye.h"
-#include "tests/controller/math/handeye_synthetic.h"
+#include "common/handeye_opencv/handeye_opencv.h"
+#include "tests/common/math/handeye_synthetic.h"
 #include "tests/tools/run_command.h"
 
 namespace vsgrasp {

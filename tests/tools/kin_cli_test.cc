@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "controller/math/kinematics.h"
+#include "common/math/kinematics.h"
 #include "tests/tools/run_command.h"
 
 namespace vsgrasp {

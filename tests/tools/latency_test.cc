@@ -286,7 +286,7 @@ TEST(LatencyCli, BadArgumentsExitTwo) {
 TEST(LatencyCli, RefusesABusyBus) {
   const std::string url =
       "udpm://239.255.76.67:" + std::to_string(40000 + getpid() % 20000) + "?ttl=0";
-  const std::string fake = std::string(VSGRASP_BIN_DIR) + "/fake_process --name SIM --exit-after 4";
+  const std::string fake = std::string(VSGRASP_TEST_BIN_DIR) + "/fake_process --name SIM --exit-after 4";
   ASSERT_EQ(std::system(("LCM_DEFAULT_URL='" + url + "' " + fake + " >/dev/null 2>&1 &").c_str()), 0);
   setenv("LCM_DEFAULT_URL", url.c_str(), 1);
   usleep(300000);

@@ -32,7 +32,7 @@ class LaunchTest : public ::testing::Test {
     return path;
   }
   std::string Fake(const std::string& args) {
-    return std::string("command = ") + VSGRASP_BIN_DIR + "/fake_process " + args + "\n";
+    return std::string("command = ") + VSGRASP_TEST_BIN_DIR + "/fake_process " + args + "\n";
   }
   std::string Launch(const std::string& file) { return file + " --run-dir " + dir_ + "/runs"; }
 

@@ -19,7 +19,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/pose.h"
+#include "common/runtime/pose.h"
 #include "simulator/world.h"
 #include "tests/tools/run_command.h"
 #include "tools/video/episode_renderer.h"

@@ -8,7 +8,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "controller/math/assert.h"
+#include "common/base/assert.h"
 
 extern "C" {
 #include <apriltag/apriltag.h>

@@ -17,7 +17,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "tools/camera/camera_file.h"
+#include "common/io/camera_file.h"
 
 namespace vsgrasp {
 

@@ -18,8 +18,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "tools/calibrate_camera/calibrate_camera.h"
-#include "tools/camera/camera_file.h"
-#include "tools/common/cli.h"
+#include "common/io/camera_file.h"
+#include "common/io/cli.h"
 
 namespace {
 

@@ -2,8 +2,8 @@
 # checkerboard at each; intrinsics (Zhang) and ee_T_cam (METHOD §3) are fitted and
 # written only when they pass their checks. The library has no I/O (tested on
 # rendered views); vsgrasp-calibrate-handeye drives the arm over LCM.
-add_library(vsgrasp_calibrate_handeye calibrate_handeye.cc)
-target_link_libraries(vsgrasp_calibrate_handeye PUBLIC vsgrasp_calibrate_camera vsgrasp_math vsgrasp_cli ${OpenCV_LIBS})
+vsgrasp_library(vsgrasp_calibrate_handeye calibrate_handeye.cc)
+target_link_libraries(vsgrasp_calibrate_handeye PUBLIC vsgrasp_calibrate_camera vsgrasp_handeye_opencv vsgrasp_io ${OpenCV_LIBS})
 
 add_executable(vsgrasp-calibrate-handeye calibrate_handeye_main.cc)
 target_link_libraries(vsgrasp-calibrate-handeye PRIVATE vsgrasp_calibrate_handeye vsgrasp_camera vsgrasp_runtime vsgrasp_lcmtypes)

@@ -8,8 +8,8 @@
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
-#include "controller/math/kinematics.h"
-#include "tools/common/cli.h"
+#include "common/math/kinematics.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp::handeye_cal {
 namespace {

@@ -4,7 +4,7 @@
 // the arm visits known joint configurations with the base still, the camera
 // images a fixed checkerboard at each, and from those views this library fits
 // the intrinsics (Zhang, tools/calibrate_camera) and the hand-eye transform
-// ee_T_cam (controller/math/handeye.h, every method), then judges whether the
+// ee_T_cam (common/handeye_opencv/handeye_opencv.h, every method), then judges whether the
 // result is good enough to write and, if not, which movements to add.
 //
 // No I/O: vsgrasp-calibrate-handeye (calibrate_handeye_main.cc) drives the arm
@@ -17,8 +17,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "controller/math/handeye.h"
-#include "controller/math/rotation.h"
+#include "common/handeye_opencv/handeye_opencv.h"
+#include "common/math/rotation.h"
 #include "tools/calibrate_camera/calibrate_camera.h"
 
 namespace vsgrasp::handeye_cal {
@@ -110,7 +110,7 @@ struct Result {
   Transform base_T_target = Transform::Identity();
   double joint_rms_px = 0;
   HandEyeResidual residual;  // of ee_T_cam on the board poses the joint intrinsics give
-  /// Every hand-eye method of controller/math/handeye.h on those board poses.
+  /// Every hand-eye method of common/handeye_opencv/handeye_opencv.h on those board poses.
   HandEyeResult handeye;
   double rotation_std_rad = 0, translation_std_cm = 0;  // jackknife, when solved
   double translation_observability = 0;

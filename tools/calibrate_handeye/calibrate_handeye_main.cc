@@ -37,12 +37,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/pose.h"
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/pose.h"
+#include "common/runtime/runtime.h"
 #include "tools/calibrate_handeye/calibrate_handeye.h"
-#include "tools/camera/camera_file.h"
-#include "tools/camera/image_message.h"
-#include "tools/common/cli.h"
+#include "common/io/camera_file.h"
+#include "common/io/image_message.h"
+#include "common/io/cli.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
 #include "vsgrasp_lcm/arm_status_t.hpp"
 #include "vsgrasp_lcm/ground_truth_t.hpp"

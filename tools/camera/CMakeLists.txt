@@ -1,8 +1,8 @@
-# Camera support shared by processes and tools: the --camera file, image_t
-# conversion with validation, frame sources. vsgrasp-camera publishes frames
-# from a device, file or folder on CAMERA_IMAGE.
-add_library(vsgrasp_camera camera_file.cc image_message.cc frame_source.cc)
-target_link_libraries(vsgrasp_camera PUBLIC vsgrasp_lcmtypes ${OpenCV_LIBS})
+# vsgrasp-camera publishes frames from a device, a video file or an image folder
+# on CAMERA_IMAGE (frame_source.h); the camera file and image_t conversion it
+# shares with the processes are common/io.
+vsgrasp_library(vsgrasp_camera frame_source.cc)
+target_link_libraries(vsgrasp_camera PUBLIC vsgrasp_io ${OpenCV_LIBS})
 
 add_executable(vsgrasp-camera camera_main.cc)
-target_link_libraries(vsgrasp-camera PRIVATE vsgrasp_camera vsgrasp_runtime vsgrasp_cli)
+target_link_libraries(vsgrasp-camera PRIVATE vsgrasp_camera vsgrasp_runtime vsgrasp_io)

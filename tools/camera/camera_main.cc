@@ -10,11 +10,11 @@
 #include <string>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/runtime.h"
-#include "tools/camera/camera_file.h"
+#include "common/runtime/runtime.h"
+#include "common/io/camera_file.h"
 #include "tools/camera/frame_source.h"
-#include "tools/camera/image_message.h"
-#include "tools/common/cli.h"
+#include "common/io/image_message.h"
+#include "common/io/cli.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 
 namespace {

@@ -1,11 +1,11 @@
 # vsgrasp-campaign: the campaign logic as a library (tested without processes),
 # the CLI that runs vsgrasp-episode per trial, and the plot script (Python,
 # matplotlib, like vsgrasp-plot) behind a bin/ wrapper.
-add_library(vsgrasp_campaign campaign.cc)
+vsgrasp_library(vsgrasp_campaign campaign.cc)
 target_link_libraries(vsgrasp_campaign PUBLIC nlohmann_json::nlohmann_json)
 
 add_executable(vsgrasp-campaign campaign_main.cc)
-target_link_libraries(vsgrasp-campaign PRIVATE vsgrasp_campaign vsgrasp_cli)
+target_link_libraries(vsgrasp-campaign PRIVATE vsgrasp_campaign vsgrasp_io)
 target_compile_definitions(vsgrasp-campaign PRIVATE
   VSGRASP_DEFAULT_SCENARIO="${CMAKE_SOURCE_DIR}/simulator/scenarios/randomized.json")
 # It runs these (found next to itself in bin/).

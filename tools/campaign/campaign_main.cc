@@ -45,7 +45,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tools/campaign/campaign.h"
-#include "tools/common/cli.h"
+#include "common/io/cli.h"
 
 namespace {
 

@@ -14,7 +14,7 @@
 //     (when D is known)}, ...]}]}
 //
 // "ms" is the detector's time on that image (reading the file excluded). The
-// camera file (tools/camera/camera_file.h; default ReferenceCamera()) gives K and
+// camera file (common/io/camera_file.h; default ReferenceCamera()) gives K and
 // distortion for center_normalized. An unreadable image prints
 // {"image": PATH, "error": TEXT} and the run goes on; the exit status is then 1.
 // Bad arguments: exit 2 with a one-line reason. Images are independent stills
@@ -34,10 +34,10 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "perception/mark_detector.h"
-#include "perception/payload.h"
-#include "perception/registry.h"
-#include "tools/camera/camera_file.h"
-#include "tools/common/cli.h"
+#include "common/mark/payload.h"
+#include "common/mark/registry.h"
+#include "common/io/camera_file.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp {
 namespace {

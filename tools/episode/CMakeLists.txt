@@ -1,5 +1,5 @@
-add_library(vsgrasp_episode episode_judge.cc)
+vsgrasp_library(vsgrasp_episode episode_judge.cc)
 target_link_libraries(vsgrasp_episode PUBLIC vsgrasp_lcmtypes vsgrasp_math nlohmann_json::nlohmann_json)
 
 add_executable(vsgrasp-episode episode_main.cc)
-target_link_libraries(vsgrasp-episode PRIVATE vsgrasp_episode vsgrasp_runtime vsgrasp_cli)
+target_link_libraries(vsgrasp-episode PRIVATE vsgrasp_episode vsgrasp_runtime vsgrasp_io)

@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "controller/math/rotation.h"
-#include "lcmtypes/runtime/pose.h"
+#include "common/math/rotation.h"
+#include "common/runtime/pose.h"
 
 namespace vsgrasp {
 

@@ -30,8 +30,8 @@
 #include <nlohmann/json.hpp>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/runtime.h"
-#include "tools/common/cli.h"
+#include "common/runtime/runtime.h"
+#include "common/io/cli.h"
 #include "tools/episode/episode_judge.h"
 #include "vsgrasp_lcm/task_request_t.hpp"
 

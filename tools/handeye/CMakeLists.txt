@@ -1,2 +1,2 @@
 add_executable(vsgrasp-handeye handeye_main.cc)
-target_link_libraries(vsgrasp-handeye PRIVATE vsgrasp_cli)
+target_link_libraries(vsgrasp-handeye PRIVATE vsgrasp_handeye_opencv vsgrasp_io)

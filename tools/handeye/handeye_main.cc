@@ -1,6 +1,6 @@
 // vsgrasp-handeye: hand-eye calibration of the eye-in-hand camera (METHOD §3)
 // from a JSON file of arm poses and camera target poses; every method side by
-// side and the project's answer (see controller/math/handeye.h).
+// side and the project's answer (see common/handeye_opencv/handeye_opencv.h).
 //
 // Exit codes: 0 success; 2 malformed input (unreadable file, bad JSON, a bad
 // number or count, too few poses, parallel rotation axes); 3 internal error.
@@ -17,8 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "controller/math/handeye.h"
-#include "tools/common/cli.h"
+#include "common/handeye_opencv/handeye_opencv.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp {
 namespace {

@@ -11,8 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "controller/math/kinematics.h"
-#include "tools/common/cli.h"
+#include "common/math/kinematics.h"
+#include "common/io/cli.h"
 
 namespace vsgrasp {
 namespace {

@@ -59,8 +59,8 @@
 #include <nlohmann/json.hpp>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/runtime.h"
-#include "tools/common/cli.h"
+#include "common/runtime/runtime.h"
+#include "common/io/cli.h"
 #include "tools/latency/latency_stats.h"
 #include "vsgrasp_lcm/base_command_t.hpp"
 #include "vsgrasp_lcm/base_status_t.hpp"

@@ -14,7 +14,7 @@
 #include <sstream>
 #include <string>
 
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/runtime.h"
 #include "tools/launch/launch_file.h"
 #include "tools/launch/launcher.h"
 

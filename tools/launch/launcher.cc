@@ -14,7 +14,7 @@
 #include <map>
 #include <vector>
 
-#include "lcmtypes/runtime/runtime.h"
+#include "common/runtime/runtime.h"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 
 namespace vsgrasp::launch {

@@ -1,5 +1,5 @@
 add_executable(vsgrasp-mark mark_main.cc)
-target_link_libraries(vsgrasp-mark PRIVATE vsgrasp_perception vsgrasp_cli)
+target_link_libraries(vsgrasp-mark PRIVATE vsgrasp_mark vsgrasp_io)
 # PDF output is optional: cairo is not one of vsgrasp's required dependencies
 # (SVG and PNG need nothing extra). Where libcairo2-dev is installed, use it.
 pkg_check_modules(CAIRO QUIET IMPORTED_TARGET cairo)

@@ -1,5 +1,5 @@
 // vsgrasp-mark: writes a print-ready object mark at true scale (METHOD §1,
-// perception/mark.h).
+// common/mark/mark.h).
 //
 //   vsgrasp-mark --payload TEXT --diameter-mm 80 --out FILE.{svg,png,pdf}
 //                [--dpi 300] [--margin-mm 0] [--embed-diameter]
@@ -9,7 +9,7 @@
 // SVG: vector, sized in mm. PNG: raster at --dpi with the physical size in its
 // pHYs chunk. PDF: vector, through cairo when the build found it.
 // --embed-diameter writes the payload's versioned form carrying D
-// (";v1;Dddd", perception/payload.h). With --apriltag, --payload and --registry
+// (";v1;Dddd", common/mark/payload.h). With --apriltag, --payload and --registry
 // record the tag's payload in the registry file (created if missing; an id that
 // already maps to another payload needs --replace). Exit 2 on any input error,
 // with the reason.
@@ -21,10 +21,10 @@
 #include <string>
 #include <vector>
 
-#include "perception/mark.h"
-#include "perception/payload.h"
-#include "perception/registry.h"
-#include "tools/common/cli.h"
+#include "common/mark/mark.h"
+#include "common/mark/payload.h"
+#include "common/mark/registry.h"
+#include "common/io/cli.h"
 
 #ifdef VSGRASP_HAVE_CAIRO
 #include <cairo-pdf.h>

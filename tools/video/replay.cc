@@ -6,7 +6,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "lcmtypes/channels.h"
-#include "lcmtypes/runtime/pose.h"
+#include "common/runtime/pose.h"
 
 namespace vsgrasp::video {
 namespace {

@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "controller/math/rotation.h"
+#include "common/math/rotation.h"
 #include "simulator/world.h"
 #include "vsgrasp_lcm/arm_status_t.hpp"
 #include "vsgrasp_lcm/ground_truth_t.hpp"

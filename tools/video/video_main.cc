@@ -24,7 +24,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "tools/common/cli.h"
+#include "common/io/cli.h"
 #include "tools/video/episode_renderer.h"
 #include "tools/video/replay.h"
 

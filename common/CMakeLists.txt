@@ -1,0 +1,16 @@
+# The ground floor: code every process may use. It depends only on lcmtypes/
+# and on third-party libraries, never on a process or a tool.
+#
+#   base/            vsgrasp_base        developer asserts and user-input checks
+#   math/            vsgrasp_math        the math core (METHOD §2-§4), Eigen only
+#   handeye_opencv/  vsgrasp_handeye_opencv  OpenCV's hand-eye methods, all methods side by side
+#   runtime/         vsgrasp_runtime     the process runtime on LCM (URL, drain, signals,
+#                                        heartbeats, clocks, publishing thread)
+#   io/              vsgrasp_io          strict parsing, pose JSON, camera files, image messages
+#   mark/            vsgrasp_mark        the mark's geometry, rendering and payload codec
+add_subdirectory(base)
+add_subdirectory(math)
+add_subdirectory(handeye_opencv)
+add_subdirectory(runtime)
+add_subdirectory(io)
+add_subdirectory(mark)

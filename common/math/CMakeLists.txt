@@ -1,0 +1,11 @@
+# vsgrasp_math: the pure math core (METHOD §2-§4). No I/O, Eigen only, fixed-size
+# types and no heap allocation in the per-cycle functions. Every process, the
+# tools and the tests link it.
+vsgrasp_library(vsgrasp_math
+  rotation.cc
+  kinematics.cc
+  handeye.cc
+  homography.cc
+  approach_law.cc
+)
+target_link_libraries(vsgrasp_math PUBLIC vsgrasp_base Eigen3::Eigen)
