@@ -55,8 +55,9 @@ const char* ToString(ApproachStatus status);
 ///
 /// Correction to METHOD: its first row has -(1+y^2) in the w_y column. From
 /// Pdot = -v - w x P and x = X/Z one gets xdot = ... - (1 + x^2) w_y ...; the
-/// finite-difference test (InteractionMatrixMatchesFiniteDifferences) confirms
-/// -(1+x^2) and would fail with METHOD's entry at any x != y.
+/// finite-difference test (PointInteractionMatrix.MatchesFiniteDifferences in
+/// tests/common/math/approach_law_test.cc) confirms -(1+x^2) and shows METHOD's
+/// entry wrong wherever x^2 != y^2.
 /// Returns kBadDepth (and leaves *L untouched) for Z not finite or <= 0,
 /// kBadFeature for non-finite x, y.
 ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm,

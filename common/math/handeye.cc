@@ -109,8 +109,8 @@ Eigen::Matrix3d InverseLeftJacobian(const Eigen::Vector3d& w) {
 // increment on the starting rotations, R = Exp(w) R0 (x = 0 is the start; singular
 // only at |w| = 2 pi, far beyond any step from a linear solution), the translations
 // in cm. Analytic Jacobian: central differences in Eigen's NumericalDiff step by
-// sqrt(eps) |x_j|, which for rotation parameters near 1e-3 is 1e-11 and stalled the
-// optimizer short of the minimum in our trials.
+// sqrt(eps) |x_j|, which for rotation parameters near 1e-3 is 1e-11 and stalls the
+// optimizer short of the minimum.
 struct RefinementProblem : Eigen::DenseFunctor<double> {
   RefinementProblem(const std::vector<HandEyePose>& poses_in, const Eigen::Matrix3d& R_X0_in,
                     const Eigen::Matrix3d& R_Y0_in, const HandEyeOptions& options_in)

@@ -97,7 +97,7 @@ void ArmToEndEffector(const JointTrig& t, Eigen::Matrix3d* R, Eigen::Vector3d* p
 
 // Whether every joint lies in its half-open range (lower, upper]: the six
 // compares of a joint loop done three pairs at a time on 2-wide vectors (SSE2 /
-// NEON), where the loop with an early exit was 11% of InverseKinematics'
+// NEON), where the loop with an early exit costs 11% of InverseKinematics'
 // instructions under callgrind (Eigen's minCoeff and a non-short-circuit loop
 // cost more still). Same result as the loop: a NaN fails both compares.
 #if VSGRASP_KINEMATICS_VECTOR
@@ -107,7 +107,7 @@ bool WithinLimits(const JointVector& q, const JointLimits& limits) {
     std::memcpy(&pair, v.data() + i, sizeof(pair));
     return pair;
   };
-  // Written out: GCC 12 neither unrolled the 3-step loop nor kept its mask
+  // Written out: GCC 12 neither unrolls the 3-step loop nor keeps its mask
   // accumulator in a vector register.
   const auto in_range = [&](int i) -> I2 {
     const V2 qi = load(q, i);
@@ -153,7 +153,7 @@ double WrapNear(double a) {
 
 // WrapNear of two angles in the lanes of a 2-wide vector (same operations, same
 // results): the four output angles of each IK solution are wrapped in two of
-// these, the scalar wraps having been 13% of its instructions.
+// these (the scalar wraps cost 13% of its instructions).
 #if VSGRASP_KINEMATICS_VECTOR
 void WrapNearPair(double a0, double a1, double* w0, double* w1) {
   const V2 a = {a0, a1};
@@ -176,7 +176,7 @@ void WrapNearPair(double a0, double a1, double* w0, double* w1) {
 
 namespace {
 
-// Hand-written because libm's atan2 was 72% of InverseKinematics' time (perf,
+// Hand-written because libm's atan2 takes 72% of InverseKinematics' time (perf,
 // 14 calls per pose) and its correctly-rounded slow paths buy nothing here;
 // inline so the independent calls of one pose overlap.
 // Method (no published code used): reduce to t = min/max in [0, 1], pick the
@@ -190,7 +190,7 @@ namespace {
 // std::atan2 fallback for infinities and NaN. Both give std::atan2's signed
 // results at zeros: for x = y = 0 the floor on mx below makes mn / mx = 0 and
 // z = 0, so the quadrant fixes return +-0 or +-pi from the signs alone, with no
-// test of its own (it was 7% of the IK's instructions).
+// test of its own (one would cost 7% of the IK's instructions).
 constexpr double kAtanSixteenths[17] = {
     0.0,                 0.06241880999595735, 0.12435499454676144, 0.18534794999569476,
     0.24497866312686414, 0.3028848683749714,  0.35877067027057225, 0.4124104415973873,
@@ -200,7 +200,7 @@ constexpr double kAtanSixteenths[17] = {
 
 inline double Atan2Finite(double y, double x) {
   const double ax = std::abs(x), ay = std::abs(y);
-  // min/max compile to minsd/maxsd; a ?: on `ay > ax` compiled to a branch
+  // min/max compile to minsd/maxsd; a ?: on `ay > ax` compiles to a branch
   // that callgrind counts as mispredicted about one call in three. The floor
   // (the smallest subnormal) changes mx only when x = y = 0.
   const double mn = std::min(ax, ay);
@@ -214,8 +214,8 @@ inline double Atan2Finite(double y, double x) {
   const double series = (1.0 - z2 * (1.0 / 3)) + z4 * ((1.0 / 5 - z2 * (1.0 / 7)) + z4 * (1.0 / 9));
   const double a = kAtanSixteenths[k] + z * series;  // atan(mn / mx), in [0, pi/4]
   // Quadrant fixes, |y| > |x| -> pi/2 - a, then x < 0 -> pi - that, without
-  // branches (the signs are data-dependent: GCC made the ?: forms branches that
-  // mispredicted): |off - v| with off = 0 or the constant is exactly v or
+  // branches (the signs are data-dependent: GCC makes the ?: forms branches,
+  // which mispredict): |off - v| with off = 0 or the constant is exactly v or
   // off - v, as 0 <= a <= pi/4 and 0 <= b <= pi/2.
   const double b = std::abs(M_PI_2 * static_cast<double>(ay > ax) - a);
   const double d = std::abs(M_PI * static_cast<double>(std::signbit(x)) - b);
@@ -231,11 +231,11 @@ inline double Atan2Fast(double y, double x) {
 // Two Atan2Finite at once, one per lane of a 2-wide vector (SSE2 on x86-64,
 // NEON on AArch64): every atan2 of the IK comes in an independent pair (theta4's
 // and beta per pose, gamma's and theta5's per theta4 branch, theta6's and
-// theta3's per solution), so this halves the atan2 instructions, which were 40%
-// of InverseKinematics' under callgrind. The lanes run exactly the scalar
-// operations in the same order (no FMA contraction: the project does not build
-// with -ffast-math or -march flags that enable it), so the results equal
-// Atan2Finite's bit for bit (tested).
+// theta3's per solution), so this halves the atan2 instructions, 40% of
+// InverseKinematics' with scalar calls under callgrind. The lanes run exactly
+// the scalar operations in the same order (no FMA contraction: the project does
+// not build with -ffast-math or -march flags that enable it), so the results
+// equal Atan2Finite's bit for bit (tested).
 #if VSGRASP_KINEMATICS_VECTOR
 inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0,
                             double* a1) {

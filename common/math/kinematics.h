@@ -158,9 +158,10 @@ int SelectSolution(const IkSolutions& ik, const JointVector& q_from,
 // - NumericInverseKinematics: damped least squares with Levenberg-Marquardt
 //   damping and a step cap. The robust fallback: it converges from far seeds
 //   and through near-singular Jacobians, at the price of more iterations.
-// - NewtonRaphsonInverseKinematics: the textbook baseline of issue 2, full
-//   Newton steps dq = J^-1 e by a partial-pivot LU. Fast from a warm start,
-//   but it diverges or stalls from far seeds and stops at a singular J.
+// - NewtonRaphsonInverseKinematics: the textbook baseline the closed form is
+//   benchmarked against, full Newton steps dq = J^-1 e by a partial-pivot LU.
+//   Fast from a warm start, but it diverges or stalls from far seeds and stops
+//   at a singular J.
 // Used by the tests (completeness of the closed form) and by the benchmark that
 // measures what the closed form saves.
 // ---------------------------------------------------------------------------
