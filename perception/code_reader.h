@@ -1,6 +1,6 @@
 #pragma once
 
-// The code reader (issue 3): decodes the code inside a detected ring (a QR
+// The code reader: decodes the code inside a detected ring (a QR
 // symbol or, in the AprilTag variant, a tag36h11 tag; common/mark/mark.h) after
 // rectifying the ring's interior with the ring's own geometry, and returns the
 // mark's identified correspondence points (lcmtypes/mark_point_t.lcm ids).
@@ -80,8 +80,8 @@ struct CodeReaderConfig {
   /// decoding and the failure-only grid hypotheses below (finder shift, blur
   /// equalisation), reads 99.0 % of marks >= 125 px (100 % of unoccluded
   /// ones), 82.8 % at 60-125 px and 24.6 % at 40-60 px (without the two
-  /// hypotheses 97.6, 61.1 and 8.8 %; load 3-4, 07:48 UTC), at a fifth of
-  /// WeChat's time per mark; with its erasures it reads 100 % of codes up to
+  /// hypotheses 97.6, 61.1 and 8.8 %), at a fifth of WeChat's time per mark
+  /// (load 3-4); with its erasures it reads 100 % of codes up to
   /// 5 % covered by an occluder, 90 % at 5-15 %, 86 % above (zbar and WeChat:
   /// 0 % above 15 %). The remaining misses >= 125 px
   /// (tests/perception/decoder_failures.cc): a near-white occluder that reads
@@ -89,11 +89,12 @@ struct CodeReaderConfig {
   /// with 18 % of the code covered.
   /// zbar on the patch is tried only when the grid could not be oriented or
   /// refined (then the grid decoder had no fair chance); on these scenes it
-  /// then reads no mark the grid misses (it read one, 0.5 %, when it also ran
-  /// after refined grids, at ~7 % of the frame time).
-  /// Adding kWeChat read more at 60-125 px before the equalised grid (57.8 ->
-  /// 64.4 %); now it reads no mark more (the same 24.6 / 82.8 / 99.0 %), for
-  /// ~5 ms per failing mark.
+  /// then reads no mark the grid misses (run after refined grids too, it reads
+  /// one more, 0.5 %, at ~7 % of the frame time).
+  /// kWeChat is not in the default: added after these it reads no mark more
+  /// (the same 24.6 / 82.8 / 99.0 %) for ~5 ms per failing mark; what it reads
+  /// at 60-125 px without the blur-equalised grid (57.8 -> 64.4 %) that grid
+  /// reads too.
   std::vector<QrDecoder> qr_decoders = {QrDecoder::kGrid, QrDecoder::kZbar};
   /// Side of the rectified patch that covers the inner disc (0.8 D): 136 px
   /// gives a 21-module code about 4 px per module, which both decoders read best
@@ -145,7 +146,7 @@ struct CodeReaderConfig {
   /// linear in it. Measured (tests/perception/decoder_benchmark.cc, 300
   /// scenes): 1000 instead of 1500 moves the median point error from 0.030 to
   /// 0.032 px (code corners 0.047 -> 0.053) and brings the first-sighting frame
-  /// from 2.87 to 2.72 ms thread CPU (loads 6-8 and 4-5); 600 (0.039 px) made
+  /// from 2.87 to 2.72 ms thread CPU (loads 6-8 and 4-5); 600 (0.039 px) makes
   /// single corners miss the 0.2 px of code_reader_test.
   int refine_max_samples = 1000;
   /// The same for the coarse stage, which only has to bring the fit into the

@@ -1,6 +1,6 @@
 #pragma once
 
-// The full mark detector (issue 3): RingDetector (perception/ring_detector.h)
+// The full mark detector: RingDetector (perception/ring_detector.h)
 // + CodeReader (perception/code_reader.h) + the payload codec
 // (common/mark/payload.h). Per mark: both ellipses, m00, the image of the true
 // centre and its normalized coordinates, flags, the code type, the raw payload

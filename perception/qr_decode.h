@@ -7,13 +7,13 @@
 // Reed-Solomon decoding over GF(256) with errors AND erasures, and the segment
 // parser (numeric, alphanumeric, byte).
 //
-// Why our own (zbar did this part before): zbar corrects errors only. A module
+// Why our own rather than zbar's: zbar corrects errors only. A module
 // grid sampled from an image knows which modules it is unsure of (a sample
 // between the dark and light levels, or a colour that is neither ink nor paper,
 // as where a finger covers the code); declaring those codewords erased doubles
 // what Reed-Solomon can repair (2 e + f <= ec codewords, e errors, f erasures),
 // which is what lets a partly covered code decode. It also costs microseconds
-// where zbar's scan of a redrawn symbol took ~0.2 ms.
+// where zbar's scan of a redrawn symbol takes ~0.2 ms.
 //
 // Scope: versions 1 to 6 (21 to 41 modules; no version-information blocks),
 // all four error-correction levels, modes numeric, alphanumeric and byte
