@@ -1,6 +1,6 @@
 #pragma once
 
-// The tracked base's driver behaviour, without LCM (issue 4; lcmtypes/base_*.lcm).
+// The tracked base's driver behaviour, without LCM (lcmtypes/base_*.lcm).
 //
 // From the hardware (shared/HARDWARE.md, ARCOS-like protocol of the nearest
 // documented analogue): motors are off at start-up until ENABLE; a watchdog stops

@@ -5,10 +5,10 @@
 //
 // Why: MuJoCo 2.2's broad phase pairs the world body with every body, and its only
 // test before the narrow phase is a bounding sphere. The home scene's walls and
-// ceiling are boxes 5-6 m long (bounding spheres of 3.2-3.5 m radius), so every
-// geom of the robot and of the objects was narrow-phased against each of them every
-// step: 184 pair tests a step, of which about 10 make contacts (2026-12-15,
-// sim_step_benchmark --pairs), a third to half of the time of a physics step.
+// ceiling are boxes 5-6 m long (bounding spheres of 3.2-3.5 m radius), so without
+// this filter every geom of the robot and of the objects is narrow-phased against
+// each of them every step: 184 pair tests a step, of which about 10 make contacts
+// (sim_step_benchmark --pairs), a third to half of the time of a physics step.
 //
 // What: GeomBoxesApart() is a separating-axis test on the two geoms' oriented
 // bounding boxes (exact boxes for box, sphere, cylinder, capsule and ellipsoid

@@ -94,7 +94,7 @@ RandomizeSpec ParseRandomize(const json& r, const World& world) {
       }
       spec.targets.push_back(n);
     }
-    // The ranges are the defaults: 1 to 3 m, +-30 deg, +-45 deg.
+    // The default ranges: 1 to 3 m, +-30 deg, +-45 deg.
     spec.distance_m = {1.0, 3.0, true};
     spec.bearing_deg = {-30.0, 30.0, true};
     spec.heading_deg = {-45.0, 45.0, true};

@@ -1,8 +1,8 @@
 #pragma once
 
-// Scenario files of vsgrasp-sim (issue 4): objects and their poses, the robot's
-// start, lighting, track slip, fault injection, and randomization ranges. JSON
-// (YAML was optional in the issue and is not read). Every key is checked and an
+// Scenario files of vsgrasp-sim: objects and their poses, the robot's start,
+// lighting, track slip, fault injection, and randomization ranges. JSON (YAML is
+// not read). Every key is checked and an
 // unknown key is an error, so a typo never silently changes nothing; the format is
 // documented in simulator/README.md and exercised by simulator/scenarios/*.json.
 //

@@ -681,10 +681,11 @@ struct SimProcess::Impl {
         // The frame first: its render starts at the capture instant, not after
         // the tick's state messages (whose sends wake the controller and the
         // harness, above this loop's priority); a frame tick's state then
-        // follows the frame, as the next ticks' always did (the render holds
-        // the loop). --fast keeps its order, state then frame, and so its
-        // images and digest. (A drawing thread, which would not hold the loop,
-        // made the render itself slower: tools/latency/README.md, 2026-12-15.)
+        // follows the frame, as the following ticks' state waits anyway while
+        // the render holds the loop. --fast keeps its order, state then frame,
+        // and so its images and digest. (A drawing thread, which would not hold
+        // the loop, is not used: it makes the render itself slower,
+        // tools/latency/README.md.)
         CaptureAndPublishFrames(sim_us);
         PublishState(sim_us);
         HeartbeatNow(UtimeOfSim(sim_us));

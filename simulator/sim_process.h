@@ -1,6 +1,6 @@
 #pragma once
 
-// The vsgrasp-sim process loop (issue 4), as a class so tests can run it in
+// The vsgrasp-sim process loop, as a class so tests can run it in
 // process on LCM memq://: commands in (BASE_COMMAND, ARM_COMMAND, GRIPPER_COMMAND,
 // ESTOP, SIM_CLOCK_ACK), state out at the rates of lcmtypes/README.md, the clock
 // (--realtime pacing or --fast SIM_CLOCK with the --sync handshake), scenario faults,

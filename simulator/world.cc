@@ -275,8 +275,8 @@ void World::Step() {
   // mj_step2 integrates qpos but leaves the poses (xpos, geom and camera poses)
   // of the state before it; UpdatePoses() recomputes them when they are read, so
   // the ground truth and the rendered image describe the same instant as the
-  // joint values (they lagged by one physics step: up to 1.7 mm / 0.3 deg of
-  // camera motion).
+  // joint values (left as mj_step2 leaves them, they would lag by one physics
+  // step: up to 1.7 mm / 0.3 deg of camera motion).
   poses_current_ = false;
 }
 
@@ -284,8 +284,8 @@ void World::UpdatePoses() const {
   if (poses_current_) return;
   mj_kinematics(model_, data_);
   // The cameras' poses (cam_xpos, cam_xmat: the rendered view and world_T_cam)
-  // come from mj_camlight, not mj_kinematics: without it the image showed the
-  // geoms of the new state from the camera of the one before.
+  // come from mj_camlight, not mj_kinematics: without it the image would show
+  // the geoms of the new state from the camera of the one before.
   mj_camlight(model_, data_);
   poses_current_ = true;
 }

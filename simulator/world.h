@@ -6,7 +6,7 @@
 // base_driver.h, powercube_module.h and gripper_model.h, which feed this class with
 // setpoints every physics step.
 //
-// Base motion model (a documented choice, issue 4): MuJoCo's track-ground contact
+// Base motion model (a documented choice): MuJoCo's track-ground contact
 // is hard to make both stable and honest, so the base is a planar x / y / yaw joint
 // chain (frame 0 of METHOD §2 on the ground under the turning centre). Every step
 // the tracks, running at the driver's (v, w), push the body through generalized

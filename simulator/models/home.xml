@@ -26,7 +26,7 @@
   <visual>
     <global offwidth="800" offheight="600"/>
     <!-- No multisampling: on llvmpipe 4x MSAA costs about half again per frame
-         (14.6 against 9.6 ms) and made --realtime drop frames with perception and
+         (14.6 against 9.6 ms) and makes --realtime drop frames with perception and
          controller beside it on two cores. The principal-point warp resamples
          bilinearly, which softens the edges a little; a scenario's
          "camera": {"antialias_samples": 4} brings MSAA back. -->
@@ -117,8 +117,8 @@
     <!-- Household objects. Each label faces -x (toward the robot's start). -->
     <!-- A 6 cm cup (the PG70 opens 6.8 cm; an 8 cm mug cannot be grasped across
          its body), its handle away from the robot, at the table's edge: its grasp
-         is only 5 cm above the top, and 7 cm further back the gripper housing met
-         the table and the jaws closed on the cup's front edge. -->
+         is only 5 cm above the top; 7 cm further back the gripper housing meets
+         the table and the jaws close on the cup's front edge. -->
     <body name="cup" pos="1.04 0.15 0.41">
       <freejoint name="cup"/>
       <geom name="cup" class="object" type="cylinder" size="0.03 0.05" mass="0.15" rgba="0.85 0.2 0.2 1"/>
@@ -138,8 +138,8 @@
          high; the label (44 mm mark + margins) fills the face. It stands at the
          table's edge: its grasp centre (the box's centre, operation position m)
          is only 7 cm above the top, and further back the gripper housing, which
-         hangs 3-4 cm below the approach axis, would rest on the table top (an
-         episode stalled so with the box at x = 1.2). -->
+         hangs 3-4 cm below the approach axis, would rest on the table top (with
+         the box at x = 1.2 an episode stalls so). -->
     <body name="box" pos="1.07 0.35 0.43">
       <freejoint name="box"/>
       <geom name="box" class="object" type="box" size="0.05 0.025 0.07" mass="0.2" rgba="0.95 0.8 0.3 1"/>
