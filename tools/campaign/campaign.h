@@ -100,9 +100,9 @@ struct ProcessOutcome {
   std::string spawn_error;
 };
 
-/// The episode verdict of one trial in the issue's format (seven keys, plus
-/// the episode's extras when it printed them), and why the trial failed as a
-/// process when it did. A verdict is accepted when the last non-empty line of
+/// The episode verdict of one trial in vsgrasp-episode's format (seven keys,
+/// tools/episode/episode_main.cc, plus the episode's extras when it printed
+/// them), and why the trial failed as a process when it did. A verdict is accepted when the last non-empty line of
 /// stdout is a JSON object whose seven keys have the documented types and the
 /// exit status agrees with it (0 success; 1 or 3 failure). Otherwise (no
 /// output, garbage, a crash, a wall-clock timeout, a contradiction) the
@@ -114,7 +114,7 @@ struct EpisodeVerdict {
 };
 EpisodeVerdict ReadEpisodeOutput(const ProcessOutcome& outcome);
 
-/// Checks the issue's seven keys and their types; returns the first problem.
+/// Checks the verdict's seven keys and their types; returns the first problem.
 std::optional<std::string> CheckEpisodeJson(const nlohmann::json& j);
 
 /// The local ports of the sockets listed in the text of /proc/net/udp or
@@ -131,7 +131,7 @@ struct TrialRecord {
   std::string config = "default";
   uint64_t campaign_seed = 0;
   TrialDraw draw;
-  nlohmann::json episode;      // the verdict (issue keys + extras)
+  nlohmann::json episode;      // the verdict (its seven keys + extras)
   std::optional<std::string> process_failure;
   double wall_s = 0;
   std::string trial_dir;       // where its files are

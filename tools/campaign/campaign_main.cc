@@ -1,8 +1,9 @@
 // vsgrasp-campaign: N randomized simulated episodes, a table and a JSON summary.
 //
 //   vsgrasp-campaign --trials N --seed S [--config default|paper|both] [--scenario FILE]
-//                    [--timeout S] [--wall-timeout S] [--out DIR] [--resume] [--jobs N]
-//   vsgrasp-campaign --summarize DIR
+//                    [--timeout S] [--wall-timeout S] [--depth-scale LO,HI]
+//                    [--out DIR] [--resume] [--jobs N] [--no-plots]
+//   vsgrasp-campaign --summarize DIR [--no-plots]
 //
 // Trial i runs vsgrasp-episode with the seed TrialSeed(S, i) and what
 // DrawTrial(S, i) drew (object, depth guess scale; tools/campaign/campaign.h),

@@ -1,4 +1,4 @@
-// vsgrasp-detect: finds the object marks in image files (issue 3) and prints
+// vsgrasp-detect: finds the object marks in image files and prints
 // one JSON line per image, in the order given:
 //
 //   vsgrasp-detect [--camera FILE] [--registry FILE] [--track] [--unordered-corners]

@@ -98,8 +98,8 @@ class EpisodeJudge {
   std::string reason_;
 };
 
-/// The JSON line vsgrasp-episode prints: the seven keys exactly as
-/// documented, plus "time_to_grasp_s" (number or null).
+/// The JSON line vsgrasp-episode prints: the seven keys exactly as documented
+/// (tools/episode/episode_main.cc), plus "time_to_grasp_s" (number or null).
 std::string EpisodeResultJson(const EpisodeResult& result);
 
 }  // namespace vsgrasp

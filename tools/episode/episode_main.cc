@@ -155,7 +155,7 @@ class Judge {
     // has then taken every acknowledgement of tick N and stepped to N + 1, where
     // it waits, so the launcher's SIGTERM finds it on the same tick on every run
     // and its final-state digest compares between runs of one seed. (Leaving
-    // right after the acknowledgement raced the simulator's handling of it.)
+    // right after the acknowledgement would race the simulator's handling of it.)
     int64_t verdict_tick = -1;
     std::time_t verdict_wall = 0;
     while (!vsgrasp::runtime::StopRequested()) {

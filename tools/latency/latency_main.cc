@@ -1,5 +1,5 @@
 // vsgrasp-latency: runs the pipeline in real time and measures where its time
-// goes (issue 6, "Latency harness"; tools/latency/README.md explains every figure).
+// goes (tools/latency/README.md explains every figure).
 //
 //   vsgrasp-latency [--seconds S] [--stress] [--json] [--out DIR] [--rate HZ]
 //                   [--warmup S] [--object ID] [--normal-priority]
@@ -14,11 +14,11 @@
 //   --rate HZ     controller rate (default 100, the shipped launch file's).
 //   --warmup S    seconds of pipeline running before the measurement (default 3).
 //   --object ID   the payload the controller is asked to fetch (default Wb1, the home
-//                 scene's bottle; Cu1 before 15 Dec, which the scene lacks), so it
-//                 servos rather than idles.
+//                 scene's bottle; it must be an object of the scene, or the
+//                 controller only searches), so it servos rather than idles.
 //   --normal-priority  start the simulator and perception with --rt-priority 0
-//                 (normal priority, as before 2026-12-15) instead of their
-//                 default SCHED_FIFO 40 and 30: for side-by-side comparisons.
+//                 (normal priority) instead of their default SCHED_FIFO 40 and
+//                 30: for side-by-side comparisons.
 //   --sim-rt-priority P, --perception-rt-priority P  pass --rt-priority P to
 //                 that process instead (0: normal priority; keep P below 45,
 //                 the harness's, or its stamps wait for that process).
@@ -78,7 +78,7 @@ namespace ch = channels;
 
 constexpr char kPing[] = "VSGRASP_LATENCY_PING";
 constexpr char kPong[] = "VSGRASP_LATENCY_PONG";
-constexpr int kLoopStatsWindow = 128;  // controller's LoopStats::kWindow (lcm_convert.h)
+constexpr int kLoopStatsWindow = 128;  // controller's LoopStats::kWindow (controller/lcm_convert.h)
 // The launcher calls a process lost after 1 s without a heartbeat; on a loaded
 // machine a live process can miss that, so the harness reports the gaps it saw
 // and gives up on a process only after 3 s (or when it ends).
@@ -91,10 +91,11 @@ class RunError : public std::runtime_error {
 };
 
 // The image-sized floor on ports of its own (FloorUrl). On the bus itself a
-// 921 KB ping was reassembled by perception too, and every image by the
+// 921 KB ping would be reassembled by perception too, and every image by the
 // harness's and the echo's unfiltered sockets, at SCHED_FIFO 45, ahead of
-// perception's receive thread (30): the observer's own load inside the image
-// transport it measured, and a floor whose ping met one such receiver fewer.
+// perception's receive thread (30): the observer's own load would sit inside
+// the image transport it measures, and the floor's ping would meet one such
+// receiver fewer.
 constexpr int kImagePingPort = 1, kImagePongPort = 2;
 
 std::unique_ptr<lcm::LCM> OpenLcmOn(const std::string& url) {
@@ -186,9 +187,9 @@ std::string LoadAverage() {
 // second: under 5 % of a core, the table's CPU line). Set
 // before the LCM instances are opened: LCM's receive thread, which reads and
 // stamps every datagram (lcm_udpm.c takes recv_utime when it reads one), inherits
-// it. (It used to be set with SCHED_RESET_ON_FORK, which resets every task the
-// process creates, threads included: the receive threads ran at normal priority
-// and a command waited for them behind the simulator's rendering, 3 ms at p99 on
+// it. (Not with SCHED_RESET_ON_FORK, which resets every task the process
+// creates, threads included: the receive threads would run at normal priority
+// and a command wait for them behind the simulator's rendering, 3 ms at p99 on
 // a quiet machine, 30-100 ms at load 10.) Children start at normal priority by
 // NormalPriority() in the child instead. Returns false when not permitted (they
 // then run at normal priority, and the table says so).
@@ -212,10 +213,10 @@ void NormalPriority() {
 // detections, statuses, heartbeats, the small pings and pongs) behind a kernel
 // filter that drops every message of more than kSmallMaxFragments datagrams;
 // `big` receives everything, for the images and the image-sized pings. On one
-// socket a 49-byte command waited behind the 921 KB images queued before it
+// socket a 49-byte command would wait behind the 921 KB images queued before it
 // (three a ping: the simulator's, the ping, its echo). LCM 1.3 stamps a datagram
 // when its receive thread reads it (lcm_udpm.c: its SO_TIMESTAMP control buffer
-// exists only under MSG_EXT_HDR, which Linux lacks), so that wait showed as
+// exists only under MSG_EXT_HDR, which Linux lacks), so that wait would show as
 // transport. The controller and the simulator filter their own sockets the same
 // way, so this is what the pipeline's own subscribers see.
 constexpr int kSmallMaxFragments = 8;
@@ -1023,7 +1024,7 @@ void PrintTable(const Run& run, const Results& r) {
                 run.sim_summary.value("render_share", 0.0));
   }
 
-  // Targets (issue 6 and 5).
+  // Targets (tools/latency/README.md, "Targets").
   std::printf("\n-- targets\n");
   const Percentiles& e = r.stages.at(kCaptureToCommand);
   std::printf("capture to command published p99 %.3f ms <= 15 ms: %s\n", e.p99_ms,

@@ -81,9 +81,9 @@ class SceneReplayer {
 
   /// After Apply: how far the replayed camera frame is from the logged one (the
   /// ground truth's world_T_camera), m and rad. Large when the scene is not the one
-  /// recorded. With vsgrasp-sim's logs it is not zero but the camera's motion in one
-  /// physics step: the logged poses are MuJoCo's kinematics from before the step's
-  /// integration, the logged joints from after it.
+  /// recorded. vsgrasp-sim logs the poses and the joints of one instant
+  /// (World::UpdatePoses), so with its logs it is zero to rounding; a log whose
+  /// poses lag its joints by one physics step shows that step's camera motion.
   double camera_mismatch_m() const { return camera_mismatch_m_; }
   double camera_mismatch_rad() const { return camera_mismatch_rad_; }
 

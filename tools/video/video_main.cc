@@ -198,10 +198,10 @@ int Main(int argc, char** argv) {
     }
     writer.release();
   }
-  // vsgrasp-sim's ground-truth poses come from the kinematics mj_step1 computed
-  // before the step's integration, its joint values from after it: the logged
-  // camera lags the logged joints by one 2 ms step (1.7 mm / 0.30 deg at the
-  // fastest moment of the demo's episode). Beyond 1 cm or 1 deg the scene differs.
+  // vsgrasp-sim logs the poses and the joints of one instant, so the replayed
+  // camera matches the logged one to rounding; a log whose poses lag its joints
+  // by one 2 ms physics step is off by that step's camera motion (up to 1.7 mm /
+  // 0.30 deg in the demo's episode). Beyond 1 cm or 1 deg the scene differs.
   if (mismatch_m > 0.01 || mismatch_rad > 1.0 * M_PI / 180) {
     std::fprintf(stderr,
                  "vsgrasp-video: warning: the replayed camera is up to %.1f mm / %.2f deg from the logged one "
