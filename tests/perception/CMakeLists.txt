@@ -1,4 +1,4 @@
-# Perception tests (issue 3).
+# Perception tests.
 vsgrasp_test(ellipse_test ellipse_test.cc vsgrasp_perception)
 vsgrasp_test(qr_decode_test qr_decode_test.cc vsgrasp_perception)
 

@@ -1,4 +1,4 @@
-// Decoder comparison (issue 3): on the same generated 640x480 frames, in one
+// Decoder comparison: on the same generated 640x480 frames, in one
 // run, the payload decode rate by apparent ring diameter and the time of
 //   - ROI-rectified decoding (perception/code_reader.h) with WeChatQRCode, with
 //     zbar, and with WeChat then zbar,
@@ -7,7 +7,7 @@
 // with the ratios; then the point accuracy of the located codes against the
 // scene's ground truth, and the full MarkDetector per-frame time.
 //
-//   build-<name>/benchmarks/decoder_benchmark [scenes=300] [first_seed=7000]
+//   build/benchmarks/decoder_benchmark [scenes=300] [first_seed=7000]
 //
 // A mark counts in its bin if it is wholly in the image (not border-cut); the
 // ROI decoders need the ring detector to find it first, so a missed ring is a
@@ -91,7 +91,7 @@ struct Method {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // One core, as the issue's targets say: OpenCV would otherwise spread the
+  // One core, as the timing targets are stated: OpenCV would otherwise spread the
   // ROI-sized warps and blurs over worker threads that the thread CPU time
   // below does not see.
   cv::setNumThreads(1);
@@ -120,7 +120,7 @@ int main(int argc, char** argv) {
   }
   {
     // The default chain without the occluder mask and the payload-aware
-    // grid decoding (the reader before them), for the side-by-side rates.
+    // grid decoding (the plain reader), for the side-by-side rates.
     CodeReaderConfig c;
     c.read_apriltag = false;
     c.module_grid_stride = 0;
@@ -321,7 +321,7 @@ int main(int argc, char** argv) {
   cold_config.cache_codes = false;
   MarkDetector cold(cold_config);
   // The same with the occluder mask and the payload-aware decoding off (the
-  // reader before them), interleaved frame by frame for a side-by-side ratio.
+  // plain reader), interleaved frame by frame for a side-by-side ratio.
   MarkDetectorConfig plain_config = cold_config;
   plain_config.code.mask_occluders = false;
   plain_config.code.payload_aware_decoding = false;

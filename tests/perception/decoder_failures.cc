@@ -1,4 +1,4 @@
-// Why marks >= 125 px fail to decode (issue 3's 98 % target): for each such
+// Why marks >= 125 px fail to decode (the target is 98 %): for each such
 // mark of the decoder benchmark's scenes (tests/perception/decoder_benchmark.cc,
 // same seeds) that the default CodeReader does not read, one line with the
 // scene's conditions and what the grid decoding saw against the truth:
@@ -10,7 +10,7 @@
 //   - the largest code-corner distance (px) between the reader's homography and
 //     the truth.
 //
-//   build-<name>/benchmarks/decoder_failures [scenes=300] [first_seed=7000]
+//   build/benchmarks/decoder_failures [scenes=300] [first_seed=7000]
 
 #include <cmath>
 #include <ctime>

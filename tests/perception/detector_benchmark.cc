@@ -1,7 +1,7 @@
-// Ring detector benchmark on generated scenes (issue 3 targets): detection rate
+// Ring detector benchmark on generated scenes, against its targets: detection rate
 // for marks >= 60 px, centre error, false marks, per-frame time. Prints a table.
 //
-//   build-<name>/benchmarks/detector_benchmark [scenes=400] [runs_per_frame=3]
+//   build/benchmarks/detector_benchmark [scenes=400] [runs_per_frame=3]
 //
 // Scenes are generated first (not timed), then each is detected once, timed
 // with a steady clock on one thread.
@@ -20,7 +20,7 @@
 #include "tests/perception/scene_generator.h"
 
 int main(int argc, char** argv) {
-  // One core, as the issue's targets say: OpenCV would otherwise spread the
+  // One core, as the timing targets are stated: OpenCV would otherwise spread the
   // ROI-sized warps and blurs over worker threads that the thread CPU time
   // below does not see.
   cv::setNumThreads(1);

@@ -195,7 +195,8 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   const cv::Mat frame(120, 160, CV_8UC3, cv::Scalar(90, 100, 110));
   // The process is stopped while the burst arrives, so all 30 frames wait in its
   // socket when it resumes, however fast it processes one (a burst published
-  // while it ran was sometimes processed frame by frame: a flaky test).
+  // while it runs may be processed frame by frame, which would make the test
+  // flaky).
   ASSERT_EQ(kill(pid_, SIGSTOP), 0);
   for (int i = 1; i <= 30; ++i) PublishImage(frame, i);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));

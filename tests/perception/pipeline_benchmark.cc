@@ -1,5 +1,5 @@
-// Full-pipeline time per frame (issue 3's "full pipeline median at most 3 ms
-// per frame", one core) and where it goes: on the generated 640x480 scenes of
+// Full-pipeline time per frame (target: a median of at most 3 ms per frame on
+// one core) and where it goes: on the generated 640x480 scenes of
 // decoder_benchmark (seeds 7000..), per frame the thread CPU time of
 //   - MarkDetector::Detect, first sighting (cache off: every ring decoded),
 //   - RingDetector::Detect alone, split into its stages (RingDetector's
@@ -10,7 +10,7 @@
 // each stage's median and its share of the median frame (the frames within
 // 10 % of the median total).
 //
-//   build-<name>/benchmarks/pipeline_benchmark [scenes=300] [first_seed=7000] [repeats=1]
+//   build/benchmarks/pipeline_benchmark [scenes=300] [first_seed=7000] [repeats=1]
 //
 // `repeats` runs every frame that many times (for a profiler); times are the
 // minimum over the repeats (the run least disturbed on a shared machine).

@@ -223,7 +223,7 @@ TEST(RingDetectorTest, CoarseToFineGivesTheFullResolutionDetections) {
   EXPECT_GT(rings, 30);
 }
 
-// The targets on generated scenes (tilt up to 60 degrees, D 40-400 px,
+// The detector's targets on generated scenes (tilt up to 60 degrees, D 40-400 px,
 // blur, noise, gain 0.5-1.5, JPEG, blue distractors, occlusion up to a quarter,
 // several marks), with fixed seeds and fixed thresholds.
 TEST(RingDetectorTest, MeetsTheTargetsOnGeneratedScenes) {

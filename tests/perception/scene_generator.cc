@@ -397,7 +397,7 @@ Scene GenerateScene(const SceneOptions& o, std::uint64_t seed) {
     m.occluded_fraction = cv::countNonZero(ring & occluder) / ring_area_full;
     {
       // The code square's image on the canvas (no random numbers drawn here, so
-      // the scenes are unchanged).
+      // the scenes do not depend on it).
       std::vector<cv::Point> square;
       for (int k = 0; k < 4; ++k) {
         const double h = 0.25 * m.diameter_mm;

@@ -1,6 +1,6 @@
 #pragma once
 
-// Synthetic test scenes for the perception tests and benchmarks (issue 3):
+// Synthetic test scenes for the perception tests and benchmarks:
 // marks rendered by common/mark/mark.h, warped into cluttered 640x480 images
 // through the homography of a camera pose, with ground truth. Seeded and
 // deterministic: the same options and seed give the same image, bit for bit.

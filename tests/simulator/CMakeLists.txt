@@ -1,4 +1,4 @@
-# Simulator tests (issue 4): world model and kinematics, camera intrinsics, driver
+# Simulator tests: world model and kinematics, camera intrinsics, driver
 # behaviour; the render and step benchmarks are built, not run by ctest.
 vsgrasp_test(sim_world_test world_test.cc vsgrasp_sim)
 vsgrasp_test(sim_contact_filter_test contact_filter_test.cc vsgrasp_sim)

@@ -1,5 +1,5 @@
 // The rendered eye-in-hand image matches the published intrinsics: points projected
-// with K and the camera pose land where MuJoCo draws them (issue 4: within 0.5 px),
+// with K and the camera pose land where MuJoCo draws them (within 0.5 px),
 // and a mark's label appears where and how (not mirrored) the projection says.
 
 #include "simulator/camera_renderer.h"

@@ -1,11 +1,12 @@
-// Render benchmark (issue 4). Prints three tables; run by hand on a quiet machine:
+// Render benchmark. Prints four tables (the third only when realtime_seconds > 0);
+// run by hand on a quiet machine:
 //   build/benchmarks/sim_render_benchmark [seconds_simulated=10] [realtime_seconds=20] [offsamples]
 // 1. The library loop alone: ms per rendered 640x480 frame, World::Step cost, and the
 //    real-time factor of the home scene stepped at its timestep with the camera at
 //    30 Hz (no LCM).
 // 2. The whole vsgrasp-sim loop (SimProcess) in --fast alone: real-time factor with
 //    every message built and published, the share of wall time spent rendering and
-//    outside it (the issue's targets: >= 1.5x; outside rendering < 1/4).
+//    outside it (targets: >= 1.5x; outside rendering < 1/4).
 // 3. SimProcess in --realtime: late frames (published more than 5 ms after their
 //    33.3 ms slot) and the publication delay after capture.
 // 4. A frame's steps timed apart (CameraRenderer::Render's: scene update, MuJoCo's

@@ -108,7 +108,7 @@ TEST_F(ScenarioTest, ValidScenarioParses) {
   EXPECT_EQ(s.faults.error_module_id, 3);
   EXPECT_DOUBLE_EQ(s.faults.error_time_s, 0.2);
   EXPECT_FALSE(s.randomize.any());
-  // A target alone brings the issue's default ranges.
+  // A target alone brings the default ranges.
   const Scenario r = ParseScenario(json::parse(R"({"randomize": {"target": "cup"}})"), *world_);
   ASSERT_EQ(r.randomize.targets.size(), 1u);
   EXPECT_DOUBLE_EQ(r.randomize.distance_m.lo, 1.0);

@@ -1,4 +1,4 @@
-// Physics step benchmark (issue 4: time outside rendering in --fast). Run by hand:
+// Physics step benchmark (the time outside rendering in --fast). Run by hand:
 //   build/benchmarks/sim_step_benchmark [--pairs] [seconds=20] [CONTENDER...]
 // CONTENDER is SCENE_FILE[,key=value...] (default: simulator/models/home.xml);
 // keys override the loaded model's <option>: mpr_tolerance, mpr_iterations,

@@ -15,7 +15,7 @@
 namespace vsgrasp::sim {
 namespace {
 
-// Issue 4: for random joint values the simulated end-effector pose equals METHOD's
+// For random joint values the simulated end-effector pose equals METHOD's
 // forward kinematics (from the base's pose) within 1 mm and 0.1 degree. The base
 // pose (x, y, yaw) is expressed as the generalized joints theta1 = atan2(y, x),
 // d2 = |(x, y)|, theta3 = yaw - theta1 with the world as frame 0; the held arm_j1
@@ -91,8 +91,9 @@ TEST(WorldTest, CameraIsRigidlyMountedOnTheEndEffector) {
 
 // The same while the world steps: after each Step() the camera (what is rendered,
 // and world_T_cam) and the end effector are poses of one instant. The camera's
-// pose is mj_camlight's, which mj_kinematics alone does not update: it lagged a
-// step behind the geoms (8 mm / 1.1 deg here, the arm slewing and the base turning).
+// pose is mj_camlight's, which mj_kinematics alone does not update: without it
+// the camera lags a step behind the geoms (8 mm / 1.1 deg here, the arm slewing
+// and the base turning).
 TEST(WorldTest, CameraAndEndEffectorPosesAreOfTheSameInstantWhileMoving) {
   World world(World::DefaultSceneFile());
   world.SetBasePose({0.5, 0.15, 0.0});
@@ -140,9 +141,10 @@ TEST(WorldTest, ObjectsRestOnTheirSupports) {
 }
 
 TEST(WorldTest, BumpersReportTheBaseTouchingFurniture) {
-  // The coffee table's leg at (1.04, 0.46): an episode drove the right track's
-  // front corner into it (base at (0.666, 0.411), yaw 0.647) and the tracks
-  // kept turning, so odometry drew a 1 m loop while the base stood still.
+  // The coffee table's leg at (1.04, 0.46), met by the right track's front
+  // corner with the base at (0.666, 0.411), yaw 0.647: a contact the bumpers
+  // must report, since the tracks keep turning against it and odometry moves
+  // while the base stands still.
   World world(World::DefaultSceneFile());
   world.SetBasePose({0.0, 0.0, 0.0});
   world.Forward();

@@ -174,7 +174,7 @@ TEST(CampaignEpisodeOutputTest, GarbageCrashesAndTimeoutsAreFailedTrials) {
     const EpisodeVerdict v = ReadEpisodeOutput(o);
     ASSERT_TRUE(v.process_failure.has_value()) << reason_part;
     EXPECT_NE(v.process_failure->find(reason_part), std::string::npos) << *v.process_failure;
-    EXPECT_FALSE(CheckEpisodeJson(v.episode).has_value()) << v.episode.dump();  // still the format
+    EXPECT_FALSE(CheckEpisodeJson(v.episode).has_value()) << v.episode.dump();  // still the verdict's format
     EXPECT_FALSE(v.episode["success"].get<bool>());
     EXPECT_EQ(v.episode["phase_reached"], "UNKNOWN");
     EXPECT_EQ(v.episode["reason"], *v.process_failure);
@@ -402,7 +402,7 @@ TEST_F(CampaignCliTest, ATimedOutEpisodeIsACleanFailedTrial) {
   EXPECT_FALSE(CheckEpisodeJson(e).has_value()) << e.dump();
   EXPECT_FALSE(e["success"].get<bool>());
   EXPECT_EQ(e["reason"].get<std::string>().rfind("timeout after 1 s in phase ", 0), 0u) << e.dump();
-  // What the simulator drew for this object, within the ranges.
+  // What the simulator drew for this object, within the default ranges.
   ASSERT_TRUE(e["randomized"].is_object()) << e.dump();
   EXPECT_EQ(e["randomized"]["target"], d.object.body);
   EXPECT_GE(e["randomized"]["distance_m"].get<double>(), 1.0);

@@ -91,7 +91,7 @@ TEST(EpisodeJudgeTest, FullFetchAndDeliverSucceeds) {
                           "final_cam_error", "reason"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  // One extra key beside the seven: when the object was first held
+  // One extra key beside the verdict's seven: when the object was first held
   // (closed on it at t = 8 s after the task).
   EXPECT_EQ(j.size(), 8u);
   ASSERT_TRUE(r.time_to_grasp_s.has_value());
@@ -159,9 +159,9 @@ TEST(EpisodeJudgeTest, TimeoutAndUnknownObject) {
   EXPECT_TRUE(judge.Finished());
   EXPECT_EQ(judge.Result().reason.value_or(""), "timeout after 3 s in phase SEARCH");
 
-  // Asked for an object the scene does not have (the old default, Cu1,
-  // against the home scene's Rc1 cup): the verdict comes at the first ground
-  // truth after the task, naming what the scene has, not at the timeout.
+  // Asked for an object the scene does not have (Bo2, where the scripted scene
+  // has only Cu1): the verdict comes at the first ground truth after the task,
+  // naming what the scene has, not at the timeout.
   EpisodeJudge other("Bo2", 0, 0, 0, criteria);
   Script s2(&other);
   s2.Run(0.5, 0, false, 0);  // before the task: nothing to judge

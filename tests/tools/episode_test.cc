@@ -1,7 +1,6 @@
 // vsgrasp-episode end to end: a closed-loop episode (simulator --fast, synced
 // with perception, controller and the judge) is reproducible from its seed,
-// bit for bit (issue 4: "a closed-loop episode is reproducible from its seed
-// whatever the machine's load").
+// bit for bit, whatever the machine's load.
 //
 // Two runs of one seed must print the same verdict and the same final-state
 // digest of the simulator (its physics state and last image, hashed). A short

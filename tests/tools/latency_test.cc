@@ -416,9 +416,9 @@ TEST(FloorUrl, NextPortsOfTheBusWithItsOptions) {
 
 // The priority order of a run (tools/latency/README.md, "How the harness
 // listens"): the harness and its echo at SCHED_FIFO 45 with every thread, LCM's
-// receive threads included (they read and stamp each datagram; with
-// SCHED_RESET_ON_FORK they ran at normal priority and a command's transport
-// included waiting for the CPU behind the renderer), above the simulator (40,
+// receive threads included (they read and stamp each datagram; at normal
+// priority a command's transport would include waiting for the CPU behind the
+// renderer), above the simulator (40,
 // every thread but Mesa's shader-cache queue, which lowers itself to
 // SCHED_BATCH) and perception (30, every thread), below the controller (50): a
 // listener below a pipeline process would count its wait for it as transport.

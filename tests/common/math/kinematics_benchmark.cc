@@ -1,4 +1,4 @@
-// Timing of the per-cycle kinematics (METHOD §2). Issue 2's targets: all
+// Timing of the per-cycle kinematics (METHOD §2). Targets: all
 // closed-form IK solutions <= 1 us and >= 20x faster than a Newton-Raphson
 // numeric IK on the same poses; FK + Jacobian <= 1 us.
 //
@@ -8,7 +8,7 @@
 // processes' time slices. After the table, a summary prints the ratios of the
 // numeric IKs' CPU medians to the closed form's.
 //
-// Instruction counts, repeatable under any load (perf is not available here):
+// Instruction counts, repeatable under any load (callgrind, no perf needed):
 //   valgrind --tool=callgrind --toggle-collect='vsgrasp::InverseKinematics*'
 //       kinematics_benchmark --benchmark_filter='AllSolutions$' --benchmark_min_time=0.05
 //   (one command line)
