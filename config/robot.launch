@@ -1,8 +1,8 @@
 # The whole system on the real robot: vsgrasp-launch config/robot.launch
 # Same perception and controller as in simulation; the camera source replaces the
 # simulator's camera, and the base and arm drivers are given by name. The
-# project's own hardware drivers come in a later issue: until then, put here
-# programs that speak the lcmtypes protocol (lcmtypes/README.md: BASE_COMMAND /
+# project has no hardware drivers of its own yet: put here programs that speak
+# the lcmtypes protocol (lcmtypes/README.md: BASE_COMMAND /
 # BASE_STATUS for the Grandar AS-RF, ARM_COMMAND / ARM_STATUS for the PowerCube
 # modules, GRIPPER_COMMAND / GRIPPER_STATUS, each with its HEARTBEAT_<NAME>).
 # vsgrasp-launch --check config/robot.launch says which programs are missing.
