@@ -258,7 +258,8 @@ TEST(QrDecode, ByteModeHypothesisFixesTheHeaderAndPadCodewords) {
   // Only the two unfixed codewords needed correcting (fixed ones are neither
   // erased nor errors).
   EXPECT_EQ(r.erasures + r.corrected_errors, 2);
-  // A length that does not fit the symbol, or no length: as before.
+  // A length that does not fit the symbol, or no length: no decode, as without
+  // a hypothesis.
   hypothesis.assumed_byte_counts = {18};
   EXPECT_FALSE(DecodeQrModules(modules, reliability, hypothesis).ok);
 }
