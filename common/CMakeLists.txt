@@ -2,7 +2,7 @@
 # and on third-party libraries, never on a process or a tool.
 #
 #   base/            vsgrasp_base        developer asserts and user-input checks
-#   math/            vsgrasp_math        the math core (METHOD §2-§4), Eigen only
+#   math/            vsgrasp_math        the math core (docs/method.md §2-§4), Eigen only
 #   handeye_opencv/  vsgrasp_handeye_opencv  OpenCV's hand-eye methods, all methods side by side
 #   runtime/         vsgrasp_runtime     the process runtime on LCM (URL, drain, signals,
 #                                        heartbeats, clocks, publishing thread)

@@ -160,7 +160,7 @@ struct CodeReaderConfig {
   /// the last; 0 = none.
   int module_grid_stride = 4;
 
-  /// The reference's way (METHOD §5), optional: corners (cv::goodFeaturesToTrack)
+  /// The reference's way (docs/method.md §5), optional: corners (cv::goodFeaturesToTrack)
   /// inside the inner ellipse, with id ID_UNORDERED, for matching by RANSAC.
   bool unordered_corners = false;
   int max_unordered_corners = 40;

@@ -1,7 +1,7 @@
 #pragma once
 
 // Ellipses and conics in the image, and the image of the centre of two
-// concentric circles (the mark's ring, METHOD §1).
+// concentric circles (the mark's ring, docs/method.md §1).
 //
 // Under perspective the centre of a circle does not project to the centre of its
 // image ellipse, nor to the centroid of the ring's pixels. It can be recovered

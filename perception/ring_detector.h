@@ -1,9 +1,9 @@
 #pragma once
 
-// The ring detector (METHOD §1, §5): finds the mark's blue annulus by colour,
+// The ring detector (docs/method.md §1, §5): finds the mark's blue annulus by colour,
 // fits its two boundary ellipses, rejects blue things that are not the ring and
 // flags rings cut by the image border. Per mark it reports both ellipses, m00
-// (the ring region's pixel area, METHOD §4.1's feature), the image of the
+// (the ring region's pixel area, docs/method.md §4.1's feature), the image of the
 // ring's true centre (ConcentricCirclesCentre, not the blob centroid) and its
 // normalized coordinates through K.
 //

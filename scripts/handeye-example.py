@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Writes the input of the reference's hand-eye experiment (METHOD §3, §5) for
+"""Writes the input of the reference's hand-eye experiment (docs/method.md §3, §5) for
 vsgrasp-handeye: six known arm movements with the base still, each with the
 camera's view of a fixed calibration board.
 

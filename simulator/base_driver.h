@@ -2,7 +2,7 @@
 
 // The tracked base's driver behaviour, without LCM (lcmtypes/base_*.lcm).
 //
-// From the hardware (shared/HARDWARE.md, ARCOS-like protocol of the nearest
+// From the hardware (docs/hardware.md, ARCOS-like protocol of the nearest
 // documented analogue): motors are off at start-up until ENABLE; a watchdog stops
 // the base when velocity commands cease (250 ms here, as lcmtypes/README.md says);
 // STOP decelerates to rest; an e-stop latches until ENABLE. [assumed] (the Grandar

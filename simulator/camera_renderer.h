@@ -1,6 +1,6 @@
 #pragma once
 
-// Renders the eye-in-hand camera image with an exact pinhole K (METHOD §5).
+// Renders the eye-in-hand camera image with an exact pinhole K (docs/method.md §5).
 //
 // MuJoCo 2.2 cameras have a vertical field of view, square pixels and a centred
 // principal point. Two things make the image match an arbitrary K exactly:
@@ -16,7 +16,7 @@
 // test (tests/simulator/camera_renderer_test.cc) checks rendered sphere centroids
 // against K to 0.5 px.
 //
-// Shadows and reflections are off (shared/PLATFORM.md: 11.8 ms instead of 21-27 ms
+// Shadows and reflections are off (docs/platform.md: 11.8 ms instead of 21-27 ms
 // a frame on llvmpipe). A current GL context is required (gl_context.h).
 
 #include <opencv2/core.hpp>
@@ -41,7 +41,7 @@ struct PinholeIntrinsics {
   double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
 
   Eigen::Matrix3d K() const;
-  /// METHOD §5's reference camera: 640 x 480,
+  /// docs/method.md §5's reference camera: 640 x 480,
   /// K = [816.09924 0 391.05409; 0 800.56461 221.07601; 0 0 1].
   static PinholeIntrinsics Reference();
 };

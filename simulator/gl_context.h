@@ -1,7 +1,7 @@
 #pragma once
 
 // A headless OpenGL context on the CPU (Mesa llvmpipe), for MuJoCo's offscreen
-// renderer. EGL with the surfaceless platform, as shared/PLATFORM.md found to work
+// renderer. EGL with the surfaceless platform, as docs/platform.md found to work
 // with no X server: eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA), a config
 // with EGL_PBUFFER_BIT and EGL_OPENGL_BIT, desktop GL (MuJoCo 2.2 needs the
 // compatibility profile), made current with no surface.

@@ -1,6 +1,6 @@
 #pragma once
 
-// One Schunk PowerCube module's behaviour (M5 protocol, shared/HARDWARE.md), without
+// One Schunk PowerCube module's behaviour (M5 protocol, docs/hardware.md), without
 // LCM or MuJoCo: it turns commands into a position/velocity setpoint for the joint
 // servo (World::SetArmSetpoint) and keeps the M5 state word.
 //

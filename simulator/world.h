@@ -8,7 +8,7 @@
 //
 // Base motion model (a documented choice): MuJoCo's track-ground contact
 // is hard to make both stable and honest, so the base is a planar x / y / yaw joint
-// chain (frame 0 of METHOD §2 on the ground under the turning centre). Every step
+// chain (frame 0 of docs/method.md §2 on the ground under the turning centre). Every step
 // the tracks, running at the driver's (v, w), push the body through generalized
 // forces that are friction-limited: longitudinal |F| <= mu_long m g, lateral
 // |F| <= mu_lat m g (the tracks resist sideways sliding), yaw torque limited
@@ -143,7 +143,7 @@ class World {
   Transform ee_T_cam_cm() const;
   Transform world_T_body_cm(const std::string& body) const;
 
-  /// METHOD §2 joint vector of the simulated robot relative to the world frame used
+  /// docs/method.md §2 joint vector of the simulated robot relative to the world frame used
   /// as frame 0: theta1 = atan2(y, x), d2 = |(x, y)|, theta3 = yaw + arm_j1 - theta1.
   JointVector GeneralizedJoints() const;
 

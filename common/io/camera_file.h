@@ -9,7 +9,7 @@
 //   camera_matrix: !!opencv-matrix {rows: 3, cols: 3, dt: d, data: [fx, 0, cx, 0, fy, cy, 0, 0, 1]}
 //   distortion_coefficients: !!opencv-matrix {rows: 1, cols: 5, dt: d, data: [k1, k2, p1, p2, k3]}
 //
-// The reference camera of METHOD §5 is ReferenceCamera(); the simulator's
+// The reference camera of docs/method.md §5 is ReferenceCamera(); the simulator's
 // camera matches it exactly.
 
 #include <stdexcept>
@@ -26,7 +26,7 @@ struct CameraModel {
   cv::Mat distortion = cv::Mat::zeros(1, 5, CV_64F);  // OpenCV order; 1xN, N in {0,4,5,8,12,14}
 };
 
-/// METHOD §5: 640x480, K = [816.09924 0 391.05409; 0 800.56461 221.07601; 0 0 1],
+/// docs/method.md §5: 640x480, K = [816.09924 0 391.05409; 0 800.56461 221.07601; 0 0 1],
 /// no distortion.
 CameraModel ReferenceCamera();
 

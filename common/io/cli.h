@@ -27,7 +27,7 @@ double ParseFiniteDouble(const std::string& text, const std::string& what);
 double FiniteNumberFromJson(const nlohmann::json& value, const std::string& what);
 
 /// Pose JSON: {"T": [[4 rows of 4]], "rpy": [r, p, y], "p": [x, y, z]}; rad, cm;
-/// rpy in METHOD §2's convention.
+/// rpy in docs/method.md §2's convention.
 nlohmann::json TransformToJson(const Transform& T);
 
 /// Reads {"rpy": [..3], "p": [..3]} or {"T": [[4x4]]}. A given T must be rigid:

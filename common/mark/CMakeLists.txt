@@ -1,4 +1,4 @@
-# vsgrasp_mark: the object mark (METHOD §1): payload codec (payload.h), geometry,
+# vsgrasp_mark: the object mark (docs/method.md §1): payload codec (payload.h), geometry,
 # rendering and print files (mark.h), the AprilTag variant's registry
 # (registry.h). Perception reads marks with it; the simulator prints them.
 find_package(ZLIB REQUIRED)  # CRC-32 of the PNG pHYs chunk; OpenCV already needs zlib

@@ -1,6 +1,6 @@
 #pragma once
 
-// Geometry and rendering of the object mark (METHOD §1), fixed so that marks are
+// Geometry and rendering of the object mark (docs/method.md §1), fixed so that marks are
 // interchangeable: a filled blue annulus of outer diameter D and inner diameter
 // 0.8 D, white inside, and at the centre, axis-aligned, a code symbol of side
 // 0.5 D (its modules only: no quiet zone; the white ring interior plays that

@@ -1,6 +1,6 @@
 #pragma once
 
-// The mark's payload (METHOD §1): what the QR code (or the registry entry of an
+// The mark's payload (docs/method.md §1): what the QR code (or the registry entry of an
 // AprilTag mark) says about the object.
 //
 // Canonical text, exactly 15 ASCII bytes, fields in this order:

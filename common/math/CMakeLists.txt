@@ -1,4 +1,4 @@
-# vsgrasp_math: the pure math core (METHOD §2-§4). No I/O, Eigen only, fixed-size
+# vsgrasp_math: the pure math core (docs/method.md §2-§4). No I/O, Eigen only, fixed-size
 # types and no heap allocation in the per-cycle functions. Every process, the
 # tools and the tests link it.
 vsgrasp_library(vsgrasp_math

@@ -15,11 +15,11 @@ bool Finite(double v) { return std::isfinite(v); }
 
 bool FiniteTransform(const Transform& T) { return T.matrix().allFinite(); }
 
-// sgn with sgn(0) = 0, as METHOD §4.1 writes it: exactly at the switching area
+// sgn with sgn(0) = 0, as docs/method.md §4.1 writes it: exactly at the switching area
 // the law asks for no forward motion.
 double Sign(double v) { return static_cast<double>((v > 0.0) - (v < 0.0)); }
 
-// Columns of L_cm that form L_dperp (METHOD §4.1): theta1, theta4, theta5,
+// Columns of L_cm that form L_dperp (docs/method.md §4.1): theta1, theta4, theta5,
 // theta6 (0-based 0, 3, 4, 5). Column 1 (d2) is L_d; column 2 (theta3) unused.
 constexpr int kDperpColumns[4] = {0, 3, 4, 5};
 constexpr int kDriveColumn = 1;
@@ -47,7 +47,7 @@ ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm,
   if (!Finite(depth_cm) || depth_cm <= 0.0) return ApproachStatus::kBadDepth;
   const double inv_z = 1.0 / depth_cm;
   InteractionMatrix M;
-  // Row 1, column 5 is -(1 + x^2), not METHOD's -(1 + y^2): see the header.
+  // Row 1, column 5 is -(1 + x^2), not docs/method.md's -(1 + y^2): see the header.
   M << -inv_z, 0.0, x * inv_z, x * y, -(1.0 + x * x), y,
        0.0, -inv_z, y * inv_z, 1.0 + y * y, -x * y, -x;
   if (!M.allFinite()) return ApproachStatus::kNonFinite;

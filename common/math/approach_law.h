@@ -1,6 +1,6 @@
 #pragma once
 
-// The eye-fixed approach of METHOD §4.1: an image-based law that drives the base
+// The eye-fixed approach of docs/method.md §4.1: an image-based law that drives the base
 // toward a mark at constant speed while the yaw and arm joints keep the mark's
 // centre at its desired image position, until the mark's area reaches a set
 // fraction of its desired area (then the controller switches to the static
@@ -46,17 +46,17 @@ enum class ApproachStatus {
 /// A short stable name for logs ("ok", "bad_depth", ...).
 const char* ToString(ApproachStatus status);
 
-/// The interaction matrix of a static point feature (METHOD §4.1, first factor):
+/// The interaction matrix of a static point feature (docs/method.md §4.1, first factor):
 /// [xdot; ydot] = L [v; w] for the camera twist of {c} in {c}, with (x, y) the
 /// normalized coordinates and depth_cm = Z > 0 the point's depth in {c}.
 ///
 ///   L = [ -1/Z   0    x/Z   x*y      -(1+x^2)   y ]
 ///       [  0   -1/Z   y/Z   1+y^2    -x*y      -x ]
 ///
-/// Correction to METHOD: its first row has -(1+y^2) in the w_y column. From
+/// Correction to docs/method.md: its first row has -(1+y^2) in the w_y column. From
 /// Pdot = -v - w x P and x = X/Z one gets xdot = ... - (1 + x^2) w_y ...; the
 /// finite-difference test (PointInteractionMatrix.MatchesFiniteDifferences in
-/// tests/common/math/approach_law_test.cc) confirms -(1+x^2) and shows METHOD's
+/// tests/common/math/approach_law_test.cc) confirms -(1+x^2) and shows docs/method.md's
 /// entry wrong wherever x^2 != y^2.
 /// Returns kBadDepth (and leaves *L untouched) for Z not finite or <= 0,
 /// kBadFeature for non-finite x, y.
@@ -65,17 +65,17 @@ ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm,
 
 /// cam_X_ee: maps the twist of {E} expressed in {E} to the twist of the rigidly
 /// attached camera {c} expressed in {c}, given ee_T_cam = [R t] (the hand-eye
-/// result, R = ER_c, t = Et_c in cm). METHOD §4.1's second factor:
+/// result, R = ER_c, t = Et_c in cm). docs/method.md §4.1's second factor:
 ///
 ///   cam_X_ee = [ R^T   -R^T [t]x ]
 ///              [  0       R^T    ]
 ///
-/// Derivation (confirms METHOD's form): the camera origin sits at t in {E}, so
+/// Derivation (confirms docs/method.md's form): the camera origin sits at t in {E}, so
 /// its velocity in {E} is v_E + w_E x t = v_E - [t]x w_E; rotate it into {c}
 /// with R^T. The angular velocity is shared: w_c = R^T w_E.
 TwistTransform TwistTransformCamFromEe(const Transform& ee_T_cam);
 
-/// L_cm = L_point(x, y, Z) * cam_X_ee * E_J(q) (METHOD §4.1): the 2x6 rate of
+/// L_cm = L_point(x, y, Z) * cam_X_ee * E_J(q) (docs/method.md §4.1): the 2x6 rate of
 /// the normalized image centre per joint rate, for a point static in the world
 /// (the base frame {0} of the generalized chain). Statuses as
 /// PointInteractionMatrix, plus kBadPose for non-finite q or ee_T_cam.
@@ -83,7 +83,7 @@ ApproachStatus FeatureJointJacobian(const Eigen::Vector2d& center_normalized,
                                     double depth_cm, const JointVector& q,
                                     const Transform& ee_T_cam, FeatureJacobian* L_cm);
 
-/// METHOD §4.1's depth estimate from the area ratio, for a planar mark whose
+/// docs/method.md §4.1's depth estimate from the area ratio, for a planar mark whose
 /// image area scales as 1/Z^2: Z_hat = Z* sqrt(m00* / m00). Returns kBadArea
 /// unless both areas are finite and > 0, kBadDepth unless Z* is finite and > 0.
 ApproachStatus EstimateDepthFromArea(double area, double desired_area,
@@ -94,7 +94,7 @@ ApproachStatus EstimateDepthFromArea(double area, double desired_area,
 /// test in closed form (Eigen's direct 2x2 eigen-solver for the singular
 /// values): A is rank-deficient, and kRankDeficient returned, when
 /// sigma_min < kMinSingularValueRatio * sigma_max or sigma_max <= kMinSingularValue.
-/// No damping: METHOD asks for the pseudo-inverse, and the threshold keeps
+/// No damping: docs/method.md asks for the pseudo-inverse, and the threshold keeps
 /// cond(A A^T) <= 1e12, where the normal-equation form still has ~1e-4 relative
 /// accuracy in double precision.
 inline constexpr double kMinSingularValueRatio = 1e-6;
@@ -102,7 +102,7 @@ inline constexpr double kMinSingularValue = 1e-12;
 ApproachStatus PseudoInverse2x4(const Eigen::Matrix<double, 2, 4>& A,
                                 Eigen::Matrix<double, 4, 2>* pinv);
 
-/// Gains of METHOD §4.1 with the reference's values (§5).
+/// Gains of docs/method.md §4.1 with the reference's values (§5).
 ///
 /// Units. The reference states none. Its law is a rate law, so lambda1 must be a
 /// speed and lambda a rate, both per the same (unstated) time unit. The path the
@@ -143,7 +143,7 @@ double ForwardSpeedCmPerS(const ApproachGains& gains);
 /// The centring rate in 1/s: lambda / time_unit_s.
 double CenteringRatePerS(const ApproachGains& gains);
 
-/// The two image features of METHOD §4.1.
+/// The two image features of docs/method.md §4.1.
 struct ApproachFeatures {
   /// c_m: the ring centre, normalized image coordinates (K^-1 applied).
   Eigen::Vector2d center_normalized = Eigen::Vector2d::Zero();
@@ -168,7 +168,7 @@ struct ApproachCommand {
   double depth_estimate_cm = 0.0;
 };
 
-/// One cycle of METHOD §4.1's law at joint vector q:
+/// One cycle of docs/method.md §4.1's law at joint vector q:
 ///   e2 = m00 - alpha m00*,  e1 = c_m - c_m*,  Z_hat = Z* sqrt(m00*/m00),
 ///   L_cm = L_point(c_m, Z_hat) cam_X_ee E_J(q),
 ///   L_d = column 2 (d2), L_dperp = columns 1, 4, 5, 6 (theta3 unused),
@@ -177,19 +177,19 @@ struct ApproachCommand {
 /// so that, to first order, e1dot = -lambda e1 while the base drives.
 /// The columns of L_dperp are all revolute (rad), so the minimum-norm pinv
 /// compares like with like.
-/// As in METHOD, e2 > 0 (mark larger than alpha m00*) makes qdot_d2 negative
+/// As in docs/method.md, e2 > 0 (mark larger than alpha m00*) makes qdot_d2 negative
 /// (drive back); callers stop the approach as soon as switch_to_grasp is set.
 ApproachCommand ComputeApproachLaw(const ApproachFeatures& current,
                                    const ApproachFeatures& desired,
                                    const JointVector& q, const Transform& ee_T_cam,
                                    const ApproachGains& gains);
 
-/// METHOD §4.1's "practical reading" for the differential-drive base: every
+/// docs/method.md §4.1's "practical reading" for the differential-drive base: every
 /// cycle the generalized base joints are re-zeroed at the robot's current pose,
 /// q = (0, 0, 0, theta4, theta5, theta6). There, theta1 turns the whole robot
 /// about the vertical axis through its centre and d2 drives along its heading,
 /// so the theta1 rate is the unicycle yaw rate w and the d2 rate its forward
-/// speed v. d2 = 0 is outside METHOD's range d2 > 0 but harmless: FK and E_J
+/// speed v. d2 = 0 is outside docs/method.md's range d2 > 0 but harmless: FK and E_J
 /// are polynomial in d2 (the law's test checks E_J against finite differences
 /// at d2 = 0). There the theta1 and theta3 axes coincide, so columns 1 and 3 of
 /// E_J are equal; theta3 is not used by the law, so L_dperp keeps its rank.

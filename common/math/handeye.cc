@@ -202,7 +202,7 @@ const char* HandEyeMethodName(HandEyeMethod method) {
 }
 
 HandEyeMotion HandEyeMotionBetween(const HandEyePose& reference, const HandEyePose& other) {
-  // METHOD §3: A = EiT_E = (0T_Ei)^-1 0T_E, B = cT_ci = cT_o (ciT_o)^-1.
+  // docs/method.md §3: A = EiT_E = (0T_Ei)^-1 0T_E, B = cT_ci = cT_o (ciT_o)^-1.
   HandEyeMotion motion;
   motion.A = other.base_T_ee.inverse() * reference.base_T_ee;
   motion.B = reference.cam_T_target * other.cam_T_target.inverse();

@@ -1,18 +1,18 @@
 #pragma once
 
-// Hand-eye calibration of the eye-in-hand camera (METHOD §3): finds X = ee_T_cam
-// (METHOD's ET_c) from known arm poses base_T_ee_i (0T_Ei, forward kinematics) and
+// Hand-eye calibration of the eye-in-hand camera (docs/method.md §3): finds X = ee_T_cam
+// (docs/method.md's ET_c) from known arm poses base_T_ee_i (0T_Ei, forward kinematics) and
 // the camera's pose of a fixed target in each image, cam_T_target_i (ciT_o).
 //
-// Derivation (checked against METHOD §3, which it confirms). The target is fixed
+// Derivation (checked against docs/method.md §3, which it confirms). The target is fixed
 // in the base frame, so for the reference pose {E},{c} and any pose {Ei},{ci}:
 //   base_T_ee X cam_T_target = base_T_ee_i X cam_T_target_i
 //   => X = A_i X B_i  with  A_i = EiT_E = (0T_Ei)^-1 0T_E,  B_i = cT_ci = cT_o (ciT_o)^-1.
-// Splitting A_i X B_i = X into blocks gives METHOD's
+// Splitting A_i X B_i = X into blocks gives docs/method.md's
 //   RA_i R RB_i = R,   RA_i R tB_i + RA_i t + tA_i = t.
 //
 // Methods compared on the same input:
-//   kronecker   METHOD §3 exactly: stacked kron(RA_i, RB_i^T) - I on the row-stacked
+//   kronecker   docs/method.md §3 exactly: stacked kron(RA_i, RB_i^T) - I on the row-stacked
 //               vec(R), smallest right singular vector, then least-squares t.
 //   tsai, park, horaud, andreff, daniilidis   cv::calibrateHandEye (OpenCV 4.6), in
 //               common/handeye_opencv/handeye_opencv.h, which also runs them all
@@ -66,16 +66,16 @@ struct HandEyeOptions {
   int max_refinement_evaluations = 200;
 };
 
-/// A motion of METHOD §3: A = EiT_E and B = cT_ci, with A X B = X.
+/// A motion of docs/method.md §3: A = EiT_E and B = cT_ci, with A X B = X.
 struct HandEyeMotion {
   Transform A;
   Transform B;
 };
 
-/// The motion from `reference` (METHOD's {E},{c}) to `other` ({Ei},{ci}).
+/// The motion from `reference` (docs/method.md's {E},{c}) to `other` ({Ei},{ci}).
 HandEyeMotion HandEyeMotionBetween(const HandEyePose& reference, const HandEyePose& other);
 
-/// METHOD §3's pairing: pose 0 with each of poses 1..n-1 (n-1 motions).
+/// docs/method.md §3's pairing: pose 0 with each of poses 1..n-1 (n-1 motions).
 std::vector<HandEyeMotion> HandEyeReferenceMotions(const std::vector<HandEyePose>& poses);
 
 /// Throws std::invalid_argument with a one-line message unless: at least 3 poses;
@@ -88,17 +88,17 @@ void ValidateHandEyePoses(const std::vector<HandEyePose>& poses);
 inline constexpr double kHandEyeMinMotionRad = 1.0 * M_PI / 180.0;
 inline constexpr double kHandEyeMinAxisSeparationRad = 2.0 * M_PI / 180.0;
 
-/// Row-stacked vec of METHOD §3: (M00, M01, M02, M10, ..., M22). Eigen stores
+/// Row-stacked vec of docs/method.md §3: (M00, M01, M02, M10, ..., M22). Eigen stores
 /// matrices column-major, so this is NOT Eigen::Map<Vector9d>(M.data()).
 Eigen::Matrix<double, 9, 1> RowStackedVec(const Eigen::Matrix3d& M);
 Eigen::Matrix3d MatrixFromRowStackedVec(const Eigen::Matrix<double, 9, 1>& v);
 
-/// METHOD §3's block H = kron(RA, RB^T) - I: H RowStackedVec(X) =
+/// docs/method.md §3's block H = kron(RA, RB^T) - I: H RowStackedVec(X) =
 /// RowStackedVec(RA X RB - X) for every 3x3 X.
 Eigen::Matrix<double, 9, 9> HandEyeKroneckerBlock(const Eigen::Matrix3d& RA,
                                                   const Eigen::Matrix3d& RB);
 
-/// METHOD §3's linear method. Validates the poses (throws as above).
+/// docs/method.md §3's linear method. Validates the poses (throws as above).
 Transform SolveHandEyeKronecker(const std::vector<HandEyePose>& poses);
 
 /// Maximum-likelihood refinement, started from `initial_ee_T_cam`. Unknowns: X and

@@ -11,14 +11,14 @@
 
 #include "common/base/assert.h"
 
-// Derivation of METHOD §4.2's equations (checked here once, relied on below).
+// Derivation of docs/method.md §4.2's equations (checked here once, relied on below).
 //
 // Plane convention. Let a plane be {X : n^T X + d = 0}, n unit and pointing from
 // the plane toward the camera (the camera centre X = 0 gives n^T X + d = d > 0),
 // d > 0 its distance. For a point X_a on it, n^T X_a / d = -1, so with
 // b_T_a = [R t]:
 //     X_b = R X_a + t = R X_a - t (n^T X_a) / d = (R - t n^T / d) X_a,
-// and dividing by depths, [x_b; 1] ~ (R - t n^T / d) [x_a; 1]. This is METHOD's
+// and dividing by depths, [x_b; 1] ~ (R - t n^T / d) [x_a; 1]. This is docs/method.md's
 // form. (Had we written the plane n^T X = d, as Hartley-Zisserman and OpenCV do,
 // the same homography would read R + t n^T / d with the opposite n.)
 //
@@ -26,19 +26,19 @@
 // of the DLT's H), R = lambda H + t n^T / d and R^T R = I give
 //     lambda R^T H + (R^T t) (n / d)^T = I,
 // whose (j, k) entry is r_j^T (lambda h_k) + (n_k / d) r_j^T t = delta_jk: exactly
-// METHOD's nine equations, linear in (lambda, n/d). The plane moves with the
+// docs/method.md's nine equations, linear in (lambda, n/d). The plane moves with the
 // camera: X_a = R^T (X_b - t), so n^T R^T X_b - n^T R^T t + d = 0, i.e.
-// n' = R n and d' = d - n'^T t, as METHOD says.
+// n' = R n and d' = d - n'^T t, as docs/method.md says.
 //
 // Step 2. With alpha H = R - t n'^T / d' and R_k1 n' = e3, multiplying on the right
 // by R_k1^T gives alpha H R_k1^T = R R_k1^T - t e3^T / d': the first two columns of
 // alpha H R_k1^T are those of the rotation R R_k1^T. Transposed, the first two rows
 // of alpha R_k1 H^T = [alpha r1^T; alpha r2^T; ...] are the first two rows of
 // Q = R_k1 R^T. Rows of a rotation are orthonormal and row3 = row1 x row2, so
-// alpha = 1/|r1| = 1/|r2| (METHOD averages: 2 / (|r1| + |r2|)) and
+// alpha = 1/|r1| = 1/|r2| (docs/method.md averages: 2 / (|r1| + |r2|)) and
 // Q = [alpha r1^T; alpha r2^T; alpha^2 (r1 x r2)^T]. Hence
 //     R = Q^T R_k1 = [alpha r1, alpha r2, alpha^2 (r1 x r2)] R_k1   (as columns),
-// METHOD's formula. Finally (R - alpha H) n' = t n'^T n' / d' = t / d', so
+// docs/method.md's formula. Finally (R - alpha H) n' = t n'^T n' / d' = t / d', so
 // t = d' (R - alpha H) n'. det(R - t n'^T/d') = 1 - n'^T R^T t / d', which is
 // positive exactly when both camera centres are on the same side of the plane,
 // so flipping H to det(H) > 0 makes alpha > 0. Only R_k1 n' = e3 is used: any
@@ -471,7 +471,7 @@ PlaneFromMotionEstimate PlaneFromKnownMotion(const Eigen::Matrix3d& cam_prime_H_
     out.status = HomographyStatus::kInvalidHomography;
     return out;
   }
-  const Eigen::Matrix3d H = cam_prime_H_cam / h_norm;  // METHOD: ||H||_F = 1
+  const Eigen::Matrix3d H = cam_prime_H_cam / h_norm;  // docs/method.md: ||H||_F = 1
   const Eigen::Matrix3d R = cam_prime_T_cam.linear();
   const Eigen::Vector3d t = cam_prime_T_cam.translation();
   const double t_norm = t.norm();
@@ -531,7 +531,7 @@ PlaneFromMotionEstimate PlaneFromKnownMotion(const Eigen::Matrix3d& cam_prime_H_
 Eigen::Matrix3d RotationTakingNormalToZ(const Eigen::Vector3d& normal) {
   const Eigen::Vector3d n = normal.normalized();
   // n x e3 = (n_y, -n_x, 0) is computed exactly, so k1 stays accurate however
-  // close n is to +-e3; hand-written Rodrigues (METHOD's form) rather than
+  // close n is to +-e3; hand-written Rodrigues (docs/method.md's form) rather than
   // Eigen::Quaternion::FromTwoVectors, whose 1 + cos(theta) loses digits there.
   const Eigen::Vector3d axis(n.y(), -n.x(), 0.0);
   const double sin_theta = axis.norm();

@@ -1,6 +1,6 @@
 #pragma once
 
-// Homography estimation and the two-step homography pose method of METHOD §4.2:
+// Homography estimation and the two-step homography pose method of docs/method.md §4.2:
 //
 //   * HomographyDlt     normalized DLT (Hartley) from N >= 4 correspondences;
 //   * HomographyRansac  seeded, adaptive RANSAC over the DLT with a final refit;
@@ -17,11 +17,11 @@
 // Homographies are named like transforms: b_H_a maps homogeneous image points of
 // camera a to those of camera b, [x_b; 1] ~ b_H_a [x_a; 1].
 //
-// Plane convention (derived in homography.cc, it is the one METHOD's equations
+// Plane convention (derived in homography.cc, it is the one docs/method.md's equations
 // imply): a plane is {X : n^T X + d = 0} with n a unit normal pointing from the
 // plane toward the camera and d > 0 its distance in cm. With b_T_a = [R t] and
 // this convention the Euclidean homography is b_H_a ~ R - t n_a^T / d_a, exactly
-// METHOD's "(R - t n^T / d)". (With the other common convention n^T X = d the
+// docs/method.md's "(R - t n^T / d)". (With the other common convention n^T X = d the
 // sign of the t n^T term flips; see the tests.)
 //
 // Steps 1 and 2 need Euclidean homographies, i.e. from normalized image
@@ -145,7 +145,7 @@ struct PlaneFromMotionEstimate {
   double residual_rms = 0.0;
 };
 
-/// METHOD §4.2 step 1. cam_prime_H_cam is the Euclidean homography from the image
+/// docs/method.md §4.2 step 1. cam_prime_H_cam is the Euclidean homography from the image
 /// at {c} to the image at {c'} (any scale and sign), cam_prime_T_cam the known
 /// motion [R t] (cm). Solves r_j^T (lambda h_k) + (n_k/d) r_j^T t = delta_jk in
 /// least squares for (lambda, n/d), then n' = R n, d' = d - n'^T t.
@@ -157,7 +157,7 @@ PlaneFromMotionEstimate PlaneFromKnownMotion(const Eigen::Matrix3d& cam_prime_H_
 /// (z = 0), to the camera's normalized image coordinates (any scale and sign).
 /// It is H ~ [r1 r2 t] of cam_T_mark = [r1 r2 r3 t] (Zhang's planar pose), so
 /// the plane through t with normal +-r1 x r2 follows without a second view.
-/// METHOD §4.2 gets the plane from a known motion because the reference's mark
+/// docs/method.md §4.2 gets the plane from a known motion because the reference's mark
 /// had no printed size; a mark whose payload carries its diameter needs no
 /// motion, and none of the odometry a motion of the base would bring in.
 /// kInvalidHomography for a singular or non-finite H, or one putting the mark
@@ -181,25 +181,25 @@ struct PoseFromHomographyEstimate {
   double row_norm_mismatch = 0.0;
 };
 
-/// METHOD §4.2 step 2. cam_star_H_cam_prime is the Euclidean homography from the
+/// docs/method.md §4.2 step 2. cam_star_H_cam_prime is the Euclidean homography from the
 /// image at {c'} to the desired image (any scale and sign), plane_in_cam_prime the
 /// plane from step 1.
 PoseFromHomographyEstimate PoseFromHomographyAndPlane(
     const Eigen::Matrix3d& cam_star_H_cam_prime, const Plane& plane_in_cam_prime);
 
-/// R_k1 of METHOD §4.2 step 2: a rotation with R normal = e3 (normal must be
+/// R_k1 of docs/method.md §4.2 step 2: a rotation with R normal = e3 (normal must be
 /// non-zero; it is normalized). About k1 = normal x e3 by acos(normal^T e3), and
 /// RotX(pi) when normal = -e3 (k1 undefined).
 Eigen::Matrix3d RotationTakingNormalToZ(const Eigen::Vector3d& normal);
 
-/// c'T_c = (ET_c)^-1 (0T_E')^-1 0T_E ET_c (METHOD §4.2): the camera motion caused
+/// c'T_c = (ET_c)^-1 (0T_E')^-1 0T_E ET_c (docs/method.md §4.2): the camera motion caused
 /// by moving the end-effector from base_T_ee ({E}, image at {c}) to
 /// base_T_ee_prime ({E'}, image at {c'}).
 Transform CamPrimeTCamFromArmMotion(const Transform& base_T_ee,
                                     const Transform& base_T_ee_prime,
                                     const Transform& ee_T_cam);
 
-/// 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (METHOD §4.2): the end-effector pose
+/// 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (docs/method.md §4.2): the end-effector pose
 /// that puts the camera at the desired pose {c*}.
 Transform BaseTEeStarFromCameraPose(const Transform& base_T_ee_prime,
                                     const Transform& ee_T_cam,

@@ -11,13 +11,13 @@
 namespace vsgrasp {
 namespace {
 
-// METHOD §2's DH table, lengths in cm.
+// docs/method.md §2's DH table, lengths in cm.
 constexpr double kD3 = 25.0;     // d of link 3: height of the arm's shoulder
 constexpr double kA5 = 6.5;      // |a4| = a5: the Powercube elbow offset
 constexpr double kD5 = 28.5;     // d of link 5: upper arm
 constexpr double kDTool = 28.0;  // d of the tool row: forearm + gripper
 
-// R0 = sqrt(6.5^2 + 28.5^2) and phi = atan2(28.5, 6.5) of METHOD's theta4 formula,
+// R0 = sqrt(6.5^2 + 28.5^2) and phi = atan2(28.5, 6.5) of docs/method.md's theta4 formula,
 // kept as cos/sin so theta4's sin/cos follow by the angle-sum formulas without a
 // trigonometric call.
 const double kR0 = std::hypot(kA5, kD5);
@@ -84,7 +84,7 @@ Transform MakeTransform(const Eigen::Matrix3d& R, const Eigen::Vector3d& p) {
 //   4T_5 = RotX(pi/2) TransX(6.5) RotZ(theta5) TransZ(28.5)
 //   5T_6 = RotX(pi/2) RotZ(theta6),   6T_E = RotX(-pi/2) TransZ(28).
 // 0T_E is RotZ(theta1 + theta3) 3T_E plus the base translation, which is how
-// METHOD's n o a p expressions factor.
+// docs/method.md's n o a p expressions factor.
 void ArmToEndEffector(const JointTrig& t, Eigen::Matrix3d* R, Eigen::Vector3d* p) {
   const double c5c6 = t.c5 * t.c6, c5s6 = t.c5 * t.s6;
   *R << t.c4 * c5c6 + t.s4 * t.s6, -t.c4 * t.s5, -t.c4 * c5s6 + t.s4 * t.c6,  //
@@ -292,8 +292,8 @@ namespace {
 // bulk of their cost), as a careful numeric implementation would.
 
 Transform ForwardKinematicsFromTrig(const JointTrig& t, double d2) {
-  // METHOD §2 closed form: R = RotZ(theta1+theta3) 3R_E, p = RotZ(theta1+theta3)
-  // 3p_E + (d2 c1, d2 s1, 25). Expanding the products gives METHOD's nx..pz
+  // docs/method.md §2 closed form: R = RotZ(theta1+theta3) 3R_E, p = RotZ(theta1+theta3)
+  // 3p_E + (d2 c1, d2 s1, 25). Expanding the products gives docs/method.md's nx..pz
   // term by term (checked against the DH product in the tests).
   Eigen::Matrix3d R3;
   Eigen::Vector3d p3;
@@ -365,7 +365,7 @@ std::array<Transform, 7> LinkToEndEffectorTransformsFromTrig(const JointTrig& t,
 }
 
 Jacobian EndEffectorJacobianFromTrig(const JointTrig& t, double d2) {
-  // METHOD §2: with iT_E = [n o a p], joint i moves along / turns about z_i, which
+  // docs/method.md §2: with iT_E = [n o a p], joint i moves along / turns about z_i, which
   // is (nz, oz, az) in {E}; a revolute joint adds the velocity z_i x p seen in
   // {E}: (-nx py + ny px, -ox py + oy px, -ax py + ay px).
   const std::array<Transform, 7> link_T_ee = LinkToEndEffectorTransformsFromTrig(t, d2);
@@ -466,7 +466,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
   const double ax = R(0, 2), ay = R(1, 2), az = R(2, 2);
   const Eigen::Vector3d p = base_T_ee.translation();
 
-  // theta4 (METHOD): pz - 25 - 28 az = 28.5 c4 - 6.5 s4 = R0 sin(phi - theta4),
+  // theta4 (docs/method.md): pz - 25 - 28 az = 28.5 c4 - 6.5 s4 = R0 sin(phi - theta4),
   // so sin(theta4 - phi) = k and theta4 = phi + atan2(k, +-sqrt(1 - k^2)).
   double k = (kDTool * az - p.z() + kD3) * kInvR0;
   if (!(std::abs(k) <= 1.0 + tol.clamp)) {
@@ -478,7 +478,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
   const int num_theta4 = root_k > 0.0 ? 2 : 1;
   // delta = theta4 - phi; the - branch is the mirror pi - delta (one atan2 for both).
 
-  // (ox, oy) = r (sin beta, cos beta), beta = atan2(ox, oy) (METHOD's second atan2).
+  // (ox, oy) = r (sin beta, cos beta), beta = atan2(ox, oy) (docs/method.md's second atan2).
   const double r = Norm2(ox, oy);
   const double inv_r = r > 0.0 ? 1.0 / r : 0.0;
   const double sin_beta = r > 0.0 ? ox * inv_r : 0.0;
@@ -494,7 +494,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
 
     // theta1 + theta3: 3o = RotZ(-theta13) o = (-c4 s5, c5, s4 s5), whose x and z
     // entries give s4 (c13 ox + s13 oy) + c4 oz = 0, i.e. sin(theta13 + beta) = u
-    // with u = -c4 oz / (s4 r), METHOD's u. Written as A sin(.) = B to test
+    // with u = -c4 oz / (s4 r), docs/method.md's u. Written as A sin(.) = B to test
     // reachability (|B| <= |A|) before dividing.
     const double A = s4 * r;
     const double B = -c4 * oz;
@@ -528,7 +528,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       w.s5 = w.s5 >= 0.0 ? 1.0 : -1.0;
     } else {
       // theta13 = gamma - beta with sin(gamma) = u, cos(gamma) = +-sqrt(1 - u^2)
-      // (METHOD: atan2(u, +-sqrt(1 - u^2)) - atan2(ox, oy)); the - branch is the
+      // (docs/method.md: atan2(u, +-sqrt(1 - u^2)) - atan2(ox, oy)); the - branch is the
       // mirror pi - gamma. Then 3ox = r u and 3oy = r cos(gamma), so theta5
       // (s5 = s4 3oz - c4 3ox, c5 = 3oy, see below) needs no rotated o, and the
       // two branches share s5 and have opposite c5: theta5- = pi - theta5+.
@@ -536,7 +536,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       const double root_u = std::sqrt(std::max(0.0, 1.0 - u * u));
       num_wrist = root_u > 0.0 ? 2 : 1;
       // theta5: 3o = (-c4 s5, c5, s4 s5), so s5 = s4 3oz - c4 3ox, c5 = 3oy.
-      // METHOD's form atan2(oz / s4, -s13 ox + c13 oy) is the same angle when
+      // docs/method.md's form atan2(oz / s4, -s13 ox + c13 oy) is the same angle when
       // s4 != 0; this one needs no division and holds as s4 -> 0.
       // (s5, c5) needs no normalization: s5^2 + c5^2 = |o|^2 - res^2 with the
       // residual res = s4 3ox + c4 oz = A u - B, zero unless u was clamped and
@@ -564,7 +564,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
 
       // theta6: the middle row of 4R_E = 3R_4^T 3R_E is (-s6, 0, -c6) and reads
       // s6 = s4 3nx + c4 3nz, c6 = s4 3ax + c4 3az, with 3n = RotZ(-theta13) n.
-      // METHOD divides (s13 ax - c13 ay) and (-s13 nx + c13 ny) by s5 instead,
+      // docs/method.md divides (s13 ax - c13 ay) and (-s13 nx + c13 ny) by s5 instead,
       // which is 0/0 at s5 = 0 although the pose is not singular for theta6 there
       // (test InverseKinematicsTest.MethodTheta6FormFailsAtS5ZeroButOursHolds).
       const double n3x = c13 * nx + s13 * ny;
@@ -574,7 +574,7 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
       const double s6 = s4 * n3x + c4 * nz;
       const double c6 = s4 * a3x + c4 * az;
 
-      // METHOD's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
+      // docs/method.md's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
       // removing the arm's offset 3p_E); verified term by term against 3p_E.
       const double X = c13 * p.x() + s13 * p.y() + kDTool * c4 * c5 * s6 -
                        kDTool * s4 * c6 - kA5 * c4 - kD5 * s4 + kA5;

@@ -1,6 +1,6 @@
 #pragma once
 
-// The generalized 6-DOF manipulator of METHOD §2: the tracked base as a
+// The generalized 6-DOF manipulator of docs/method.md §2: the tracked base as a
 // rotation-translation-rotation chain (theta1, d2, theta3) followed by the three
 // Powercube joints theta4..theta6, modified (Craig) DH parameters, lengths in cm.
 //
@@ -21,36 +21,36 @@ using JointVector = Eigen::Matrix<double, 6, 1>;
 /// E_J(q): maps qdot to the twist [v (cm/s); w (rad/s)] of {E}, expressed in {E}.
 using Jacobian = Eigen::Matrix<double, 6, 6>;
 
-/// Joint ranges used to judge IK solutions. Defaults are METHOD §2's:
+/// Joint ranges used to judge IK solutions. Defaults are docs/method.md §2's:
 /// d2 > 0, revolute joints in (-pi, pi]. Tighten them to a real arm's limits.
 struct JointLimits {
   JointVector lower = (JointVector() << -M_PI, 0.0, -M_PI, -M_PI, -M_PI, -M_PI).finished();
   JointVector upper = (JointVector() << M_PI, 1e9, M_PI, M_PI, M_PI, M_PI).finished();
 };
 
-/// 0T_E: closed-form forward kinematics (METHOD §2, the n o a p expressions).
+/// 0T_E: closed-form forward kinematics (docs/method.md §2, the n o a p expressions).
 Transform ForwardKinematics(const JointVector& q);
 
 /// iT_E for i = 0..6: the transform from link frame i to the end-effector {E}
 /// (link_T_ee[0] is 0T_E). Used by the Jacobian and by the controller.
 std::array<Transform, 7> LinkToEndEffectorTransforms(const JointVector& q);
 
-/// E_J(q), METHOD §2's column formulas.
+/// E_J(q), docs/method.md §2's column formulas.
 Jacobian EndEffectorJacobian(const JointVector& q);
 
 // ---------------------------------------------------------------------------
-// Analytical inverse kinematics (METHOD §2, "Analytical inverse kinematics").
+// Analytical inverse kinematics (docs/method.md §2, "Analytical inverse kinematics").
 //
-// Derivation used here (it agrees with METHOD's formulas; the checks are in
+// Derivation used here (it agrees with docs/method.md's formulas; the checks are in
 // kinematics.cc and in tests/common/math/kinematics_test.cc):
 //   pz - 25 - 28 az = 28.5 c4 - 6.5 s4 = -R0 k       -> theta4, two branches
 //   s4 (c13 ox + s13 oy) + c4 oz = 0                  -> theta1+theta3, two branches
 //   3o = RotZ(-theta13) o = (-c4 s5, c5, s4 s5)       -> theta5
 //   s6 = s4 3nx + c4 3nz,  c6 = s4 3ax + c4 3az       -> theta6
-//   X = d2 c3, Y = d2 s3 (METHOD's X, Y)              -> d2 > 0, theta3, theta1
-// theta5 and theta6 are taken without METHOD's divisions by s4 and s5, so a pose
-// with s5 = 0 is solved exactly (METHOD's theta6 form gives atan2(0/0, 0/0)
-// there) and s4 -> 0 degrades gracefully. METHOD's "four solutions in general"
+//   X = d2 c3, Y = d2 s3 (docs/method.md's X, Y)              -> d2 > 0, theta3, theta1
+// theta5 and theta6 are taken without docs/method.md's divisions by s4 and s5, so a pose
+// with s5 = 0 is solved exactly (docs/method.md's theta6 form gives atan2(0/0, 0/0)
+// there) and s4 -> 0 degrades gracefully. docs/method.md's "four solutions in general"
 // holds per theta4 branch: a branch with |u| > 1 has none, so a reachable
 // generic pose has four or two (about 72% / 28% over uniformly random q).
 // ---------------------------------------------------------------------------
@@ -76,7 +76,7 @@ enum class IkSolutionStatus : std::uint8_t {
   /// theta1+theta3 and theta6 is fixed. theta1+theta3 is taken from q_ref.
   kSingularOxOy,
   /// X = Y = 0: d2 = 0 and theta3 is free; theta3 is taken from q_ref. d2 = 0
-  /// is outside METHOD's range d2 > 0, so such a solution is never within_limits
+  /// is outside docs/method.md's range d2 > 0, so such a solution is never within_limits
   /// with the default limits.
   kBaseAtOrigin,
 };
@@ -90,7 +90,7 @@ struct IkSolution {
   JointVector q = JointVector::Zero();
   IkSolutionStatus status = IkSolutionStatus::kOk;
   /// q lies in the half-open ranges (lower, upper] of the JointLimits given to
-  /// InverseKinematics (half-open as METHOD's d2 > 0 and (-pi, pi]).
+  /// InverseKinematics (half-open as docs/method.md's d2 > 0 and (-pi, pi]).
   bool within_limits = false;
 };
 
@@ -150,7 +150,7 @@ int SelectSolution(const IkSolutions& ik, const JointVector& q_from,
 // Numeric inverse kinematics, two kinds. Each finds one solution near q_seed and
 // knows nothing of the other three closed-form ones; neither respects joint
 // limits (a converged q may have d2 < 0, the mirror (theta1 + pi, -d2,
-// theta3 - pi) of a METHOD solution). Both drive the same pose error to zero:
+// theta3 - pi) of a docs/method.md solution). Both drive the same pose error to zero:
 //   e(q) = [R^T (p* - p) (cm); log(R^T R*) (rad)],
 // the twist of the goal seen in {E}, the frame of E_J, so J dq = e is the
 // linearization (exact at e = 0, hence quadratic convergence for Newton).

@@ -1,6 +1,6 @@
 #pragma once
 
-// Rotations, rigid transforms and the roll-pitch-yaw convention of METHOD §2.
+// Rotations, rigid transforms and the roll-pitch-yaw convention of docs/method.md §2.
 // Pure functions on fixed-size Eigen types: no I/O, no heap allocation.
 
 #include <Eigen/Geometry>
@@ -8,10 +8,10 @@
 namespace vsgrasp {
 
 /// A rigid transform a_T_b: maps coordinates in frame b to frame a.
-/// Translations are in centimetres throughout the math core (METHOD's unit).
+/// Translations are in centimetres throughout the math core (docs/method.md's unit).
 using Transform = Eigen::Isometry3d;
 
-/// METHOD §2 convention: R = RotX(roll) * RotY(pitch) * RotZ(yaw), rotations
+/// docs/method.md §2 convention: R = RotX(roll) * RotY(pitch) * RotZ(yaw), rotations
 /// about the moving axes in that order. Angles in radians.
 Eigen::Matrix3d RotationFromRpy(double roll, double pitch, double yaw);
 Eigen::Matrix3d RotationFromRpy(const Eigen::Vector3d& rpy);
@@ -40,7 +40,7 @@ double WrapAngle(double angle);
 double RotationAngleBetween(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b);
 
 /// The nearest rotation (Frobenius norm) to an arbitrary 3x3 matrix, by the SVD
-/// R = U V^T with the sign fixed so det(R) = +1 (METHOD §3 and §4.2).
+/// R = U V^T with the sign fixed so det(R) = +1 (docs/method.md §3 and §4.2).
 Eigen::Matrix3d ProjectToRotation(const Eigen::Matrix3d& M);
 
 }  // namespace vsgrasp

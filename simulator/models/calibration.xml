@@ -1,6 +1,6 @@
 <!--
   vsgrasp calibration scene: the robot on an open floor in front of the reference's
-  calibration target (METHOD §5): a board of 4 x 4 squares of 22 mm (3 x 3 inner
+  calibration target (docs/method.md §5): a board of 4 x 4 squares of 22 mm (3 x 3 inner
   corners) on a 140 mm white card (the quiet zone findChessboardCorners needs),
   held on a post. Used by vsgrasp-calibrate-handeye (scenario
   simulator/scenarios/calibration.json, "scene": "calibration.xml").

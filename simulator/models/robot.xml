@@ -7,20 +7,20 @@
   the numerics by name (simulator/world.cc); nothing is duplicated in code.
   Units: metres, kilograms, seconds, radians (MuJoCo's); the math core uses cm.
 
-  Frames follow METHOD.md §2 exactly (modified DH, checked by
+  Frames follow docs/method.md §2 exactly (modified DH, checked by
   tests/simulator/world_test.cc against ForwardKinematics):
     base        frame 0 of the generalized chain when theta1 = d2 = theta3 = 0:
                 on the ground under the turning centre, x forward, z up.
     arm_mount   frame 3: 25 cm above the base frame, same orientation.
-    link4..6    frames 4..6 of METHOD's DH table (hinge about each local z, no offset:
+    link4..6    frames 4..6 of docs/method.md's DH table (hinge about each local z, no offset:
                 the MuJoCo joint angle IS theta4..theta6).
     ee          the tool frame {E}: 28 cm past frame 6; z_E is the approach direction,
                 the jaws close along x_E, the grasp centre (TCP) is the origin.
   The arm's first PowerCube module (vertical axis, coincident with theta3) is
-  modelled as joint arm_j1; METHOD holds it fixed (its driver keeps it at 0), and
+  modelled as joint arm_j1; docs/method.md holds it fixed (its driver keeps it at 0), and
   any angle it has simply adds to theta3.
 
-  [assumed] The Grandar AS-RF has no public specification (shared/HARDWARE.md): the
+  [assumed] The Grandar AS-RF has no public specification (docs/hardware.md): the
   size (0.60 x 0.50 m footprint, Pioneer-3AT-like), masses and limits below are
   assumptions. PowerCube limits follow HARDWARE.md's "up to about 2 rad/s, a few
   rad/s^2"; the real ones are read from each module.

@@ -11,7 +11,7 @@
 namespace vsgrasp {
 namespace {
 
-// METHOD §5 intrinsics.
+// docs/method.md §5 intrinsics.
 Eigen::Matrix3d ReferenceK() {
   Eigen::Matrix3d K;
   K << 816.09924, 0, 391.05409, 0, 800.56461, 221.07601, 0, 0, 1;

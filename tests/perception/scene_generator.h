@@ -20,7 +20,7 @@
 
 namespace vsgrasp::test {
 
-/// METHOD §5 intrinsics.
+/// docs/method.md §5 intrinsics.
 cv::Matx33d ReferenceCameraK();
 
 struct SceneOptions {

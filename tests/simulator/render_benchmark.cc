@@ -15,7 +15,7 @@
 //    llvmpipe's thread counts (tools/latency/README.md, "The image's path").
 // LCM: $LCM_DEFAULT_URL when set (e.g. the project's udpm URL, to include the
 // multicast send of each 921,600-byte image), else memq:// (in process).
-// Shadows and reflections are off (CameraRenderer), per shared/PLATFORM.md.
+// Shadows and reflections are off (CameraRenderer), per docs/platform.md.
 
 #include <algorithm>
 #include <chrono>

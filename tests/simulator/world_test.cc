@@ -1,4 +1,4 @@
-// Tests of the simulated world: the robot model's kinematics against METHOD §2's
+// Tests of the simulated world: the robot model's kinematics against docs/method.md §2's
 // ForwardKinematics, the robot configuration, the marks the home scene wears.
 
 #include "simulator/world.h"
@@ -15,7 +15,7 @@
 namespace vsgrasp::sim {
 namespace {
 
-// For random joint values the simulated end-effector pose equals METHOD's
+// For random joint values the simulated end-effector pose equals docs/method.md's
 // forward kinematics (from the base's pose) within 1 mm and 0.1 degree. The base
 // pose (x, y, yaw) is expressed as the generalized joints theta1 = atan2(y, x),
 // d2 = |(x, y)|, theta3 = yaw - theta1 with the world as frame 0; the held arm_j1

@@ -1,5 +1,5 @@
 // Tests of checkerboard and AprilTag grid calibration on synthesized images: a
-// board on a sheet of paper, seen by a camera with a known K (METHOD §5's) and, in some
+// board on a sheet of paper, seen by a camera with a known K (docs/method.md §5's) and, in some
 // tests, a known lens distortion, from 10-15 varied poses with tilts up to 40
 // degrees. Each pixel is the mean of 4 x 4 samples, each sample's ray traced
 // exactly to the board plane (through the inverse of the distortion model),
@@ -242,7 +242,7 @@ void ExpectIntrinsicsNear(const CameraModel& truth, const CameraModel& estimate,
 }
 
 const CheckerboardSpec kBoard9x6{9, 6, 25.0};
-const CheckerboardSpec kReferenceBoard{3, 3, 22.0};  // METHOD §5: 4 x 4 squares of 22 mm
+const CheckerboardSpec kReferenceBoard{3, 3, 22.0};  // docs/method.md §5: 4 x 4 squares of 22 mm
 
 TEST(CalibrateCameraTest, RecoversReferenceIntrinsicsWithoutDistortion) {
   const CameraModel truth = ReferenceCamera();

@@ -2,7 +2,7 @@
 
 // Camera intrinsics and lens distortion from images of a planar checkerboard
 // (or of an AprilTag grid, CalibrateFromAprilGrid below, same fit):
-// Zhang's method as OpenCV implements it (METHOD §5: "Intrinsics from Zhang's
+// Zhang's method as OpenCV implements it (docs/method.md §5: "Intrinsics from Zhang's
 // calibration"; the reference's target is 4 x 4 squares of 22 mm, i.e. 3 x 3
 // inner corners). Corners come from cv::findChessboardCorners refined with
 // cv::cornerSubPix; cv::calibrateCamera fits K and the distortion

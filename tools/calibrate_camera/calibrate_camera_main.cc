@@ -1,5 +1,5 @@
 // vsgrasp-calibrate-camera: intrinsics and distortion from images of a
-// checkerboard or an AprilTag grid (tag36h11) (Zhang's method, METHOD §5),
+// checkerboard or an AprilTag grid (tag36h11) (Zhang's method, docs/method.md §5),
 // written as the OpenCV YAML camera
 // file every tool reads with --camera. A thin shell over
 // tools/calibrate_camera/calibrate_camera.h.

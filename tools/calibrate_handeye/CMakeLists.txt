@@ -1,5 +1,5 @@
 # Active calibration: the arm visits known configurations, the camera images a
-# checkerboard at each; intrinsics (Zhang) and ee_T_cam (METHOD §3) are fitted and
+# checkerboard at each; intrinsics (Zhang) and ee_T_cam (docs/method.md §3) are fitted and
 # written only when they pass their checks. The library has no I/O (tested on
 # rendered views); vsgrasp-calibrate-handeye drives the arm over LCM.
 vsgrasp_library(vsgrasp_calibrate_handeye calibrate_handeye.cc)

@@ -1,6 +1,6 @@
 #pragma once
 
-// Active calibration (the reference's "active vision" step, METHOD §3 and §5):
+// Active calibration (the reference's "active vision" step, docs/method.md §3 and §5):
 // the arm visits known joint configurations with the base still, the camera
 // images a fixed checkerboard at each, and from those views this library fits
 // the intrinsics (Zhang, tools/calibrate_camera) and the hand-eye transform
@@ -24,12 +24,12 @@
 namespace vsgrasp::handeye_cal {
 
 /// The arm's four PowerCube modules (M5 ids 1..4): arm_j1 (vertical, coincident
-/// with METHOD's theta3, held at its start by the servo controller but moved
+/// with docs/method.md's theta3, held at its start by the servo controller but moved
 /// here for a rotation about a third axis), theta4, theta5, theta6. rad.
 using ArmJoints = std::array<double, 4>;
 inline constexpr std::array<int, 4> kModuleIds = {1, 2, 3, 4};
 
-/// 0T_E of METHOD §2 with the base still: q = (0, 0, j1, theta4, theta5,
+/// 0T_E of docs/method.md §2 with the base still: q = (0, 0, j1, theta4, theta5,
 /// theta6). The base part is the same for every view, so it cancels in the
 /// motions A_i = EiT_E that the hand-eye methods use.
 Transform BaseTEeOfArm(const ArmJoints& joints);
@@ -65,7 +65,7 @@ struct BoardView {
 };
 
 struct Settings {
-  CheckerboardSpec board{3, 3, 22.0};  // METHOD §5: 4 x 4 squares of 22 mm
+  CheckerboardSpec board{3, 3, 22.0};  // docs/method.md §5: 4 x 4 squares of 22 mm
   CalibrationOptions intrinsics;       // Zhang (distortion model, max RMS)
   HandEyeOptions handeye;
   /// Acceptance: the pairwise residuals of the answer (HandEyeResidual, RMS).
@@ -78,7 +78,7 @@ struct Settings {
   double max_rotation_std_rad = 0.2 * M_PI / 180.0;
   double max_translation_std_cm = 0.15;
   /// Acceptance: every direction of the camera offset must be observed: the
-  /// smallest singular value of the stacked (I - RA_i) (METHOD §3's translation
+  /// smallest singular value of the stacked (I - RA_i) (docs/method.md §3's translation
   /// system) at least this (a rotation by theta about an axis perpendicular to a
   /// direction contributes 2 sin(theta / 2) to it).
   double min_translation_observability = 0.25;

@@ -2,7 +2,7 @@
 // With the base still, drives the arm (ARM_COMMAND position ramps, so the same
 // on the simulator and the real robot) through known configurations, waits for
 // each move to settle (ARM_STATUS), takes a CAMERA_IMAGE of the checkerboard at
-// each, fits intrinsics (Zhang) and ee_T_cam (METHOD §3, every method), and
+// each, fits intrinsics (Zhang) and ee_T_cam (docs/method.md §3, every method), and
 // writes the camera file (--camera of every tool) and the hand-eye file
 // (--handeye of the controller) only when the result passes its checks.
 // See tools/calibrate_handeye/README.md.

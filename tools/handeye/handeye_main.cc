@@ -1,4 +1,4 @@
-// vsgrasp-handeye: hand-eye calibration of the eye-in-hand camera (METHOD §3)
+// vsgrasp-handeye: hand-eye calibration of the eye-in-hand camera (docs/method.md §3)
 // from a JSON file of arm poses and camera target poses; every method side by
 // side and the project's answer (see common/handeye_opencv/handeye_opencv.h).
 //
@@ -35,14 +35,14 @@ poses, the arm rotating about at least two different axes. base_T_ee is the
 end-effector pose in the base frame (forward kinematics); cam_T_target is the
 target's pose in the camera frame (e.g. from a checkerboard). POSE is
 {"rpy": [r, p, y], "p": [x, y, z]} or {"T": [[4 rows of 4]]}; cm and rad,
-R = RotX(roll) RotY(pitch) RotZ(yaw) (METHOD §2).
+R = RotX(roll) RotY(pitch) RotZ(yaw) (docs/method.md §2).
 
 Output: {"ee_T_cam": POSE, "method": NAME, "residual": RESIDUAL,
          "methods": {NAME: {"ee_T_cam": POSE, "residual": RESIDUAL}, ...}}
 with POSE = {"T": ..., "rpy": ..., "p": ...} and RESIDUAL = {"rotation_rad": ..,
 "translation_cm": ..}: the RMS over all pose pairs of the angle and the
 translation by which A X B misses X (A = EjT_Ei, B = ciT_cj). NAME is one of
-kronecker (METHOD §3), tsai, park, horaud, andreff, daniilidis (OpenCV) and
+kronecker (docs/method.md §3), tsai, park, horaud, andreff, daniilidis (OpenCV) and
 refined (maximum likelihood over every pose, started from the best linear
 answer). The answer is "refined" unless the refinement failed; a method that
 failed is listed as {"error": MESSAGE}.

@@ -1,5 +1,5 @@
 // vsgrasp-kin: forward kinematics, analytical inverse kinematics and the
-// end-effector Jacobian of METHOD §2's generalized manipulator, as JSON.
+// end-effector Jacobian of docs/method.md §2's generalized manipulator, as JSON.
 //
 // Exit codes: 0 success; 1 the pose has no usable IK solution (unreachable, or
 // no solution within the joint ranges); 2 malformed input; 3 internal error.
@@ -27,7 +27,7 @@ constexpr const char* kUsage = R"(usage:
       Every closed-form IK solution (up to four, before joint-range filtering)
       as {"solutions": [[T1, D2, T3, T4, T5, T6], ...], "valid": [bool, ...],
       "best": index or null}. valid: the solution lies in the joint ranges
-      (lower, upper], by default METHOD's: d2 > 0, revolute joints in (-pi, pi].
+      (lower, upper], by default docs/method.md's: d2 > 0, revolute joints in (-pi, pi].
       best: the valid solution with the shortest path from --from (default
       q = 0): sum of squared joint differences, angles wrapped, a cm of d2
       weighted as 1/28.5 rad. --from also gives the free angle at singular poses.
@@ -40,7 +40,7 @@ constexpr const char* kUsage = R"(usage:
   vsgrasp-kin --help
 
 Units: cm and rad. Orientation: R = RotX(roll) RotY(pitch) RotZ(yaw) about the
-moving axes (METHOD §2). q = (theta1, d2, theta3, theta4, theta5, theta6).
+moving axes (docs/method.md §2). q = (theta1, d2, theta3, theta4, theta5, theta6).
 Exit codes: 0 ok, 1 no usable IK solution, 2 malformed input.
 )";
 

@@ -1,4 +1,4 @@
-// vsgrasp-mark: writes a print-ready object mark at true scale (METHOD §1,
+// vsgrasp-mark: writes a print-ready object mark at true scale (docs/method.md §1,
 // common/mark/mark.h).
 //
 //   vsgrasp-mark --payload TEXT --diameter-mm 80 --out FILE.{svg,png,pdf}

@@ -93,8 +93,8 @@ TEST(PointInteractionMatrix, MatchesFiniteDifferences) {
       EXPECT_NEAR((fd - L.col(k)).norm(), 0.0, 1e-7 * (1.0 + fd.norm()))
           << "trial " << trial << " column " << k;
     }
-    // METHOD writes -(1 + y^2) in row 1 of the w_y column; the projection
-    // says -(1 + x^2). Show that METHOD's entry is wrong wherever x^2 != y^2.
+    // docs/method.md writes -(1 + y^2) in row 1 of the w_y column; the projection
+    // says -(1 + x^2). Show that docs/method.md's entry is wrong wherever x^2 != y^2.
     if (std::abs(m.x() * m.x() - m.y() * m.y()) > 0.05) {
       const Eigen::Vector2d fd_wy =
           (Project(TwistStep(Vector6d::Unit(4), h).inverse() * P) -
@@ -176,7 +176,7 @@ Jacobian JacobianByFiniteDifferences(const JointVector& q, double h) {
 }
 
 TEST(FeatureJointJacobian, EndEffectorJacobianIsValidAtZeroBaseJoints) {
-  // The practical reading evaluates E_J at d2 = 0, the edge of METHOD's range.
+  // The practical reading evaluates E_J at d2 = 0, the edge of docs/method.md's range.
   const JointVector q = ApproachJointVector(ForwardLookingArm());
   const Jacobian J = EndEffectorJacobian(q);
   ASSERT_TRUE(J.allFinite());
@@ -499,7 +499,7 @@ constexpr double kTrueDesiredDepthCm = 31.0;  // the reference's true value
 
 LoopResult RunClosedLoop(const LoopCase& c) {
   const Transform ee_T_cam = WristCamera();
-  // Reference intrinsics (METHOD §5) only to check the mark stays in the image.
+  // Reference intrinsics (docs/method.md §5) only to check the mark stays in the image.
   const double fx = 816.09924, fy = 800.56461, cx = 391.05409, cy = 221.07601;
   // A mark of fixed size: 1500 px^2 seen at 100 cm.
   auto area_at = [](double Z) { return 1500.0 * (100.0 / Z) * (100.0 / Z); };

@@ -65,7 +65,7 @@ TEST(HandEyeVec, KroneckerBlockActsOnRowStackedVec) {
 }
 
 TEST(HandEyeMotions, MethodEquationsHoldOnExactData) {
-  // METHOD §3's A_i = EiT_E, B_i = cT_ci satisfy A X B = X, i.e. its rotation
+  // docs/method.md §3's A_i = EiT_E, B_i = cT_ci satisfy A X B = X, i.e. its rotation
   // RA R RB = R and translation RA R tB + RA t + tA = t (derivation in handeye.h).
   std::mt19937 rng(11);
   const test::SyntheticHandEye data = MakeSyntheticHandEye(8, 0.0, 0.0, rng);
@@ -214,7 +214,7 @@ TEST(HandEyeNoise, RefinedFitsAtLeastAsWellAsEveryLinearMethod) {
 }
 
 TEST(HandEyeReference, SixImagesFromKnownArmMovementsWithTheBaseStill) {
-  // METHOD §5: six images of a 4 x 4 board of 22 mm squares from known arm
+  // docs/method.md §5: six images of a 4 x 4 board of 22 mm squares from known arm
   // movements, the base still. Here: a start pose and five arm movements, each
   // turning the end-effector 10-30 deg about a different axis around the board,
   // at 25-40 cm (the board is small).

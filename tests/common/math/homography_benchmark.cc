@@ -1,7 +1,7 @@
-// Timing of the homography math of METHOD §4.2 against OpenCV on the same points.
+// Timing of the homography math of docs/method.md §4.2 against OpenCV on the same points.
 // Run: homography_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
-// The scene: 50 corners of a mark 30 cm away, METHOD §5's K, pixels with 0.5 px
+// The scene: 50 corners of a mark 30 cm away, docs/method.md §5's K, pixels with 0.5 px
 // noise; the RANSAC cases replace 30% of the matches by random points.
 
 #include <cmath>

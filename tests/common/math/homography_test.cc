@@ -52,7 +52,7 @@ using Eigen::Matrix3Xd;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
-// METHOD §5's intrinsics, for tests in pixels.
+// docs/method.md §5's intrinsics, for tests in pixels.
 const Matrix3d kK = (Matrix3d() << 816.09924, 0, 391.05409, 0, 800.56461, 221.07601, 0, 0,
                      1).finished();
 
@@ -69,7 +69,7 @@ double Uniform(std::mt19937& rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng);
 }
 
-// A plane facing the camera (normal toward it, METHOD's convention n^T X + d = 0),
+// A plane facing the camera (normal toward it, docs/method.md's convention n^T X + d = 0),
 // tilted by up to max_tilt from square-on.
 Plane RandomPlane(std::mt19937& rng, double max_tilt = 0.8) {
   Plane plane;
@@ -125,7 +125,7 @@ Matrix2Xd AddNoise(const Matrix2Xd& x, double sigma, std::mt19937& rng) {
   return out;
 }
 
-// The homography METHOD §4.2 writes down: b_H_a ~ R - t n_a^T / d_a.
+// The homography docs/method.md §4.2 writes down: b_H_a ~ R - t n_a^T / d_a.
 Matrix3d MethodHomography(const Transform& b_T_a, const Plane& plane_in_a) {
   return b_T_a.linear() -
          b_T_a.translation() * plane_in_a.normal.transpose() / plane_in_a.distance_cm;
@@ -185,7 +185,7 @@ ImagePair RandomImagePair(std::mt19937& rng, int count, double max_angle = 0.25,
 // ---------------------------------------------------------------- conventions
 
 // The derivation in homography.cc: for a plane n^T X + d = 0 (normal toward the
-// camera), x' ~ (R - t n^T / d) x, METHOD's form; with the opposite sign it fails.
+// camera), x' ~ (R - t n^T / d) x, docs/method.md's form; with the opposite sign it fails.
 TEST(HomographyConventionTest, MethodFormMatchesImagesForNormalTowardCamera) {
   std::mt19937 rng(11);
   for (int trial = 0; trial < 50; ++trial) {
@@ -199,7 +199,7 @@ TEST(HomographyConventionTest, MethodFormMatchesImagesForNormalTowardCamera) {
         pair.cam_prime_T_cam.linear() +
         pair.cam_prime_T_cam.translation() * n.transpose() / pair.plane_in_cam.distance_cm;
     EXPECT_GT(RmsTransferError(wrong_sign, pair.x_cam, pair.x_cam_prime), 1e-3);
-    // METHOD's d' = d - n'^T t is right for this convention: points seen from {c'}.
+    // docs/method.md's d' = d - n'^T t is right for this convention: points seen from {c'}.
     const Plane plane_prime = TransformPlane(pair.cam_prime_T_cam, pair.plane_in_cam);
     const Matrix3Xd X_prime =
         Apply(pair.cam_prime_T_cam, PointsOnPlane(pair.plane_in_cam, 5, rng));
@@ -630,7 +630,7 @@ TEST(PlaneFromKnownMotionTest, DegradesGracefullyWithNoise) {
   std::mt19937 rng(21);
   std::vector<double> angle_errors, distance_errors;
   for (int trial = 0; trial < 200; ++trial) {
-    // A motion like METHOD's look-and-move: about 10 cm at 30 cm.
+    // A motion like docs/method.md's look-and-move: about 10 cm at 30 cm.
     const ImagePair pair = RandomImagePair(rng, 50, 0.2, 10.0);
     const double sigma_px = 0.5;
     const Matrix2Xd p1 = AddNoise(ToPixels(pair.x_cam), sigma_px, rng);
@@ -769,7 +769,7 @@ TEST(RotationTakingNormalToZTest, FollowsMethodsDefinitionAndHandlesTheAxis) {
                            .normalized();
     const Matrix3d R = RotationTakingNormalToZ(n);
     EXPECT_LT((R * n - Vector3d::UnitZ()).norm(), 1e-14);
-    // METHOD: about k1 = (n x e3)/|n x e3| by acos(n^T e3).
+    // docs/method.md: about k1 = (n x e3)/|n x e3| by acos(n^T e3).
     const Vector3d k1 = n.cross(Vector3d::UnitZ()).normalized();
     const Matrix3d expected = Eigen::AngleAxisd(std::acos(n.z()), k1).toRotationMatrix();
     EXPECT_LT((R - expected).norm(), 1e-12);
@@ -835,7 +835,7 @@ TEST(PoseFromHomographyAndPlaneTest, RecoversKnownPoseFromNoiselessImages) {
     EXPECT_LT(est.row_norm_mismatch, 1e-10);
     // alpha H = R - t n'^T / d' with the det(H) > 0 sign.
     EXPECT_LT((est.alpha * Canon(H.H) - MethodHomography(truth, plane)).norm(), 1e-9);
-    // Sign and scale of the given H do not matter (METHOD flips to det(H) > 0).
+    // Sign and scale of the given H do not matter (docs/method.md flips to det(H) > 0).
     const PoseFromHomographyEstimate flipped = PoseFromHomographyAndPlane(-5.0 * H.H, plane);
     ASSERT_EQ(flipped.status, HomographyStatus::kOk);
     EXPECT_TRUE(flipped.cam_star_T_cam_prime.isApprox(est.cam_star_T_cam_prime, 1e-12));
@@ -961,7 +961,7 @@ TEST(PoseChainTest, HelpersMatchTheCameraPosesTheyStandFor) {
   }
 }
 
-// The whole of METHOD §4.2: the mark in the base frame, the arm stops at {E},
+// The whole of docs/method.md §4.2: the mark in the base frame, the arm stops at {E},
 // moves by a known amount to {E'}, then steps 1 and 2 and the chain give 0T_E*.
 struct GraspScene {
   Transform base_T_ee, base_T_ee_prime, base_T_ee_star, ee_T_cam;
@@ -981,7 +981,7 @@ GraspScene RandomGraspScene(std::mt19937& rng, int count) {
     const Matrix3Xd X_cam = PointsOnPlane(plane_in_cam, count, rng, 0.2);
     const Matrix3Xd X_base = Apply(base_T_cam, X_cam);
     scene.base_T_ee = base_T_cam * scene.ee_T_cam.inverse();
-    // The known arm movement (METHOD: q_i -> q_c), expressed at the camera.
+    // The known arm movement (docs/method.md: q_i -> q_c), expressed at the camera.
     const Transform cam_T_cam_prime = RandomMotion(rng, 0.2, 8);
     scene.base_T_ee_prime = base_T_cam * cam_T_cam_prime * scene.ee_T_cam.inverse();
     // The desired pose: the camera 15-25 cm in front of the mark, looking at it.

@@ -1,4 +1,4 @@
-// Timing of the per-cycle kinematics (METHOD §2). Targets: all
+// Timing of the per-cycle kinematics (docs/method.md §2). Targets: all
 // closed-form IK solutions <= 1 us and >= 20x faster than a Newton-Raphson
 // numeric IK on the same poses; FK + Jacobian <= 1 us.
 //

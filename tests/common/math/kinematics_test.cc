@@ -11,8 +11,8 @@ namespace vsgrasp {
 namespace {
 
 // ---------------------------------------------------------------------------
-// Independent references: the generic modified-DH product of METHOD §2's table
-// and METHOD's printed formulas, written out literally.
+// Independent references: the generic modified-DH product of docs/method.md §2's table
+// and docs/method.md's printed formulas, written out literally.
 // ---------------------------------------------------------------------------
 
 struct DhRow {
@@ -21,7 +21,7 @@ struct DhRow {
   bool prismatic;
 };
 
-// METHOD §2, rows 1..6 and the tool row.
+// docs/method.md §2, rows 1..6 and the tool row.
 const std::array<DhRow, 7> kDhTable = {{
     {0.0, 0.0, M_PI / 2, 0.0, 0, false},
     {M_PI / 2, 0.0, 0.0, 0.0, 1, true},
@@ -60,7 +60,7 @@ Transform DhBaseToLink(const JointVector& q, int link) {
   return T;
 }
 
-// METHOD §2's n o a p, typed in as printed.
+// docs/method.md §2's n o a p, typed in as printed.
 Transform MethodClosedForm(const JointVector& q) {
   const double c1 = std::cos(q[0]), s1 = std::sin(q[0]), d2 = q[1];
   const double c13 = std::cos(q[0] + q[2]), s13 = std::sin(q[0] + q[2]);
@@ -87,7 +87,7 @@ Transform MethodClosedForm(const JointVector& q) {
   return T;
 }
 
-// METHOD §2's IK formulas, typed in as printed (divisions by s4, s5 included).
+// docs/method.md §2's IK formulas, typed in as printed (divisions by s4, s5 included).
 std::array<JointVector, 4> MethodLiteralIk(const Transform& T) {
   const Eigen::Matrix3d R = T.linear();
   const double nx = R(0, 0), ny = R(1, 0);
@@ -349,12 +349,12 @@ TEST(InverseKinematicsTest, FourDistinctSolutionsInSolutionOrder) {
   EXPECT_NEAR(ik.solutions[0].q[3], ik.solutions[1].q[3], 1e-12);
   EXPECT_NEAR(ik.solutions[2].q[3], ik.solutions[3].q[3], 1e-12);
   EXPECT_GT(std::abs(WrapAngle(ik.solutions[0].q[3] - ik.solutions[2].q[3])), 1e-3);
-  // Default limits are METHOD's: all four are within them (d2 > 0).
+  // Default limits are docs/method.md's: all four are within them (d2 > 0).
   EXPECT_EQ(ik.NumWithinLimits(), 4);
 }
 
 TEST(InverseKinematicsTest, MethodFormulasAgreeWithOursAwayFromSingularities) {
-  // The derivation check: METHOD's u, theta5, theta6, X, Y as printed give the
+  // The derivation check: docs/method.md's u, theta5, theta6, X, Y as printed give the
   // same four solutions as the division-free forms used in kinematics.cc.
   std::mt19937 rng(7);
   for (int n = 0; n < 2000; ++n) {
@@ -362,7 +362,7 @@ TEST(InverseKinematicsTest, MethodFormulasAgreeWithOursAwayFromSingularities) {
     if (std::abs(std::sin(q[3])) < 0.05 || std::abs(std::sin(q[4])) < 0.05) continue;
     const Transform T = ForwardKinematics(q);
     const IkSolutions ik = InverseKinematics(T);
-    // METHOD's sqrt(1 - u^2) is NaN on a theta4 branch with |u| > 1, where ours
+    // docs/method.md's sqrt(1 - u^2) is NaN on a theta4 branch with |u| > 1, where ours
     // reports no solution: the counts agree.
     int literal_finite = 0;
     for (const JointVector& literal : MethodLiteralIk(T)) {
@@ -380,7 +380,7 @@ TEST(InverseKinematicsTest, MethodFormulasAgreeWithOursAwayFromSingularities) {
 }
 
 TEST(InverseKinematicsTest, MethodTheta6FormFailsAtS5ZeroButOursHolds) {
-  // theta5 = 0: METHOD's theta6 = atan2((s13 ax - c13 ay)/s5, (-s13 nx + c13 ny)/s5)
+  // theta5 = 0: docs/method.md's theta6 = atan2((s13 ax - c13 ay)/s5, (-s13 nx + c13 ny)/s5)
   // divides ~0 by ~0. The pose is not singular for theta6 (s6 = s4 3nx + c4 3nz,
   // c6 = s4 3ax + c4 3az), and ours reproduces it.
   JointVector q;
@@ -390,7 +390,7 @@ TEST(InverseKinematicsTest, MethodTheta6FormFailsAtS5ZeroButOursHolds) {
   for (const JointVector& literal : MethodLiteralIk(T)) {
     if (!literal.allFinite() || !ReproducesPose(literal, T, 1e-6)) method_failed = true;
   }
-  EXPECT_TRUE(method_failed) << "METHOD's theta6 form unexpectedly held at s5 = 0";
+  EXPECT_TRUE(method_failed) << "docs/method.md's theta6 form unexpectedly held at s5 = 0";
 
   const IkSolutions ik = InverseKinematics(T);
   ASSERT_EQ(ik.status, IkStatus::kOk);
@@ -405,7 +405,7 @@ TEST(InverseKinematicsTest, MethodTheta6FormFailsAtS5ZeroButOursHolds) {
 }
 
 TEST(InverseKinematicsTest, SingularS4UsesFreeAngleFromReference) {
-  // theta4 = 0: only theta1 + theta3 + theta5 is fixed. METHOD's u and theta5
+  // theta4 = 0: only theta1 + theta3 + theta5 is fixed. docs/method.md's u and theta5
   // divide by s4 = 0 (NaN); ours reports kSingularS4 with theta5 = q_ref's.
   JointVector q;
   q << 0.4, 50.0, -0.3, 0.0, 0.7, -1.2;
@@ -483,7 +483,7 @@ TEST(InverseKinematicsTest, BaseAtOriginIsDefinedAndOutsideDefaultLimits) {
     if (s.status == IkSolutionStatus::kBaseAtOrigin) {
       found = true;
       EXPECT_EQ(s.q[1], 0.0);
-      EXPECT_FALSE(s.within_limits);  // METHOD's d2 > 0
+      EXPECT_FALSE(s.within_limits);  // docs/method.md's d2 > 0
       EXPECT_LT(JointDistanceModTwoPi(s.q, q), 1e-9);
     }
   }
