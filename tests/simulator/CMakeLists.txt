@@ -2,7 +2,8 @@
 # behaviour; the render and step benchmarks are built, not run by ctest.
 vsgrasp_test(sim_world_test world_test.cc vsgrasp_sim)
 vsgrasp_test(sim_contact_filter_test contact_filter_test.cc vsgrasp_sim)
-vsgrasp_test(sim_camera_renderer_test camera_renderer_test.cc vsgrasp_sim)
+# Renders marks and reads them back with the detector.
+vsgrasp_test(sim_camera_renderer_test camera_renderer_test.cc vsgrasp_sim vsgrasp_perception)
 vsgrasp_benchmark(sim_render_benchmark render_benchmark.cc vsgrasp_sim_process)
 vsgrasp_benchmark(sim_step_benchmark step_benchmark.cc vsgrasp_sim)
 vsgrasp_test(sim_base_driver_test base_driver_test.cc vsgrasp_sim)

@@ -29,5 +29,5 @@ vsgrasp_test(calibrate_handeye_test calibrate_handeye_test.cc vsgrasp_calibrate_
 add_dependencies(calibrate_handeye_test vsgrasp-calibrate-handeye vsgrasp-sim)
 vsgrasp_test(episode_test episode_test.cc nlohmann_json::nlohmann_json)
 add_dependencies(episode_test vsgrasp-episode vsgrasp-sim vsgrasp-perception vsgrasp-controller vsgrasp-launch)
-vsgrasp_test(mark_cli_test mark_cli_test.cc vsgrasp_mark)
+vsgrasp_test(mark_cli_test mark_cli_test.cc vsgrasp_mark opencv_wechat_qrcode)
 add_dependencies(mark_cli_test vsgrasp-mark)
