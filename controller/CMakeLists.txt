@@ -1,13 +1,29 @@
 # vsgrasp_controller: the phase machine of the switching servo (METHOD §4) and
 # its safety layer. Pure: no LCM, no I/O; stepped by the process below.
+# servo_controller.cc steps one phase object per cycle (phases/, one file per
+# phase) on the shared context (controller_context.cc); safety.cc applies the
+# limits to what the phase asked for.
 vsgrasp_library(vsgrasp_controller
   safety.cc
+  base_motion.cc
   breadcrumbs.cc
+  controller_context.cc
   desired_grasp.cc
+  grasp_planning.cc
   look_and_move.cc
   odometry_calibration.cc
   search_memory.cc
+  servo_config.cc
   servo_controller.cc
+  snapshot.cc
+  target_tracking.cc
+  phases/approach.cc
+  phases/deliver.cc
+  phases/grasp.cc
+  phases/lift.cc
+  phases/look.cc
+  phases/move.cc
+  phases/search.cc
 )
 target_link_libraries(vsgrasp_controller PUBLIC vsgrasp_math)
 

@@ -1,8 +1,10 @@
 #pragma once
 
 // Safety layer of the controller: every command passes through here on its way
-// out, so no phase can command a joint past its position, velocity or
-// acceleration limit, and no NaN or infinity ever reaches a driver.
+// out (ApplySafetyLimits, once per cycle after the phase logic), so no phase
+// can command a joint past its position, velocity or acceleration limit, an
+// e-stop or a failed task stops everything the very cycle it happens, and no
+// NaN or infinity ever reaches a driver.
 //
 // Pure, allocation-free functions; none throws. Units: rad, rad/s, rad/s^2 for
 // the arm; cm, cm/s, cm/s^2 and rad/s, rad/s^2 for the base (the math core's
@@ -11,6 +13,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+
+#include "controller/controller_io.h"
 
 namespace vsgrasp {
 
@@ -95,5 +99,53 @@ inline bool IsStale(std::int64_t now_utime, std::int64_t status_utime, double ma
   if (status_utime < 0) return true;
   return static_cast<double>(now_utime - status_utime) > max_age_s * 1e6;
 }
+
+/// The commands the phase logic asks for in a cycle, before the limits.
+struct MotionCommands {
+  BaseMode base_mode = BaseMode::kVelocity;
+  double v_cm_s = 0.0, w_rad_s = 0.0;
+  std::array<ArmModuleCommandOutput, 3> arm{};
+  GripperCommandOutput gripper;
+};
+
+/// What gates the outputs this cycle.
+struct OutputGate {
+  bool estop = false;    ///< e-stop engaged: base STOP, arm HALT, gripper HALT
+  bool stopped = false;  ///< e-stop or a failed task: base STOP, arm HALT
+  bool hold = false;     ///< a hold reason (stale status or detection): all motion zero
+  bool idle = false;     ///< no active task: all motion zero
+};
+
+/// What the limits carry from one cycle to the next.
+struct SafetyLimitsMemory {
+  /// The previous base command and module velocities (acceleration limits).
+  double prev_v_cm_s = 0.0, prev_w_rad_s = 0.0;
+  std::array<double, 3> prev_arm_v_rad_s{};
+  /// The last gripper command sent, and when.
+  GripperCommandOutput gripper_last;
+  std::int64_t gripper_sent_utime = -1;
+  /// Non-finite values replaced by 0 so far (ServoStatusOutput::sanitized).
+  std::int64_t sanitized = 0;
+};
+
+/// The base, arm and gripper outputs of a cycle of dt_s seconds at now_utime
+/// from the requested commands:
+///   base     STOP when stopped; zero velocity when held or idle; a non-velocity
+///            mode (ENABLE) as is, with zero numbers; else SaturateBase.
+///   arm      HALT when stopped; zero velocity when held or idle (the module
+///            brakes at its own limit); velocity: SaturateModuleVelocity;
+///            position ramp: SaturateModuleTarget, SaturateRampVelocity and
+///            SaturateRampAcceleration; RESET, HOME, HALT, NONE without numbers.
+///   gripper  HALT on an e-stop. A command is sent when it changed; an
+///            unchanged one is repeated (in case it was lost) only every 0.5 s
+///            while the gripper shows no sign of obeying it (not in motion, no
+///            object): a MOVE or GRIP restarts its ramp from where the jaws
+///            are, so a GRIP repeated at 10 Hz never builds up its force. An
+///            e-stop's HALT is repeated at 10 Hz. Otherwise `active` is false.
+/// Every number passes SanitizeFinite. Writes out->base, out->arm, out->gripper.
+void ApplySafetyLimits(const ControllerInputs& in, const MotionCommands& requested,
+                       const OutputGate& gate, const PowercubeLimits& arm_limits,
+                       const BaseLimits& base_limits, double dt_s, std::int64_t now_utime,
+                       SafetyLimitsMemory* memory, ControllerOutputs* out);
 
 }  // namespace vsgrasp

@@ -11,8 +11,10 @@
 
 #include "common/math/approach_law.h"
 #include "common/math/kinematics.h"
+#include "controller/base_motion.h"
 #include "controller/controller_io.h"
 #include "controller/desired_grasp.h"
+#include "controller/look_and_move.h"
 #include "controller/odometry_calibration.h"
 #include "controller/safety.h"
 #include "controller/search_memory.h"
@@ -29,22 +31,6 @@ struct TaughtImage {
   int count = 0;
   std::array<std::int32_t, kMaxMarkPoints> ids{};
   std::array<Eigen::Vector2d, kMaxMarkPoints> normalized{};
-};
-
-/// Gains of the turn / drive / turn base motion on odometry (MOVE, GRASP, DELIVER).
-struct BaseMotionConfig {
-  double turn_gain_per_s = 2.0;
-  double drive_gain_per_s = 1.5;
-  /// Steering while driving: w = heading_gain * heading error + cross_gain * cross-track.
-  double heading_gain_per_s = 2.0;
-  double cross_gain_rad_s_per_cm = 0.05;
-  double max_v_cm_s = 15.0;
-  double max_w_rad_s = 0.6;
-  double yaw_tolerance_rad = 0.002;
-  double position_tolerance_cm = 0.2;
-  /// "At rest": measured speeds below these.
-  double rest_v_cm_s = 0.5;
-  double rest_w_rad_s = 0.01;
 };
 
 /// Simulated robot's hand-eye (simulator/models/robot.xml, camera eye_in_hand):
