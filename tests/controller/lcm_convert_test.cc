@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "controller/driver_bits.h"
 #include "controller/phase.h"
 #include "controller/servo_controller.h"
 #include "vsgrasp_lcm/arm_module_command_t.hpp"
@@ -51,14 +52,13 @@ TEST(LcmConvertTest, EnumValuesAreTheProtocolConstants) {
   EXPECT_EQ(static_cast<int>(BaseMode::kVelocity), B::MODE_VELOCITY);
   EXPECT_EQ(static_cast<int>(BaseMode::kStop), B::MODE_STOP);
   EXPECT_EQ(static_cast<int>(BaseMode::kEnable), B::MODE_ENABLE);
-  // The state bits servo_controller.cc copies.
+  // The bits controller/driver_bits.h copies.
   using S = vsgrasp_lcm::arm_module_status_t;
-  EXPECT_EQ(S::STATE_ERROR, 1);
-  // servo_controller.cc's kFlagBorderCut.
-  EXPECT_EQ(vsgrasp_lcm::mark_detection_t::FLAG_BORDER_CUT, 1);
-  EXPECT_EQ(S::STATE_HOME, 2);
-  EXPECT_EQ(S::STATE_HALT, 4);
-  EXPECT_EQ(S::STATE_MOTION, 0x800);
+  EXPECT_EQ(S::STATE_ERROR, kModuleStateError);
+  EXPECT_EQ(vsgrasp_lcm::mark_detection_t::FLAG_BORDER_CUT, kMarkFlagBorderCut);
+  EXPECT_EQ(S::STATE_HOME, kModuleStateHome);
+  EXPECT_EQ(S::STATE_HALT, kModuleStateHalt);
+  EXPECT_EQ(S::STATE_MOTION, kModuleStateMotion);
   EXPECT_STREQ(ArmErrorName(S::ERROR_TRACKING), "tracking");
   EXPECT_STREQ(ArmErrorName(S::ERROR_COMMUNICATION), "communication");
 }
