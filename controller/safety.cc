@@ -74,20 +74,16 @@ void SaturateBase(double v_cm_s, double w_rad_s, double v_prev_cm_s, double w_pr
   *w_out_rad_s = w;
 }
 
-void ApplySafetyLimits(const ControllerInputs& in, const MotionCommands& requested,
-                       const OutputGate& gate, const PowercubeLimits& arm_limits,
-                       const BaseLimits& base_limits, double dt_s, std::int64_t now_utime,
-                       SafetyLimitsMemory* memory, ControllerOutputs* out) {
-  const bool stopped = gate.stopped;
-  const bool hold = gate.hold;
-  const bool idle = gate.idle;
-  std::int64_t* sanitized = &memory->sanitized;
+namespace {
 
-  // Base.
-  BaseCommandOutput& b = out->base;
-  if (stopped) {
+void LimitBase(const MotionCommands& requested, const OutputGate& gate,
+               const BaseLimits& base_limits, double dt_s, SafetyLimitsMemory* memory,
+               BaseCommandOutput* out) {
+  std::int64_t* sanitized = &memory->sanitized;
+  BaseCommandOutput& b = *out;
+  if (gate.stopped) {
     b = BaseCommandOutput{BaseMode::kStop, 0.0, 0.0};
-  } else if (hold || idle) {
+  } else if (gate.hold || gate.idle) {
     b = BaseCommandOutput{BaseMode::kVelocity, 0.0, 0.0};
   } else if (requested.base_mode != BaseMode::kVelocity) {
     b = BaseCommandOutput{requested.base_mode, 0.0, 0.0};
@@ -101,45 +97,48 @@ void ApplySafetyLimits(const ControllerInputs& in, const MotionCommands& request
   if (b.mode != BaseMode::kVelocity) b.v_cm_s = b.w_rad_s = 0.0;
   memory->prev_v_cm_s = b.v_cm_s;
   memory->prev_w_rad_s = b.w_rad_s;
+}
 
-  // Arm.
-  for (int i = 0; i < 3; ++i) {
-    ArmModuleCommandOutput& a = out->arm[i];
-    const ModuleLimits& lim = arm_limits.modules[i];
-    const double pos = in.arm.modules[i].position_rad;
-    const ArmModuleCommandOutput& want = requested.arm[i];
-    a = ArmModuleCommandOutput{};
-    if (stopped) {
-      a.mode = ArmMode::kHalt;
-    } else if (hold || idle) {
-      a.mode = ArmMode::kVelocity;  // zero: the module brakes at its own limit
-    } else if (want.mode == ArmMode::kVelocity) {
-      a.mode = ArmMode::kVelocity;
-      a.velocity_rad_s = SaturateModuleVelocity(want.velocity_rad_s, memory->prev_arm_v_rad_s[i],
-                                                pos, lim, arm_limits, dt_s);
-    } else if (want.mode == ArmMode::kPositionRamp) {
-      a.mode = ArmMode::kPositionRamp;
-      a.position_rad = SaturateModuleTarget(want.position_rad, pos, lim, arm_limits);
-      a.max_velocity_rad_s = SaturateRampVelocity(want.max_velocity_rad_s, lim, arm_limits);
-      a.max_acceleration_rad_s2 =
-          SaturateRampAcceleration(want.max_acceleration_rad_s2, lim, arm_limits);
-    } else {
-      a.mode = want.mode;  // RESET, HOME, HALT, NONE: no numbers
-    }
-    a.position_rad = SanitizeFinite(a.position_rad, sanitized);
-    a.velocity_rad_s = SanitizeFinite(a.velocity_rad_s, sanitized);
-    a.max_velocity_rad_s = SanitizeFinite(a.max_velocity_rad_s, sanitized);
-    a.max_acceleration_rad_s2 = SanitizeFinite(a.max_acceleration_rad_s2, sanitized);
-    // The next velocity command starts from what the module does now unless
-    // it is already following velocity commands.
-    const double measured = std::isfinite(in.arm.modules[i].velocity_rad_s)
-                                ? in.arm.modules[i].velocity_rad_s : 0.0;
-    memory->prev_arm_v_rad_s[i] =
-        a.mode == ArmMode::kVelocity && !hold && !idle ? a.velocity_rad_s : measured;
+void LimitArmModule(const ArmModuleInput& module, const ArmModuleCommandOutput& want,
+                    const ModuleLimits& lim, const PowercubeLimits& arm_limits,
+                    const OutputGate& gate, double dt_s, double* prev_v_rad_s,
+                    std::int64_t* sanitized, ArmModuleCommandOutput* out) {
+  ArmModuleCommandOutput& a = *out;
+  const double pos = module.position_rad;
+  a = ArmModuleCommandOutput{};
+  if (gate.stopped) {
+    a.mode = ArmMode::kHalt;
+  } else if (gate.hold || gate.idle) {
+    a.mode = ArmMode::kVelocity;  // zero: the module brakes at its own limit
+  } else if (want.mode == ArmMode::kVelocity) {
+    a.mode = ArmMode::kVelocity;
+    a.velocity_rad_s =
+        SaturateModuleVelocity(want.velocity_rad_s, *prev_v_rad_s, pos, lim, arm_limits, dt_s);
+  } else if (want.mode == ArmMode::kPositionRamp) {
+    a.mode = ArmMode::kPositionRamp;
+    a.position_rad = SaturateModuleTarget(want.position_rad, pos, lim, arm_limits);
+    a.max_velocity_rad_s = SaturateRampVelocity(want.max_velocity_rad_s, lim, arm_limits);
+    a.max_acceleration_rad_s2 =
+        SaturateRampAcceleration(want.max_acceleration_rad_s2, lim, arm_limits);
+  } else {
+    a.mode = want.mode;  // RESET, HOME, HALT, NONE: no numbers
   }
+  a.position_rad = SanitizeFinite(a.position_rad, sanitized);
+  a.velocity_rad_s = SanitizeFinite(a.velocity_rad_s, sanitized);
+  a.max_velocity_rad_s = SanitizeFinite(a.max_velocity_rad_s, sanitized);
+  a.max_acceleration_rad_s2 = SanitizeFinite(a.max_acceleration_rad_s2, sanitized);
+  // The next velocity command starts from what the module does now unless
+  // it is already following velocity commands.
+  const double measured = std::isfinite(module.velocity_rad_s) ? module.velocity_rad_s : 0.0;
+  *prev_v_rad_s =
+      a.mode == ArmMode::kVelocity && !gate.hold && !gate.idle ? a.velocity_rad_s : measured;
+}
 
-  // Gripper.
-  GripperCommandOutput g = requested.gripper;
+void GateGripper(const GripperStatusInput& gripper, const GripperCommandOutput& requested,
+                 const OutputGate& gate, std::int64_t now_utime, SafetyLimitsMemory* memory,
+                 GripperCommandOutput* out) {
+  std::int64_t* sanitized = &memory->sanitized;
+  GripperCommandOutput g = requested;
   if (gate.estop) g = GripperCommandOutput{true, GripperMode::kHalt, 0.0, 0.0, 0.0};
   g.width_cm = SanitizeFinite(g.width_cm, sanitized);
   g.speed_cm_s = SanitizeFinite(g.speed_cm_s, sanitized);
@@ -148,7 +147,7 @@ void ApplySafetyLimits(const ControllerInputs& in, const MotionCommands& request
     const GripperCommandOutput& last = memory->gripper_last;
     const bool changed = g.mode != last.mode || g.width_cm != last.width_cm ||
                          g.force_n != last.force_n || !last.active;
-    const bool obeying = (in.gripper.state & kModuleStateMotion) != 0 || in.gripper.object_detected;
+    const bool obeying = (gripper.state & kModuleStateMotion) != 0 || gripper.object_detected;
     const double since_sent_s =
         static_cast<double>(now_utime - memory->gripper_sent_utime) * 1e-6;
     const bool repeat = g.mode == GripperMode::kHalt ? since_sent_s >= 0.1
@@ -160,7 +159,21 @@ void ApplySafetyLimits(const ControllerInputs& in, const MotionCommands& request
       g.active = false;
     }
   }
-  out->gripper = g;
+  *out = g;
+}
+
+}  // namespace
+
+void ApplySafetyLimits(const ControllerInputs& in, const MotionCommands& requested,
+                       const OutputGate& gate, const PowercubeLimits& arm_limits,
+                       const BaseLimits& base_limits, double dt_s, std::int64_t now_utime,
+                       SafetyLimitsMemory* memory, ControllerOutputs* out) {
+  LimitBase(requested, gate, base_limits, dt_s, memory, &out->base);
+  for (int i = 0; i < 3; ++i) {
+    LimitArmModule(in.arm.modules[i], requested.arm[i], arm_limits.modules[i], arm_limits, gate,
+                   dt_s, &memory->prev_arm_v_rad_s[i], &memory->sanitized, &out->arm[i]);
+  }
+  GateGripper(in.gripper, requested.gripper, gate, now_utime, memory, &out->gripper);
 }
 
 }  // namespace vsgrasp

@@ -1,6 +1,7 @@
 #include "controller/phases/approach.h"
 
 #include <cmath>
+#include <cstdint>
 
 #include "common/math/approach_law.h"
 #include "controller/phases/phases.h"
@@ -10,55 +11,68 @@ namespace vsgrasp {
 
 void ApproachPhase::Enter(ControllerContext& ctx) { ctx.clock.EnterPhase(Phase::kApproach); }
 
+namespace {
+
+// The tracked ring as this frame shows it.
+void NoteSighting(const ServoConfig& config, const MarkInput& m, std::int64_t image_utime,
+                  TrackedMark* tracked) {
+  tracked->last_center = m.center_normalized;
+  tracked->last_seen_utime = image_utime;
+  tracked->last_m00_px = m.m00_px;
+  tracked->last_axis_ratio = m.axis_ratio;
+  tracked->last_whole = RingWhollyInView(config, m);
+}
+
+}  // namespace
+
+bool ApproachPhase::FollowRing(ControllerContext& ctx, Phases& phases, const ControllerInputs& in) {
+  const ServoConfig& config = ctx.config;
+  TrackedMark& tracked = ctx.mark;
+  if (!(in.detections.image_utime != tracked.last_frame_utime && in.detections.image_utime >= 0))
+    return true;
+  tracked.last_frame_utime = in.detections.image_utime;
+  bool identified_now = false;
+  int i = FindTarget(ctx, in, &identified_now);
+  if (i >= 0 && !tracked.identified && !identified_now &&
+      in.detections.marks[i].axis_ratio < std::cos(config.oblique_abandon_rad)) {
+    // The undecoded ring is now seen too far off its normal to be the way
+    // in (oblique_candidate_rad): leave it as if it had decoded as another's.
+    Reject(ctx, in, in.detections.marks[i]);
+    tracked.tracked_rejected = true;
+    i = -1;
+  }
+  if (i >= 0) {
+    const MarkInput& m = in.detections.marks[i];
+    if (identified_now && !tracked.identified) {
+      if (!IdentifyTarget(ctx, in, m)) return false;
+    }
+    NoteSighting(config, m, in.detections.image_utime, &tracked);
+  } else if (!tracked.identified && tracked.tracked_rejected) {
+    // The ring being approached decoded as another object's: approach the
+    // largest other candidate in this frame at once, else search, turning
+    // toward the last candidate seen. A rejection is not a loss (it does
+    // not count toward max_search_returns).
+    tracked.tracking = false;
+    ctx.search.have_aim = false;  // any ring in this frame will do
+    const int j = FindTarget(ctx, in, &identified_now);
+    if (j < 0) {
+      phases.search.SearchOn(ctx);
+      return false;
+    }
+    const MarkInput& m = in.detections.marks[j];
+    if (identified_now && !IdentifyTarget(ctx, in, m)) return false;
+    tracked.tracking = true;
+    NoteSighting(config, m, in.detections.image_utime, &tracked);
+  }
+  return true;
+}
+
 void ApproachPhase::Step(ControllerContext& ctx, Phases& phases, const ControllerInputs& in) {
   const ServoConfig& config = ctx.config;
   TrackedMark& tracked = ctx.mark;
   CycleCommands& cmd_out = ctx.commands;
   const double age_s = ctx.clock.Elapsed(in.detections.image_utime);
-  if (in.detections.image_utime != tracked.last_frame_utime && in.detections.image_utime >= 0) {
-    tracked.last_frame_utime = in.detections.image_utime;
-    bool identified_now = false;
-    int i = FindTarget(ctx, in, &identified_now);
-    if (i >= 0 && !tracked.identified && !identified_now &&
-        in.detections.marks[i].axis_ratio < std::cos(config.oblique_abandon_rad)) {
-      // The undecoded ring is now seen too far off its normal to be the way
-      // in (oblique_candidate_rad): leave it as if it had decoded as another's.
-      Reject(ctx, in, in.detections.marks[i]);
-      tracked.tracked_rejected = true;
-      i = -1;
-    }
-    if (i >= 0) {
-      const MarkInput& m = in.detections.marks[i];
-      if (identified_now && !tracked.identified) {
-        if (!IdentifyTarget(ctx, in, m)) return;
-      }
-      tracked.last_center = m.center_normalized;
-      tracked.last_seen_utime = in.detections.image_utime;
-      tracked.last_m00_px = m.m00_px;
-      tracked.last_axis_ratio = m.axis_ratio;
-      tracked.last_whole = RingWhollyInView(config, m);
-    } else if (!tracked.identified && tracked.tracked_rejected) {
-      // The ring being approached decoded as another object's: approach the
-      // largest other candidate in this frame at once, else search, turning
-      // toward the last candidate seen. A rejection is not a loss (it does
-      // not count toward max_search_returns).
-      tracked.tracking = false;
-      ctx.search.have_aim = false;  // any ring in this frame will do
-      const int j = FindTarget(ctx, in, &identified_now);
-      if (j < 0) {
-        phases.search.SearchOn(ctx);
-        return;
-      }
-      const MarkInput& m = in.detections.marks[j];
-      if (identified_now && !IdentifyTarget(ctx, in, m)) return;
-      tracked.tracking = true;
-      tracked.last_center = m.center_normalized;
-      tracked.last_seen_utime = in.detections.image_utime;
-      tracked.last_m00_px = m.m00_px;
-      tracked.last_axis_ratio = m.axis_ratio;
-      tracked.last_whole = RingWhollyInView(config, m);
-    }
-  }
+  if (!FollowRing(ctx, phases, in)) return;
   if (ctx.clock.Elapsed(tracked.last_seen_utime) > config.lost_timeout_s) {
     ++ctx.search.search_attempts;
     if (ctx.search.search_attempts > config.max_search_returns) {

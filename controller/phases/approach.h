@@ -33,6 +33,11 @@ class ApproachPhase {
   bool RecoverFromBumper(ControllerContext& ctx, Phases& phases, const ControllerInputs& in);
 
  private:
+  /// Looks at a new frame: follows the tracked ring (identifying the target
+  /// when it decodes), or, the ring rejected, takes another in view or goes
+  /// back to SEARCH. False when the phase was left (SEARCH or FAILED).
+  bool FollowRing(ControllerContext& ctx, Phases& phases, const ControllerInputs& in);
+
   MarkInput blocked_ring_;  // scratch for RecoverFromBumper (a member: ~5 KB)
 };
 
