@@ -4,11 +4,10 @@
 // (cm), and the way back along it. Pure: no I/O, fixed size, no heap.
 //
 // Why: the robot has no map. The only floor it knows to be free is the floor
-// it has driven over. DELIVER used to turn in place beside the table it had
-// just grasped from and drive straight to the delivery pose: a corner of the
-// base swept into the table (campaign seed 2029 trial 19), or the straight
-// line crossed furniture. Retracing the path (reversing along it, so there is
-// no turn in place until the start, where the survey turn showed there is
+// it has driven over. Turning in place beside the table just grasped from can
+// sweep a corner of the base into it, and a straight line to the delivery
+// pose can cross furniture. Retracing the path (reversing along it, so there
+// is no turn in place until the start, where the survey turn showed there is
 // room) only crosses floor already crossed.
 
 #include <array>

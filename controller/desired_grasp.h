@@ -1,9 +1,9 @@
 #pragma once
 
 // The desired grasp and the desired image features, derived from the mark's
-// payload and geometry so that no teaching step is needed (issue 5; the
-// reference taught a desired image instead, which remains an option:
-// TaughtImage in servo_controller.h).
+// payload and geometry so that no teaching step is needed (the reference
+// taught a desired image instead, which remains an option: TaughtImage in
+// servo_config.h).
 //
 // Frames.
 //   {m}  the mark: origin at the ring centre, x right and y down as printed
@@ -160,10 +160,10 @@ struct GraspConfig {
   double refine_pitch_step_rad = 2.5 * 3.14159265358979323846 / 180.0;
   /// The ring must project at least this far inside the image at c* (the
   /// standoff grows until it does). The pre-grasp is reached on odometry and
-  /// misses c* by up to a few cm and degrees; with 4 px the ring of a camera-
-  /// rolled style sat at the image's edge there, cut, its code unread, and no
-  /// turn of the base brings back a ring cut at the top or bottom of the world
-  /// (campaign seed 2032 trial 11). The cost: above ~50 cm no straight
+  /// misses c* by up to a few cm and degrees; with a margin of a few px the
+  /// ring of a camera-rolled style can sit at the image's edge there, cut, its
+  /// code unread, and no turn of the base brings back a ring cut at the top or
+  /// bottom of the world. The cost: above ~50 cm no straight
   /// insertion keeps 40 px, and SelectGraspStyle turns at the pre-grasp there.
   double image_margin_px = 40.0;
 };

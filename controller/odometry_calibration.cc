@@ -106,9 +106,9 @@ bool TurnSurvey::AddFrame(double raw_yaw, const SurveyRing* rings, int count) {
   count = std::max(0, std::min(count, kMaxRings));
   if (num_recent_ > 0 && raw_yaw != recent_[0].raw_yaw) {
     for (int i = 0; i < count && !done_; ++i) {
-      // The ring in the previous frame, else (the detector missed it there:
-      // campaign seed 2033 trial 38 lost both crossings of the only ring that
-      // came round so) in the one before.
+      // The ring in the previous frame, else (the detector missed it there,
+      // which can lose both crossings of the only ring that comes round) in
+      // the one before.
       for (int back = 0; back < num_recent_; ++back) {
         const Frame& from = recent_[back];
         const int j = MatchRing(rings[i], raw_yaw, from);

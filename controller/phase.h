@@ -1,6 +1,6 @@
 #pragma once
 
-// The phases of the switching servo (METHOD §4, issue 5). The numeric values are
+// The phases of the switching servo (METHOD §4). The numeric values are
 // the protocol's servo_status_t.PHASE_* constants, so the shell copies them
 // through; tests/controller/lcm_convert_test.cc checks that they agree.
 

@@ -8,9 +8,8 @@
 //
 // Why it exists: an undecoded ring is approached to read its code. When it is
 // another object's, the requested mark may stand a table's width from it, and
-// from there below the camera's view (campaign seed 2029: the robot drove to
-// the book on the shelf, read "Sb1", and turned in place beside the coffee
-// table for 40 s without seeing the cup on it). The rings seen from where
+// from there below the camera's view: turning in place beside that ring finds
+// nothing. The rings seen from where
 // SEARCH began, the vantage point, say which ring to look at next and from
 // where: the controller drives back there and turns toward it.
 
@@ -70,12 +69,12 @@ class SearchMemory {
   /// radius_cm, scaled by the range there over the estimated one, of a point of
   /// the segment: a cone about the first view, so that from near where it was
   /// first seen the test is one of direction (rays from one place all meet at
-  /// it, and a neighbouring ring's would cross the segment's near end). A decoded mark's depth comes from its printed
-  /// diameter (~10-20 %); an undecoded ring's from an assumed one, and it may
-  /// be seen obliquely, its area shrunk by the cosine (~50 %). Compared as a
-  /// point, the estimate seen from elsewhere missed: campaign seed 2031 trial
-  /// 2 approached the book on the shelf twice, its blocked ring remembered
-  /// 0.4 m beyond it and the ray from the vantage point passing 10 cm below.
+  /// it, and a neighbouring ring's would cross the segment's near end). A
+  /// decoded mark's depth comes from its printed diameter (~10-20 %); an
+  /// undecoded ring's from an assumed one, and it may be seen obliquely, its
+  /// area shrunk by the cosine (~50 %). Compared as a point, an estimate tens
+  /// of cm off in depth is missed by a ray from elsewhere that passes a few
+  /// cm beside it.
   /// The oldest entry goes once the list is full; every candidate whose
   /// viewing ray passes within `radius_cm` of the estimate is dropped.
   void Reject(const Eigen::Vector3d& odom_p_cm, double radius_cm,

@@ -79,10 +79,9 @@ struct ServoConfig {
   /// Every later turn in place of SEARCH (kTurn) measures the yaw scale again
   /// the same way, and a larger one than held by resurvey_min_gain replaces
   /// it: an obstruction only takes turn away, and a survey the arm brushed
-  /// furniture in measured low. (Campaign seed 2031 trial 2: stalled for 4 s
-  /// of the survey, k 0.840 where the tracks' slip gave 0.941 in every later
-  /// turn; each revolution then rotated the odometry frame by ~35 deg, SEARCH's
-  /// memory with it, and the rejected book was approached three times.)
+  /// furniture in measured low. A scale measured low rotates the odometry
+  /// frame, and SEARCH's memory with it, by the shortfall at every revolution,
+  /// so remembered marks are looked for where they are not.
   bool resurvey_turns = true;
   double resurvey_min_gain = 0.01;
   TurnSurveyOptions survey;
@@ -90,8 +89,8 @@ struct ServoConfig {
   /// with theta5 = 0), so the camera, tilted 5 deg down from z_E
   /// (DefaultEeTCam), looks from about 44 cm up over +10..-21 deg: marks on a
   /// coffee table or shelf 1-3 m away (label heights 0.4-0.7 m) and on the
-  /// floor from 1.5 m lie in view. (Pitched 10 deg further down, the top of
-  /// the image was level with the camera: the marks above it went unseen.)
+  /// floor from 1.5 m lie in view. Pitched further down, the top of the image
+  /// comes level with the camera and marks above it go unseen.
   Eigen::Vector3d search_arm_rad = Eigen::Vector3d(0.9, 0.0, 0.9 - M_PI / 2);
 
   // APPROACH.
@@ -106,8 +105,8 @@ struct ServoConfig {
   /// An undecoded ring seen more than this far off its normal (outer ellipse
   /// axis ratio below its cosine) is approached only when no other ring is in
   /// view: driving straight at it keeps that angle all the way in (the eye-
-  /// fixed law holds the bearing), which is how the robot drove into the
-  /// coffee table on its way to the book on the shelf, seen at ~60 deg.
+  /// fixed law holds the bearing), and a ring on a shelf seen that obliquely
+  /// leads the base into the furniture in front of it.
   double oblique_candidate_rad = 50.0 * M_PI / 180.0;
   /// An undecoded ring being approached that comes to be seen more than this
   /// far off its normal (the base curved onto its side) is left, and
@@ -119,14 +118,14 @@ struct ServoConfig {
   /// is remembered like a rejected mark, and SEARCH goes on. So is one while
   /// SEARCH turns in place (a corner of the base swept into the table): move
   /// backoff_cm away from it (back from a front contact, forward from a rear
-  /// one) and turn the other way. At most max_bumper_recoveries times per task;
-  /// So is a front contact while MOVE drives to the pre-grasp (turning in
+  /// one) and turn the other way. So is a front contact while MOVE drives to
+  /// the pre-grasp (turning in
   /// place beside the table swept a corner of the base into it): the base
   /// backs off backoff_cm and plans the motion again from there, through the
   /// point move_via_back_cm behind the pre-grasp (turning there, away from
   /// the table, and driving straight in) unless that turns
-  /// move_via_recovery_extra_rad more than the direct way.
-  /// Any other contact fails the task.
+  /// move_via_recovery_extra_rad more than the direct way. At most
+  /// max_bumper_recoveries times per task; any other contact fails the task.
   int max_bumper_recoveries = 3;
   double backoff_cm = 15.0;
   /// A held arm pushed off its position by more than this while SEARCH turns
@@ -134,13 +133,12 @@ struct ServoConfig {
   /// gripper, ~48 cm out in the search posture, swept into a wall the base
   /// clears (no bumper sees it). It counts against max_bumper_recoveries and
   /// is recovered from in the same way (back off, turn the other way, a
-  /// survey over again). Unnoticed, the tracks went on turning while the base
-  /// stalled: campaign seed 2033 trials 30, 37, 78, 85, 94 lost 29-138 deg of
-  /// heading that no later correction sees (the survey re-bases the yaw from
-  /// its start, or measured its scale across the stall), and released the
-  /// object that far from the delivery pose. There the held modules moved
-  /// 10-12 mrad in the contact and < 0.01 mrad in every other turn; <= 0
-  /// disables the check.
+  /// survey over again). Unnoticed, the tracks go on turning while the base
+  /// stalls, and the heading lost (tens of degrees) is one no later
+  /// correction sees (the survey re-bases the yaw from its start, or measures
+  /// its scale across the stall): the object is released that far from the
+  /// delivery pose. In the simulation the held modules move ~10 mrad in such a
+  /// contact and < 0.01 mrad in a free turn; <= 0 disables the check.
   double arm_contact_rad = 0.004;
   double backoff_timeout_s = 10.0;
   /// After a ring turns out to be another object's (or unreachable), or a
@@ -190,17 +188,16 @@ struct ServoConfig {
   double correction_tolerance_cm = 0.5;
   double correction_tolerance_rad = 0.02;
   /// MOVE drives an IK answer (theta1, d2, theta3) as FewestTurns does: a goal
-  /// behind the base is reached by reversing instead of two turns of ~pi. A track's slip makes the turns the
-  /// least accurate part of a move on odometry (campaign seed 2031 trial 2: a
-  /// 167 deg turn there and back, on a yaw scale the survey had measured 10 %
-  /// off, left the camera 5 cm and 17 deg from c*, the mark out of view).
+  /// behind the base is reached by reversing instead of two turns of ~pi. A
+  /// track's slip makes the turns the least accurate part of a move on
+  /// odometry: a turn of ~pi there and back on a yaw scale 10 % off leaves the
+  /// camera cm and tens of degrees from c*, the mark out of view.
   bool move_may_reverse = true;
   /// MOVE's motions to the pre-grasp (the first and each correction) take
   /// RouteWithFewestTurns with this back_cm (0: the direct move always) and
-  /// min_saving_rad. Campaign seed 2032 trial 0: three lateral corrections of
-  /// 1-3 cm, each a turn of ~85 deg there and back, left the camera 2.5 cm
-  /// from c*; trial 18: a 60 deg turn in place beside the table ran the
-  /// base's corner into it.
+  /// min_saving_rad. A lateral correction of a few cm the direct way is a
+  /// turn of ~85 deg there and back, each adding the tracks' slip, and a turn
+  /// in place beside the table can sweep the base's corner into it.
   double move_via_back_cm = 20.0;
   double move_via_min_saving_rad = 0.2;
   double move_via_recovery_extra_rad = 1.0;
@@ -213,9 +210,9 @@ struct ServoConfig {
   /// without a view closed the gripper on nothing). The defaults reach +-0.51
   /// rad, more than the image's half width (0.37 rad), in ~25 s. Why back off
   /// first: at the pre-grasp the mark is 20-30 cm from the camera, which the
-  /// arm holds ~50 cm ahead of the turning axis; a mark 11 cm beside its
-  /// place (campaign seed 2032 trial 7) stayed out of view with the base
-  /// turned 34 deg toward it, and is in view 15 cm further back.
+  /// arm holds ~50 cm ahead of the turning axis; a mark ~10 cm beside its
+  /// place can stay out of view with the base turned 30-odd deg toward it,
+  /// and is in view 15 cm further back.
   double verify_backoff_cm = 15.0;
   /// The verification takes the mark's plane from its own view when the
   /// payload gives the printed diameter (PlaneFromMetricHomography): no
