@@ -34,12 +34,13 @@ struct Unicycle {
 };
 
 // Tracks `goal` until reached (at most max_s); records the legs seen in order.
-bool Drive(BaseGoal* goal, Unicycle* base, const BaseMotionConfig& c, std::vector<BaseGoal::Leg>* legs,
-           double max_s = 120.0) {
+bool Drive(BaseGoal* goal, Unicycle* base, const BaseMotionConfig& c,
+           std::vector<BaseGoal::Leg>* legs, double max_s = 120.0) {
   for (int k = 0; k < static_cast<int>(max_s / kDt); ++k) {
     double v = 1e9, w = 1e9;
     const bool reached = goal->Track(base->pose, base->AtRest(c), c, &v, &w);
-    if (legs != nullptr && (legs->empty() || legs->back() != goal->leg())) legs->push_back(goal->leg());
+    if (legs != nullptr && (legs->empty() || legs->back() != goal->leg()))
+      legs->push_back(goal->leg());
     if (reached) {
       EXPECT_EQ(v, 0.0);
       EXPECT_EQ(w, 0.0);
