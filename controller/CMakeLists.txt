@@ -1,4 +1,4 @@
-# vsgrasp_controller: the phase machine of the switching servo (METHOD §4) and
+# vsgrasp_controller: the phase machine of the switching servo (docs/method.md §4) and
 # its safety layer. Pure: no LCM, no I/O; stepped by the process below.
 # servo_controller.cc steps one phase object per cycle (phases/, one file per
 # phase) on the shared context (controller_context.cc); safety.cc applies the

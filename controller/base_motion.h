@@ -1,6 +1,6 @@
 #pragma once
 
-// The base's share of the generalized manipulator (METHOD §2's joints theta1,
+// The base's share of the generalized manipulator (docs/method.md §2's joints theta1,
 // d2, theta3) driven on odometry: route planning (which turn / drive / turn
 // reaches an end pose with the least turning) and the goal tracker that MOVE,
 // GRASP, DELIVER and SEARCH's back-offs and returns drive with.
@@ -17,7 +17,7 @@
 
 namespace vsgrasp {
 
-/// A base motion of the generalized manipulator (METHOD §2's theta1, d2,
+/// A base motion of the generalized manipulator (docs/method.md §2's theta1, d2,
 /// theta3): turn theta1 in place, drive d2 cm (negative: in reverse), turn
 /// theta3.
 struct BaseMove {

@@ -154,7 +154,7 @@ struct GraspPlan {
   DesiredGrasp desired;
   Transform odom_T_ee_pregrasp = Transform::Identity();
   Transform odom_T_ee_grasp = Transform::Identity();
-  /// LOOK's second view c' (METHOD §4.2) and the mark's plane in it.
+  /// LOOK's second view c' (docs/method.md §4.2) and the mark's plane in it.
   Transform odom_T_cam_prime = Transform::Identity();
   Plane plane_in_cam_prime;
   /// The camera's last measured error to c* (-1: none yet this task).
@@ -167,7 +167,7 @@ struct GraspPlan {
 /// (ApplySafetyLimits, safety.h). BeginCycle zeroes the motion commands; of
 /// the gripper's, only `active` is cleared (the rest keeps the last command).
 struct CycleCommands : MotionCommands {
-  /// The generalized joint rates of the approach law (METHOD §4.1).
+  /// The generalized joint rates of the approach law (docs/method.md §4.1).
   Eigen::Matrix<double, 6, 1> joint_rates = Eigen::Matrix<double, 6, 1>::Zero();
   /// Why the outputs are held at zero this cycle ("" when not).
   const char* hold_reason = "";
@@ -183,7 +183,7 @@ struct CycleCommands : MotionCommands {
   void ArmHold() { ArmVelocity(Eigen::Vector3d::Zero()); }
 };
 
-/// Scratch for METHOD §4.2, held so that a cycle never allocates (~5 KB).
+/// Scratch for docs/method.md §4.2, held so that a cycle never allocates (~5 KB).
 struct PlanningScratch {
   Correspondences correspondences;
   std::array<Eigen::Vector2d, kMaxMarkPoints> mark_cm{};

@@ -8,7 +8,7 @@
 // Capacities (documented caps; the shell drops and counts what exceeds them):
 //   kMaxMarks       marks per detection frame,
 //   kMaxMarkPoints  identified points per mark (QR corners, finder centres and
-//                   as many module-grid points as fit; METHOD §4.2 needs >= 4).
+//                   as many module-grid points as fit; docs/method.md §4.2 needs >= 4).
 
 #include <array>
 #include <cstdint>

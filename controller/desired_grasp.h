@@ -10,7 +10,7 @@
 //        (mark_point_t.mark_mm's axes), z = x cross y INTO the label, as the
 //        simulator's ground truth (object_state_t.world_T_mark) publishes it.
 //        A point (x, y) mm on the print is (x/10, y/10, 0) cm in {m}.
-//   {E}  METHOD §2's tool frame: z_E the approach direction, the jaws close
+//   {E}  docs/method.md §2's tool frame: z_E the approach direction, the jaws close
 //        along x_E, origin at the grasp centre (TCP).
 //   {c*} the desired camera pose, c* = E_pre ee_T_cam, with E_pre the
 //        pre-grasp: the grasp pose backed off by standoff_cm horizontally,
@@ -44,7 +44,7 @@
 //
 // Only front grasps (operation orientation 'f') are implemented: for 'a', 'b',
 // 'l', 'r' the camera at c* would see the (front) mark edge-on or from behind,
-// where METHOD §4.2's homography is degenerate. MakeDesiredGrasp says so in its
+// where docs/method.md §4.2's homography is degenerate. MakeDesiredGrasp says so in its
 // reason instead of guessing.
 //
 // Every function here runs once per task (not per cycle) but still allocates
@@ -63,7 +63,7 @@
 namespace vsgrasp {
 
 /// Pinhole intrinsics (no distortion: the simulator's camera is ideal). Defaults:
-/// METHOD §5's K at 640 x 480, which the simulator reproduces.
+/// docs/method.md §5's K at 640 x 480, which the simulator reproduces.
 struct CameraIntrinsics {
   double fx = 816.09924;
   double fy = 800.56461;
@@ -213,7 +213,7 @@ double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
                          const CameraIntrinsics& K, double margin_px, bool* in_view);
 
 /// Depth (cm) of a mark of outer diameter `diameter_mm` whose ring covers
-/// `area_px` px^2: m00 = pi (R^2 - (0.8 R)^2) fx fy cos(tilt) / Z^2 (METHOD §1's
+/// `area_px` px^2: m00 = pi (R^2 - (0.8 R)^2) fx fy cos(tilt) / Z^2 (docs/method.md §1's
 /// ring, small against Z). cos_tilt 1 is fronto-parallel. area_px > 0.
 double RingDepthFromAreaCm(double diameter_mm, double area_px, const CameraIntrinsics& K,
                            double cos_tilt = 1.0);

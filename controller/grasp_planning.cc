@@ -96,7 +96,7 @@ bool PlanFromView(ControllerContext& ctx, const ControllerInputs& in, const Snap
   if (!ComputeDesiredPose(ctx, view, plane_in_view, plan.desired, &cam_star_T_view)) return false;
   plan.cam_error_cm = cam_star_T_view.translation().norm();
   plan.cam_error_rad = RotationAngleBetween(Eigen::Matrix3d::Identity(), cam_star_T_view.linear());
-  // 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (METHOD §4.2), in the odometry frame;
+  // 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (docs/method.md §4.2), in the odometry frame;
   // the mark's pose follows from the pre-grasp's place in the mark frame.
   const Transform odom_T_mark_measured =
       BaseTEeStarFromCameraPose(odom_T_ee_view, ee_T_cam, cam_star_T_view) *

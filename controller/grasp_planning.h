@@ -1,12 +1,12 @@
 #pragma once
 
-// Grasp planning for METHOD §4.2: from a view of the mark (a snapshot and the
+// Grasp planning for docs/method.md §4.2: from a view of the mark (a snapshot and the
 // mark's plane in its camera frame) to the camera's desired pose c* (step 2),
 // the mark's pose in the odometry frame, the grasp style, and the motions to
 // the pre-grasp and grasp poses (IK from the current base pose: the base's
 // turn / drive / turn as base_goal, theta4..6 as arm_target_rad).
 //
-//   0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1      (METHOD §4.2)
+//   0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1      (docs/method.md §4.2)
 //
 // Poses are in the corrected odometry frame (odom_T_*), cm and rad. Each
 // planner writes a one-line reason into ctx.reason and returns false when it
@@ -41,13 +41,13 @@ bool PlanMotionTo(ControllerContext& ctx, const ControllerInputs& in,
 /// False when fewer than min_points have a place on the print.
 bool PlaneFromSnapshot(ControllerContext& ctx, const Snapshot& snap, Plane* plane_in_cam);
 
-/// METHOD §4.2 step 2: the pose of the snapshot's camera relative to c* from
+/// docs/method.md §4.2 step 2: the pose of the snapshot's camera relative to c* from
 /// its points and the mark's plane (the solver's EstimatePose), against the
 /// desired grasp's (or the taught image's) points.
 bool ComputeDesiredPose(ControllerContext& ctx, const Snapshot& snap, const Plane& plane_in_cam,
                         const DesiredGrasp& grasp, Transform* cam_star_T_cam);
 
-/// METHOD §4.2 step 2 from a view, then the mark pose it measures (upright:
+/// docs/method.md §4.2 step 2 from a view, then the mark pose it measures (upright:
 /// the object model's face is vertical, desired_grasp.h), and PlanForMark.
 /// Sets the camera's error to c* (GraspPlan::cam_error_*).
 bool PlanFromView(ControllerContext& ctx, const ControllerInputs& in, const Snapshot& view,

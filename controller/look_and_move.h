@@ -1,6 +1,6 @@
 #pragma once
 
-// The look-and-move computation of METHOD §4.2 behind an interface, so the
+// The look-and-move computation of docs/method.md §4.2 behind an interface, so the
 // phase machine can be tested with a fake and run with the homography method
 // (HomographyLookAndMove, on common/math/homography.h).
 //
@@ -51,13 +51,13 @@ class LookAndMoveSolver {
  public:
   virtual ~LookAndMoveSolver() = default;
 
-  /// METHOD §4.2 step 1: the mark's plane in {c'} from points at {c} (from) and
+  /// docs/method.md §4.2 step 1: the mark's plane in {c'} from points at {c} (from) and
   /// {c'} (to) and the known motion c'T_c.
   virtual LookStatus EstimatePlane(const Correspondences& cam_to_cam_prime,
                                    const Transform& cam_prime_T_cam,
                                    Plane* plane_in_cam_prime) = 0;
 
-  /// METHOD §4.2 step 2: c*T_c' from points at {c'} (from) and the desired image
+  /// docs/method.md §4.2 step 2: c*T_c' from points at {c'} (from) and the desired image
   /// (to), and the plane in {c'}.
   virtual LookStatus EstimatePose(const Correspondences& cam_prime_to_desired,
                                   const Plane& plane_in_cam_prime,
@@ -74,7 +74,7 @@ struct HomographyLookAndMoveOptions {
   }();
 };
 
-/// METHOD §4.2 on common/math/homography.h: DLT (or RANSAC) homographies of
+/// docs/method.md §4.2 on common/math/homography.h: DLT (or RANSAC) homographies of
 /// normalized points, PlaneFromKnownMotion, PoseFromHomographyAndPlane.
 class HomographyLookAndMove final : public LookAndMoveSolver {
  public:
@@ -102,7 +102,7 @@ class HomographyLookAndMove final : public LookAndMoveSolver {
 };
 
 /// The plane {n^T X + d = 0} of frame a, expressed in frame b: n_b = R n_a,
-/// d_b = d_a - n_b^T t for b_T_a = [R t] (the same rule METHOD's step 1 uses
+/// d_b = d_a - n_b^T t for b_T_a = [R t] (the same rule docs/method.md's step 1 uses
 /// for n', d').
 Plane TransformPlane(const Transform& b_T_a, const Plane& plane_in_a);
 

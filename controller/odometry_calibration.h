@@ -7,7 +7,7 @@
 // sideways in a turn: 2-10 % on the simulated floor, more on carpet), and its
 // driver integrates the tracks. Every turn on odometry then falls short by
 // that fraction: a 180 degree turn by 5 % is 9 degrees, and 2 m driven on the
-// wrong heading ends 30 cm beside the delivery pose; the MOVE of METHOD §4.2
+// wrong heading ends 30 cm beside the delivery pose; the MOVE of docs/method.md §4.2
 // (turn theta1, drive d2, turn theta3 on odometry) leaves the camera 3-8 cm
 // from c*. A gyro would fix it; the Grandar AS-RF has none documented
 // (HARDWARE.md), so the controller measures the yaw scale itself:

@@ -1,6 +1,6 @@
 #pragma once
 
-// The phases of the switching servo (METHOD §4). The numeric values are
+// The phases of the switching servo (docs/method.md §4). The numeric values are
 // the protocol's servo_status_t.PHASE_* constants, so the shell copies them
 // through; tests/controller/lcm_convert_test.cc checks that they agree.
 
@@ -11,7 +11,7 @@ namespace vsgrasp {
 enum class Phase : std::int8_t {
   kIdle = 0,      ///< no task: zero commands
   kSearch = 1,    ///< prepare (home, enable), then turn in place until the mark is seen
-  kApproach = 2,  ///< METHOD §4.1 eye-fixed approach, until m00 >= alpha m00*
+  kApproach = 2,  ///< docs/method.md §4.1 eye-fixed approach, until m00 >= alpha m00*
   kLook = 3,      ///< the known arm movement q_c -> q_c' and the two snapshots
   kMove = 4,      ///< base turns theta1, drives d2, turns theta3; arm ramps to theta4..6
   kGrasp = 5,     ///< open to the payload's size, insert from the pre-grasp, close

@@ -41,7 +41,7 @@ struct ServoConfig {
   double rate_hz = 100.0;
   CameraIntrinsics camera;
   Transform ee_T_cam = DefaultEeTCam();
-  /// METHOD §5's gains (approach_law.h documents their units).
+  /// docs/method.md §5's gains (approach_law.h documents their units).
   ApproachGains gains;
   /// Z* for the depth estimate: true takes it from the desired grasp (known
   /// geometry), false uses gains.desired_depth_cm (the reference's guess, 25 cm).
@@ -169,7 +169,7 @@ struct ServoConfig {
   Eigen::Vector3d look_delta_alt_rad = Eigen::Vector3d(0.0, 0.25, 0.0);
   double settle_s = 0.3;
   /// Frames averaged per snapshot: pixel noise drops by sqrt(frames), and the
-  /// tilt of a small mark is what noise hurts most in METHOD §4.2.
+  /// tilt of a small mark is what noise hurts most in docs/method.md §4.2.
   int snapshot_frames = 8;
   int min_points = 6;
   double look_timeout_s = 15.0;
@@ -220,7 +220,7 @@ struct ServoConfig {
   bool verify_plane_from_view = true;
   /// LOOK likewise takes the plane from its second view alone, when the
   /// payload gives the printed diameter, instead of from the two views and the
-  /// arm's movement between them (METHOD §4.2 step 1, the reference's way).
+  /// arm's movement between them (docs/method.md §4.2 step 1, the reference's way).
   bool look_plane_from_view = true;
   double verify_look_s = 3.0;
   int verify_sweep_steps = 3;

@@ -1,6 +1,6 @@
 #pragma once
 
-// The switching visual servo of METHOD §4 as a phase machine, stepped once per
+// The switching visual servo of docs/method.md §4 as a phase machine, stepped once per
 // control cycle with plain inputs (controller_io.h) and returning plain
 // outputs. No LCM, no I/O, no heap allocation inside Step (everything is
 // preallocated; detections and points live in fixed-size arrays). Step never
@@ -27,13 +27,13 @@
 //             decode only from close by); a decoded mark of another object is
 //             remembered by its position and ignored, and SEARCH drives back to
 //             where it began (the vantage point) to look at the next ring.
-//   APPROACH  METHOD §4.1 (ComputeUnicycleApproach) toward the desired features
+//   APPROACH  docs/method.md §4.1 (ComputeUnicycleApproach) toward the desired features
 //             of DesiredGrasp (desired_grasp.h) or a taught image, until
 //             m00 >= alpha m00* on an identified mark. A mark unseen for
 //             lost_timeout_s goes back to SEARCH, at most max_search_returns times.
 //   LOOK      base still; snapshot 1; the known arm movement q_c -> q_c'
 //             (look_delta_rad, sign chosen to keep the mark in view); snapshot 2;
-//             METHOD §4.2 steps 1 and 2 through a LookAndMoveSolver (step 1's
+//             docs/method.md §4.2 steps 1 and 2 through a LookAndMoveSolver (step 1's
 //             plane from snapshot 2 alone when the printed size is known:
 //             look_plane_from_view).
 //   MOVE      IK (InverseKinematics + SelectSolution) of the pre-grasp pose from

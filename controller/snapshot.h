@@ -1,6 +1,6 @@
 #pragma once
 
-// A snapshot of the mark for METHOD §4.2: the target's identified points
+// A snapshot of the mark for docs/method.md §4.2: the target's identified points
 // averaged over snapshot_frames frames of a robot at rest, with the base pose
 // (odometry frame) and arm joints they were taken at. LOOK takes two (before
 // and after the known arm movement), MOVE one per verification.

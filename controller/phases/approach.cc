@@ -134,7 +134,7 @@ void ApproachPhase::Step(ControllerContext& ctx, Phases& phases, const Controlle
     return;
   }
   tracked.law_failing_since_utime = -1;
-  // METHOD §4.1 switches on the area alone; LOOK also needs the whole mark in
+  // docs/method.md §4.1 switches on the area alone; LOOK also needs the whole mark in
   // the image (its snapshots take the mark's points), so with the ring cut by
   // the border the law goes on: e2 >= 0 drives the base back a little while
   // the arm centres the ring.

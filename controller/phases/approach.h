@@ -1,6 +1,6 @@
 #pragma once
 
-// APPROACH (METHOD §4.1): the eye-fixed approach. Each cycle the unicycle
+// APPROACH (docs/method.md §4.1): the eye-fixed approach. Each cycle the unicycle
 // approach law (ComputeUnicycleApproach, common/math/approach_law.h) drives
 // the base (v cm/s, w rad/s) and the arm (theta4..6 rad/s) toward the desired
 // features (DesiredGrasp's, or a taught image's): the ring's centre e1 and

@@ -84,7 +84,7 @@ void LookPhase::Step(ControllerContext& ctx, Phases& phases, const ControllerInp
 }
 
 // Of +delta and -delta, scaled by 1, 1/2 or 1/4 (largest first: the baseline
-// is what makes METHOD §4.2 step 1 well conditioned), the one that keeps the
+// is what makes docs/method.md §4.2 step 1 well conditioned), the one that keeps the
 // whole ring in the image, predicted at the depth estimate; between the signs,
 // the one that leaves the ring nearer the image centre; moves that lower the
 // gripper only when no other keeps the ring in view.

@@ -1,6 +1,6 @@
 #pragma once
 
-// LOOK (METHOD §4.2 steps 1 and 2): with the base still, a snapshot of the
+// LOOK (docs/method.md §4.2 steps 1 and 2): with the base still, a snapshot of the
 // mark (view c), the known arm movement q_c -> q_c' (look_delta_rad, or
 // look_delta_alt_rad; sign and scale chosen to keep the ring in view), a
 // second snapshot (view c'); then the mark's plane in c' (step 1: from the two
@@ -51,7 +51,7 @@ class LookPhase {
   /// Chooses the known movement (ctx.arm_target_rad); false when none keeps
   /// the ring in view.
   bool PlanLookMove(ControllerContext& ctx);
-  /// METHOD §4.2 step 1 from the two snapshots (or the second alone), then
+  /// docs/method.md §4.2 step 1 from the two snapshots (or the second alone), then
   /// step 2 and the motion to the pre-grasp (PlanFromView).
   bool PlanPregraspFromViews(ControllerContext& ctx, const ControllerInputs& in);
 

@@ -196,7 +196,7 @@ void MovePhase::LookAround(ControllerContext& ctx, const ControllerInputs& in) {
 }
 
 // The ring that the detector still fits at the border (its ellipse from the
-// arcs off the border, so its centre is the mark's, METHOD §3) tells how far
+// arcs off the border, so its centre is the mark's, docs/method.md §3) tells how far
 // the move missed: its centre against c*'s image of the mark's centre, both at
 // c*'s depth, is the mark's displacement across the view. The mark pose is
 // shifted by it and the style chosen again (PlanForMark): a 4-DOF arm holds a

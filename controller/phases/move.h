@@ -1,6 +1,6 @@
 #pragma once
 
-// MOVE (METHOD §4.2, the motion to the pre-grasp, made iterative): the base
+// MOVE (docs/method.md §4.2, the motion to the pre-grasp, made iterative): the base
 // turns theta1, drives d2, turns theta3 on odometry while the arm ramps to
 // theta4..6 (the plan LOOK made, grasp_planning.h); then a verification
 // snapshot measures the camera's error to c* and, above

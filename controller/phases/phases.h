@@ -1,6 +1,6 @@
 #pragma once
 
-// The phase objects of ServoController (METHOD §4), one per phase with logic:
+// The phase objects of ServoController (docs/method.md §4), one per phase with logic:
 // each keeps its own state and stage, reset when it is entered, and is
 // stepped with the shared ControllerContext. A phase hands over to the next by
 // entering it (phases.<next>.Enter(ctx, ...)); IDLE, DONE and FAILED have no

@@ -1,6 +1,6 @@
 #pragma once
 
-// SEARCH (METHOD §4, phase 1): get the robot ready, measure the odometry's
+// SEARCH (docs/method.md §4, phase 1): get the robot ready, measure the odometry's
 // yaw scale, and find a ring to approach.
 //
 // Stages:

@@ -346,7 +346,7 @@ TEST(DesiredGraspTest, RejectsWhatItCannotGrasp) {
             DesiredGraspStatus::kNotViewable);
 }
 
-// Synthetic METHOD §4.2: a plane of points seen from {c}, {c'} and {c*}.
+// Synthetic docs/method.md §4.2: a plane of points seen from {c}, {c'} and {c*}.
 TEST(DesiredGraspTest, SomeStyleReachesEveryMarkHeightUpToHalfAMetre) {
   // With horizontal jaws this arm reaches each approach pitch only over a band
   // of heights; the default styles (5 deg steps) must leave no gap from the

@@ -1,8 +1,8 @@
 // Cost of the once-per-plan computations of controller/desired_grasp.h, which
 // run inside a control cycle (IdentifyTarget, PlanFromView): SelectGraspStyle
 // over the default 74 styles with its pitch refinement, one MakeDesiredGrasp,
-// one ProjectedRingArea. The issue 5 budget is 0.5 ms for a whole cycle at
-// p99.9, so these set the worst cycle. Google Benchmark:
+// one ProjectedRingArea. A whole control cycle may take 0.5 ms at p99.9
+// (tools/latency/README.md), so these set the worst cycle. Google Benchmark:
 //
 //   build/benchmarks/desired_grasp_benchmark
 

@@ -146,8 +146,8 @@ TEST(TurnSurveyTest, MeasuresTheYawScaleFromARingComingRound) {
 }
 
 // The detector misses the only ring in the frame where it crosses the centre
-// column, both times round (campaign seed 2033 trial 38: a 14 px ring at
-// 1.9 m, dropped at the column twice): the ring is tracked across the gap.
+// column, both times round (a small, far ring, 14 px at 1.9 m, can drop out
+// for a frame): the ring is tracked across the gap.
 TEST(TurnSurveyTest, ARingMissedInTheFrameOfItsCrossingStillCounts) {
   const RingWorld world{{{0.3, 200, 70}}};
   const double k = 0.938, w = 0.5;

@@ -39,9 +39,8 @@ TEST(RaySegmentMissTest, ClosestApproachAndWhereOnTheSegment) {
   EXPECT_NEAR(RaySegmentMissCm(o, dir, {70, 5, 0}, {70, 5, 0}), 5.0, 1e-12);
 }
 
-// Campaign seed 2031 trial 2: the ring of the book on the shelf (60 cm high)
-// was blocked 35 cm short of it, where the camera (44 cm high) looked up at
-// it; its depth, from an assumed diameter (80 mm, the book's is smaller) and
+// The ring of a book on a shelf (60 cm high), approached until blocked 35 cm
+// short of it, where the camera (44 cm high) looked up at it; its depth, from an assumed diameter (80 mm, the book's is smaller) and
 // an oblique view, came out about twice the true one. From the vantage point
 // 1.45 m back the ring's ray rises less: it passes 13 cm below the point
 // estimate, so the point test took the ring for a new one. The segment of

@@ -1,5 +1,6 @@
 // Closed-loop tests of the phase machine on the kinematic plant of plant.h:
-// every phase transition, the failure paths, and the fault tests of issue 5.
+// every phase transition, the failure paths, and the fault tests (e-stop, stale
+// inputs, module errors, bumpers).
 
 #include "controller/servo_controller.h"
 
@@ -98,12 +99,11 @@ TEST(ServoControllerTest, FullTaskSearchToDone) {
 }
 
 // After the grasp the base stands at the table; turning in place there to
-// face the delivery pose sweeps its front corner into the table (campaign
-// seed 2029 trial 19). DELIVER reverses along the path it came by and turns
-// only where it started.
+// face the delivery pose sweeps its front corner into the table. DELIVER
+// reverses along the path it came by and turns only where it started.
 // Delivering where the task began (the campaigns' case) the route is the way
-// back alone, and must be reversed too (campaign seed 2031 trial 9 turned in
-// place at the table then: its way back was one straight leg and the only one).
+// back alone, and must be reversed too (a way back of one straight leg would
+// otherwise start with a turn in place at the table).
 TEST(ServoControllerTest, DeliverRetracesThePathInsteadOfTurningAtTheTable) {
   for (const bool retrace : {true, false})
   for (const bool at_start : {false, true}) {
@@ -171,9 +171,9 @@ TEST(ServoControllerTest, SurveyTurnTakesTheTrackSlipOutOfTheDelivery) {
 // spinning) while no ring is in view, and measures a yaw scale ~0.1 low.
 // Only another object's mark is in the room, so SEARCH goes on turning in
 // place: that turn measures the scale the tracks' slip gives (0.94) and,
-// being larger, it replaces the survey's. (Campaign seed 2031 trial 2 stalled
-// so, with no ring in view either; SEARCH's later turns, looking for a
-// remembered ring, then drifted ~35 deg a revolution.)
+// being larger, it replaces the survey's. (Kept, the low scale would make
+// every later turn in place drift ~35 deg a revolution, SEARCH's memory of
+// the rings with it.)
 TEST(ServoControllerTest, ALaterTurnInPlaceCorrectsASurveyThatStalled) {
   for (const bool resurvey : {true, false}) {
     SCOPED_TRACE(resurvey ? "resurvey" : "survey only");
@@ -305,8 +305,7 @@ TEST(ServoControllerTest, ABumperContactWhileTurningInPlaceIsBackedOffFrom) {
 // the other way, surveys again (re-basing the yaw from the first survey's
 // start) and delivers on the pose. Unnoticed (the check
 // off), the survey measures the yaw scale across the stall and the heading
-// ends far off the delivery pose. (Campaign seed 2033 trials 30, 37, 78, 85
-// and 94: released 29-138 deg from it.)
+// ends far off the delivery pose (tens of degrees).
 TEST(ServoControllerTest, AnArmContactWhileTurningInPlaceIsBackedOffFrom) {
   for (const bool check : {true, false}) {
     SCOPED_TRACE(check ? "arm contact check" : "no check");
@@ -381,9 +380,8 @@ TEST(ServoControllerTest, RepeatedArmContactsWhileTurningFailWithTheReason) {
 // MOVE turns in place beside the table to face the mark's normal (the direct
 // move: move_via_back_cm 0), and a front corner of the base meets the table:
 // the base backs off 15 cm, plans again from there, where turning is free,
-// and the grasp goes on. (Campaign seed 2032 trial 18 failed with "bumper
-// contact in MOVE".) With the recoveries used up, the same contact fails the
-// task with its reason.
+// and the grasp goes on. With the recoveries used up, the same contact fails
+// the task with its reason ("bumper contact in MOVE").
 TEST(ServoControllerTest, ABumperContactWhileMovingToThePregraspIsBackedOffFrom) {
   for (const int recoveries : {3, 0}) {
     SCOPED_TRACE(recoveries > 0 ? "recovers" : "no recoveries left");
@@ -426,7 +424,7 @@ TEST(ServoControllerTest, ABumperContactWhileMovingToThePregraspIsBackedOffFrom)
 }
 
 // LOOK's two views are a few cm apart, so with 0.3 px of noise on the points
-// of a 5 cm mark the plane from the two views and the arm's movement (METHOD
+// of a 5 cm mark the plane from the two views and the arm's movement (docs/method.md
 // §4.2 step 1) puts the pre-grasp cm off; the second view alone, with the
 // printed size, puts it within a cm (look_plane_from_view, the default).
 TEST(ServoControllerTest, LookTakesThePlaneFromOneViewWhenThePrintIsMetric) {
@@ -566,7 +564,7 @@ void RunIntoApproach(Loop* loop, double drive_s) {
 
 TEST(ServoControllerTest, WrongDepthGuessStillReachesTheSwitchCentred) {
   // A standoff that makes the true Z* = 31 cm, while the law uses the
-  // reference's guess Z* = 25 cm (METHOD §5).
+  // reference's guess Z* = 25 cm (docs/method.md §5).
   ServoConfig config = TestConfig();
   const JointLimits limits = IkLimitsFromArm({-1.95, -2.85, -1.95}, {1.95, 2.85, 1.95});
   // A mark 35 cm high at 1.5 m; the style SelectGraspStyle picks at its true
@@ -826,7 +824,7 @@ TEST(ServoControllerTest, OtherObjectsDecodedOnTheWayAreSkippedWithoutCountingAs
   EXPECT_LT(p.z(), 60.0);
 }
 
-// Campaign seed 2029's "not found in 40 s of search": the robot drives to the
+// A requested mark that goes out of view: the robot drives to the
 // largest undecoded ring (here a big mark on a shelf, 1.5 m ahead), reads
 // another object's code, and the requested mark, low on the floor beside it,
 // is now below the camera's view. Turning in place there never finds it; the
@@ -879,8 +877,8 @@ TEST(ServoControllerTest, LostMarkReturnsToSearchABoundedNumberOfTimes) {
 
 // The target, once identified, is lost and its code no longer decodes from
 // where SEARCH finds its ring again: the ring on a ray through where the
-// target was seen is taken up again (before, only a decoded mark counted once
-// identified, and the search timed out: "not found ... after losing it").
+// target was seen is taken up again (counting only a decoded mark, the search
+// would time out: "not found ... after losing it").
 TEST(ServoControllerTest, ALostTargetIsTakenUpAgainByItsPositionWhenItsCodeNoLongerDecodes) {
   ServoConfig config = TestConfig();
   Loop loop(config);
@@ -919,7 +917,7 @@ TEST(ServoControllerTest, UnsupportedOrTooWideObjectsFailWithReason) {
   }
 }
 
-// A fake METHOD §4.2: fails step 1, or answers with the true pose.
+// A fake docs/method.md §4.2: fails step 1, or answers with the true pose.
 class FakeSolver : public LookAndMoveSolver {
  public:
   LookStatus plane_status = LookStatus::kOk;
