@@ -9,18 +9,15 @@
 // Exit codes: 0 done, 2 bad arguments or scenario (or --view without a display),
 // 3 an internal error, 4 a --sync process stopped acknowledging.
 
-#include <sys/mman.h>
-
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
 #include "simulator/scenario.h"
 #include "simulator/sim_process.h"
@@ -54,18 +51,17 @@ struct Options {
 // Threads that lowered themselves (Mesa's shader-cache queue runs SCHED_BATCH)
 // are left as they are; threads created later inherit the creator's policy.
 // Memory is locked as it is touched (MCL_ONFAULT: the 100 MB of libLLVM and
-// Mesa the process maps but never reads stay unloaded). Failures are one-line
-// warnings: the run goes on at normal priority, as the controller's does.
+// Mesa the process maps but never reads stay unloaded). Refusals are one-line
+// warnings: the run goes on at normal priority.
 void TryRealtime(int priority) {
-  if (mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) != 0)
-    std::fprintf(stderr, "vsgrasp-sim: warning: mlockall not allowed (%s); memory may page\n", std::strerror(errno));
-  int failed_errno = 0;
-  const int raised = RaiseThreadsToFifo(priority, &failed_errno);
-  if (failed_errno != 0) {
-    std::fprintf(stderr, "vsgrasp-sim: warning: SCHED_FIFO not allowed (%s); %s\n", std::strerror(failed_errno),
-                 raised > 0 ? "some threads at normal priority" : "running at normal priority");
-  } else {
-    std::fprintf(stderr, "vsgrasp-sim: SCHED_FIFO %d for %d threads (--rt-priority)\n", priority, raised);
+  runtime::RealtimeRequest request;
+  request.priority = priority;
+  request.threads = runtime::ThreadScope::kProcess;
+  request.memory = runtime::MemoryLock::kOnFault;
+  const runtime::RealtimeStatus status = runtime::EnterRealtime(request);
+  for (const std::string& w : status.warnings) std::fprintf(stderr, "vsgrasp-sim: warning: %s\n", w.c_str());
+  if (status.sched_errno == 0) {
+    std::fprintf(stderr, "vsgrasp-sim: SCHED_FIFO %d for %d threads (--rt-priority)\n", priority, status.threads_raised);
   }
 }
 
@@ -107,9 +103,7 @@ Options ParseOptions(int argc, char** argv) {
     } else if (a == "--frame-log") {
       o.sim.frame_log = args.Value();
     } else if (a == "--rt-priority") {
-      const double p = cli::ParseFiniteDouble(args.Value(), "--rt-priority");
-      if (p < 0 || p > 99 || p != std::floor(p)) throw CliError("--rt-priority must be a whole number in [0, 99]");
-      o.rt_priority = static_cast<int>(p);
+      o.rt_priority = cli::ParseRtPriority(args.Value());
     } else if (a == "--view") {
       o.sim.view = true;
     } else if (a == "--help" || a == "-h") {

@@ -1,10 +1,7 @@
 #include "simulator/sim_process.h"
 
-#include <dirent.h>
-#include <sched.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cstdlib>
 #include <chrono>
 #include <cmath>
@@ -19,6 +16,7 @@
 #include "common/base/assert.h"
 #include "lcmtypes/channels.h"
 #include "common/runtime/pose.h"
+#include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
 #include "simulator/camera_faults.h"
 #include "simulator/camera_renderer.h"
@@ -187,52 +185,7 @@ class CommandHandler {
   BaseCommandTrace trace_;
 };
 
-// Calls f(tid) for every thread of this process.
-template <typename F>
-void ForEachThread(F f) {
-  DIR* tasks = opendir("/proc/self/task");
-  if (tasks == nullptr) return;
-  while (const dirent* e = readdir(tasks)) {
-    const int tid = std::atoi(e->d_name);
-    if (tid > 0) f(tid);
-  }
-  closedir(tasks);
-}
-
 }  // namespace
-
-int RaiseThreadsToFifo(int priority, int* failed_errno) {
-  int raised = 0;
-  *failed_errno = 0;
-  if (DIR* probe = opendir("/proc/self/task")) {
-    closedir(probe);
-  } else {
-    *failed_errno = errno;
-    return 0;
-  }
-  ForEachThread([&](int tid) {
-    if (sched_getscheduler(tid) != SCHED_OTHER) return;
-    sched_param sp{};
-    sp.sched_priority = priority;
-    if (sched_setscheduler(tid, SCHED_FIFO, &sp) == 0) {
-      ++raised;
-    } else {
-      *failed_errno = errno;
-    }
-  });
-  return raised;
-}
-
-int LowerThreadsToNormal() {
-  int lowered = 0;
-  ForEachThread([&](int tid) {
-    const int policy = sched_getscheduler(tid);
-    if (policy != SCHED_FIFO && policy != SCHED_RR) return;
-    sched_param sp{};
-    if (sched_setscheduler(tid, SCHED_OTHER, &sp) == 0) ++lowered;
-  });
-  return lowered;
-}
 
 json SimSummary::ToJson() const {
   return {{"sim_s", sim_s},
@@ -684,7 +637,7 @@ struct SimProcess::Impl {
         // follows the frame, as the next ticks' always did (the render holds
         // the loop). --fast keeps its order, state then frame, and so its
         // images and digest. (A drawing thread, which would not hold the loop,
-        // made the render itself slower: tools/latency/README.md, 2026-12-15.)
+        // made the render itself slower, as measured in tools/latency/README.md.)
         CaptureAndPublishFrames(sim_us);
         PublishState(sim_us);
         HeartbeatNow(UtimeOfSim(sim_us));
@@ -746,7 +699,7 @@ struct SimProcess::Impl {
     guard_wait_s = 0;
     if (busy_windows < 3) return;
     rt_fallen_back = true;
-    const int lowered = LowerThreadsToNormal();
+    const int lowered = runtime::LowerThreadsToNormal();
     std::fprintf(stderr,
                  "vsgrasp-sim: warning: the loop was busy %.0f %% of the last 3 s (over %.0f %%): too slow for real "
                  "time at SCHED_FIFO; %d threads back to normal priority\n",

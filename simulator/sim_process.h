@@ -1,6 +1,6 @@
 #pragma once
 
-// The vsgrasp-sim process loop (issue 4), as a class so tests can run it in
+// The vsgrasp-sim process loop, as a class so tests can run it in
 // process on LCM memq://: commands in (BASE_COMMAND, ARM_COMMAND, GRIPPER_COMMAND,
 // ESTOP, SIM_CLOCK_ACK), state out at the rates of lcmtypes/README.md, the clock
 // (--realtime pacing or --fast SIM_CLOCK with the --sync handshake), scenario faults,
@@ -47,16 +47,6 @@ struct SimOptions {
   /// SIM_GROUND_TRUTH; the other ticks are stepped in silence. 0: every tick.
   int clock_every_ticks = 0;
 };
-
-/// Raises every thread of this process that runs at SCHED_OTHER to SCHED_FIFO
-/// `priority` (threads that lowered themselves, e.g. to SCHED_BATCH, are left).
-/// Returns how many were raised; `*failed_errno` is the errno of the last
-/// refusal, else 0.
-int RaiseThreadsToFifo(int priority, int* failed_errno);
-
-/// Every SCHED_FIFO or SCHED_RR thread of this process back to SCHED_OTHER.
-/// Returns how many.
-int LowerThreadsToNormal();
 
 /// What a run did. In --realtime a frame's delay is its wall publication time minus
 /// its due time (capture + added latency, on the wall clock of the run); a frame is

@@ -22,6 +22,12 @@ double ParseFiniteDouble(const std::string& text, const std::string& what) {
   return value;
 }
 
+int ParseRtPriority(const std::string& text) {
+  const double p = ParseFiniteDouble(text, "--rt-priority");
+  if (p < 0 || p > 99 || p != std::floor(p)) throw CliError("--rt-priority must be a whole number in [0, 99]");
+  return static_cast<int>(p);
+}
+
 double FiniteNumberFromJson(const nlohmann::json& value, const std::string& what) {
   if (!value.is_number()) {
     throw CliError(what + ": expected a number, got " + value.dump());

@@ -23,6 +23,10 @@ class CliError : public std::runtime_error {
 /// CliError naming `what` for empty text, trailing characters, NaN or infinity.
 double ParseFiniteDouble(const std::string& text, const std::string& what);
 
+/// Parses --rt-priority P: a whole number in [0, 99] (0: normal scheduling).
+/// Throws CliError otherwise.
+int ParseRtPriority(const std::string& text);
+
 /// Reads a finite number from a JSON value; throws CliError naming `what`.
 double FiniteNumberFromJson(const nlohmann::json& value, const std::string& what);
 

@@ -1,5 +1,6 @@
 # vsgrasp_runtime: what every process needs on the protocol (LCM URL, stop
 # signals, heartbeats, wall or simulated clock; a publishing thread fed by a
-# lock-free queue; pose_t conversion). See runtime.h, publish_queue.h, pose.h.
-vsgrasp_library(vsgrasp_runtime runtime.cc publish_queue.cc)
+# lock-free queue; real-time scheduling; pose_t conversion). See runtime.h,
+# publish_queue.h, realtime.h, pose.h.
+vsgrasp_library(vsgrasp_runtime runtime.cc publish_queue.cc realtime.cc)
 target_link_libraries(vsgrasp_runtime PUBLIC vsgrasp_lcmtypes Eigen3::Eigen Threads::Threads)

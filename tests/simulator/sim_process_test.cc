@@ -25,6 +25,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/runtime/realtime.h"
 #include "lcmtypes/channels.h"
 #include "simulator/camera_faults.h"
 #include "vsgrasp_lcm/arm_status_t.hpp"
@@ -469,9 +470,9 @@ TEST(SimProcessTest, RealTimeFramesKeepTheirFaultsStampsAndOrder) {
 // 1 % and well under 95 % of the time.)
 TEST(SimProcessTest, OverloadedRealTimeLoopReturnsToNormalPriority) {
   int failed_errno = 0;
-  RaiseThreadsToFifo(1, &failed_errno);
+  runtime::RaiseThreadsToFifo(1, &failed_errno);
   if (failed_errno != 0 || sched_getscheduler(0) != SCHED_FIFO) {
-    LowerThreadsToNormal();
+    runtime::LowerThreadsToNormal();
     GTEST_SKIP() << "SCHED_FIFO not permitted";
   }
   auto lcm = std::make_unique<lcm::LCM>("memq://");
@@ -490,7 +491,7 @@ TEST(SimProcessTest, OverloadedRealTimeLoopReturnsToNormalPriority) {
     EXPECT_TRUE(sim.Run().rt_overload_fallback);
   }
   EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER);
-  LowerThreadsToNormal();
+  runtime::LowerThreadsToNormal();
 }
 
 }  // namespace vsgrasp::sim

@@ -1,3 +1,4 @@
 vsgrasp_test(runtime_test runtime_test.cc vsgrasp_runtime)
 vsgrasp_test(publish_queue_test publish_queue_test.cc vsgrasp_runtime)
+vsgrasp_test(realtime_test realtime_test.cc vsgrasp_runtime)
 vsgrasp_benchmark(publish_queue_benchmark publish_queue_benchmark.cc vsgrasp_runtime)
