@@ -16,5 +16,11 @@ target_link_libraries(vsgrasp_controller PUBLIC vsgrasp_math)
 vsgrasp_library(vsgrasp_controller_lcm lcm_convert.cc)
 target_link_libraries(vsgrasp_controller_lcm PUBLIC vsgrasp_controller vsgrasp_lcmtypes vsgrasp_io)
 
+# The process loop (the two clocks, wake-up on detections, the sender thread,
+# the accounting), a class so tests run it in process on LCM memq://;
+# vsgrasp-controller only parses its command line.
+vsgrasp_library(vsgrasp_controller_process controller_process.cc)
+target_link_libraries(vsgrasp_controller_process PUBLIC vsgrasp_controller_lcm vsgrasp_runtime vsgrasp_base)
+
 add_executable(vsgrasp-controller controller_main.cc)
-target_link_libraries(vsgrasp-controller PRIVATE vsgrasp_controller_lcm vsgrasp_runtime)
+target_link_libraries(vsgrasp-controller PRIVATE vsgrasp_controller_process vsgrasp_io)

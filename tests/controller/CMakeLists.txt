@@ -7,5 +7,8 @@ vsgrasp_test(lcm_convert_test lcm_convert_test.cc vsgrasp_controller_lcm)
 vsgrasp_test(servo_controller_alloc_test servo_controller_alloc_test.cc vsgrasp_controller)
 vsgrasp_benchmark(servo_controller_benchmark servo_controller_benchmark.cc vsgrasp_controller)
 vsgrasp_benchmark(desired_grasp_benchmark desired_grasp_benchmark.cc vsgrasp_controller)
+# The process loop in process on memq:// (both clocks); the wake test runs the
+# binary on a udpm bus of its own.
+vsgrasp_test(controller_process_test controller_process_test.cc vsgrasp_controller_process)
 vsgrasp_test(controller_wake_test controller_wake_test.cc vsgrasp_runtime)
 add_dependencies(controller_wake_test vsgrasp-controller)
