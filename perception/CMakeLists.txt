@@ -12,8 +12,13 @@ target_link_libraries(vsgrasp_perception PUBLIC
   vsgrasp_mark vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   apriltag::apriltag apriltag::apriltag-utils PkgConfig::ZBAR)
 
-# The perception process: a thin LCM shell over MarkDetector.
+# The perception process: a thin LCM shell over MarkDetector. Its loop is a
+# class (perception_process.h) so tests run it in process on LCM memq://;
+# vsgrasp-perception only parses its command line.
 vsgrasp_library(vsgrasp_perception_lcm detection_message.cc)
 target_link_libraries(vsgrasp_perception_lcm PUBLIC vsgrasp_perception vsgrasp_lcmtypes)
+vsgrasp_library(vsgrasp_perception_process perception_process.cc)
+target_link_libraries(vsgrasp_perception_process PUBLIC
+  vsgrasp_perception_lcm vsgrasp_io vsgrasp_runtime vsgrasp_base)
 add_executable(vsgrasp-perception perception_main.cc)
-target_link_libraries(vsgrasp-perception PRIVATE vsgrasp_perception_lcm vsgrasp_io vsgrasp_runtime)
+target_link_libraries(vsgrasp-perception PRIVATE vsgrasp_perception_process)

@@ -13,5 +13,8 @@ vsgrasp_test(code_reader_test code_reader_test.cc vsgrasp_scene_generator)
 vsgrasp_test(mark_detector_test mark_detector_test.cc vsgrasp_scene_generator)
 vsgrasp_test(perception_process_test perception_process_test.cc vsgrasp_perception_lcm vsgrasp_io)
 add_dependencies(perception_process_test vsgrasp-perception)
+# The process loop in process on memq:// (both clocks); the test above runs the
+# binary on udpm.
+vsgrasp_test(perception_process_loop_test perception_process_loop_test.cc vsgrasp_perception_process)
 vsgrasp_benchmark(decoder_failures decoder_failures.cc vsgrasp_scene_generator)
 vsgrasp_benchmark(pipeline_benchmark pipeline_benchmark.cc vsgrasp_scene_generator)
