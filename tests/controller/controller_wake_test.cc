@@ -1,5 +1,5 @@
-// vsgrasp-controller on the wall clock, its loop's accounting (controller_main.cc,
-// "The wall-clock loop"): the process runs alone on a private LCM bus, this
+// vsgrasp-controller on the wall clock, its loop's accounting (controller_process.h,
+// "The two clocks"): the process runs alone on a private LCM bus, this
 // test publishes MARK_DETECTIONS at irregular moments (as perception does at
 // 30 Hz, with jitter), and reads back the --cycle-log the process wrote: which
 // period each cycle belonged to, what triggered it, when it was scheduled and
@@ -227,6 +227,16 @@ TEST(ControllerWake, CycleLogIsForTheWallClock) {
   const int rc = std::system((bin + " --sim-clock --cycle-log /tmp/x.csv >/dev/null 2>&1").c_str());
   EXPECT_TRUE(WIFEXITED(rc));
   EXPECT_EQ(WEXITSTATUS(rc), 2);
+}
+
+// --rt-priority: a whole number in [0, 99] (0: normal scheduling).
+TEST(ControllerWake, RealTimePriorityArgumentsAreChecked) {
+  const std::string bin = std::string(VSGRASP_BIN_DIR) + "/vsgrasp-controller";
+  for (const char* bad : {"100", "2.5", "-1", "high"}) {
+    const int rc = std::system((bin + " --rt-priority " + bad + " >/dev/null 2>&1").c_str());
+    EXPECT_TRUE(WIFEXITED(rc)) << bad;
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << bad;
+  }
 }
 
 }  // namespace

@@ -282,6 +282,9 @@ TEST(CameraProcessTest, BadArgumentsExitTwo) {
   EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /nonexistent 2>/dev/null").c_str())), 2);
   EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --rate nan 2>/dev/null").c_str())), 2);
   EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --camera /nonexistent.yaml 2>/dev/null").c_str())), 2);
+  // --rt-priority: a whole number in [0, 99].
+  EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --rt-priority 100 2>/dev/null").c_str())), 2);
+  EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --rt-priority 2.5 2>/dev/null").c_str())), 2);
 }
 
 }  // namespace

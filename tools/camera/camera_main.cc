@@ -2,6 +2,14 @@
 // folder on CAMERA_IMAGE (the channel and type the simulator's camera uses),
 // with the intrinsics of --camera on CAMERA_INFO, so the pipeline runs on a real
 // camera unchanged.
+//
+// --rt-priority P raises every thread (the capture backend's included) to
+// SCHED_FIFO P with memory locked as touched, as the other processes do. The
+// default is 0, normal scheduling: a device delivers at its own pace and a
+// frame's conversion and publishing are short, so nothing measured asks for
+// more; on a loaded robot computer, where the frames leave late, place it
+// among the pipeline's priorities (tools/latency/README.md, "Real-time
+// scheduling").
 
 #include <time.h>
 
@@ -10,6 +18,7 @@
 #include <string>
 
 #include "lcmtypes/channels.h"
+#include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
 #include "common/io/camera_file.h"
 #include "tools/camera/frame_source.h"
@@ -27,7 +36,9 @@ constexpr char kUsage[] =
     "                  the file's own); a device delivers at its own rate\n"
     "  --size WxH      size requested from a device (default 640x480)\n"
     "  --loop          start a folder or file over at its end\n"
-    "  --count N       stop after N published frames\n";
+    "  --count N       stop after N published frames\n"
+    "  --rt-priority P SCHED_FIFO P for every thread, memory locked (default 0: normal\n"
+    "                  scheduling)\n";
 
 using vsgrasp::cli::CliError;
 
@@ -63,6 +74,7 @@ int Run(int argc, char** argv) {
   int width = 640, height = 480;
   long long count = -1;
   bool loop = false;
+  int rt_priority = 0;
   for (vsgrasp::cli::ArgReader args(argc, argv); args.Next();) {
     const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
@@ -86,6 +98,8 @@ int Run(int argc, char** argv) {
       }
     } else if (a == "--loop") {
       loop = true;
+    } else if (a == "--rt-priority") {
+      rt_priority = vsgrasp::cli::ParseRtPriority(args.Value());
     } else if (a == "--count") {
       count = static_cast<long long>(vsgrasp::cli::ParseFiniteDouble(args.Value(), "--count"));
     } else {
@@ -119,6 +133,14 @@ int Run(int argc, char** argv) {
 
   vsgrasp::runtime::InstallStopHandlers();
   auto lcm = vsgrasp::runtime::OpenLcm();
+  // After the source is open, so that the threads its backend started are raised too.
+  vsgrasp::runtime::RealtimeRequest realtime;
+  realtime.priority = rt_priority;
+  realtime.threads = vsgrasp::runtime::ThreadScope::kProcess;
+  realtime.memory = vsgrasp::runtime::MemoryLock::kOnFault;
+  for (const std::string& w : vsgrasp::runtime::EnterRealtime(realtime).warnings) {
+    std::fprintf(stderr, "vsgrasp-camera: warning: %s\n", w.c_str());
+  }
   vsgrasp::runtime::HeartbeatPublisher heartbeat(lcm.get(), "CAMERA");
   heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
   const auto info = InfoMessage(camera, source->Id());
