@@ -1,7 +1,7 @@
 #pragma once
 
 // Plain input and output structs of ServoController::Step: what the shell
-// (controller_main.cc) copies out of and into the LCM messages, in the math
+// (controller_process.cc) copies out of and into the LCM messages, in the math
 // core's units (cm, rad, s; image areas in px^2, image points in px and
 // normalized coordinates). Fixed-size: no heap, so Step never allocates.
 //

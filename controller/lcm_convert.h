@@ -3,8 +3,8 @@
 // The controller process's pieces that touch the protocol (lcmtypes/README.md):
 // message <-> plain-struct conversion (SI on the wire, cm in the controller),
 // the loop statistics published in servo_status_t, and the --camera and
-// --handeye files. Separate from controller_main.cc so they are tested
-// in-process (tests/controller/lcm_convert_test.cc).
+// --handeye files. The loop (controller_process.h) uses them; they are tested
+// on their own in tests/controller/lcm_convert_test.cc.
 //
 // Conversions that read a message validate it first: a message with a
 // non-finite value or an impossible size is rejected whole (the function

@@ -215,7 +215,7 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   EXPECT_GT(skipped, 0) << processed << " processed";
 }
 
-// Frames are read in place from LCM's buffer (perception_main.cc, OnImage): an
+// Frames are read in place from LCM's buffer (perception_process.cc, OnImage): an
 // RGB8 frame with padded rows gives exactly the detection of the same scene
 // sent as BGR8, and bytes that are no image_t are counted, not read.
 TEST_F(PerceptionProcessTest, ReadsRgbAndPaddedRowsInPlace) {
