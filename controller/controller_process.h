@@ -26,7 +26,7 @@
 //    image_utime), handled before D_n, runs period n's cycle at once, and the
 //    next wait is for D_{n+1} with no cycle of period n+1 before D_n. Cycles are
 //    then 0 to 2 T apart, still one per period, and a 30 Hz camera's
-//    detection no longer waits up to a period for the next cycle. Without it,
+//    detection does not wait up to a period for the next cycle. Without it,
 //    every cycle runs at D_n (clock_nanosleep TIMER_ABSTIME). After a stall
 //    the missed deadlines are skipped rather than run as a burst of late
 //    cycles. The cycle's messages go through a runtime::PublishQueue to a
@@ -156,9 +156,10 @@ class ControllerProcess {
   /// lines. Once.
   ControllerRunSummary Run();
 
-  /// Ends Run from any thread (or a signal handler: one atomic store) within
-  /// a period on the wall clock and within 20 ms on the simulated clock. On
-  /// the wall clock no cycle runs after it; the final zero command follows.
+  /// Ends Run from any thread (or a signal handler: one atomic store): on the
+  /// wall clock within two periods, with no cycle after the one in progress
+  /// (a wait it ends runs no cycle off the grid); on the simulated clock
+  /// within 20 ms of wall time. The final zero command follows.
   void Stop();
 
   /// The real-time scheduling the constructor obtained.

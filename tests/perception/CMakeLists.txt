@@ -1,4 +1,4 @@
-# Perception tests (issue 3).
+# Perception tests: the detector's parts, the detector, the process.
 vsgrasp_test(ellipse_test ellipse_test.cc vsgrasp_perception)
 vsgrasp_test(qr_decode_test qr_decode_test.cc vsgrasp_perception)
 
