@@ -48,16 +48,6 @@ struct SimOptions {
   int clock_every_ticks = 0;
 };
 
-/// Raises every thread of this process that runs at SCHED_OTHER to SCHED_FIFO
-/// `priority` (threads that lowered themselves, e.g. to SCHED_BATCH, are left).
-/// Returns how many were raised; `*failed_errno` is the errno of the last
-/// refusal, else 0.
-int RaiseThreadsToFifo(int priority, int* failed_errno);
-
-/// Every SCHED_FIFO or SCHED_RR thread of this process back to SCHED_OTHER.
-/// Returns how many.
-int LowerThreadsToNormal();
-
 /// What a run did. In --realtime a frame's delay is its wall publication time minus
 /// its due time (capture + added latency, on the wall clock of the run); a frame is
 /// late when the delay exceeds the frame period (33.3 ms, its slot) plus
