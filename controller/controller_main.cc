@@ -23,7 +23,7 @@
 //                   (period, trigger, scheduled / start / end times, detection
 //                   taken in) as CSV at exit; for tests and diagnosis.
 //   --camera FILE   OpenCV YAML with camera_matrix (image_width/height); default
-//                   METHOD §5's K at 640 x 480, which the simulator reproduces.
+//                   docs/method.md §5's K at 640 x 480, which the simulator reproduces.
 //                   CAMERA_INFO, when it arrives, takes precedence.
 //   --handeye FILE  JSON as printed by vsgrasp-handeye ({"ee_T_cam": POSE}); default
 //                   the simulated camera mount (DefaultEeTCam, robot.xml).

@@ -103,7 +103,7 @@ struct ControllerProcessOptions {
   /// written when Run returns. "": none. Not for the simulated clock.
   std::string cycle_log;
   /// Intrinsics until CAMERA_INFO arrives (which takes precedence); nullopt:
-  /// METHOD §5's K at 640 x 480, which the simulator reproduces.
+  /// docs/method.md §5's K at 640 x 480, which the simulator reproduces.
   std::optional<CameraIntrinsics> camera;
   /// The camera's hand-eye pose; nullopt: the simulated mount (DefaultEeTCam).
   std::optional<Transform> ee_T_cam;

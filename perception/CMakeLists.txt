@@ -1,5 +1,5 @@
 # vsgrasp_perception: the ring detector, the code reader and MarkDetector
-# (METHOD §4.1's features, §1's code). A library; the tools and the perception
+# (docs/method.md §4.1's features, §1's code). A library; the tools and the perception
 # process are thin shells over it. The mark itself is common/mark.
 vsgrasp_library(vsgrasp_perception
   ellipse.cc
