@@ -29,6 +29,10 @@ vsgrasp_require(OpenCV_FOUND libopencv-dev "OpenCV 4.6 (with contrib aruco, wech
 find_package(nlohmann_json 3 QUIET)
 vsgrasp_require(nlohmann_json_FOUND nlohmann-json3-dev "nlohmann JSON")
 
+# Settings files in YAML (common/io/settings.h); target yaml-cpp.
+find_package(yaml-cpp 0.7 QUIET)
+vsgrasp_require(yaml-cpp_FOUND libyaml-cpp-dev "yaml-cpp")
+
 # LCM ships no CMake config, only pkg-config; lcm-gen and the Java jar come
 # from separate packages.
 pkg_check_modules(LCM QUIET IMPORTED_TARGET lcm)

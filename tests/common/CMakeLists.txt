@@ -1,3 +1,4 @@
 add_subdirectory(math)
 add_subdirectory(runtime)
+add_subdirectory(io)
 add_subdirectory(mark)

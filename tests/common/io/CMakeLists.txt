@@ -1,0 +1,1 @@
+vsgrasp_test(settings_test settings_test.cc vsgrasp_io)
