@@ -14,9 +14,10 @@ target_link_libraries(vsgrasp_perception PUBLIC
 
 # The perception process: a thin LCM shell over MarkDetector. Its loop is a
 # class (perception_process.h) so tests run it in process on LCM memq://;
-# vsgrasp-perception only parses its command line.
-vsgrasp_library(vsgrasp_perception_lcm detection_message.cc)
-target_link_libraries(vsgrasp_perception_lcm PUBLIC vsgrasp_perception vsgrasp_lcmtypes)
+# vsgrasp-perception only parses its command line. Its tuning knobs are a
+# settings file (perception_settings.h).
+vsgrasp_library(vsgrasp_perception_lcm detection_message.cc perception_settings.cc)
+target_link_libraries(vsgrasp_perception_lcm PUBLIC vsgrasp_perception vsgrasp_lcmtypes vsgrasp_io)
 vsgrasp_library(vsgrasp_perception_process perception_process.cc)
 target_link_libraries(vsgrasp_perception_process PUBLIC
   vsgrasp_perception_lcm vsgrasp_io vsgrasp_runtime vsgrasp_base)

@@ -3,8 +3,14 @@
 // PerceptionProcessOptions; PerceptionProcess (perception_process.h) runs the
 // loop and documents it.
 //
-//   vsgrasp-perception [--camera FILE] [--registry FILE] [--sim-clock] [--no-cache]
+//   vsgrasp-perception [--config NAME|FILE] [--print-config] [--write-config FILE]
+//                      [--camera FILE] [--registry FILE] [--sim-clock] [--no-cache]
 //                      [--rt-priority P]
+//
+// The detector's tuning knobs come from a settings file (YAML or JSON, read
+// over the built-in defaults; perception_settings.h): --config FILE, or a name
+// of config/perception/ ("default"). --print-config prints the effective
+// settings and exits; --write-config FILE keeps them (a run folder's record).
 //
 // Real-time scheduling: on the wall clock SCHED_FIFO 30 for every thread with
 // its memory locked, the lowest of the pipeline's real-time processes
@@ -15,6 +21,7 @@
 // normal scheduling, and --rt-priority above 0 is refused.
 
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -24,16 +31,23 @@
 
 #include "common/io/camera_file.h"
 #include "common/io/cli.h"
+#include "common/io/settings.h"
 #include "common/mark/registry.h"
 #include "common/runtime/runtime.h"
 #include "perception/perception_process.h"
+#include "perception/perception_settings.h"
 
 namespace vsgrasp {
 namespace {
 
 constexpr char kUsage[] =
-    "usage: vsgrasp-perception [--camera FILE] [--registry FILE] [--sim-clock] [--no-cache]\n"
+    "usage: vsgrasp-perception [--config NAME|FILE] [--print-config] [--write-config FILE]\n"
+    "                          [--camera FILE] [--registry FILE] [--sim-clock] [--no-cache]\n"
     "                          [--rt-priority P]\n"
+    "  --config NAME|FILE  the detector's settings (YAML or JSON) over the built-in\n"
+    "                   defaults; NAME is a file of config/perception/ (default)\n"
+    "  --print-config   print the effective settings as YAML and exit\n"
+    "  --write-config FILE  write them to FILE before starting\n"
     "  --camera FILE    intrinsics until CAMERA_INFO arrives (OpenCV YAML)\n"
     "  --registry FILE  AprilTag id -> payload registry, for tag36h11 marks\n"
     "  --sim-clock      run on the simulator's SIM_CLOCK and acknowledge its ticks\n"
@@ -46,11 +60,19 @@ constexpr int kDefaultRtPriority = 30;
 int Run(int argc, char** argv) {
   PerceptionProcessOptions opt;
   int rt_priority = -1;  // -1: the default
+  std::string config, write_config;
+  bool print_config = false, no_cache = false;
   for (cli::ArgReader args(argc, argv); args.Next();) {
     const std::string& a = args.arg();
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
       return 0;
+    } else if (a == "--config") {
+      config = args.Value();
+    } else if (a == "--print-config") {
+      print_config = true;
+    } else if (a == "--write-config") {
+      write_config = args.Value();
     } else if (a == "--camera") {
       try {
         opt.camera = LoadCameraFile(args.Value());
@@ -62,7 +84,7 @@ int Run(int argc, char** argv) {
     } else if (a == "--sim-clock") {
       opt.sim_clock = true;
     } else if (a == "--no-cache") {
-      opt.detector.cache_codes = false;
+      no_cache = true;
     } else if (a == "--rt-priority") {
       rt_priority = cli::ParseRtPriority(args.Value());
     } else {
@@ -70,6 +92,25 @@ int Run(int argc, char** argv) {
     }
   }
   if (opt.sim_clock && rt_priority > 0) throw cli::CliError("--rt-priority needs the wall clock (not --sim-clock)");
+  // The file over the defaults, then the flags over the file.
+  if (!config.empty()) {
+    try {
+      settings::ReadFile(settings::SettingsPath(config, "perception"), MarkDetectorSettings(), &opt.detector);
+    } catch (const settings::SettingsError& e) {
+      throw cli::CliError(e.what());
+    }
+  }
+  if (no_cache) opt.detector.cache_codes = false;
+  const std::string effective = MarkDetectorSettingsYaml(opt.detector);
+  if (print_config) {
+    std::fputs(effective.c_str(), stdout);
+    return 0;
+  }
+  if (!write_config.empty()) {
+    std::ofstream out(write_config);
+    out << effective;
+    if (!out.flush()) throw cli::CliError("--write-config: cannot write " + write_config);
+  }
   opt.rt_priority = rt_priority >= 0 ? rt_priority : (opt.sim_clock ? 0 : kDefaultRtPriority);
   runtime::InstallStopHandlers();
   const std::string url = runtime::LcmUrl();
