@@ -28,8 +28,9 @@ vsgrasp_library(vsgrasp_controller
 target_link_libraries(vsgrasp_controller PUBLIC vsgrasp_math)
 
 # The process's protocol pieces (message conversion, loop statistics, the
-# --camera and --handeye files), tested in-process.
-vsgrasp_library(vsgrasp_controller_lcm lcm_convert.cc)
+# --camera and --handeye files, the settings file), tested in-process. Settings
+# names ("paper") are files of config/controller/.
+vsgrasp_library(vsgrasp_controller_lcm lcm_convert.cc servo_settings.cc)
 target_link_libraries(vsgrasp_controller_lcm PUBLIC vsgrasp_controller vsgrasp_lcmtypes vsgrasp_io)
 
 # The process loop (the two clocks, wake-up on detections, the sender thread,

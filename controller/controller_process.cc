@@ -309,20 +309,6 @@ timespec FromUtime(std::int64_t utime) {
 
 }  // namespace
 
-ServoConfig ServoConfigFor(const ControllerProcessOptions& o) {
-  ServoConfig config;
-  config.rate_hz = o.rate_hz;
-  if (o.camera) config.camera = *o.camera;
-  if (o.ee_T_cam) config.ee_T_cam = *o.ee_T_cam;
-  if (o.config == ServoSettings::kPaper) {
-    config.look_and_move.use_ransac = true;
-    config.depth_from_desired_grasp = false;  // Z* = 25 cm, the reference's guess
-    config.look_plane_from_view = false;      // LOOK's plane from its two views
-  }
-  config.depth_guess_scale = o.depth_guess_scale;
-  return config;
-}
-
 // The members in the order the set-up needs them: the clock's SIM_CLOCK
 // subscription and the sender's queue first, then the real-time scheduling
 // (the sender thread and, on the wall clock, LCM's receive thread, created at
@@ -332,7 +318,7 @@ struct ControllerProcess::Impl {
   Impl(const ControllerProcessOptions& o, lcm::LCM* lcm_in, lcm::LCM* send_lcm)
       : opt(o),
         sim(o.clock == ClockMode::kSim),
-        config(ServoConfigFor(o)),
+        config(o.servo),
         lcm(lcm_in),
         heartbeat(lcm, "CONTROLLER"),
         clock(lcm, sim, "CONTROLLER"),
@@ -366,7 +352,7 @@ struct ControllerProcess::Impl {
     std::int64_t seq = 0, gripper_seq = 0;
     std::int64_t traced_image_utime = 0, traced_consumed_utime = 0;  // 0: no image yet
 
-    const std::int64_t period_us = static_cast<std::int64_t>(std::llround(1e6 / opt.rate_hz));
+    const std::int64_t period_us = static_cast<std::int64_t>(std::llround(1e6 / opt.servo.rate_hz));
     heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
 
     // Wake-up on detections (wall clock only): a timerfd armed at each deadline,

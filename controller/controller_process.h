@@ -83,17 +83,13 @@ enum class ClockMode : std::int8_t {
 
 /// The servo's settings as a whole (the search is the same in both, so the
 /// two compare the servo, not the search).
-enum class ServoSettings : std::int8_t {
-  /// The project's best: point correspondences by id, Z* from the desired
-  /// grasp, LOOK's plane from one metric view when the print allows.
-  kDefault,
-  /// The reference's: RANSAC over the correspondences, Z* = 25 cm for the
-  /// depth estimate, LOOK's plane from its two views.
-  kPaper,
-};
-
 struct ControllerProcessOptions {
-  double rate_hz = 100.0;  ///< the control rate, 1 to 2000 Hz
+  /// Every setting of the servo, the control rate (servo.rate_hz, 1 to 2000 Hz)
+  /// included: the built-in defaults, a settings file read over them
+  /// (servo_settings.h), then the command line's --camera, --handeye,
+  /// --depth-guess-scale and --rate. CAMERA_INFO, when it arrives, replaces
+  /// servo.camera.
+  ServoConfig servo;
   ClockMode clock = ClockMode::kWall;
   /// Wall clock: a period's cycle runs as soon as a fresh MARK_DETECTIONS
   /// arrives in it (else at its deadline). No effect on the simulated clock.
@@ -102,15 +98,6 @@ struct ControllerProcessOptions {
   /// trigger, deadline, scheduled / start / end times, the detection taken in),
   /// written when Run returns. "": none. Not for the simulated clock.
   std::string cycle_log;
-  /// Intrinsics until CAMERA_INFO arrives (which takes precedence); nullopt:
-  /// docs/method.md §5's K at 640 x 480, which the simulator reproduces.
-  std::optional<CameraIntrinsics> camera;
-  /// The camera's hand-eye pose; nullopt: the simulated mount (DefaultEeTCam).
-  std::optional<Transform> ee_T_cam;
-  ServoSettings config = ServoSettings::kDefault;
-  /// Multiplies the depth estimate's Z*, in [0.5, 2]: a wrong depth guess on
-  /// purpose, as campaigns draw it.
-  double depth_guess_scale = 1.0;
   /// SCHED_FIFO priority of the thread that constructs the process (and so of
   /// the threads it starts afterwards: LCM's receive thread, the sender at one
   /// less), with memory locked; 0: normal scheduling. vsgrasp-controller's
@@ -119,8 +106,6 @@ struct ControllerProcessOptions {
 };
 
 /// The ServoConfig the options ask for.
-ServoConfig ServoConfigFor(const ControllerProcessOptions& options);
-
 /// What a run did.
 struct ControllerRunSummary {
   /// 0; 1 when the cycle log could not be written. (An LCM failure ends the

@@ -16,3 +16,4 @@ vsgrasp_benchmark(desired_grasp_benchmark desired_grasp_benchmark.cc vsgrasp_con
 vsgrasp_test(controller_process_test controller_process_test.cc vsgrasp_controller_process)
 vsgrasp_test(controller_wake_test controller_wake_test.cc vsgrasp_runtime)
 add_dependencies(controller_wake_test vsgrasp-controller)
+vsgrasp_test(servo_settings_test servo_settings_test.cc vsgrasp_controller_lcm)

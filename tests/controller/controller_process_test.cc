@@ -222,7 +222,7 @@ struct SimRun {
 ControllerProcessOptions SimOptions() {
   ControllerProcessOptions o;
   o.clock = ClockMode::kSim;
-  o.rate_hz = 100.0;
+  o.servo.rate_hz = 100.0;
   return o;
 }
 
@@ -324,7 +324,7 @@ TEST(ControllerProcessSimClock, RunsAtTheRateItIsGiven) {
   SimRun run;
   Robot robot;
   ControllerProcessOptions o = SimOptions();
-  o.rate_hz = 50.0;
+  o.servo.rate_hz = 50.0;
   RunLockstep(&run, o, 200, [&](std::int64_t tick) {
     if (tick % 10 == 0) robot.PublishAll(run.lcm.get(), tick * 1000);
   });
@@ -373,7 +373,7 @@ TEST(ControllerProcessSimClock, DetectionsReceivedBeforeATickAreTakenInAtThatTic
 TEST(ControllerProcessSimClock, MalformedInputsAreCountedAndIgnored) {
   auto run_with = [](bool malformed, SimRun* run) {
     Robot robot;
-    robot.arm_rad = ServoConfigFor(SimOptions()).search_arm_rad;
+    robot.arm_rad = SimOptions().servo.search_arm_rad;
     lcm::LCM* lcm = run->lcm.get();
     RunLockstep(run, SimOptions(), 500, [&, malformed](std::int64_t tick) {
       if (tick % 10 == 0) robot.PublishAll(lcm, tick * 1000);
@@ -439,7 +439,7 @@ TEST(ControllerProcessSimClock, MalformedInputsAreCountedAndIgnored) {
 // held (zero velocity everywhere), and stale_status_fail_s later the task
 // fails with the reason, the base stopped and the modules halted.
 TEST(ControllerProcessSimClock, AStaleStatusHoldsTheRobotThenFailsTheTask) {
-  const ServoConfig config = ServoConfigFor(SimOptions());
+  const ServoConfig config = SimOptions().servo;
   SimRun run;
   Robot robot;
   robot.arm_rad = config.search_arm_rad;  // at the search posture: SEARCH's survey turns the base
@@ -698,27 +698,6 @@ TEST(ControllerProcessWallClock, TheSenderRunsOnePriorityBelowTheCycle) {
   EXPECT_EQ(loop_policy, SCHED_FIFO);
   EXPECT_EQ(summary.sender_policy, SCHED_FIFO);
   EXPECT_EQ(summary.sender_priority, 2);
-}
-
-TEST(ControllerProcessOptionsTest, PaperSettingsAreTheReferences) {
-  ControllerProcessOptions o;
-  o.rate_hz = 50;
-  o.depth_guess_scale = 0.8;
-  const ServoConfig def = ServoConfigFor(o);
-  EXPECT_EQ(def.rate_hz, 50);
-  EXPECT_EQ(def.depth_guess_scale, 0.8);
-  EXPECT_FALSE(def.look_and_move.use_ransac);
-  EXPECT_TRUE(def.depth_from_desired_grasp);
-  EXPECT_TRUE(def.look_plane_from_view);
-  o.config = ServoSettings::kPaper;
-  const ServoConfig paper = ServoConfigFor(o);
-  EXPECT_TRUE(paper.look_and_move.use_ransac);
-  EXPECT_FALSE(paper.depth_from_desired_grasp);
-  EXPECT_FALSE(paper.look_plane_from_view);
-  Transform t = Transform::Identity();
-  t.translation() = Eigen::Vector3d(1, 2, 3);
-  o.ee_T_cam = t;
-  EXPECT_EQ(ServoConfigFor(o).ee_T_cam.translation(), Eigen::Vector3d(1, 2, 3));
 }
 
 }  // namespace
