@@ -25,6 +25,7 @@ vsgrasp_library(vsgrasp_sim_process
   camera_faults.cc
   viewer.cc
   sim_process.cc
+  sim_settings.cc
 )
 target_link_libraries(vsgrasp_sim_process PUBLIC
   vsgrasp_sim vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_io nlohmann_json::nlohmann_json

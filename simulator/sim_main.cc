@@ -12,6 +12,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,8 +23,10 @@
 #include "common/runtime/runtime.h"
 #include "simulator/scenario.h"
 #include "simulator/sim_process.h"
+#include "simulator/sim_settings.h"
 #include "simulator/viewer.h"
 #include "common/io/cli.h"
+#include "common/io/settings.h"
 
 namespace vsgrasp::sim {
 namespace {
@@ -41,6 +45,9 @@ constexpr int kDefaultRtPriority = 40;
 struct Options {
   std::string scenario;
   SimOptions sim;
+  SimSettings settings;      // the file's (--config), then the flags'
+  bool print_config = false;
+  std::string write_config;  // "": none
   int rt_priority = -1;  // -1: the default (kDefaultRtPriority in --realtime); 0: normal priority
 };
 
@@ -73,9 +80,18 @@ double PositiveSeconds(const std::string& text, const std::string& what) {
 
 Options ParseOptions(int argc, char** argv) {
   Options o;
+  std::string config;
+  std::optional<double> sync_timeout_s, sync_startup_timeout_s;
+  std::optional<int> clock_every_ms;
   for (cli::ArgReader args(argc, argv); args.Next();) {
     const std::string& a = args.arg();
-    if (a == "--scenario") {
+    if (a == "--config") {
+      config = args.Value();
+    } else if (a == "--print-config") {
+      o.print_config = true;
+    } else if (a == "--write-config") {
+      o.write_config = args.Value();
+    } else if (a == "--scenario") {
       o.scenario = args.Value();
     } else if (a == "--seed") {
       const double seed = cli::ParseFiniteDouble(args.Value(), "--seed");
@@ -88,9 +104,9 @@ Options ParseOptions(int argc, char** argv) {
     } else if (a == "--duration") {
       o.sim.duration_s = PositiveSeconds(args.Value(), "--duration");
     } else if (a == "--sync-timeout") {
-      o.sim.sync_timeout_s = PositiveSeconds(args.Value(), "--sync-timeout");
+      sync_timeout_s = PositiveSeconds(args.Value(), "--sync-timeout");
     } else if (a == "--sync-startup-timeout") {
-      o.sim.sync_startup_timeout_s = PositiveSeconds(args.Value(), "--sync-startup-timeout");
+      sync_startup_timeout_s = PositiveSeconds(args.Value(), "--sync-startup-timeout");
     } else if (a == "--sync") {
       while (args.HasValue()) o.sim.sync.push_back(args.Value());
       if (o.sim.sync.empty()) throw CliError("--sync needs at least one process name");
@@ -99,7 +115,7 @@ Options ParseOptions(int argc, char** argv) {
       if (ms < 0 || ms > 1000 || ms != std::floor(ms)) {
         throw CliError("--clock-every must be a whole number of ms in [0, 1000] (0: every tick)");
       }
-      o.sim.clock_every_ticks = static_cast<int>(ms);
+      clock_every_ms = static_cast<int>(ms);
     } else if (a == "--frame-log") {
       o.sim.frame_log = args.Value();
     } else if (a == "--rt-priority") {
@@ -111,6 +127,11 @@ Options ParseOptions(int argc, char** argv) {
           "usage: vsgrasp-sim [--scenario FILE] [--seed N] [--realtime | --fast] [--duration S]\n"
           "                   [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] [--view]\n"
           "                   [--frame-log FILE] [--rt-priority P] [--clock-every MS]\n"
+          "                   [--config NAME|FILE] [--print-config] [--write-config FILE]\n"
+          "  --config NAME|FILE      tuning settings (YAML or JSON) over the defaults; NAME is a\n"
+          "                          file of config/simulator/ (default); the flags below override it\n"
+          "  --print-config          print the effective settings as YAML and exit\n"
+          "  --write-config FILE     write them to FILE before starting\n"
           "  --fast --sync NAME...   wait for SIM_CLOCK_ACK from each NAME every tick\n"
           "  --sync-startup-timeout  seconds to wait for the first ack of each (default 60)\n"
           "  --sync-timeout          seconds per tick after that (default 10)\n"
@@ -126,15 +147,29 @@ Options ParseOptions(int argc, char** argv) {
       throw CliError("unknown argument '" + a + "' (see --help)");
     }
   }
+  // The file over the defaults, then the flags over the file.
+  if (!config.empty()) {
+    try {
+      settings::ReadFile(settings::SettingsPath(config, "simulator"), SimSettingsTable(), &o.settings);
+    } catch (const settings::SettingsError& e) {
+      throw CliError(e.what());
+    }
+  }
+  if (sync_timeout_s) o.settings.sync_timeout_s = *sync_timeout_s;
+  if (sync_startup_timeout_s) o.settings.sync_startup_timeout_s = *sync_startup_timeout_s;
+  if (clock_every_ms) o.settings.clock_every_ms = *clock_every_ms;
+  o.sim.sync_timeout_s = o.settings.sync_timeout_s;
+  o.sim.sync_startup_timeout_s = o.settings.sync_startup_timeout_s;
+  o.sim.late_frame_margin_s = o.settings.late_frame_margin_s;
+  o.sim.clock_every_ticks = o.settings.clock_every_ms;
   if (!o.sim.sync.empty() && !o.sim.fast) throw CliError("--sync needs --fast (real time is paced by the wall clock)");
   if (o.sim.clock_every_ticks > 0 && !o.sim.fast) throw CliError("--clock-every needs --fast (there is no SIM_CLOCK in real time)");
   // --fast runs flat out: at SCHED_FIFO it would take a core from everything else.
   if (o.sim.fast && o.rt_priority > 0) throw CliError("--rt-priority needs --realtime (--fast never sleeps)");
   if (o.rt_priority < 0) o.rt_priority = o.sim.fast ? 0 : kDefaultRtPriority;
-  // At SCHED_FIFO the loop must sleep most of the time: it waits for its next
-  // tick about 75 % of the time in the pipeline (a frame every 33 ms renders in
-  // 4-6 ms); busier than 75 % for 3 s, it returns to normal priority.
-  if (o.rt_priority > 0) o.sim.rt_overload_busy_fraction = 0.75;
+  // At SCHED_FIFO the loop must sleep most of the time (SimSettings); at normal
+  // priority there is nothing to fall back from.
+  if (o.rt_priority > 0) o.sim.rt_overload_busy_fraction = o.settings.rt_overload_busy_fraction;
   if (o.sim.view && !Viewer::DisplayAvailable()) {
     throw CliError("--view needs a display, and DISPLAY is not set (run without --view for headless rendering, "
                    "or under xvfb-run)");
@@ -144,6 +179,15 @@ Options ParseOptions(int argc, char** argv) {
 
 int Run(int argc, char** argv) {
   const Options opt = ParseOptions(argc, argv);
+  if (opt.print_config) {
+    std::fputs(SimSettingsYaml(opt.settings).c_str(), stdout);
+    return 0;
+  }
+  if (!opt.write_config.empty()) {
+    std::ofstream out(opt.write_config);
+    out << SimSettingsYaml(opt.settings);
+    if (!out.flush()) throw CliError("--write-config: cannot write " + opt.write_config);
+  }
   const nlohmann::json scenario = opt.scenario.empty() ? nlohmann::json() : ReadScenarioJson(opt.scenario);
   runtime::InstallStopHandlers();
   const std::string url = runtime::LcmUrl();

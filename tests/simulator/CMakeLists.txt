@@ -19,3 +19,4 @@ vsgrasp_test(sim_camera_faults_test camera_faults_test.cc vsgrasp_sim_process)
 vsgrasp_test(sim_process_test sim_process_test.cc vsgrasp_sim_process)
 target_compile_definitions(sim_cli_test PRIVATE
   VSGRASP_SIM_SCENARIOS_DIR="${CMAKE_SOURCE_DIR}/simulator/scenarios")
+vsgrasp_test(sim_settings_test sim_settings_test.cc vsgrasp_sim_process)
