@@ -28,11 +28,11 @@ heartbeat = ARM_DRIVER
 respawn = never
 
 [process perception]
-command = vsgrasp-perception --camera config/camera.yaml
+command = vsgrasp-perception --camera config/camera.yaml --write-config ${RUN_DIR}/perception.settings.yaml
 after = camera
 respawn = on-failure
 
 [process controller]
-command = vsgrasp-controller --rate 100 --camera config/camera.yaml --handeye config/handeye.json
+command = vsgrasp-controller --rate 100 --camera config/camera.yaml --handeye config/handeye.json --write-config ${RUN_DIR}/controller.settings.yaml
 after = perception, base_driver, arm_driver
 respawn = never

@@ -13,16 +13,16 @@ status_interval_s = 5
 # and 30, the controller to 50 (--rt-priority 0: normal priority; see
 # tools/latency/README.md, "Real-time scheduling").
 [process sim]
-command = vsgrasp-sim --realtime
+command = vsgrasp-sim --realtime --write-config ${RUN_DIR}/sim.settings.yaml
 heartbeat = SIM
 startup_timeout_s = 60          # the first frame compiles the scene and its textures
 
 [process perception]
-command = vsgrasp-perception
+command = vsgrasp-perception --write-config ${RUN_DIR}/perception.settings.yaml
 after = sim
 respawn = on-failure            # a crash costs a few frames; the controller holds meanwhile
 
 [process controller]
-command = vsgrasp-controller --rate 100
+command = vsgrasp-controller --rate 100 --write-config ${RUN_DIR}/controller.settings.yaml
 after = perception
 respawn = never                 # a restarted controller would forget its task: stop instead

@@ -332,10 +332,13 @@ int RunEpisode(const Options& o) {
          << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER JUDGE --clock-every "
          << (o.every_tick ? 0 : 10) << " --seed "
          << o.seed << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
+         << " --write-config ${RUN_DIR}/sim.settings.yaml"
          << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n"
-         << "[process perception]\ncommand = vsgrasp-perception --sim-clock\nafter = sim\n\n"
+         << "[process perception]\ncommand = vsgrasp-perception --sim-clock"
+         << " --write-config ${RUN_DIR}/perception.settings.yaml\nafter = sim\n\n"
          << "[process controller]\ncommand = vsgrasp-controller --sim-clock --config " << o.config
          << (o.depth_guess_scale != 1.0 ? " --depth-guess-scale " + Num(o.depth_guess_scale) : "")
+         << " --write-config ${RUN_DIR}/controller.settings.yaml"
          << "\nafter = perception\n\n"
          << "[process judge]\ncommand = " << Quote(self) << " --judge --object " << o.object
          << " --deliver " << o.deliver[0] << "," << o.deliver[1] << "," << o.deliver[2]
