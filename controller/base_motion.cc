@@ -13,9 +13,12 @@ double Clamp(double x, double lo, double hi) { return std::min(std::max(x, lo), 
 
 BaseGoal::Leg NextLeg(BaseGoal::Leg leg) {
   switch (leg) {
-    case BaseGoal::Leg::kTurnToPath: return BaseGoal::Leg::kDrive;
-    case BaseGoal::Leg::kDrive: return BaseGoal::Leg::kTurnToFinal;
-    default: return BaseGoal::Leg::kReached;
+    case BaseGoal::Leg::kTurnToPath:
+      return BaseGoal::Leg::kDrive;
+    case BaseGoal::Leg::kDrive:
+      return BaseGoal::Leg::kTurnToFinal;
+    default:
+      return BaseGoal::Leg::kReached;
   }
 }
 
@@ -38,8 +41,8 @@ BaseRoute RouteWithFewestTurns(const BaseMove& move, double back_cm, double min_
   // In the start frame (base at the origin, heading 0): the end pose G and its
   // heading, and the point W back_cm behind G on that heading.
   const double end_heading = WrapAngle(move.theta1_rad + move.theta3_rad);
-  const Eigen::Vector2d g = move.d2_cm * Eigen::Vector2d(std::cos(move.theta1_rad),
-                                                         std::sin(move.theta1_rad));
+  const Eigen::Vector2d g =
+      move.d2_cm * Eigen::Vector2d(std::cos(move.theta1_rad), std::sin(move.theta1_rad));
   const Eigen::Vector2d w =
       g - back_cm * Eigen::Vector2d(std::cos(end_heading), std::sin(end_heading));
   BaseRoute via;
@@ -91,8 +94,8 @@ void BaseGoal::SetFromIk(const PlanarPose& from, const BaseMove& ik, bool may_re
   }
 }
 
-void BaseGoal::SetTo(const PlanarPose& from, const Eigen::Vector2d& xy_cm,
-                     double final_heading_rad, bool coarse) {
+void BaseGoal::SetTo(const PlanarPose& from, const Eigen::Vector2d& xy_cm, double final_heading_rad,
+                     bool coarse) {
   const Eigen::Vector2d d = xy_cm - Eigen::Vector2d(from.x_cm, from.y_cm);
   const double dist = d.norm();
   double heading1 = from.yaw_rad;

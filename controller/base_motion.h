@@ -9,9 +9,8 @@
 // (odometry_calibration.h); positions in cm, angles in rad, headings wrapped
 // to (-pi, pi]. Pure and allocation-free; nothing here throws.
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "controller/odometry_calibration.h"
 

@@ -50,9 +50,7 @@ int Breadcrumbs::PlanRetrace(const Eigen::Vector2d& from_cm, double tolerance_cm
   if (count_ == 0 || max_points <= 0) return 0;
   // The sequence to simplify: from_cm, then the crumbs newest first.
   const int n = count_ + 1;
-  auto at = [&](int k) -> const Eigen::Vector2d& {
-    return k == 0 ? from_cm : crumbs_[count_ - k];
-  };
+  auto at = [&](int k) -> const Eigen::Vector2d& { return k == 0 ? from_cm : crumbs_[count_ - k]; };
   int written = 0;
   int i = 0;
   while (i < n - 1 && written < max_points) {

@@ -10,9 +10,8 @@
 // is no turn in place until the start, where the survey turn showed there is
 // room) only crosses floor already crossed.
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 namespace vsgrasp {
 

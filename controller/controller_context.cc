@@ -33,15 +33,24 @@ JointLimits IkLimitsFromConfig(const ServoConfig& config) {
 
 const char* ArmErrorName(std::int32_t code) {
   switch (code) {
-    case 0: return "none";
-    case 1: return "position limit";
-    case 2: return "velocity limit";
-    case 3: return "not homed";
-    case 4: return "tracking";
-    case 5: return "watchdog";
-    case 6: return "injected";
-    case 7: return "communication";
-    default: return "unknown";
+    case 0:
+      return "none";
+    case 1:
+      return "position limit";
+    case 2:
+      return "velocity limit";
+    case 3:
+      return "not homed";
+    case 4:
+      return "tracking";
+    case 5:
+      return "watchdog";
+    case 6:
+      return "injected";
+    case 7:
+      return "communication";
+    default:
+      return "unknown";
   }
 }
 

@@ -11,10 +11,9 @@
 // corrected odometry frame ("odom", OdometryCorrector) unless named otherwise;
 // image points in normalized coordinates. Nothing here allocates or throws.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "common/math/approach_law.h"
 #include "common/math/homography.h"

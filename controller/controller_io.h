@@ -10,10 +10,9 @@
 //   kMaxMarkPoints  identified points per mark (QR corners, finder centres and
 //                   as many module-grid points as fit; docs/method.md §4.2 needs >= 4).
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 namespace vsgrasp {
 
@@ -40,9 +39,9 @@ struct PayloadInput {
   int length_cm = 0;
   int width_cm = 0;
   int height_cm = 0;
-  char force = 0;        ///< H L M S T
-  char position = 0;     ///< u m b
-  char orientation = 0;  ///< a f b l r
+  char force = 0;            ///< H L M S T
+  char position = 0;         ///< u m b
+  char orientation = 0;      ///< a f b l r
   double diameter_mm = 0.0;  ///< 0 when the payload has no v1 diameter
 };
 
@@ -79,7 +78,7 @@ struct BaseStatusInput {
   double v_cm_s = 0.0;
   double w_rad_s = 0.0;
   bool motors_enabled = false;
-  bool estopped = false;      ///< the driver latched an e-stop (cleared by ENABLE)
+  bool estopped = false;  ///< the driver latched an e-stop (cleared by ENABLE)
   bool motor_fault = false;
   bool bumper = false;       ///< either bumper in contact
   bool bumper_rear = false;  ///< the rear one (behind the turning centre)
@@ -117,7 +116,7 @@ struct TaskInput {
   std::int64_t task_id = 0;
   std::int8_t action = 0;  ///< raw task_request_t.action (validated by Step)
   char name[kNameCapacity] = {};
-  int name_length = 0;     ///< the name's full length, also when it did not fit
+  int name_length = 0;  ///< the name's full length, also when it did not fit
   std::int8_t serial = 0;
   double deliver_x_cm = 0.0;
   double deliver_y_cm = 0.0;

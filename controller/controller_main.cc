@@ -55,8 +55,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <optional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -94,7 +94,8 @@ Command ParseCommand(int argc, char** argv) {
       c.write_config = args.Value();
     } else if (a == "--rate") {
       rate_hz = cli::ParseFiniteDouble(args.Value(), "--rate");
-      if (!(*rate_hz >= 1.0 && *rate_hz <= 2000.0)) throw cli::CliError("--rate must be in [1, 2000] Hz");
+      if (!(*rate_hz >= 1.0 && *rate_hz <= 2000.0))
+        throw cli::CliError("--rate must be in [1, 2000] Hz");
     } else if (a == "--sim-clock") {
       o.clock = ClockMode::kSim;
     } else if (a == "--no-wake-on-detection") {
@@ -154,7 +155,8 @@ Command ParseCommand(int argc, char** argv) {
 }
 
 std::string EffectiveSettings(const ServoConfig& servo) {
-  return ServoConfigYaml(servo, "vsgrasp-controller: effective settings (controller/servo_settings.h)");
+  return ServoConfigYaml(servo,
+                         "vsgrasp-controller: effective settings (controller/servo_settings.h)");
 }
 
 int Run(int argc, char** argv) {
@@ -171,7 +173,8 @@ int Run(int argc, char** argv) {
   }
   runtime::InstallStopHandlers();
   const std::string url = runtime::LcmUrl();
-  const std::vector<int> inherited_sockets = runtime::UdpmReceiveSockets(url);  // a parent's, not ours
+  const std::vector<int> inherited_sockets =
+      runtime::UdpmReceiveSockets(url);  // a parent's, not ours
   std::unique_ptr<lcm::LCM> lcm = runtime::OpenLcm();
   // The sender thread's: publish-only (no receive socket), so its sendmsg calls
   // never share a socket with the receive side.
@@ -182,9 +185,11 @@ int Run(int argc, char** argv) {
   // at this process's real-time priority and so preempts the renderer) for LCM to
   // drop. Detections are 2-3 KB; 8 datagrams (520 KB) keep every image out.
   if (url.rfind("udpm://", 0) == 0) {
-    const std::string why =
-        runtime::FilterUdpmReceive(url, ControllerProcess::SubscribedChannels(), 8, inherited_sockets);
-    if (!why.empty()) std::fprintf(stderr, "vsgrasp-controller: receiving every message on the bus: %s\n", why.c_str());
+    const std::string why = runtime::FilterUdpmReceive(url, ControllerProcess::SubscribedChannels(),
+                                                       8, inherited_sockets);
+    if (!why.empty())
+      std::fprintf(stderr, "vsgrasp-controller: receiving every message on the bus: %s\n",
+                   why.c_str());
   }
   std::fprintf(stderr, "vsgrasp-controller: %.0f Hz on the %s clock, LCM %s\n", opt.servo.rate_hz,
                opt.clock == ClockMode::kSim ? "simulated" : "wall", url.c_str());
@@ -194,4 +199,6 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace vsgrasp
 
-int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-controller", vsgrasp::Run, argc, argv); }
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-controller", vsgrasp::Run, argc, argv);
+}

@@ -69,7 +69,8 @@ class Inputs {
     // LCM stamps with gettimeofday, the wall clock; a missing or future stamp
     // (impossible on udpm) falls back to the handling time.
     detection_recv_utime = rbuf->recv_utime > 0 && rbuf->recv_utime <= detection_handled_utime
-                               ? rbuf->recv_utime : detection_handled_utime;
+                               ? rbuf->recv_utime
+                               : detection_handled_utime;
   }
   void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) {
     if (!BaseStatusFromLcm(*m, &in.base, why_)) Reject(why_);
@@ -221,20 +222,23 @@ class CycleParts {
         return v[std::min(m - 1, k == 0 ? 0 : k - 1)];
       };
       char s[96];
-      std::snprintf(s, sizeof(s), "%.3f / %.3f / %.3f / %.3f", at(0.5), at(0.99), at(0.999), v[m - 1]);
+      std::snprintf(s, sizeof(s), "%.3f / %.3f / %.3f / %.3f", at(0.5), at(0.99), at(0.999),
+                    v[m - 1]);
       return std::string(s);
     };
     std::string line = "compute ms p50 / p99 / p99.9 / max over the last " + std::to_string(n) +
-                       " cycles: " + quantiles(ms_[kTotal], -1) + "; drain " + quantiles(ms_[kDrain], -1) +
-                       ", step " + quantiles(ms_[kStep], -1) + ", encode+send " + quantiles(ms_[kSend], -1);
+                       " cycles: " + quantiles(ms_[kTotal], -1) + "; drain " +
+                       quantiles(ms_[kDrain], -1) + ", step " + quantiles(ms_[kStep], -1) +
+                       ", encode+send " + quantiles(ms_[kSend], -1);
     if (!wake) return line;
     const int kT = static_cast<int>(Trigger::kTimer), kD = static_cast<int>(Trigger::kDetection);
-    return line + "\nvsgrasp-controller: wake on detection: " + std::to_string(detection_cycles_) + " of " +
-           std::to_string(n_) + " cycles ran on a detection, " + std::to_string(past_own_deadline_) +
+    return line + "\nvsgrasp-controller: wake on detection: " + std::to_string(detection_cycles_) +
+           " of " + std::to_string(n_) + " cycles ran on a detection, " +
+           std::to_string(past_own_deadline_) +
            " of them ended after their own deadline; lateness ms (p50 / p99 / p99.9 / max) on a "
-           "detection (from its arrival) " + quantiles(ms_[kLateness], kD) + ", on the timer " +
-           quantiles(ms_[kLateness], kT) + "; messages handled between cycles, ms per cycle " +
-           quantiles(ms_[kBetween], -1);
+           "detection (from its arrival) " +
+           quantiles(ms_[kLateness], kD) + ", on the timer " + quantiles(ms_[kLateness], kT) +
+           "; messages handled between cycles, ms per cycle " + quantiles(ms_[kBetween], -1);
   }
 
  private:
@@ -248,12 +252,12 @@ class CycleParts {
 class CycleLog {
  public:
   struct Row {
-    std::int64_t period;          // n: the deadline is D_0 + n T
-    std::int64_t deadline_utime;  // D_n
-    std::int64_t scheduled_utime; // D_n (timer) or max(arrival, D_n - T) (detection)
-    std::int64_t start_utime;     // when the wait ended and the cycle began
-    std::int64_t end_utime;       // its last command enqueued
-    std::int64_t image_utime;     // the detections it was given (0: none yet)
+    std::int64_t period;           // n: the deadline is D_0 + n T
+    std::int64_t deadline_utime;   // D_n
+    std::int64_t scheduled_utime;  // D_n (timer) or max(arrival, D_n - T) (detection)
+    std::int64_t start_utime;      // when the wait ended and the cycle began
+    std::int64_t end_utime;        // its last command enqueued
+    std::int64_t image_utime;      // the detections it was given (0: none yet)
     std::int64_t detection_recv_utime, detection_handled_utime;  // of those detections
     Trigger trigger;
     bool overrun;
@@ -279,12 +283,13 @@ class CycleLog {
     for (long long k = first; k < n_; ++k) {
       const Row& r = rows_[static_cast<size_t>(k % kCapacity)];
       f << r.period << ',' << (r.trigger == Trigger::kDetection ? "detection" : "timer") << ','
-        << r.deadline_utime << ',' << r.scheduled_utime << ',' << r.start_utime << ',' << r.end_utime
-        << ',' << (r.overrun ? 1 : 0) << ',' << r.image_utime << ',' << r.detection_recv_utime << ','
-        << r.detection_handled_utime << '\n';
+        << r.deadline_utime << ',' << r.scheduled_utime << ',' << r.start_utime << ','
+        << r.end_utime << ',' << (r.overrun ? 1 : 0) << ',' << r.image_utime << ','
+        << r.detection_recv_utime << ',' << r.detection_handled_utime << '\n';
     }
     f.close();
-    if (!f) std::fprintf(stderr, "vsgrasp-controller: cannot write --cycle-log %s\n", path_.c_str());
+    if (!f)
+      std::fprintf(stderr, "vsgrasp-controller: cannot write --cycle-log %s\n", path_.c_str());
     return static_cast<bool>(f);
   }
 
@@ -341,11 +346,14 @@ struct ControllerProcess::Impl {
     request.threads = runtime::ThreadScope::kCallingThread;
     request.memory = runtime::MemoryLock::kAll;
     runtime::RealtimeStatus status = runtime::EnterRealtime(request);
-    for (const std::string& w : status.warnings) std::fprintf(stderr, "vsgrasp-controller: warning: %s\n", w.c_str());
+    for (const std::string& w : status.warnings)
+      std::fprintf(stderr, "vsgrasp-controller: warning: %s\n", w.c_str());
     return status;
   }
 
-  bool StopRequested() const { return stop.load(std::memory_order_relaxed) || runtime::StopRequested(); }
+  bool StopRequested() const {
+    return stop.load(std::memory_order_relaxed) || runtime::StopRequested();
+  }
 
   ControllerRunSummary Run() {
     ControllerRunSummary result;
@@ -363,7 +371,8 @@ struct ControllerProcess::Impl {
     if (wake) {
       timer_fd = timerfd_create(CLOCK_REALTIME, TFD_CLOEXEC | TFD_NONBLOCK);
       if (timer_fd < 0 || lcm_fd < 0) {
-        std::fprintf(stderr, "vsgrasp-controller: warning: no %s (%s); every cycle at its deadline\n",
+        std::fprintf(stderr,
+                     "vsgrasp-controller: warning: no %s (%s); every cycle at its deadline\n",
                      timer_fd < 0 ? "timerfd" : "LCM file descriptor", std::strerror(errno));
         if (timer_fd >= 0) close(timer_fd);
         timer_fd = -1;
@@ -423,7 +432,8 @@ struct ControllerProcess::Impl {
         }
         itimerspec due{};
         due.it_value = FromUtime(deadline);
-        timerfd_settime(timer_fd, TFD_TIMER_ABSTIME, &due, nullptr);  // valid fd and time: cannot fail
+        timerfd_settime(timer_fd, TFD_TIMER_ABSTIME, &due,
+                        nullptr);  // valid fd and time: cannot fail
         bool readable = true, lcm_failed = false, timer_fired = false;
         for (;;) {
           if (readable) {
@@ -455,7 +465,9 @@ struct ControllerProcess::Impl {
           if (r > 0 && (fds[1].revents & POLLIN) != 0) {
             std::uint64_t expirations = 0;
             // Expired: the deadline is here even should the clock have been set back since.
-            timer_fired = read(timer_fd, &expirations, sizeof(expirations)) == sizeof(expirations) && expirations > 0;
+            timer_fired =
+                read(timer_fd, &expirations, sizeof(expirations)) == sizeof(expirations) &&
+                expirations > 0;
           }
         }
         if (lcm_failed) {
@@ -483,7 +495,8 @@ struct ControllerProcess::Impl {
       in.task.fresh = false;
       // Tracing (lcmtypes/README.md): the image behind the detections this cycle
       // was given, and the cycle that first took them in (traced_*).
-      const bool traced_new = in.detections.image_utime > 0 && in.detections.image_utime != traced_image_utime;
+      const bool traced_new =
+          in.detections.image_utime > 0 && in.detections.image_utime != traced_image_utime;
       if (traced_new) {
         traced_consumed_utime = in.now_utime;
         traced_image_utime = in.detections.image_utime;
@@ -506,9 +519,10 @@ struct ControllerProcess::Impl {
       // lateness + compute > T; an early cycle has D_{n+1} - start > T.
       const double from_deadline_ms = sim ? lateness_ms : (started - deadline) * 1e-3;
       const bool overrun = from_deadline_ms + compute_ms > period_us * 1e-3;
-      const bool past_own_deadline = trigger == Trigger::kDetection && from_deadline_ms + compute_ms > 0.0;
-      parts.Record(compute_ms, t_drained - t0, t_stepped - t_drained, t_end - t_stepped, between_ms, lateness_ms,
-                   trigger, past_own_deadline);
+      const bool past_own_deadline =
+          trigger == Trigger::kDetection && from_deadline_ms + compute_ms > 0.0;
+      parts.Record(compute_ms, t_drained - t0, t_stepped - t_drained, t_end - t_stepped, between_ms,
+                   lateness_ms, trigger, past_own_deadline);
       stats.Record(compute_ms, lateness_ms, overrun, in.now_utime);
       const LoopStats::Summary summary = stats.Summarize();
       ServoStatusToLcm(out.status, summary, in.now_utime, &status_msg);
@@ -516,13 +530,14 @@ struct ControllerProcess::Impl {
       status_msg.detection_consumed_utime = traced_consumed_utime;
       pub.Publish(Publisher::kStatus, status_msg);
       heartbeat.SetLoopStats(summary.rate_hz, summary.overruns);
-      if (const vsgrasp_lcm::heartbeat_t* hb = heartbeat.Due(in.now_utime)) pub.Publish(Publisher::kHeartbeat, *hb);
+      if (const vsgrasp_lcm::heartbeat_t* hb = heartbeat.Due(in.now_utime))
+        pub.Publish(Publisher::kHeartbeat, *hb);
       ++seq;
       if (sim) clock.Acknowledge();
       if (cycle_log.enabled()) {
-        cycle_log.Record({(deadline - first_deadline) / period_us, deadline, scheduled, started, end_utime,
-                          traced_image_utime, inputs.detection_recv_utime, inputs.detection_handled_utime, trigger,
-                          overrun});
+        cycle_log.Record({(deadline - first_deadline) / period_us, deadline, scheduled, started,
+                          end_utime, traced_image_utime, inputs.detection_recv_utime,
+                          inputs.detection_handled_utime, trigger, overrun});
       }
       // Next deadline on the grid; after a long stall skip the missed ones
       // rather than running a burst of late cycles.
@@ -576,7 +591,8 @@ struct ControllerProcess::Impl {
   bool ran = false;
 };
 
-ControllerProcess::ControllerProcess(const ControllerProcessOptions& options, lcm::LCM* lcm, lcm::LCM* send_lcm)
+ControllerProcess::ControllerProcess(const ControllerProcessOptions& options, lcm::LCM* lcm,
+                                     lcm::LCM* send_lcm)
     : impl_(std::make_unique<Impl>(options, lcm, send_lcm)) {}
 
 ControllerProcess::~ControllerProcess() = default;

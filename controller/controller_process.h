@@ -60,12 +60,11 @@
 
 #include <atomic>
 #include <cstdint>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <lcm/lcm-cpp.hpp>
 
 #include "common/math/kinematics.h"
 #include "common/runtime/publish_queue.h"
@@ -131,7 +130,8 @@ class ControllerProcess {
   /// where the sender thread publishes on the wall clock: vsgrasp-controller
   /// gives it a publish-only lcm::LCM of its own; nullptr publishes on `lcm`
   /// (LCM's publish is thread-safe; tests on memq:// do so, to receive it).
-  ControllerProcess(const ControllerProcessOptions& options, lcm::LCM* lcm, lcm::LCM* send_lcm = nullptr);
+  ControllerProcess(const ControllerProcessOptions& options, lcm::LCM* lcm,
+                    lcm::LCM* send_lcm = nullptr);
   ~ControllerProcess();
   ControllerProcess(const ControllerProcess&) = delete;
   ControllerProcess& operator=(const ControllerProcess&) = delete;

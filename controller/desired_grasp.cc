@@ -21,12 +21,18 @@ void SetReason(char* reason, const char* fmt, ...) {
 
 int ForceIndex(char f) {
   switch (f) {
-    case 'H': return 0;
-    case 'L': return 1;
-    case 'M': return 2;
-    case 'S': return 3;
-    case 'T': return 4;
-    default: return -1;
+    case 'H':
+      return 0;
+    case 'L':
+      return 1;
+    case 'M':
+      return 2;
+    case 'S':
+      return 3;
+    case 'T':
+      return 4;
+    default:
+      return -1;
   }
 }
 
@@ -34,19 +40,25 @@ int ForceIndex(char f) {
 
 const char* ToString(DesiredGraspStatus status) {
   switch (status) {
-    case DesiredGraspStatus::kOk: return "ok";
-    case DesiredGraspStatus::kBadPayload: return "bad_payload";
-    case DesiredGraspStatus::kUnsupportedOrientation: return "unsupported_orientation";
-    case DesiredGraspStatus::kTooWide: return "too_wide";
-    case DesiredGraspStatus::kNotViewable: return "not_viewable";
-    case DesiredGraspStatus::kUnreachable: return "unreachable";
+    case DesiredGraspStatus::kOk:
+      return "ok";
+    case DesiredGraspStatus::kBadPayload:
+      return "bad_payload";
+    case DesiredGraspStatus::kUnsupportedOrientation:
+      return "unsupported_orientation";
+    case DesiredGraspStatus::kTooWide:
+      return "too_wide";
+    case DesiredGraspStatus::kNotViewable:
+      return "not_viewable";
+    case DesiredGraspStatus::kUnreachable:
+      return "unreachable";
   }
   return "unknown";
 }
 
 Eigen::Vector2d DesiredGrasp::DesiredPoint(const Eigen::Vector2d& mark_mm) const {
-  const Eigen::Vector3d p = cam_star_T_mark * Eigen::Vector3d(mark_mm.x() / 10.0,
-                                                              mark_mm.y() / 10.0, 0.0);
+  const Eigen::Vector3d p =
+      cam_star_T_mark * Eigen::Vector3d(mark_mm.x() / 10.0, mark_mm.y() / 10.0, 0.0);
   return {p.x() / p.z(), p.y() / p.z()};
 }
 
@@ -108,8 +120,8 @@ bool EllipseInImage(const ProjectedCircle& pc, const CameraIntrinsics& K, double
 
 }  // namespace
 
-double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
-                         const CameraIntrinsics& K, double margin_px, bool* in_view) {
+double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm, const CameraIntrinsics& K,
+                         double margin_px, bool* in_view) {
   const ProjectedCircle outer = ProjectCircle(cam_T_mark, diameter_mm / 20.0);
   if (in_view != nullptr) *in_view = EllipseInImage(outer, K, margin_px);
   if (!outer.in_front) return 0.0;
@@ -120,8 +132,7 @@ double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
 
 DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyle& style,
                                     const Transform& ee_T_cam, const CameraIntrinsics& K,
-                                    const GraspConfig& config, DesiredGrasp* out,
-                                    char* reason) {
+                                    const GraspConfig& config, DesiredGrasp* out, char* reason) {
   if (!payload.valid) {
     SetReason(reason, "payload not decoded");
     return DesiredGraspStatus::kBadPayload;
@@ -138,12 +149,17 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
   }
   double op_fraction = 0.0;
   switch (payload.position) {
-    case 'u': op_fraction = config.upper_fraction; break;
-    case 'm': op_fraction = config.middle_fraction; break;
-    case 'b': op_fraction = config.bottom_fraction; break;
+    case 'u':
+      op_fraction = config.upper_fraction;
+      break;
+    case 'm':
+      op_fraction = config.middle_fraction;
+      break;
+    case 'b':
+      op_fraction = config.bottom_fraction;
+      break;
     default:
-      SetReason(reason, "payload operation position '%c' is not one of u m b",
-                payload.position);
+      SetReason(reason, "payload operation position '%c' is not one of u m b", payload.position);
       return DesiredGraspStatus::kBadPayload;
   }
   if (payload.orientation != 'f') {
@@ -161,8 +177,7 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
   DesiredGrasp g;
   g.style = style;
   g.diameter_mm = payload.diameter_mm > 0.0 ? payload.diameter_mm : config.default_diameter_mm;
-  g.open_width_cm =
-      std::min(config.gripper_max_width_cm, payload.length_cm + config.clearance_cm);
+  g.open_width_cm = std::min(config.gripper_max_width_cm, payload.length_cm + config.clearance_cm);
   g.force_n = config.force_n[force_index];
 
   const double h = payload.height_cm;
@@ -170,8 +185,9 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
   const double z_grasp_cm = 0.5 * payload.width_cm;
   const double cp = std::cos(style.pitch_rad), sp = std::sin(style.pitch_rad);
   const Eigen::Vector3d z_e(0.0, sp, cp);  // z_m pitched toward +y_m (down)
-  const Eigen::Vector3d x_level = style.x_e_along_mark_x ? Eigen::Vector3d::UnitX()
-                                                     : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
+  const Eigen::Vector3d x_level = style.x_e_along_mark_x
+                                      ? Eigen::Vector3d::UnitX()
+                                      : Eigen::Vector3d(-Eigen::Vector3d::UnitX());
   // Rolled about z_E (x_level is perpendicular to z_E).
   const Eigen::Vector3d x_e =
       std::cos(style.roll_rad) * x_level + std::sin(style.roll_rad) * z_e.cross(x_level);
@@ -197,8 +213,8 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
     }
     g.features.center_normalized =
         Eigen::Vector2d(center.x() / center.z(), center.y() / center.z());
-    g.features.area = ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K,
-                                        config.image_margin_px, &g.ring_in_view);
+    g.features.area = ProjectedRingArea(g.cam_star_T_mark, g.diameter_mm, K, config.image_margin_px,
+                                        &g.ring_in_view);
     if (g.ring_in_view && g.features.area > 0.0) break;
     if (standoff + 1.0 > config.max_standoff_cm + 1e-9) {
       SetReason(reason, "ring not fully in view at c* (pitch %.0f deg, %s, standoff up to %.0f cm)",
@@ -218,8 +234,8 @@ double RingDepthFromAreaCm(double diameter_mm, double area_px, const CameraIntri
   return std::sqrt(ring_cm2 * K.fx * K.fy * cos_tilt / area_px);
 }
 
-Transform EstimateBaseTMark(const MarkInput& mark, const Transform& base_T_cam,
-                            double diameter_mm, const CameraIntrinsics& K) {
+Transform EstimateBaseTMark(const MarkInput& mark, const Transform& base_T_cam, double diameter_mm,
+                            const CameraIntrinsics& K) {
   const double z = RingDepthFromAreaCm(diameter_mm, mark.m00_px > 1.0 ? mark.m00_px : 1.0, K);
   const Eigen::Vector3d p_cam(mark.center_normalized.x() * z, mark.center_normalized.y() * z, z);
   const Eigen::Vector3d p = base_T_cam * p_cam;
@@ -287,8 +303,8 @@ DesiredGraspStatus InsertionCost(const PayloadInput& payload, const GraspStyle& 
 DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform& base_T_mark,
                                     const Transform& ee_T_cam, const CameraIntrinsics& K,
                                     const GraspConfig& config, const JointLimits& limits,
-                                    const JointVector& q_ref, DesiredGrasp* out,
-                                    char* reason, JointVector* q_pregrasp) {
+                                    const JointVector& q_ref, DesiredGrasp* out, char* reason,
+                                    JointVector* q_pregrasp) {
   DesiredGraspStatus last = DesiredGraspStatus::kUnreachable;
   bool any_viewable = false;
   double best_cost = 1e300;
@@ -344,19 +360,43 @@ DesiredGraspStatus SelectGraspStyle(const PayloadInput& payload, const Transform
     double f1 = eval(x1, &g1, &q1), f2 = eval(x2, &g2, &q2);
     for (int it = 0; it < 14; ++it) {
       if (f1 < f2) {
-        if (f1 < best_cost) { best_cost = f1; *out = g1; best_q = q1; }
-        b = x2; x2 = x1; f2 = f1; g2 = g1; q2 = q1;
+        if (f1 < best_cost) {
+          best_cost = f1;
+          *out = g1;
+          best_q = q1;
+        }
+        b = x2;
+        x2 = x1;
+        f2 = f1;
+        g2 = g1;
+        q2 = q1;
         x1 = b - kInvPhi * (b - a);
         f1 = eval(x1, &g1, &q1);
       } else {
-        if (f2 < best_cost) { best_cost = f2; *out = g2; best_q = q2; }
-        a = x1; x1 = x2; f1 = f2; g1 = g2; q1 = q2;
+        if (f2 < best_cost) {
+          best_cost = f2;
+          *out = g2;
+          best_q = q2;
+        }
+        a = x1;
+        x1 = x2;
+        f1 = f2;
+        g1 = g2;
+        q1 = q2;
         x2 = a + kInvPhi * (b - a);
         f2 = eval(x2, &g2, &q2);
       }
     }
-    if (f1 < best_cost) { best_cost = f1; *out = g1; best_q = q1; }
-    if (f2 < best_cost) { best_cost = f2; *out = g2; best_q = q2; }
+    if (f1 < best_cost) {
+      best_cost = f1;
+      *out = g1;
+      best_q = q1;
+    }
+    if (f2 < best_cost) {
+      best_cost = f2;
+      *out = g2;
+      best_q = q2;
+    }
   }
   if (q_pregrasp != nullptr) *q_pregrasp = best_q;
   return DesiredGraspStatus::kOk;

@@ -50,15 +50,14 @@
 // Every function here runs once per task (not per cycle) but still allocates
 // nothing.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 
-#include <Eigen/Core>
-
-#include "controller/controller_io.h"
 #include "common/math/approach_law.h"
 #include "common/math/kinematics.h"
 #include "common/math/rotation.h"
+#include "controller/controller_io.h"
 
 namespace vsgrasp {
 
@@ -170,11 +169,11 @@ struct GraspConfig {
 
 enum class DesiredGraspStatus : std::uint8_t {
   kOk = 0,
-  kBadPayload,             ///< invalid payload, size or letter
-  kUnsupportedOrientation, ///< not a front grasp (see the file comment)
-  kTooWide,                ///< wider than the gripper opens
-  kNotViewable,            ///< the ring is behind or outside the image at c*
-  kUnreachable,            ///< no candidate style is reachable
+  kBadPayload,              ///< invalid payload, size or letter
+  kUnsupportedOrientation,  ///< not a front grasp (see the file comment)
+  kTooWide,                 ///< wider than the gripper opens
+  kNotViewable,             ///< the ring is behind or outside the image at c*
+  kUnreachable,             ///< no candidate style is reachable
 };
 const char* ToString(DesiredGraspStatus status);
 
@@ -209,8 +208,8 @@ DesiredGraspStatus MakeDesiredGrasp(const PayloadInput& payload, const GraspStyl
 /// in closed form (their dual conics). Sets *in_view to whether the whole
 /// outer circle lies in the image with `margin_px`, and returns 0 (not in
 /// view) if any of it is behind the camera.
-double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm,
-                         const CameraIntrinsics& K, double margin_px, bool* in_view);
+double ProjectedRingArea(const Transform& cam_T_mark, double diameter_mm, const CameraIntrinsics& K,
+                         double margin_px, bool* in_view);
 
 /// Depth (cm) of a mark of outer diameter `diameter_mm` whose ring covers
 /// `area_px` px^2: m00 = pi (R^2 - (0.8 R)^2) fx fy cos(tilt) / Z^2 (docs/method.md §1's
@@ -222,8 +221,8 @@ double RingDepthFromAreaCm(double diameter_mm, double area_px, const CameraIntri
 /// the look-and-move: depth from the ring area assuming a fronto-parallel
 /// view, the mark's face assumed vertical and facing the camera. base_T_cam is
 /// the camera pose in the generalized chain's frame {0}.
-Transform EstimateBaseTMark(const MarkInput& mark, const Transform& base_T_cam,
-                            double diameter_mm, const CameraIntrinsics& K);
+Transform EstimateBaseTMark(const MarkInput& mark, const Transform& base_T_cam, double diameter_mm,
+                            const CameraIntrinsics& K);
 
 /// Joint ranges for the IK from the arm's limits (margin included); base joints
 /// free (d2 > 0).

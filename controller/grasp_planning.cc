@@ -8,8 +8,8 @@
 
 namespace vsgrasp {
 
-void SetBaseGoalFromIk(ControllerContext& ctx, double theta1_rad, double d2_cm,
-                       double theta3_rad, RouteChoice route) {
+void SetBaseGoalFromIk(ControllerContext& ctx, double theta1_rad, double d2_cm, double theta3_rad,
+                       RouteChoice route) {
   const ServoConfig& config = ctx.config;
   ctx.base_goal.SetFromIk(ctx.base_pose(), BaseMove{theta1_rad, d2_cm, theta3_rad},
                           config.move_may_reverse,
@@ -26,8 +26,8 @@ bool PlanMotionTo(ControllerContext& ctx, const ControllerInputs& in,
   const int best = SelectSolution(ik, q_from);
   if (best < 0) {
     std::snprintf(ctx.reason, sizeof(ctx.reason),
-                  "%s unreachable: IK %s, %d of %d solutions in limits", what,
-                  ToString(ik.status), ik.NumWithinLimits(), ik.count);
+                  "%s unreachable: IK %s, %d of %d solutions in limits", what, ToString(ik.status),
+                  ik.NumWithinLimits(), ik.count);
     return false;
   }
   const JointVector& q = ik.solutions[best].q;
@@ -130,11 +130,10 @@ bool PlanForMark(ControllerContext& ctx, const ControllerInputs& in, const Trans
   JointVector q_reselected = JointVector::Zero();
   bool have_reselected = false;
   if (!config.taught.enabled) {  // a taught image fixes c*
-    have_reselected =
-        SelectGraspStyle(ctx.mark.payload, ctx.OdomTBase().inverse() * odom_T_mark,
-                         config.ee_T_cam, config.camera, config.grasp, ctx.ik_limits,
-                         ApproachJointVector(ArmJoints(in)), &reselected, nullptr,
-                         &q_reselected) == DesiredGraspStatus::kOk;
+    have_reselected = SelectGraspStyle(ctx.mark.payload, ctx.OdomTBase().inverse() * odom_T_mark,
+                                       config.ee_T_cam, config.camera, config.grasp, ctx.ik_limits,
+                                       ApproachJointVector(ArmJoints(in)), &reselected, nullptr,
+                                       &q_reselected) == DesiredGraspStatus::kOk;
   }
   const GraspStyle chosen = have_reselected ? reselected.style : plan.desired.style;
   char first_reason[kReasonCapacity] = {};
@@ -146,8 +145,8 @@ bool PlanForMark(ControllerContext& ctx, const ControllerInputs& in, const Trans
     DesiredGrasp g = k < 0 ? (have_reselected ? reselected : plan.desired) : plan.desired;
     if (k >= 0) {
       if (config.taught.enabled) break;
-      if (MakeDesiredGrasp(ctx.mark.payload, style, config.ee_T_cam, config.camera,
-                           config.grasp, &g) != DesiredGraspStatus::kOk)
+      if (MakeDesiredGrasp(ctx.mark.payload, style, config.ee_T_cam, config.camera, config.grasp,
+                           &g) != DesiredGraspStatus::kOk)
         continue;
     }
     const Transform odom_T_ee_pre = odom_T_mark * g.mark_T_ee_pregrasp;

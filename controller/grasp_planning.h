@@ -25,8 +25,8 @@ enum class RouteChoice : std::int8_t { kDirect, kWhenShorter, kPreferred };
 
 /// The base joints of an IK answer as base_goal, routed as `route` allows
 /// (and as FewestTurns drives them when ServoConfig::move_may_reverse).
-void SetBaseGoalFromIk(ControllerContext& ctx, double theta1_rad, double d2_cm,
-                       double theta3_rad, RouteChoice route = RouteChoice::kDirect);
+void SetBaseGoalFromIk(ControllerContext& ctx, double theta1_rad, double d2_cm, double theta3_rad,
+                       RouteChoice route = RouteChoice::kDirect);
 
 /// IK of odom_T_ee_goal from the current base pose (InverseKinematics +
 /// SelectSolution): sets base_goal and arm_target_rad. `what` names the goal

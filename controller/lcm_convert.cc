@@ -1,19 +1,18 @@
 #include "controller/lcm_convert.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <stdexcept>
-
-#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <stdexcept>
 
-#include "controller/phase.h"
 #include "common/io/cli.h"
+#include "controller/phase.h"
 #include "vsgrasp_lcm/arm_module_status_t.hpp"
 
 namespace vsgrasp::controller_lcm {

@@ -4,11 +4,16 @@ namespace vsgrasp {
 
 const char* ToString(LookStatus status) {
   switch (status) {
-    case LookStatus::kOk: return "ok";
-    case LookStatus::kTooFewPoints: return "too_few_points";
-    case LookStatus::kHomographyFailed: return "homography_failed";
-    case LookStatus::kPlaneFailed: return "plane_failed";
-    case LookStatus::kPoseFailed: return "pose_failed";
+    case LookStatus::kOk:
+      return "ok";
+    case LookStatus::kTooFewPoints:
+      return "too_few_points";
+    case LookStatus::kHomographyFailed:
+      return "homography_failed";
+    case LookStatus::kPlaneFailed:
+      return "plane_failed";
+    case LookStatus::kPoseFailed:
+      return "pose_failed";
   }
   return "unknown";
 }

@@ -11,14 +11,13 @@
 // corners without identities needs descriptors, which perception does not send,
 // so that part of the reference's option is not implemented here).
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 
-#include <Eigen/Core>
-
-#include "controller/controller_io.h"
 #include "common/math/homography.h"
 #include "common/math/rotation.h"
+#include "controller/controller_io.h"
 
 namespace vsgrasp {
 
@@ -40,10 +39,10 @@ struct Correspondences {
 
 enum class LookStatus : std::uint8_t {
   kOk = 0,
-  kTooFewPoints,    ///< fewer than 4 correspondences
+  kTooFewPoints,  ///< fewer than 4 correspondences
   kHomographyFailed,
-  kPlaneFailed,     ///< step 1 failed (no baseline, bad H)
-  kPoseFailed,      ///< step 2 failed
+  kPlaneFailed,  ///< step 1 failed (no baseline, bad H)
+  kPoseFailed,   ///< step 2 failed
 };
 const char* ToString(LookStatus status);
 
@@ -54,8 +53,7 @@ class LookAndMoveSolver {
   /// docs/method.md §4.2 step 1: the mark's plane in {c'} from points at {c} (from) and
   /// {c'} (to) and the known motion c'T_c.
   virtual LookStatus EstimatePlane(const Correspondences& cam_to_cam_prime,
-                                   const Transform& cam_prime_T_cam,
-                                   Plane* plane_in_cam_prime) = 0;
+                                   const Transform& cam_prime_T_cam, Plane* plane_in_cam_prime) = 0;
 
   /// docs/method.md §4.2 step 2: c*T_c' from points at {c'} (from) and the desired image
   /// (to), and the plane in {c'}.
@@ -82,8 +80,7 @@ class HomographyLookAndMove final : public LookAndMoveSolver {
       : options_(options) {}
 
   LookStatus EstimatePlane(const Correspondences& cam_to_cam_prime,
-                           const Transform& cam_prime_T_cam,
-                           Plane* plane_in_cam_prime) override;
+                           const Transform& cam_prime_T_cam, Plane* plane_in_cam_prime) override;
   LookStatus EstimatePose(const Correspondences& cam_prime_to_desired,
                           const Plane& plane_in_cam_prime,
                           Transform* cam_star_T_cam_prime) override;

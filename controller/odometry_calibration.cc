@@ -171,7 +171,8 @@ void TurnSurvey::AddCrossing(const Crossing& c) {
     const double period = std::abs(c.raw_yaw - e.raw_yaw);
     if (period < lo || period > hi) continue;
     if (std::abs(c.y_px - e.y_px) > options_.max_row_diff_px) continue;
-    const double ratio = std::max(c.m00_px, e.m00_px) / std::max(1e-9, std::min(c.m00_px, e.m00_px));
+    const double ratio =
+        std::max(c.m00_px, e.m00_px) / std::max(1e-9, std::min(c.m00_px, e.m00_px));
     if (ratio > options_.max_area_ratio) continue;
     periods[n++] = period;
   }
@@ -195,7 +196,8 @@ void TurnSurvey::AddCrossing(const Crossing& c) {
       return;
     }
   }
-  for (int j = 0; j < n && num_hypotheses_ < kMaxCrossings; ++j) hypotheses_[num_hypotheses_++] = periods[j];
+  for (int j = 0; j < n && num_hypotheses_ < kMaxCrossings; ++j)
+    hypotheses_[num_hypotheses_++] = periods[j];
 }
 
 }  // namespace vsgrasp

@@ -26,16 +26,26 @@ inline constexpr int kNumPhases = 10;
 /// "IDLE", "SEARCH", ... exactly as servo_status_t.phase_name documents.
 inline const char* PhaseName(Phase phase) {
   switch (phase) {
-    case Phase::kIdle: return "IDLE";
-    case Phase::kSearch: return "SEARCH";
-    case Phase::kApproach: return "APPROACH";
-    case Phase::kLook: return "LOOK";
-    case Phase::kMove: return "MOVE";
-    case Phase::kGrasp: return "GRASP";
-    case Phase::kLift: return "LIFT";
-    case Phase::kDeliver: return "DELIVER";
-    case Phase::kDone: return "DONE";
-    case Phase::kFailed: return "FAILED";
+    case Phase::kIdle:
+      return "IDLE";
+    case Phase::kSearch:
+      return "SEARCH";
+    case Phase::kApproach:
+      return "APPROACH";
+    case Phase::kLook:
+      return "LOOK";
+    case Phase::kMove:
+      return "MOVE";
+    case Phase::kGrasp:
+      return "GRASP";
+    case Phase::kLift:
+      return "LIFT";
+    case Phase::kDeliver:
+      return "DELIVER";
+    case Phase::kDone:
+      return "DONE";
+    case Phase::kFailed:
+      return "FAILED";
   }
   return "UNKNOWN";
 }

@@ -35,8 +35,8 @@ double SaturateModuleVelocity(double v_rad_s, double v_prev_rad_s, double positi
   return v;
 }
 
-double SaturateModuleTarget(double target_rad, double position_rad,
-                            const ModuleLimits& limits, const PowercubeLimits& config) {
+double SaturateModuleTarget(double target_rad, double position_rad, const ModuleLimits& limits,
+                            const PowercubeLimits& config) {
   const double lo = limits.min_position_rad + config.position_margin_rad;
   const double hi = limits.max_position_rad - config.position_margin_rad;
   if (!Finite(target_rad)) target_rad = Finite(position_rad) ? position_rad : 0.0;
@@ -58,8 +58,7 @@ double SaturateRampAcceleration(double requested_rad_s2, const ModuleLimits& lim
 }
 
 void SaturateBase(double v_cm_s, double w_rad_s, double v_prev_cm_s, double w_prev_rad_s,
-                  const BaseLimits& limits, double dt_s, double* v_out_cm_s,
-                  double* w_out_rad_s) {
+                  const BaseLimits& limits, double dt_s, double* v_out_cm_s, double* w_out_rad_s) {
   double v = Finite(v_cm_s) ? Clamp(v_cm_s, -limits.max_v_cm_s, limits.max_v_cm_s) : 0.0;
   double w = Finite(w_rad_s) ? Clamp(w_rad_s, -limits.max_w_rad_s, limits.max_w_rad_s) : 0.0;
   if (!Finite(v_prev_cm_s)) v_prev_cm_s = 0.0;
@@ -148,10 +147,9 @@ void GateGripper(const GripperStatusInput& gripper, const GripperCommandOutput& 
     const bool changed = g.mode != last.mode || g.width_cm != last.width_cm ||
                          g.force_n != last.force_n || !last.active;
     const bool obeying = (gripper.state & kModuleStateMotion) != 0 || gripper.object_detected;
-    const double since_sent_s =
-        static_cast<double>(now_utime - memory->gripper_sent_utime) * 1e-6;
-    const bool repeat = g.mode == GripperMode::kHalt ? since_sent_s >= 0.1
-                                                     : since_sent_s >= 0.5 && !obeying;
+    const double since_sent_s = static_cast<double>(now_utime - memory->gripper_sent_utime) * 1e-6;
+    const bool repeat =
+        g.mode == GripperMode::kHalt ? since_sent_s >= 0.1 : since_sent_s >= 0.5 && !obeying;
     if (changed || memory->gripper_sent_utime < 0 || repeat) {
       memory->gripper_last = g;
       memory->gripper_sent_utime = now_utime;

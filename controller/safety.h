@@ -69,8 +69,8 @@ double SaturateModuleVelocity(double v_rad_s, double v_prev_rad_s, double positi
 
 /// Clamps a position-ramp target into the margin-reduced range; a non-finite
 /// target gives the current position (or 0 if that too is not finite).
-double SaturateModuleTarget(double target_rad, double position_rad,
-                            const ModuleLimits& limits, const PowercubeLimits& config);
+double SaturateModuleTarget(double target_rad, double position_rad, const ModuleLimits& limits,
+                            const PowercubeLimits& config);
 
 /// The ramp velocity and acceleration for a module's position ramp: the
 /// requested ones clamped to rate_fraction of the module's maxima (<= 0 or
@@ -83,8 +83,7 @@ double SaturateRampAcceleration(double requested_rad_s2, const ModuleLimits& lim
 /// Saturates a base (v, w) command: magnitude limits, then acceleration limits
 /// relative to the previous command. Non-finite inputs give 0.
 void SaturateBase(double v_cm_s, double w_rad_s, double v_prev_cm_s, double w_prev_rad_s,
-                  const BaseLimits& limits, double dt_s, double* v_out_cm_s,
-                  double* w_out_rad_s);
+                  const BaseLimits& limits, double dt_s, double* v_out_cm_s, double* w_out_rad_s);
 
 /// The last line of defence: x if finite, else 0 and ++*count.
 inline double SanitizeFinite(double x, std::int64_t* count) {

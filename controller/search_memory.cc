@@ -130,7 +130,7 @@ void SearchMemory::AddSurveySighting(SurveySightingKind kind, double raw_yaw,
                                      const Eigen::Vector3d& base_p_mark_cm,
                                      const Eigen::Vector2d& base_p_cam_cm, double m00_px,
                                      bool oblique, double centrality) {
-  const Sighting s{kind,   raw_yaw, base_p_mark_cm, base_p_cam_cm,
+  const Sighting s{kind,   raw_yaw, base_p_mark_cm,      base_p_cam_cm,
                    m00_px, oblique, std::abs(centrality)};
   // Within one pass the raw yaw is a consistent frame (the slip scales it the
   // same way for every sighting): the same ring lands in the same place. A

@@ -13,10 +13,9 @@
 // SEARCH began, the vantage point, say which ring to look at next and from
 // where: the controller drives back there and turns toward it.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 namespace vsgrasp {
 
@@ -40,9 +39,9 @@ double RaySegmentMissCm(const Eigen::Vector3d& origin, const Eigen::Vector3d& di
 
 /// An undecoded ring, where it is estimated to be and where it was seen from.
 struct SearchCandidate {
-  Eigen::Vector3d odom_p_cm = Eigen::Vector3d::Zero();  // at the assumed diameter
+  Eigen::Vector3d odom_p_cm = Eigen::Vector3d::Zero();     // at the assumed diameter
   Eigen::Vector2d seen_from_cm = Eigen::Vector2d::Zero();  // the camera, x y
-  double m00_px = 0.0;   // the largest area it was seen with
+  double m00_px = 0.0;                                     // the largest area it was seen with
   bool oblique = false;  // seen far off its normal (ServoConfig::oblique_candidate_rad)
   bool tried = false;    // looked for from its vantage and not found again
   /// Horizontal distance from where it was seen, cm.

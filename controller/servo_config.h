@@ -4,10 +4,9 @@
 // gains, tolerances, timeouts and the per-phase choices, in the units their
 // names say. Plain structs of plain fields, as AprilTag exposes its knobs.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "common/math/approach_law.h"
 #include "common/math/kinematics.h"

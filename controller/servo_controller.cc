@@ -89,14 +89,29 @@ const ControllerOutputs& ServoController::Step(const ControllerInputs& in) {
 
 void ServoController::StepPhase(const ControllerInputs& in) {
   switch (ctx_.clock.phase) {
-    case Phase::kSearch: phases_.search.Step(ctx_, phases_, in); break;
-    case Phase::kApproach: phases_.approach.Step(ctx_, phases_, in); break;
-    case Phase::kLook: phases_.look.Step(ctx_, phases_, in); break;
-    case Phase::kMove: phases_.move.Step(ctx_, phases_, in); break;
-    case Phase::kGrasp: phases_.grasp.Step(ctx_, phases_, in); break;
-    case Phase::kLift: phases_.lift.Step(ctx_, phases_, in); break;
-    case Phase::kDeliver: phases_.deliver.Step(ctx_, phases_, in); break;
-    default: break;  // IDLE, DONE, FAILED: no logic
+    case Phase::kSearch:
+      phases_.search.Step(ctx_, phases_, in);
+      break;
+    case Phase::kApproach:
+      phases_.approach.Step(ctx_, phases_, in);
+      break;
+    case Phase::kLook:
+      phases_.look.Step(ctx_, phases_, in);
+      break;
+    case Phase::kMove:
+      phases_.move.Step(ctx_, phases_, in);
+      break;
+    case Phase::kGrasp:
+      phases_.grasp.Step(ctx_, phases_, in);
+      break;
+    case Phase::kLift:
+      phases_.lift.Step(ctx_, phases_, in);
+      break;
+    case Phase::kDeliver:
+      phases_.deliver.Step(ctx_, phases_, in);
+      break;
+    default:
+      break;  // IDLE, DONE, FAILED: no logic
   }
 }
 
@@ -229,10 +244,14 @@ bool ServoController::CheckFaults(const ControllerInputs& in) {
 bool ServoController::RecoverFromBumper(const ControllerInputs& in) {
   if (ctx_.contact.count >= config_.max_bumper_recoveries) return false;
   switch (ctx_.clock.phase) {
-    case Phase::kSearch: return phases_.search.RecoverFromBumper(ctx_, in.base.bumper_rear);
-    case Phase::kMove: return phases_.move.RecoverFromBumper(ctx_, in.base.bumper_rear);
-    case Phase::kApproach: return phases_.approach.RecoverFromBumper(ctx_, phases_, in);
-    default: return false;
+    case Phase::kSearch:
+      return phases_.search.RecoverFromBumper(ctx_, in.base.bumper_rear);
+    case Phase::kMove:
+      return phases_.move.RecoverFromBumper(ctx_, in.base.bumper_rear);
+    case Phase::kApproach:
+      return phases_.approach.RecoverFromBumper(ctx_, phases_, in);
+    default:
+      return false;
   }
 }
 
@@ -254,16 +273,16 @@ void ServoController::ReportStatus(const ControllerInputs& in, bool hold) {
   s.m00_px = mark.last_m00_px;
   s.m00_goal_px = mark.identified ? config_.gains.alpha * mark.desired_features.area : 0.0;
   s.depth_estimate_cm = mark.last_law.depth_estimate_cm;
-  s.detection_age_ms = in.detections.image_utime >= 0
-                           ? ctx_.clock.Elapsed(in.detections.image_utime) * 1e3
-                           : -1.0;
+  s.detection_age_ms =
+      in.detections.image_utime >= 0 ? ctx_.clock.Elapsed(in.detections.image_utime) * 1e3 : -1.0;
   if (phase != Phase::kApproach || hold) {
     joint_rates.setZero();
     joint_rates[0] = b.w_rad_s;
     joint_rates[1] = b.v_cm_s;
     for (int i = 0; i < 3; ++i)
-      joint_rates[3 + i] = out_.arm[i].mode == ArmMode::kVelocity ? out_.arm[i].velocity_rad_s
-                                                                  : in.arm.modules[i].velocity_rad_s;
+      joint_rates[3 + i] = out_.arm[i].mode == ArmMode::kVelocity
+                               ? out_.arm[i].velocity_rad_s
+                               : in.arm.modules[i].velocity_rad_s;
   } else {
     joint_rates[0] = b.w_rad_s;
     joint_rates[1] = b.v_cm_s;
@@ -283,8 +302,10 @@ void ServoController::ReportStatus(const ControllerInputs& in, bool hold) {
       s.has_goal ? plan.desired.cam_star_T_mark.inverse().matrix() : Eigen::Matrix4d::Identity();
   s.search_attempts = ctx_.search.search_attempts;
   s.odom_yaw_scale = ctx_.odometry.corrector.yaw_scale();
-  if (phase == Phase::kFailed) std::memcpy(s.failure_reason, ctx_.reason, sizeof(ctx_.reason));
-  else s.failure_reason[0] = '\0';
+  if (phase == Phase::kFailed)
+    std::memcpy(s.failure_reason, ctx_.reason, sizeof(ctx_.reason));
+  else
+    s.failure_reason[0] = '\0';
   s.sanitized = limits_memory_.sanitized;
   s.hold_reason = ctx_.commands.hold_reason;
 }

@@ -18,7 +18,7 @@ using settings::SettingsTable;
 constexpr double kInf = std::numeric_limits<double>::max();
 constexpr Range kPositive{1e-9, kInf};
 constexpr Range kNonNegative{0, kInf};
-constexpr Range kTimeout{1e-3, 3600};   // s
+constexpr Range kTimeout{1e-3, 3600};         // s
 constexpr Range kAngle{-2 * M_PI, 2 * M_PI};  // rad
 constexpr Range kFraction{0, 1};
 constexpr Range kCount{0, 1000};
@@ -45,7 +45,8 @@ void AddVector(Table<T>& t, const std::string& key, V T::*field, Range range,
       },
       [field](const T& in) {
         settings::Tree out = settings::Tree::array();
-        for (int i = 0; i < static_cast<int>((in.*field).size()); ++i) out.push_back((in.*field)[i]);
+        for (int i = 0; i < static_cast<int>((in.*field).size()); ++i)
+          out.push_back((in.*field)[i]);
         return out;
       },
       unit, doc);
@@ -74,7 +75,8 @@ Table<ApproachGains> GainsTable() {
            "centring gain lambda: e1 decays as exp(-lambda t / time_unit_s)");
   t.Number("desired_depth_cm", &C::desired_depth_cm, kPositive, "cm",
            "Z*, the depth guess at the desired pose (used when depth_from_desired_grasp is false)");
-  t.Number("time_unit_s", &C::time_unit_s, kPositive, "s", "the reading of the reference's time unit");
+  t.Number("time_unit_s", &C::time_unit_s, kPositive, "s",
+           "the reading of the reference's time unit");
   t.Number("forward_speed_cm_s", &C::forward_speed_cm_s, kNonNegative, "cm/s",
            "an explicit forward speed; 0 uses lambda1");
   return t;
@@ -86,25 +88,31 @@ void ReadForces(const settings::Tree& v, GraspConfig* c, const std::string& path
   for (auto it = v.begin(); it != v.end(); ++it) {
     int i = 0;
     while (i < 5 && it.key() != kNames[i]) ++i;
-    if (i == 5) throw SettingsError(path + "." + it.key() + ": unknown setting (known here: H, L, M, S, T)");
+    if (i == 5)
+      throw SettingsError(path + "." + it.key() + ": unknown setting (known here: H, L, M, S, T)");
     c->force_n[i] = Table<GraspConfig>::ReadNumber(it.value(), {0, 1000}, path + "." + it.key());
   }
 }
 
 settings::Tree WriteForces(const GraspConfig& c) {
-  return {{"H", c.force_n[0]}, {"L", c.force_n[1]}, {"M", c.force_n[2]},
-          {"S", c.force_n[3]}, {"T", c.force_n[4]}};
+  return {{"H", c.force_n[0]},
+          {"L", c.force_n[1]},
+          {"M", c.force_n[2]},
+          {"S", c.force_n[3]},
+          {"T", c.force_n[4]}};
 }
 
 void ReadStyles(const settings::Tree& v, GraspConfig* c, const std::string& path) {
   if (!v.is_array() || v.size() != c->candidate_styles.size()) {
-    throw SettingsError(path + ": expected a list of " + std::to_string(c->candidate_styles.size()) +
+    throw SettingsError(path + ": expected a list of " +
+                        std::to_string(c->candidate_styles.size()) +
                         " styles {pitch_rad, x_e_along_mark_x, roll_rad}");
   }
   std::array<GraspStyle, kNumGraspStyles> styles = c->candidate_styles;
   for (std::size_t i = 0; i < v.size(); ++i) {
     const std::string p = path + "[" + std::to_string(i) + "]";
-    if (!v[i].is_object()) throw SettingsError(p + ": expected {pitch_rad, x_e_along_mark_x, roll_rad}");
+    if (!v[i].is_object())
+      throw SettingsError(p + ": expected {pitch_rad, x_e_along_mark_x, roll_rad}");
     for (auto it = v[i].begin(); it != v[i].end(); ++it) {
       const std::string kp = p + "." + it.key();
       if (it.key() == "pitch_rad") {
@@ -114,7 +122,8 @@ void ReadStyles(const settings::Tree& v, GraspConfig* c, const std::string& path
       } else if (it.key() == "x_e_along_mark_x") {
         styles[i].x_e_along_mark_x = Table<GraspConfig>::ReadFlag(it.value(), kp);
       } else {
-        throw SettingsError(kp + ": unknown setting (known here: pitch_rad, x_e_along_mark_x, roll_rad)");
+        throw SettingsError(
+            kp + ": unknown setting (known here: pitch_rad, x_e_along_mark_x, roll_rad)");
       }
     }
   }
@@ -124,7 +133,8 @@ void ReadStyles(const settings::Tree& v, GraspConfig* c, const std::string& path
 settings::Tree WriteStyles(const GraspConfig& c) {
   settings::Tree out = settings::Tree::array();
   for (const GraspStyle& s : c.candidate_styles) {
-    out.push_back({{"pitch_rad", s.pitch_rad}, {"x_e_along_mark_x", s.x_e_along_mark_x},
+    out.push_back({{"pitch_rad", s.pitch_rad},
+                   {"x_e_along_mark_x", s.x_e_along_mark_x},
                    {"roll_rad", s.roll_rad}});
   }
   return out;
@@ -143,7 +153,8 @@ Table<GraspConfig> GraspTable() {
   t.Section("placement", &C::placement, PlacementTable(), "where marks are stuck on objects");
   t.Number("default_diameter_mm", &C::default_diameter_mm, kPositive, "mm",
            "printed ring diameter assumed when the payload does not give it");
-  t.Number("standoff_cm", &C::standoff_cm, kPositive, "cm", "camera to mark at the desired pose c*");
+  t.Number("standoff_cm", &C::standoff_cm, kPositive, "cm",
+           "camera to mark at the desired pose c*");
   t.Number("max_standoff_cm", &C::max_standoff_cm, kPositive, "cm", "... at most");
   t.Number("upper_fraction", &C::upper_fraction, kFraction, "of the height",
            "grasp height of operation position u (upper)");
@@ -151,7 +162,8 @@ Table<GraspConfig> GraspTable() {
   t.Number("bottom_fraction", &C::bottom_fraction, kFraction, "of the height", "... b (bottom)");
   t.Number("clearance_cm", &C::clearance_cm, kNonNegative, "cm",
            "the gripper opens to the object's length plus this");
-  t.Number("gripper_max_width_cm", &C::gripper_max_width_cm, kPositive, "cm", "the jaws' widest opening");
+  t.Number("gripper_max_width_cm", &C::gripper_max_width_cm, kPositive, "cm",
+           "the jaws' widest opening");
   t.Number("min_clearance_cm", &C::min_clearance_cm, kNonNegative, "cm",
            "an object wider than the opening less this is not grasped");
   t.Custom("force_n", ReadForces, WriteForces, "N",
@@ -185,8 +197,9 @@ void ReadModules(const settings::Tree& v, PowercubeLimits* c, const std::string&
       } else if (it.key() == "max_acceleration_rad_s2") {
         modules[i].max_acceleration_rad_s2 = T::ReadNumber(it.value(), kPositive, kp);
       } else {
-        throw SettingsError(kp + ": unknown setting (known here: min_position_rad, max_position_rad, "
-                                 "max_velocity_rad_s, max_acceleration_rad_s2)");
+        throw SettingsError(kp +
+                            ": unknown setting (known here: min_position_rad, max_position_rad, "
+                            "max_velocity_rad_s, max_acceleration_rad_s2)");
       }
     }
     if (!(modules[i].min_position_rad < modules[i].max_position_rad)) {
@@ -232,15 +245,18 @@ Table<BaseLimits> BaseLimitsTable() {
 Table<BaseMotionConfig> MotionTable() {
   using C = BaseMotionConfig;
   Table<C> t;
-  t.Number("turn_gain_per_s", &C::turn_gain_per_s, kPositive, "1/s", "turning in place: w = gain * yaw error");
-  t.Number("drive_gain_per_s", &C::drive_gain_per_s, kPositive, "1/s", "driving: v = gain * distance left");
+  t.Number("turn_gain_per_s", &C::turn_gain_per_s, kPositive, "1/s",
+           "turning in place: w = gain * yaw error");
+  t.Number("drive_gain_per_s", &C::drive_gain_per_s, kPositive, "1/s",
+           "driving: v = gain * distance left");
   t.Number("heading_gain_per_s", &C::heading_gain_per_s, kNonNegative, "1/s",
            "steering while driving: w = heading_gain * heading error + ...");
   t.Number("cross_gain_rad_s_per_cm", &C::cross_gain_rad_s_per_cm, kNonNegative, "rad/s per cm",
            "... + cross_gain * cross-track error");
   t.Number("max_v_cm_s", &C::max_v_cm_s, kPositive, "cm/s", "speed of these motions at most");
   t.Number("max_w_rad_s", &C::max_w_rad_s, kPositive, "rad/s", "turn rate at most");
-  t.Number("yaw_tolerance_rad", &C::yaw_tolerance_rad, kPositive, "rad", "a turn is done within this");
+  t.Number("yaw_tolerance_rad", &C::yaw_tolerance_rad, kPositive, "rad",
+           "a turn is done within this");
   t.Number("position_tolerance_cm", &C::position_tolerance_cm, kPositive, "cm",
            "a drive is done within this");
   t.Number("rest_v_cm_s", &C::rest_v_cm_s, kPositive, "cm/s", "at rest: measured speed below this");
@@ -253,7 +269,8 @@ Table<RansacOptions> RansacTable() {
   Table<C> t;
   t.Number("inlier_threshold", &C::inlier_threshold, kPositive, "normalized image units",
            "a correspondence within this of the model is an inlier");
-  t.Number("confidence", &C::confidence, {0.5, 1 - 1e-12}, "", "stop when this sure of an outlier-free sample");
+  t.Number("confidence", &C::confidence, {0.5, 1 - 1e-12}, "",
+           "stop when this sure of an outlier-free sample");
   t.Integer("max_iterations", &C::max_iterations, {1, 10000000}, "", "samples at most");
   t.Integer("min_inliers", &C::min_inliers, {4, 100000}, "", "a model needs this many inliers");
   t.Integer("refit_rounds", &C::refit_rounds, {0, 100}, "", "least-squares refits on the inliers");
@@ -266,7 +283,8 @@ Table<RansacOptions> RansacTable() {
         out->seed = v.is_number_unsigned() ? v.get<std::uint64_t>()
                                            : static_cast<std::uint64_t>(v.get<long long>());
       },
-      [](const C& in) { return settings::Tree(in.seed); }, "", "the sampler's seed (runs are reproducible)");
+      [](const C& in) { return settings::Tree(in.seed); }, "",
+      "the sampler's seed (runs are reproducible)");
   return t;
 }
 
@@ -286,7 +304,8 @@ Table<TurnSurveyOptions> SurveyTable() {
   t.Number("max_k", &C::max_k, kPositive, "", "... highest");
   t.Number("max_row_diff_px", &C::max_row_diff_px, kNonNegative, "px",
            "a ring's two crossings: image rows at most this far apart");
-  t.Number("max_area_ratio", &C::max_area_ratio, {1, kInf}, "", "... areas at most this ratio apart");
+  t.Number("max_area_ratio", &C::max_area_ratio, {1, kInf}, "",
+           "... areas at most this ratio apart");
   t.Number("period_agreement_rad", &C::period_agreement_rad, kPositive, "rad",
            "periods of different rings must agree to this");
   t.Number("max_row_step_px", &C::max_row_step_px, kNonNegative, "px",
@@ -316,8 +335,9 @@ Table<ServoConfig> SearchGroup() {
            "resetting and homing the modules, ramping to the search posture");
   t.Number("search_w_rad_s", &C::search_w_rad_s, kPositive, "rad/s", "turn rate while searching");
   t.Number("search_timeout_s", &C::search_timeout_s, kTimeout, "s", "SEARCH fails after this");
-  t.Flag("survey_turn", &C::survey_turn,
-         "turn once in place first, measuring the tracks' yaw scale from rings that come round twice");
+  t.Flag(
+      "survey_turn", &C::survey_turn,
+      "turn once in place first, measuring the tracks' yaw scale from rings that come round twice");
   t.Number("survey_w_rad_s", &C::survey_w_rad_s, kPositive, "rad/s", "the survey's turn rate");
   t.Number("survey_max_turn_rad", &C::survey_max_turn_rad, kPositive, "rad",
            "the survey ends after this much odometric turn at the latest");
@@ -325,7 +345,8 @@ Table<ServoConfig> SearchGroup() {
          "later turns in place measure the yaw scale again, a larger one replacing it");
   t.Number("resurvey_min_gain", &C::resurvey_min_gain, kNonNegative, "",
            "... when larger by more than this");
-  t.Section("survey", &C::survey, SurveyTable(), "the survey's ring tracking (odometry_calibration.h)");
+  t.Section("survey", &C::survey, SurveyTable(),
+            "the survey's ring tracking (odometry_calibration.h)");
   AddVector(t, "search_arm_rad", &C::search_arm_rad, kAngle, "rad",
             "theta4, theta5, theta6 while searching: z_E forward and level");
   return t;
@@ -334,31 +355,37 @@ Table<ServoConfig> SearchGroup() {
 Table<ServoConfig> ApproachGroup() {
   using C = ServoConfig;
   Table<C> t;
-  t.Number("lost_timeout_s", &C::lost_timeout_s, kTimeout, "s", "a mark unseen this long goes back to SEARCH");
-  t.Integer("max_search_returns", &C::max_search_returns, kCount, "", "... at most this many times");
+  t.Number("lost_timeout_s", &C::lost_timeout_s, kTimeout, "s",
+           "a mark unseen this long goes back to SEARCH");
+  t.Integer("max_search_returns", &C::max_search_returns, kCount, "",
+            "... at most this many times");
   t.Number("reject_radius_cm", &C::reject_radius_cm, kNonNegative, "cm",
            "a ring whose viewing ray passes this close to a rejected mark is that mark");
-  t.Number("oblique_candidate_rad", &C::oblique_candidate_rad, {0, M_PI / 2}, "rad",
-           "an undecoded ring seen more obliquely is approached only when no other ring is in view");
+  t.Number(
+      "oblique_candidate_rad", &C::oblique_candidate_rad, {0, M_PI / 2}, "rad",
+      "an undecoded ring seen more obliquely is approached only when no other ring is in view");
   t.Number("oblique_abandon_rad", &C::oblique_abandon_rad, {0, M_PI / 2}, "rad",
            "an undecoded ring being approached that comes to be seen more obliquely is left");
-  t.Integer("max_bumper_recoveries", &C::max_bumper_recoveries, kCount, "",
-            "contacts backed off from per task (bumpers in SEARCH, APPROACH, MOVE; the arm in SEARCH)");
+  t.Integer(
+      "max_bumper_recoveries", &C::max_bumper_recoveries, kCount, "",
+      "contacts backed off from per task (bumpers in SEARCH, APPROACH, MOVE; the arm in SEARCH)");
   t.Number("backoff_cm", &C::backoff_cm, kNonNegative, "cm", "how far to back off from a contact");
   t.Number("arm_contact_rad", &C::arm_contact_rad, kNonNegative, "rad",
            "a held arm pushed off by more than this while SEARCH turns is a contact (0: off)");
-  t.Number("backoff_timeout_s", &C::backoff_timeout_s, kTimeout, "s", "a back-off fails after this");
+  t.Number("backoff_timeout_s", &C::backoff_timeout_s, kTimeout, "s",
+           "a back-off fails after this");
   t.Number("vantage_return_cm", &C::vantage_return_cm, kNonNegative, "cm",
            "SEARCH drives back to where it saw the rings when farther than this");
   t.Number("undecoded_diameter_mm", &C::undecoded_diameter_mm, kPositive, "mm",
            "ring diameter assumed for the depth of a ring whose code is not read yet");
-  t.Number("undecoded_max_area_fraction", &C::undecoded_max_area_fraction, kFraction, "of the image",
-           "a ring whose code never decodes is given up once it covers this much");
+  t.Number("undecoded_max_area_fraction", &C::undecoded_max_area_fraction, kFraction,
+           "of the image", "a ring whose code never decodes is given up once it covers this much");
   t.Number("law_failure_timeout_s", &C::law_failure_timeout_s, kTimeout, "s",
            "the approach law failing this long fails the task");
   t.Number("look_border_margin", &C::look_border_margin, kNonNegative, "outer radii",
            "LOOK starts only with the ring's centre this far inside the image");
-  t.Number("approach_timeout_s", &C::approach_timeout_s, kTimeout, "s", "APPROACH fails after this");
+  t.Number("approach_timeout_s", &C::approach_timeout_s, kTimeout, "s",
+           "APPROACH fails after this");
   return t;
 }
 
@@ -373,7 +400,8 @@ Table<ServoConfig> LookGroup() {
   t.Integer("snapshot_frames", &C::snapshot_frames, {1, 1000}, "frames", "averaged per snapshot");
   t.Integer("min_points", &C::min_points, {4, 10000}, "", "identified points a snapshot needs");
   t.Number("look_timeout_s", &C::look_timeout_s, kTimeout, "s", "LOOK fails after this");
-  t.Integer("snapshot_attempts", &C::snapshot_attempts, {1, 100}, "", "snapshots tried before failing");
+  t.Integer("snapshot_attempts", &C::snapshot_attempts, {1, 100}, "",
+            "snapshots tried before failing");
   t.Flag("look_plane_from_view", &C::look_plane_from_view,
          "the mark's plane from the second view alone when the payload prints the diameter "
          "(false: from both views and the arm's movement, the reference's way)");
@@ -383,16 +411,19 @@ Table<ServoConfig> LookGroup() {
 Table<ServoConfig> MoveGroup() {
   using C = ServoConfig;
   Table<C> t;
-  t.Number("arm_tolerance_rad", &C::arm_tolerance_rad, kPositive, "rad", "the arm is there within this");
+  t.Number("arm_tolerance_rad", &C::arm_tolerance_rad, kPositive, "rad",
+           "the arm is there within this");
   t.Number("arm_rest_rad_s", &C::arm_rest_rad_s, kPositive, "rad/s", "... and at rest below this");
-  t.Number("move_timeout_s", &C::move_timeout_s, kTimeout, "s", "one motion (or stage) fails after this");
+  t.Number("move_timeout_s", &C::move_timeout_s, kTimeout, "s",
+           "one motion (or stage) fails after this");
   t.Number("move_phase_timeout_s", &C::move_phase_timeout_s, kTimeout, "s",
            "MOVE as a whole fails after this");
   t.Integer("max_corrections", &C::max_corrections, kCount, "",
             "verification snapshots and corrective moves at the pre-grasp");
   t.Number("correction_tolerance_cm", &C::correction_tolerance_cm, kPositive, "cm",
            "no correction within this camera error");
-  t.Number("correction_tolerance_rad", &C::correction_tolerance_rad, kPositive, "rad", "... and this");
+  t.Number("correction_tolerance_rad", &C::correction_tolerance_rad, kPositive, "rad",
+           "... and this");
   t.Flag("move_may_reverse", &C::move_may_reverse,
          "reach a goal behind the base by reversing instead of two turns of ~pi");
   t.Number("move_via_back_cm", &C::move_via_back_cm, kNonNegative, "cm",
@@ -405,14 +436,18 @@ Table<ServoConfig> MoveGroup() {
            "no view of the mark at the pre-grasp: back off this far, then look around");
   t.Flag("verify_plane_from_view", &C::verify_plane_from_view,
          "the verification takes the mark's plane from its own view when the diameter is printed");
-  t.Number("verify_look_s", &C::verify_look_s, kTimeout, "s", "wait this long for a view to verify on");
+  t.Number("verify_look_s", &C::verify_look_s, kTimeout, "s",
+           "wait this long for a view to verify on");
   t.Integer("verify_sweep_steps", &C::verify_sweep_steps, kCount, "",
             "turns each way when looking around for the mark");
-  t.Number("verify_sweep_step_rad", &C::verify_sweep_step_rad, {0, M_PI}, "rad", "... of this each");
-  t.Number("verify_sweep_look_s", &C::verify_sweep_look_s, kTimeout, "s", "... waiting this at each stop");
+  t.Number("verify_sweep_step_rad", &C::verify_sweep_step_rad, {0, M_PI}, "rad",
+           "... of this each");
+  t.Number("verify_sweep_look_s", &C::verify_sweep_look_s, kTimeout, "s",
+           "... waiting this at each stop");
   t.Integer("max_recenters", &C::max_recenters, kCount, "",
             "re-plans for a mark seen cut by the border at the pre-grasp");
-  t.Number("recenter_max_cm", &C::recenter_max_cm, kNonNegative, "cm", "... when it shifts the mark at most this");
+  t.Number("recenter_max_cm", &C::recenter_max_cm, kNonNegative, "cm",
+           "... when it shifts the mark at most this");
   t.Number("grasp_max_error_cm", &C::grasp_max_error_cm, kPositive, "cm",
            "beyond this camera error after the last correction: FAILED, not a blind grasp");
   return t;
@@ -422,8 +457,10 @@ Table<ServoConfig> GripperGroup() {
   using C = ServoConfig;
   Table<C> t;
   t.Number("gripper_speed_cm_s", &C::gripper_speed_cm_s, kPositive, "cm/s", "jaw speed");
-  t.Number("gripper_timeout_s", &C::gripper_timeout_s, kTimeout, "s", "an opening or closing fails after this");
-  t.Number("width_tolerance_cm", &C::width_tolerance_cm, kPositive, "cm", "the jaws are open within this");
+  t.Number("gripper_timeout_s", &C::gripper_timeout_s, kTimeout, "s",
+           "an opening or closing fails after this");
+  t.Number("width_tolerance_cm", &C::width_tolerance_cm, kPositive, "cm",
+           "the jaws are open within this");
   t.Number("empty_width_cm", &C::empty_width_cm, kNonNegative, "cm",
            "closing below this without an object detected: nothing was grasped");
   return t;
@@ -467,14 +504,16 @@ settings::SettingsTable<ServoConfig> ServoSettingsTable() {
   using C = ServoConfig;
   Table<C> t;
   t.Number("rate_hz", &C::rate_hz, {1, 2000}, "Hz", "control rate");
-  t.Section("camera", &C::camera, CameraTable(),
-            "intrinsics until CAMERA_INFO arrives (vsgrasp-controller --camera sets them from a file)");
+  t.Section(
+      "camera", &C::camera, CameraTable(),
+      "intrinsics until CAMERA_INFO arrives (vsgrasp-controller --camera sets them from a file)");
   t.Custom("ee_T_cam", ReadTransform, WriteTransform, "cm",
            "the camera's pose on the end-effector (docs/method.md §3), {T: 4x4} or {rpy, p}; "
            "--handeye sets it from vsgrasp-handeye's output");
   t.Section("gains", &C::gains, GainsTable(), "the approach law's gains (docs/method.md §4.1, §5)");
   t.Flag("depth_from_desired_grasp", &C::depth_from_desired_grasp,
-         "Z* from the desired grasp's geometry (false: gains.desired_depth_cm, the reference's guess)");
+         "Z* from the desired grasp's geometry (false: gains.desired_depth_cm, the reference's "
+         "guess)");
   t.Number("depth_guess_scale", &C::depth_guess_scale, {0.5, 2}, "",
            "multiplies that Z* (a wrong depth guess on purpose)");
   t.Section("grasp", &C::grasp, GraspTable(), "grasp planning from the payload (desired_grasp.h)");

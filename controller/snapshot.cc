@@ -6,8 +6,8 @@
 
 namespace vsgrasp {
 
-bool TakeSnapshot(ControllerContext& ctx, const ControllerInputs& in,
-                  std::int64_t not_before_utime, Snapshot* snap) {
+bool TakeSnapshot(ControllerContext& ctx, const ControllerInputs& in, std::int64_t not_before_utime,
+                  Snapshot* snap) {
   if (in.detections.image_utime <= not_before_utime) return false;
   if (snap->frames > 0 && in.detections.image_utime <= snap->image_utime) return false;
   bool identified_now = false;

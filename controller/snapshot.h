@@ -8,10 +8,9 @@
 // Pixel noise drops by sqrt(frames); only ids seen in every frame are kept,
 // so each point is an average over the same frames. Allocation-free.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "controller/controller_context.h"
 
@@ -37,7 +36,7 @@ struct Snapshot {
 /// the frame was captured after not_before_utime and is newer than the last
 /// one added; follows the ring (TrackedMark::last_center). True once it holds
 /// snapshot_frames frames, then averaged.
-bool TakeSnapshot(ControllerContext& ctx, const ControllerInputs& in,
-                  std::int64_t not_before_utime, Snapshot* snap);
+bool TakeSnapshot(ControllerContext& ctx, const ControllerInputs& in, std::int64_t not_before_utime,
+                  Snapshot* snap);
 
 }  // namespace vsgrasp

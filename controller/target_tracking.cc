@@ -37,7 +37,7 @@ void Reject(ControllerContext& ctx, const ControllerInputs& in, const MarkInput&
   // when it has none); an undecoded ring (blocked on the way) at the assumed
   // one, its depth far less certain.
   const bool decoded = mark.payload.valid;
-  const double diameter = !decoded ? config.undecoded_diameter_mm
+  const double diameter = !decoded                         ? config.undecoded_diameter_mm
                           : mark.payload.diameter_mm > 0.0 ? mark.payload.diameter_mm
                                                            : config.grasp.default_diameter_mm;
   const Transform odom_T_cam = ctx.OdomTBase() * ctx.BaseTCam(ArmJoints(in));
@@ -135,8 +135,8 @@ int FindTarget(ControllerContext& ctx, const ControllerInputs& in, bool* identif
       *identified_now = true;
       // Where the target is (from its decoded size): SEARCH takes it up again
       // there after a loss even if its code no longer decodes from afar.
-      const double diameter = m.payload.diameter_mm > 0.0 ? m.payload.diameter_mm
-                                                          : config.grasp.default_diameter_mm;
+      const double diameter =
+          m.payload.diameter_mm > 0.0 ? m.payload.diameter_mm : config.grasp.default_diameter_mm;
       tracked.target_odom_cm =
           ctx.OdomTBase() *
           EstimateBaseTMark(m, ctx.BaseTCam(ArmJoints(in)), diameter, config.camera).translation();
@@ -185,8 +185,8 @@ int FindTarget(ControllerContext& ctx, const ControllerInputs& in, bool* identif
     // Remember the other candidates, where SEARCH turns after a rejection.
     for (int i = 0; i < d.num_marks && i < kMaxMarks; ++i) {
       const MarkInput& m = d.marks[i];
-      if (i == best || m.payload.valid || !(m.m00_px > 0.0) ||
-          !m.center_normalized.allFinite() || IsRejected(ctx, in, m))
+      if (i == best || m.payload.valid || !(m.m00_px > 0.0) || !m.center_normalized.allFinite() ||
+          IsRejected(ctx, in, m))
         continue;
       if (tracked.tracked_rejected && (m.center_normalized - tracked.last_center).norm() < 0.15)
         continue;
@@ -220,14 +220,14 @@ bool IdentifyTarget(ControllerContext& ctx, const ControllerInputs& in, const Ma
     ctx.Fail("object %c%c%c: %s", ctx.task.name[0], ctx.task.name[1], ctx.task.serial, why);
     return false;
   }
-  const double diameter = mark.payload.diameter_mm > 0.0 ? mark.payload.diameter_mm
-                                                          : config.grasp.default_diameter_mm;
+  const double diameter =
+      mark.payload.diameter_mm > 0.0 ? mark.payload.diameter_mm : config.grasp.default_diameter_mm;
   const Eigen::Vector3d arm = ArmJoints(in);
   const Transform base_T_mark = EstimateBaseTMark(mark, ctx.BaseTCam(arm), diameter, config.camera);
   JointVector q_ref = ApproachJointVector(arm);
-  const DesiredGraspStatus s = SelectGraspStyle(mark.payload, base_T_mark, config.ee_T_cam,
-                                                config.camera, config.grasp, ctx.ik_limits,
-                                                q_ref, &desired, ctx.reason);
+  const DesiredGraspStatus s =
+      SelectGraspStyle(mark.payload, base_T_mark, config.ee_T_cam, config.camera, config.grasp,
+                       ctx.ik_limits, q_ref, &desired, ctx.reason);
   if (s != DesiredGraspStatus::kOk) {
     char why[kReasonCapacity];
     std::memcpy(why, ctx.reason, sizeof(why));

@@ -26,7 +26,6 @@ inline constexpr char kHeartbeatPrefix[] = "HEARTBEAT_";
 
 /// The default LCM URL: UDP multicast on loopback (ttl=0) with a 4 MiB receive
 /// buffer, without which most 921,600-byte images are dropped (PLATFORM.md).
-inline constexpr char kDefaultLcmUrl[] =
-    "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
+inline constexpr char kDefaultLcmUrl[] = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
 
 }  // namespace vsgrasp::channels

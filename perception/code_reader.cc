@@ -1,14 +1,14 @@
 #include "perception/code_reader.h"
 
+#include <zbar.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
-
-#include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/wechat_qrcode.hpp>
-#include <zbar.h>
 
 extern "C" {
 #include <apriltag/apriltag.h>
@@ -23,20 +23,28 @@ namespace vsgrasp {
 
 const char* QrDecoderName(QrDecoder d) {
   switch (d) {
-    case QrDecoder::kGrid: return "grid";
-    case QrDecoder::kWeChat: return "wechat";
-    case QrDecoder::kZbar: return "zbar";
-    case QrDecoder::kWeChatThenZbar: return "wechat+zbar";
+    case QrDecoder::kGrid:
+      return "grid";
+    case QrDecoder::kWeChat:
+      return "wechat";
+    case QrDecoder::kZbar:
+      return "zbar";
+    case QrDecoder::kWeChatThenZbar:
+      return "wechat+zbar";
   }
   return "?";
 }
 
 const char* CodeReadStatusName(CodeReadStatus s) {
   switch (s) {
-    case CodeReadStatus::kDecoded: return "decoded";
-    case CodeReadStatus::kNoCode: return "no_code";
-    case CodeReadStatus::kFailed: return "failed";
-    case CodeReadStatus::kBadInput: return "bad_input";
+    case CodeReadStatus::kDecoded:
+      return "decoded";
+    case CodeReadStatus::kNoCode:
+      return "no_code";
+    case CodeReadStatus::kFailed:
+      return "failed";
+    case CodeReadStatus::kBadInput:
+      return "bad_input";
   }
   return "?";
 }
@@ -44,9 +52,9 @@ const char* CodeReadStatusName(CodeReadStatus s) {
 namespace {
 
 // The inner white disc has radius 0.4 D; the code square half side is 0.25 D.
-constexpr double kInnerRadius = 0.5 * kMarkInnerToOuterDiameter;        // 0.4
-constexpr double kCodeHalf = 0.5 * kMarkCodeSideToOuterDiameter;        // 0.25
-constexpr double kWhiteFillRadius = kInnerRadius - 0.015;               // blue starts at 0.4
+constexpr double kInnerRadius = 0.5 * kMarkInnerToOuterDiameter;  // 0.4
+constexpr double kCodeHalf = 0.5 * kMarkCodeSideToOuterDiameter;  // 0.25
+constexpr double kWhiteFillRadius = kInnerRadius - 0.015;         // blue starts at 0.4
 constexpr double kCodeRegionRadius = 0.34;  // gradients for the angle: inside, clear of the ring
 
 Eigen::Matrix3d ToEigen(const cv::Matx33d& m) {
@@ -89,8 +97,8 @@ inline float Bilinear(const cv::Mat& img, double x, double y) {
 // whole square, on coordinates quantised to 1/32 px, at ~5 ns a pixel with
 // its per-block coordinate maps (~95 us per 136 px patch, thread CPU, one
 // thread); this is one division and one bilinear lookup per pixel.
-void WarpSpans(const cv::Mat& src, const cv::Matx33d& src_H_patch, const std::vector<std::array<int, 2>>& spans,
-               cv::Mat* patch) {
+void WarpSpans(const cv::Mat& src, const cv::Matx33d& src_H_patch,
+               const std::vector<std::array<int, 2>>& spans, cv::Mat* patch) {
   const cv::Matx33d& M = src_H_patch;
   const float max_x = float(src.cols - 1), max_y = float(src.rows - 1);
   for (int r = 0; r < patch->rows; ++r) {
@@ -101,7 +109,8 @@ void WarpSpans(const cv::Mat& src, const cv::Matx33d& src_H_patch, const std::ve
     double W = M(2, 0) * c0 + M(2, 1) * r + M(2, 2);
     for (int c = c0; c < c1; ++c, X += M(0, 0), Y += M(1, 0), W += M(2, 0)) {
       const double iw = 1.0 / W;
-      const float x = std::clamp(float(X * iw), 0.0f, max_x), y = std::clamp(float(Y * iw), 0.0f, max_y);
+      const float x = std::clamp(float(X * iw), 0.0f, max_x),
+                  y = std::clamp(float(Y * iw), 0.0f, max_y);
       const int x0 = int(x), y0 = int(y);
       const int x1 = std::min(x0 + 1, src.cols - 1);
       const uchar* p0 = src.ptr<uchar>(y0);
@@ -120,7 +129,7 @@ void WarpSpans(const cv::Mat& src, const cv::Matx33d& src_H_patch, const std::ve
 // fixed). Alignment patterns are left out (not needed to find the orientation).
 int QrFixedModule(int N, int r, int c) {
   auto finder = [](int rr, int cc) -> int {  // rr, cc in 0..7 from the finder's outer corner
-    if (rr == 7 || cc == 7) return 0;      // separator
+    if (rr == 7 || cc == 7) return 0;        // separator
     const int d = std::max(std::abs(rr - 3), std::abs(cc - 3));
     return d == 2 ? 0 : 1;
   };
@@ -184,7 +193,8 @@ bool RingRectification(const RingDetection& ring, cv::Matx33d* image_H_disc) {
   Eigen::Matrix3d T_inv;  // normalized -> image
   T_inv << s, 0, e.center.x, 0, s, e.center.y, 0, 0, 1;
   const Eigen::Matrix3d C = T_inv.transpose() * ConicFromEllipse(e) * T_inv;
-  const Eigen::Vector3d c((ring.center_px.x - e.center.x) / s, (ring.center_px.y - e.center.y) / s, 1);
+  const Eigen::Vector3d c((ring.center_px.x - e.center.x) / s, (ring.center_px.y - e.center.y) / s,
+                          1);
   const double ccc = c.dot(C * c);
   if (!(ccc < 0)) return false;  // the centre must be inside the ellipse
   const Eigen::Vector3d l = C * c;
@@ -235,8 +245,10 @@ CodeReader::CodeReader(const CodeReaderConfig& config) : config_(config), decode
       }
     }
     decoders_->zbar_scanner = zbar::zbar_image_scanner_create();
-    zbar::zbar_image_scanner_set_config(decoders_->zbar_scanner, zbar::ZBAR_NONE, zbar::ZBAR_CFG_ENABLE, 0);
-    zbar::zbar_image_scanner_set_config(decoders_->zbar_scanner, zbar::ZBAR_QRCODE, zbar::ZBAR_CFG_ENABLE, 1);
+    zbar::zbar_image_scanner_set_config(decoders_->zbar_scanner, zbar::ZBAR_NONE,
+                                        zbar::ZBAR_CFG_ENABLE, 0);
+    zbar::zbar_image_scanner_set_config(decoders_->zbar_scanner, zbar::ZBAR_QRCODE,
+                                        zbar::ZBAR_CFG_ENABLE, 1);
   }
   if (config_.read_apriltag) {
     decoders_->tag_family = tag36h11_create();
@@ -284,7 +296,8 @@ bool ZbarScan(zbar::zbar_image_scanner_t* scanner, const cv::Mat& grey, std::str
   zbar::zbar_image_set_data(image, grey.data, size_t(grey.total()), nullptr);
   bool ok = false;
   if (zbar::zbar_scan_image(scanner, image) > 0) {
-    for (const zbar::zbar_symbol_t* sym = zbar::zbar_image_first_symbol(image); sym; sym = zbar::zbar_symbol_next(sym)) {
+    for (const zbar::zbar_symbol_t* sym = zbar::zbar_image_first_symbol(image); sym;
+         sym = zbar::zbar_symbol_next(sym)) {
       const char* data = zbar::zbar_symbol_get_data(sym);
       const unsigned n = zbar::zbar_symbol_get_data_length(sym);
       if (data && n > 0) {
@@ -302,7 +315,8 @@ bool ZbarScan(zbar::zbar_image_scanner_t* scanner, const cv::Mat& grey, std::str
 }  // namespace
 
 bool CodeReader::DecodePatch(QrDecoder decoder, std::string* text) {
-  if ((decoder == QrDecoder::kWeChat || decoder == QrDecoder::kWeChatThenZbar) && decoders_->wechat) {
+  if ((decoder == QrDecoder::kWeChat || decoder == QrDecoder::kWeChatThenZbar) &&
+      decoders_->wechat) {
     try {
       for (const std::string& t : decoders_->wechat->detectAndDecode(patch_)) {
         if (!t.empty()) {
@@ -336,7 +350,8 @@ bool CodeReader::MaskOccluders(double max_chroma, int white) {
   span_.assign(size_t(rows), {0, 0});
   for (int y = 0; y < rows; ++y) {
     // a x^2 + bx x + c0 <= 0
-    const double a = C(0, 0), bx = 2 * (C(0, 1) * y + C(0, 2)), c0 = C(1, 1) * y * y + 2 * C(1, 2) * y + C(2, 2);
+    const double a = C(0, 0), bx = 2 * (C(0, 1) * y + C(0, 2)),
+                 c0 = C(1, 1) * y * y + 2 * C(1, 2) * y + C(2, 2);
     const double disc = bx * bx - 4 * a * c0;
     if (!(a > 0) || !(disc > 0)) continue;
     const double sq = std::sqrt(disc);
@@ -355,7 +370,8 @@ bool CodeReader::MaskOccluders(double max_chroma, int white) {
   for (int y = 0; y < rows && !any; y += 2) {
     const uchar* p = colour_roi_.ptr<uchar>(y);
     int found = 0;
-    for (int x = span_[size_t(y)][0]; x < span_[size_t(y)][1]; x += 2) found |= chromatic(p + 3 * x);
+    for (int x = span_[size_t(y)][0]; x < span_[size_t(y)][1]; x += 2)
+      found |= chromatic(p + 3 * x);
     any = found != 0;
   }
   if (!any) return false;
@@ -416,7 +432,8 @@ void CodeReader::SampleGrid(int N, const cv::Matx33d& roi_H_mark, double dark, d
       const int py = std::clamp(int(std::lround(p.y)), 0, colour_roi_.rows - 1);
       const cv::Vec3b bgr = colour_roi_.at<cv::Vec3b>(py, px);
       const int chroma = std::max({bgr[0], bgr[1], bgr[2]}) - std::min({bgr[0], bgr[1], bgr[2]});
-      if (chroma > config_.grid_max_chroma * 2 * half_contrast || (has_occluder_ && occluder_roi_.at<uchar>(py, px)))
+      if (chroma > config_.grid_max_chroma * 2 * half_contrast ||
+          (has_occluder_ && occluder_roi_.at<uchar>(py, px)))
         reliability = 0;
       grid_reliability_.at<float>(r, c) = reliability;
     }
@@ -458,8 +475,10 @@ bool CodeReader::FinderCorrection(int N, const cv::Matx33d& roi_H_mark, double d
     for (int i = 0; i < kSpan; ++i)
       for (int j = 0; j < kSpan; ++j) {
         const int r = origin[k][0] - 2 + i, c = origin[k][1] - 2 + j;
-        const cv::Point2d p = Apply(roi_H_mark, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
-        v[size_t(i * kSpan + j)] = std::clamp((thr - Bilinear(grey_roi_, p.x, p.y)) / half_contrast, -1.0, 1.0);
+        const cv::Point2d p =
+            Apply(roi_H_mark, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
+        v[size_t(i * kSpan + j)] =
+            std::clamp((thr - Bilinear(grey_roi_, p.x, p.y)) / half_contrast, -1.0, 1.0);
       }
     double best = -1e30, at_zero = 0;
     int best_dr = 0, best_dc = 0;
@@ -482,7 +501,8 @@ bool CodeReader::FinderCorrection(int N, const cv::Matx33d& roi_H_mark, double d
       best_dr = best_dc = 0;
     }
     any |= best_dr != 0 || best_dc != 0;
-    from[size_t(k)] = cv::Point2d(-kCodeHalf + (origin[k][1] + 3.5) * m, -kCodeHalf + (origin[k][0] + 3.5) * m);
+    from[size_t(k)] =
+        cv::Point2d(-kCodeHalf + (origin[k][1] + 3.5) * m, -kCodeHalf + (origin[k][0] + 3.5) * m);
     to[size_t(k)] = from[size_t(k)] + cv::Point2d(best_dc * m, best_dr * m);
   }
   if (!any) return false;
@@ -522,7 +542,7 @@ bool CodeReader::EqualisedGrid(int N, const cv::Matx33d& roi_H_mark, double dark
   const double contrast = std::max(1.0, light - dark);
   const int E = N + 2;  // with the ring of quiet-zone modules around the code
   std::vector<double> u(size_t(E * E), 1.0), L(size_t(E * E), 1.0);
-  std::vector<int> fixed(size_t(E * E), 0);  // 1 known, 0 data, -1 occluded data
+  std::vector<int> fixed(size_t(E * E), 0);      // 1 known, 0 data, -1 occluded data
   std::vector<uchar> covered(size_t(E * E), 0);  // an erasure (occluder or colour)
   auto at = [E](int r, int c) { return size_t((r + 1) * E + (c + 1)); };
   for (int r = -1; r <= N; ++r)
@@ -533,7 +553,8 @@ bool CodeReader::EqualisedGrid(int N, const cv::Matx33d& roi_H_mark, double dark
         fixed[k] = 1;
         continue;
       }
-      const cv::Point2d p = Apply(roi_H_mark, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
+      const cv::Point2d p =
+          Apply(roi_H_mark, -kCodeHalf + (c + 0.5) * m, -kCodeHalf + (r + 0.5) * m);
       u[k] = (Bilinear(grey_roi_, p.x, p.y) - dark) / contrast;
       const int f = QrFixedModule(N, r, c);
       covered[k] = grid_reliability_.at<float>(r, c) == 0;
@@ -605,8 +626,8 @@ bool CodeReader::EqualisedGrid(int N, const cv::Matx33d& roi_H_mark, double dark
   return true;
 }
 
-bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double light, std::string* text,
-                            bool* upright, bool* relocated) {
+bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double light,
+                            std::string* text, bool* upright, bool* relocated) {
   if (relocated) *relocated = false;
   SampleGrid(N, *roi_H_mark, dark, light);
   QrDecodeOptions options;
@@ -634,7 +655,8 @@ bool CodeReader::DecodeGrid(int N, cv::Matx33d* roi_H_mark, double dark, double 
   // corrected homography, in the chosen orientation. Only after the grid as
   // sampled failed, so a mark that decodes pays nothing for it.
   cv::Matx33d corrected;
-  if (relocated && config_.finder_shift_hypothesis && FinderCorrection(N, *roi_H_mark, dark, light, &corrected)) {
+  if (relocated && config_.finder_shift_hypothesis &&
+      FinderCorrection(N, *roi_H_mark, dark, light, &corrected)) {
     const cv::Mat values = grid_values_.clone(), reliability = grid_reliability_.clone();
     const cv::Matx33d image_H_mark = grid_image_H_mark_;
     SampleGrid(N, corrected, dark, light);
@@ -723,9 +745,9 @@ bool CodeReader::DecodeAprilTag(int* id) {
 void CodeReader::CentreOnCode(double threshold) {
   has_centred_H_ = false;
   const int S = config_.patch_side_px;
-  const double k = 2 * kInnerRadius / S;       // disc units per patch px
-  const double half_side_px = kCodeHalf / k;   // nominal code half side, patch px
-  const int n_bins = 2 * S + 1, offset = S;    // bins of 1 px, centred
+  const double k = 2 * kInnerRadius / S;      // disc units per patch px
+  const double half_side_px = kCodeHalf / k;  // nominal code half side, patch px
+  const int n_bins = 2 * S + 1, offset = S;   // bins of 1 px, centred
   profile_u_.assign(size_t(n_bins), 0);
   profile_v_.assign(size_t(n_bins), 0);
   const double c = std::cos(theta_), s = std::sin(theta_);
@@ -752,8 +774,10 @@ void CodeReader::CentreOnCode(double threshold) {
     // Start from the fullest bin near the centre.
     int start = -1;
     for (int d = 0; d <= int(half_side_px * 0.5) && start < 0; ++d) {
-      if (h[size_t(offset + d)] >= min_count) start = offset + d;
-      else if (h[size_t(offset - d)] >= min_count) start = offset - d;
+      if (h[size_t(offset + d)] >= min_count)
+        start = offset + d;
+      else if (h[size_t(offset - d)] >= min_count)
+        start = offset - d;
     }
     if (start < 0) return false;
     int a = start, b = start;
@@ -781,8 +805,8 @@ void CodeReader::CentreOnCode(double threshold) {
   if (!extent(profile_u_, &u0, &u1) || !extent(profile_v_, &v0, &v1)) return;
   const double side_u = u1 - u0, side_v = v1 - v0;
   const double side = 0.5 * (side_u + side_v);
-  if (std::abs(side_u - side_v) > 1.5 * module_px) return;               // not a clear square
-  if (side < 1.4 * half_side_px || side > 2.6 * half_side_px) return;     // not the code
+  if (std::abs(side_u - side_v) > 1.5 * module_px) return;             // not a clear square
+  if (side < 1.4 * half_side_px || side > 2.6 * half_side_px) return;  // not the code
   const double cu = 0.5 * (u0 + u1), cv = 0.5 * (v0 + v1);
   const double scale = side / (2 * half_side_px);
   if (std::hypot(cu, cv) < 0.5 * module_px && std::abs(side - 2 * half_side_px) < module_px) return;
@@ -850,7 +874,8 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
         }
         if (want < 0) continue;
         // RotatedIndex for q = 0..3, written out.
-        known.push_back({r * N + c, c * N + (N - 1 - r), (N - 1 - r) * N + (N - 1 - c), (N - 1 - c) * N + r, want});
+        known.push_back({r * N + c, c * N + (N - 1 - r), (N - 1 - r) * N + (N - 1 - c),
+                         (N - 1 - c) * N + r, want});
       }
   };
   // The grid at (N, theta) thresholded midway between its dark and light
@@ -889,7 +914,8 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
         }
     } else {
       for (const std::array<int, 5>& k : known)
-        for (int q = 0; q < 4; ++q) agree[q] += (samples_[size_t(k[q])] < sc.threshold ? 1 : 0) == k[4];
+        for (int q = 0; q < 4; ++q)
+          agree[q] += (samples_[size_t(k[q])] < sc.threshold ? 1 : 0) == k[4];
       seen.fill(int(known.size()));
     }
     for (int q = 0; q < 4; ++q) {
@@ -936,7 +962,8 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
       grid_.create(N, N, CV_8U);
       for (int r = 0; r < N; ++r)
         for (int c = 0; c < N; ++c)
-          grid_.at<uchar>(r, c) = samples_[RotatedIndex(N, r, c, best_n.quarter)] < best_n.threshold ? 1 : 0;
+          grid_.at<uchar>(r, c) =
+              samples_[RotatedIndex(N, r, c, best_n.quarter)] < best_n.threshold ? 1 : 0;
     }
     // Sizes are tried smallest first (the canonical payload is a 21-module
     // symbol): a near-perfect match ends the search.
@@ -950,7 +977,8 @@ bool CodeReader::OrientOnce(CodeType type, const cv::Mat* expected, int* modules
 // Step 3b with the code-centring of step 3a': the rectification as the ring
 // gave it, and when that does not match almost perfectly and CentreOnCode
 // proposed a correction, the corrected one; the better agreement is kept.
-bool CodeReader::Orient(CodeType type, const cv::Mat* expected, int* modules, int* quarter, double* agreement) {
+bool CodeReader::Orient(CodeType type, const cv::Mat* expected, int* modules, int* quarter,
+                        double* agreement) {
   const cv::Matx33d ring_H = roi_H_disc_;
   const double theta0 = theta_;
   bool ok = OrientOnce(type, expected, modules, quarter, agreement);
@@ -1048,11 +1076,12 @@ void BuildTemplate(const cv::Mat& modules, double sigma_tpx, size_t max_samples,
 
 // Gauss-Newton on image_H_mark (H(2,2) fixed at 1). `img` is the grey ROI the
 // homography maps into. Returns false on a degenerate system.
-bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv::Matx33d* H, double* dark,
-                 double* light) {
+bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv::Matx33d* H,
+                 double* dark, double* light) {
   if (s.mark.size() < 40) return false;
   Eigen::Matrix<double, 8, 1> h;
-  h << (*H)(0, 0), (*H)(0, 1), (*H)(0, 2), (*H)(1, 0), (*H)(1, 1), (*H)(1, 2), (*H)(2, 0), (*H)(2, 1);
+  h << (*H)(0, 0), (*H)(0, 1), (*H)(0, 2), (*H)(1, 0), (*H)(1, 1), (*H)(1, 2), (*H)(2, 0),
+      (*H)(2, 1);
   double gain = 1, offset = 0;
   // The image and its central differences at the four pixels around (u, v),
   // bilinearly interpolated: one lookup gives I, dI/du, dI/dv. The differences
@@ -1072,10 +1101,14 @@ bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv:
     const uchar* r2 = img.ptr<uchar>(std::min(rows - 1, y0 + 2));
     const float w00 = (1 - fx) * (1 - fy), w01 = fx * (1 - fy), w10 = (1 - fx) * fy, w11 = fx * fy;
     const float i00 = r0[x0], i01 = r0[x0 + 1], i10 = r1[x0], i11 = r1[x0 + 1];
-    const float gx00 = 0.5f * (float(r0[x0 + 1]) - float(r0[xm])), gx01 = 0.5f * (float(r0[x2]) - float(r0[x0]));
-    const float gx10 = 0.5f * (float(r1[x0 + 1]) - float(r1[xm])), gx11 = 0.5f * (float(r1[x2]) - float(r1[x0]));
-    const float gy00 = 0.5f * (float(r1[x0]) - float(rm[x0])), gy01 = 0.5f * (float(r1[x0 + 1]) - float(rm[x0 + 1]));
-    const float gy10 = 0.5f * (float(r2[x0]) - float(r0[x0])), gy11 = 0.5f * (float(r2[x0 + 1]) - float(r0[x0 + 1]));
+    const float gx00 = 0.5f * (float(r0[x0 + 1]) - float(r0[xm])),
+                gx01 = 0.5f * (float(r0[x2]) - float(r0[x0]));
+    const float gx10 = 0.5f * (float(r1[x0 + 1]) - float(r1[xm])),
+                gx11 = 0.5f * (float(r1[x2]) - float(r1[x0]));
+    const float gy00 = 0.5f * (float(r1[x0]) - float(rm[x0])),
+                gy01 = 0.5f * (float(r1[x0 + 1]) - float(rm[x0 + 1]));
+    const float gy10 = 0.5f * (float(r2[x0]) - float(r0[x0])),
+                gy11 = 0.5f * (float(r2[x0 + 1]) - float(r0[x0 + 1]));
     out[0] = w00 * i00 + w01 * i01 + w10 * i10 + w11 * i11;
     out[1] = w00 * gx00 + w01 * gx01 + w10 * gx10 + w11 * gx11;
     out[2] = w00 * gy00 + w01 * gy01 + w10 * gy10 + w11 * gy11;
@@ -1128,7 +1161,8 @@ bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv:
       const double r = I[j] - (gain * s.t[j] + offset);
       const double wt = std::abs(r) < huber ? 1.0 : huber / std::abs(r);
       const double iw = 1.0 / w, gp = -(gx * u + gy * v) * iw;
-      const double J[8] = {gx * x * iw, gx * y * iw, gx * iw, gy * x * iw, gy * y * iw, gy * iw, gp * x, gp * y};
+      const double J[8] = {gx * x * iw, gx * y * iw, gx * iw, gy * x * iw,
+                           gy * y * iw, gy * iw,     gp * x,  gp * y};
       for (int i = 0, k = 0; i < 8; ++i) {
         const double wj = wt * J[i];
         for (int j = 0; j <= i; ++j) a_lower[k++] += wj * J[j];
@@ -1143,7 +1177,8 @@ bool GaussNewton(const cv::Mat& img, const RefineScratch& s, int iterations, cv:
     // Stop when the code's corners move by less than a hundredth of a pixel.
     double max_shift = 0;
     for (int k = 0; k < 4; ++k) {
-      const double x = (k == 1 || k == 2) ? kCodeHalf : -kCodeHalf, y = k >= 2 ? kCodeHalf : -kCodeHalf;
+      const double x = (k == 1 || k == 2) ? kCodeHalf : -kCodeHalf,
+                   y = k >= 2 ? kCodeHalf : -kCodeHalf;
       const double w = h[6] * x + h[7] * y + 1;
       const double wo = (h[6] - dh[6]) * x + (h[7] - dh[7]) * y + 1;
       const double du = (h[0] * x + h[1] * y + h[2]) / w -
@@ -1179,22 +1214,26 @@ bool CodeReader::Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, doub
     // Coarse: image blurred by a third of a module, template to match.
     const double sigma_img = 0.33 * module_px;
     cv::GaussianBlur(grey_roi_, blurred_roi_, cv::Size(0, 0), sigma_img);
-    BuildTemplate(modules_, std::hypot(sigma_img, 0.8) * tpx_per_img_px, config_.refine_coarse_max_samples, &template_,
-                  &template_blur_, &scratch);
+    BuildTemplate(modules_, std::hypot(sigma_img, 0.8) * tpx_per_img_px,
+                  config_.refine_coarse_max_samples, &template_, &template_blur_, &scratch);
     ok = GaussNewton(blurred_roi_, scratch, config_.refine_iterations, &H, &d, &l);
   }
   if (ok) {
-    BuildTemplate(modules_, 0.8 * tpx_per_img_px, config_.refine_max_samples, &template_, &template_blur_, &scratch);
+    BuildTemplate(modules_, 0.8 * tpx_per_img_px, config_.refine_max_samples, &template_,
+                  &template_blur_, &scratch);
     ok = GaussNewton(grey_roi_, scratch, config_.refine_iterations, &H, &d, &l);
   }
   if (!ok) return false;
   double shift = 0;
   for (int k = 0; k < 4; ++k) {
-    const double x = (k == 1 || k == 2) ? kCodeHalf : -kCodeHalf, y = k >= 2 ? kCodeHalf : -kCodeHalf;
+    const double x = (k == 1 || k == 2) ? kCodeHalf : -kCodeHalf,
+                 y = k >= 2 ? kCodeHalf : -kCodeHalf;
     const cv::Point2d a = Apply(H, x, y), b = Apply(initial, x, y);
     shift = std::max(shift, std::hypot(a.x - b.x, a.y - b.y));
   }
-  if (!(std::isfinite(shift) && shift <= config_.max_refine_shift_modules * std::max(1.0, module_px))) return false;
+  if (!(std::isfinite(shift) &&
+        shift <= config_.max_refine_shift_modules * std::max(1.0, module_px)))
+    return false;
   *roi_H_mark = H;
   *dark = d;
   *light = l;
@@ -1221,8 +1260,8 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
       box = RotatedRectFromEllipse(disc).boundingRect2f();
     }
     const cv::Rect image_rect(0, 0, bgr.cols, bgr.rows);
-    roi_ = cv::Rect(int(std::floor(box.x)) - 2, int(std::floor(box.y)) - 2, int(std::ceil(box.width)) + 5,
-                    int(std::ceil(box.height)) + 5) &
+    roi_ = cv::Rect(int(std::floor(box.x)) - 2, int(std::floor(box.y)) - 2,
+                    int(std::ceil(box.width)) + 5, int(std::ceil(box.height)) + 5) &
            image_rect;
     if (roi_.width < 8 || roi_.height < 8) return out->status;
     colour_roi_ = bgr(roi_);
@@ -1263,7 +1302,8 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
       }
       return 255;
     };
-    const int patch_dark = percentile(hist, n_code, 0.05), patch_light = percentile(hist, n_code, 0.95);
+    const int patch_dark = percentile(hist, n_code, 0.05),
+              patch_light = percentile(hist, n_code, 0.95);
     const int white = n_white > 0 ? percentile(white_hist, n_white, 0.5) : patch_light;
     // Occluders over the disc (a finger, a tool): pixels whose colour is
     // neither ink nor paper (both are neutral). They are painted over with the
@@ -1271,7 +1311,8 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
     // refinement see no edges of theirs, and kept as a mask, so the
     // orientation ignores the fixed modules under them and the grid decoding
     // erases the modules they cover.
-    if (config_.mask_occluders && MaskOccluders(config_.grid_max_chroma * (patch_light - patch_dark), white)) {
+    if (config_.mask_occluders &&
+        MaskOccluders(config_.grid_max_chroma * (patch_light - patch_dark), white)) {
       WarpSpans(grey_roi_, roi_H_disc_ * disc_H_patch, patch_spans_, &patch_);
     }
     for (int r = 0; r < S; ++r) {
@@ -1299,8 +1340,10 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
           if (q[c] >= r2_code) continue;
           // Scharr kernels: central differences bias sharp edges' angles by
           // several degrees toward the pixel axes; Scharr's are nearly isotropic.
-          const double gx = 3.0 * (up[c + 1] - up[c - 1]) + 10.0 * (p[c + 1] - p[c - 1]) + 3.0 * (dn[c + 1] - dn[c - 1]);
-          const double gy = 3.0 * (dn[c - 1] - up[c - 1]) + 10.0 * (dn[c] - up[c]) + 3.0 * (dn[c + 1] - up[c + 1]);
+          const double gx = 3.0 * (up[c + 1] - up[c - 1]) + 10.0 * (p[c + 1] - p[c - 1]) +
+                            3.0 * (dn[c + 1] - dn[c - 1]);
+          const double gy = 3.0 * (dn[c - 1] - up[c - 1]) + 10.0 * (dn[c] - up[c]) +
+                            3.0 * (dn[c + 1] - up[c + 1]);
           const double g2 = gx * gx + gy * gy;
           if (g2 < 64 * 256) continue;
           // z = (gx + i gy)^2 = |g|^2 e^{2i phi}; z^2 / |g|^2 = |g|^2 e^{4i phi}.
@@ -1357,7 +1400,8 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
       // confirms the quarter turn the fixed patterns chose.
       bool upright = false;
       const bool cheap_only = known && known->failed_recently;
-      const bool grid_first = !config_.qr_decoders.empty() && config_.qr_decoders[0] == QrDecoder::kGrid;
+      const bool grid_first =
+          !config_.qr_decoders.empty() && config_.qr_decoders[0] == QrDecoder::kGrid;
       // zbar after a failed grid decoding only if the grid could not be
       // trusted (not oriented or not refined): on a refined grid the grid
       // decoder corrects every error pattern zbar would, and erasures besides.
@@ -1367,7 +1411,8 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
         if (d == QrDecoder::kZbar && grid_trusted) continue;
         if (d == QrDecoder::kGrid) {
           bool relocated = false;
-          decoded = oriented && DecodeGrid(modules, &roi_H_mark, dark, light, &text, &upright, &relocated);
+          decoded = oriented &&
+                    DecodeGrid(modules, &roi_H_mark, dark, light, &text, &upright, &relocated);
           if (decoded && relocated) {
             // The grid read a module away from where the refinement put it:
             // refine again from there, on the template of the grid just read.
@@ -1383,8 +1428,9 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
           decoded = DecodePatch(d, &text);
           if (decoded && oriented) {
             std::string grid_text;
-            const bool confirmed = DecodeGrid(modules, &roi_H_mark, dark, light, &grid_text, &upright, nullptr) &&
-                                   upright && grid_text == text;
+            const bool confirmed =
+                DecodeGrid(modules, &roi_H_mark, dark, light, &grid_text, &upright, nullptr) &&
+                upright && grid_text == text;
             // The grid did not read (that is why the patch decoder ran): trust
             // the fixed patterns only when they agree almost perfectly.
             upright = confirmed || agreement >= 0.97;
@@ -1459,9 +1505,10 @@ CodeReadStatus CodeReader::Read(const cv::Mat& bgr, const RingDetection& ring, C
       inner.semi_major = std::max(1.0, inner.semi_major - 2);
       inner.semi_minor = std::max(1.0, inner.semi_minor - 2);
       cv::ellipse(mask, RotatedRectFromEllipse(inner), cv::Scalar(255), -1);
-      const double module_px = 2 * kCodeHalf / modules * std::sqrt(inner.semi_major * inner.semi_minor) / kInnerRadius;
-      cv::goodFeaturesToTrack(grey_roi_, corners_, config_.max_unordered_corners, config_.unordered_quality,
-                              std::max(2.0, 0.7 * module_px), mask);
+      const double module_px =
+          2 * kCodeHalf / modules * std::sqrt(inner.semi_major * inner.semi_minor) / kInnerRadius;
+      cv::goodFeaturesToTrack(grey_roi_, corners_, config_.max_unordered_corners,
+                              config_.unordered_quality, std::max(2.0, 0.7 * module_px), mask);
       for (const cv::Point2f& p : corners_) {
         MarkPoint mp;
         mp.id = kPointIdUnordered;
@@ -1486,7 +1533,9 @@ void CodeReader::MakePoints(CodeType type, int N, const cv::Matx33d& image_H_mar
   points->clear();
   auto add = [&](int id, double x, double y) {
     const cv::Point2d p = Apply(image_H_mark, x, y);
-    if (!(p.x >= -0.5 && p.y >= -0.5 && p.x <= image_size.width - 0.5 && p.y <= image_size.height - 0.5)) return;
+    if (!(p.x >= -0.5 && p.y >= -0.5 && p.x <= image_size.width - 0.5 &&
+          p.y <= image_size.height - 0.5))
+      return;
     MarkPoint mp;
     mp.id = id;
     mp.px = p;

@@ -40,10 +40,9 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "common/mark/registry.h"
 #include "perception/ring_detector.h"
@@ -56,8 +55,8 @@ enum class QrDecoder {
   /// decoded by perception/qr_decode.h, with the modules it is unsure of (grey
   /// samples, coloured occluders) as Reed-Solomon erasures.
   kGrid,
-  kWeChat,  // cv::wechat_qrcode::WeChatQRCode on the rectified patch (no CNN models)
-  kZbar,    // zbar (QR only) on the rectified patch
+  kWeChat,          // cv::wechat_qrcode::WeChatQRCode on the rectified patch (no CNN models)
+  kZbar,            // zbar (QR only) on the rectified patch
   kWeChatThenZbar,  // WeChat on the patch, and zbar when WeChat finds nothing
 };
 const char* QrDecoderName(QrDecoder d);
@@ -140,8 +139,8 @@ struct CodeReaderConfig {
   /// fixed patterns (finders, separators, timing) or the tag's bits.
   double min_orientation_agreement = 0.82;
 
-  bool refine = true;          // Gauss-Newton homography refinement (step 4)
-  int refine_iterations = 6;   // per stage (two stages: coarse, fine)
+  bool refine = true;         // Gauss-Newton homography refinement (step 4)
+  int refine_iterations = 6;  // per stage (two stages: coarse, fine)
   /// Edge samples of the fine stage (evenly thinned above this). The cost is
   /// linear in it. Measured (tests/perception/decoder_benchmark.cc, 300
   /// scenes): 1000 instead of 1500 moves the median point error from 0.030 to
@@ -185,23 +184,23 @@ struct MarkPoint {
 };
 
 enum class CodeReadStatus {
-  kDecoded,     // a code was decoded (and located, if `located`)
-  kNoCode,      // the disc holds nothing like a code (too little contrast)
-  kFailed,      // something code-like is there but did not decode
-  kBadInput,    // empty/wrong-type image or an unusable ring geometry
+  kDecoded,   // a code was decoded (and located, if `located`)
+  kNoCode,    // the disc holds nothing like a code (too little contrast)
+  kFailed,    // something code-like is there but did not decode
+  kBadInput,  // empty/wrong-type image or an unusable ring geometry
 };
 const char* CodeReadStatusName(CodeReadStatus s);
 
 struct CodeReading {
   CodeReadStatus status = CodeReadStatus::kBadInput;
   CodeType type = CodeType::kNone;
-  std::string text;           // QR text, or the registry payload of a tag
-  bool has_text = false;      // false for an unregistered tag
+  std::string text;       // QR text, or the registry payload of a tag
+  bool has_text = false;  // false for an unregistered tag
   int apriltag_id = -1;
-  int modules = 0;            // module grid side (21, 25, ...; 8 for tag36h11)
+  int modules = 0;  // module grid side (21, 25, ...; 8 for tag36h11)
   /// Located: the printed orientation was found and image_H_mark is valid.
   bool located = false;
-  bool refined = false;       // the sub-pixel refinement converged and was kept
+  bool refined = false;  // the sub-pixel refinement converged and was kept
   double orientation_agreement = 0;
   /// Mark plane (units of D, x right, y down, as printed) -> image pixels.
   cv::Matx33d image_H_mark = cv::Matx33d::eye();
@@ -267,13 +266,15 @@ class CodeReader {
   bool FinderCorrection(int modules, const cv::Matx33d& roi_H_mark, double dark, double light,
                         cv::Matx33d* corrected) const;
   bool EqualisedGrid(int modules, const cv::Matx33d& roi_H_mark, double dark, double light);
-  bool DecodeGrid(int modules, cv::Matx33d* roi_H_mark, double dark, double light, std::string* text, bool* upright,
-                  bool* relocated);
+  bool DecodeGrid(int modules, cv::Matx33d* roi_H_mark, double dark, double light,
+                  std::string* text, bool* upright, bool* relocated);
   bool Refine(int modules, cv::Matx33d* roi_H_mark, double* dark, double* light);
   bool DecodeAprilTag(int* id);
   void CentreOnCode(double threshold);
-  bool OrientOnce(CodeType type, const cv::Mat* expected, int* modules, int* quarter, double* agreement);
-  bool Orient(CodeType type, const cv::Mat* expected, int* modules, int* quarter, double* agreement);
+  bool OrientOnce(CodeType type, const cv::Mat* expected, int* modules, int* quarter,
+                  double* agreement);
+  bool Orient(CodeType type, const cv::Mat* expected, int* modules, int* quarter,
+              double* agreement);
   void MakePoints(CodeType type, int modules, const cv::Matx33d& image_H_mark,
                   const cv::Size& image_size, std::vector<MarkPoint>* points) const;
 
@@ -289,12 +290,13 @@ class CodeReader {
   bool has_occluder_ = false;
   std::vector<uchar> sample_occluded_;
   std::vector<std::array<int, 2>> patch_spans_;  // per patch row: [c0, c1) inside the white disc
-  cv::Mat grey_roi_, blurred_roi_, patch_, patch_radius2_, grid_, modules_, template_, template_blur_;
+  cv::Mat grey_roi_, blurred_roi_, patch_, patch_radius2_, grid_, modules_, template_,
+      template_blur_;
   cv::Rect roi_;
   cv::Matx33d image_H_disc_, roi_H_disc_;
-  cv::Matx33d centred_H_;       // roi_H_disc_ corrected by CentreOnCode
+  cv::Matx33d centred_H_;  // roi_H_disc_ corrected by CentreOnCode
   bool has_centred_H_ = false;
-  double theta_ = 0;  // code axis angle in the disc frame, modulo 90 degrees
+  double theta_ = 0;         // code axis angle in the disc frame, modulo 90 degrees
   double qr_agreement_ = 0;  // of the last QR orientation
   std::vector<float> samples_, sorted_;
   std::vector<int> profile_u_, profile_v_;

@@ -50,9 +50,15 @@ void FillDetectionsMessage(const std::vector<MarkDetection>& marks,
     out.flags = m.flags;
     out.ring_score = m.ring.fill_ratio;
     switch (m.code_type) {
-      case CodeType::kQr: out.code_type = vsgrasp_lcm::mark_detection_t::CODE_QR; break;
-      case CodeType::kAprilTag: out.code_type = vsgrasp_lcm::mark_detection_t::CODE_APRILTAG; break;
-      default: out.code_type = vsgrasp_lcm::mark_detection_t::CODE_NONE; break;
+      case CodeType::kQr:
+        out.code_type = vsgrasp_lcm::mark_detection_t::CODE_QR;
+        break;
+      case CodeType::kAprilTag:
+        out.code_type = vsgrasp_lcm::mark_detection_t::CODE_APRILTAG;
+        break;
+      default:
+        out.code_type = vsgrasp_lcm::mark_detection_t::CODE_NONE;
+        break;
     }
     FillPayload(m, &out.payload);
     out.points.resize(m.points.size());

@@ -1,9 +1,8 @@
 #include "perception/ellipse.h"
 
-#include <cmath>
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <cmath>
 
 namespace vsgrasp {
 
@@ -38,8 +37,9 @@ Eigen::Matrix3d ConicFromEllipse(const Ellipse& e) {
   Eigen::Matrix2d R;
   R << c, -s, s, c;
   const Eigen::Matrix2d A =
-      R * Eigen::Vector2d(1.0 / (e.semi_major * e.semi_major), 1.0 / (e.semi_minor * e.semi_minor))
-              .asDiagonal() *
+      R *
+      Eigen::Vector2d(1.0 / (e.semi_major * e.semi_major), 1.0 / (e.semi_minor * e.semi_minor))
+          .asDiagonal() *
       R.transpose();
   const Eigen::Vector2d m(e.center.x, e.center.y);
   Eigen::Matrix3d C;

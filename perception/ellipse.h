@@ -42,10 +42,10 @@ Eigen::Matrix3d ImageOfCircle(const Eigen::Matrix3d& image_H_plane, double radiu
 /// Result of ConcentricCirclesCentre.
 struct ConcentricFit {
   bool ok = false;
-  cv::Point2d center_px;    // image of the common centre
-  double radius_ratio = 0;  // estimated r_inner / r_outer (projective invariant)
-  double concentricity = 0; // relative split of the double eigenvalue: 0 for exact
-                            // images of concentric circles, grows with misfit
+  cv::Point2d center_px;     // image of the common centre
+  double radius_ratio = 0;   // estimated r_inner / r_outer (projective invariant)
+  double concentricity = 0;  // relative split of the double eigenvalue: 0 for exact
+                             // images of concentric circles, grows with misfit
 };
 
 /// The image of the common centre of two concentric circles from their image

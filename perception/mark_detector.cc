@@ -31,9 +31,11 @@ MarkDetectStatus MarkDetector::Detect(const cv::Mat& bgr, std::vector<MarkDetect
       const CacheEntry* hit = nullptr;
       if (config_.cache_codes) {
         for (const CacheEntry& e : cache_) {
-          const double shift = std::hypot(e.center_px.x - m.ring.center_px.x, e.center_px.y - m.ring.center_px.y);
+          const double shift =
+              std::hypot(e.center_px.x - m.ring.center_px.x, e.center_px.y - m.ring.center_px.y);
           const double size_change = std::abs(m.ring.outer.semi_major / e.semi_major - 1);
-          if (shift <= config_.cache_max_shift * e.semi_major && size_change <= config_.cache_max_size_change) {
+          if (shift <= config_.cache_max_shift * e.semi_major &&
+              size_change <= config_.cache_max_size_change) {
             hit = &e;
             break;
           }
@@ -41,7 +43,8 @@ MarkDetectStatus MarkDetector::Detect(const cv::Mat& bgr, std::vector<MarkDetect
       }
       const bool retry_cheap = hit && hit->code.failed_recently &&
                                hit->frames_since_full_try + 1 < config_.failed_retry_frames;
-      const KnownCode* known = hit && (!hit->code.failed_recently || retry_cheap) ? &hit->code : nullptr;
+      const KnownCode* known =
+          hit && (!hit->code.failed_recently || retry_cheap) ? &hit->code : nullptr;
       const CodeReadStatus status = reader_.Read(bgr, m.ring, &reading_, known);
       if (status == CodeReadStatus::kFailed) {
         m.flags |= kMarkFlagCodeFailed;
@@ -58,19 +61,22 @@ MarkDetectStatus MarkDetector::Detect(const cv::Mat& bgr, std::vector<MarkDetect
       m.code_type = reading_.type;
       m.apriltag_id = reading_.apriltag_id;
       m.code_from_cache = known != nullptr && reading_.located && reading_.text == known->text &&
-                          reading_.type == known->type && reading_.apriltag_id == known->apriltag_id;
+                          reading_.type == known->type &&
+                          reading_.apriltag_id == known->apriltag_id;
       if (reading_.has_text) {
         m.payload_raw = reading_.text;
         m.payload = DecodePayload(reading_.text);
       } else if (reading_.type == CodeType::kAprilTag) {
         m.payload.field = "registry";
-        m.payload.error = "registry: tag36h11 id " + std::to_string(reading_.apriltag_id) + " is not registered";
+        m.payload.error =
+            "registry: tag36h11 id " + std::to_string(reading_.apriltag_id) + " is not registered";
       }
       m.located = reading_.located;
       m.refined = reading_.refined;
       m.image_H_mark = reading_.image_H_mark;
       m.points = std::move(reading_.points);
-      const double d_mm = m.payload.ok && m.payload.payload.diameter_mm ? *m.payload.payload.diameter_mm : 0.0;
+      const double d_mm =
+          m.payload.ok && m.payload.payload.diameter_mm ? *m.payload.payload.diameter_mm : 0.0;
       if (d_mm > 0) {
         for (MarkPoint& p : m.points)
           if (p.id != kPointIdUnordered) p.mark_mm = p.mark_d * d_mm;

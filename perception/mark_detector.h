@@ -17,22 +17,21 @@
 // orientation, so a different code moved into the same place is decoded anew).
 // Points are located and refined every frame. A ring whose code failed is
 // retried with the slow fallback decoders only every `failed_retry_frames`
-// frames. The first sighting always gets every decoder; `cache_codes = false` turns the cache off (each frame independent,
-// as for still images).
+// frames. The first sighting always gets every decoder; `cache_codes = false` turns the cache off
+// (each frame independent, as for still images).
 //
 // Ownership: the detector owns its RingDetector, CodeReader and cache; one per
 // thread. config.code.registry is borrowed (must outlive the detector). Detect
 // never throws; a bad image gives kBadImage and no marks. Scratch buffers are
 // kept across frames; the output vector is reused by the caller.
 
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
-#include "perception/code_reader.h"
 #include "common/mark/payload.h"
+#include "perception/code_reader.h"
 #include "perception/ring_detector.h"
 
 namespace vsgrasp {

@@ -23,11 +23,10 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <opencv2/core/utility.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/utility.hpp>
 
 #include "common/io/camera_file.h"
 #include "common/io/cli.h"
@@ -91,11 +90,13 @@ int Run(int argc, char** argv) {
       throw cli::CliError("unknown argument '" + a + "' (see --help)");
     }
   }
-  if (opt.sim_clock && rt_priority > 0) throw cli::CliError("--rt-priority needs the wall clock (not --sim-clock)");
+  if (opt.sim_clock && rt_priority > 0)
+    throw cli::CliError("--rt-priority needs the wall clock (not --sim-clock)");
   // The file over the defaults, then the flags over the file.
   if (!config.empty()) {
     try {
-      settings::ReadFile(settings::SettingsPath(config, "perception"), MarkDetectorSettings(), &opt.detector);
+      settings::ReadFile(settings::SettingsPath(config, "perception"), MarkDetectorSettings(),
+                         &opt.detector);
     } catch (const settings::SettingsError& e) {
       throw cli::CliError(e.what());
     }
@@ -114,7 +115,8 @@ int Run(int argc, char** argv) {
   opt.rt_priority = rt_priority >= 0 ? rt_priority : (opt.sim_clock ? 0 : kDefaultRtPriority);
   runtime::InstallStopHandlers();
   const std::string url = runtime::LcmUrl();
-  const std::vector<int> inherited_sockets = runtime::UdpmReceiveSockets(url);  // a parent's, not ours
+  const std::vector<int> inherited_sockets =
+      runtime::UdpmReceiveSockets(url);  // a parent's, not ours
   auto lcm = runtime::OpenLcm();
   PerceptionProcess process(opt, lcm.get());
   // Only its inputs reach this process (the images, the intrinsics, SIM_CLOCK):
@@ -123,9 +125,11 @@ int Run(int argc, char** argv) {
   // Fragmented messages all pass (65535 datagrams): a camera's image may have
   // any size.
   if (url.rfind("udpm://", 0) == 0) {
-    const std::string why =
-        runtime::FilterUdpmReceive(url, PerceptionProcess::SubscribedChannels(), 65535, inherited_sockets);
-    if (!why.empty()) std::fprintf(stderr, "vsgrasp-perception: receiving every message on the bus: %s\n", why.c_str());
+    const std::string why = runtime::FilterUdpmReceive(url, PerceptionProcess::SubscribedChannels(),
+                                                       65535, inherited_sockets);
+    if (!why.empty())
+      std::fprintf(stderr, "vsgrasp-perception: receiving every message on the bus: %s\n",
+                   why.c_str());
   }
   return process.Run().exit_code;
 }

@@ -1,18 +1,17 @@
 #include "perception/perception_process.h"
 
+#include <lcm/lcm_coretypes.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include <lcm/lcm_coretypes.h>
 
 #include "common/base/assert.h"
 #include "common/io/image_message.h"
@@ -51,11 +50,15 @@ bool ViewImage(const void* buf, size_t bytes, ImageView* v) {
     return true;
   };
   int64_t hash = 0;
-  if (!take(__int64_t_decode_array(buf, pos, n - pos, &hash, 1)) || hash != vsgrasp_lcm::image_t::getHash()) return false;
+  if (!take(__int64_t_decode_array(buf, pos, n - pos, &hash, 1)) ||
+      hash != vsgrasp_lcm::image_t::getHash())
+    return false;
   if (!take(__int64_t_decode_array(buf, pos, n - pos, &v->utime, 1))) return false;
   if (!take(__int64_t_decode_array(buf, pos, n - pos, &v->seq, 1))) return false;
   int32_t id_len = 0;  // camera_id, skipped
-  if (!take(__int32_t_decode_array(buf, pos, n - pos, &id_len, 1)) || id_len < 1 || id_len > n - pos) return false;
+  if (!take(__int32_t_decode_array(buf, pos, n - pos, &id_len, 1)) || id_len < 1 ||
+      id_len > n - pos)
+    return false;
   pos += id_len;
   if (!take(__int32_t_decode_array(buf, pos, n - pos, &v->width, 1))) return false;
   if (!take(__int32_t_decode_array(buf, pos, n - pos, &v->height, 1))) return false;
@@ -80,11 +83,13 @@ void CheckImageView() {
   msg.data = {1, 2, 3, 4, 5, 6};
   msg.size = 6;
   std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
-  VSGRASP_DEMAND(msg.encode(bytes.data(), 0, static_cast<int>(bytes.size())) == static_cast<int>(bytes.size()));
+  VSGRASP_DEMAND(msg.encode(bytes.data(), 0, static_cast<int>(bytes.size())) ==
+                 static_cast<int>(bytes.size()));
   ImageView v;
   VSGRASP_DEMAND(ViewImage(bytes.data(), bytes.size(), &v));
-  VSGRASP_DEMAND(v.utime == msg.utime && v.seq == msg.seq && v.width == 2 && v.height == 1 && v.stride == 6 &&
-                 v.pixel_format == msg.pixel_format && v.size == 6 && v.data[0] == 1 && v.data[5] == 6);
+  VSGRASP_DEMAND(v.utime == msg.utime && v.seq == msg.seq && v.width == 2 && v.height == 1 &&
+                 v.stride == 6 && v.pixel_format == msg.pixel_format && v.size == 6 &&
+                 v.data[0] == 1 && v.data[5] == 6);
 }
 
 // Logs the first few occurrences of a kind of error, then every 100th.
@@ -132,11 +137,14 @@ struct PerceptionProcess::Impl {
     request.threads = runtime::ThreadScope::kProcess;
     request.memory = runtime::MemoryLock::kOnFault;
     runtime::RealtimeStatus status = runtime::EnterRealtime(request);
-    for (const std::string& w : status.warnings) std::fprintf(stderr, "vsgrasp-perception: warning: %s\n", w.c_str());
+    for (const std::string& w : status.warnings)
+      std::fprintf(stderr, "vsgrasp-perception: warning: %s\n", w.c_str());
     return status;
   }
 
-  bool StopRequested() const { return stop.load(std::memory_order_relaxed) || runtime::StopRequested(); }
+  bool StopRequested() const {
+    return stop.load(std::memory_order_relaxed) || runtime::StopRequested();
+  }
 
   PerceptionRunSummary Run() {
     PerceptionRunSummary result;
@@ -172,7 +180,8 @@ struct PerceptionProcess::Impl {
       if (now >= 0) heartbeat_.Tick(now);
     }
     heartbeat_.SetState(vsgrasp_lcm::heartbeat_t::STATE_STOPPING);
-    heartbeat_.Tick(clock_.is_sim() ? std::max<int64_t>(clock_.NowUtime(), 0) : runtime::WallUtime(), true);
+    heartbeat_.Tick(
+        clock_.is_sim() ? std::max<int64_t>(clock_.NowUtime(), 0) : runtime::WallUtime(), true);
     Summarize(&result);
     return result;
   }
@@ -215,7 +224,8 @@ struct PerceptionProcess::Impl {
       pending_.seq = v.seq;
       pending_converted_ = true;
     } else if (pending_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
-      image_log_.Error("undecodable CAMERA_IMAGE (" + std::to_string(rbuf->data_size) + " bytes) ignored");
+      image_log_.Error("undecodable CAMERA_IMAGE (" + std::to_string(rbuf->data_size) +
+                       " bytes) ignored");
       heartbeat_.CountError();
       return;
     } else {
@@ -231,10 +241,14 @@ struct PerceptionProcess::Impl {
   bool ConvertInPlace(const ImageView& v) {
     using M = vsgrasp_lcm::image_t;
     if (v.pixel_format != M::FORMAT_RGB8 && v.pixel_format != M::FORMAT_BGR8) return false;
-    if (v.width <= 0 || v.height <= 0 || v.width > kMaxImageSide || v.height > kMaxImageSide) return false;
+    if (v.width <= 0 || v.height <= 0 || v.width > kMaxImageSide || v.height > kMaxImageSide)
+      return false;
     const int64_t row_bytes = static_cast<int64_t>(v.width) * 3;
-    if (v.stride < row_bytes || v.size < static_cast<int64_t>(v.stride) * (v.height - 1) + row_bytes) return false;
-    const cv::Mat view(v.height, v.width, CV_8UC3, const_cast<uint8_t*>(v.data), static_cast<size_t>(v.stride));
+    if (v.stride < row_bytes ||
+        v.size < static_cast<int64_t>(v.stride) * (v.height - 1) + row_bytes)
+      return false;
+    const cv::Mat view(v.height, v.width, CV_8UC3, const_cast<uint8_t*>(v.data),
+                       static_cast<size_t>(v.stride));
     if (v.pixel_format == M::FORMAT_RGB8) {
       cv::cvtColor(view, bgr_, cv::COLOR_RGB2BGR);
     } else {
@@ -243,7 +257,8 @@ struct PerceptionProcess::Impl {
     return true;
   }
 
-  void OnInfo(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::camera_info_t* msg) {
+  void OnInfo(const lcm::ReceiveBuffer*, const std::string&,
+              const vsgrasp_lcm::camera_info_t* msg) {
     CameraModel c;
     c.width = msg->width;
     c.height = msg->height;
@@ -313,10 +328,11 @@ struct PerceptionProcess::Impl {
 
   vsgrasp_lcm::image_t pending_{};
   bool has_pending_ = false;
-  bool pending_converted_ = false;  // bgr_ holds the pending frame already (OnImage); pending_ only its header
+  bool pending_converted_ =
+      false;  // bgr_ holds the pending frame already (OnImage); pending_ only its header
   int64_t pending_tick_ = -1;  // the newest SIM_CLOCK tick when the frame arrived
   int64_t receive_utime_ = 0;
-  int32_t skipped_ = 0;        // since the last detections sent
+  int32_t skipped_ = 0;  // since the last detections sent
   int64_t skipped_total_ = 0, published_ = 0;
   cv::Mat bgr_;
   std::vector<MarkDetection> marks_;

@@ -26,10 +26,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <optional>
-
-#include <lcm/lcm-cpp.hpp>
 
 #include "common/io/camera_file.h"
 #include "common/mark/registry.h"
@@ -58,7 +57,7 @@ struct PerceptionProcessOptions {
 
 /// What a run did.
 struct PerceptionRunSummary {
-  int exit_code = 0;               ///< 0; 1 when LCM failed
+  int exit_code = 0;                  ///< 0; 1 when LCM failed
   std::int64_t frames_published = 0;  ///< MARK_DETECTIONS sent
   std::int64_t frames_skipped = 0;    ///< replaced by a newer frame unprocessed
   std::int64_t errors = 0;            ///< malformed inputs, frames without intrinsics

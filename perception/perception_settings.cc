@@ -14,13 +14,15 @@ using settings::SettingsTable;
 // covariance must be symmetric positive definite (the Mahalanobis test inverts it).
 void ReadColour(const settings::Tree& v, RingDetectorConfig* c, const std::string& path) {
   using T = SettingsTable<RingDetectorConfig>;
-  if (!v.is_object()) throw SettingsError(path + ": expected {mean: [r, g], covariance: [[..], [..]]}");
+  if (!v.is_object())
+    throw SettingsError(path + ": expected {mean: [r, g], covariance: [[..], [..]]}");
   RingColourModel m = c->colour;
   for (auto it = v.begin(); it != v.end(); ++it) {
     const std::string p = path + "." + it.key();
     if (it.key() == "mean") {
       if (!it->is_array() || it->size() != 2) throw SettingsError(p + ": expected [r, g]");
-      for (int i = 0; i < 2; ++i) m.mean[i] = T::ReadNumber((*it)[i], {0, 1}, p + "[" + std::to_string(i) + "]");
+      for (int i = 0; i < 2; ++i)
+        m.mean[i] = T::ReadNumber((*it)[i], {0, 1}, p + "[" + std::to_string(i) + "]");
     } else if (it.key() == "covariance") {
       if (!it->is_array() || it->size() != 2 || !(*it)[0].is_array() || (*it)[0].size() != 2 ||
           !(*it)[1].is_array() || (*it)[1].size() != 2) {
@@ -28,8 +30,8 @@ void ReadColour(const settings::Tree& v, RingDetectorConfig* c, const std::strin
       }
       for (int i = 0; i < 2; ++i) {
         for (int j = 0; j < 2; ++j) {
-          m.covariance(i, j) = T::ReadNumber((*it)[i][j], {-1, 1},
-                                             p + "[" + std::to_string(i) + "][" + std::to_string(j) + "]");
+          m.covariance(i, j) = T::ReadNumber(
+              (*it)[i][j], {-1, 1}, p + "[" + std::to_string(i) + "][" + std::to_string(j) + "]");
         }
       }
       const cv::Matx22d& S = m.covariance;
@@ -100,7 +102,8 @@ void ReadDecoders(const settings::Tree& v, CodeReaderConfig* c, const std::strin
       {"wechat", QrDecoder::kWeChat},
       {"zbar", QrDecoder::kZbar},
       {"wechat+zbar", QrDecoder::kWeChatThenZbar}};
-  if (!v.is_array()) throw SettingsError(path + ": expected a list of grid | wechat | zbar | wechat+zbar");
+  if (!v.is_array())
+    throw SettingsError(path + ": expected a list of grid | wechat | zbar | wechat+zbar");
   std::vector<QrDecoder> decoders;
   for (std::size_t i = 0; i < v.size(); ++i) {
     const std::string p = path + "[" + std::to_string(i) + "]";

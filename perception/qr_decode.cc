@@ -81,14 +81,22 @@ int FormatCode(QrEcLevel level, int mask) {
 
 bool Masked(int mask, int i, int j) {  // i row, j column
   switch (mask) {
-    case 0: return (i + j) % 2 == 0;
-    case 1: return i % 2 == 0;
-    case 2: return j % 3 == 0;
-    case 3: return (i + j) % 3 == 0;
-    case 4: return (i / 2 + j / 3) % 2 == 0;
-    case 5: return (i * j) % 2 + (i * j) % 3 == 0;
-    case 6: return ((i * j) % 2 + (i * j) % 3) % 2 == 0;
-    default: return ((i + j) % 2 + (i * j) % 3) % 2 == 0;
+    case 0:
+      return (i + j) % 2 == 0;
+    case 1:
+      return i % 2 == 0;
+    case 2:
+      return j % 3 == 0;
+    case 3:
+      return (i + j) % 3 == 0;
+    case 4:
+      return (i / 2 + j / 3) % 2 == 0;
+    case 5:
+      return (i * j) % 2 + (i * j) % 3 == 0;
+    case 6:
+      return ((i * j) % 2 + (i * j) % 3) % 2 == 0;
+    default:
+      return ((i + j) % 2 + (i * j) % 3) % 2 == 0;
   }
 }
 
@@ -109,7 +117,8 @@ class BitReader {
   int Available() const { return int(bytes_.size()) * 8 - pos_; }
   int Read(int n) {  // n <= Available()
     int v = 0;
-    for (int k = 0; k < n; ++k, ++pos_) v = (v << 1) | ((bytes_[pos_ >> 3] >> (7 - (pos_ & 7))) & 1);
+    for (int k = 0; k < n; ++k, ++pos_)
+      v = (v << 1) | ((bytes_[pos_ >> 3] >> (7 - (pos_ & 7))) & 1);
     return v;
   }
   int pos() const { return pos_; }
@@ -121,7 +130,8 @@ class BitReader {
 
 // The data bit stream into text. Returns false (with a reason) on anything
 // malformed; `strict_end` also requires the standard's terminator and padding.
-bool ParseSegments(const std::vector<std::uint8_t>& data, bool strict_end, std::string* text, std::string* error) {
+bool ParseSegments(const std::vector<std::uint8_t>& data, bool strict_end, std::string* text,
+                   std::string* error) {
   static const char kAlnum[] = "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ $%*+-./:";
   BitReader in(data);
   text->clear();
@@ -186,7 +196,8 @@ bool ParseSegments(const std::vector<std::uint8_t>& data, bool strict_end, std::
       if (in.Read(in.Available()) != 0) return *error = "bad terminator", false;
     }
     const int to_byte = (8 - in.pos() % 8) % 8;
-    if (to_byte > in.Available() || (to_byte > 0 && in.Read(to_byte) != 0)) return *error = "bad terminator", false;
+    if (to_byte > in.Available() || (to_byte > 0 && in.Read(to_byte) != 0))
+      return *error = "bad terminator", false;
     for (int k = 0; in.Available() >= 8; ++k) {
       if (in.Read(8) != (k % 2 == 0 ? 0xEC : 0x11)) return *error = "bad padding", false;
     }
@@ -204,7 +215,8 @@ bool ParseSegments(const std::vector<std::uint8_t>& data, bool strict_end, std::
 // bit is fixed are returned (value, or -1) in `known`, indexed like the data
 // stream. False if the segment does not fit `data_total` codewords.
 bool KnownByteModeCodewords(int version, int data_total, int count,
-                            const std::vector<std::array<std::uint8_t, 2>>& byte_bits, std::vector<int>* known) {
+                            const std::vector<std::array<std::uint8_t, 2>>& byte_bits,
+                            std::vector<int>* known) {
   if (version < 1 || version > 9 || count < 1 || count > 255) return false;
   const int bits = 4 + 8 + 8 * count;
   if (bits > 8 * data_total) return false;
@@ -215,12 +227,14 @@ bool KnownByteModeCodewords(int version, int data_total, int count,
   };
   put(0, 0x4, 4, 0xF);
   put(4, count, 8, 0xFF);
-  for (int i = 0; i < count && i < int(byte_bits.size()); ++i) put(12 + 8 * i, byte_bits[i][1], 8, byte_bits[i][0]);
+  for (int i = 0; i < count && i < int(byte_bits.size()); ++i)
+    put(12 + 8 * i, byte_bits[i][1], 8, byte_bits[i][0]);
   const int terminator_end = std::min(8 * data_total, bits + 4);
   for (int b = bits; b < terminator_end; ++b) bit[size_t(b)] = 0;
   const int first_pad = (terminator_end + 7) / 8;
   for (int b = terminator_end; b < 8 * first_pad; ++b) bit[size_t(b)] = 0;
-  for (int k = first_pad, j = 0; k < data_total; ++k, ++j) put(8 * k, (j % 2 == 0) ? 0xEC : 0x11, 8, 0xFF);
+  for (int k = first_pad, j = 0; k < data_total; ++k, ++j)
+    put(8 * k, (j % 2 == 0) ? 0xEC : 0x11, 8, 0xFF);
   known->assign(size_t(data_total), -1);
   for (int k = 0; k < data_total; ++k) {
     int v = 0;
@@ -280,7 +294,8 @@ int DecodeReedSolomon(unsigned char* r, int n, int ec, const int* erasures, int 
     if (erasures[k] < 0 || erasures[k] >= n) return -1;
     const std::uint8_t X = gf.Pow(n - 1 - erasures[k]);
     lambda.push_back(0);
-    for (size_t i = lambda.size() - 1; i > 0; --i) lambda[i] ^= gf.Mul(lambda[i - 1], X);  // *= (1 + X x)
+    for (size_t i = lambda.size() - 1; i > 0; --i)
+      lambda[i] ^= gf.Mul(lambda[i - 1], X);  // *= (1 + X x)
   }
   Poly B = lambda;
   int L = f;
@@ -334,7 +349,8 @@ int DecodeReedSolomon(unsigned char* r, int n, int ec, const int* erasures, int 
 
 }  // namespace qr_internal
 
-QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliability, const QrDecodeOptions& options) {
+QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliability,
+                               const QrDecodeOptions& options) {
   QrDecodeResult out;
   const int N = modules.rows;
   if (modules.type() != CV_8UC1 || modules.cols != N || N < 21 || (N - 17) % 4 != 0) {
@@ -470,7 +486,8 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
   // which can spend the erasures on the wrong ones. `known`
   // (data codeword index -> value, -1 = unknown, over all blocks' data in
   // stream order) fixes codewords a stream hypothesis determines.
-  const int standard_spare = std::max(options.min_spare_check_symbols, ProtectionSymbols(version, out.level));
+  const int standard_spare =
+      std::max(options.min_spare_check_symbols, ProtectionSymbols(version, out.level));
   auto decode_blocks = [&](int spare, const std::vector<int>* known, QrDecodeResult* res) {
     std::vector<std::uint8_t> data;
     bool corrected = false;
@@ -497,7 +514,8 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
         std::vector<int> order;
         for (int i = 0; i < n; ++i)
           if (!fixed[size_t(i)] && b.rel[i] < options.erasure_reliability) order.push_back(i);
-        std::stable_sort(order.begin(), order.end(), [&](int a, int c) { return b.rel[a] < b.rel[c]; });
+        std::stable_sort(order.begin(), order.end(),
+                         [&](int a, int c) { return b.rel[a] < b.rel[c]; });
         const int max_f = std::min(int(order.size()), ec - spare);
         auto try_order = [&]() {
           for (int f = 1; f <= max_f && errors < 0; ++f) {
@@ -509,7 +527,8 @@ QrDecodeResult DecodeQrModules(const cv::Mat& modules, const cv::Mat& reliabilit
         try_order();
         if (errors < 0 && max_f > 1) {
           const std::vector<int> by_least = order;
-          std::stable_sort(order.begin(), order.end(), [&](int a, int c) { return b.doubt[a] > b.doubt[c]; });
+          std::stable_sort(order.begin(), order.end(),
+                           [&](int a, int c) { return b.doubt[a] > b.doubt[c]; });
           // Only the erasure sets the first ranking did not already try.
           bool same = true;
           for (int f = 0; f < max_f && same; ++f) same = order[size_t(f)] == by_least[size_t(f)];

@@ -30,10 +30,9 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "common/mark/mark.h"  // QrEcLevel
 
@@ -95,7 +94,8 @@ namespace qr_internal {
 /// codeword the highest-degree coefficient). `erasures`: indices into the
 /// block. Returns the number of errors corrected besides the erasures, or -1 if
 /// the block cannot be decoded within 2 e + f <= ec - spare. Exposed for tests.
-int DecodeReedSolomon(unsigned char* block, int n, int ec, const int* erasures, int n_erasures, int spare);
+int DecodeReedSolomon(unsigned char* block, int n, int ec, const int* erasures, int n_erasures,
+                      int spare);
 /// The ec check symbols of data (n - ec bytes) appended: the encoder, for tests.
 void EncodeReedSolomon(unsigned char* block, int n, int ec);
 }  // namespace qr_internal

@@ -1,15 +1,14 @@
 #include "perception/ring_detector.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
 #include <cstring>
-#include <stdexcept>
-
-#include <Eigen/Dense>
+#include <numeric>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "common/mark/mark.h"
 
@@ -20,8 +19,13 @@ namespace {
 // below run for every boundary point of every candidate.
 struct EllipseFrame {
   explicit EllipseFrame(const Ellipse& e)
-      : cx(e.center.x), cy(e.center.y), c(std::cos(e.angle_rad)), s(std::sin(e.angle_rad)),
-        inv_a(1.0 / e.semi_major), inv_b(1.0 / e.semi_minor), min_axis(e.semi_minor) {}
+      : cx(e.center.x),
+        cy(e.center.y),
+        c(std::cos(e.angle_rad)),
+        s(std::sin(e.angle_rad)),
+        inv_a(1.0 / e.semi_major),
+        inv_b(1.0 / e.semi_minor),
+        min_axis(e.semi_minor) {}
   // Ellipse-normalized coordinates: on the ellipse u^2 + v^2 = 1.
   void Normalize(double x, double y, double* u, double* v) const {
     const double dx = x - cx, dy = y - cy;
@@ -44,7 +48,6 @@ struct EllipseFrame {
   }
   double cx, cy, c, s, inv_a, inv_b, min_axis;
 };
-
 
 // Angular sectors (of 16, around the ellipse centre in its normalized frame)
 // that hold at least one point.
@@ -111,7 +114,8 @@ bool FitEllipseTo(const std::vector<cv::Point2f>& pts, Ellipse* e) {
   int best = -1;
   double best_cond = 0;
   for (int k = 0; k < 3; ++k) {
-    if (std::abs(eig.eigenvalues()[k].imag()) > 1e-9 * (1 + std::abs(eig.eigenvalues()[k].real()))) continue;
+    if (std::abs(eig.eigenvalues()[k].imag()) > 1e-9 * (1 + std::abs(eig.eigenvalues()[k].real())))
+      continue;
     const Eigen::Vector3d v = eig.eigenvectors().col(k).real();
     const double cond = 4 * v[0] * v[2] - v[1] * v[1];
     if (cond > best_cond) {
@@ -124,7 +128,8 @@ bool FitEllipseTo(const std::vector<cv::Point2f>& pts, Ellipse* e) {
   const Eigen::Vector3d a2 = T * a1;
   // Conic in normalised coordinates, then back to pixels: x_n = N x.
   Eigen::Matrix3d Cn;
-  Cn << a1[0], 0.5 * a1[1], 0.5 * a2[0], 0.5 * a1[1], a1[2], 0.5 * a2[1], 0.5 * a2[0], 0.5 * a2[1], a2[2];
+  Cn << a1[0], 0.5 * a1[1], 0.5 * a2[0], 0.5 * a1[1], a1[2], 0.5 * a2[1], 0.5 * a2[0], 0.5 * a2[1],
+      a2[2];
   Eigen::Matrix3d N;
   N << inv, 0, -mx * inv, 0, inv, -my * inv, 0, 0, 1;
   return EllipseFromConic(N.transpose() * Cn * N, e);
@@ -184,7 +189,8 @@ RingColourModel RingColourModel::Default() {
 RingColourModel RingColourModel::Fit(const cv::Mat& bgr, const cv::Mat& mask, int min_sum,
                                      double edge_regularization) {
   if (bgr.type() != CV_8UC3 || mask.type() != CV_8UC1 || bgr.size() != mask.size()) {
-    throw std::invalid_argument("RingColourModel::Fit: expected CV_8UC3 image and CV_8U mask of one size");
+    throw std::invalid_argument(
+        "RingColourModel::Fit: expected CV_8UC3 image and CV_8U mask of one size");
   }
   double n = 0, sr = 0, sg = 0, srr = 0, sgg = 0, srg = 0;
   for (int y = 0; y < bgr.rows; ++y) {
@@ -207,10 +213,9 @@ RingColourModel RingColourModel::Fit(const cv::Mat& bgr, const cv::Mat& mask, in
   RingColourModel model;
   model.mean = cv::Vec2d(sr / n, sg / n);
   const double reg = edge_regularization * edge_regularization;
-  model.covariance = cv::Matx22d(srr / n - model.mean[0] * model.mean[0] + reg,
-                                 srg / n - model.mean[0] * model.mean[1],
-                                 srg / n - model.mean[0] * model.mean[1],
-                                 sgg / n - model.mean[1] * model.mean[1] + reg);
+  model.covariance = cv::Matx22d(
+      srr / n - model.mean[0] * model.mean[0] + reg, srg / n - model.mean[0] * model.mean[1],
+      srg / n - model.mean[0] * model.mean[1], sgg / n - model.mean[1] * model.mean[1] + reg);
   return model;
 }
 
@@ -242,7 +247,8 @@ void RingDetector::BuildLut() {
         lut_[(b << 10) | (g << 5) | r] = ring ? 255 : 0;
         if (!ring) continue;
         for (int v = 0; v < 8; ++v) {
-          const int Bv = b * 8 + (v & 1 ? 7 : 0), Gv = g * 8 + (v & 2 ? 7 : 0), Rv = r * 8 + (v & 4 ? 7 : 0);
+          const int Bv = b * 8 + (v & 1 ? 7 : 0), Gv = g * 8 + (v & 2 ? 7 : 0),
+                    Rv = r * 8 + (v & 4 ? 7 : 0);
           const int S = Bv + Gv + Rv;
           s_min = std::min(s_min, S);
           if (S == 0) continue;
@@ -266,8 +272,8 @@ void RingDetector::BuildLut() {
 // mask is exactly the table's). Most of a scene is not ring blue, so most
 // blocks end there.
 #if CV_SIMD128
-inline void RingDetector::Classify16(const cv::v_uint8x16& b8, const cv::v_uint8x16& g8, const cv::v_uint8x16& r8,
-                                     std::uint8_t* m) const {
+inline void RingDetector::Classify16(const cv::v_uint8x16& b8, const cv::v_uint8x16& g8,
+                                     const cv::v_uint8x16& r8, std::uint8_t* m) const {
   if (pre_.s_min > 765) {
     std::memset(m, 0, 16);
     return;
@@ -285,8 +291,9 @@ inline void RingDetector::Classify16(const cv::v_uint8x16& b8, const cv::v_uint8
   for (int h = 0; h < 2; ++h) {
     const cv::v_uint16x8 sum = b[h] + g[h] + r[h];
     const cv::v_uint16x8 r64 = r[h] << 6, g64 = g[h] << 6;
-    pass[h] = (sum >= s_min) & (r64 <= cv::v_mul_wrap(r_hi, sum)) & (r64 >= cv::v_mul_wrap(r_lo, sum)) &
-              (g64 <= cv::v_mul_wrap(g_hi, sum)) & (g64 >= cv::v_mul_wrap(g_lo, sum));
+    pass[h] = (sum >= s_min) & (r64 <= cv::v_mul_wrap(r_hi, sum)) &
+              (r64 >= cv::v_mul_wrap(r_lo, sum)) & (g64 <= cv::v_mul_wrap(g_hi, sum)) &
+              (g64 >= cv::v_mul_wrap(g_lo, sum));
   }
   if (!cv::v_check_any(cv::v_pack(pass[0], pass[1]))) {
     std::memset(m, 0, 16);
@@ -358,14 +365,16 @@ void RingDetector::SegmentCoarseToFine(const cv::Mat& bgr) {
   const int rows = bgr.rows, cols = bgr.cols;
   const int half_w = cols / 2, half_h = (rows + 1) / 2;
   half_mask_.create(half_h, half_w, CV_8UC1);
-  for (int y = 0; y < half_h; ++y) SegmentRowHalf(bgr.ptr<std::uint8_t>(2 * y), half_w, half_mask_.ptr<std::uint8_t>(y));
+  for (int y = 0; y < half_h; ++y)
+    SegmentRowHalf(bgr.ptr<std::uint8_t>(2 * y), half_w, half_mask_.ptr<std::uint8_t>(y));
   LabelRuns(half_mask_);
   const cv::Rect image(0, 0, cols, rows);
   boxes_.clear();
   for (const Component& c : components_) {
     if (c.x1 - c.x0 + 1 < 4 || c.y1 - c.y0 + 1 < 4) continue;
     constexpr int kMargin = 4;  // full-resolution pixels around the coarse samples
-    boxes_.push_back(cv::Rect(2 * c.x0 - kMargin, 2 * c.y0 - kMargin, 2 * (c.x1 - c.x0) + 2 * kMargin + 1,
+    boxes_.push_back(cv::Rect(2 * c.x0 - kMargin, 2 * c.y0 - kMargin,
+                              2 * (c.x1 - c.x0) + 2 * kMargin + 1,
                               2 * (c.y1 - c.y0) + 2 * kMargin + 1) &
                      image);
   }
@@ -379,7 +388,9 @@ void RingDetector::SegmentCoarseToFine(const cv::Mat& bgr) {
   done_.clear();  // boxes whose components are whole
   for (cv::Rect box : boxes_) {
     // A box inside one already done has nothing left to find.
-    if (std::any_of(done_.begin(), done_.end(), [&](const cv::Rect& d) { return (box & d) == box; })) continue;
+    if (std::any_of(done_.begin(), done_.end(),
+                    [&](const cv::Rect& d) { return (box & d) == box; }))
+      continue;
     segment(box);
     for (;;) {
       // Ring pixels on an edge of the box that is not the image's.
@@ -402,10 +413,10 @@ void RingDetector::SegmentCoarseToFine(const cv::Mat& bgr) {
       const cv::Rect grown = cv::Rect(cv::Point(left ? x0 - gx : x0, top ? y0 - gy : y0),
                                       cv::Point(right ? x1 + gx : x1, bottom ? y1 + gy : y1)) &
                              image;
-      segment(cv::Rect(cv::Point(grown.x, grown.y), cv::Point(grown.br().x, y0)));          // above
-      segment(cv::Rect(cv::Point(grown.x, y1), cv::Point(grown.br().x, grown.br().y)));     // below
-      segment(cv::Rect(cv::Point(grown.x, y0), cv::Point(x0, y1)));                         // left
-      segment(cv::Rect(cv::Point(x1, y0), cv::Point(grown.br().x, y1)));                    // right
+      segment(cv::Rect(cv::Point(grown.x, grown.y), cv::Point(grown.br().x, y0)));       // above
+      segment(cv::Rect(cv::Point(grown.x, y1), cv::Point(grown.br().x, grown.br().y)));  // below
+      segment(cv::Rect(cv::Point(grown.x, y0), cv::Point(x0, y1)));                      // left
+      segment(cv::Rect(cv::Point(x1, y0), cv::Point(grown.br().x, y1)));                 // right
       box = grown;
     }
     done_.push_back(box);
@@ -531,7 +542,8 @@ RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetect
     SegmentCoarseToFine(bgr);
   } else {
     mask_.create(bgr.size(), CV_8UC1);
-    for (int y = 0; y < bgr.rows; ++y) SegmentRow(bgr.ptr<std::uint8_t>(y), bgr.cols, mask_.ptr<std::uint8_t>(y));
+    for (int y = 0; y < bgr.rows; ++y)
+      SegmentRow(bgr.ptr<std::uint8_t>(y), bgr.cols, mask_.ptr<std::uint8_t>(y));
   }
   const Clock::time_point t1 = Clock::now();
   // 2. Components, largest first.
@@ -539,14 +551,16 @@ RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetect
   order_.clear();
   for (int i = 0; i < int(components_.size()); ++i) {
     const Component& c = components_[i];
-    if (c.area >= config_.min_component_area_px && c.x1 - c.x0 + 1 >= 2 * config_.min_outer_semi_minor_px &&
+    if (c.area >= config_.min_component_area_px &&
+        c.x1 - c.x0 + 1 >= 2 * config_.min_outer_semi_minor_px &&
         c.y1 - c.y0 + 1 >= 2 * config_.min_outer_semi_minor_px) {
       order_.push_back(i);
     }
   }
   std::sort(order_.begin(), order_.end(),
             [&](int a, int b) { return components_[a].area > components_[b].area; });
-  if (static_cast<int>(order_.size()) > config_.max_candidates) order_.resize(config_.max_candidates);
+  if (static_cast<int>(order_.size()) > config_.max_candidates)
+    order_.resize(config_.max_candidates);
   const Clock::time_point t2 = Clock::now();
   stage_ms_.segment = ms(t0, t1);
   stage_ms_.components = ms(t1, t2);
@@ -559,9 +573,10 @@ RingDetectStatus RingDetector::Detect(const cv::Mat& bgr, std::vector<RingDetect
     // turned 45 degrees and a quarter occluded; boxes and towels cover more.
     // And a ring's centroid lies in its hole, not on ring pixels.
     const double box_fill = double(c.area) / box.area();
-    if (box_fill > config_.max_bounding_box_fill || box_fill < config_.min_bounding_box_fill) continue;
-    const bool box_on_border = box.x <= 0 || box.y <= 0 || box.x + box.width >= bgr.cols ||
-                               box.y + box.height >= bgr.rows;
+    if (box_fill > config_.max_bounding_box_fill || box_fill < config_.min_bounding_box_fill)
+      continue;
+    const bool box_on_border =
+        box.x <= 0 || box.y <= 0 || box.x + box.width >= bgr.cols || box.y + box.height >= bgr.rows;
     const int cx = int(std::lround(c.sum_x / c.area)), cy = int(std::lround(c.sum_y / c.area));
     if (!box_on_border && ComponentContains(label, cx, cy)) continue;
     RingDetection d;
@@ -585,7 +600,8 @@ bool RingDetector::Examine(const cv::Mat& bgr, int label, const cv::Rect& box, i
     const Component& c = components_[label];
     for (int k = c.first_run; k < c.first_run + c.n_runs; ++k) {
       const Run& r = runs_[run_order_[k]];
-      std::memset(component_.ptr<std::uint8_t>(r.y - roi.y) + (r.x0 - roi.x), 255, size_t(r.x1 - r.x0 + 1));
+      std::memset(component_.ptr<std::uint8_t>(r.y - roi.y) + (r.x0 - roi.x), 255,
+                  size_t(r.x1 - r.x0 + 1));
     }
   }
   contours_.clear();
@@ -639,7 +655,8 @@ bool RingDetector::Examine(const cv::Mat& bgr, int label, const cv::Rect& box, i
   work_pts_.clear();
   const EllipseFrame outer_frame(outer);
   for (const cv::Point& p : outline) {
-    if (!OnImageBorder(p, size) && outer_frame.Distance(cv::Point2f(float(p.x), float(p.y))) <= outer_tol) {
+    if (!OnImageBorder(p, size) &&
+        outer_frame.Distance(cv::Point2f(float(p.x), float(p.y))) <= outer_tol) {
       work_pts_.emplace_back(float(p.x), float(p.y));
     }
   }
@@ -706,9 +723,11 @@ bool RingDetector::Examine(const cv::Mat& bgr, int label, const cv::Rect& box, i
   std::vector<float> greys;
   int blue = 0;
   {
-    const cv::Rect ibox = cv::Rect(cv::Point(int(inner.center.x - inner.semi_major), int(inner.center.y - inner.semi_major)),
-                                   cv::Size(int(2 * inner.semi_major) + 1, int(2 * inner.semi_major) + 1)) &
-                          cv::Rect(cv::Point(0, 0), size);
+    const cv::Rect ibox =
+        cv::Rect(cv::Point(int(inner.center.x - inner.semi_major),
+                           int(inner.center.y - inner.semi_major)),
+                 cv::Size(int(2 * inner.semi_major) + 1, int(2 * inner.semi_major) + 1)) &
+        cv::Rect(cv::Point(0, 0), size);
     const int step = std::max(1, int(std::sqrt(double(ibox.area()) / 400.0)));
     const EllipseFrame inner_frame(inner);
     for (int y = ibox.y; y < ibox.y + ibox.height; y += step) {
@@ -738,7 +757,8 @@ bool RingDetector::Examine(const cv::Mat& bgr, int label, const cv::Rect& box, i
   const double hx = std::hypot(outer.semi_major * c, outer.semi_minor * sn);
   const double hy = std::hypot(outer.semi_major * sn, outer.semi_minor * c);
   out->border_cut = touches_border || outer.center.x - hx < -0.5 || outer.center.y - hy < -0.5 ||
-                    outer.center.x + hx > size.width - 0.5 || outer.center.y + hy > size.height - 0.5;
+                    outer.center.x + hx > size.width - 0.5 ||
+                    outer.center.y + hy > size.height - 0.5;
   out->radius_ratio = fit.radius_ratio;
   out->concentricity = fit.concentricity;
   out->fill_ratio = fill;

@@ -31,10 +31,9 @@
 
 #include <array>
 #include <cstdint>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/core/hal/intrin.hpp>
+#include <vector>
 
 #include "perception/ellipse.h"
 
@@ -77,9 +76,9 @@ struct RingDetectorConfig {
   /// the boxes. false: every pixel tested.
   bool coarse_to_fine_segmentation = true;
 
-  int min_component_area_px = 40;   // smaller blue blobs are ignored
+  int min_component_area_px = 40;  // smaller blue blobs are ignored
   double min_outer_semi_minor_px = 6;
-  int max_candidates = 64;          // largest components examined per frame
+  int max_candidates = 64;              // largest components examined per frame
   double min_bounding_box_fill = 0.08;  // component area / its bounding box area
   double max_bounding_box_fill = 0.55;
   int max_marks = 16;
@@ -89,8 +88,8 @@ struct RingDetectorConfig {
   double max_concentricity = 0.2;
   double min_fill_ratio = 0.55;  // m00 / area between the ellipses (occlusion lowers it)
   double max_fill_ratio = 1.25;
-  double max_fit_rms_px = 1.5;   // plus 2% of the semi-minor axis
-  int min_outer_coverage_bins = 9;   // of 16 angular sectors (occlusion, border)
+  double max_fit_rms_px = 1.5;      // plus 2% of the semi-minor axis
+  int min_outer_coverage_bins = 9;  // of 16 angular sectors (occlusion, border)
   int min_inner_coverage_bins = 9;
   double min_hole_brightness_ratio = 1.5;  // bright part of the hole vs the ring
   double max_hole_blue_fraction = 0.25;
@@ -162,13 +161,13 @@ class RingDetector {
                   std::uint8_t* mask) const;
 #endif
   void SegmentRow(const std::uint8_t* bgr_row, int width, std::uint8_t* mask_row) const;
-  void SegmentRowHalf(const std::uint8_t* bgr_row, int half_width, std::uint8_t* half_mask_row) const;
+  void SegmentRowHalf(const std::uint8_t* bgr_row, int half_width,
+                      std::uint8_t* half_mask_row) const;
   void SegmentCoarseToFine(const cv::Mat& bgr);
   void LabelRuns(const cv::Mat& mask);
   int FindRoot(int i);
   bool ComponentContains(int label, int x, int y) const;
-  bool Examine(const cv::Mat& bgr, int label, const cv::Rect& box, int area,
-               RingDetection* out);
+  bool Examine(const cv::Mat& bgr, int label, const cv::Rect& box, int area, RingDetection* out);
 
   RingDetectorConfig config_;
   StageMs stage_ms_;

@@ -7,9 +7,8 @@
 // turning one fault on never changes the draws of another.
 
 #include <cstdint>
-#include <random>
-
 #include <opencv2/core.hpp>
+#include <random>
 
 #include "simulator/scenario.h"
 

@@ -1,10 +1,9 @@
 #include "simulator/camera_renderer.h"
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <opencv2/imgproc.hpp>
 
 #include "common/base/assert.h"
 
@@ -27,8 +26,8 @@ PinholeIntrinsics PinholeIntrinsics::Reference() {
   return k;
 }
 
-void MakeOffscreenScene(const mjModel* model, int max_geoms, const char* who,
-                        mjvScene* scene, mjrContext* context) {
+void MakeOffscreenScene(const mjModel* model, int max_geoms, const char* who, mjvScene* scene,
+                        mjrContext* context) {
   mjv_defaultScene(scene);
   mjv_makeScene(model, scene, max_geoms);
   scene->flags[mjRND_SHADOW] = 0;
@@ -57,11 +56,12 @@ CameraRenderer::CameraRenderer(const mjModel* model, int camera_id,
   render_cx_ = k.cx_px / stretch_ + kMargin;
   render_width_ = static_cast<int>(std::ceil((k.width_px - 1) / stretch_)) + 2 * kMargin + 1;
   if (render_width_ > model->vis.global.offwidth || k.height_px > model->vis.global.offheight) {
-    throw std::invalid_argument(
-        "CameraRenderer: the model's offscreen buffer is " + std::to_string(model->vis.global.offwidth) +
-        " x " + std::to_string(model->vis.global.offheight) + ", needs at least " +
-        std::to_string(render_width_) + " x " + std::to_string(k.height_px) +
-        " (set <visual><global offwidth offheight>)");
+    throw std::invalid_argument("CameraRenderer: the model's offscreen buffer is " +
+                                std::to_string(model->vis.global.offwidth) + " x " +
+                                std::to_string(model->vis.global.offheight) + ", needs at least " +
+                                std::to_string(render_width_) + " x " +
+                                std::to_string(k.height_px) +
+                                " (set <visual><global offwidth offheight>)");
   }
   dst_to_raw_ = cv::Matx23d(1.0 / stretch_, 0.0, render_cx_ - k.cx_px / stretch_,  //
                             0.0, -1.0, k.height_px - 1.0);
@@ -100,7 +100,7 @@ void CameraRenderer::Render(const mjModel* model, mjData* data, cv::Mat* rgb) {
   for (int e = 0; e < 2; ++e) {
     mjvGLCamera& cam = scene_.camera[e];
     const double n = cam.frustum_near;
-    const double height = H * n / k.fy_px;  // t - b
+    const double height = H * n / k.fy_px;                            // t - b
     const double sum = height * (k.cy_px + 0.5 - H / 2.0) * 2.0 / H;  // t + b
     cam.frustum_top = static_cast<float>((sum + height) / 2.0);
     cam.frustum_bottom = static_cast<float>((sum - height) / 2.0);

@@ -19,11 +19,10 @@
 // Shadows and reflections are off (docs/platform.md: 11.8 ms instead of 21-27 ms
 // a frame on llvmpipe). A current GL context is required (gl_context.h).
 
-#include <opencv2/core.hpp>
-
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Core>
+#include <opencv2/core.hpp>
 
 namespace vsgrasp::sim {
 
@@ -32,8 +31,8 @@ namespace vsgrasp::sim {
 /// offscreen renderer of the project shares. Throws std::runtime_error naming
 /// `who` when no offscreen framebuffer is available, with both freed again. On
 /// success the caller owns both (mjr_freeContext, mjv_freeScene).
-void MakeOffscreenScene(const mjModel* model, int max_geoms, const char* who,
-                        mjvScene* scene, mjrContext* context);
+void MakeOffscreenScene(const mjModel* model, int max_geoms, const char* who, mjvScene* scene,
+                        mjrContext* context);
 
 struct PinholeIntrinsics {
   int width_px = 640;
@@ -70,9 +69,9 @@ class CameraRenderer {
  private:
   PinholeIntrinsics intrinsics_;
   int camera_id_;
-  int render_width_ = 0;    // intermediate image, rendered with f = fy
-  double render_cx_ = 0;    // its principal point column
-  double stretch_ = 1;      // fx / fy
+  int render_width_ = 0;  // intermediate image, rendered with f = fy
+  double render_cx_ = 0;  // its principal point column
+  double stretch_ = 1;    // fx / fy
   mjvScene scene_;
   mjvCamera camera_;
   mjvOption option_;

@@ -13,12 +13,25 @@ namespace {
 inline bool HalfExtents(const mjModel* m, int g, double h[3]) {
   const mjtNum* s = m->geom_size + 3 * g;
   switch (m->geom_type[g]) {
-    case mjGEOM_SPHERE: h[0] = h[1] = h[2] = s[0]; return true;
-    case mjGEOM_CAPSULE: h[0] = h[1] = s[0]; h[2] = s[1] + s[0]; return true;
-    case mjGEOM_CYLINDER: h[0] = h[1] = s[0]; h[2] = s[1]; return true;
+    case mjGEOM_SPHERE:
+      h[0] = h[1] = h[2] = s[0];
+      return true;
+    case mjGEOM_CAPSULE:
+      h[0] = h[1] = s[0];
+      h[2] = s[1] + s[0];
+      return true;
+    case mjGEOM_CYLINDER:
+      h[0] = h[1] = s[0];
+      h[2] = s[1];
+      return true;
     case mjGEOM_ELLIPSOID:
-    case mjGEOM_BOX: h[0] = s[0]; h[1] = s[1]; h[2] = s[2]; return true;
-    default: return false;  // plane, height field, mesh
+    case mjGEOM_BOX:
+      h[0] = s[0];
+      h[1] = s[1];
+      h[2] = s[2];
+      return true;
+    default:
+      return false;  // plane, height field, mesh
   }
 }
 
@@ -35,7 +48,8 @@ inline bool BuiltinDiscards(const mjModel* m, int g1, int g2) {
   const int weld1 = m->body_weldid[m->geom_bodyid[g1]];
   const int weld2 = m->body_weldid[m->geom_bodyid[g2]];
   if (weld1 == weld2) return true;
-  const bool filterparent = !(m->opt.disableflags & mjDSBL_FILTERPARENT) && weld1 != 0 && weld2 != 0;
+  const bool filterparent =
+      !(m->opt.disableflags & mjDSBL_FILTERPARENT) && weld1 != 0 && weld2 != 0;
   if (filterparent) {
     const int weldparent1 = m->body_weldid[m->body_parentid[weld1]];
     const int weldparent2 = m->body_weldid[m->body_parentid[weld2]];

@@ -1,22 +1,21 @@
 #include "simulator/gl_context.h"
 
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+
 #include <cstring>
 #include <stdexcept>
 #include <string>
-
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
 
 namespace vsgrasp::sim {
 namespace {
 
 [[noreturn]] void Fail(const char* what) {
-  throw std::runtime_error(std::string("headless GL: ") + what + " failed (EGL error 0x" +
-                           [] {
-                             char buf[16];
-                             std::snprintf(buf, sizeof(buf), "%x", eglGetError());
-                             return std::string(buf);
-                           }() + ")");
+  throw std::runtime_error(std::string("headless GL: ") + what + " failed (EGL error 0x" + [] {
+    char buf[16];
+    std::snprintf(buf, sizeof(buf), "%x", eglGetError());
+    return std::string(buf);
+  }() + ")");
 }
 
 }  // namespace
@@ -25,16 +24,30 @@ HeadlessGlContext::HeadlessGlContext() {
   auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
       eglGetProcAddress("eglGetPlatformDisplayEXT"));
   if (get_platform_display == nullptr) Fail("eglGetProcAddress(eglGetPlatformDisplayEXT)");
-  EGLDisplay display = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+  EGLDisplay display =
+      get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
   if (display == EGL_NO_DISPLAY) Fail("eglGetPlatformDisplayEXT(SURFACELESS_MESA)");
   EGLint major = 0, minor = 0;
   if (eglInitialize(display, &major, &minor) != EGL_TRUE) Fail("eglInitialize");
-  const EGLint config_attribs[] = {EGL_RED_SIZE,        8,  EGL_GREEN_SIZE,      8,
-                                   EGL_BLUE_SIZE,       8,  EGL_ALPHA_SIZE,      8,
-                                   EGL_DEPTH_SIZE,      24, EGL_STENCIL_SIZE,    8,
-                                   EGL_COLOR_BUFFER_TYPE, EGL_RGB_BUFFER,
-                                   EGL_SURFACE_TYPE,    EGL_PBUFFER_BIT,
-                                   EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+  const EGLint config_attribs[] = {EGL_RED_SIZE,
+                                   8,
+                                   EGL_GREEN_SIZE,
+                                   8,
+                                   EGL_BLUE_SIZE,
+                                   8,
+                                   EGL_ALPHA_SIZE,
+                                   8,
+                                   EGL_DEPTH_SIZE,
+                                   24,
+                                   EGL_STENCIL_SIZE,
+                                   8,
+                                   EGL_COLOR_BUFFER_TYPE,
+                                   EGL_RGB_BUFFER,
+                                   EGL_SURFACE_TYPE,
+                                   EGL_PBUFFER_BIT,
+                                   EGL_RENDERABLE_TYPE,
+                                   EGL_OPENGL_BIT,
+                                   EGL_NONE};
   EGLConfig config;
   EGLint num_configs = 0;
   if (eglChooseConfig(display, config_attribs, &config, 1, &num_configs) != EGL_TRUE ||

@@ -14,13 +14,16 @@ constexpr double kStallTime_s = 0.05;
 
 GripperModel::GripperModel(const GripperLimits& limits, double width_m)
     : limits_(limits), target_(width_m), setpoint_(width_m), measured_width_(width_m) {
-  VSGRASP_THROW_UNLESS(limits.max_width_m > 0 && limits.max_speed_m_s > 0 && limits.max_force_n > 0);
+  VSGRASP_THROW_UNLESS(limits.max_width_m > 0 && limits.max_speed_m_s > 0 &&
+                       limits.max_force_n > 0);
   force_limit_ = limits_.move_force_n;
 }
 
 GripperCommandStatus GripperModel::Move(double width_m, double speed_m_s) {
-  if (!std::isfinite(width_m) || !std::isfinite(speed_m_s)) return GripperCommandStatus::kRejectedNonFinite;
-  if (width_m < 0 || width_m > limits_.max_width_m || speed_m_s < 0) return GripperCommandStatus::kRejectedInvalid;
+  if (!std::isfinite(width_m) || !std::isfinite(speed_m_s))
+    return GripperCommandStatus::kRejectedNonFinite;
+  if (width_m < 0 || width_m > limits_.max_width_m || speed_m_s < 0)
+    return GripperCommandStatus::kRejectedInvalid;
   if (halted_) return GripperCommandStatus::kIgnoredInError;
   mode_ = Mode::kMove;
   setpoint_ = measured_width_;  // a new motion starts where the jaws are
@@ -34,8 +37,10 @@ GripperCommandStatus GripperModel::Move(double width_m, double speed_m_s) {
 }
 
 GripperCommandStatus GripperModel::Grip(double force_n, double speed_m_s) {
-  if (!std::isfinite(force_n) || !std::isfinite(speed_m_s)) return GripperCommandStatus::kRejectedNonFinite;
-  if (force_n <= 0 || force_n > limits_.max_force_n || speed_m_s < 0) return GripperCommandStatus::kRejectedInvalid;
+  if (!std::isfinite(force_n) || !std::isfinite(speed_m_s))
+    return GripperCommandStatus::kRejectedNonFinite;
+  if (force_n <= 0 || force_n > limits_.max_force_n || speed_m_s < 0)
+    return GripperCommandStatus::kRejectedInvalid;
   if (halted_) return GripperCommandStatus::kIgnoredInError;
   mode_ = Mode::kGrip;
   setpoint_ = measured_width_;

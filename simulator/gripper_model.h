@@ -30,7 +30,12 @@ struct GripperServo {
   double force_limit_n = 0;
 };
 
-enum class GripperCommandStatus { kAccepted, kRejectedNonFinite, kRejectedInvalid, kIgnoredInError };
+enum class GripperCommandStatus {
+  kAccepted,
+  kRejectedNonFinite,
+  kRejectedInvalid,
+  kIgnoredInError
+};
 
 class GripperModel {
  public:

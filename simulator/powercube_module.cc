@@ -14,7 +14,8 @@ PowercubeModule::PowercubeModule(const ModuleLimits& limits, double position_rad
                        limits.watchdog_s > 0);
 }
 
-void PowercubeModule::EnterError(ModuleError error, int32_t extra_bits, double measured_position_rad) {
+void PowercubeModule::EnterError(ModuleError error, int32_t extra_bits,
+                                 double measured_position_rad) {
   error_ = error;
   error_bits_ |= extra_bits;
   // Stop: decelerate at the maximum rate from the current setpoint (or, on a
@@ -115,7 +116,8 @@ void PowercubeModule::Step(double now_s, double dt_s, double measured_position_r
   if (mode_ == Mode::kVelocity && now_s - last_velocity_command_s_ > limits_.watchdog_s) {
     EnterError(ModuleError::kWatchdog, 0, measured_position_rad);
   }
-  if (error_ == ModuleError::kNone && std::abs(pos_ - measured_position_rad) > limits_.tow_limit_rad) {
+  if (error_ == ModuleError::kNone &&
+      std::abs(pos_ - measured_position_rad) > limits_.tow_limit_rad) {
     EnterError(ModuleError::kTracking, M5State::kTowError, measured_position_rad);
   }
   const double v0 = vel_;  // after the checks: an error may have reset the setpoint
@@ -157,7 +159,8 @@ void PowercubeModule::Step(double now_s, double dt_s, double measured_position_r
       }
       // Distance left after this period's travel at the current speed decides braking.
       const double d_after = d - v0 * dt_s;
-      double v_star = std::copysign(std::min(ramp_v_, std::sqrt(2.0 * a * std::abs(d_after))), d_after);
+      double v_star =
+          std::copysign(std::min(ramp_v_, std::sqrt(2.0 * a * std::abs(d_after))), d_after);
       if (d_after * d < 0) v_star = 0;  // would pass the target this period: stop at it
       vel_ = v0 + std::clamp(v_star - v0, -step_dv, step_dv);
       double next = pos_ + 0.5 * (v0 + vel_) * dt_s;
@@ -178,7 +181,8 @@ void PowercubeModule::Step(double now_s, double dt_s, double measured_position_r
   if (pos_ > limits_.soft_max_rad || pos_ < limits_.soft_min_rad) {
     pos_ = std::clamp(pos_, limits_.soft_min_rad, limits_.soft_max_rad);
     vel_ = 0;
-    if (error_ == ModuleError::kNone) EnterError(ModuleError::kPositionLimit, M5State::kBeyondSoft, pos_);
+    if (error_ == ModuleError::kNone)
+      EnterError(ModuleError::kPositionLimit, M5State::kBeyondSoft, pos_);
     mode_ = Mode::kIdle;
     brake_ = true;
   }

@@ -43,8 +43,14 @@ struct M5State {
 
 /// arm_module_status_t.ERROR_*.
 enum class ModuleError : int32_t {
-  kNone = 0, kPositionLimit = 1, kVelocityLimit = 2, kNotHomed = 3, kTracking = 4,
-  kWatchdog = 5, kInjected = 6, kCommunication = 7
+  kNone = 0,
+  kPositionLimit = 1,
+  kVelocityLimit = 2,
+  kNotHomed = 3,
+  kTracking = 4,
+  kWatchdog = 5,
+  kInjected = 6,
+  kCommunication = 7
 };
 
 enum class ModuleCommandStatus { kAccepted, kRejectedNonFinite, kIgnoredInError, kEnteredError };
@@ -87,8 +93,8 @@ class PowercubeModule {
   bool brake_ = true;
   bool ramp_end_ = false;
   ModuleError error_ = ModuleError::kNone;
-  int32_t error_bits_ = 0;   // TOW_ERROR / BEYOND_SOFT latched with the error
-  int32_t ramp_phase_ = 0;   // kRampAcc / kRampSteady / kRampDec while ramping
+  int32_t error_bits_ = 0;  // TOW_ERROR / BEYOND_SOFT latched with the error
+  int32_t ramp_phase_ = 0;  // kRampAcc / kRampSteady / kRampDec while ramping
   double pos_, vel_ = 0;
   double target_ = 0, ramp_v_ = 0, ramp_a_ = 0;
   double velocity_target_ = 0;

@@ -38,10 +38,11 @@ ModuleLimits RobotSim::LimitsFor(const RobotConfig& c, int i) {
 RobotSim::RobotSim(World* world, bool modules_homed)
     : world_(world),
       base_(BaseLimitsFrom(world->config())),
-      modules_{PowercubeModule(LimitsFor(world->config(), 0), world->ArmPosition(0), modules_homed),
-               PowercubeModule(LimitsFor(world->config(), 1), world->ArmPosition(1), modules_homed),
-               PowercubeModule(LimitsFor(world->config(), 2), world->ArmPosition(2), modules_homed),
-               PowercubeModule(LimitsFor(world->config(), 3), world->ArmPosition(3), modules_homed)},
+      modules_{
+          PowercubeModule(LimitsFor(world->config(), 0), world->ArmPosition(0), modules_homed),
+          PowercubeModule(LimitsFor(world->config(), 1), world->ArmPosition(1), modules_homed),
+          PowercubeModule(LimitsFor(world->config(), 2), world->ArmPosition(2), modules_homed),
+          PowercubeModule(LimitsFor(world->config(), 3), world->ArmPosition(3), modules_homed)},
       gripper_(GripperLimitsFrom(world->config()), world->GripperWidth()) {}
 
 void RobotSim::Step() {

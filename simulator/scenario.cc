@@ -9,8 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/math/rotation.h"
 #include "common/io/cli.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp::sim {
 namespace {
@@ -40,7 +40,8 @@ void CheckKeys(const json& j, const std::set<std::string>& allowed, const std::s
 
 double Num(const json& j, const std::string& what, double lo, double hi) {
   const double v = cli::FiniteNumberFromJson(j, what);
-  if (v < lo || v > hi) throw CliError(what + " = " + Fmt(v) + " is outside [" + Fmt(lo) + ", " + Fmt(hi) + "]");
+  if (v < lo || v > hi)
+    throw CliError(what + " = " + Fmt(v) + " is outside [" + Fmt(lo) + ", " + Fmt(hi) + "]");
   return v;
 }
 
@@ -70,7 +71,9 @@ std::string MarkedBodies(const World& world) {
 
 RandomizeSpec ParseRandomize(const json& r, const World& world) {
   RandomizeSpec spec;
-  CheckKeys(r, {"target", "distance_m", "bearing_deg", "heading_deg", "lighting_scale", "track_slip"}, "randomize");
+  CheckKeys(r,
+            {"target", "distance_m", "bearing_deg", "heading_deg", "lighting_scale", "track_slip"},
+            "randomize");
   if (r.contains("target")) {
     const json& t = r["target"];
     std::vector<std::string> names;
@@ -78,7 +81,8 @@ RandomizeSpec ParseRandomize(const json& r, const World& world) {
       names.push_back(t.get<std::string>());
     } else if (t.is_array() && !t.empty()) {
       for (const json& n : t) {
-        if (!n.is_string()) throw CliError("randomize.target must be an object name or a list of them");
+        if (!n.is_string())
+          throw CliError("randomize.target must be an object name or a list of them");
         names.push_back(n.get<std::string>());
       }
     } else {
@@ -86,8 +90,8 @@ RandomizeSpec ParseRandomize(const json& r, const World& world) {
     }
     for (const std::string& n : names) {
       if (!HasMark(world, n)) {
-        throw CliError("randomize.target: no object with a mark named '" + n + "' (marked: " + MarkedBodies(world) +
-                       ")");
+        throw CliError("randomize.target: no object with a mark named '" + n +
+                       "' (marked: " + MarkedBodies(world) + ")");
       }
       if (std::find(spec.targets.begin(), spec.targets.end(), n) != spec.targets.end()) {
         throw CliError("randomize.target names '" + n + "' twice");
@@ -99,14 +103,19 @@ RandomizeSpec ParseRandomize(const json& r, const World& world) {
     spec.bearing_deg = {-30.0, 30.0, true};
     spec.heading_deg = {-45.0, 45.0, true};
   }
-  const bool has_pose_key = r.contains("distance_m") || r.contains("bearing_deg") || r.contains("heading_deg");
+  const bool has_pose_key =
+      r.contains("distance_m") || r.contains("bearing_deg") || r.contains("heading_deg");
   if (has_pose_key && spec.targets.empty()) {
-    throw CliError("randomize: distance_m, bearing_deg and heading_deg are about a target's mark; "
-                   "give randomize.target");
+    throw CliError(
+        "randomize: distance_m, bearing_deg and heading_deg are about a target's mark; "
+        "give randomize.target");
   }
-  if (r.contains("distance_m")) spec.distance_m = RangeOf(r["distance_m"], "randomize.distance_m", 0.3, 8.0);
-  if (r.contains("bearing_deg")) spec.bearing_deg = RangeOf(r["bearing_deg"], "randomize.bearing_deg", -180, 180);
-  if (r.contains("heading_deg")) spec.heading_deg = RangeOf(r["heading_deg"], "randomize.heading_deg", -180, 180);
+  if (r.contains("distance_m"))
+    spec.distance_m = RangeOf(r["distance_m"], "randomize.distance_m", 0.3, 8.0);
+  if (r.contains("bearing_deg"))
+    spec.bearing_deg = RangeOf(r["bearing_deg"], "randomize.bearing_deg", -180, 180);
+  if (r.contains("heading_deg"))
+    spec.heading_deg = RangeOf(r["heading_deg"], "randomize.heading_deg", -180, 180);
   if (r.contains("lighting_scale")) {
     spec.lighting_scale = RangeOf(r["lighting_scale"], "randomize.lighting_scale", 0.0, 5.0);
   }
@@ -114,7 +123,8 @@ RandomizeSpec ParseRandomize(const json& r, const World& world) {
     const json& s = r["track_slip"];
     CheckKeys(s, {"longitudinal", "yaw"}, "randomize.track_slip");
     if (s.contains("longitudinal")) {
-      spec.slip_longitudinal = RangeOf(s["longitudinal"], "randomize.track_slip.longitudinal", 0.0, 0.9);
+      spec.slip_longitudinal =
+          RangeOf(s["longitudinal"], "randomize.track_slip.longitudinal", 0.0, 0.9);
     }
     if (s.contains("yaw")) spec.slip_yaw = RangeOf(s["yaw"], "randomize.track_slip.yaw", 0.0, 0.9);
   }
@@ -164,7 +174,8 @@ bool CanTurnInPlace(World* world, const BasePose2d& pose) {
 
 // A ray from the mark toward the robot (at the mark's height) reaches the robot's
 // footprint before anything else; labels and the target itself do not block.
-bool MarkInView(World* world, const std::string& target, const Eigen::Vector3d& mark_m, const BasePose2d& pose) {
+bool MarkInView(World* world, const std::string& target, const Eigen::Vector3d& mark_m,
+                const BasePose2d& pose) {
   const mjModel* m = world->model();
   const Eigen::Vector3d robot(pose.x_m, pose.y_m, mark_m.z());
   Eigen::Vector3d dir = robot - mark_m;
@@ -182,7 +193,8 @@ bool MarkInView(World* world, const std::string& target, const Eigen::Vector3d& 
     if (m->body_rootid[m->geom_bodyid[geom]] == robot_root) return true;
     if (from_start + h >= dist) return true;
     // A paper-thin label (no contact, no mass) of another object does not hide it.
-    if (m->geom_contype[geom] == 0 && m->geom_conaffinity[geom] == 0 && m->geom_size[3 * geom + 2] < 0.002) {
+    if (m->geom_contype[geom] == 0 && m->geom_conaffinity[geom] == 0 &&
+        m->geom_size[3 * geom + 2] < 0.002) {
       for (int k = 0; k < 3; ++k) pnt[k] += (h + 1e-4) * vec[k];
       from_start += h + 1e-4;
       continue;
@@ -205,7 +217,8 @@ json RealizedScenario::ToJson() const {
     j["bearing_deg"] = bearing_deg;
     j["heading_deg"] = heading_deg;
     j["draws"] = draws;
-    j["robot_start"] = {{"x_m", robot_start.x_m}, {"y_m", robot_start.y_m}, {"yaw_rad", robot_start.yaw_rad}};
+    j["robot_start"] = {
+        {"x_m", robot_start.x_m}, {"y_m", robot_start.y_m}, {"yaw_rad", robot_start.yaw_rad}};
   }
   return j;
 }
@@ -223,7 +236,8 @@ json ReadScenarioJson(const std::string& path) {
 std::string SceneFileOf(const json& j) {
   if (!j.is_object() || !j.contains("scene")) return World::DefaultSceneFile();
   const json& scene = j["scene"];
-  if (!scene.is_string()) throw CliError("scene: expected a file name of simulator/models/, e.g. \"home.xml\"");
+  if (!scene.is_string())
+    throw CliError("scene: expected a file name of simulator/models/, e.g. \"home.xml\"");
   const std::string name = scene.get<std::string>();
   const std::filesystem::path path = std::filesystem::path(World::ModelsDirectory()) / name;
   if (name.empty() || name.find('/') != std::string::npos || name.size() < 5 ||
@@ -237,15 +251,16 @@ Scenario ParseScenario(const json& j, const World& world) {
   Scenario s;
   if (j.is_null()) return s;
   CheckKeys(j,
-            {"robot_start", "arm_start", "modules_homed", "lighting", "track_slip", "objects", "faults", "randomize",
-             "camera", "scene"},
+            {"robot_start", "arm_start", "modules_homed", "lighting", "track_slip", "objects",
+             "faults", "randomize", "camera", "scene"},
             "scenario");
   if (j.contains("scene")) SceneFileOf(j);  // validated here too, for a clear error from either
   if (j.contains("camera")) {
     CheckKeys(j["camera"], {"antialias_samples"}, "camera");
     if (j["camera"].contains("antialias_samples")) {
       const double n = Num(j["camera"]["antialias_samples"], "camera.antialias_samples", 0, 16);
-      if (n != std::floor(n)) throw CliError("camera.antialias_samples must be a whole number 0..16");
+      if (n != std::floor(n))
+        throw CliError("camera.antialias_samples must be a whole number 0..16");
       s.antialias_samples = static_cast<int>(n);
     }
   }
@@ -259,10 +274,11 @@ Scenario ParseScenario(const json& j, const World& world) {
   }
   if (j.contains("arm_start")) {
     const json& a = j["arm_start"];
-    if (!a.is_array() || a.size() != 4) throw CliError("arm_start must be 4 angles (rad), module ids 1..4");
+    if (!a.is_array() || a.size() != 4)
+      throw CliError("arm_start must be 4 angles (rad), module ids 1..4");
     for (int i = 0; i < 4; ++i) {
-      s.arm_start[i] = Num(a[i], "arm_start[" + std::to_string(i) + "]", world.config().arm_soft_min_rad[i],
-                           world.config().arm_soft_max_rad[i]);
+      s.arm_start[i] = Num(a[i], "arm_start[" + std::to_string(i) + "]",
+                           world.config().arm_soft_min_rad[i], world.config().arm_soft_max_rad[i]);
     }
   }
   if (j.contains("modules_homed")) {
@@ -278,7 +294,8 @@ Scenario ParseScenario(const json& j, const World& world) {
     CheckKeys(j["track_slip"], {"longitudinal", "yaw"}, "track_slip");
     s.slip_long = Num(j["track_slip"].value("longitudinal", json(world.config().base_slip_long)),
                       "track_slip.longitudinal", 0.0, 0.9);
-    s.slip_yaw = Num(j["track_slip"].value("yaw", json(world.config().base_slip_yaw)), "track_slip.yaw", 0.0, 0.9);
+    s.slip_yaw = Num(j["track_slip"].value("yaw", json(world.config().base_slip_yaw)),
+                     "track_slip.yaw", 0.0, 0.9);
   }
   if (j.contains("objects")) {
     const json& objects = j["objects"];
@@ -292,29 +309,38 @@ Scenario ParseScenario(const json& j, const World& world) {
       CheckKeys(it.value(), {"p_m", "yaw_rad"}, where);
       if (!it.value().contains("p_m")) throw CliError(where + " needs p_m [x, y, z] in metres");
       const json& p = it.value().at("p_m");
-      if (!p.is_array() || p.size() != 3) throw CliError(where + ".p_m must be [x, y, z] in metres");
-      const Eigen::Vector3d pos(Num(p[0], where + ".p_m[0]", -10, 10), Num(p[1], where + ".p_m[1]", -10, 10),
+      if (!p.is_array() || p.size() != 3)
+        throw CliError(where + ".p_m must be [x, y, z] in metres");
+      const Eigen::Vector3d pos(Num(p[0], where + ".p_m[0]", -10, 10),
+                                Num(p[1], where + ".p_m[1]", -10, 10),
                                 Num(p[2], where + ".p_m[2]", 0, 3));
-      s.objects[it.key()] = {pos, Num(it.value().value("yaw_rad", json(0.0)), where + ".yaw_rad", -M_PI, M_PI)};
+      s.objects[it.key()] = {
+          pos, Num(it.value().value("yaw_rad", json(0.0)), where + ".yaw_rad", -M_PI, M_PI)};
     }
   }
   if (j.contains("faults")) {
     const json& f = j["faults"];
     FaultConfig& c = s.faults;
-    CheckKeys(f, {"image_noise_std", "drop_every_nth_frame", "drop_frame_fraction", "added_latency_s", "module_error"},
+    CheckKeys(f,
+              {"image_noise_std", "drop_every_nth_frame", "drop_frame_fraction", "added_latency_s",
+               "module_error"},
               "faults");
-    if (f.contains("image_noise_std")) c.image_noise_std = Num(f["image_noise_std"], "faults.image_noise_std", 0, 100);
+    if (f.contains("image_noise_std"))
+      c.image_noise_std = Num(f["image_noise_std"], "faults.image_noise_std", 0, 100);
     if (f.contains("drop_every_nth_frame")) {
       const double n = Num(f["drop_every_nth_frame"], "faults.drop_every_nth_frame", 0, 1000);
       if (n != std::floor(n) || n == 1) {
-        throw CliError("faults.drop_every_nth_frame must be a whole number >= 2 (0: none); 1 would drop every frame");
+        throw CliError(
+            "faults.drop_every_nth_frame must be a whole number >= 2 (0: none); 1 would drop every "
+            "frame");
       }
       c.drop_every_nth_frame = static_cast<int>(n);
     }
     if (f.contains("drop_frame_fraction")) {
       c.drop_frame_fraction = Num(f["drop_frame_fraction"], "faults.drop_frame_fraction", 0, 0.99);
     }
-    if (f.contains("added_latency_s")) c.added_latency_s = Num(f["added_latency_s"], "faults.added_latency_s", 0, 1);
+    if (f.contains("added_latency_s"))
+      c.added_latency_s = Num(f["added_latency_s"], "faults.added_latency_s", 0, 1);
     if (f.contains("module_error")) {
       const json& m = f["module_error"];
       CheckKeys(m, {"module_id", "time_s"}, "faults.module_error");
@@ -322,7 +348,8 @@ Scenario ParseScenario(const json& j, const World& world) {
         throw CliError("faults.module_error needs module_id (1..4) and time_s");
       }
       const double id = Num(m["module_id"], "faults.module_error.module_id", 1, 4);
-      if (id != std::floor(id)) throw CliError("faults.module_error.module_id must be a whole number 1..4");
+      if (id != std::floor(id))
+        throw CliError("faults.module_error.module_id must be a whole number 1..4");
       c.error_module_id = static_cast<int>(id);
       c.error_time_s = Num(m["time_s"], "faults.module_error.time_s", 0, 1e6);
     }
@@ -345,9 +372,12 @@ Scenario ParseScenario(const json& j, const World& world) {
 
 RealizedScenario SetUpWorld(const Scenario& s, uint64_t seed, World* world) {
   // Read by CameraRenderer when it makes its context, so set before it exists.
-  if (s.antialias_samples >= 0) world->mutable_model()->vis.quality.offsamples = s.antialias_samples;
+  if (s.antialias_samples >= 0)
+    world->mutable_model()->vis.quality.offsamples = s.antialias_samples;
   for (const auto& [body, pose] : s.objects) {
-    world->SetBodyPose(body, pose.first, Eigen::Quaterniond(Eigen::AngleAxisd(pose.second, Eigen::Vector3d::UnitZ())));
+    world->SetBodyPose(
+        body, pose.first,
+        Eigen::Quaterniond(Eigen::AngleAxisd(pose.second, Eigen::Vector3d::UnitZ())));
   }
   world->SetArmPositions(s.arm_start);
   world->SetBasePose(s.robot_start);
@@ -367,14 +397,16 @@ RealizedScenario SetUpWorld(const Scenario& s, uint64_t seed, World* world) {
   auto draw = [&rng](const Range& r) { return r.lo + (r.hi - r.lo) * Uniform01(rng()); };
   const RandomizeSpec& r = s.randomize;
   if (!r.targets.empty()) {
-    const size_t k = std::min(r.targets.size() - 1, static_cast<size_t>(Uniform01(rng()) * r.targets.size()));
+    const size_t k =
+        std::min(r.targets.size() - 1, static_cast<size_t>(Uniform01(rng()) * r.targets.size()));
     out.target = r.targets[k];
     // The printed mark frame has z into the label, so its outward normal is -z.
     const Transform world_T_mark = world->world_T_mark_cm(out.target);
     const Eigen::Vector3d mark_m = world_T_mark.translation() / 100.0;
     const Eigen::Vector3d normal = -world_T_mark.linear().col(2);
     if (std::hypot(normal.x(), normal.y()) < 0.1) {
-      throw CliError("randomize.target '" + out.target + "': its mark faces up or down; a bearing is undefined");
+      throw CliError("randomize.target '" + out.target +
+                     "': its mark faces up or down; a bearing is undefined");
     }
     const double normal_yaw = std::atan2(normal.y(), normal.x());
     bool found = false;
@@ -397,10 +429,10 @@ RealizedScenario SetUpWorld(const Scenario& s, uint64_t seed, World* world) {
       }
     }
     if (!found) {
-      throw CliError("randomize: no start " + Fmt(r.distance_m.lo) + " to " + Fmt(r.distance_m.hi) + " m from the mark of '" +
-                     out.target + "' that is collision-free, sees the mark and lets the base turn in place in " +
-                     std::to_string(kMaxDraws) +
-                     " draws; widen the ranges or move the object");
+      throw CliError("randomize: no start " + Fmt(r.distance_m.lo) + " to " + Fmt(r.distance_m.hi) +
+                     " m from the mark of '" + out.target +
+                     "' that is collision-free, sees the mark and lets the base turn in place in " +
+                     std::to_string(kMaxDraws) + " draws; widen the ranges or move the object");
     }
   }
   if (r.lighting_scale.set) out.light_scale = draw(r.lighting_scale);

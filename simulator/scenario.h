@@ -12,14 +12,13 @@
 // std::uniform_real_distribution is implementation-defined and would make the same
 // seed give other scenes with another standard library.
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <nlohmann/json.hpp>
 
 #include "simulator/world.h"
 
@@ -36,9 +35,9 @@ struct RandomizeSpec {
   /// Objects (with a mark) to choose the target from, uniformly; empty = no
   /// randomized start pose.
   std::vector<std::string> targets;
-  Range distance_m;    // horizontal, base frame origin to the mark centre
-  Range bearing_deg;   // where the robot stands, about the mark's outward normal
-  Range heading_deg;   // robot yaw relative to facing the mark squarely
+  Range distance_m;   // horizontal, base frame origin to the mark centre
+  Range bearing_deg;  // where the robot stands, about the mark's outward normal
+  Range heading_deg;  // robot yaw relative to facing the mark squarely
   Range lighting_scale;
   Range slip_longitudinal, slip_yaw;
   bool any() const {
@@ -48,12 +47,12 @@ struct RandomizeSpec {
 
 /// "faults": {...}. Times and latencies are simulated seconds.
 struct FaultConfig {
-  double image_noise_std = 0;       // grey levels, Gaussian, per channel
-  int drop_every_nth_frame = 0;     // 0: none; else frames n with (n + 1) % N == 0
-  double drop_frame_fraction = 0;   // each frame also dropped with this probability
-  double added_latency_s = 0;       // images published this long after capture
-  int error_module_id = 0;          // M5 id 1..4 of a module put in error ...
-  double error_time_s = -1;         // ... at this simulated time
+  double image_noise_std = 0;      // grey levels, Gaussian, per channel
+  int drop_every_nth_frame = 0;    // 0: none; else frames n with (n + 1) % N == 0
+  double drop_frame_fraction = 0;  // each frame also dropped with this probability
+  double added_latency_s = 0;      // images published this long after capture
+  int error_module_id = 0;         // M5 id 1..4 of a module put in error ...
+  double error_time_s = -1;        // ... at this simulated time
 };
 
 struct Scenario {
@@ -63,7 +62,7 @@ struct Scenario {
   bool modules_homed = true;
   bool light_scale_given = false;
   double light_scale = 1.0;
-  double slip_long = -1, slip_yaw = -1;  // < 0: the model's defaults
+  double slip_long = -1, slip_yaw = -1;                               // < 0: the model's defaults
   std::map<std::string, std::pair<Eigen::Vector3d, double>> objects;  // body -> (p_m, yaw_rad)
   FaultConfig faults;
   RandomizeSpec randomize;

@@ -13,20 +13,19 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "common/io/cli.h"
+#include "common/io/settings.h"
 #include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
 #include "simulator/scenario.h"
 #include "simulator/sim_process.h"
 #include "simulator/sim_settings.h"
 #include "simulator/viewer.h"
-#include "common/io/cli.h"
-#include "common/io/settings.h"
 
 namespace vsgrasp::sim {
 namespace {
@@ -45,7 +44,7 @@ constexpr int kDefaultRtPriority = 40;
 struct Options {
   std::string scenario;
   SimOptions sim;
-  SimSettings settings;      // the file's (--config), then the flags'
+  SimSettings settings;  // the file's (--config), then the flags'
   bool print_config = false;
   std::string write_config;  // "": none
   int rt_priority = -1;  // -1: the default (kDefaultRtPriority in --realtime); 0: normal priority
@@ -66,9 +65,11 @@ void TryRealtime(int priority) {
   request.threads = runtime::ThreadScope::kProcess;
   request.memory = runtime::MemoryLock::kOnFault;
   const runtime::RealtimeStatus status = runtime::EnterRealtime(request);
-  for (const std::string& w : status.warnings) std::fprintf(stderr, "vsgrasp-sim: warning: %s\n", w.c_str());
+  for (const std::string& w : status.warnings)
+    std::fprintf(stderr, "vsgrasp-sim: warning: %s\n", w.c_str());
   if (status.sched_errno == 0) {
-    std::fprintf(stderr, "vsgrasp-sim: SCHED_FIFO %d for %d threads (--rt-priority)\n", priority, status.threads_raised);
+    std::fprintf(stderr, "vsgrasp-sim: SCHED_FIFO %d for %d threads (--rt-priority)\n", priority,
+                 status.threads_raised);
   }
 }
 
@@ -95,7 +96,8 @@ Options ParseOptions(int argc, char** argv) {
       o.scenario = args.Value();
     } else if (a == "--seed") {
       const double seed = cli::ParseFiniteDouble(args.Value(), "--seed");
-      if (seed < 0 || seed != std::floor(seed) || seed > 9.0e15) throw CliError("--seed must be a whole number >= 0");
+      if (seed < 0 || seed != std::floor(seed) || seed > 9.0e15)
+        throw CliError("--seed must be a whole number >= 0");
       o.sim.seed = static_cast<uint64_t>(seed);
     } else if (a == "--fast") {
       o.sim.fast = true;
@@ -125,22 +127,27 @@ Options ParseOptions(int argc, char** argv) {
     } else if (a == "--help" || a == "-h") {
       std::printf(
           "usage: vsgrasp-sim [--scenario FILE] [--seed N] [--realtime | --fast] [--duration S]\n"
-          "                   [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] [--view]\n"
+          "                   [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] "
+          "[--view]\n"
           "                   [--frame-log FILE] [--rt-priority P] [--clock-every MS]\n"
           "                   [--config NAME|FILE] [--print-config] [--write-config FILE]\n"
           "  --config NAME|FILE      tuning settings (YAML or JSON) over the defaults; NAME is a\n"
-          "                          file of config/simulator/ (default); the flags below override it\n"
+          "                          file of config/simulator/ (default); the flags below override "
+          "it\n"
           "  --print-config          print the effective settings as YAML and exit\n"
           "  --write-config FILE     write them to FILE before starting\n"
           "  --fast --sync NAME...   wait for SIM_CLOCK_ACK from each NAME every tick\n"
           "  --sync-startup-timeout  seconds to wait for the first ack of each (default 60)\n"
           "  --sync-timeout          seconds per tick after that (default 10)\n"
-          "  --clock-every MS        --fast: SIM_CLOCK (and the --sync wait) only on multiples of MS ms,\n"
+          "  --clock-every MS        --fast: SIM_CLOCK (and the --sync wait) only on multiples of "
+          "MS ms,\n"
           "                          ticks that publish state or a frame, and the tick after each\n"
-          "                          ground truth (default 0: every tick; README, \"Sparse SIM_CLOCK\")\n"
+          "                          ground truth (default 0: every tick; README, \"Sparse "
+          "SIM_CLOCK\")\n"
           "  --view                  a window (needs DISPLAY)\n"
           "  --frame-log FILE        CSV: each published frame's render and publish wall times\n"
-          "  --rt-priority P         --realtime: SCHED_FIFO P for every thread (default 40; 0: normal priority)\n"
+          "  --rt-priority P         --realtime: SCHED_FIFO P for every thread (default 40; 0: "
+          "normal priority)\n"
           "see simulator/README.md\n");
       std::exit(0);
     } else {
@@ -150,7 +157,8 @@ Options ParseOptions(int argc, char** argv) {
   // The file over the defaults, then the flags over the file.
   if (!config.empty()) {
     try {
-      settings::ReadFile(settings::SettingsPath(config, "simulator"), SimSettingsTable(), &o.settings);
+      settings::ReadFile(settings::SettingsPath(config, "simulator"), SimSettingsTable(),
+                         &o.settings);
     } catch (const settings::SettingsError& e) {
       throw CliError(e.what());
     }
@@ -162,17 +170,22 @@ Options ParseOptions(int argc, char** argv) {
   o.sim.sync_startup_timeout_s = o.settings.sync_startup_timeout_s;
   o.sim.late_frame_margin_s = o.settings.late_frame_margin_s;
   o.sim.clock_every_ticks = o.settings.clock_every_ms;
-  if (!o.sim.sync.empty() && !o.sim.fast) throw CliError("--sync needs --fast (real time is paced by the wall clock)");
-  if (o.sim.clock_every_ticks > 0 && !o.sim.fast) throw CliError("--clock-every needs --fast (there is no SIM_CLOCK in real time)");
+  if (!o.sim.sync.empty() && !o.sim.fast)
+    throw CliError("--sync needs --fast (real time is paced by the wall clock)");
+  if (o.sim.clock_every_ticks > 0 && !o.sim.fast)
+    throw CliError("--clock-every needs --fast (there is no SIM_CLOCK in real time)");
   // --fast runs flat out: at SCHED_FIFO it would take a core from everything else.
-  if (o.sim.fast && o.rt_priority > 0) throw CliError("--rt-priority needs --realtime (--fast never sleeps)");
+  if (o.sim.fast && o.rt_priority > 0)
+    throw CliError("--rt-priority needs --realtime (--fast never sleeps)");
   if (o.rt_priority < 0) o.rt_priority = o.sim.fast ? 0 : kDefaultRtPriority;
   // At SCHED_FIFO the loop must sleep most of the time (SimSettings); at normal
   // priority there is nothing to fall back from.
   if (o.rt_priority > 0) o.sim.rt_overload_busy_fraction = o.settings.rt_overload_busy_fraction;
   if (o.sim.view && !Viewer::DisplayAvailable()) {
-    throw CliError("--view needs a display, and DISPLAY is not set (run without --view for headless rendering, "
-                   "or under xvfb-run)");
+    throw CliError(
+        "--view needs a display, and DISPLAY is not set (run without --view for headless "
+        "rendering, "
+        "or under xvfb-run)");
   }
   return o;
 }
@@ -188,10 +201,12 @@ int Run(int argc, char** argv) {
     out << SimSettingsYaml(opt.settings);
     if (!out.flush()) throw CliError("--write-config: cannot write " + opt.write_config);
   }
-  const nlohmann::json scenario = opt.scenario.empty() ? nlohmann::json() : ReadScenarioJson(opt.scenario);
+  const nlohmann::json scenario =
+      opt.scenario.empty() ? nlohmann::json() : ReadScenarioJson(opt.scenario);
   runtime::InstallStopHandlers();
   const std::string url = runtime::LcmUrl();
-  const std::vector<int> inherited_sockets = runtime::UdpmReceiveSockets(url);  // a parent's, not ours
+  const std::vector<int> inherited_sockets =
+      runtime::UdpmReceiveSockets(url);  // a parent's, not ours
   std::unique_ptr<lcm::LCM> lcm = runtime::OpenLcm();
   SimProcess process(opt.sim, scenario, lcm.get());
   // The simulator reads only its few small commands; without this filter the kernel
@@ -199,16 +214,23 @@ int Run(int argc, char** argv) {
   // included (runtime.h). Its inputs are at most 0.2 KB, so 4 datagrams (about
   // 260 KB) leave room and keep out every image.
   if (url.rfind("udpm://", 0) == 0) {
-    const std::string why = runtime::FilterUdpmReceive(url, process.subscribed_channels(), 4, inherited_sockets);
-    if (!why.empty()) std::fprintf(stderr, "vsgrasp-sim: receiving every message on the bus: %s\n", why.c_str());
+    const std::string why =
+        runtime::FilterUdpmReceive(url, process.subscribed_channels(), 4, inherited_sockets);
+    if (!why.empty())
+      std::fprintf(stderr, "vsgrasp-sim: receiving every message on the bus: %s\n", why.c_str());
   }
-  if (opt.rt_priority > 0) TryRealtime(opt.rt_priority);  // after the warm-up frame (SimProcess's constructor)
+  if (opt.rt_priority > 0)
+    TryRealtime(opt.rt_priority);  // after the warm-up frame (SimProcess's constructor)
   const SimSummary summary = process.Run();
-  std::fprintf(stderr, "vsgrasp-sim: final state digest %016llx\n", static_cast<unsigned long long>(summary.digest));
+  std::fprintf(stderr, "vsgrasp-sim: final state digest %016llx\n",
+               static_cast<unsigned long long>(summary.digest));
   if (!opt.sim.fast) {
-    std::fprintf(stderr, "vsgrasp-sim: %lld frames published, %lld late (> %.1f ms after their slot), %lld skipped\n",
-                 static_cast<long long>(summary.frames_published), static_cast<long long>(summary.late_frames),
-                 opt.sim.late_frame_margin_s * 1e3, static_cast<long long>(summary.frames_skipped));
+    std::fprintf(stderr,
+                 "vsgrasp-sim: %lld frames published, %lld late (> %.1f ms after their slot), %lld "
+                 "skipped\n",
+                 static_cast<long long>(summary.frames_published),
+                 static_cast<long long>(summary.late_frames), opt.sim.late_frame_margin_s * 1e3,
+                 static_cast<long long>(summary.frames_skipped));
   }
   if (opt.sim.duration_s > 0) std::printf("%s\n", summary.ToJson().dump().c_str());
   return summary.exit_code;
@@ -217,4 +239,6 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace vsgrasp::sim
 
-int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-sim", vsgrasp::sim::Run, argc, argv); }
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-sim", vsgrasp::sim::Run, argc, argv);
+}

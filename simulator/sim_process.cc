@@ -1,30 +1,28 @@
 #include "simulator/sim_process.h"
 
-
 #include <algorithm>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <map>
-#include <set>
+#include <cstdlib>
 #include <functional>
+#include <map>
+#include <opencv2/core.hpp>
+#include <set>
 #include <thread>
 
-#include <opencv2/core.hpp>
-
 #include "common/base/assert.h"
-#include "lcmtypes/channels.h"
+#include "common/io/cli.h"
 #include "common/runtime/pose.h"
 #include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
+#include "lcmtypes/channels.h"
 #include "simulator/camera_faults.h"
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
 #include "simulator/robot_sim.h"
 #include "simulator/viewer.h"
 #include "simulator/world.h"
-#include "common/io/cli.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
 #include "vsgrasp_lcm/arm_status_t.hpp"
 #include "vsgrasp_lcm/base_command_t.hpp"
@@ -79,13 +77,16 @@ struct BaseCommandTrace {
 class CommandHandler {
  public:
   // `now_utime` gives the protocol time at which a command is applied.
-  CommandHandler(RobotSim* sim, runtime::HeartbeatPublisher* heartbeat, std::function<int64_t()> now_utime)
+  CommandHandler(RobotSim* sim, runtime::HeartbeatPublisher* heartbeat,
+                 std::function<int64_t()> now_utime)
       : sim_(sim), hb_(heartbeat), now_utime_(std::move(now_utime)) {}
 
-  void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_command_t* msg) {
+  void OnBase(const lcm::ReceiveBuffer*, const std::string&,
+              const vsgrasp_lcm::base_command_t* msg) {
     const double now = sim_->now_s();
     using M = vsgrasp_lcm::base_command_t;
-    if (!AllFinite({msg->v_m_s, msg->w_rad_s})) return Reject("BASE_COMMAND with a non-finite value");
+    if (!AllFinite({msg->v_m_s, msg->w_rad_s}))
+      return Reject("BASE_COMMAND with a non-finite value");
     CommandStatus status = CommandStatus::kAccepted;
     if (msg->mode == M::MODE_VELOCITY) {
       status = sim_->base().CommandVelocity(msg->v_m_s, msg->w_rad_s, now);
@@ -106,16 +107,18 @@ class CommandHandler {
   void OnArm(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_command_t* msg) {
     using M = vsgrasp_lcm::arm_module_command_t;
     // Validate the whole message first: a driver never acts on part of one.
-    if (msg->num_modules != static_cast<int>(msg->modules.size())) return Reject("ARM_COMMAND size mismatch");
+    if (msg->num_modules != static_cast<int>(msg->modules.size()))
+      return Reject("ARM_COMMAND size mismatch");
     for (const M& m : msg->modules) {
       if (m.module_id < kFirstModuleId || m.module_id >= kFirstModuleId + 4) {
         return Reject("ARM_COMMAND for unknown module id " + std::to_string(m.module_id));
       }
-      if (!AllFinite({m.position_rad, m.velocity_rad_s, m.max_velocity_rad_s, m.max_acceleration_rad_s2})) {
+      if (!AllFinite({m.position_rad, m.velocity_rad_s, m.max_velocity_rad_s,
+                      m.max_acceleration_rad_s2})) {
         return Reject("ARM_COMMAND with a non-finite value");
       }
-      if (m.mode != M::MODE_NONE && m.mode != M::MODE_RESET && m.mode != M::MODE_HOME && m.mode != M::MODE_HALT &&
-          m.mode != M::MODE_POSITION_RAMP && m.mode != M::MODE_VELOCITY) {
+      if (m.mode != M::MODE_NONE && m.mode != M::MODE_RESET && m.mode != M::MODE_HOME &&
+          m.mode != M::MODE_HALT && m.mode != M::MODE_POSITION_RAMP && m.mode != M::MODE_VELOCITY) {
         return Reject("ARM_COMMAND with unknown mode " + std::to_string(m.mode));
       }
     }
@@ -123,30 +126,52 @@ class CommandHandler {
     for (const M& m : msg->modules) {
       PowercubeModule& module = sim_->module(m.module_id - kFirstModuleId);
       switch (m.mode) {
-        case M::MODE_RESET: module.Reset(now); break;
-        case M::MODE_HOME: module.Home(now); break;
-        case M::MODE_HALT: module.Halt(now); break;
+        case M::MODE_RESET:
+          module.Reset(now);
+          break;
+        case M::MODE_HOME:
+          module.Home(now);
+          break;
+        case M::MODE_HALT:
+          module.Halt(now);
+          break;
         case M::MODE_POSITION_RAMP:
           module.MoveRamp(m.position_rad, m.max_velocity_rad_s, m.max_acceleration_rad_s2, now);
           break;
-        case M::MODE_VELOCITY: module.MoveVelocity(m.velocity_rad_s, now); break;
-        default: break;
+        case M::MODE_VELOCITY:
+          module.MoveVelocity(m.velocity_rad_s, now);
+          break;
+        default:
+          break;
       }
     }
   }
 
-  void OnGripper(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::gripper_command_t* msg) {
+  void OnGripper(const lcm::ReceiveBuffer*, const std::string&,
+                 const vsgrasp_lcm::gripper_command_t* msg) {
     using M = vsgrasp_lcm::gripper_command_t;
     GripperCommandStatus status = GripperCommandStatus::kAccepted;
     switch (msg->mode) {
-      case M::MODE_HALT: status = sim_->gripper().Halt(); break;
-      case M::MODE_MOVE: status = sim_->gripper().Move(msg->width_m, msg->speed_m_s); break;
-      case M::MODE_GRIP: status = sim_->gripper().Grip(msg->force_n, msg->speed_m_s); break;
-      case M::MODE_RESET: status = sim_->gripper().Reset(); break;
-      case M::MODE_HOME: status = sim_->gripper().Home(); break;
-      default: return Reject("GRIPPER_COMMAND with unknown mode " + std::to_string(msg->mode));
+      case M::MODE_HALT:
+        status = sim_->gripper().Halt();
+        break;
+      case M::MODE_MOVE:
+        status = sim_->gripper().Move(msg->width_m, msg->speed_m_s);
+        break;
+      case M::MODE_GRIP:
+        status = sim_->gripper().Grip(msg->force_n, msg->speed_m_s);
+        break;
+      case M::MODE_RESET:
+        status = sim_->gripper().Reset();
+        break;
+      case M::MODE_HOME:
+        status = sim_->gripper().Home();
+        break;
+      default:
+        return Reject("GRIPPER_COMMAND with unknown mode " + std::to_string(msg->mode));
     }
-    if (status == GripperCommandStatus::kRejectedNonFinite || status == GripperCommandStatus::kRejectedInvalid) {
+    if (status == GripperCommandStatus::kRejectedNonFinite ||
+        status == GripperCommandStatus::kRejectedInvalid) {
       Reject("GRIPPER_COMMAND with a non-finite or out-of-range value");
     }
   }
@@ -158,7 +183,8 @@ class CommandHandler {
     sim_->gripper().Halt();
   }
 
-  void OnAck(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::sim_clock_ack_t* msg) {
+  void OnAck(const lcm::ReceiveBuffer*, const std::string&,
+             const vsgrasp_lcm::sim_clock_ack_t* msg) {
     auto it = acks_.find(msg->process);
     if (it == acks_.end()) {
       acks_[msg->process] = msg->tick;
@@ -196,7 +222,8 @@ json SimSummary::ToJson() const {
           {"frames_dropped", frames_dropped},
           {"late_frames", late_frames},
           {"frames_skipped", frames_skipped},
-          {"frame_delay_ms", {{"p50", frame_delay_ms_p50}, {"p99", frame_delay_ms_p99}, {"max", frame_delay_ms_max}}},
+          {"frame_delay_ms",
+           {{"p50", frame_delay_ms_p50}, {"p99", frame_delay_ms_p99}, {"max", frame_delay_ms_max}}},
           {"render_share", wall_s > 0 ? render_s / wall_s : 0.0},
           {"physics_share", wall_s > 0 ? physics_s / wall_s : 0.0},
           {"image_share", wall_s > 0 ? image_s / wall_s : 0.0},
@@ -218,8 +245,8 @@ struct SimProcess::Impl {
         heartbeat(l, "SIM"),
         handler(&robot, &heartbeat, [this] { return ProtocolNow(); }) {
     if (realized.randomized) {
-      std::fprintf(stderr, "vsgrasp-sim: randomized (seed %llu): %s\n", static_cast<unsigned long long>(o.seed),
-                   realized.ToJson().dump().c_str());
+      std::fprintf(stderr, "vsgrasp-sim: randomized (seed %llu): %s\n",
+                   static_cast<unsigned long long>(o.seed), realized.ToJson().dump().c_str());
     }
     if (o.view) viewer = std::make_unique<Viewer>(world.model());
     gl.MakeCurrent();
@@ -247,22 +274,25 @@ struct SimProcess::Impl {
     lcm->subscribe(channels::kGripperCommand, &CommandHandler::OnGripper, &handler);
     lcm->subscribe(channels::kEstop, &CommandHandler::OnEstop, &handler);
     lcm->subscribe(channels::kSimClockAck, &CommandHandler::OnAck, &handler);
-    subscribed = {channels::kBaseCommand, channels::kArmCommand, channels::kGripperCommand, channels::kEstop,
-                  channels::kSimClockAck};
+    subscribed = {channels::kBaseCommand, channels::kArmCommand, channels::kGripperCommand,
+                  channels::kEstop, channels::kSimClockAck};
     if (!o.frame_log.empty()) {
       frame_log = std::fopen(o.frame_log.c_str(), "w");
       if (frame_log == nullptr) throw cli::CliError("cannot write --frame-log " + o.frame_log);
       std::fprintf(frame_log,
-                   "seq,capture_utime,render_start_utime,render_end_utime,publish_start_utime,publish_end_utime\n");
+                   "seq,capture_utime,render_start_utime,render_end_utime,publish_start_utime,"
+                   "publish_end_utime\n");
     }
     for (const MarkInfo& m : world.marks()) ids[m.object_body] = m.payload_text.substr(0, 3);
-    for (const std::string& b : world.FreeBodies()) start_z[b] = world.world_T_body_cm(b).translation().z();
+    for (const std::string& b : world.FreeBodies())
+      start_z[b] = world.world_T_body_cm(b).translation().z();
   }
 
   // Protocol time now: simulated us in --fast; in --realtime the wall clock (a
   // command is taken in when it is received).
   int64_t ProtocolNow() const {
-    return opt.fast ? static_cast<int64_t>(std::llround(world.time_s() * 1e6)) : runtime::WallUtime();
+    return opt.fast ? static_cast<int64_t>(std::llround(world.time_s() * 1e6))
+                    : runtime::WallUtime();
   }
   int64_t UtimeOfSim(int64_t sim_us) const { return opt.fast ? sim_us : wall_start_utime + sim_us; }
 
@@ -282,7 +312,8 @@ struct SimProcess::Impl {
     const auto now = Clock::now();
     if (now - last_heartbeat < kWallHeartbeat) return;
     const double dt = Seconds(now - last_heartbeat);
-    heartbeat.SetLoopStats(static_cast<double>(tick - heartbeat_tick) / dt, late_frames + frames_skipped);
+    heartbeat.SetLoopStats(static_cast<double>(tick - heartbeat_tick) / dt,
+                           late_frames + frames_skipped);
     heartbeat.Tick(utime, true);
     last_heartbeat = now;
     heartbeat_tick = tick;
@@ -296,7 +327,8 @@ struct SimProcess::Impl {
   // choice is the same on every run.
   bool ClockTick(int64_t tick, bool published) const {
     const int every = opt.clock_every_ticks;
-    return every <= 0 || tick == 0 || tick % every == 0 || published || tick == ground_truth_tick + 1;
+    return every <= 0 || tick == 0 || tick % every == 0 || published ||
+           tick == ground_truth_tick + 1;
   }
 
   // Waits for every --sync process to acknowledge `tick`. The first
@@ -319,16 +351,20 @@ struct SimProcess::Impl {
           }
           if (startup) {
             std::fprintf(stderr,
-                         "vsgrasp-sim: error: process '%s' did not acknowledge tick %lld within the start-up timeout "
-                         "of %.1f s (--sync-startup-timeout; it never acknowledged a tick; still missing: %s). Is it "
+                         "vsgrasp-sim: error: process '%s' did not acknowledge tick %lld within "
+                         "the start-up timeout "
+                         "of %.1f s (--sync-startup-timeout; it never acknowledged a tick; still "
+                         "missing: %s). Is it "
                          "running on the simulated clock and publishing SIM_CLOCK_ACK as '%s'?\n",
-                         name.c_str(), static_cast<long long>(tick), timeout_s, missing.c_str(), name.c_str());
+                         name.c_str(), static_cast<long long>(tick), timeout_s, missing.c_str(),
+                         name.c_str());
           } else {
-            std::fprintf(stderr,
-                         "vsgrasp-sim: error: process '%s' did not acknowledge tick %lld within %.1f s "
-                         "(--sync-timeout; last acknowledged tick %lld; still missing: %s)\n",
-                         name.c_str(), static_cast<long long>(tick), timeout_s,
-                         static_cast<long long>(handler.AckedTick(name)), missing.c_str());
+            std::fprintf(
+                stderr,
+                "vsgrasp-sim: error: process '%s' did not acknowledge tick %lld within %.1f s "
+                "(--sync-timeout; last acknowledged tick %lld; still missing: %s)\n",
+                name.c_str(), static_cast<long long>(tick), timeout_s,
+                static_cast<long long>(handler.AckedTick(name)), missing.c_str());
           }
           heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_ERROR, "sync timeout: " + name);
           heartbeat.Tick(UtimeOfSim(tick * kTickUs), true);
@@ -340,7 +376,8 @@ struct SimProcess::Impl {
         }
         HeartbeatNow(UtimeOfSim(tick * kTickUs));
         if (runtime::HandleFor(*lcm, 1) < 0) {
-          std::fprintf(stderr, "vsgrasp-sim: error: LCM failed while waiting for --sync acknowledgements\n");
+          std::fprintf(
+              stderr, "vsgrasp-sim: error: LCM failed while waiting for --sync acknowledgements\n");
           return false;
         }
       }
@@ -417,7 +454,8 @@ struct SimProcess::Impl {
         bool has_mark = false;
         for (const MarkInfo& m : world.marks()) has_mark = has_mark || m.object_body == body;
         // Objects without a mark: their own frame.
-        o.world_T_mark = has_mark ? runtime::PoseFromTransform(world.world_T_mark_cm(body), 100.0) : o.world_T_object;
+        o.world_T_mark = has_mark ? runtime::PoseFromTransform(world.world_T_mark_cm(body), 100.0)
+                                  : o.world_T_object;
         o.held = world.IsHeld(body) && !world.TouchesOtherThanJaws(body);
         o.lift_m = (world.world_T_body_cm(body).translation().z() - start_z[body]) / 100.0;
         gt.objects.push_back(o);
@@ -448,7 +486,8 @@ struct SimProcess::Impl {
     // --realtime, more than a frame period behind the wall clock (the machine cannot
     // keep up): skip this frame, as a camera whose host is too slow loses frames,
     // rather than let the delay of every later frame grow.
-    if (!opt.fast && Seconds(Clock::now() - wall_start) * 1e6 - frame_us > kFramePeriodNumUs / kFrameRateHz) {
+    if (!opt.fast &&
+        Seconds(Clock::now() - wall_start) * 1e6 - frame_us > kFramePeriodNumUs / kFrameRateHz) {
       faults.NextFrameDropped(n);  // keeps the fault streams aligned with the frame count
       ++frames_skipped;
       return;
@@ -468,9 +507,10 @@ struct SimProcess::Impl {
     const bool dropped = faults.NextFrameDropped(n);
     if (!dropped) {
       faults.AddNoise(&rgb);
-      SetFrameHeader(&bytes, utime, n);  // seq: the source's frame counter; a dropped frame leaves a gap
-      pending.push_back({sim_us + faults.publish_delay_us(), std::move(bytes), n, utime, render_start_utime,
-                         render_end_utime});
+      SetFrameHeader(&bytes, utime,
+                     n);  // seq: the source's frame counter; a dropped frame leaves a gap
+      pending.push_back({sim_us + faults.publish_delay_us(), std::move(bytes), n, utime,
+                         render_start_utime, render_end_utime});
     } else {
       // Its pixels stay rgb's (the viewer's and the digest's last image) until
       // the buffer is reused.
@@ -500,9 +540,11 @@ struct SimProcess::Impl {
     SetFrameHeader(&bytes, 0x0123456789abcdefLL, 0x7edcba9876543210LL);
     bytes[frame_pixels_offset] = 0x5a;
     vsgrasp_lcm::image_t decoded;
-    VSGRASP_DEMAND(decoded.decode(bytes.data(), 0, static_cast<int>(bytes.size())) == static_cast<int>(bytes.size()));
+    VSGRASP_DEMAND(decoded.decode(bytes.data(), 0, static_cast<int>(bytes.size())) ==
+                   static_cast<int>(bytes.size()));
     VSGRASP_DEMAND(decoded.utime == 0x0123456789abcdefLL && decoded.seq == 0x7edcba9876543210LL);
-    VSGRASP_DEMAND(decoded.size == frame_msg.size && decoded.data[0] == 0x5a && decoded.width == frame_msg.width);
+    VSGRASP_DEMAND(decoded.size == frame_msg.size && decoded.data[0] == 0x5a &&
+                   decoded.width == frame_msg.width);
   }
 
   void PublishPending(int64_t sim_us) {
@@ -515,14 +557,17 @@ struct SimProcess::Impl {
         if (frame_log != nullptr) {
           const PendingImage& f = pending[i];
           std::fprintf(frame_log, "%lld,%lld,%lld,%lld,%lld,%lld\n", static_cast<long long>(f.seq),
-                       static_cast<long long>(f.capture_utime), static_cast<long long>(f.render_start_utime),
-                       static_cast<long long>(f.render_end_utime), static_cast<long long>(publish_start_utime),
+                       static_cast<long long>(f.capture_utime),
+                       static_cast<long long>(f.render_start_utime),
+                       static_cast<long long>(f.render_end_utime),
+                       static_cast<long long>(publish_start_utime),
                        static_cast<long long>(runtime::WallUtime()));
         }
         ++frames_published;
         if (!opt.fast) {
           // Lateness against the wall schedule of this run (see SimSummary).
-          const double delay_ms = Seconds(Clock::now() - wall_start) * 1e3 - pending[i].publish_at_us * 1e-3;
+          const double delay_ms =
+              Seconds(Clock::now() - wall_start) * 1e3 - pending[i].publish_at_us * 1e-3;
           delays_ms.push_back(delay_ms);
           if (delay_ms > 1e3 / kFrameRateHz + opt.late_frame_margin_s * 1e3) ++late_frames;
         }
@@ -558,7 +603,8 @@ struct SimProcess::Impl {
     const auto now = Clock::now();
     if (now - last_view < kViewPeriod) return;
     last_view = now;
-    if (!viewer->Draw(world.model(), world.data(), rendered_any ? rgb : cv::Mat())) runtime::RequestStop();
+    if (!viewer->Draw(world.model(), world.data(), rendered_any ? rgb : cv::Mat()))
+      runtime::RequestStop();
     gl.MakeCurrent();
   }
 
@@ -571,9 +617,11 @@ struct SimProcess::Impl {
     wall_start = Clock::now();
     wall_start_utime = runtime::WallUtime();
     last_heartbeat = wall_start - kWallHeartbeat;
-    const int64_t end_us = opt.duration_s > 0 ? static_cast<int64_t>(std::llround(opt.duration_s * 1e6)) : -1;
-    heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING,
-                       opt.sync.empty() ? "" : "waiting for the first SIM_CLOCK_ACK of every --sync process");
+    const int64_t end_us =
+        opt.duration_s > 0 ? static_cast<int64_t>(std::llround(opt.duration_s * 1e6)) : -1;
+    heartbeat.SetState(
+        vsgrasp_lcm::heartbeat_t::STATE_RUNNING,
+        opt.sync.empty() ? "" : "waiting for the first SIM_CLOCK_ACK of every --sync process");
     bool synced_once = opt.sync.empty();
 
     // The tick order (simulator/README.md, "Time and the --sync handshake"):
@@ -617,7 +665,8 @@ struct SimProcess::Impl {
         GuardOverload();
         const auto wait_start = Clock::now();
         while (Clock::now() < due && !runtime::StopRequested()) {
-          const int ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(due - Clock::now()).count());
+          const int ms = static_cast<int>(
+              std::chrono::duration_cast<std::chrono::milliseconds>(due - Clock::now()).count());
           if (ms > 0) {
             runtime::HandleFor(*lcm, ms);
           } else {
@@ -672,7 +721,8 @@ struct SimProcess::Impl {
     // compared bit for bit (FNV-1a).
     uint64_t digest = 1469598103934665603ull;
     auto mix = [&digest](const void* p, size_t n) {
-      for (size_t i = 0; i < n; ++i) digest = (digest ^ static_cast<const uint8_t*>(p)[i]) * 1099511628211ull;
+      for (size_t i = 0; i < n; ++i)
+        digest = (digest ^ static_cast<const uint8_t*>(p)[i]) * 1099511628211ull;
     };
     mix(world.data()->qpos, sizeof(mjtNum) * world.model()->nq);
     mix(world.data()->qvel, sizeof(mjtNum) * world.model()->nv);
@@ -702,7 +752,8 @@ struct SimProcess::Impl {
     rt_fallen_back = true;
     const int lowered = runtime::LowerThreadsToNormal();
     std::fprintf(stderr,
-                 "vsgrasp-sim: warning: the loop was busy %.0f %% of the last 3 s (over %.0f %%): too slow for real "
+                 "vsgrasp-sim: warning: the loop was busy %.0f %% of the last 3 s (over %.0f %%): "
+                 "too slow for real "
                  "time at SCHED_FIFO; %d threads back to normal priority\n",
                  100 * busy, 100 * opt.rt_overload_busy_fraction, lowered);
   }
@@ -734,7 +785,8 @@ struct SimProcess::Impl {
   std::map<std::string, double> start_z;
   Clock::time_point wall_start, last_heartbeat, last_view;
   int64_t wall_start_utime = 0;
-  int64_t tick = 0, heartbeat_tick = 0, frames = 0, frames_published = 0, frames_skipped = 0, late_frames = 0;
+  int64_t tick = 0, heartbeat_tick = 0, frames = 0, frames_published = 0, frames_skipped = 0,
+          late_frames = 0;
   // --clock-every: state messages and frames published so far, and the tick of
   // the latest SIM_GROUND_TRUTH (which tick is a clock tick: ClockTick).
   int64_t state_messages = 0, ground_truth_tick = -1, clock_ticks = 0;
@@ -745,14 +797,14 @@ struct SimProcess::Impl {
   double guard_wait_s = 0;                 // waited for ticks in it
   int busy_windows = 0;                    // consecutive seconds over the limit
   bool rt_fallen_back = false;
-  vsgrasp_lcm::image_t frame_msg{};   // the frames' fields (its data are empty)
+  vsgrasp_lcm::image_t frame_msg{};     // the frames' fields (its data are empty)
   std::vector<uint8_t> frame_template;  // frame_msg encoded with black pixels
   size_t frame_pixels_offset = 0;       // where the pixels start in an encoded frame
   cv::Mat rgb;                          // the last frame: a header on a buffer's pixels
   bool rendered_any = false;
   struct PendingImage {
     int64_t publish_at_us;
-    std::vector<uint8_t> bytes;  // the encoded image_t
+    std::vector<uint8_t> bytes;                                        // the encoded image_t
     int64_t seq, capture_utime, render_start_utime, render_end_utime;  // for --frame-log
   };
   std::FILE* frame_log = nullptr;
@@ -766,6 +818,8 @@ SimProcess::SimProcess(const SimOptions& options, const json& scenario, lcm::LCM
 SimProcess::~SimProcess() = default;
 SimSummary SimProcess::Run() { return impl_->Run(); }
 const RealizedScenario& SimProcess::realized() const { return impl_->realized; }
-const std::vector<std::string>& SimProcess::subscribed_channels() const { return impl_->subscribed; }
+const std::vector<std::string>& SimProcess::subscribed_channels() const {
+  return impl_->subscribed;
+}
 
 }  // namespace vsgrasp::sim

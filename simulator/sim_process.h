@@ -8,12 +8,11 @@
 // handshake exactly; sim_main.cc only parses the command line.
 
 #include <cstdint>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <lcm/lcm-cpp.hpp>
-#include <nlohmann/json.hpp>
 
 #include "simulator/scenario.h"
 
@@ -22,12 +21,12 @@ namespace vsgrasp::sim {
 struct SimOptions {
   uint64_t seed = 0;
   bool fast = false;
-  double duration_s = -1;               // <= 0: until SIGINT/SIGTERM
-  std::vector<std::string> sync;        // --sync NAME...
-  double sync_timeout_s = 10.0;         // per tick, once every process has acknowledged once
-  double sync_startup_timeout_s = 60.0; // for the first acknowledgement of each process
-  bool view = false;                    // a GLFW window (needs a display)
-  double late_frame_margin_s = 0.005;   // --realtime: late = published after its slot + this
+  double duration_s = -1;                // <= 0: until SIGINT/SIGTERM
+  std::vector<std::string> sync;         // --sync NAME...
+  double sync_timeout_s = 10.0;          // per tick, once every process has acknowledged once
+  double sync_startup_timeout_s = 60.0;  // for the first acknowledgement of each process
+  bool view = false;                     // a GLFW window (needs a display)
+  double late_frame_margin_s = 0.005;    // --realtime: late = published after its slot + this
   /// --frame-log: one CSV line per published frame, with the wall times (us,
   /// CLOCK_REALTIME) of its rendering and of its publication, so a latency
   /// measurement can split capture-to-delivery into render, send and transport
@@ -56,22 +55,22 @@ struct SimOptions {
 /// machine loses frames instead of delaying all later ones. Delays are 0 and nothing
 /// is skipped in --fast (no wall schedule).
 struct SimSummary {
-  int exit_code = 0;     // 0, or 4 for a --sync timeout
+  int exit_code = 0;  // 0, or 4 for a --sync timeout
   double sim_s = 0, wall_s = 0;
   int64_t ticks = 0;
-  int64_t clock_ticks = 0;       // --fast: ticks on which SIM_CLOCK was published
-  int64_t frames = 0;            // captured (rendered)
+  int64_t clock_ticks = 0;  // --fast: ticks on which SIM_CLOCK was published
+  int64_t frames = 0;       // captured (rendered)
   int64_t frames_published = 0;
-  int64_t frames_dropped = 0;    // by the scenario's faults
+  int64_t frames_dropped = 0;  // by the scenario's faults
   int64_t late_frames = 0;
-  int64_t frames_skipped = 0;    // --realtime: not rendered, over a frame period behind
+  int64_t frames_skipped = 0;  // --realtime: not rendered, over a frame period behind
   double frame_delay_ms_p50 = 0, frame_delay_ms_p99 = 0, frame_delay_ms_max = 0;
-  double render_s = 0;           // wall time spent rendering camera frames
-  double physics_s = 0;          // stepping the world and the drivers (mj_step, the driver models)
-  double image_s = 0;            // a rendered frame to CAMERA_IMAGE sent: copy, faults, encode, publish
-  double receive_s = 0;          // --fast: handling received messages after each tick
+  double render_s = 0;   // wall time spent rendering camera frames
+  double physics_s = 0;  // stepping the world and the drivers (mj_step, the driver models)
+  double image_s = 0;    // a rendered frame to CAMERA_IMAGE sent: copy, faults, encode, publish
+  double receive_s = 0;  // --fast: handling received messages after each tick
   bool rt_overload_fallback = false;  // the overload guard returned the threads to normal priority
-  uint64_t digest = 0;           // FNV-1a of qpos, qvel and the last frame
+  uint64_t digest = 0;                // FNV-1a of qpos, qvel and the last frame
   /// The stdout line: {"sim_s", "wall_s", "frames", "real_time_factor", ...}.
   nlohmann::json ToJson() const;
 };

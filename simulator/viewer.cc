@@ -1,10 +1,10 @@
 #include "simulator/viewer.h"
 
-#include <cstdlib>
-#include <stdexcept>
-
 #include <GLFW/glfw3.h>
+
+#include <cstdlib>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace vsgrasp::sim {
 namespace {
@@ -82,7 +82,8 @@ bool Viewer::Draw(const mjModel* model, mjData* data, const cv::Mat& camera_rgb)
   if (!camera_rgb.empty() && viewport.width >= kInsetWidth && viewport.height >= kInsetHeight) {
     cv::resize(camera_rgb, inset_, cv::Size(kInsetWidth, kInsetHeight), 0, 0, cv::INTER_AREA);
     cv::flip(inset_, inset_flipped_, 0);  // MuJoCo draws rows bottom-up
-    const mjrRect corner = {viewport.width - kInsetWidth, viewport.height - kInsetHeight, kInsetWidth, kInsetHeight};
+    const mjrRect corner = {viewport.width - kInsetWidth, viewport.height - kInsetHeight,
+                            kInsetWidth, kInsetHeight};
     mjr_drawPixels(inset_flipped_.data, nullptr, corner, &context_);
   }
   mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, "vsgrasp-sim", nullptr, &context_);

@@ -10,10 +10,10 @@
 // the caller re-binds the headless context (HeadlessGlContext::MakeCurrent) before
 // rendering the camera.
 
-#include <string>
-
 #include <mujoco/mujoco.h>
+
 #include <opencv2/core.hpp>
+#include <string>
 
 struct GLFWwindow;
 

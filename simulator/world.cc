@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <stdexcept>
-
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "common/base/assert.h"
 #include "common/mark/mark.h"
@@ -33,8 +32,8 @@ int RequireId(const mjModel* m, int type, const std::string& name) {
 std::vector<double> Numeric(const mjModel* m, const std::string& name, int expected_size) {
   const int id = mj_name2id(m, mjOBJ_NUMERIC, name.c_str());
   if (id < 0 || m->numeric_size[id] != expected_size) {
-    throw std::invalid_argument("robot model: custom numeric '" + name + "' missing or not of size " +
-                                std::to_string(expected_size));
+    throw std::invalid_argument("robot model: custom numeric '" + name +
+                                "' missing or not of size " + std::to_string(expected_size));
   }
   return std::vector<double>(m->numeric_data + m->numeric_adr[id],
                              m->numeric_data + m->numeric_adr[id] + expected_size);
@@ -180,10 +179,10 @@ void World::ReadConfig() {
     // The label geom must be printed at true scale: its face is the label.
     if (std::abs(2000.0 * model_->geom_size[3 * geom] - side_mm) > 0.1 ||
         std::abs(2000.0 * model_->geom_size[3 * geom + 1] - side_mm) > 0.1) {
-      throw std::invalid_argument("mark on '" + info.object_body + "': label geom side " +
-                                  std::to_string(2000.0 * model_->geom_size[3 * geom]) +
-                                  " mm differs from diameter + 2 margin = " +
-                                  std::to_string(side_mm) + " mm");
+      throw std::invalid_argument(
+          "mark on '" + info.object_body + "': label geom side " +
+          std::to_string(2000.0 * model_->geom_size[3 * geom]) +
+          " mm differs from diameter + 2 margin = " + std::to_string(side_mm) + " mm");
     }
     const int w = m->tex_width[tex], h = m->tex_height[tex];
     VSGRASP_THROW_UNLESS(w == h && m->tex_type[tex] == mjTEXTURE_2D);
@@ -236,13 +235,14 @@ void World::ApplyControls() {
   const double yaw_inertia = d->qM[m->dof_Madr[base_yaw_dof_]];
   const double tau = config_.base_tau_s;
   const double weight = robot_mass_kg_ * kGravity;
-  const double f_fwd = Clamp(mass * ((1.0 - slip_long_) * track_v_ - v_fwd) / tau,
-                             config_.base_track_mu * weight);
+  const double f_fwd =
+      Clamp(mass * ((1.0 - slip_long_) * track_v_ - v_fwd) / tau, config_.base_track_mu * weight);
   const double f_lat = Clamp(-mass * v_lat / tau, config_.base_lateral_mu * weight);
   // Turning torque limit: both tracks at their friction limit, at half the track
   // spacing (0.215 m in robot.xml) [assumed]; skid-steer turning needs it.
-  const double t_yaw = Clamp(yaw_inertia * ((1.0 - slip_yaw_) * track_w_ - d->qvel[base_yaw_dof_]) / tau,
-                             config_.base_track_mu * weight * 0.215);
+  const double t_yaw =
+      Clamp(yaw_inertia * ((1.0 - slip_yaw_) * track_w_ - d->qvel[base_yaw_dof_]) / tau,
+            config_.base_track_mu * weight * 0.215);
   d->qfrc_applied[base_x_dof_] = c * f_fwd - s * f_lat;
   d->qfrc_applied[base_y_dof_] = s * f_fwd + c * f_lat;
   d->qfrc_applied[base_yaw_dof_] = t_yaw;
@@ -261,8 +261,9 @@ void World::ApplyControls() {
   // commanded force: closing on an object therefore squeezes it with that force.
   const double width = GripperWidth();
   const double rate = GripperWidthRate();
-  const double f = config_.grip_kp * (grip_width_sp_ - width) + config_.grip_kd * (grip_rate_sp_ - rate) +
-                   d->qfrc_bias[finger_l_dof_] + d->qfrc_bias[finger_r_dof_];
+  const double f = config_.grip_kp * (grip_width_sp_ - width) +
+                   config_.grip_kd * (grip_rate_sp_ - rate) + d->qfrc_bias[finger_l_dof_] +
+                   d->qfrc_bias[finger_r_dof_];
   d->ctrl[finger_act_] = Clamp(f, grip_force_limit_);
 }
 
@@ -333,7 +334,8 @@ Transform World::world_T_base_cm() const {
 
 Transform World::world_T_ee_cm() const {
   UpdatePoses();
-  return MakeTransformCm(data_->site_xpos + 3 * ee_site_, RowMajor3(data_->site_xmat + 9 * ee_site_));
+  return MakeTransformCm(data_->site_xpos + 3 * ee_site_,
+                         RowMajor3(data_->site_xmat + 9 * ee_site_));
 }
 
 Transform World::world_T_cam_cm() const {
@@ -355,7 +357,8 @@ JointVector World::GeneralizedJoints() const {
   JointVector q;
   const double theta1 = std::atan2(base.y_m, base.x_m);
   q << theta1, std::hypot(base.x_m, base.y_m) * kMToCm,
-      WrapAngle(base.yaw_rad + ArmPosition(0) - theta1), ArmPosition(1), ArmPosition(2), ArmPosition(3);
+      WrapAngle(base.yaw_rad + ArmPosition(0) - theta1), ArmPosition(1), ArmPosition(2),
+      ArmPosition(3);
   return q;
 }
 
@@ -393,8 +396,13 @@ void World::SetBodyPose(const std::string& free_body, const Eigen::Vector3d& p_m
   VSGRASP_THROW_UNLESS(j >= 0 && model_->jnt_type[j] == mjJNT_FREE);
   mjtNum* qpos = data_->qpos + model_->jnt_qposadr[j];
   const Eigen::Quaterniond qn = q.normalized();
-  qpos[0] = p_m.x(); qpos[1] = p_m.y(); qpos[2] = p_m.z();
-  qpos[3] = qn.w(); qpos[4] = qn.x(); qpos[5] = qn.y(); qpos[6] = qn.z();
+  qpos[0] = p_m.x();
+  qpos[1] = p_m.y();
+  qpos[2] = p_m.z();
+  qpos[3] = qn.w();
+  qpos[4] = qn.x();
+  qpos[5] = qn.y();
+  qpos[6] = qn.z();
   std::fill(data_->qvel + model_->jnt_dofadr[j], data_->qvel + model_->jnt_dofadr[j] + 6, 0.0);
   Forward();
 }
@@ -407,7 +415,8 @@ void World::Forward() {
 std::vector<std::string> World::FreeBodies() const {
   std::vector<std::string> out;
   for (int j = 0; j < model_->njnt; ++j) {
-    if (model_->jnt_type[j] == mjJNT_FREE) out.push_back(mj_id2name(model_, mjOBJ_BODY, model_->jnt_bodyid[j]));
+    if (model_->jnt_type[j] == mjJNT_FREE)
+      out.push_back(mj_id2name(model_, mjOBJ_BODY, model_->jnt_bodyid[j]));
   }
   return out;
 }
@@ -446,7 +455,8 @@ int World::BaseBumperContacts() const {
   // robot.xml), so this per-step check needs no pose update.
   const BasePose2d pose = BasePose();
   Transform world_T_base = Transform::Identity();
-  world_T_base.linear() = Eigen::AngleAxisd(pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  world_T_base.linear() =
+      Eigen::AngleAxisd(pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   world_T_base.translation() = Eigen::Vector3d(pose.x_m, pose.y_m, 0.0) * kMToCm;
   const Transform base_T_world = world_T_base.inverse();
   int bits = 0;
@@ -458,7 +468,8 @@ int World::BaseBumperContacts() const {
     const int other = on_base1 ? c.geom2 : c.geom1;
     if (other == floor) continue;
     // Robot geoms never collide with each other (robot.xml), so the other is the world's.
-    const Eigen::Vector3d p = base_T_world * (100.0 * Eigen::Vector3d(c.pos[0], c.pos[1], c.pos[2]));
+    const Eigen::Vector3d p =
+        base_T_world * (100.0 * Eigen::Vector3d(c.pos[0], c.pos[1], c.pos[2]));
     bits |= p.x() >= 0.0 ? 1 : 2;
   }
   return bits;
@@ -471,9 +482,10 @@ Transform World::world_T_mark_cm(const std::string& body) const {
     const int g = mj_name2id(model_, mjOBJ_GEOM, mark.label_geom.c_str());
     // The face the texture is on is the geom's +z face, half its thickness out.
     const Eigen::Matrix3d R = RowMajor3(data_->geom_xmat + 9 * g);
-    const Eigen::Vector3d face_m = Eigen::Vector3d(data_->geom_xpos[3 * g], data_->geom_xpos[3 * g + 1],
-                                                   data_->geom_xpos[3 * g + 2]) +
-                                   R.col(2) * model_->geom_size[3 * g + 2];
+    const Eigen::Vector3d face_m =
+        Eigen::Vector3d(data_->geom_xpos[3 * g], data_->geom_xpos[3 * g + 1],
+                        data_->geom_xpos[3 * g + 2]) +
+        R.col(2) * model_->geom_size[3 * g + 2];
     Transform T = Transform::Identity();
     T.linear() = R * RotX(M_PI);
     T.translation() = 100.0 * face_m;
@@ -488,15 +500,25 @@ Transform World::world_T_object_bottom_cm(const std::string& body) const {
   if (g < 0) return T;
   double half_height_m = 0;
   switch (model_->geom_type[g]) {
-    case mjGEOM_SPHERE: half_height_m = model_->geom_size[3 * g]; break;
-    case mjGEOM_CYLINDER: case mjGEOM_CAPSULE: half_height_m = model_->geom_size[3 * g + 1]; break;
-    case mjGEOM_BOX: half_height_m = model_->geom_size[3 * g + 2]; break;
-    default: break;
+    case mjGEOM_SPHERE:
+      half_height_m = model_->geom_size[3 * g];
+      break;
+    case mjGEOM_CYLINDER:
+    case mjGEOM_CAPSULE:
+      half_height_m = model_->geom_size[3 * g + 1];
+      break;
+    case mjGEOM_BOX:
+      half_height_m = model_->geom_size[3 * g + 2];
+      break;
+    default:
+      break;
   }
   // The geom may sit off the body origin (pos in its body); the bottom face centre is
   // the geom centre minus half its height along the body's z.
-  const Eigen::Vector3d geom_in_body(model_->geom_pos[3 * g], model_->geom_pos[3 * g + 1], model_->geom_pos[3 * g + 2]);
-  T.translation() += T.linear() * (100.0 * geom_in_body - Eigen::Vector3d(0, 0, 100.0 * half_height_m));
+  const Eigen::Vector3d geom_in_body(model_->geom_pos[3 * g], model_->geom_pos[3 * g + 1],
+                                     model_->geom_pos[3 * g + 2]);
+  T.translation() +=
+      T.linear() * (100.0 * geom_in_body - Eigen::Vector3d(0, 0, 100.0 * half_height_m));
   return T;
 }
 

@@ -25,13 +25,13 @@
 // Units: SI inside (MuJoCo's); functions returning vsgrasp::Transform give cm, as
 // the math core expects, and say so in their names.
 
+#include <mujoco/mujoco.h>
+
 #include <array>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "common/math/kinematics.h"
 #include "common/math/rotation.h"
@@ -66,8 +66,8 @@ struct MarkInfo {
   std::string payload_text;
   double diameter_mm = 0;
   double margin_mm = 0;
-  std::string label_geom;    // the geom that shows it, e.g. "cup_label"
-  std::string object_body;   // the body it is stuck on, e.g. "cup"
+  std::string label_geom;   // the geom that shows it, e.g. "cup_label"
+  std::string object_body;  // the body it is stuck on, e.g. "cup"
 };
 
 class World {
@@ -90,8 +90,14 @@ class World {
   mjModel* mutable_model() { return model_; }
   /// The state, with the poses (bodies, geoms, sites, cameras) of its joint values:
   /// Step() leaves them to be computed here, on the first read (see UpdatePoses).
-  mjData* data() { UpdatePoses(); return data_; }
-  const mjData* data() const { UpdatePoses(); return data_; }
+  mjData* data() {
+    UpdatePoses();
+    return data_;
+  }
+  const mjData* data() const {
+    UpdatePoses();
+    return data_;
+  }
   const RobotConfig& config() const { return config_; }
   const std::vector<MarkInfo>& marks() const { return marks_; }
 
@@ -126,7 +132,7 @@ class World {
   double ArmVelocity(int i) const;
   /// Joint torque the servo applied in the last step (Nm).
   double ArmTorque(int i) const;
-  double GripperWidth() const;      // total opening between the pads (m)
+  double GripperWidth() const;  // total opening between the pads (m)
   double GripperWidthRate() const;
   /// Gripping force (N) from the pads' contacts: half the sum of their normal forces
   /// (with both jaws pressing one object, the force each jaw exerts).

@@ -21,25 +21,24 @@ namespace vsgrasp {
 namespace internal {
 
 [[noreturn]] inline void DemandFailed(const char* cond, const char* file, int line) {
-  std::fprintf(stderr, "vsgrasp: internal error: condition '%s' failed at %s:%d\n",
-               cond, file, line);
+  std::fprintf(stderr, "vsgrasp: internal error: condition '%s' failed at %s:%d\n", cond, file,
+               line);
   std::abort();
 }
 
 [[noreturn]] inline void ThrowUnlessFailed(const char* cond, const char* func) {
-  throw std::invalid_argument(std::string(func) + ": condition '" + cond +
-                              "' is not met");
+  throw std::invalid_argument(std::string(func) + ": condition '" + cond + "' is not met");
 }
 
 }  // namespace internal
 }  // namespace vsgrasp
 
-#define VSGRASP_DEMAND(cond)                                                 \
-  do {                                                                       \
+#define VSGRASP_DEMAND(cond)                                                   \
+  do {                                                                         \
     if (!(cond)) ::vsgrasp::internal::DemandFailed(#cond, __FILE__, __LINE__); \
   } while (0)
 
-#define VSGRASP_THROW_UNLESS(cond)                                           \
-  do {                                                                       \
-    if (!(cond)) ::vsgrasp::internal::ThrowUnlessFailed(#cond, __func__);    \
+#define VSGRASP_THROW_UNLESS(cond)                                        \
+  do {                                                                    \
+    if (!(cond)) ::vsgrasp::internal::ThrowUnlessFailed(#cond, __func__); \
   } while (0)

@@ -1,25 +1,34 @@
 #include "common/handeye_opencv/handeye_opencv.h"
 
 #include <limits>
-#include <stdexcept>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <stdexcept>
 
 namespace vsgrasp {
 
 Transform SolveHandEyeOpenCv(const std::vector<HandEyePose>& poses, HandEyeMethod method) {
   cv::HandEyeCalibrationMethod cv_method;
   switch (method) {
-    case HandEyeMethod::kTsai: cv_method = cv::CALIB_HAND_EYE_TSAI; break;
-    case HandEyeMethod::kPark: cv_method = cv::CALIB_HAND_EYE_PARK; break;
-    case HandEyeMethod::kHoraud: cv_method = cv::CALIB_HAND_EYE_HORAUD; break;
-    case HandEyeMethod::kAndreff: cv_method = cv::CALIB_HAND_EYE_ANDREFF; break;
-    case HandEyeMethod::kDaniilidis: cv_method = cv::CALIB_HAND_EYE_DANIILIDIS; break;
+    case HandEyeMethod::kTsai:
+      cv_method = cv::CALIB_HAND_EYE_TSAI;
+      break;
+    case HandEyeMethod::kPark:
+      cv_method = cv::CALIB_HAND_EYE_PARK;
+      break;
+    case HandEyeMethod::kHoraud:
+      cv_method = cv::CALIB_HAND_EYE_HORAUD;
+      break;
+    case HandEyeMethod::kAndreff:
+      cv_method = cv::CALIB_HAND_EYE_ANDREFF;
+      break;
+    case HandEyeMethod::kDaniilidis:
+      cv_method = cv::CALIB_HAND_EYE_DANIILIDIS;
+      break;
     default:
-      throw std::invalid_argument(std::string("SolveHandEyeOpenCv: '") +
-                                  HandEyeMethodName(method) + "' is not an OpenCV method");
+      throw std::invalid_argument(std::string("SolveHandEyeOpenCv: '") + HandEyeMethodName(method) +
+                                  "' is not an OpenCV method");
   }
   ValidateHandEyePoses(poses);
   // OpenCV's names: gripper2base maps gripper coordinates to base = base_T_ee;
@@ -40,8 +49,8 @@ Transform SolveHandEyeOpenCv(const std::vector<HandEyePose>& poses, HandEyeMetho
   }
   cv::Mat R_cam2gripper, t_cam2gripper;
   try {
-    cv::calibrateHandEye(R_gripper2base, t_gripper2base, R_target2cam, t_target2cam,
-                         R_cam2gripper, t_cam2gripper, cv_method);
+    cv::calibrateHandEye(R_gripper2base, t_gripper2base, R_target2cam, t_target2cam, R_cam2gripper,
+                         t_cam2gripper, cv_method);
   } catch (const cv::Exception& e) {
     throw std::runtime_error(std::string("cv::calibrateHandEye (") + HandEyeMethodName(method) +
                              ") failed: " + e.what());

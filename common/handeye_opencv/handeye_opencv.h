@@ -16,8 +16,8 @@ namespace vsgrasp {
 
 /// Every method, in the order CalibrateHandEye reports them.
 inline constexpr std::array<HandEyeMethod, 7> kAllHandEyeMethods = {
-    HandEyeMethod::kKronecker, HandEyeMethod::kTsai,       HandEyeMethod::kPark,
-    HandEyeMethod::kHoraud,    HandEyeMethod::kAndreff,    HandEyeMethod::kDaniilidis,
+    HandEyeMethod::kKronecker, HandEyeMethod::kTsai,    HandEyeMethod::kPark,
+    HandEyeMethod::kHoraud,    HandEyeMethod::kAndreff, HandEyeMethod::kDaniilidis,
     HandEyeMethod::kRefined};
 
 /// One method's answer. A method that failed (OpenCV threw, or a non-finite

@@ -1,7 +1,6 @@
 #include "common/io/camera_file.h"
 
 #include <cmath>
-
 #include <opencv2/core/persistence.hpp>
 
 namespace vsgrasp {
@@ -51,8 +50,8 @@ CameraModel LoadCameraFile(const std::string& path) {
   K.convertTo(K, CV_64F);
   if (!AllFinite(K)) Fail(path, "camera_matrix has a non-finite entry");
   c.K = cv::Matx33d(K);
-  if (!(c.K(0, 0) > 0 && c.K(1, 1) > 0) || c.K(1, 0) != 0 || c.K(2, 0) != 0 ||
-      c.K(2, 1) != 0 || c.K(2, 2) != 1) {
+  if (!(c.K(0, 0) > 0 && c.K(1, 1) > 0) || c.K(1, 0) != 0 || c.K(2, 0) != 0 || c.K(2, 1) != 0 ||
+      c.K(2, 2) != 1) {
     Fail(path, "camera_matrix must be [fx s cx; 0 fy cy; 0 0 1] with fx, fy > 0");
   }
   if (dist.empty()) {

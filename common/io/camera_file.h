@@ -12,17 +12,16 @@
 // The reference camera of docs/method.md §5 is ReferenceCamera(); the simulator's
 // camera matches it exactly.
 
+#include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <opencv2/core.hpp>
 
 namespace vsgrasp {
 
 struct CameraModel {
-  int width = 0;    // pixels
+  int width = 0;  // pixels
   int height = 0;
-  cv::Matx33d K;    // pixels
+  cv::Matx33d K;                                      // pixels
   cv::Mat distortion = cv::Mat::zeros(1, 5, CV_64F);  // OpenCV order; 1xN, N in {0,4,5,8,12,14}
 };
 

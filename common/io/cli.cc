@@ -24,7 +24,8 @@ double ParseFiniteDouble(const std::string& text, const std::string& what) {
 
 int ParseRtPriority(const std::string& text) {
   const double p = ParseFiniteDouble(text, "--rt-priority");
-  if (p < 0 || p > 99 || p != std::floor(p)) throw CliError("--rt-priority must be a whole number in [0, 99]");
+  if (p < 0 || p > 99 || p != std::floor(p))
+    throw CliError("--rt-priority must be a whole number in [0, 99]");
   return static_cast<int>(p);
 }
 
@@ -46,9 +47,7 @@ nlohmann::json TransformToJson(const Transform& T) {
   }
   const Eigen::Vector3d rpy = RpyFromRotation(T.linear());
   const Eigen::Vector3d p = T.translation();
-  return {{"T", rows},
-          {"rpy", {rpy.x(), rpy.y(), rpy.z()}},
-          {"p", {p.x(), p.y(), p.z()}}};
+  return {{"T", rows}, {"rpy", {rpy.x(), rpy.y(), rpy.z()}}, {"p", {p.x(), p.y(), p.z()}}};
 }
 
 namespace {
@@ -84,8 +83,7 @@ Transform TransformFromJson(const nlohmann::json& value, const std::string& what
       }
     }
     const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
-    if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
-        R.determinant() < 0) {
+    if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0) {
       throw CliError(what + ".T: the rotation block is not a rotation matrix");
     }
     if ((M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {

@@ -4,10 +4,9 @@
 // and the JSON shape of a pose. Every user-input error throws CliError with a
 // one-line message; a tool's main() catches it, prints it and exits 2.
 
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "common/math/rotation.h"
 

@@ -1,15 +1,13 @@
 #include "common/io/image_message.h"
 
 #include <cstring>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace vsgrasp {
 
 bool ToImageMessage(const cv::Mat& image, int64_t capture_utime, int64_t seq,
-                    const std::string& camera_id, vsgrasp_lcm::image_t* msg,
-                    std::string* error) {
+                    const std::string& camera_id, vsgrasp_lcm::image_t* msg, std::string* error) {
   int8_t format;
   if (image.type() == CV_8UC3) {
     format = vsgrasp_lcm::image_t::FORMAT_BGR8;
@@ -65,8 +63,8 @@ bool FromImageMessage(const vsgrasp_lcm::image_t& msg, cv::Mat* bgr, std::string
     }
     if (decoded.cols != msg.width || decoded.rows != msg.height) {
       *error = "MJPEG decodes to " + std::to_string(decoded.cols) + "x" +
-               std::to_string(decoded.rows) + ", message says " + std::to_string(msg.width) +
-               "x" + std::to_string(msg.height);
+               std::to_string(decoded.rows) + ", message says " + std::to_string(msg.width) + "x" +
+               std::to_string(msg.height);
       return false;
     }
     *bgr = decoded;
@@ -102,9 +100,8 @@ bool FromImageMessage(const vsgrasp_lcm::image_t& msg, cv::Mat* bgr, std::string
   }
   const int64_t needed = static_cast<int64_t>(msg.stride) * (msg.height - 1) + row_bytes;
   if (static_cast<int64_t>(msg.size) < needed) {
-    *error = "data holds " + std::to_string(msg.size) + " bytes, " +
-             std::to_string(msg.width) + "x" + std::to_string(msg.height) + " needs " +
-             std::to_string(needed);
+    *error = "data holds " + std::to_string(msg.size) + " bytes, " + std::to_string(msg.width) +
+             "x" + std::to_string(msg.height) + " needs " + std::to_string(needed);
     return false;
   }
   const cv::Mat view(msg.height, msg.width, cv_type, const_cast<uint8_t*>(msg.data.data()),

@@ -4,9 +4,8 @@
 // validation of incoming messages: a consumer must survive a malformed image
 // (wrong size, bad stride, unknown format) with a clear error, never a crash.
 
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "vsgrasp_lcm/image_t.hpp"
 
@@ -20,8 +19,7 @@ inline constexpr int kMaxImageSide = 8192;
 /// so a publisher that reuses one message does not allocate per frame.
 /// Returns false (with *error set) for any other image type.
 bool ToImageMessage(const cv::Mat& image, int64_t capture_utime, int64_t seq,
-                    const std::string& camera_id, vsgrasp_lcm::image_t* msg,
-                    std::string* error);
+                    const std::string& camera_id, vsgrasp_lcm::image_t* msg, std::string* error);
 
 /// Decodes `msg` into an 8-bit BGR image (grey sources are expanded). Returns
 /// false with *error naming the problem for a malformed message: dimensions

@@ -16,7 +16,8 @@ namespace vsgrasp::settings {
 namespace {
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // A plain (unquoted) YAML scalar by YAML 1.2's core schema.
@@ -49,8 +50,7 @@ Tree PlainScalar(const std::string& s) {
   return s;
 }
 
-Tree FromYamlNode(const YAML::Node& node, const std::string& what,
-                            const std::string& path) {
+Tree FromYamlNode(const YAML::Node& node, const std::string& what, const std::string& path) {
   switch (node.Type()) {
     case YAML::NodeType::Null:
     case YAML::NodeType::Undefined:
@@ -69,7 +69,8 @@ Tree FromYamlNode(const YAML::Node& node, const std::string& what,
     case YAML::NodeType::Map: {
       Tree out = Tree::object();
       for (const auto& kv : node) {
-        if (!kv.first.IsScalar()) throw SettingsError(what + ": " + path + ": a key must be a name");
+        if (!kv.first.IsScalar())
+          throw SettingsError(what + ": " + path + ": a key must be a name");
         const std::string key = kv.first.Scalar();
         const std::string key_path = path.empty() ? key : path + "." + key;
         if (out.contains(key)) throw SettingsError(what + ": " + key_path + ": given twice");
@@ -117,8 +118,7 @@ std::string FlowText(const Tree& v) {
   return ScalarText(v);
 }
 
-void WriteMapping(const Tree& tree, const Tree& docs, int indent,
-                  std::ostringstream& out) {
+void WriteMapping(const Tree& tree, const Tree& docs, int indent, std::ostringstream& out) {
   const std::string pad(indent, ' ');
   for (auto it = tree.begin(); it != tree.end(); ++it) {
     const Tree* doc = docs.is_object() && docs.contains(it.key()) ? &docs[it.key()] : nullptr;
@@ -193,7 +193,8 @@ Tree LoadTree(const std::string& path) {
   if (EndsWith(path, ".yaml") || EndsWith(path, ".yml")) return TreeFromYaml(text, path);
   Tree tree;
   try {
-    tree = nlohmann::ordered_json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    tree = nlohmann::ordered_json::parse(text, nullptr, /*allow_exceptions=*/true,
+                                         /*ignore_comments=*/true);
   } catch (const Tree::parse_error& e) {
     throw SettingsError(path + ": " + e.what());
   }
@@ -201,8 +202,7 @@ Tree LoadTree(const std::string& path) {
   return tree;
 }
 
-std::string ToYaml(const Tree& tree, const Tree& docs,
-                   const std::string& title) {
+std::string ToYaml(const Tree& tree, const Tree& docs, const std::string& title) {
   std::ostringstream out;
   std::istringstream lines(title);
   for (std::string line; std::getline(lines, line);) out << "# " << line << "\n";

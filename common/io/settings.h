@@ -31,12 +31,11 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace vsgrasp::settings {
 
@@ -168,9 +167,7 @@ class SettingsTable {
   SettingsTable& Group(std::string key, SettingsTable<T> table, std::string doc) {
     Entry e{std::move(key), std::move(doc), "", {}, {}};
     e.section_docs = table.Docs();
-    e.read = [table](const Tree& v, T* out, const std::string& path) {
-      table.Read(v, out, path);
-    };
+    e.read = [table](const Tree& v, T* out, const std::string& path) { table.Read(v, out, path); };
     e.write = [table](const T& in) { return table.Write(in); };
     entries_.push_back(std::move(e));
     return *this;
@@ -181,10 +178,9 @@ class SettingsTable {
   /// the key path) for a bad value.
   SettingsTable& Custom(std::string key,
                         std::function<void(const Tree&, T*, const std::string&)> read,
-                        std::function<Tree(const T&)> write, std::string unit,
-                        std::string doc) {
-    entries_.push_back(Entry{std::move(key), std::move(doc), std::move(unit), std::move(read),
-                             std::move(write)});
+                        std::function<Tree(const T&)> write, std::string unit, std::string doc) {
+    entries_.push_back(
+        Entry{std::move(key), std::move(doc), std::move(unit), std::move(read), std::move(write)});
     return *this;
   }
 
@@ -310,7 +306,6 @@ void ReadFile(const std::string& path, const SettingsTable<T>& table, T* value) 
 /// YAML text of `tree` (as SettingsTable::Write gives it), each key preceded by
 /// its documentation from `docs` (SettingsTable::Docs) as a comment, under a
 /// header comment `title`. Reading the text back gives the same tree.
-std::string ToYaml(const Tree& tree, const Tree& docs,
-                   const std::string& title);
+std::string ToYaml(const Tree& tree, const Tree& docs, const std::string& title);
 
 }  // namespace vsgrasp::settings

@@ -1,18 +1,17 @@
 #include "common/mark/mark.h"
 
+#include <apriltag/apriltag.h>
+#include <apriltag/common/image_u8.h>
+#include <apriltag/tag36h11.h>
 #include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <stdexcept>
-
-#include <apriltag/apriltag.h>
-#include <apriltag/common/image_u8.h>
-#include <apriltag/tag36h11.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
+#include <stdexcept>
 
 namespace vsgrasp {
 namespace {
@@ -31,10 +30,14 @@ cv::Mat CropToDarkBoundingBox(const cv::Mat& dark) {
 
 const char* QrEcLevelName(QrEcLevel level) {
   switch (level) {
-    case QrEcLevel::kL: return "L";
-    case QrEcLevel::kM: return "M";
-    case QrEcLevel::kQ: return "Q";
-    case QrEcLevel::kH: return "H";
+    case QrEcLevel::kL:
+      return "L";
+    case QrEcLevel::kM:
+      return "M";
+    case QrEcLevel::kQ:
+      return "Q";
+    case QrEcLevel::kH:
+      return "H";
   }
   return "?";
 }
@@ -43,10 +46,18 @@ cv::Mat QrModules(const std::string& text, QrEcLevel level) {
   if (text.empty()) throw std::invalid_argument("QR payload text is empty");
   cv::QRCodeEncoder::Params params;
   switch (level) {
-    case QrEcLevel::kL: params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_L; break;
-    case QrEcLevel::kM: params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_M; break;
-    case QrEcLevel::kQ: params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_Q; break;
-    case QrEcLevel::kH: params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_H; break;
+    case QrEcLevel::kL:
+      params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_L;
+      break;
+    case QrEcLevel::kM:
+      params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_M;
+      break;
+    case QrEcLevel::kQ:
+      params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_Q;
+      break;
+    case QrEcLevel::kH:
+      params.correction_level = cv::QRCodeEncoder::CORRECT_LEVEL_H;
+      break;
   }
   params.mode = cv::QRCodeEncoder::MODE_BYTE;
   params.version = 0;  // smallest that fits
@@ -78,8 +89,8 @@ cv::Mat AprilTagModules(int id) {
   if (id < 0 || static_cast<std::uint32_t>(id) >= family->ncodes) {
     const std::uint32_t n = family->ncodes;
     tag36h11_destroy(family);
-    throw std::invalid_argument("AprilTag id " + std::to_string(id) +
-                                " is outside tag36h11 (0.." + std::to_string(n - 1) + ")");
+    throw std::invalid_argument("AprilTag id " + std::to_string(id) + " is outside tag36h11 (0.." +
+                                std::to_string(n - 1) + ")");
   }
   image_u8_t* im = apriltag_to_image(family, id);
   // tag36h11: total_width 10 = a 1-module white border around the 8-module black
@@ -159,13 +170,11 @@ std::string MarkToSvg(const MarkSpec& spec) {
                 "<path fill=\"rgb(%d,%d,%d)\" fill-rule=\"evenodd\" d=\""
                 "M %.4f %.4f A %.4f %.4f 0 1 0 %.4f %.4f A %.4f %.4f 0 1 0 %.4f %.4f Z "
                 "M %.4f %.4f A %.4f %.4f 0 1 0 %.4f %.4f A %.4f %.4f 0 1 0 %.4f %.4f Z\"/>\n",
-                kMarkRingSrgb[0], kMarkRingSrgb[1], kMarkRingSrgb[2],
-                c - s.outer_radius_mm, c, s.outer_radius_mm, s.outer_radius_mm,
-                c + s.outer_radius_mm, c, s.outer_radius_mm, s.outer_radius_mm,
-                c - s.outer_radius_mm, c,
-                c - s.inner_radius_mm, c, s.inner_radius_mm, s.inner_radius_mm,
-                c + s.inner_radius_mm, c, s.inner_radius_mm, s.inner_radius_mm,
-                c - s.inner_radius_mm, c);
+                kMarkRingSrgb[0], kMarkRingSrgb[1], kMarkRingSrgb[2], c - s.outer_radius_mm, c,
+                s.outer_radius_mm, s.outer_radius_mm, c + s.outer_radius_mm, c, s.outer_radius_mm,
+                s.outer_radius_mm, c - s.outer_radius_mm, c, c - s.inner_radius_mm, c,
+                s.inner_radius_mm, s.inner_radius_mm, c + s.inner_radius_mm, c, s.inner_radius_mm,
+                s.inner_radius_mm, c - s.inner_radius_mm, c);
   out += buf;
   // crispEdges: no anti-aliasing seams between adjacent module rectangles.
   out += "<g fill=\"#000000\" shape-rendering=\"crispEdges\">\n";
@@ -182,9 +191,7 @@ std::string MarkToSvg(const MarkSpec& spec) {
 cv::Matx33d MarkPlaneToRenderPixels(const MarkSpec& spec, double px_per_mm) {
   const double side_px = std::round(MarkLabelSideMm(spec) * px_per_mm);
   // Pixel centres at integers: u = x * ppm + side_px / 2 - 0.5.
-  return cv::Matx33d(px_per_mm, 0, side_px / 2.0 - 0.5,
-                     0, px_per_mm, side_px / 2.0 - 0.5,
-                     0, 0, 1);
+  return cv::Matx33d(px_per_mm, 0, side_px / 2.0 - 0.5, 0, px_per_mm, side_px / 2.0 - 0.5, 0, 0, 1);
 }
 
 cv::Mat RenderMark(const MarkSpec& spec, double px_per_mm, int supersample) {
@@ -252,8 +259,8 @@ void PutBigEndian32(std::uint32_t v, std::uint8_t* p) {
 }
 
 std::uint32_t GetBigEndian32(const std::uint8_t* p) {
-  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) |
-         (std::uint32_t(p[2]) << 8) | std::uint32_t(p[3]);
+  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) |
+         std::uint32_t(p[3]);
 }
 
 constexpr size_t kPngSignatureBytes = 8;

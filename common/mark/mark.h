@@ -14,10 +14,9 @@
 
 #include <array>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 namespace vsgrasp {
 
@@ -36,9 +35,9 @@ enum class MarkCode { kQr, kAprilTag36h11 };
 struct MarkSpec {
   double diameter_mm = 80.0;  // outer ring diameter D
   MarkCode code = MarkCode::kQr;
-  std::string payload_text;   // the QR's text (kQr)
+  std::string payload_text;            // the QR's text (kQr)
   QrEcLevel qr_level = QrEcLevel::kL;  // the QR's error correction (kQr)
-  int apriltag_id = 0;        // the tag36h11 id (kAprilTag36h11)
+  int apriltag_id = 0;                 // the tag36h11 id (kAprilTag36h11)
   /// White label border around the ring (mm); 0 = the label is the ring's square.
   double margin_mm = 0.0;
 };

@@ -1,7 +1,6 @@
 #include "common/mark/payload.h"
 
 #include <algorithm>
-
 #include <array>
 #include <cstdio>
 #include <stdexcept>
@@ -15,8 +14,7 @@ constexpr std::array<char, 6> kMaterialCodes = {'p', 'g', 'z', 'w', 's', 't'};
 constexpr std::array<const char*, 6> kMaterialNames = {"plastic", "glass", "paper",
                                                        "wood",    "metal", "textile"};
 constexpr std::array<char, 5> kForceCodes = {'H', 'L', 'M', 'S', 'T'};
-constexpr std::array<const char*, 5> kForceNames = {"huge", "large", "middle", "small",
-                                                    "tiny"};
+constexpr std::array<const char*, 5> kForceNames = {"huge", "large", "middle", "small", "tiny"};
 constexpr std::array<char, 3> kPositionCodes = {'u', 'm', 'b'};
 constexpr std::array<const char*, 3> kPositionNames = {"upper", "middle", "bottom"};
 constexpr std::array<char, 5> kOrientationCodes = {'a', 'f', 'b', 'l', 'r'};
@@ -56,9 +54,8 @@ bool ParseSize(std::string_view text, size_t at, const char* field, int* value,
                PayloadDecodeResult* failure) {
   const char a = text[at], b = text[at + 1];
   if (!IsDigit(a) || !IsDigit(b)) {
-    *failure = Fail(field, std::string("expected two digits (cm) at bytes ") +
-                               std::to_string(at) + "-" + std::to_string(at + 1) +
-                               ", got " + Show(a) + " " + Show(b));
+    *failure = Fail(field, std::string("expected two digits (cm) at bytes ") + std::to_string(at) +
+                               "-" + std::to_string(at + 1) + ", got " + Show(a) + " " + Show(b));
     return false;
   }
   *value = (a - '0') * 10 + (b - '0');
@@ -77,15 +74,18 @@ void ValidateForEncode(const Payload& p) {
   if (p.name.size() != 2 || !IsAsciiLetter(p.name[0]) || !IsAsciiLetter(p.name[1])) {
     ThrowField("name", "must be exactly two letters [A-Za-z], got \"" + p.name + "\"");
   }
-  if (!IsSerial(p.serial)) ThrowField("serial", "must be one of [1-9A-Za-z], got " + Show(p.serial));
+  if (!IsSerial(p.serial))
+    ThrowField("serial", "must be one of [1-9A-Za-z], got " + Show(p.serial));
   const std::pair<const char*, int> sizes[] = {
       {"length", p.length_cm}, {"width", p.width_cm}, {"height", p.height_cm}};
   for (const auto& [field, v] : sizes) {
     if (v < 1 || v > 99) ThrowField(field, "must be 1..99 cm, got " + std::to_string(v));
   }
-  if (static_cast<size_t>(p.material) >= kMaterialCodes.size()) ThrowField("material", "out of range");
+  if (static_cast<size_t>(p.material) >= kMaterialCodes.size())
+    ThrowField("material", "out of range");
   if (static_cast<size_t>(p.force) >= kForceCodes.size()) ThrowField("force", "out of range");
-  if (static_cast<size_t>(p.position) >= kPositionCodes.size()) ThrowField("position", "out of range");
+  if (static_cast<size_t>(p.position) >= kPositionCodes.size())
+    ThrowField("position", "out of range");
   if (static_cast<size_t>(p.orientation) >= kOrientationCodes.size()) {
     ThrowField("orientation", "out of range");
   }
@@ -93,13 +93,19 @@ void ValidateForEncode(const Payload& p) {
     ThrowField("diameter_mm", "must be 1..999 mm, got " + std::to_string(*p.diameter_mm));
   }
   if (p.diameter_mm && !p.unknown_extension.empty()) {
-    ThrowField("version", "a payload carries either a v1 diameter or an unknown extension, not both");
+    ThrowField("version",
+               "a payload carries either a v1 diameter or an unknown extension, not both");
   }
   if (!p.unknown_extension.empty()) {
-    const PayloadDecodeResult check = DecodePayload("Aa1" "01*01*01" "pHua" + p.unknown_extension);
+    const PayloadDecodeResult check = DecodePayload(
+        "Aa1"
+        "01*01*01"
+        "pHua" +
+        p.unknown_extension);
     if (!check.ok) ThrowField(check.field, check.error);
     if (check.payload.unknown_extension != p.unknown_extension) {
-      ThrowField("version", "unknown_extension must be of version 2 or later; use diameter_mm for v1");
+      ThrowField("version",
+                 "unknown_extension must be of version 2 or later; use diameter_mm for v1");
     }
   }
 }
@@ -127,9 +133,11 @@ PayloadDecodeResult DecodePayload(std::string_view text) {
   p.serial = text[2];
   PayloadDecodeResult failure;
   if (!ParseSize(text, 3, "length", &p.length_cm, &failure)) return failure;
-  if (text[5] != '*') return Fail("sizes", "byte 5 must be '*' between length and width, got " + Show(text[5]));
+  if (text[5] != '*')
+    return Fail("sizes", "byte 5 must be '*' between length and width, got " + Show(text[5]));
   if (!ParseSize(text, 6, "width", &p.width_cm, &failure)) return failure;
-  if (text[8] != '*') return Fail("sizes", "byte 8 must be '*' between width and height, got " + Show(text[8]));
+  if (text[8] != '*')
+    return Fail("sizes", "byte 8 must be '*' between width and height, got " + Show(text[8]));
   if (!ParseSize(text, 9, "height", &p.height_cm, &failure)) return failure;
   int i = IndexOf(kMaterialCodes, text[11]);
   if (i < 0) return Fail("material", "byte 11 must be one of p g z w s t, got " + Show(text[11]));
@@ -178,9 +186,9 @@ PayloadDecodeResult DecodePayload(std::string_view text) {
 std::string EncodeCanonicalPayload(const Payload& p) {
   ValidateForEncode(p);
   char buf[16];
-  std::snprintf(buf, sizeof(buf), "%c%c%c%02d*%02d*%02d%c%c%c%c", p.name[0], p.name[1],
-                p.serial, p.length_cm, p.width_cm, p.height_cm, MaterialCode(p.material),
-                ForceCode(p.force), PositionCode(p.position), OrientationCode(p.orientation));
+  std::snprintf(buf, sizeof(buf), "%c%c%c%02d*%02d*%02d%c%c%c%c", p.name[0], p.name[1], p.serial,
+                p.length_cm, p.width_cm, p.height_cm, MaterialCode(p.material), ForceCode(p.force),
+                PositionCode(p.position), OrientationCode(p.orientation));
   return std::string(buf, kCanonicalPayloadBytes);
 }
 

@@ -72,11 +72,11 @@ struct Payload {
 
 struct PayloadDecodeResult {
   bool ok = false;
-  Payload payload;      // valid when ok
-  std::string field;    // when !ok: the offending field ("name", "serial", "length",
-                        // "width", "height", "sizes", "material", "force", "position",
-                        // "orientation", "length_total", "version", "diameter_mm")
-  std::string error;    // when !ok: one-line reason, naming the field
+  Payload payload;    // valid when ok
+  std::string field;  // when !ok: the offending field ("name", "serial", "length",
+                      // "width", "height", "sizes", "material", "force", "position",
+                      // "orientation", "length_total", "version", "diameter_mm")
+  std::string error;  // when !ok: one-line reason, naming the field
 };
 
 /// Number of bytes of the canonical form.

@@ -12,10 +12,9 @@
 // Every payload must decode (DecodePayload); ids are unique and in 0..586.
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 namespace vsgrasp {
 

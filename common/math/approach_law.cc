@@ -1,10 +1,9 @@
 #include "common/math/approach_law.h"
 
-#include <algorithm>
-#include <cmath>
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
 
 #include "common/base/assert.h"
 
@@ -28,28 +27,35 @@ constexpr int kDriveColumn = 1;
 
 const char* ToString(ApproachStatus status) {
   switch (status) {
-    case ApproachStatus::kOk: return "ok";
-    case ApproachStatus::kBadDepth: return "bad_depth";
-    case ApproachStatus::kBadArea: return "bad_area";
-    case ApproachStatus::kBadFeature: return "bad_feature";
-    case ApproachStatus::kBadGains: return "bad_gains";
-    case ApproachStatus::kBadPose: return "bad_pose";
-    case ApproachStatus::kRankDeficient: return "rank_deficient";
-    case ApproachStatus::kNonFinite: return "non_finite";
+    case ApproachStatus::kOk:
+      return "ok";
+    case ApproachStatus::kBadDepth:
+      return "bad_depth";
+    case ApproachStatus::kBadArea:
+      return "bad_area";
+    case ApproachStatus::kBadFeature:
+      return "bad_feature";
+    case ApproachStatus::kBadGains:
+      return "bad_gains";
+    case ApproachStatus::kBadPose:
+      return "bad_pose";
+    case ApproachStatus::kRankDeficient:
+      return "rank_deficient";
+    case ApproachStatus::kNonFinite:
+      return "non_finite";
   }
   return "unknown";
 }
 
-ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm,
-                                      InteractionMatrix* L) {
+ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm, InteractionMatrix* L) {
   VSGRASP_DEMAND(L != nullptr);
   if (!Finite(x) || !Finite(y)) return ApproachStatus::kBadFeature;
   if (!Finite(depth_cm) || depth_cm <= 0.0) return ApproachStatus::kBadDepth;
   const double inv_z = 1.0 / depth_cm;
   InteractionMatrix M;
   // Row 1, column 5 is -(1 + x^2), not docs/method.md's -(1 + y^2): see the header.
-  M << -inv_z, 0.0, x * inv_z, x * y, -(1.0 + x * x), y,
-       0.0, -inv_z, y * inv_z, 1.0 + y * y, -x * y, -x;
+  M << -inv_z, 0.0, x * inv_z, x * y, -(1.0 + x * x), y, 0.0, -inv_z, y * inv_z, 1.0 + y * y,
+      -x * y, -x;
   if (!M.allFinite()) return ApproachStatus::kNonFinite;
   *L = M;
   return ApproachStatus::kOk;
@@ -65,9 +71,9 @@ TwistTransform TwistTransformCamFromEe(const Transform& ee_T_cam) {
   return X;
 }
 
-ApproachStatus FeatureJointJacobian(const Eigen::Vector2d& center_normalized,
-                                    double depth_cm, const JointVector& q,
-                                    const Transform& ee_T_cam, FeatureJacobian* L_cm) {
+ApproachStatus FeatureJointJacobian(const Eigen::Vector2d& center_normalized, double depth_cm,
+                                    const JointVector& q, const Transform& ee_T_cam,
+                                    FeatureJacobian* L_cm) {
   VSGRASP_DEMAND(L_cm != nullptr);
   if (!q.allFinite() || !FiniteTransform(ee_T_cam)) return ApproachStatus::kBadPose;
   InteractionMatrix L_point;
@@ -80,8 +86,8 @@ ApproachStatus FeatureJointJacobian(const Eigen::Vector2d& center_normalized,
   return ApproachStatus::kOk;
 }
 
-ApproachStatus EstimateDepthFromArea(double area, double desired_area,
-                                     double desired_depth_cm, double* depth_cm) {
+ApproachStatus EstimateDepthFromArea(double area, double desired_area, double desired_depth_cm,
+                                     double* depth_cm) {
   VSGRASP_DEMAND(depth_cm != nullptr);
   if (!Finite(area) || !Finite(desired_area) || area <= 0.0 || desired_area <= 0.0) {
     return ApproachStatus::kBadArea;
@@ -134,8 +140,7 @@ double ForwardSpeedCmPerS(const ApproachGains& g) {
 
 double CenteringRatePerS(const ApproachGains& g) { return g.lambda / g.time_unit_s; }
 
-ApproachCommand ComputeApproachLaw(const ApproachFeatures& current,
-                                   const ApproachFeatures& desired,
+ApproachCommand ComputeApproachLaw(const ApproachFeatures& current, const ApproachFeatures& desired,
                                    const JointVector& q, const Transform& ee_T_cam,
                                    const ApproachGains& gains) {
   ApproachCommand out;
@@ -199,8 +204,8 @@ UnicycleApproachCommand ComputeUnicycleApproach(const ApproachFeatures& current,
                                                 const Transform& ee_T_cam,
                                                 const ApproachGains& gains) {
   UnicycleApproachCommand out;
-  out.law = ComputeApproachLaw(current, desired, ApproachJointVector(arm_joints_rad),
-                               ee_T_cam, gains);
+  out.law =
+      ComputeApproachLaw(current, desired, ApproachJointVector(arm_joints_rad), ee_T_cam, gains);
   if (out.law.status != ApproachStatus::kOk) return out;
   // With the base joints re-zeroed at the robot's pose, theta1 is the yaw about
   // the robot's own vertical axis and d2 the drive along its heading (header).

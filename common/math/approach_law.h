@@ -60,8 +60,7 @@ const char* ToString(ApproachStatus status);
 /// entry wrong wherever x^2 != y^2.
 /// Returns kBadDepth (and leaves *L untouched) for Z not finite or <= 0,
 /// kBadFeature for non-finite x, y.
-ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm,
-                                      InteractionMatrix* L);
+ApproachStatus PointInteractionMatrix(double x, double y, double depth_cm, InteractionMatrix* L);
 
 /// cam_X_ee: maps the twist of {E} expressed in {E} to the twist of the rigidly
 /// attached camera {c} expressed in {c}, given ee_T_cam = [R t] (the hand-eye
@@ -79,15 +78,15 @@ TwistTransform TwistTransformCamFromEe(const Transform& ee_T_cam);
 /// the normalized image centre per joint rate, for a point static in the world
 /// (the base frame {0} of the generalized chain). Statuses as
 /// PointInteractionMatrix, plus kBadPose for non-finite q or ee_T_cam.
-ApproachStatus FeatureJointJacobian(const Eigen::Vector2d& center_normalized,
-                                    double depth_cm, const JointVector& q,
-                                    const Transform& ee_T_cam, FeatureJacobian* L_cm);
+ApproachStatus FeatureJointJacobian(const Eigen::Vector2d& center_normalized, double depth_cm,
+                                    const JointVector& q, const Transform& ee_T_cam,
+                                    FeatureJacobian* L_cm);
 
 /// docs/method.md §4.1's depth estimate from the area ratio, for a planar mark whose
 /// image area scales as 1/Z^2: Z_hat = Z* sqrt(m00* / m00). Returns kBadArea
 /// unless both areas are finite and > 0, kBadDepth unless Z* is finite and > 0.
-ApproachStatus EstimateDepthFromArea(double area, double desired_area,
-                                     double desired_depth_cm, double* depth_cm);
+ApproachStatus EstimateDepthFromArea(double area, double desired_area, double desired_depth_cm,
+                                     double* depth_cm);
 
 /// pinv(A) = A^T (A A^T)^-1 for a 2x4 A of full row rank, allocation-free.
 /// Hand-written because the 2x2 Gram matrix gives both the inverse and the rank
@@ -179,8 +178,7 @@ struct ApproachCommand {
 /// compares like with like.
 /// As in docs/method.md, e2 > 0 (mark larger than alpha m00*) makes qdot_d2 negative
 /// (drive back); callers stop the approach as soon as switch_to_grasp is set.
-ApproachCommand ComputeApproachLaw(const ApproachFeatures& current,
-                                   const ApproachFeatures& desired,
+ApproachCommand ComputeApproachLaw(const ApproachFeatures& current, const ApproachFeatures& desired,
                                    const JointVector& q, const Transform& ee_T_cam,
                                    const ApproachGains& gains);
 

@@ -1,12 +1,11 @@
 #include "common/math/handeye.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-
-#include <Eigen/Dense>
 #include <unsupported/Eigen/KroneckerProduct>
 #include <unsupported/Eigen/LevenbergMarquardt>
 
@@ -41,8 +40,7 @@ void ValidateTransform(const Transform& T, const std::string& what) {
     throw std::invalid_argument(what + " is not finite");
   }
   const Eigen::Matrix3d R = T.linear();
-  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
-      R.determinant() < 0.0) {
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0) {
     throw std::invalid_argument(what + ": the rotation block is not a rotation matrix");
   }
   if ((T.matrix().row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
@@ -76,11 +74,10 @@ void PoseResiduals(const std::vector<HandEyePose>& poses, const Transform& ee_T_
   for (size_t i = 0; i < poses.size(); ++i) {
     const Transform predicted = cam_T_ee * poses[i].base_T_ee.inverse() * base_T_target;
     const Transform& measured = poses[i].cam_T_target;
-    residuals->segment<3>(6 * i) =
-        RotationLog(predicted.linear() * measured.linear().transpose()) /
-        options.camera_rotation_sigma_rad;
-    residuals->segment<3>(6 * i + 3) = (predicted.translation() - measured.translation()) /
-                                       options.camera_translation_sigma_cm;
+    residuals->segment<3>(6 * i) = RotationLog(predicted.linear() * measured.linear().transpose()) /
+                                   options.camera_rotation_sigma_rad;
+    residuals->segment<3>(6 * i + 3) =
+        (predicted.translation() - measured.translation()) / options.camera_translation_sigma_cm;
   }
 }
 
@@ -100,8 +97,8 @@ Eigen::Matrix3d InverseLeftJacobian(const Eigen::Vector3d& w) {
   const double theta = w.norm();
   const Eigen::Matrix3d W = Skew(w);
   if (theta < 1e-5) return Eigen::Matrix3d::Identity() - 0.5 * W + W * W / 12.0;
-  const double c = 1.0 / (theta * theta) -
-                   (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  const double c =
+      1.0 / (theta * theta) - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
   return Eigen::Matrix3d::Identity() - 0.5 * W + c * W * W;
 }
 
@@ -190,13 +187,20 @@ void ValidateHandEyeOptions(const HandEyeOptions& options) {
 
 const char* HandEyeMethodName(HandEyeMethod method) {
   switch (method) {
-    case HandEyeMethod::kKronecker: return "kronecker";
-    case HandEyeMethod::kTsai: return "tsai";
-    case HandEyeMethod::kPark: return "park";
-    case HandEyeMethod::kHoraud: return "horaud";
-    case HandEyeMethod::kAndreff: return "andreff";
-    case HandEyeMethod::kDaniilidis: return "daniilidis";
-    case HandEyeMethod::kRefined: return "refined";
+    case HandEyeMethod::kKronecker:
+      return "kronecker";
+    case HandEyeMethod::kTsai:
+      return "tsai";
+    case HandEyeMethod::kPark:
+      return "park";
+    case HandEyeMethod::kHoraud:
+      return "horaud";
+    case HandEyeMethod::kAndreff:
+      return "andreff";
+    case HandEyeMethod::kDaniilidis:
+      return "daniilidis";
+    case HandEyeMethod::kRefined:
+      return "refined";
   }
   return "unknown";
 }
@@ -252,8 +256,8 @@ void ValidateHandEyePoses(const std::vector<HandEyePose>& poses) {
   if (largest_separation < kHandEyeMinAxisSeparationRad) {
     throw std::invalid_argument(
         "hand-eye calibration: the rotation axes of all arm motions are parallel (largest "
-        "separation " + Degrees(largest_separation) + ", need " +
-        Degrees(kHandEyeMinAxisSeparationRad) +
+        "separation " +
+        Degrees(largest_separation) + ", need " + Degrees(kHandEyeMinAxisSeparationRad) +
         "), so the camera offset along that axis is unobservable; rotate the arm about at "
         "least two different axes");
   }
@@ -293,8 +297,7 @@ Transform SolveHandEyeKronecker(const std::vector<HandEyePose>& poses) {
   // Rotation: stacked blocks, right singular vector of the smallest singular value.
   Eigen::MatrixXd H(9 * n, 9);
   for (Eigen::Index i = 0; i < n; ++i) {
-    H.block<9, 9>(9 * i, 0) =
-        HandEyeKroneckerBlock(motions[i].A.linear(), motions[i].B.linear());
+    H.block<9, 9>(9 * i, 0) = HandEyeKroneckerBlock(motions[i].A.linear(), motions[i].B.linear());
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(H, Eigen::ComputeThinV);
   const Vector9d v = svd.matrixV().col(8);  // singular values are sorted decreasing

@@ -24,11 +24,10 @@
 // Not a per-cycle function: it allocates and may throw std::invalid_argument for
 // bad input (too few poses, parallel rotation axes, non-finite or non-rigid poses).
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "common/math/rotation.h"
 
@@ -111,8 +110,7 @@ Transform SolveHandEyeKronecker(const std::vector<HandEyePose>& poses);
 /// independent Gaussian noise. Writes the estimated Y to `base_T_target` if given.
 /// Throws std::runtime_error if the optimizer returns a non-finite answer.
 Transform RefineHandEye(const std::vector<HandEyePose>& poses, const Transform& initial_ee_T_cam,
-                        const HandEyeOptions& options = {},
-                        Transform* base_T_target = nullptr);
+                        const HandEyeOptions& options = {}, Transform* base_T_target = nullptr);
 
 /// The refinement's cost (sum of squared weighted residuals) of `ee_T_cam`, with
 /// base_T_target fitted to it in closed form (rotation: chordal mean projected onto

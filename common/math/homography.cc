@@ -1,13 +1,12 @@
 #include "common/math/homography.h"
 
+#include <Eigen/Jacobi>
+#include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
-
-#include <Eigen/Jacobi>
-#include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include "common/base/assert.h"
 
@@ -145,8 +144,7 @@ double SingularValueRatio(const Eigen::Matrix3d& M) {
 }
 
 template <typename Use>
-HomographyEstimate DltImpl(const ImagePoints& points1, const ImagePoints& points2,
-                           Use use) {
+HomographyEstimate DltImpl(const ImagePoints& points1, const ImagePoints& points2, Use use) {
   VSGRASP_DEMAND(points1.cols() == points2.cols());
   HomographyEstimate out;
   int count = 0;
@@ -181,8 +179,7 @@ HomographyEstimate DltImpl(const ImagePoints& points1, const ImagePoints& points
     row << x, y, 1, 0, 0, 0, -u * x, -u * y, -u;
     accumulator.AddRow(row);
   }
-  const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> svd(accumulator.R(),
-                                                         Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> svd(accumulator.R(), Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
   // A second (near) null vector: a family of homographies fits, e.g. collinear
   // points, or 3 of 4 collinear in both images.
@@ -213,8 +210,8 @@ HomographyEstimate DltImpl(const ImagePoints& points1, const ImagePoints& points
 // this keeps a seed's results equal across standard libraries.
 Eigen::Index UniformIndex(std::mt19937_64& rng, Eigen::Index n) {
   const std::uint64_t range = static_cast<std::uint64_t>(n);
-  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
-                              std::numeric_limits<std::uint64_t>::max() % range;
+  const std::uint64_t limit =
+      std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % range;
   std::uint64_t r;
   do {
     r = rng();
@@ -222,8 +219,7 @@ Eigen::Index UniformIndex(std::mt19937_64& rng, Eigen::Index n) {
   return static_cast<Eigen::Index>(r % range);
 }
 
-double DoubleArea(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                  const Eigen::Vector2d& c) {
+double DoubleArea(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   const Eigen::Vector2d u = b - a, v = c - a;
   return u.x() * v.y() - u.y() * v.x();
 }
@@ -241,8 +237,7 @@ bool HasCollinearTriple(const Eigen::Vector2d p[4]) {
 // convex hull on the plane's image) maps to infinity, which a plane seen by a
 // camera cannot do; such samples come out singular and are skipped. An 8x8 LU is
 // several times cheaper than the SVD of the 9x9 system.
-bool MinimalHomography(const Eigen::Vector2d p[4], const Eigen::Vector2d q[4],
-                       Eigen::Matrix3d* H) {
+bool MinimalHomography(const Eigen::Vector2d p[4], const Eigen::Vector2d q[4], Eigen::Matrix3d* H) {
   Eigen::Matrix<double, 8, 8> A;
   Eigen::Matrix<double, 8, 1> b;
   for (int i = 0; i < 4; ++i) {
@@ -296,14 +291,13 @@ Score ScoreHomography(const Eigen::Matrix3d& H, const ImagePoints& points1,
   return score;
 }
 
-int Classify(const Eigen::Matrix3d& H, const ImagePoints& points1,
-             const ImagePoints& points2, double threshold_squared,
-             Eigen::Ref<InlierMask> mask) {
+int Classify(const Eigen::Matrix3d& H, const ImagePoints& points1, const ImagePoints& points2,
+             double threshold_squared, Eigen::Ref<InlierMask> mask) {
   const Eigen::Matrix3d H_inverse = H.inverse();
   int count = 0;
   for (Eigen::Index i = 0; i < points1.cols(); ++i) {
-    mask(i) = SquaredTransferError(H, H_inverse, points1.col(i), points2.col(i)) <=
-              threshold_squared;
+    mask(i) =
+        SquaredTransferError(H, H_inverse, points1.col(i), points2.col(i)) <= threshold_squared;
     count += mask(i) ? 1 : 0;
   }
   return count;
@@ -322,14 +316,22 @@ int RequiredIterations(double inlier_ratio, double confidence, int max_iteration
 
 const char* ToString(HomographyStatus status) {
   switch (status) {
-    case HomographyStatus::kOk: return "ok";
-    case HomographyStatus::kTooFewPoints: return "too few points";
-    case HomographyStatus::kNonFiniteInput: return "non-finite input";
-    case HomographyStatus::kDegenerateConfiguration: return "degenerate configuration";
-    case HomographyStatus::kNoConsensus: return "no consensus";
-    case HomographyStatus::kInvalidHomography: return "invalid homography";
-    case HomographyStatus::kUnobservablePlane: return "unobservable plane";
-    case HomographyStatus::kInvalidPlane: return "invalid plane";
+    case HomographyStatus::kOk:
+      return "ok";
+    case HomographyStatus::kTooFewPoints:
+      return "too few points";
+    case HomographyStatus::kNonFiniteInput:
+      return "non-finite input";
+    case HomographyStatus::kDegenerateConfiguration:
+      return "degenerate configuration";
+    case HomographyStatus::kNoConsensus:
+      return "no consensus";
+    case HomographyStatus::kInvalidHomography:
+      return "invalid homography";
+    case HomographyStatus::kUnobservablePlane:
+      return "unobservable plane";
+    case HomographyStatus::kInvalidPlane:
+      return "invalid plane";
   }
   return "unknown";
 }
@@ -353,8 +355,7 @@ double SymmetricTransferError(const Eigen::Matrix3d& H, const Eigen::Vector2d& p
   return std::sqrt(SquaredTransferError(H, H.inverse(), point1, point2));
 }
 
-RansacHomographyEstimate HomographyRansac(const ImagePoints& points1,
-                                          const ImagePoints& points2,
+RansacHomographyEstimate HomographyRansac(const ImagePoints& points1, const ImagePoints& points2,
                                           const RansacOptions& options,
                                           Eigen::Ref<InlierMask> inliers) {
   VSGRASP_DEMAND(points1.cols() == points2.cols());
@@ -413,8 +414,8 @@ RansacHomographyEstimate HomographyRansac(const ImagePoints& points1,
     if (score.cost < best.cost) {
       best = score;
       best_H = H;
-      required = RequiredIterations(static_cast<double>(score.inliers) / n,
-                                    options.confidence, options.max_iterations);
+      required = RequiredIterations(static_cast<double>(score.inliers) / n, options.confidence,
+                                    options.max_iterations);
     }
   }
   if (best.inliers == 0) {  // no hypothesis at all: every sample was degenerate
@@ -576,8 +577,8 @@ PlaneFromViewEstimate PlaneFromMetricHomography(const Eigen::Matrix3d& cam_H_mar
   return out;
 }
 
-PoseFromHomographyEstimate PoseFromHomographyAndPlane(
-    const Eigen::Matrix3d& cam_star_H_cam_prime, const Plane& plane_in_cam_prime) {
+PoseFromHomographyEstimate PoseFromHomographyAndPlane(const Eigen::Matrix3d& cam_star_H_cam_prime,
+                                                      const Plane& plane_in_cam_prime) {
   PoseFromHomographyEstimate out;
   if (!cam_star_H_cam_prime.allFinite() || !plane_in_cam_prime.normal.allFinite() ||
       !std::isfinite(plane_in_cam_prime.distance_cm)) {
@@ -591,8 +592,7 @@ PoseFromHomographyEstimate PoseFromHomographyAndPlane(
     return out;
   }
   const double h_norm = cam_star_H_cam_prime.norm();
-  if (!(h_norm > 0) ||
-      !(SingularValueRatio(cam_star_H_cam_prime / h_norm) > kRankTolerance)) {
+  if (!(h_norm > 0) || !(SingularValueRatio(cam_star_H_cam_prime / h_norm) > kRankTolerance)) {
     out.status = HomographyStatus::kInvalidHomography;
     return out;
   }
@@ -620,14 +620,12 @@ PoseFromHomographyEstimate PoseFromHomographyAndPlane(
   return out;
 }
 
-Transform CamPrimeTCamFromArmMotion(const Transform& base_T_ee,
-                                    const Transform& base_T_ee_prime,
+Transform CamPrimeTCamFromArmMotion(const Transform& base_T_ee, const Transform& base_T_ee_prime,
                                     const Transform& ee_T_cam) {
   return ee_T_cam.inverse() * base_T_ee_prime.inverse() * base_T_ee * ee_T_cam;
 }
 
-Transform BaseTEeStarFromCameraPose(const Transform& base_T_ee_prime,
-                                    const Transform& ee_T_cam,
+Transform BaseTEeStarFromCameraPose(const Transform& base_T_ee_prime, const Transform& ee_T_cam,
                                     const Transform& cam_star_T_cam_prime) {
   return base_T_ee_prime * ee_T_cam * cam_star_T_cam_prime.inverse() * ee_T_cam.inverse();
 }

@@ -28,9 +28,8 @@
 // coordinates (K^-1 applied). The DLT and RANSAC accept either normalized or pixel
 // coordinates; EuclideanHomographyFromPixelHomography converts.
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "common/math/rotation.h"
 
@@ -114,8 +113,7 @@ struct RansacHomographyEstimate {
 /// inliers. `inliers` must have one entry per correspondence; it receives the
 /// final inlier mask (all false unless status is kOk). Deterministic given
 /// options.seed.
-RansacHomographyEstimate HomographyRansac(const ImagePoints& points1,
-                                          const ImagePoints& points2,
+RansacHomographyEstimate HomographyRansac(const ImagePoints& points1, const ImagePoints& points2,
                                           const RansacOptions& options,
                                           Eigen::Ref<InlierMask> inliers);
 
@@ -184,8 +182,8 @@ struct PoseFromHomographyEstimate {
 /// docs/method.md §4.2 step 2. cam_star_H_cam_prime is the Euclidean homography from the
 /// image at {c'} to the desired image (any scale and sign), plane_in_cam_prime the
 /// plane from step 1.
-PoseFromHomographyEstimate PoseFromHomographyAndPlane(
-    const Eigen::Matrix3d& cam_star_H_cam_prime, const Plane& plane_in_cam_prime);
+PoseFromHomographyEstimate PoseFromHomographyAndPlane(const Eigen::Matrix3d& cam_star_H_cam_prime,
+                                                      const Plane& plane_in_cam_prime);
 
 /// R_k1 of docs/method.md §4.2 step 2: a rotation with R normal = e3 (normal must be
 /// non-zero; it is normalized). About k1 = normal x e3 by acos(normal^T e3), and
@@ -195,14 +193,12 @@ Eigen::Matrix3d RotationTakingNormalToZ(const Eigen::Vector3d& normal);
 /// c'T_c = (ET_c)^-1 (0T_E')^-1 0T_E ET_c (docs/method.md §4.2): the camera motion caused
 /// by moving the end-effector from base_T_ee ({E}, image at {c}) to
 /// base_T_ee_prime ({E'}, image at {c'}).
-Transform CamPrimeTCamFromArmMotion(const Transform& base_T_ee,
-                                    const Transform& base_T_ee_prime,
+Transform CamPrimeTCamFromArmMotion(const Transform& base_T_ee, const Transform& base_T_ee_prime,
                                     const Transform& ee_T_cam);
 
 /// 0T_E* = 0T_E' ET_c (c*T_c')^-1 (ET_c)^-1 (docs/method.md §4.2): the end-effector pose
 /// that puts the camera at the desired pose {c*}.
-Transform BaseTEeStarFromCameraPose(const Transform& base_T_ee_prime,
-                                    const Transform& ee_T_cam,
+Transform BaseTEeStarFromCameraPose(const Transform& base_T_ee_prime, const Transform& ee_T_cam,
                                     const Transform& cam_star_T_cam_prime);
 
 }  // namespace vsgrasp

@@ -1,12 +1,11 @@
 #include "common/math/kinematics.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
-
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
 
 namespace vsgrasp {
 namespace {
@@ -91,8 +90,7 @@ void ArmToEndEffector(const JointTrig& t, Eigen::Matrix3d* R, Eigen::Vector3d* p
       t.s5 * t.c6, t.c5, -t.s5 * t.s6,                                        //
       -t.s4 * c5c6 + t.c4 * t.s6, t.s4 * t.s5, t.s4 * c5s6 + t.c4 * t.c6;
   *p << -kA5 + kA5 * t.c4 - kDTool * t.c4 * c5s6 + kD5 * t.s4 + kDTool * t.s4 * t.c6,
-      -kDTool * t.s5 * t.s6,
-      -kA5 * t.s4 + kDTool * t.s4 * c5s6 + kD5 * t.c4 + kDTool * t.c4 * t.c6;
+      -kDTool * t.s5 * t.s6, -kA5 * t.s4 + kDTool * t.s4 * c5s6 + kD5 * t.c4 + kDTool * t.c4 * t.c6;
 }
 
 // Whether every joint lies in its half-open range (lower, upper]: the six
@@ -191,12 +189,23 @@ namespace {
 // results at zeros: for x = y = 0 the floor on mx below makes mn / mx = 0 and
 // z = 0, so the quadrant fixes return +-0 or +-pi from the signs alone, with no
 // test of its own (one would cost 7% of the IK's instructions).
-constexpr double kAtanSixteenths[17] = {
-    0.0,                 0.06241880999595735, 0.12435499454676144, 0.18534794999569476,
-    0.24497866312686414, 0.3028848683749714,  0.35877067027057225, 0.4124104415973873,
-    0.4636476090008061,  0.5123894603107377,  0.5585993153435624,  0.6022873461349642,
-    0.6435011087932844,  0.6823165548747481,  0.7188299996216245,  0.7531512809621944,
-    0.7853981633974483};
+constexpr double kAtanSixteenths[17] = {0.0,
+                                        0.06241880999595735,
+                                        0.12435499454676144,
+                                        0.18534794999569476,
+                                        0.24497866312686414,
+                                        0.3028848683749714,
+                                        0.35877067027057225,
+                                        0.4124104415973873,
+                                        0.4636476090008061,
+                                        0.5123894603107377,
+                                        0.5585993153435624,
+                                        0.6022873461349642,
+                                        0.6435011087932844,
+                                        0.6823165548747481,
+                                        0.7188299996216245,
+                                        0.7531512809621944,
+                                        0.7853981633974483};
 
 inline double Atan2Finite(double y, double x) {
   const double ax = std::abs(x), ay = std::abs(y);
@@ -237,8 +246,7 @@ inline double Atan2Fast(double y, double x) {
 // not build with -ffast-math or -march flags that enable it), so the results
 // equal Atan2Finite's bit for bit (tested).
 #if VSGRASP_KINEMATICS_VECTOR
-inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0,
-                            double* a1) {
+inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0, double* a1) {
   constexpr std::int64_t kSign = std::numeric_limits<std::int64_t>::min();  // the sign bit
   const V2 y = {y0, y1}, x = {x0, x1};
   // Selects as bit masks (comparisons give lanes of all ones or zeros).
@@ -267,8 +275,7 @@ inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* 
   *a1 = result[1];
 }
 #else
-inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0,
-                            double* a1) {
+inline void Atan2FinitePair(double y0, double x0, double y1, double x1, double* a0, double* a1) {
   *a0 = Atan2Finite(y0, x0);
   *a1 = Atan2Finite(y1, x1);
 }
@@ -326,8 +333,7 @@ std::array<Transform, 7> LinkToEndEffectorTransformsFromTrig(const JointTrig& t,
       -t.s6, 0, -t.c6,                    //
       t.s5 * t.c6, t.c5, -t.s5 * t.s6;
   link_T_ee[4] = MakeTransform(
-      R, Eigen::Vector3d(kA5 - kDTool * t.c5 * t.s6, -kD5 - kDTool * t.c6,
-                         -kDTool * t.s5 * t.s6));
+      R, Eigen::Vector3d(kA5 - kDTool * t.c5 * t.s6, -kD5 - kDTool * t.c6, -kDTool * t.s5 * t.s6));
 
   // 3T_E, shared with ForwardKinematics.
   Eigen::Matrix3d R3;
@@ -359,8 +365,8 @@ std::array<Transform, 7> LinkToEndEffectorTransformsFromTrig(const JointTrig& t,
   R0.row(0) = -t.s1 * R1.row(0) - t.c1 * R1.row(1);
   R0.row(1) = t.c1 * R1.row(0) - t.s1 * R1.row(1);
   R0.row(2) = R1.row(2);
-  link_T_ee[0] = MakeTransform(R0, Eigen::Vector3d(-t.s1 * p1.x() - t.c1 * p1.y(),
-                                                   t.c1 * p1.x() - t.s1 * p1.y(), p1.z()));
+  link_T_ee[0] = MakeTransform(
+      R0, Eigen::Vector3d(-t.s1 * p1.x() - t.c1 * p1.y(), t.c1 * p1.x() - t.s1 * p1.y(), p1.z()));
   return link_T_ee;
 }
 
@@ -576,8 +582,8 @@ IkSolutions InverseKinematics(const Transform& base_T_ee, const JointLimits& lim
 
       // docs/method.md's X = d2 c3, Y = d2 s3 (the base translation seen in frame 3 after
       // removing the arm's offset 3p_E); verified term by term against 3p_E.
-      const double X = c13 * p.x() + s13 * p.y() + kDTool * c4 * c5 * s6 -
-                       kDTool * s4 * c6 - kA5 * c4 - kD5 * s4 + kA5;
+      const double X = c13 * p.x() + s13 * p.y() + kDTool * c4 * c5 * s6 - kDTool * s4 * c6 -
+                       kA5 * c4 - kD5 * s4 + kA5;
       const double Y = -kDTool * s5 * s6 + s13 * p.x() - c13 * p.y();
       const double d2 = Norm2(X, Y);
       IkSolutionStatus status = w.status;
@@ -704,8 +710,7 @@ bool StartNumericIk(const Transform& base_T_ee, const JointVector& q_seed,
 
 }  // namespace
 
-NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
-                                         const JointVector& q_seed,
+NumericIkResult NumericInverseKinematics(const Transform& base_T_ee, const JointVector& q_seed,
                                          const NumericIkOptions& options) {
   NumericIkResult result;
   if (!StartNumericIk(base_T_ee, q_seed, &result)) return result;

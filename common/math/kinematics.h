@@ -7,10 +7,9 @@
 // Every function here is pure, allocation-free and safe to call every cycle.
 // None throws: inputs a user can get wrong (an unreachable pose) give a status.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "common/math/rotation.h"
 
@@ -203,8 +202,7 @@ struct NumericIkOptions {
 
 /// Damped least squares (Levenberg-Marquardt); statuses kConverged,
 /// kMaxIterations, kInvalidInput.
-NumericIkResult NumericInverseKinematics(const Transform& base_T_ee,
-                                         const JointVector& q_seed,
+NumericIkResult NumericInverseKinematics(const Transform& base_T_ee, const JointVector& q_seed,
                                          const NumericIkOptions& options = {});
 
 struct NewtonRaphsonOptions {

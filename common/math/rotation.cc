@@ -1,8 +1,7 @@
 #include "common/math/rotation.h"
 
-#include <cmath>
-
 #include <Eigen/SVD>
+#include <cmath>
 
 namespace vsgrasp {
 

@@ -33,7 +33,8 @@ inline Eigen::Isometry3d TransformFromPose(const vsgrasp_lcm::pose_t& p, double 
   if (!(q.norm() > 1e-9)) q = Eigen::Quaterniond::Identity();
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = units_per_m * Eigen::Vector3d(p.position_m[0], p.position_m[1], p.position_m[2]);
+  T.translation() =
+      units_per_m * Eigen::Vector3d(p.position_m[0], p.position_m[1], p.position_m[2]);
   return T;
 }
 

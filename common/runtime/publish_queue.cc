@@ -56,7 +56,8 @@ PublishQueue::PublishQueue(lcm::LCM* lcm, Options options)
   const size_t slots = static_cast<size_t>(mask_) + 1;
   ring_bytes_.resize(slots * static_cast<size_t>(slot_bytes_));
   ring_.resize(slots);
-  for (size_t i = 0; i < slots; ++i) ring_[i].data = ring_bytes_.data() + i * static_cast<size_t>(slot_bytes_);
+  for (size_t i = 0; i < slots; ++i)
+    ring_[i].data = ring_bytes_.data() + i * static_cast<size_t>(slot_bytes_);
 }
 
 PublishQueue::~PublishQueue() { Close(); }
@@ -132,8 +133,9 @@ void PublishQueue::Flush() {
 
 void PublishQueue::PublishSlot(const Slot& slot) {
   // The C call: lcm::LCM::publish takes the channel as a std::string.
-  const int r = lcm_publish(lcm_->getUnderlyingLCM(), channels_[static_cast<size_t>(slot.channel)].c_str(),
-                            slot.data, static_cast<unsigned>(slot.size));
+  const int r =
+      lcm_publish(lcm_->getUnderlyingLCM(), channels_[static_cast<size_t>(slot.channel)].c_str(),
+                  slot.data, static_cast<unsigned>(slot.size));
   published_.fetch_add(1, std::memory_order_relaxed);
   if (r != 0) failed_.fetch_add(1, std::memory_order_relaxed);
 }
@@ -224,7 +226,8 @@ PublishQueue::Counters PublishQueue::counters() const {
 }
 
 int PublishQueue::pending() const {
-  return static_cast<int>(head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire)) +
+  return static_cast<int>(head_.load(std::memory_order_acquire) -
+                          tail_.load(std::memory_order_acquire)) +
          held_count_;
 }
 

@@ -36,32 +36,32 @@
 
 #include <atomic>
 #include <cassert>
-#include <memory>
 #include <cstdint>
 #include <cstring>
+#include <lcm/lcm-cpp.hpp>
+#include <memory>
 #include <string>
 #include <vector>
-
-#include <lcm/lcm-cpp.hpp>
 
 namespace vsgrasp::runtime {
 
 class PublishQueue {
  public:
   struct Options {
-    int slots = 64;               ///< ring capacity, rounded up to a power of two
-    int slot_bytes = 4096;        ///< the largest encoded message, bytes
+    int slots = 64;         ///< ring capacity, rounded up to a power of two
+    int slot_bytes = 4096;  ///< the largest encoded message, bytes
     /// When not empty, the sender thread logs a full ring on stderr as
     /// "<log_name>: publish queue full: ...", at most once a second.
     std::string log_name;
   };
   struct Counters {
-    int64_t enqueued = 0;    ///< messages accepted by Publish
-    int64_t published = 0;   ///< messages the sender handed to LCM
-    int64_t failed = 0;      ///< of those, lcm_publish returned an error
-    int64_t held = 0;        ///< messages that found the ring full and waited in a held slot
-    int64_t superseded = 0;  ///< held messages replaced by a newer one on their channel (never sent)
-    int64_t too_large = 0;   ///< messages larger than slot_bytes or failing to encode (not sent)
+    int64_t enqueued = 0;   ///< messages accepted by Publish
+    int64_t published = 0;  ///< messages the sender handed to LCM
+    int64_t failed = 0;     ///< of those, lcm_publish returned an error
+    int64_t held = 0;       ///< messages that found the ring full and waited in a held slot
+    int64_t superseded =
+        0;                  ///< held messages replaced by a newer one on their channel (never sent)
+    int64_t too_large = 0;  ///< messages larger than slot_bytes or failing to encode (not sent)
   };
 
   /// Publishes on `lcm` (borrowed; only the sender thread uses it once Start ran,
@@ -153,7 +153,7 @@ class PublishQueue {
   }
 
   Slot* FreeRingSlot();
-  void Commit();       // publishes the slot FreeRingSlot returned, wakes the sender
+  void Commit();  // publishes the slot FreeRingSlot returned, wakes the sender
   void FlushHeld();
   void Wake();
   void SenderLoop();
@@ -168,8 +168,8 @@ class PublishQueue {
   std::vector<std::uint8_t> ring_bytes_;  // the ring's slots, one allocation
   std::vector<Slot> ring_;
   std::vector<std::unique_ptr<std::uint8_t[]>> held_bytes_;
-  std::vector<Slot> held_;         // one per channel, producer-only
-  std::vector<int> held_order_;    // channels held, oldest first (producer-only)
+  std::vector<Slot> held_;       // one per channel, producer-only
+  std::vector<int> held_order_;  // channels held, oldest first (producer-only)
   int held_count_ = 0;
   std::vector<std::string> channels_;
 

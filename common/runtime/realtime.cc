@@ -84,8 +84,9 @@ RealtimeStatus EnterRealtime(const RealtimeRequest& request) {
     s.threads_raised = RaiseThreadsToFifo(request.priority, &s.sched_errno);
   }
   if (s.sched_errno != 0) {
-    s.warnings.push_back(std::string("SCHED_FIFO not allowed (") + std::strerror(s.sched_errno) + "); " +
-                         (s.threads_raised > 0 ? "some threads at normal priority" : "running at normal priority"));
+    s.warnings.push_back(
+        std::string("SCHED_FIFO not allowed (") + std::strerror(s.sched_errno) + "); " +
+        (s.threads_raised > 0 ? "some threads at normal priority" : "running at normal priority"));
   }
   return s;
 }

@@ -19,8 +19,8 @@
 namespace vsgrasp::runtime {
 
 enum class MemoryLock : std::int8_t {
-  kNone,     ///< memory as it is
-  kAll,      ///< mlockall(MCL_CURRENT | MCL_FUTURE): every page mapped now or later, loaded at once
+  kNone,  ///< memory as it is
+  kAll,   ///< mlockall(MCL_CURRENT | MCL_FUTURE): every page mapped now or later, loaded at once
   /// ... | MCL_ONFAULT: each page locked when first touched, so the pages of the
   /// libraries a process maps but never reads (100 MB of libLLVM and Mesa in
   /// the simulator) stay unloaded.

@@ -108,7 +108,8 @@ bool ParseUdpmUrl(const std::string& url, in_addr* group, uint16_t* port_host) {
 }
 
 // The program: accept = keep the whole datagram, 0 = drop.
-std::vector<sock_filter> UdpmFilterProgram(const std::vector<std::string>& channels, int max_fragments) {
+std::vector<sock_filter> UdpmFilterProgram(const std::vector<std::string>& channels,
+                                           int max_fragments) {
   constexpr uint32_t kAccept = 0xffffffffu;
   // Each channel: its name and the terminating NUL compared in 4-, 2- and 1-byte
   // loads (BPF loads are big-endian, the order the bytes have in the datagram).
@@ -186,7 +187,8 @@ std::vector<int> UdpmReceiveSockets(const std::string& url) {
     if (end == entry->d_name || *end != '\0' || fd == dirfd(dir)) continue;
     int type = 0;
     socklen_t type_len = sizeof(type);
-    if (getsockopt(static_cast<int>(fd), SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 || type != SOCK_DGRAM) {
+    if (getsockopt(static_cast<int>(fd), SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 ||
+        type != SOCK_DGRAM) {
       continue;
     }
     sockaddr_in addr{};
@@ -197,7 +199,8 @@ std::vector<int> UdpmReceiveSockets(const std::string& url) {
     }
     // LCM binds it to the URL's port, on the group's address or (Debian's 1.3.4)
     // any address; its send socket has an ephemeral port.
-    const bool on_group = addr.sin_addr.s_addr == group.s_addr || addr.sin_addr.s_addr == htonl(INADDR_ANY);
+    const bool on_group =
+        addr.sin_addr.s_addr == group.s_addr || addr.sin_addr.s_addr == htonl(INADDR_ANY);
     if (on_group && ntohs(addr.sin_port) == port) found.push_back(static_cast<int>(fd));
   }
   closedir(dir);
@@ -218,7 +221,8 @@ std::string FilterUdpmReceive(const std::string& url, const std::vector<std::str
   for (int fd : UdpmReceiveSockets(url)) {
     if (std::find(not_these.begin(), not_these.end(), fd) == not_these.end()) found.push_back(fd);
   }
-  if (found.empty()) return "no LCM receive socket on " + url + " in this process (nothing subscribed yet?)";
+  if (found.empty())
+    return "no LCM receive socket on " + url + " in this process (nothing subscribed yet?)";
   if (found.size() > 1) return "more than one LCM receive socket on " + url + " in this process";
 
   sock_fprog prog{};
@@ -273,8 +277,8 @@ void HeartbeatPublisher::Tick(int64_t now_utime, bool force) {
 const vsgrasp_lcm::heartbeat_t* HeartbeatPublisher::Due(int64_t now_utime, bool force) {
   if (!force && now_utime < next_utime_) return nullptr;
   // Stay on the period grid, but never try to catch up a backlog.
-  next_utime_ = (now_utime - next_utime_ > period_us_) ? now_utime + period_us_
-                                                       : next_utime_ + period_us_;
+  next_utime_ =
+      (now_utime - next_utime_ > period_us_) ? now_utime + period_us_ : next_utime_ + period_us_;
   msg_.utime = now_utime;
   msg_.errors = errors_;
   msg_.seq = sent_++;

@@ -9,11 +9,10 @@
 // keeps it alive longer than the object.
 
 #include <cstdint>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <lcm/lcm-cpp.hpp>
 
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/sim_clock_t.hpp"

@@ -99,9 +99,8 @@ void ApproachPhase::Step(ControllerContext& ctx, Phases& phases, const Controlle
     cmd_out.ArmHold();
     return;
   }
-  if (!tracked.identified &&
-      tracked.last_m00_px >
-          config.undecoded_max_area_fraction * config.camera.width * config.camera.height) {
+  if (!tracked.identified && tracked.last_m00_px > config.undecoded_max_area_fraction *
+                                                       config.camera.width * config.camera.height) {
     ctx.Fail("ring approached to %.0f px^2 but its code never decoded as %c%c%c",
              tracked.last_m00_px, ctx.task.name[0], ctx.task.name[1], ctx.task.serial);
     return;
@@ -116,9 +115,9 @@ void ApproachPhase::Step(ControllerContext& ctx, Phases& phases, const Controlle
     gains.desired_depth_cm = RingDepthFromAreaCm(config.undecoded_diameter_mm,
                                                  tracked.desired_features.area, config.camera);
   } else {
-    gains.desired_depth_cm =
-        config.depth_guess_scale *
-        (config.depth_from_desired_grasp ? tracked.desired_depth_cm : config.gains.desired_depth_cm);
+    gains.desired_depth_cm = config.depth_guess_scale * (config.depth_from_desired_grasp
+                                                             ? tracked.desired_depth_cm
+                                                             : config.gains.desired_depth_cm);
   }
   const UnicycleApproachCommand cmd = ComputeUnicycleApproach(
       current, tracked.desired_features, ArmJoints(in), config.ee_T_cam, gains);

@@ -14,10 +14,9 @@
 // back to its joints at the grasp), kRelease (open; gripper_timeout_s).
 // deliver_timeout_s for the whole phase.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "controller/controller_context.h"
 

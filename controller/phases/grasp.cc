@@ -97,8 +97,7 @@ bool GraspPhase::PlanInsertion(ControllerContext& ctx, const ControllerInputs& i
   if (!(dist > std::abs(o.y()) + 1e-6)) return false;
   const double psi = std::atan2(D.y(), D.x()) - std::asin(o.y() / dist);  // relative to now
   const double drive_cm = std::cos(psi) * D.x() + std::sin(psi) * D.y() - o.x();
-  if (!(drive_cm > 0.0) || drive_cm > ctx.config.grasp.max_standoff_cm + 5.0 ||
-      std::abs(psi) > 0.5)
+  if (!(drive_cm > 0.0) || drive_cm > ctx.config.grasp.max_standoff_cm + 5.0 || std::abs(psi) > 0.5)
     return false;
   ctx.base_goal.Set(ctx.base_pose(), psi, drive_cm, 0.0);
   ctx.arm_target_rad = arm;

@@ -51,8 +51,10 @@ void LookPhase::Step(ControllerContext& ctx, Phases& phases, const ControllerInp
     return;
   }
   const bool first = state_.stage == Stage::kSettleFirst;
-  if (first) cmd.ArmHold();
-  else cmd.ArmRamp(ctx.arm_target_rad);
+  if (first)
+    cmd.ArmHold();
+  else
+    cmd.ArmRamp(ctx.arm_target_rad);
   if (!settled()) return;
   // Only a frame captured after the robot came to rest describes this pose.
   const std::int64_t not_before = state_.rest_since_utime;
@@ -111,7 +113,8 @@ bool LookPhase::PlanLookMove(ControllerContext& ctx) {
   // which a lowered finger can touch (the arm then never reaches its
   // target). Passes 2 and 3 allow it.
   for (int pass = 0; pass < 4; ++pass) {
-    const Eigen::Vector3d& delta = pass % 2 == 0 ? config.look_delta_rad : config.look_delta_alt_rad;
+    const Eigen::Vector3d& delta =
+        pass % 2 == 0 ? config.look_delta_rad : config.look_delta_alt_rad;
     for (double scale : {1.0, 0.5, 0.25}) {
       double best = 1e300;
       for (double sign : {1.0, -1.0}) {

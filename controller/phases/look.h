@@ -14,9 +14,8 @@
 // fewer than min_points identified points is taken again, snapshot_attempts
 // times; look_timeout_s -> FAILED.
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "controller/controller_context.h"
 #include "controller/snapshot.h"

@@ -44,10 +44,18 @@ void MovePhase::Step(ControllerContext& ctx, Phases& phases, const ControllerInp
     return;
   }
   switch (state_.stage) {
-    case Stage::kMotion: StepMotion(ctx, in); return;
-    case Stage::kBackOff: StepBackOff(ctx, in); return;
-    case Stage::kVerifySweep: StepVerifySweep(ctx, in); return;
-    case Stage::kVerifySettle: StepVerifySettle(ctx, phases, in); return;
+    case Stage::kMotion:
+      StepMotion(ctx, in);
+      return;
+    case Stage::kBackOff:
+      StepBackOff(ctx, in);
+      return;
+    case Stage::kVerifySweep:
+      StepVerifySweep(ctx, in);
+      return;
+    case Stage::kVerifySettle:
+      StepVerifySettle(ctx, phases, in);
+      return;
   }
 }
 
@@ -126,9 +134,8 @@ void MovePhase::StepVerifySettle(ControllerContext& ctx, Phases& phases,
   }
   Plane plane;
   if (!config.verify_plane_from_view || !PlaneFromSnapshot(ctx, snap, &plane)) {
-    const Transform odom_T_cam = snap.odom_T_base *
-                                 ForwardKinematics(ApproachJointVector(snap.arm_rad)) *
-                                 config.ee_T_cam;
+    const Transform odom_T_cam =
+        snap.odom_T_base * ForwardKinematics(ApproachJointVector(snap.arm_rad)) * config.ee_T_cam;
     plane = TransformPlane(odom_T_cam.inverse() * plan.odom_T_cam_prime, plan.plane_in_cam_prime);
   }
   Transform cam_star_T_cam;
@@ -151,8 +158,8 @@ void MovePhase::StepVerifySettle(ControllerContext& ctx, Phases& phases,
     plan.desired.style = before;
     char why[kReasonCapacity];
     std::memcpy(why, ctx.reason, sizeof(why));
-    ctx.Fail("camera %.1f cm, %.1f deg from c* and no correction reachable: %s",
-             plan.cam_error_cm, plan.cam_error_rad * 180.0 / M_PI, why);
+    ctx.Fail("camera %.1f cm, %.1f deg from c* and no correction reachable: %s", plan.cam_error_cm,
+             plan.cam_error_rad * 180.0 / M_PI, why);
     return;
   }
   if (plan.cam_error_cm > config.grasp_max_error_cm) {
@@ -174,11 +181,12 @@ void MovePhase::LookAround(ControllerContext& ctx, const ControllerInputs& in) {
   // more than the image's half width. Back off, then look around.
   const bool back_off = config.verify_backoff_cm > 0.0;
   if (state_.sweep_stop >= (back_off ? 1 : 0) + 2 * config.verify_sweep_steps) {
-    ctx.Fail("MOVE: the mark is not in view at the pre-grasp, nor backed off %.0f cm and turned "
-             "up to %.0f deg either way (odometry yaw scale %.3f)",
-             back_off ? config.verify_backoff_cm : 0.0,
-             config.verify_sweep_steps * config.verify_sweep_step_rad * 180.0 / M_PI,
-             ctx.odometry.corrector.yaw_scale());
+    ctx.Fail(
+        "MOVE: the mark is not in view at the pre-grasp, nor backed off %.0f cm and turned "
+        "up to %.0f deg either way (odometry yaw scale %.3f)",
+        back_off ? config.verify_backoff_cm : 0.0,
+        config.verify_sweep_steps * config.verify_sweep_step_rad * 180.0 / M_PI,
+        ctx.odometry.corrector.yaw_scale());
     return;
   }
   const PlanarPose& pose = ctx.base_pose();

@@ -48,12 +48,24 @@ void SearchPhase::EnterStage(ControllerContext& ctx, Stage stage) {
 
 void SearchPhase::Step(ControllerContext& ctx, Phases& phases, const ControllerInputs& in) {
   switch (state_.stage) {
-    case Stage::kPrepare: StepPrepare(ctx, in); return;
-    case Stage::kPosture: StepPosture(ctx, in); return;
-    case Stage::kSurvey: StepSurvey(ctx, in); return;
-    case Stage::kBackOff: StepBackOff(ctx, in); return;
-    case Stage::kReturn: StepReturn(ctx, in); return;
-    case Stage::kTurn: StepTurn(ctx, phases, in); return;
+    case Stage::kPrepare:
+      StepPrepare(ctx, in);
+      return;
+    case Stage::kPosture:
+      StepPosture(ctx, in);
+      return;
+    case Stage::kSurvey:
+      StepSurvey(ctx, in);
+      return;
+    case Stage::kBackOff:
+      StepBackOff(ctx, in);
+      return;
+    case Stage::kReturn:
+      StepReturn(ctx, in);
+      return;
+    case Stage::kTurn:
+      StepTurn(ctx, phases, in);
+      return;
   }
 }
 
@@ -158,8 +170,7 @@ void SearchPhase::StepReturn(ControllerContext& ctx, const ControllerInputs& in)
     SetSearchTurn(ctx, true);
     EnterStage(ctx, Stage::kTurn);
   } else if (ctx.clock.StageTime() > config.move_timeout_s) {
-    ctx.Fail("driving back to where SEARCH began did not finish in %.0f s",
-             config.move_timeout_s);
+    ctx.Fail("driving back to where SEARCH began did not finish in %.0f s", config.move_timeout_s);
   }
 }
 
@@ -327,14 +338,15 @@ void SearchPhase::StepSurvey(ControllerContext& ctx, const ControllerInputs& in)
     const int n = SurveyRingsOf(in, survey_rings_.data());
     for (int i = 0; i < in.detections.num_marks && i < kMaxMarks; ++i) {
       const MarkInput& m = in.detections.marks[i];
-      if (!(m.m00_px > 0.0) || !m.center_px.allFinite() || !m.center_normalized.allFinite()) continue;
+      if (!(m.m00_px > 0.0) || !m.center_px.allFinite() || !m.center_normalized.allFinite())
+        continue;
       // The panorama SEARCH chooses from afterwards (SearchMemory).
       const SurveySightingKind kind = ctx.MatchesTask(m.payload) ? SurveySightingKind::kTarget
                                       : m.payload.valid          ? SurveySightingKind::kOther
                                                                  : SurveySightingKind::kUndecoded;
       const double diameter = kind == SurveySightingKind::kUndecoded ? config.undecoded_diameter_mm
                               : m.payload.diameter_mm > 0.0          ? m.payload.diameter_mm
-                                                                     : config.grasp.default_diameter_mm;
+                                                            : config.grasp.default_diameter_mm;
       ctx.search.memory.AddSurveySighting(
           kind, frame_raw_yaw,
           EstimateBaseTMark(m, base_T_cam, diameter, config.camera).translation(),
@@ -382,8 +394,8 @@ void SearchPhase::BackOffFromTurnContact(ControllerContext& ctx, bool rear) {
                                                           : BackOffCause::kTurnContact;
   ctx.contact.rear = rear;
   ctx.search.turn_sign = -ctx.search.turn_sign;
-  ctx.base_goal.Set(ctx.base_pose(), 0.0, ctx.contact.rear ? ctx.config.backoff_cm
-                                                           : -ctx.config.backoff_cm, 0.0);
+  ctx.base_goal.Set(ctx.base_pose(), 0.0,
+                    ctx.contact.rear ? ctx.config.backoff_cm : -ctx.config.backoff_cm, 0.0);
   EnterStage(ctx, Stage::kBackOff);
 }
 

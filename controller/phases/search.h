@@ -27,10 +27,9 @@
 //
 // Units: rad, rad/s, cm; poses in the corrected odometry frame.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "controller/controller_context.h"
 #include "controller/odometry_calibration.h"
@@ -44,9 +43,9 @@ class SearchPhase {
   enum class Stage : std::int8_t { kPrepare, kPosture, kSurvey, kTurn, kBackOff, kReturn };
   /// What a back-off (kBackOff) recovers from, which says how SEARCH goes on.
   enum class BackOffCause : std::int8_t {
-    kTurnContact,    ///< kTurn touched something: turn on, the other way
-    kSurveyContact,  ///< the survey touched something: the survey over again
-    kReturnContact,  ///< kReturn touched something: the next ring
+    kTurnContact,      ///< kTurn touched something: turn on, the other way
+    kSurveyContact,    ///< the survey touched something: the survey over again
+    kReturnContact,    ///< kReturn touched something: the next ring
     kApproachBlocked,  ///< a front contact approaching an undecoded ring: the next ring
   };
 

@@ -4,10 +4,10 @@
 
 #include "controller/base_motion.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "common/math/rotation.h"
 

@@ -2,16 +2,17 @@
 
 #include "controller/breadcrumbs.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 namespace vsgrasp {
 namespace {
 
-double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                       const Eigen::Vector2d& b) {
   const Eigen::Vector2d ab = b - a;
   const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
   return (a + t * ab - p).norm();
@@ -67,7 +68,8 @@ TEST(BreadcrumbsTest, AnLShapedDriveComesBackRoundTheCornerWithinTolerance) {
   EXPECT_NEAR(route[1].norm(), 0.0, 1e-12);
   // Every point driven is within the tolerance of the way back (the cut
   // corner included), so the way back only crosses floor already crossed.
-  for (const auto& p : driven) EXPECT_LE(PolylineDistance(p, from, route), 8.0 + 1e-9) << p.transpose();
+  for (const auto& p : driven)
+    EXPECT_LE(PolylineDistance(p, from, route), 8.0 + 1e-9) << p.transpose();
 }
 
 TEST(BreadcrumbsTest, ALoopIsCutSoTheWayBackDoesNotGoRoundIt) {

@@ -15,6 +15,7 @@
 
 #include "controller/controller_process.h"
 
+#include <gtest/gtest.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -26,14 +27,12 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "lcmtypes/channels.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
@@ -78,7 +77,8 @@ struct Recorder {
     arm.push_back(*m);
     order.push_back(c);
   }
-  void OnGripper(const lcm::ReceiveBuffer*, const std::string& c, const vsgrasp_lcm::gripper_command_t* m) {
+  void OnGripper(const lcm::ReceiveBuffer*, const std::string& c,
+                 const vsgrasp_lcm::gripper_command_t* m) {
     gripper.push_back(*m);
     order.push_back(c);
   }
@@ -91,7 +91,8 @@ struct Recorder {
     order.push_back(c);
     ++heartbeat_count;
   }
-  void OnAck(const lcm::ReceiveBuffer*, const std::string& c, const vsgrasp_lcm::sim_clock_ack_t* m) {
+  void OnAck(const lcm::ReceiveBuffer*, const std::string& c,
+             const vsgrasp_lcm::sim_clock_ack_t* m) {
     if (m->process != "CONTROLLER") return;
     acks.push_back(*m);
     order.push_back(c + " " + std::to_string(m->tick));
@@ -235,7 +236,8 @@ void RunLockstep(SimRun* run, const ControllerProcessOptions& options, std::int6
   driver.Start();
   std::atomic<bool> finished{false}, timed_out{false};
   std::thread watchdog([&] {
-    for (int i = 0; i < 1200 && !finished; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (int i = 0; i < 1200 && !finished; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (!finished) {
       timed_out = true;
       process.Stop();
@@ -330,7 +332,8 @@ TEST(ControllerProcessSimClock, RunsAtTheRateItIsGiven) {
   });
   EXPECT_EQ(run.summary.cycles, 11);  // ticks 0, 20, ..., 200
   ASSERT_EQ(run.rec.status.size(), 11u);
-  for (size_t k = 0; k < run.rec.status.size(); ++k) EXPECT_EQ(run.rec.status[k].utime, static_cast<int64_t>(k) * 20000);
+  for (size_t k = 0; k < run.rec.status.size(); ++k)
+    EXPECT_EQ(run.rec.status[k].utime, static_cast<int64_t>(k) * 20000);
   EXPECT_EQ(run.rec.acks.size(), 201u);
 }
 
@@ -341,7 +344,8 @@ TEST(ControllerProcessSimClock, DetectionsReceivedBeforeATickAreTakenInAtThatTic
   SimRun run;
   Robot robot;
   lcm::LCM* lcm = run.lcm.get();
-  std::vector<std::int64_t> sent;  // image_utime of each detection, published before tick (image_utime / 1000 + 7)
+  std::vector<std::int64_t>
+      sent;  // image_utime of each detection, published before tick (image_utime / 1000 + 7)
   RunLockstep(&run, SimOptions(), 200, [&](std::int64_t tick) {
     if (tick % 10 == 0) robot.PublishAll(lcm, tick * 1000);
     if (tick % 33 == 7) {  // a 30 Hz camera's detections, 7 ms after capture
@@ -363,7 +367,8 @@ TEST(ControllerProcessSimClock, DetectionsReceivedBeforeATickAreTakenInAtThatTic
     if (expected > 0) {
       // First taken in by the first cycle at or after its arrival (tick / 10 rounded up).
       const std::int64_t arrival_ms = (expected - 1) / 1000 + 7;
-      EXPECT_EQ(r.status[k].detection_consumed_utime, (arrival_ms + 9) / 10 * 10000) << "cycle at " << now;
+      EXPECT_EQ(r.status[k].detection_consumed_utime, (arrival_ms + 9) / 10 * 10000)
+          << "cycle at " << now;
     }
   }
 }
@@ -424,8 +429,11 @@ TEST(ControllerProcessSimClock, MalformedInputsAreCountedAndIgnored) {
     moved |= a.w_rad_s != 0.0 || a.v_m_s != 0.0;
     for (int i = 0; i < 3; ++i) {
       EXPECT_EQ(clean.rec.arm[k].modules[i].mode, dirty.rec.arm[k].modules[i].mode) << k;
-      EXPECT_EQ(clean.rec.arm[k].modules[i].velocity_rad_s, dirty.rec.arm[k].modules[i].velocity_rad_s) << k;
-      EXPECT_EQ(clean.rec.arm[k].modules[i].position_rad, dirty.rec.arm[k].modules[i].position_rad) << k;
+      EXPECT_EQ(clean.rec.arm[k].modules[i].velocity_rad_s,
+                dirty.rec.arm[k].modules[i].velocity_rad_s)
+          << k;
+      EXPECT_EQ(clean.rec.arm[k].modules[i].position_rad, dirty.rec.arm[k].modules[i].position_rad)
+          << k;
     }
   }
   EXPECT_TRUE(moved) << "the task never moved the base: the comparison shows nothing";
@@ -457,15 +465,19 @@ TEST(ControllerProcessSimClock, AStaleStatusHoldsTheRobotThenFailsTheTask) {
   const Recorder& r = run.rec;
   ASSERT_EQ(r.status.size(), 251u);
   const std::int64_t last_base_utime = kLastBaseTick * 1000;
-  const std::int64_t hold_from = last_base_utime + static_cast<std::int64_t>(config.max_status_age_s * 1e6);
-  const std::int64_t fail_by = hold_from + static_cast<std::int64_t>(config.stale_status_fail_s * 1e6) + 20000;
+  const std::int64_t hold_from =
+      last_base_utime + static_cast<std::int64_t>(config.max_status_age_s * 1e6);
+  const std::int64_t fail_by =
+      hold_from + static_cast<std::int64_t>(config.stale_status_fail_s * 1e6) + 20000;
   bool turned = false, held = false;
   std::int64_t failed_at = -1;
   for (size_t k = 0; k < r.status.size(); ++k) {
     const std::int64_t now = r.status[k].utime;
     const base_command_t& b = r.base[k];
     if (now <= last_base_utime) {
-      EXPECT_EQ(r.status[k].phase, now < 20000 ? servo_status_t::PHASE_IDLE : servo_status_t::PHASE_SEARCH) << now;
+      EXPECT_EQ(r.status[k].phase,
+                now < 20000 ? servo_status_t::PHASE_IDLE : servo_status_t::PHASE_SEARCH)
+          << now;
       turned |= b.mode == base_command_t::MODE_VELOCITY && b.w_rad_s != 0.0;
     } else if (now > hold_from && r.status[k].phase != servo_status_t::PHASE_FAILED) {
       held = true;
@@ -480,15 +492,18 @@ TEST(ControllerProcessSimClock, AStaleStatusHoldsTheRobotThenFailsTheTask) {
     if (r.status[k].phase == servo_status_t::PHASE_FAILED) {
       if (failed_at < 0) failed_at = now;
       EXPECT_EQ(b.mode, base_command_t::MODE_STOP) << now;
-      for (const arm_module_command_t& m : r.arm[k].modules) EXPECT_EQ(m.mode, arm_module_command_t::MODE_HALT) << now;
-      EXPECT_NE(r.status[k].failure_reason.find("base status stale"), std::string::npos) << r.status[k].failure_reason;
+      for (const arm_module_command_t& m : r.arm[k].modules)
+        EXPECT_EQ(m.mode, arm_module_command_t::MODE_HALT) << now;
+      EXPECT_NE(r.status[k].failure_reason.find("base status stale"), std::string::npos)
+          << r.status[k].failure_reason;
       EXPECT_EQ(r.status[k].task_id, 7);
     }
   }
   EXPECT_TRUE(turned) << "SEARCH never turned the base while the status was fresh";
   EXPECT_TRUE(held);
   ASSERT_GT(failed_at, 0) << "never failed";
-  EXPECT_GT(failed_at, hold_from + static_cast<std::int64_t>(config.stale_status_fail_s * 1e6) - 20000);
+  EXPECT_GT(failed_at,
+            hold_from + static_cast<std::int64_t>(config.stale_status_fail_s * 1e6) - 20000);
   EXPECT_LE(failed_at, fail_by);
 }
 
@@ -530,7 +545,8 @@ std::vector<Row> ReadCycleLog(const std::string& path, std::int64_t* period_us) 
 TEST(ControllerProcessWallClock, RunsOnTheGridUntilStoppedFromAnotherThread) {
   auto lcm = std::make_unique<lcm::LCM>("memq://");
   Recorder rec(lcm.get());
-  const std::string log_path = "/tmp/vsgrasp_controller_process_test_" + std::to_string(getpid()) + ".csv";
+  const std::string log_path =
+      "/tmp/vsgrasp_controller_process_test_" + std::to_string(getpid()) + ".csv";
   std::remove(log_path.c_str());
   ControllerProcessOptions o;
   o.clock = ClockMode::kWall;
@@ -565,8 +581,9 @@ TEST(ControllerProcessWallClock, RunsOnTheGridUntilStoppedFromAnotherThread) {
   EXPECT_EQ(summary.rejected, 0);
   ASSERT_GE(summary.cycles, 10) << "a loaded machine still runs ten 10 ms cycles in 1.2 s";
   // The sender published everything enqueued; memq delivers every message.
-  const std::int64_t received = static_cast<std::int64_t>(rec.base.size() + rec.arm.size() + rec.gripper.size() +
-                                                          rec.status.size() + rec.heartbeats.size());
+  const std::int64_t received =
+      static_cast<std::int64_t>(rec.base.size() + rec.arm.size() + rec.gripper.size() +
+                                rec.status.size() + rec.heartbeats.size());
   EXPECT_EQ(summary.sender.published, received);
   EXPECT_EQ(summary.sender.failed, 0);
   EXPECT_EQ(summary.sender.published + summary.sender.superseded, summary.sender.enqueued);
@@ -579,7 +596,8 @@ TEST(ControllerProcessWallClock, RunsOnTheGridUntilStoppedFromAnotherThread) {
     EXPECT_EQ(static_cast<std::int64_t>(rec.status.size()), summary.cycles);
   }
   for (size_t k = 1; k < rec.base.size(); ++k) EXPECT_GT(rec.base[k].seq, rec.base[k - 1].seq);
-  for (size_t k = 1; k < rec.status.size(); ++k) EXPECT_GT(rec.status[k].cycles, rec.status[k - 1].cycles);
+  for (size_t k = 1; k < rec.status.size(); ++k)
+    EXPECT_GT(rec.status[k].cycles, rec.status[k - 1].cycles);
   ASSERT_FALSE(rec.base.empty());
   EXPECT_EQ(rec.base.back().mode, base_command_t::MODE_STOP);
   ASSERT_FALSE(rec.heartbeats.empty());
@@ -620,7 +638,8 @@ TEST(ControllerProcessWallClock, RunsOnTheGridUntilStoppedFromAnotherThread) {
 TEST(ControllerProcessWallClock, WithoutWakeOnDetectionEveryCycleRunsAtItsDeadline) {
   auto lcm = std::make_unique<lcm::LCM>("memq://");
   Recorder rec(lcm.get());
-  const std::string log_path = "/tmp/vsgrasp_controller_process_nowake_" + std::to_string(getpid()) + ".csv";
+  const std::string log_path =
+      "/tmp/vsgrasp_controller_process_nowake_" + std::to_string(getpid()) + ".csv";
   ControllerProcessOptions o;
   o.wake_on_detection = false;
   o.cycle_log = log_path;

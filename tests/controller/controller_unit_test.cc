@@ -1,11 +1,11 @@
 // Unit tests of the controller's pieces: the safety layer, task validation,
 // the desired grasp and the homography look-and-move.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "controller/desired_grasp.h"
 #include "controller/look_and_move.h"
@@ -117,7 +117,8 @@ TEST(DesiredGraspTest, CameraAtCStarSeesTheDesiredFeatures) {
   test::Plant plant;
   plant.objects.push_back(test::MakeObject("Bx", '1', 100.0, 0.0, 10.0));
   plant.pixel_noise = 0.0;
-  for (GraspStyle style : {GraspStyle{0.0, true}, GraspStyle{0.1309, true}, GraspStyle{-0.1309, false}}) {
+  for (GraspStyle style :
+       {GraspStyle{0.0, true}, GraspStyle{0.1309, true}, GraspStyle{-0.1309, false}}) {
     const DesiredGrasp g = MakeGrasp(plant.objects[0], style);
     // world_T_cam* = world_T_mark * (cam*_T_mark)^-1; move the base so the camera is there.
     const Transform world_T_cam = plant.objects[0].world_T_mark * g.cam_star_T_mark.inverse();
@@ -129,8 +130,9 @@ TEST(DesiredGraspTest, CameraAtCStarSeesTheDesiredFeatures) {
     EXPECT_NEAR(d.marks[0].m00_px / g.features.area, 1.0, 2e-3);
     // Every identified point lands on its desired point.
     for (int k = 0; k < d.marks[0].num_points; ++k)
-      EXPECT_NEAR((d.marks[0].points[k].normalized - g.DesiredPoint(d.marks[0].points[k].mark_mm)).norm(),
-                  0.0, 1e-9);
+      EXPECT_NEAR(
+          (d.marks[0].points[k].normalized - g.DesiredPoint(d.marks[0].points[k].mark_mm)).norm(),
+          0.0, 1e-9);
     EXPECT_TRUE(g.ring_in_view);
     EXPECT_GT(g.depth_cm, 15.0);
     EXPECT_LT(g.depth_cm, 35.0);
@@ -151,7 +153,8 @@ TEST(FewestTurnsTest, ReversesToAGoalBehindAndEndsAtTheSamePose) {
   EXPECT_NEAR(r.theta1_rad, -10.0 * M_PI / 180.0, 1e-12);
   EXPECT_NEAR(r.theta3_rad, 5.0 * M_PI / 180.0, 1e-12);
   // Ahead, or beside with a turn the other way that would cost more: kept.
-  for (const BaseMove m : {BaseMove{0.3, 20.0, -0.2}, BaseMove{100.0 * M_PI / 180.0, 5.0, -10.0 * M_PI / 180.0}}) {
+  for (const BaseMove m :
+       {BaseMove{0.3, 20.0, -0.2}, BaseMove{100.0 * M_PI / 180.0, 5.0, -10.0 * M_PI / 180.0}}) {
     const BaseMove k = FewestTurns(m);
     EXPECT_EQ(k.d2_cm, m.d2_cm);
     EXPECT_NEAR(k.theta1_rad, m.theta1_rad, 1e-12);
@@ -237,9 +240,11 @@ TEST(DesiredGraspTest, ProjectedRingAreaMatchesADensePolygon) {
     Eigen::Vector2d prev = Eigen::Vector2d::Zero();
     for (int i = 0; i <= kSides; ++i) {
       const double a = 2.0 * M_PI * i / kSides;
-      const Eigen::Vector3d p = cam_T_mark * Eigen::Vector3d(r_cm * std::cos(a), r_cm * std::sin(a), 0.0);
+      const Eigen::Vector3d p =
+          cam_T_mark * Eigen::Vector3d(r_cm * std::cos(a), r_cm * std::sin(a), 0.0);
       const Eigen::Vector2d px = K.PixelFromNormalized({p.x() / p.z(), p.y() / p.z()});
-      *min_edge_px = std::min({*min_edge_px, px.x(), px.y(), K.width - 1 - px.x(), K.height - 1 - px.y()});
+      *min_edge_px =
+          std::min({*min_edge_px, px.x(), px.y(), K.width - 1 - px.x(), K.height - 1 - px.y()});
       if (i > 0) area += prev.x() * px.y() - px.x() * prev.y();
       prev = px;
     }
@@ -284,8 +289,9 @@ TEST(DesiredGraspTest, GraspCentreFollowsThePayload) {
   for (char pos : {'u', 'm', 'b'}) {
     o.payload.position = pos;
     const DesiredGrasp g = MakeGrasp(o, {}, true);
-    const double frac = pos == 'u' ? c.grasp.upper_fraction
-                        : pos == 'm' ? c.grasp.middle_fraction : c.grasp.bottom_fraction;
+    const double frac = pos == 'u'   ? c.grasp.upper_fraction
+                        : pos == 'm' ? c.grasp.middle_fraction
+                                     : c.grasp.bottom_fraction;
     // Mark centre at half height; y_m is down.
     EXPECT_NEAR(g.mark_T_ee_grasp.translation().y(), (0.5 - frac) * 12.0, 1e-12);
     EXPECT_NEAR(g.mark_T_ee_grasp.translation().z(), 3.0, 1e-12);  // width / 2 behind the label
@@ -371,8 +377,8 @@ TEST(DesiredGraspTest, SomeStyleReachesEveryMarkHeightUpToHalfAMetre) {
   high.world_T_mark.translation().z() = 75.0;
   DesiredGrasp g;
   char reason[kReasonCapacity] = {};
-  EXPECT_EQ(SelectGraspStyle(high.payload, high.world_T_mark, c.ee_T_cam, c.camera, c.grasp,
-                             limits, ApproachJointVector(c.search_arm_rad), &g, reason),
+  EXPECT_EQ(SelectGraspStyle(high.payload, high.world_T_mark, c.ee_T_cam, c.camera, c.grasp, limits,
+                             ApproachJointVector(c.search_arm_rad), &g, reason),
             DesiredGraspStatus::kUnreachable);
   EXPECT_NE(std::strstr(reason, "75 cm high"), nullptr) << reason;
 }
@@ -460,7 +466,8 @@ TEST(LookAndMoveTest, TransformPlaneKeepsPointsOnIt) {
   const Transform b_T_a = TransformFromRpyP({0.3, -0.1, 0.2}, {5.0, -3.0, 2.0});
   const Plane q = TransformPlane(b_T_a, p);
   // A point on the plane in a: n^T X + d = 0.
-  const Eigen::Vector3d x_a = -p.distance_cm * p.normal + Eigen::Vector3d(0.3, 0.2, 0.0).cross(p.normal);
+  const Eigen::Vector3d x_a =
+      -p.distance_cm * p.normal + Eigen::Vector3d(0.3, 0.2, 0.0).cross(p.normal);
   ASSERT_NEAR(p.normal.dot(x_a) + p.distance_cm, 0.0, 1e-9);
   EXPECT_NEAR(q.normal.dot(b_T_a * x_a) + q.distance_cm, 0.0, 1e-9);
 }

@@ -7,6 +7,7 @@
 // checks are on the grid and period bookkeeping, which the loop must keep
 // whatever the machine's load.
 
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +16,7 @@
 #include <chrono>
 #include <cstdint>
 #include <fstream>
+#include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <random>
 #include <sstream>
@@ -22,11 +24,8 @@
 #include <thread>
 #include <vector>
 
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
-
-#include "lcmtypes/channels.h"
 #include "common/runtime/runtime.h"
+#include "lcmtypes/channels.h"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/mark_detections_t.hpp"
 
@@ -75,15 +74,19 @@ Log ReadLog(const std::string& path) {
 
 struct HeartbeatWatch {
   int8_t state = -1;
-  void On(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::heartbeat_t* m) { state = m->state; }
+  void On(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::heartbeat_t* m) {
+    state = m->state;
+  }
 };
 
 // Runs the controller with `flags` on a bus of its own, publishes detections
 // 15-45 ms apart for about 1.5 s, stops it, and returns its cycle log and the
 // image_utimes it was sent.
 Log RunController(const std::string& flags, std::vector<std::int64_t>* sent, unsigned seed) {
-  const std::string url = "udpm://239.255.76.67:" + std::to_string(41000 + (getpid() * 7 + seed) % 19000) + "?ttl=0";
-  const std::string log_path = "/tmp/vsgrasp_wake_test_" + std::to_string(getpid()) + "_" + std::to_string(seed) + ".csv";
+  const std::string url =
+      "udpm://239.255.76.67:" + std::to_string(41000 + (getpid() * 7 + seed) % 19000) + "?ttl=0";
+  const std::string log_path =
+      "/tmp/vsgrasp_wake_test_" + std::to_string(getpid()) + "_" + std::to_string(seed) + ".csv";
   std::remove(log_path.c_str());
   setenv("LCM_DEFAULT_URL", url.c_str(), 1);
   lcm::LCM lcm(url);
@@ -105,8 +108,10 @@ Log RunController(const std::string& flags, std::vector<std::int64_t>* sent, uns
     _exit(127);
   }
   unsetenv("LCM_DEFAULT_URL");
-  for (int i = 0; i < 200 && hb.state != vsgrasp_lcm::heartbeat_t::STATE_RUNNING; ++i) lcm.handleTimeout(50);
-  EXPECT_EQ(hb.state, vsgrasp_lcm::heartbeat_t::STATE_RUNNING) << "the controller never reported RUNNING";
+  for (int i = 0; i < 200 && hb.state != vsgrasp_lcm::heartbeat_t::STATE_RUNNING; ++i)
+    lcm.handleTimeout(50);
+  EXPECT_EQ(hb.state, vsgrasp_lcm::heartbeat_t::STATE_RUNNING)
+      << "the controller never reported RUNNING";
 
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> gap_us(15000, 45000);

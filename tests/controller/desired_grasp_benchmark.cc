@@ -32,8 +32,8 @@ void BM_SelectGraspStyle(benchmark::State& state) {
   const JointVector q_ref = ApproachJointVector(c.search_arm_rad);
   for (auto _ : state) {
     DesiredGrasp g;
-    const DesiredGraspStatus s =
-        SelectGraspStyle(o.payload, o.world_T_mark, c.ee_T_cam, c.camera, c.grasp, limits, q_ref, &g);
+    const DesiredGraspStatus s = SelectGraspStyle(o.payload, o.world_T_mark, c.ee_T_cam, c.camera,
+                                                  c.grasp, limits, q_ref, &g);
     if (s != DesiredGraspStatus::kOk) state.SkipWithError("no style");
     benchmark::DoNotOptimize(g);
   }

@@ -5,13 +5,13 @@
 
 #include "controller/lcm_convert.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "controller/driver_bits.h"
 #include "controller/phase.h"
@@ -162,7 +162,8 @@ TEST(LcmConvertTest, StatusesConvertUnitsIdsAndFlags) {
   b.utime = 5;
   b.x_m = 1.5;
   b.v_m_s = 0.1;
-  b.flags = vsgrasp_lcm::base_status_t::FLAG_MOTORS_ENABLED | vsgrasp_lcm::base_status_t::FLAG_BUMPER_REAR;
+  b.flags = vsgrasp_lcm::base_status_t::FLAG_MOTORS_ENABLED |
+            vsgrasp_lcm::base_status_t::FLAG_BUMPER_REAR;
   BaseStatusInput base;
   char why[kReasonCapacity] = {};
   ASSERT_TRUE(BaseStatusFromLcm(b, &base, why));
@@ -276,8 +277,9 @@ TEST(LcmConvertTest, CommandsAndStatusGoOutInSI) {
   EXPECT_TRUE(msg.has_goal);
   EXPECT_DOUBLE_EQ(msg.mark_T_cam_goal.position_m[0], 0.04);
   EXPECT_DOUBLE_EQ(msg.mark_T_cam_goal.position_m[2], -0.25);
-  const Eigen::Quaterniond q(msg.mark_T_cam_goal.orientation_wxyz[0], msg.mark_T_cam_goal.orientation_wxyz[1],
-                             msg.mark_T_cam_goal.orientation_wxyz[2], msg.mark_T_cam_goal.orientation_wxyz[3]);
+  const Eigen::Quaterniond q(
+      msg.mark_T_cam_goal.orientation_wxyz[0], msg.mark_T_cam_goal.orientation_wxyz[1],
+      msg.mark_T_cam_goal.orientation_wxyz[2], msg.mark_T_cam_goal.orientation_wxyz[3]);
   EXPECT_NEAR(q.norm(), 1.0, 1e-12);
   EXPECT_LT((q.toRotationMatrix() - goal.linear()).norm(), 1e-12);
 }
@@ -296,7 +298,8 @@ TEST(LcmConvertTest, LoopStatsPercentilesRateAndOverruns) {
   EXPECT_NEAR(s.lateness_ms_p99, 0.05, 1e-12);
   EXPECT_NEAR(s.rate_hz, 100.0, 1e-9);
   // The window slides: old samples leave it.
-  for (int i = 0; i < 2 * LoopStats::kWindow; ++i) stats.Record(0.2, 0.0, false, 3000000 + i * 10000);
+  for (int i = 0; i < 2 * LoopStats::kWindow; ++i)
+    stats.Record(0.2, 0.0, false, 3000000 + i * 10000);
   EXPECT_NEAR(stats.Summarize().compute_ms_max, 0.2, 1e-12);
 }
 
@@ -316,7 +319,8 @@ TEST(LcmConvertTest, CameraAndHandEyeFiles) {
   EXPECT_THROW(CameraFromYamlFile(dir + "/missing.yaml"), std::invalid_argument);
 
   const std::string json = dir + "/vsgrasp_handeye.json";
-  std::ofstream(json) << R"({"ee_T_cam": {"rpy": [0.1, 0, 0], "p": [0, -6, -12]}, "method": "refined"})";
+  std::ofstream(json)
+      << R"({"ee_T_cam": {"rpy": [0.1, 0, 0], "p": [0, -6, -12]}, "method": "refined"})";
   const Transform T = EeTCamFromJsonFile(json);
   EXPECT_NEAR(T.translation().z(), -12.0, 1e-12);
   EXPECT_NEAR(RotationAngleBetween(T.linear(), RotX(0.1)), 0.0, 1e-12);

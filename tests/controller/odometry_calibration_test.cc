@@ -1,10 +1,10 @@
 #include "controller/odometry_calibration.h"
 
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "common/math/rotation.h"
 
@@ -80,7 +80,7 @@ TEST(OdometryCorrectorTest, RawYawAtAnInstantInterpolatesAndUnwraps) {
   const double step = 2 * M_PI - 6.0;
   EXPECT_NEAR(c.raw_unwrapped_yaw(), 3.0 + step, 1e-12);
   EXPECT_NEAR(c.RawUnwrappedYawAt(1500), 3.0 + 0.5 * step, 1e-12);
-  EXPECT_NEAR(c.RawUnwrappedYawAt(500), 3.0, 1e-12);    // before: the oldest
+  EXPECT_NEAR(c.RawUnwrappedYawAt(500), 3.0, 1e-12);          // before: the oldest
   EXPECT_NEAR(c.RawUnwrappedYawAt(9000), 3.0 + step, 1e-12);  // after: the newest
   // Stale or non-finite statuses are ignored.
   c.Update({0, 0, 1.0}, 2000);

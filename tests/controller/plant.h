@@ -2,11 +2,11 @@
 
 // A small kinematic plant for the controller tests: a unicycle base whose
 // tracks may slip (it moves (1 - long_slip) v and turns (1 - yaw_slip) w while
-// its odometry integrates v and w, as a skid-steer driver does), three PowerCube modules that integrate velocity commands
-// and follow position ramps with velocity and acceleration limits, a gripper,
-// and a synthetic camera that projects a mark (ring centre, ring area and a
-// grid of identified points) with K into detection frames at 30 Hz, delivered
-// after a latency, optionally dropped (seeded) or frozen.
+// its odometry integrates v and w, as a skid-steer driver does), three PowerCube modules that
+// integrate velocity commands and follow position ramps with velocity and acceleration limits, a
+// gripper, and a synthetic camera that projects a mark (ring centre, ring area and a grid of
+// identified points) with K into detection frames at 30 Hz, delivered after a latency, optionally
+// dropped (seeded) or frozen.
 //
 // Independent of the controller's geometry code on purpose: the ring area is
 // computed here by a 360-gon of its own, the mark points by plain projection.
@@ -16,10 +16,10 @@
 #include <deque>
 #include <random>
 
-#include "controller/controller_io.h"
-#include "controller/desired_grasp.h"
 #include "common/math/approach_law.h"
 #include "common/math/kinematics.h"
+#include "controller/controller_io.h"
+#include "controller/desired_grasp.h"
 #include "controller/servo_controller.h"
 
 namespace vsgrasp::test {
@@ -62,7 +62,7 @@ inline PlantObject MakeObject(const char* name, char serial, double x_cm, double
 class Plant {
  public:
   // Base.
-  double x_cm = 0, y_cm = 0, yaw = 0, v = 0, w = 0;  // the true pose
+  double x_cm = 0, y_cm = 0, yaw = 0, v = 0, w = 0;   // the true pose
   double odom_x_cm = 0, odom_y_cm = 0, odom_yaw = 0;  // what the driver reports
   double long_slip = 0, yaw_slip = 0;
   bool motors_enabled = true;
@@ -162,8 +162,9 @@ class Plant {
          WrapAngle(next_yaw - blocked_yaw_lo) < blocked_yaw_hi - blocked_yaw_lo) ||
         table_hit;
     if (corner_hit) wt = 0.0;
-    arm_contact = near_start && WrapAngle(next_yaw - arm_blocked_yaw_lo) > 0.0 &&
-                  WrapAngle(next_yaw - arm_blocked_yaw_lo) < arm_blocked_yaw_hi - arm_blocked_yaw_lo;
+    arm_contact =
+        near_start && WrapAngle(next_yaw - arm_blocked_yaw_lo) > 0.0 &&
+        WrapAngle(next_yaw - arm_blocked_yaw_lo) < arm_blocked_yaw_hi - arm_blocked_yaw_lo;
     if (arm_contact) wt *= arm_blocked_turn_fraction;
     const double mid = yaw + 0.5 * wt * dt;
     x_cm += vt * dt * std::cos(mid);
@@ -201,7 +202,8 @@ class Plant {
         qd[i] = c.velocity_rad_s;
       } else if (c.mode == ArmMode::kPositionRamp) {
         const double e = c.position_rad - q[i];
-        const double a = c.max_acceleration_rad_s2 > 0 ? c.max_acceleration_rad_s2 : m.max_acceleration_rad_s2;
+        const double a =
+            c.max_acceleration_rad_s2 > 0 ? c.max_acceleration_rad_s2 : m.max_acceleration_rad_s2;
         const double vmax = c.max_velocity_rad_s > 0 ? c.max_velocity_rad_s : m.max_velocity_rad_s;
         double vdes = std::copysign(std::min(vmax, std::sqrt(2 * a * std::abs(e))), e);
         if (std::abs(e) < 1e-4) vdes = 0;
@@ -254,12 +256,14 @@ class Plant {
     grip_state = std::abs(grip_velocity) > 1e-9 ? (grip_state | 0x800) : (grip_state & ~0x800);
     if (gripping && !object_detected) {
       const int o = ObjectBetweenJaws();
-      if (o >= 0 && grip_width_cm < objects[o].payload.length_cm) grip_width_cm = objects[o].payload.length_cm;
+      if (o >= 0 && grip_width_cm < objects[o].payload.length_cm)
+        grip_width_cm = objects[o].payload.length_cm;
     }
     if (held >= 0) {
       const double z0 = objects[held].world_T_mark.translation().z();
       objects[held].world_T_mark = WorldTEe() * ee_T_object_held;
-      max_lift_cm = std::max(max_lift_cm, objects[held].world_T_mark.translation().z() - start_z_[held]);
+      max_lift_cm =
+          std::max(max_lift_cm, objects[held].world_T_mark.translation().z() - start_z_[held]);
       (void)z0;
     }
     t_us += static_cast<std::int64_t>(std::llround(dt * 1e6));
@@ -364,10 +368,15 @@ class Plant {
         Eigen::Vector2d prev;
         for (int k = 0; k <= 360; ++k) {
           const double a = k * M_PI / 180.0;
-          const Eigen::Vector3d p = cam_T_mark * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0);
-          if (p.z() < 1.0) { visible = false; break; }
+          const Eigen::Vector3d p =
+              cam_T_mark * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0);
+          if (p.z() < 1.0) {
+            visible = false;
+            break;
+          }
           const Eigen::Vector2d px(K.fx * p.x() / p.z() + K.cx, K.fy * p.y() / p.z() + K.cy);
-          if (c == 0 && (px.x() < 0 || px.y() < 0 || px.x() > K.width - 1 || px.y() > K.height - 1)) {
+          if (c == 0 &&
+              (px.x() < 0 || px.y() < 0 || px.x() > K.width - 1 || px.y() > K.height - 1)) {
             if (report_cut_rings) {
               // Count what stays inside; the ring is reported cut below.
               for (int j = 0; j <= 360; ++j) {
@@ -410,7 +419,8 @@ class Plant {
       if (flag_border_cut) m.flags |= 1;
       // Seen off its normal by the angle between the ray and -z_m (a small
       // ring: the outer ellipse's axis ratio is its cosine).
-      m.axis_ratio = std::abs(cam_T_mark.translation().normalized().dot(cam_T_mark.linear().col(2)));
+      m.axis_ratio =
+          std::abs(cam_T_mark.translation().normalized().dot(cam_T_mark.linear().col(2)));
       const Eigen::Vector3d c = cam_T_mark.translation();
       m.center_px = Eigen::Vector2d(K.fx * c.x() / c.z() + K.cx + noise(rng),
                                     K.fy * c.y() / c.z() + K.cy + noise(rng));

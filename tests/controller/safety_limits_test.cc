@@ -2,14 +2,13 @@
 // held or idle, that every number is limited and finite, and the gripper's
 // send-on-change rule.
 
-#include "controller/safety.h"
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include <gtest/gtest.h>
-
 #include "controller/driver_bits.h"
+#include "controller/safety.h"
 
 namespace vsgrasp {
 namespace {
@@ -119,7 +118,7 @@ TEST_F(SafetyLimitsTest, AnUnchangedGripperCommandIsRepeatedOnlyWhileNotObeyed) 
   Apply(OutputGate{}, 1'000'000);
   EXPECT_TRUE(out_.gripper.active);  // new: sent
   Apply(OutputGate{}, 1'010'000);
-  EXPECT_FALSE(out_.gripper.active);  // unchanged
+  EXPECT_FALSE(out_.gripper.active);       // unchanged
   in_.gripper.state = kModuleStateMotion;  // obeying: not repeated
   Apply(OutputGate{}, 1'600'000);
   EXPECT_FALSE(out_.gripper.active);

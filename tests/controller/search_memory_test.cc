@@ -3,9 +3,9 @@
 
 #include "controller/search_memory.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace vsgrasp {
 namespace {
@@ -40,11 +40,11 @@ TEST(RaySegmentMissTest, ClosestApproachAndWhereOnTheSegment) {
 }
 
 // The ring of a book on a shelf (60 cm high), approached until blocked 35 cm
-// short of it, where the camera (44 cm high) looked up at it; its depth, from an assumed diameter (80 mm, the book's is smaller) and
-// an oblique view, came out about twice the true one. From the vantage point
-// 1.45 m back the ring's ray rises less: it passes 13 cm below the point
-// estimate, so the point test took the ring for a new one. The segment of
-// the first view's ray (depth +-50 %: its near end at the ring) is met.
+// short of it, where the camera (44 cm high) looked up at it; its depth, from an assumed diameter
+// (80 mm, the book's is smaller) and an oblique view, came out about twice the true one. From the
+// vantage point 1.45 m back the ring's ray rises less: it passes 13 cm below the point estimate, so
+// the point test took the ring for a new one. The segment of the first view's ray (depth +-50 %:
+// its near end at the ring) is met.
 TEST(SearchMemoryTest, ARejectedRingIsRecognisedFromAfarDespiteItsDepthError) {
   const Eigen::Vector3d ring(240, 0, 60);
   const Eigen::Vector3d close_cam(205, 0, 44), vantage(60, 0, 44);
@@ -79,7 +79,7 @@ TEST(SearchMemoryTest, TheSameRingSeenAgainIsOneCandidateWithItsLargestArea) {
 
 TEST(SearchMemoryTest, BestIsFaceOnBeforeObliqueThenLargestAndSkipsTried) {
   SearchMemory m;
-  m.Remember({150, 0, 40}, {0, 0}, 900, true);     // largest, but oblique
+  m.Remember({150, 0, 40}, {0, 0}, 900, true);  // largest, but oblique
   m.Remember({150, 100, 40}, {0, 0}, 300, false);
   m.Remember({150, -100, 40}, {0, 0}, 500, false);
   EXPECT_EQ(m.Best(), 2);
@@ -130,11 +130,12 @@ TEST(SearchMemoryTest, SurveySightingsArePlacedWithTheMeasuredYawScale) {
     for (double off : {-0.2, 0.0, 0.2}) {  // the ring left, centred, right in view
       const double true_yaw = true_bearing + off + 2.0 * M_PI * pass;
       const double raw = start_raw + (true_yaw - anchor) / k;
-      const Eigen::Vector2d in_base = Rot(-(true_yaw), Eigen::Vector2d(range * std::cos(true_bearing),
-                                                                       range * std::sin(true_bearing)));
+      const Eigen::Vector2d in_base =
+          Rot(-(true_yaw),
+              Eigen::Vector2d(range * std::cos(true_bearing), range * std::sin(true_bearing)));
       m.AddSurveySighting(SurveySightingKind::kUndecoded, raw,
-                          Eigen::Vector3d(in_base.x(), in_base.y(), 40.0), base_p_cam, 400 + 10 * pass,
-                          false, off);
+                          Eigen::Vector3d(in_base.x(), in_base.y(), 40.0), base_p_cam,
+                          400 + 10 * pass, false, off);
     }
   }
   // One per pass: the passes land (1 - k) 2 pi apart in the raw frame.
@@ -152,10 +153,11 @@ TEST(SearchMemoryTest, SurveySightingsArePlacedWithTheMeasuredYawScale) {
   wrong.StartSurvey();
   const double true_yaw = true_bearing + 2.0 * M_PI;
   const double raw = start_raw + (true_yaw - anchor) / k;
-  const Eigen::Vector2d in_base = Rot(-true_yaw, Eigen::Vector2d(range * std::cos(true_bearing),
-                                                                 range * std::sin(true_bearing)));
+  const Eigen::Vector2d in_base = Rot(
+      -true_yaw, Eigen::Vector2d(range * std::cos(true_bearing), range * std::sin(true_bearing)));
   wrong.AddSurveySighting(SurveySightingKind::kUndecoded, raw,
-                          Eigen::Vector3d(in_base.x(), in_base.y(), 40.0), base_p_cam, 400, false, 0);
+                          Eigen::Vector3d(in_base.x(), in_base.y(), 40.0), base_p_cam, 400, false,
+                          0);
   wrong.FinishSurvey(1.0, start_raw, anchor, base, 10.0, &target);
   ASSERT_EQ(wrong.num_candidates(), 1);
   EXPECT_GT((wrong.candidate(0).odom_p_cm.head<2>() - ring).norm(), 30.0);
@@ -169,7 +171,8 @@ TEST(SearchMemoryTest, SurveyFilesOtherMarksAsRejectedAndTheTargetAsItsPosition)
   m.AddSurveySighting(SurveySightingKind::kOther, 0.0, {170, 2, 40}, {30, 0}, 900, false, 0.0);
   m.AddSurveySighting(SurveySightingKind::kTarget, 0.0, {100, 90, 20}, {30, 0}, 700, false, 0.3);
   m.AddSurveySighting(SurveySightingKind::kTarget, 0.0, {101, 89, 20}, {30, 0}, 710, false, 0.05);
-  m.AddSurveySighting(SurveySightingKind::kUndecoded, 0.0, {150, -120, 40}, {30, 0}, 200, true, 0.0);
+  m.AddSurveySighting(SurveySightingKind::kUndecoded, 0.0, {150, -120, 40}, {30, 0}, 200, true,
+                      0.0);
   Eigen::Vector3d target;
   ASSERT_TRUE(m.FinishSurvey(1.0, 0.0, 0.0, {10, 0}, 10.0, &target));
   EXPECT_NEAR(target.x(), 111, 1e-9);  // the more central of the two sightings

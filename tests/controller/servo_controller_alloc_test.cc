@@ -2,11 +2,11 @@
 // counted while Step runs, over a whole closed-loop task and the failure paths
 // that format reasons.
 
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
-
-#include <gtest/gtest.h>
 
 #include "tests/controller/plant.h"
 

@@ -72,10 +72,12 @@ int main(int argc, char** argv) {
               "phase", "cycles", "p50", "p99", "p99.9", "max");
   for (auto& [phase, v] : us_by_phase) row(PhaseName(static_cast<Phase>(phase)), v);
   row("all", all);
-  std::sort(slowest.begin(), slowest.end(), [](const Cycle& a, const Cycle& b) { return a.us > b.us; });
+  std::sort(slowest.begin(), slowest.end(),
+            [](const Cycle& a, const Cycle& b) { return a.us > b.us; });
   std::printf("\nslowest cycles (us, phase it began in, trial, cycle):\n");
   for (size_t k = 0; k < std::min<size_t>(12, slowest.size()); ++k)
     std::printf("  %8.2f  %-9s trial %d cycle %d\n", slowest[k].us,
-                PhaseName(static_cast<Phase>(slowest[k].phase)), slowest[k].trial, slowest[k].cycle);
+                PhaseName(static_cast<Phase>(slowest[k].phase)), slowest[k].trial,
+                slowest[k].cycle);
   return 0;
 }

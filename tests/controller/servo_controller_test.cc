@@ -4,11 +4,11 @@
 
 #include "controller/servo_controller.h"
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstring>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "tests/controller/plant.h"
 
@@ -81,9 +81,7 @@ TEST(ServoControllerTest, FullTaskSearchToDone) {
   PhaseTrace trace;
   const bool done = RunTraced(&loop, Phase::kDone, 300.0, &trace);
   EXPECT_TRUE(done) << trace.text << " reason: " << Reason(loop);
-  EXPECT_EQ(trace.text,
-            "SEARCH>APPROACH>LOOK>MOVE>GRASP>LIFT>DELIVER>DONE")
-      << Reason(loop);
+  EXPECT_EQ(trace.text, "SEARCH>APPROACH>LOOK>MOVE>GRASP>LIFT>DELIVER>DONE") << Reason(loop);
   // The grasp centre rises lift_cm; the mark, a few cm from it, a little less
   // (PlanLift leaves the wrist's attitude free).
   EXPECT_GT(loop.plant.max_lift_cm, config.lift_cm - 1.0);
@@ -106,33 +104,33 @@ TEST(ServoControllerTest, FullTaskSearchToDone) {
 // otherwise start with a turn in place at the table).
 TEST(ServoControllerTest, DeliverRetracesThePathInsteadOfTurningAtTheTable) {
   for (const bool retrace : {true, false})
-  for (const bool at_start : {false, true}) {
-    SCOPED_TRACE(std::string(retrace ? "retrace" : "straight line") +
-                 (at_start ? ", delivered at the start" : ", delivered behind it"));
-    ServoConfig config = TestConfig();
-    config.deliver_retrace = retrace;
-    // Where the task began, on its heading; or behind it, turned round.
-    const double deliver_x_cm = at_start ? 0.0 : -50.0;
-    const double deliver_yaw = at_start ? 0.0 : M_PI;
-    if (at_start) config.retrace_tolerance_cm = 100.0;  // the way back: one leg
-    Loop loop(config);
-    loop.plant.table_zone_x_cm = 40.0;
-    loop.plant.table_zone_max_yaw = 2.0;  // MOVE turns up to ~70 deg here: allowed
-    StandardScene(&loop);
-    loop.Send(FetchTask("Bx", '1', deliver_x_cm, 0.0, deliver_yaw));
-    PhaseTrace trace;
-    ASSERT_TRUE(RunTraced(&loop, Phase::kDeliver, 200.0, &trace)) << trace.text << Reason(loop);
-    ASSERT_GT(loop.plant.x_cm, loop.plant.table_zone_x_cm);  // it grasped from inside the zone
-    const bool done = RunTraced(&loop, Phase::kDone, 200.0, &trace);
-    if (retrace) {
-      EXPECT_TRUE(done) << trace.text << " " << Reason(loop);
-      EXPECT_LT(std::hypot(loop.plant.x_cm - deliver_x_cm, loop.plant.y_cm), 1.0);
-      EXPECT_LT(std::abs(WrapAngle(loop.plant.yaw - deliver_yaw)), 0.02);
-    } else {
-      EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
-      EXPECT_TRUE(Contains(Reason(loop), "bumper contact in DELIVER")) << Reason(loop);
+    for (const bool at_start : {false, true}) {
+      SCOPED_TRACE(std::string(retrace ? "retrace" : "straight line") +
+                   (at_start ? ", delivered at the start" : ", delivered behind it"));
+      ServoConfig config = TestConfig();
+      config.deliver_retrace = retrace;
+      // Where the task began, on its heading; or behind it, turned round.
+      const double deliver_x_cm = at_start ? 0.0 : -50.0;
+      const double deliver_yaw = at_start ? 0.0 : M_PI;
+      if (at_start) config.retrace_tolerance_cm = 100.0;  // the way back: one leg
+      Loop loop(config);
+      loop.plant.table_zone_x_cm = 40.0;
+      loop.plant.table_zone_max_yaw = 2.0;  // MOVE turns up to ~70 deg here: allowed
+      StandardScene(&loop);
+      loop.Send(FetchTask("Bx", '1', deliver_x_cm, 0.0, deliver_yaw));
+      PhaseTrace trace;
+      ASSERT_TRUE(RunTraced(&loop, Phase::kDeliver, 200.0, &trace)) << trace.text << Reason(loop);
+      ASSERT_GT(loop.plant.x_cm, loop.plant.table_zone_x_cm);  // it grasped from inside the zone
+      const bool done = RunTraced(&loop, Phase::kDone, 200.0, &trace);
+      if (retrace) {
+        EXPECT_TRUE(done) << trace.text << " " << Reason(loop);
+        EXPECT_LT(std::hypot(loop.plant.x_cm - deliver_x_cm, loop.plant.y_cm), 1.0);
+        EXPECT_LT(std::abs(WrapAngle(loop.plant.yaw - deliver_yaw)), 0.02);
+      } else {
+        EXPECT_EQ(loop.controller.phase(), Phase::kFailed);
+        EXPECT_TRUE(Contains(Reason(loop), "bumper contact in DELIVER")) << Reason(loop);
+      }
     }
-  }
 }
 
 // Tracks that lose 7 % of every turn: the survey turn measures it, and the
@@ -286,7 +284,8 @@ TEST(ServoControllerTest, ABumperContactWhileTurningInPlaceIsBackedOffFrom) {
       // from a rear one (along the blocked heading, ~0.8 rad).
       if (bumped && x_after == 0.0 && std::hypot(loop.plant.x_cm, loop.plant.y_cm) > 10.0)
         x_after = loop.plant.x_cm;
-      if (loop.controller.phase() == Phase::kFailed || loop.controller.phase() == Phase::kLook) break;
+      if (loop.controller.phase() == Phase::kFailed || loop.controller.phase() == Phase::kLook)
+        break;
     }
     EXPECT_TRUE(bumped);
     EXPECT_EQ(loop.controller.phase(), Phase::kLook) << Reason(loop) << " " << trace.text;
@@ -334,7 +333,8 @@ TEST(ServoControllerTest, AnArmContactWhileTurningInPlaceIsBackedOffFrom) {
         touched = true;
         if (std::abs(loop.out.base.w_rad_s) > 0.3) touched_s += loop.dt;
       }
-      if (loop.controller.phase() == Phase::kDone || loop.controller.phase() == Phase::kFailed) break;
+      if (loop.controller.phase() == Phase::kDone || loop.controller.phase() == Phase::kFailed)
+        break;
     }
     EXPECT_TRUE(touched);
     EXPECT_FALSE(loop.plant.bumper_front || loop.plant.bumper_rear);
@@ -437,8 +437,8 @@ TEST(ServoControllerTest, LookTakesThePlaneFromOneViewWhenThePrintIsMetric) {
     StandardScene(&loop);
     loop.Send(FetchTask("Bx", '1'));
     ASSERT_TRUE(loop.RunUntil(Phase::kMove, 150.0)) << Reason(loop);
-    const Transform truth = loop.plant.objects[0].world_T_mark *
-                            loop.controller.desired_grasp().mark_T_ee_pregrasp;
+    const Transform truth =
+        loop.plant.objects[0].world_T_mark * loop.controller.desired_grasp().mark_T_ee_pregrasp;
     const double error_cm =
         (loop.controller.odom_T_ee_pregrasp().translation() - truth.translation()).norm();
     if (one_view) {
@@ -554,7 +554,6 @@ TEST(ServoControllerTest, ABumperContactOnTheWayToAnUndecodedRingIsBackedOffFrom
   EXPECT_TRUE(Contains(Reason(strict), "bumper contact in APPROACH")) << Reason(strict);
 }
 
-
 // Runs until APPROACH has driven for `drive_s` seconds.
 void RunIntoApproach(Loop* loop, double drive_s) {
   ASSERT_TRUE(loop->RunUntil(Phase::kApproach, 60.0)) << Reason(*loop);
@@ -573,10 +572,10 @@ TEST(ServoControllerTest, WrongDepthGuessStillReachesTheSwitchCentred) {
   test::PlantObject object = MakeObject("Bx", '1', 150.0, 20.0, 30.0);
   DesiredGrasp g;
   for (int it = 0; it < 8; ++it) {
-    ASSERT_EQ(SelectGraspStyle(object.payload, object.world_T_mark, config.ee_T_cam,
-                               config.camera, config.grasp, limits,
-                               ApproachJointVector(config.search_arm_rad), &g),
-              DesiredGraspStatus::kOk);
+    ASSERT_EQ(
+        SelectGraspStyle(object.payload, object.world_T_mark, config.ee_T_cam, config.camera,
+                         config.grasp, limits, ApproachJointVector(config.search_arm_rad), &g),
+        DesiredGraspStatus::kOk);
     if (std::abs(g.depth_cm - 31.0) < 0.1) break;
     config.grasp.standoff_cm += 31.0 - g.depth_cm;
   }
@@ -593,16 +592,16 @@ TEST(ServoControllerTest, WrongDepthGuessStillReachesTheSwitchCentred) {
   ASSERT_TRUE(RunTraced(&loop, Phase::kLook, 120.0, &trace)) << trace.text << Reason(loop);
   EXPECT_EQ(trace.text, "SEARCH>APPROACH>LOOK");
   const ServoStatusOutput& s = loop.out.status;
-  EXPECT_GE(s.m00_px, s.m00_goal_px);               // switched at m00 >= alpha m00*
-  EXPECT_LT(s.m00_px, 1.15 * s.m00_goal_px);        // and not long after
+  EXPECT_GE(s.m00_px, s.m00_goal_px);                // switched at m00 >= alpha m00*
+  EXPECT_LT(s.m00_px, 1.15 * s.m00_goal_px);         // and not long after
   EXPECT_LT(s.e1.norm(), 0.02) << s.e1.transpose();  // centred despite the wrong Z*
   // The law ran on the wrong guess: Z_hat = 25 sqrt(m00*/m00), ~20% short.
   // (The style chosen at run time, from a rough estimate of the mark's pose,
   // may be a neighbour of the one tuned above: its Z* is within ~1 cm of 31.)
   const double true_z_star = loop.controller.desired_grasp().depth_cm;
   EXPECT_NEAR(true_z_star, 31.0, 1.5);
-  const double true_depth = (loop.plant.WorldTCam().inverse() *
-                             loop.plant.objects[0].world_T_mark).translation().z();
+  const double true_depth =
+      (loop.plant.WorldTCam().inverse() * loop.plant.objects[0].world_T_mark).translation().z();
   EXPECT_NEAR(s.depth_estimate_cm / true_depth, 25.0 / true_z_star, 0.05);
 }
 
@@ -705,8 +704,8 @@ TEST(ServoControllerTest, MalformedTasksAreRejectedWithAReason) {
   TaskInput bad_action = FetchTask("Bx", '1');
   bad_action.action = 7;
   const Case cases[] = {
-      {long_name, "two letters"}, {digit_name, "two letters"}, {bad_serial, "serial"},
-      {nan_pose, "not finite"},   {inf_yaw, "not finite"},     {bad_id, "task_id"},
+      {long_name, "two letters"},       {digit_name, "two letters"}, {bad_serial, "serial"},
+      {nan_pose, "not finite"},         {inf_yaw, "not finite"},     {bad_id, "task_id"},
       {bad_action, "unknown action 7"},
   };
   for (const Case& c : cases) {
@@ -816,7 +815,8 @@ TEST(ServoControllerTest, OtherObjectsDecodedOnTheWayAreSkippedWithoutCountingAs
   EXPECT_EQ(loop.out.status.search_attempts, 0);  // rejections are not losses
   // It servoed on Bx1: the camera sees it near its desired image position,
   // from close by.
-  const Transform cam_T_mark = loop.plant.WorldTCam().inverse() * loop.plant.objects[2].world_T_mark;
+  const Transform cam_T_mark =
+      loop.plant.WorldTCam().inverse() * loop.plant.objects[2].world_T_mark;
   const Eigen::Vector3d p = cam_T_mark.translation();
   const Eigen::Vector2d c_m(p.x() / p.z(), p.y() / p.z());
   EXPECT_LT((c_m - loop.controller.desired_grasp().features.center_normalized).norm(), 0.03)
@@ -887,7 +887,7 @@ TEST(ServoControllerTest, ALostTargetIsTakenUpAgainByItsPositionWhenItsCodeNoLon
   loop.Send(FetchTask("Bx", '1'));
   RunIntoApproach(&loop, 1.0);
   ASSERT_TRUE(loop.controller.target_identified());
-  loop.plant.hide_marks = true;  // occluded: lost
+  loop.plant.hide_marks = true;         // occluded: lost
   loop.plant.decode_min_area_px = 1e9;  // and from now on never decoded
   for (int i = 0; i < 300 && loop.controller.phase() == Phase::kApproach; ++i) loop.Cycle();
   ASSERT_EQ(loop.controller.phase(), Phase::kSearch) << Reason(loop);
@@ -953,7 +953,8 @@ class FakeSolver : public LookAndMoveSolver {
         continue;
       double err = 0;
       for (int k = 0; k < c.count; ++k) {
-        const Eigen::Vector3d ray = mark_T_cam.linear() * Eigen::Vector3d(c.from[k].x(), c.from[k].y(), 1);
+        const Eigen::Vector3d ray =
+            mark_T_cam.linear() * Eigen::Vector3d(c.from[k].x(), c.from[k].y(), 1);
         const Eigen::Vector3d o = mark_T_cam.translation();
         const Eigen::Vector3d X = o - (o.z() / ray.z()) * ray;  // on the mark plane z = 0
         const Eigen::Vector3d p = g.cam_star_T_mark * X;
@@ -993,12 +994,13 @@ TEST(ServoControllerTest, MoveFollowsTheLookAndMoveAnswer) {
   StandardScene(&loop);
   loop.Send(FetchTask("Bx", '1'));
   ASSERT_TRUE(loop.RunUntil(Phase::kGrasp, 150.0)) << Reason(loop);
-  const Transform truth = loop.plant.objects[0].world_T_mark *
-                          loop.controller.desired_grasp().mark_T_ee_pregrasp;
+  const Transform truth =
+      loop.plant.objects[0].world_T_mark * loop.controller.desired_grasp().mark_T_ee_pregrasp;
   const Transform ee = loop.plant.WorldTEe();
   EXPECT_LT((ee.translation() - truth.translation()).norm(), 0.5);
   // Within the verification's tolerance (below it no correction is made).
-  EXPECT_LT(RotationAngleBetween(ee.linear(), truth.linear()), ServoConfig().correction_tolerance_rad);
+  EXPECT_LT(RotationAngleBetween(ee.linear(), truth.linear()),
+            ServoConfig().correction_tolerance_rad);
   EXPECT_GE(fake.pose_calls, 2);  // LOOK, then the verification
 }
 
@@ -1140,8 +1142,7 @@ TEST(ServoControllerTest, AccelerationLimitsActOverTheTimeSinceTheLastCommand) {
     loop.in = early;
     loop.out = loop.controller.Step(loop.in);
     EXPECT_LE(std::abs(loop.out.base.v_cm_s - v0), a_v * 0.001 + 1e-9) << i;
-    EXPECT_LE(std::abs(loop.out.base.w_rad_s - w0),
-              lim.max_wacc_rad_s2 * 0.001 + 1e-9) << i;
+    EXPECT_LE(std::abs(loop.out.base.w_rad_s - w0), lim.max_wacc_rad_s2 * 0.001 + 1e-9) << i;
     accelerating += std::abs(loop.out.base.v_cm_s - v0) > 0.5 * a_v * 0.001;
     loop.Cycle();  // and a regular one, 10 ms on
   }

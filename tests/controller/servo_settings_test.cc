@@ -1,9 +1,9 @@
 #include "controller/servo_settings.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp {
 namespace {
@@ -67,8 +67,9 @@ TEST(ServoSettingsTest, EverySettingRoundTripsBitForBit) {
 
 TEST(ServoSettingsTest, TheFileIsGroupedByPhaseAndDocumented) {
   const std::string yaml = ServoConfigYaml(ServoConfig(), "title");
-  for (const char* heading : {"\nsafety:\n", "\nsearch:\n", "\napproach:\n", "\nlook:\n",
-                              "\nmove:\n", "\ngripper:\n", "\nlift:\n", "\ndeliver:\n", "\ngains:\n"}) {
+  for (const char* heading :
+       {"\nsafety:\n", "\nsearch:\n", "\napproach:\n", "\nlook:\n", "\nmove:\n", "\ngripper:\n",
+        "\nlift:\n", "\ndeliver:\n", "\ngains:\n"}) {
     EXPECT_NE(yaml.find(heading), std::string::npos) << heading;
   }
   EXPECT_NE(yaml.find("  # raise the grasp centre straight up by this [cm]\n  lift_cm: 8.0\n"),
@@ -98,14 +99,16 @@ TEST(ServoSettingsTest, BadFilesNameTheKey) {
 }
 
 TEST(ServoSettingsTest, NamesAreFilesOfConfigController) {
-  EXPECT_EQ(ServoSettingsPath("paper"), std::string(VSGRASP_SOURCE_DIR) + "/config/controller/paper.yaml");
+  EXPECT_EQ(ServoSettingsPath("paper"),
+            std::string(VSGRASP_SOURCE_DIR) + "/config/controller/paper.yaml");
   EXPECT_EQ(ServoSettingsPath("my.yaml"), "my.yaml");
   EXPECT_EQ(ServoSettingsPath("/tmp/x"), "/tmp/x");
   try {
     LoadServoConfig("no_such_settings");
     FAIL() << "no error";
   } catch (const SettingsError& e) {
-    EXPECT_NE(std::string(e.what()).find("no_such_settings.yaml: cannot be read"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("no_such_settings.yaml: cannot be read"),
+              std::string::npos)
         << e.what();
   }
 }

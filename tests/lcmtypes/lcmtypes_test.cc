@@ -1,14 +1,13 @@
 // The generated protocol: C++ round trips, malformed buffers are rejected, and
 // the generated Python reads what C++ wrote (analysis scripts depend on it).
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "lcmtypes/channels.h"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
@@ -98,8 +97,7 @@ TEST(LcmTypesTest, ImageDataSizeFollowsSizeField) {
 }
 
 TEST(LcmTypesTest, DefaultUrlHasTheLargeReceiveBuffer) {
-  EXPECT_NE(std::string(channels::kDefaultLcmUrl).find("recv_buf_size=4194304"),
-            std::string::npos);
+  EXPECT_NE(std::string(channels::kDefaultLcmUrl).find("recv_buf_size=4194304"), std::string::npos);
 }
 
 TEST(LcmTypesTest, GeneratedPythonDecodesWhatCppEncoded) {
@@ -110,9 +108,12 @@ TEST(LcmTypesTest, GeneratedPythonDecodesWhatCppEncoded) {
   ASSERT_EQ(write(fd, buf.data(), buf.size()), static_cast<ssize_t>(buf.size()));
   close(fd);
   const std::string script =
-      "import sys; sys.path.insert(0, '" VSGRASP_PYTHON_DIR "'); "
+      "import sys; sys.path.insert(0, '" VSGRASP_PYTHON_DIR
+      "'); "
       "from vsgrasp_lcm import mark_detections_t; "
-      "m = mark_detections_t.decode(open('" + std::string(path) + "', 'rb').read()); "
+      "m = mark_detections_t.decode(open('" +
+      std::string(path) +
+      "', 'rb').read()); "
       "print(m.image_seq, m.marks[0].payload.raw, m.marks[0].points[2].px[0])";
   const std::string cmd = std::string(VSGRASP_PYTHON3) + " -c \"" + script + "\"";
   FILE* pipe = popen(cmd.c_str(), "r");

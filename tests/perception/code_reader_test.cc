@@ -1,17 +1,17 @@
 #include "perception/code_reader.h"
 
-#include <algorithm>
-#include <cmath>
-#include <vector>
+#include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
-#include "common/math/rotation.h"
 #include "common/mark/mark.h"
 #include "common/mark/registry.h"
+#include "common/math/rotation.h"
 #include "perception/ring_detector.h"
 #include "tests/perception/detector_evaluation.h"
 #include "tests/perception/scene_generator.h"
@@ -21,7 +21,8 @@ namespace {
 
 // Ground-truth image of a mark point given in units of D.
 cv::Point2d TruthPx(const test::SceneMark& m, const cv::Point2d& d) {
-  const Eigen::Vector3d p = m.image_H_plane * Eigen::Vector3d(d.x * m.diameter_mm, d.y * m.diameter_mm, 1);
+  const Eigen::Vector3d p =
+      m.image_H_plane * Eigen::Vector3d(d.x * m.diameter_mm, d.y * m.diameter_mm, 1);
   return {p.x() / p.z(), p.y() / p.z()};
 }
 
@@ -35,8 +36,9 @@ double Quantile(std::vector<double> v, double q) {
 // reference camera at `distance_mm`, tilted by `tilt` about the image x axis and
 // spun by `spin` about its normal, pasted on a mid-grey background. Returns the
 // image and mark-mm -> image H.
-cv::Mat RenderTextureSingle(const cv::Mat& texture, const cv::Matx33d& tex_H_plane, double distance_mm,
-                            double tilt, double spin, Eigen::Matrix3d* image_H_plane) {
+cv::Mat RenderTextureSingle(const cv::Mat& texture, const cv::Matx33d& tex_H_plane,
+                            double distance_mm, double tilt, double spin,
+                            Eigen::Matrix3d* image_H_plane) {
   const cv::Matx33d Kc = test::ReferenceCameraK();
   Eigen::Matrix3d K;
   K << Kc(0, 0), 0, Kc(0, 2), 0, Kc(1, 1), Kc(1, 2), 0, 0, 1;
@@ -58,10 +60,11 @@ cv::Mat RenderTextureSingle(const cv::Mat& texture, const cv::Matx33d& tex_H_pla
 }
 
 // A single mark of `spec`, rendered at 8 px/mm, as RenderTextureSingle sees it.
-cv::Mat RenderSingle(const MarkSpec& spec, double distance_mm, double tilt, double spin, Eigen::Matrix3d* image_H_plane) {
+cv::Mat RenderSingle(const MarkSpec& spec, double distance_mm, double tilt, double spin,
+                     Eigen::Matrix3d* image_H_plane) {
   const double ppm = 8;
-  return RenderTextureSingle(RenderMark(spec, ppm, 2), MarkPlaneToRenderPixels(spec, ppm), distance_mm,
-                             tilt, spin, image_H_plane);
+  return RenderTextureSingle(RenderMark(spec, ppm, 2), MarkPlaneToRenderPixels(spec, ppm),
+                             distance_mm, tilt, spin, image_H_plane);
 }
 
 // The image pixel of a point of an 80 mm mark given in mark diameters (mark mm
@@ -262,7 +265,8 @@ TEST(CodeReader, AGridAModuleOffOnOneSideDecodesOnTheFinderHypothesis) {
   // The corrected homography puts the top-right finder's centre (id 11) where
   // it is printed: one module below its unsheared place.
   const cv::Point2d tr_sheared(0.25 - 3.5 / 42.0, -0.25 + 3.5 / 42.0 + 1.0 / 42.0);  // units of D
-  const Eigen::Vector3d t = image_H_plane * Eigen::Vector3d(tr_sheared.x * 80, tr_sheared.y * 80, 1);
+  const Eigen::Vector3d t =
+      image_H_plane * Eigen::Vector3d(tr_sheared.x * 80, tr_sheared.y * 80, 1);
   bool found = false;
   for (const MarkPoint& p : reading.points)
     if (p.id == kPointIdFinderCenter + 1) {
@@ -529,15 +533,18 @@ TEST(CodeReader, MalformedInputNeverThrows) {
   ring.inner.semi_minor *= 0.8;
   ring.center_px = {320, 240};
   EXPECT_EQ(reader.Read(cv::Mat(), ring, &reading), CodeReadStatus::kBadInput);
-  EXPECT_EQ(reader.Read(cv::Mat(480, 640, CV_8UC1, cv::Scalar(9)), ring, &reading), CodeReadStatus::kBadInput);
-  EXPECT_EQ(reader.Read(cv::Mat(480, 640, CV_32FC3, cv::Scalar(0.5)), ring, &reading), CodeReadStatus::kBadInput);
+  EXPECT_EQ(reader.Read(cv::Mat(480, 640, CV_8UC1, cv::Scalar(9)), ring, &reading),
+            CodeReadStatus::kBadInput);
+  EXPECT_EQ(reader.Read(cv::Mat(480, 640, CV_32FC3, cv::Scalar(0.5)), ring, &reading),
+            CodeReadStatus::kBadInput);
   const cv::Mat white(480, 640, CV_8UC3, cv::Scalar(250, 250, 250));
   EXPECT_EQ(reader.Read(white, ring, &reading), CodeReadStatus::kNoCode);
   EXPECT_TRUE(reading.points.empty());
   cv::Mat noise(480, 640, CV_8UC3);
   cv::randu(noise, 0, 255);
   const CodeReadStatus st = reader.Read(noise, ring, &reading);
-  EXPECT_TRUE(st == CodeReadStatus::kFailed || st == CodeReadStatus::kNoCode) << CodeReadStatusName(st);
+  EXPECT_TRUE(st == CodeReadStatus::kFailed || st == CodeReadStatus::kNoCode)
+      << CodeReadStatusName(st);
   EXPECT_TRUE(reading.points.empty());
   RingDetection off = ring;  // wholly outside the image
   off.outer.center = {5000, 5000};

@@ -14,6 +14,8 @@
 // failed decode for them. Times: steady clock, one thread, one run each
 // (generation is not timed).
 
+#include <zbar.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -21,14 +23,12 @@
 #include <cstdlib>
 #include <ctime>
 #include <map>
-#include <set>
-#include <string>
-#include <vector>
-
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/wechat_qrcode.hpp>
-#include <zbar.h>
+#include <set>
+#include <string>
+#include <vector>
 
 #include "perception/code_reader.h"
 #include "perception/mark_detector.h"
@@ -82,10 +82,10 @@ struct Method {
   explicit Method(std::string n) : name(std::move(n)) {}
   std::string name;
   int decoded[3] = {0, 0, 0};
-  int decoded_clear[3] = {0, 0, 0};  // marks with no occluder
+  int decoded_clear[3] = {0, 0, 0};        // marks with no occluder
   int decoded_split[5] = {0, 0, 0, 0, 0};  // marks >= 125 px by OcclusionClass
-  int wrong = 0;          // decoded text that is not the mark's payload
-  std::vector<double> ms;  // per mark (ROI) or per frame (whole image)
+  int wrong = 0;                           // decoded text that is not the mark's payload
+  std::vector<double> ms;                  // per mark (ROI) or per frame (whole image)
 };
 
 }  // namespace
@@ -98,12 +98,16 @@ int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 300;
   const int first_seed = argc > 2 ? std::atoi(argv[2]) : 7000;
   std::vector<test::Scene> scenes;
-  for (int i = 0; i < n; ++i) scenes.push_back(test::GenerateScene(test::SceneOptions(), first_seed + i));
+  for (int i = 0; i < n; ++i)
+    scenes.push_back(test::GenerateScene(test::SceneOptions(), first_seed + i));
 
   RingDetector ring_detector;
   constexpr int kWholeWechat = 7, kWholeZbar = 8, kRoi = 7;
   const std::vector<std::vector<QrDecoder>> roi_decoders = {
-      {QrDecoder::kGrid}, {QrDecoder::kZbar}, {QrDecoder::kWeChat}, CodeReaderConfig().qr_decoders,
+      {QrDecoder::kGrid},
+      {QrDecoder::kZbar},
+      {QrDecoder::kWeChat},
+      CodeReaderConfig().qr_decoders,
       {QrDecoder::kGrid, QrDecoder::kZbar, QrDecoder::kWeChat}};
   std::vector<std::unique_ptr<CodeReader>> readers;
   std::vector<Method> methods;
@@ -157,7 +161,8 @@ int main(int argc, char** argv) {
   CodeReaderConfig unrefined_config;
   unrefined_config.refine = false;
   CodeReader unrefined_reader(unrefined_config);
-  std::vector<double> err_refined, err_unrefined, err_corner_refined, read_full_ms, read_norefine_ms;
+  std::vector<double> err_refined, err_unrefined, err_corner_refined, read_full_ms,
+      read_norefine_ms;
   int located = 0, refined = 0, decoded_for_points = 0;
 
   std::vector<RingDetection> rings;
@@ -178,7 +183,8 @@ int main(int argc, char** argv) {
       cv::cvtColor(s.image, grey, cv::COLOR_BGR2GRAY);
       zbar::Image image(grey.cols, grey.rows, "Y800", grey.data, grey.total());
       zbar_scanner.scan(image);
-      for (auto sym = image.symbol_begin(); sym != image.symbol_end(); ++sym) zbar_texts.insert(sym->get_data());
+      for (auto sym = image.symbol_begin(); sym != image.symbol_end(); ++sym)
+        zbar_texts.insert(sym->get_data());
       methods[kWholeZbar].ms.push_back(Ms(t0, Clock::now()));
     }
     std::set<std::string> truth;
@@ -221,7 +227,8 @@ int main(int argc, char** argv) {
       }
       // Points against the truth: image_H_plane maps mm, mark_d is in units of D.
       auto truth_px = [&](const cv::Point2d& d) {
-        const Eigen::Vector3d p = m.image_H_plane * Eigen::Vector3d(d.x * m.diameter_mm, d.y * m.diameter_mm, 1);
+        const Eigen::Vector3d p =
+            m.image_H_plane * Eigen::Vector3d(d.x * m.diameter_mm, d.y * m.diameter_mm, 1);
         return cv::Point2d(p.x() / p.z(), p.y() / p.z());
       };
       t0 = Clock::now();
@@ -252,32 +259,39 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("decoder comparison on %d generated 640x480 scenes (seeds %d..%d), one run, same frames\n\n", n,
-              first_seed, first_seed + n - 1);
-  std::printf("marks wholly in view: %d (40-60), %d (60-125), %d (125-400); ring found: %d, %d, %d\n\n", in_bin[0],
-              in_bin[1], in_bin[2], ring_found[0], ring_found[1], ring_found[2]);
+  std::printf(
+      "decoder comparison on %d generated 640x480 scenes (seeds %d..%d), one run, same frames\n\n",
+      n, first_seed, first_seed + n - 1);
+  std::printf(
+      "marks wholly in view: %d (40-60), %d (60-125), %d (125-400); ring found: %d, %d, %d\n\n",
+      in_bin[0], in_bin[1], in_bin[2], ring_found[0], ring_found[1], ring_found[2]);
   std::printf("| method | 40-60 px | 60-125 px | 125-400 px | wrong texts | median ms | unit |\n");
   std::printf("| --- | --- | --- | --- | --- | --- | --- |\n");
   for (size_t k = 0; k < methods.size(); ++k) {
     const Method& m = methods[k];
     std::printf("| %s |", m.name.c_str());
-    for (int b = 0; b < 3; ++b) std::printf(" %.1f %% |", 100.0 * m.decoded[b] / std::max(1, in_bin[b]));
-    std::printf(" %d | %.3f | %s |\n", m.wrong, Median(m.ms), int(k) < kRoi ? "per mark (after the ring)" : "per frame");
+    for (int b = 0; b < 3; ++b)
+      std::printf(" %.1f %% |", 100.0 * m.decoded[b] / std::max(1, in_bin[b]));
+    std::printf(" %d | %.3f | %s |\n", m.wrong, Median(m.ms),
+                int(k) < kRoi ? "per mark (after the ring)" : "per frame");
   }
-  std::printf("\nthe same, marks without an occluder only (%d, %d, %d marks)\n\n", in_bin_clear[0], in_bin_clear[1],
-              in_bin_clear[2]);
+  std::printf("\nthe same, marks without an occluder only (%d, %d, %d marks)\n\n", in_bin_clear[0],
+              in_bin_clear[1], in_bin_clear[2]);
   std::printf("| method | 40-60 px | 60-125 px | 125-400 px |\n| --- | --- | --- | --- |\n");
   for (const Method& m : methods) {
     std::printf("| %s |", m.name.c_str());
-    for (int b = 0; b < 3; ++b) std::printf(" %.1f %% |", 100.0 * m.decoded_clear[b] / std::max(1, in_bin_clear[b]));
+    for (int b = 0; b < 3; ++b)
+      std::printf(" %.1f %% |", 100.0 * m.decoded_clear[b] / std::max(1, in_bin_clear[b]));
     std::printf("\n");
   }
-  std::printf("\nmarks >= 125 px by occlusion (the canonical payload is a version 1-L QR: 7 of its 26\n"
-              "codewords are error correction, 3 of them reserved against misdecoding (ISO p), so an\n"
-              "errors-only decoder (zbar, WeChat) corrects 2 wrong codewords of 8 modules each; the grid\n"
-              "decoder erases up to 4 codewords it knows are unsure or covered)\n\n");
+  std::printf(
+      "\nmarks >= 125 px by occlusion (the canonical payload is a version 1-L QR: 7 of its 26\n"
+      "codewords are error correction, 3 of them reserved against misdecoding (ISO p), so an\n"
+      "errors-only decoder (zbar, WeChat) corrects 2 wrong codewords of 8 modules each; the grid\n"
+      "decoder erases up to 4 codewords it knows are unsure or covered)\n\n");
   std::printf("| method |");
-  for (int c = 0; c < kOcclusionClasses; ++c) std::printf(" %s (%d) |", kOcclusionClassNames[c], in_split[c]);
+  for (int c = 0; c < kOcclusionClasses; ++c)
+    std::printf(" %s (%d) |", kOcclusionClassNames[c], in_split[c]);
   std::printf("\n| --- |");
   for (int c = 0; c < kOcclusionClasses; ++c) std::printf(" --- |");
   std::printf("\n");
@@ -287,8 +301,11 @@ int main(int argc, char** argv) {
       std::printf(" %.1f %% |", 100.0 * m.decoded_split[c] / std::max(1, in_split[c]));
     std::printf("\n");
   }
-  std::printf("\nratios, ROI-rectified / whole-image (decode rate per bin; time per mark / per frame)\n\n");
-  std::printf("| ROI method | vs | 40-60 | 60-125 | 125-400 | time |\n| --- | --- | --- | --- | --- | --- |\n");
+  std::printf(
+      "\nratios, ROI-rectified / whole-image (decode rate per bin; time per mark / per frame)\n\n");
+  std::printf(
+      "| ROI method | vs | 40-60 | 60-125 | 125-400 | time |\n| --- | --- | --- | --- | --- | --- "
+      "|\n");
   for (int k = 0; k < kRoi; ++k)
     for (int w = kWholeWechat; w <= kWholeZbar; ++w) {
       std::printf("| %s | %s |", methods[k].name.c_str(), methods[w].name.c_str());
@@ -305,14 +322,15 @@ int main(int argc, char** argv) {
   std::printf("\npoint accuracy (%s reader, decoded %d, located %d, refined %d)\n\n",
               "default chain", decoded_for_points, located, refined);
   std::printf("| points | n | median px | p90 px | p99 px |\n| --- | --- | --- | --- | --- |\n");
-  std::printf("| all, refined | %zu | %.3f | %.3f | %.3f |\n", err_refined.size(), Median(err_refined),
-              Quantile(err_refined, 0.9), Quantile(err_refined, 0.99));
+  std::printf("| all, refined | %zu | %.3f | %.3f | %.3f |\n", err_refined.size(),
+              Median(err_refined), Quantile(err_refined, 0.9), Quantile(err_refined, 0.99));
   std::printf("| code corners, refined | %zu | %.3f | %.3f | %.3f |\n", err_corner_refined.size(),
-              Median(err_corner_refined), Quantile(err_corner_refined, 0.9), Quantile(err_corner_refined, 0.99));
-  std::printf("| all, rectification only | %zu | %.3f | %.3f | %.3f |\n", err_unrefined.size(), Median(err_unrefined),
-              Quantile(err_unrefined, 0.9), Quantile(err_unrefined, 0.99));
-  std::printf("\nreader time per mark: %.3f ms with refinement, %.3f ms without (median)\n", Median(read_full_ms),
-              Median(read_norefine_ms));
+              Median(err_corner_refined), Quantile(err_corner_refined, 0.9),
+              Quantile(err_corner_refined, 0.99));
+  std::printf("| all, rectification only | %zu | %.3f | %.3f | %.3f |\n", err_unrefined.size(),
+              Median(err_unrefined), Quantile(err_unrefined, 0.9), Quantile(err_unrefined, 0.99));
+  std::printf("\nreader time per mark: %.3f ms with refinement, %.3f ms without (median)\n",
+              Median(read_full_ms), Median(read_norefine_ms));
 
   // Full pipeline per frame: every frame fresh (cache off: every ring decoded),
   // and each frame run a second time with the cache warm (a tracked mark that
@@ -370,24 +388,33 @@ int main(int argc, char** argv) {
     rings_cpu.push_back(ThreadCpuMs() - c0);
   }
   std::printf("\nfull MarkDetector per 640x480 frame (ring + code + points), one thread\n\n");
-  std::printf("| case | median ms | p90 ms | median thread CPU ms | p90 thread CPU ms | target |\n");
+  std::printf(
+      "| case | median ms | p90 ms | median thread CPU ms | p90 thread CPU ms | target |\n");
   std::printf("| --- | --- | --- | --- | --- | --- |\n");
-  std::printf("| first sighting (every ring decoded) | %.3f | %.3f | %.3f | %.3f | <= 3 ms |\n", Median(cold_ms),
-              Quantile(cold_ms, 0.9), Median(cold_cpu), Quantile(cold_cpu, 0.9));
-  std::printf("| tracked (same frame again, cache warm) | %.3f | %.3f | %.3f | %.3f | <= 3 ms |\n", Median(warm_ms),
-              Quantile(warm_ms, 0.9), Median(warm_cpu), Quantile(warm_cpu, 0.9));
+  std::printf("| first sighting (every ring decoded) | %.3f | %.3f | %.3f | %.3f | <= 3 ms |\n",
+              Median(cold_ms), Quantile(cold_ms, 0.9), Median(cold_cpu), Quantile(cold_cpu, 0.9));
+  std::printf("| tracked (same frame again, cache warm) | %.3f | %.3f | %.3f | %.3f | <= 3 ms |\n",
+              Median(warm_ms), Quantile(warm_ms, 0.9), Median(warm_cpu), Quantile(warm_cpu, 0.9));
   std::printf("| ring detector alone (for reference) | | | %.3f | %.3f | |\n", Median(rings_cpu),
               Quantile(rings_cpu, 0.9));
-  std::printf("| first sighting, no occluder mask nor payload-aware decoding | | | %.3f | %.3f | |\n",
-              Median(plain_cpu), Quantile(plain_cpu, 0.9));
+  std::printf(
+      "| first sighting, no occluder mask nor payload-aware decoding | | | %.3f | %.3f | |\n",
+      Median(plain_cpu), Quantile(plain_cpu, 0.9));
   std::printf("| first sighting, no finder-shift nor blur-equalised grid | | | %.3f | %.3f | |\n",
               Median(nohyp_cpu), Quantile(nohyp_cpu, 0.9));
   std::vector<double> ratio, ratio_hyp;
-  for (size_t i = 0; i < cold_cpu.size(); ++i) ratio.push_back(cold_cpu[i] / std::max(1e-6, plain_cpu[i]));
-  for (size_t i = 0; i < cold_cpu.size(); ++i) ratio_hyp.push_back(cold_cpu[i] / std::max(1e-6, nohyp_cpu[i]));
-  std::printf("\nfirst sighting thread CPU, default / without the occluder mask and payload-aware decoding, "
-              "per frame: median %.3f\n", Median(ratio));
-  std::printf("first sighting thread CPU, default / without the finder-shift and blur-equalised grids, "
-              "per frame: median %.3f\n", Median(ratio_hyp));
+  for (size_t i = 0; i < cold_cpu.size(); ++i)
+    ratio.push_back(cold_cpu[i] / std::max(1e-6, plain_cpu[i]));
+  for (size_t i = 0; i < cold_cpu.size(); ++i)
+    ratio_hyp.push_back(cold_cpu[i] / std::max(1e-6, nohyp_cpu[i]));
+  std::printf(
+      "\nfirst sighting thread CPU, default / without the occluder mask and payload-aware "
+      "decoding, "
+      "per frame: median %.3f\n",
+      Median(ratio));
+  std::printf(
+      "first sighting thread CPU, default / without the finder-shift and blur-equalised grids, "
+      "per frame: median %.3f\n",
+      Median(ratio_hyp));
   return 0;
 }

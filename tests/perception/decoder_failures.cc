@@ -12,22 +12,21 @@
 //
 //   build/benchmarks/decoder_failures [scenes=300] [first_seed=7000]
 
-#include <cmath>
-#include <ctime>
-#include <memory>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <string>
-#include <vector>
-
+#include <ctime>
+#include <memory>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
+#include "common/mark/mark.h"
 #include "perception/code_reader.h"
 #include "perception/mark_detector.h"
-#include "common/mark/mark.h"
 #include "perception/qr_decode.h"
 #include "perception/ring_detector.h"
 #include "tests/perception/detector_evaluation.h"
@@ -48,7 +47,8 @@ struct GridStats {
   int wrong_modules = 0, erased_cw = 0, wrong_cw_erased = 0, wrong_cw_not_erased = 0;
 };
 
-GridStats Compare(const cv::Mat& values, const cv::Mat& rel, const cv::Mat& truth, const cv::Mat& cw_map) {
+GridStats Compare(const cv::Mat& values, const cv::Mat& rel, const cv::Mat& truth,
+                  const cv::Mat& cw_map) {
   GridStats s;
   std::vector<int> wrong(26, 0), erased(26, 0);
   for (int r = 0; r < 21; ++r)
@@ -71,7 +71,8 @@ GridStats Compare(const cv::Mat& values, const cv::Mat& rel, const cv::Mat& trut
 // The grid sampled through image_H_mark as CodeReader::DecodeGrid does (mean of
 // five samples, threshold midway between the 5th/95th percentiles of the code
 // square, chroma erasures).
-void SampleGrid(const cv::Mat& bgr, const cv::Matx33d& image_H_mark, cv::Mat* values, cv::Mat* rel) {
+void SampleGrid(const cv::Mat& bgr, const cv::Matx33d& image_H_mark, cv::Mat* values,
+                cv::Mat* rel) {
   cv::Mat grey;
   cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
   const int N = 21;
@@ -92,7 +93,8 @@ void SampleGrid(const cv::Mat& bgr, const cv::Matx33d& image_H_mark, cv::Mat* va
     }
   std::vector<double> sorted = v;
   std::sort(sorted.begin(), sorted.end());
-  const double dark = sorted[size_t(0.05 * sorted.size())], light = sorted[size_t(0.95 * sorted.size())];
+  const double dark = sorted[size_t(0.05 * sorted.size())],
+               light = sorted[size_t(0.95 * sorted.size())];
   const double thr = 0.5 * (dark + light), hc = std::max(1.0, 0.5 * (light - dark));
   values->create(N, N, CV_8U);
   rel->create(N, N, CV_32F);
@@ -147,9 +149,12 @@ int main(int argc, char** argv) {
   std::vector<RingDetection> rings;
   CodeReading reading;
   int large = 0, failed = 0, masked_clear = 0, clear = 0, masked_covered = 0;
-  std::printf("seed D_px tilt_deg blur noise jpeg ring_occ code_occ status | reader grid: wrong_mod erased_cw "
-              "wrong_cw_erased wrong_cw_not_erased corner_err_px | true-H grid: wrong_mod erased_cw wrong_erased "
-              "wrong_not_erased decodes\n");
+  std::printf(
+      "seed D_px tilt_deg blur noise jpeg ring_occ code_occ status | reader grid: wrong_mod "
+      "erased_cw "
+      "wrong_cw_erased wrong_cw_not_erased corner_err_px | true-H grid: wrong_mod erased_cw "
+      "wrong_erased "
+      "wrong_not_erased decodes\n");
   for (int i = 0; i < n; ++i) {
     const test::Scene s = test::GenerateScene(test::SceneOptions(), first_seed + i);
     ring_detector.Detect(s.image, &rings);
@@ -157,7 +162,8 @@ int main(int argc, char** argv) {
       if (m.border_cut || m.apparent_diameter_px < 125) continue;
       ++large;
       const int ri = test::MatchRing(m, rings);
-      const CodeReadStatus st = ri >= 0 ? reader.Read(s.image, rings[ri], &reading) : CodeReadStatus::kBadInput;
+      const CodeReadStatus st =
+          ri >= 0 ? reader.Read(s.image, rings[ri], &reading) : CodeReadStatus::kBadInput;
       if (ri >= 0) {
         const bool code_clear = m.code_occluded_fraction == 0;
         masked_clear += code_clear && reader.last_had_occluder();
@@ -168,29 +174,34 @@ int main(int argc, char** argv) {
       ++failed;
       cv::Matx33d true_H;
       for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) true_H(r, c) = m.image_H_plane(r, c) * (c < 2 ? m.diameter_mm : 1.0);
+        for (int c = 0; c < 3; ++c)
+          true_H(r, c) = m.image_H_plane(r, c) * (c < 2 ? m.diameter_mm : 1.0);
       const cv::Mat truth = QrModules(m.payload_text);
-      std::printf("%d %.0f %.0f %.2f %.1f %d %.3f %.3f %s |", first_seed + i, m.apparent_diameter_px,
-                  m.tilt_rad * 180 / M_PI, s.blur_sigma, s.noise_sigma, s.jpeg_quality, m.occluded_fraction,
-                  m.code_occluded_fraction, ri < 0 ? "no_ring" : CodeReadStatusName(st));
+      std::printf("%d %.0f %.0f %.2f %.1f %d %.3f %.3f %s |", first_seed + i,
+                  m.apparent_diameter_px, m.tilt_rad * 180 / M_PI, s.blur_sigma, s.noise_sigma,
+                  s.jpeg_quality, m.occluded_fraction, m.code_occluded_fraction,
+                  ri < 0 ? "no_ring" : CodeReadStatusName(st));
       if (ri >= 0 && reader.last_grid_values().rows == 21) {
-        const GridStats g = Compare(reader.last_grid_values(), reader.last_grid_reliability(), truth, cw_map);
+        const GridStats g =
+            Compare(reader.last_grid_values(), reader.last_grid_reliability(), truth, cw_map);
         double corner = 0;
         for (int k = 0; k < 4; ++k) {
           const double x = (k == 1 || k == 2) ? 0.25 : -0.25, y = k >= 2 ? 0.25 : -0.25;
-          const cv::Point2d a = Apply(reader.last_grid_image_H_mark(), x, y), b = Apply(true_H, x, y);
+          const cv::Point2d a = Apply(reader.last_grid_image_H_mark(), x, y),
+                            b = Apply(true_H, x, y);
           corner = std::max(corner, std::hypot(a.x - b.x, a.y - b.y));
         }
-        std::printf(" %d %d %d %d %.2f |", g.wrong_modules, g.erased_cw, g.wrong_cw_erased, g.wrong_cw_not_erased,
-                    corner);
+        std::printf(" %d %d %d %d %.2f |", g.wrong_modules, g.erased_cw, g.wrong_cw_erased,
+                    g.wrong_cw_not_erased, corner);
       } else {
         std::printf(" (no grid) |");
       }
       if (!dump_dir.empty()) {
         // Truth in green, the detected ring in red, 4x enlarged.
         const double r = 0.6 * m.apparent_diameter_px;
-        const cv::Rect box = cv::Rect(int(m.center_px.x - r), int(m.center_px.y - r), int(2 * r), int(2 * r)) &
-                             cv::Rect(0, 0, s.image.cols, s.image.rows);
+        const cv::Rect box =
+            cv::Rect(int(m.center_px.x - r), int(m.center_px.y - r), int(2 * r), int(2 * r)) &
+            cv::Rect(0, 0, s.image.cols, s.image.rows);
         cv::Mat crop;
         const double k = 3;
         cv::resize(s.image(box), crop, cv::Size(), k, k, cv::INTER_NEAREST);
@@ -213,7 +224,8 @@ int main(int argc, char** argv) {
       SampleGrid(s.image, true_H, &v, &rel);
       const GridStats g = Compare(v, rel, truth, cw_map);
       const QrDecodeResult dr = DecodeQrModules(v, rel);
-      std::printf(" %d %d %d %d %s\n", g.wrong_modules, g.erased_cw, g.wrong_cw_erased, g.wrong_cw_not_erased,
+      std::printf(" %d %d %d %d %s\n", g.wrong_modules, g.erased_cw, g.wrong_cw_erased,
+                  g.wrong_cw_not_erased,
                   dr.ok ? (dr.text == m.payload_text ? "yes" : "WRONG") : dr.error.c_str());
     }
   }
@@ -265,7 +277,8 @@ int main(int argc, char** argv) {
           if (reader.last_grid_values().empty()) continue;
           ++grids;
           double c0 = cpu_ms();
-          for (int k = 0; k < 20; ++k) DecodeQrModules(reader.last_grid_values(), reader.last_grid_reliability());
+          for (int k = 0; k < 20; ++k)
+            DecodeQrModules(reader.last_grid_values(), reader.last_grid_reliability());
           t_plain += cpu_ms() - c0;
           c0 = cpu_ms();
           for (int k = 0; k < 20; ++k)
@@ -273,20 +286,23 @@ int main(int argc, char** argv) {
           t_aware += cpu_ms() - c0;
         }
       }
-      std::printf("DecodeQrModules on %d failed grids: %.4f ms plain, %.4f ms payload-aware (mean)\n", grids,
-                  t_plain / 20 / grids, t_aware / 20 / grids);
+      std::printf(
+          "DecodeQrModules on %d failed grids: %.4f ms plain, %.4f ms payload-aware (mean)\n",
+          grids, t_plain / 20 / grids, t_aware / 20 / grids);
     }
     std::printf("occluder mask found on %d of %d rings\n", masked_rings, ring_count);
     const char* names[4] = {"plain", "mask", "payload-aware", "mask + payload-aware"};
     for (int v = 0; v < 4; ++v) {
       std::vector<double> x = per[size_t(v)];
       std::sort(x.begin(), x.end());
-      std::printf("Read thread CPU, %s: median %.3f ms, mean %.3f ms (%zu rings)\n", names[v], x[x.size() / 2],
-                  sums[size_t(v)] / x.size(), x.size());
+      std::printf("Read thread CPU, %s: median %.3f ms, mean %.3f ms (%zu rings)\n", names[v],
+                  x[x.size() / 2], sums[size_t(v)] / x.size(), x.size());
     }
   }
-  std::printf("\noccluder mask found: %d of %d codes clear of the occluder, %d of %d covered ones\n", masked_clear,
-              clear, masked_covered, large - clear);
-  std::printf("%d of %d marks >= 125 px not read (%.1f %% read)\n", failed, large, 100.0 * (large - failed) / large);
+  std::printf(
+      "\noccluder mask found: %d of %d codes clear of the occluder, %d of %d covered ones\n",
+      masked_clear, clear, masked_covered, large - clear);
+  std::printf("%d of %d marks >= 125 px not read (%.1f %% read)\n", failed, large,
+              100.0 * (large - failed) / large);
   return 0;
 }

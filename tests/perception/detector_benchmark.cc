@@ -11,9 +11,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
-#include <vector>
-
 #include <opencv2/core/utility.hpp>
+#include <vector>
 
 #include "perception/ring_detector.h"
 #include "tests/perception/detector_evaluation.h"
@@ -67,7 +66,8 @@ int main(int argc, char** argv) {
               100.0 * tally.found_small / std::max(1, tally.small), tally.found_small, tally.small);
   std::printf("| border-cut marks reported (flagged) | %d/%d (%d flagged) | |\n", tally.found_cut,
               tally.cut, tally.flagged_cut);
-  std::printf("| median centre error (found, not cut) | %.3f px | <= 1 px |\n", tally.MedianCentreError());
+  std::printf("| median centre error (found, not cut) | %.3f px | <= 1 px |\n",
+              tally.MedianCentreError());
   std::printf("| p90 centre error | %.3f px | |\n", tally.CentreErrorQuantile(0.9));
   std::printf("| scenes with a false mark | %.2f %% (%d/%d) | <= 1 %% |\n",
               100.0 * tally.scenes_with_false / n, tally.scenes_with_false, n);

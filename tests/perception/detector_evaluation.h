@@ -18,7 +18,7 @@ struct DetectionTally {
   int small = 0, found_small = 0;  // 40 <= D < 60 px, wholly in the image
   int cut = 0, found_cut = 0, flagged_cut = 0;
   int false_marks = 0, scenes_with_false = 0;
-  int wrongly_flagged_whole = 0;  // found whole marks wrongly flagged as cut
+  int wrongly_flagged_whole = 0;         // found whole marks wrongly flagged as cut
   std::vector<double> centre_errors_px;  // found marks wholly in view
 
   double CentreErrorQuantile(double q) const {
@@ -38,7 +38,8 @@ inline int MatchRing(const SceneMark& m, const std::vector<RingDetection>& found
   int best = -1;
   double best_d = std::max(3.0, 0.15 * m.apparent_diameter_px);
   for (size_t i = 0; i < found.size(); ++i) {
-    const double d = std::hypot(found[i].center_px.x - m.center_px.x, found[i].center_px.y - m.center_px.y);
+    const double d =
+        std::hypot(found[i].center_px.x - m.center_px.x, found[i].center_px.y - m.center_px.y);
     if (d < best_d) {
       best_d = d;
       best = int(i);
@@ -69,8 +70,8 @@ inline void Score(const Scene& scene, const std::vector<RingDetection>& found, D
       t->found_small += best >= 0;
     }
     if (best >= 0) {
-      t->centre_errors_px.push_back(
-          std::hypot(found[best].center_px.x - m.center_px.x, found[best].center_px.y - m.center_px.y));
+      t->centre_errors_px.push_back(std::hypot(found[best].center_px.x - m.center_px.x,
+                                               found[best].center_px.y - m.center_px.y));
       t->wrongly_flagged_whole += found[best].border_cut;
     }
   }

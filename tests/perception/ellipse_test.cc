@@ -1,10 +1,10 @@
 #include "perception/ellipse.h"
 
-#include <cmath>
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <random>
 
 #include "common/math/rotation.h"
 
@@ -61,8 +61,8 @@ TEST(EllipseTest, ConcentricCentreIsTheProjectedCentreUnderPerspective) {
   for (int trial = 0; trial < 500; ++trial) {
     const double tilt = (trial % 10) * (60.0 / 9.0) * M_PI / 180.0;
     const Eigen::Vector3d axis = Eigen::Vector3d(uni(rng), uni(rng), 0).normalized();
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(tilt, axis).toRotationMatrix() *
-                              RotZ(M_PI * uni(rng));
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(tilt, axis).toRotationMatrix() * RotZ(M_PI * uni(rng));
     const Eigen::Vector3d t(150 * uni(rng), 100 * uni(rng), 250 + 200 * (1 + uni(rng)));
     const Eigen::Matrix3d H = PlaneHomography(R, t);
     const double R_mm = 40.0;
@@ -77,8 +77,8 @@ TEST(EllipseTest, ConcentricCentreIsTheProjectedCentreUnderPerspective) {
     EXPECT_NEAR(fit.radius_ratio, 0.8, 1e-9);
     EXPECT_LT(fit.concentricity, 1e-8);
     max_ellipse_centre_offset =
-        std::max(max_ellipse_centre_offset, std::hypot(outer.center.x - c.x() / c.z(),
-                                                       outer.center.y - c.y() / c.z()));
+        std::max(max_ellipse_centre_offset,
+                 std::hypot(outer.center.x - c.x() / c.z(), outer.center.y - c.y() / c.z()));
   }
   // The reason for the method: the ellipse centre is off by pixels at 60 degrees.
   EXPECT_GT(max_ellipse_centre_offset, 2.0);

@@ -1,15 +1,15 @@
 #include "perception/mark_detector.h"
 
-#include <algorithm>
-#include <cmath>
-#include <vector>
+#include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-#include <gtest/gtest.h>
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
-#include "common/math/rotation.h"
 #include "common/mark/mark.h"
+#include "common/math/rotation.h"
 #include "tests/perception/scene_generator.h"
 
 namespace vsgrasp {
@@ -19,7 +19,8 @@ int Match(const test::SceneMark& m, const std::vector<MarkDetection>& found) {
   int best = -1;
   double best_d = std::max(3.0, 0.15 * m.apparent_diameter_px);
   for (size_t i = 0; i < found.size(); ++i) {
-    const double d = std::hypot(found[i].ring.center_px.x - m.center_px.x, found[i].ring.center_px.y - m.center_px.y);
+    const double d = std::hypot(found[i].ring.center_px.x - m.center_px.x,
+                                found[i].ring.center_px.y - m.center_px.y);
     if (d < best_d) {
       best_d = d;
       best = int(i);
@@ -145,9 +146,12 @@ TEST(MarkDetector, BadImagesGiveAStatus) {
   std::vector<MarkDetection> found(3);
   EXPECT_EQ(detector.Detect(cv::Mat(), &found), MarkDetectStatus::kBadImage);
   EXPECT_TRUE(found.empty());
-  EXPECT_EQ(detector.Detect(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), &found), MarkDetectStatus::kBadImage);
-  EXPECT_EQ(detector.Detect(cv::Mat(480, 640, CV_16UC3, cv::Scalar(0)), &found), MarkDetectStatus::kBadImage);
-  EXPECT_EQ(detector.Detect(cv::Mat(1, 1, CV_8UC3, cv::Scalar(200, 60, 20)), &found), MarkDetectStatus::kOk);
+  EXPECT_EQ(detector.Detect(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), &found),
+            MarkDetectStatus::kBadImage);
+  EXPECT_EQ(detector.Detect(cv::Mat(480, 640, CV_16UC3, cv::Scalar(0)), &found),
+            MarkDetectStatus::kBadImage);
+  EXPECT_EQ(detector.Detect(cv::Mat(1, 1, CV_8UC3, cv::Scalar(200, 60, 20)), &found),
+            MarkDetectStatus::kOk);
   EXPECT_TRUE(found.empty());
   cv::Mat noise(480, 640, CV_8UC3);
   cv::randu(noise, 0, 255);

@@ -11,27 +11,26 @@
 // On the wall clock: a frame gives its detection, and Stop() from another
 // thread ends the loop.
 
-#include "perception/perception_process.h"
+#include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <mutex>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "common/io/camera_file.h"
 #include "common/io/image_message.h"
 #include "common/mark/mark.h"
 #include "lcmtypes/channels.h"
+#include "perception/perception_process.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/image_t.hpp"
@@ -93,7 +92,8 @@ struct Listener {
     std::lock_guard<std::mutex> lock(mutex);
     heartbeats.push_back(*m);
   }
-  void OnAck(const lcm::ReceiveBuffer*, const std::string& c, const vsgrasp_lcm::sim_clock_ack_t* m) {
+  void OnAck(const lcm::ReceiveBuffer*, const std::string& c,
+             const vsgrasp_lcm::sim_clock_ack_t* m) {
     if (m->process != "PERCEPTION") return;
     std::lock_guard<std::mutex> lock(mutex);
     acks.push_back(m->tick);
@@ -117,8 +117,12 @@ struct Listener {
 // frame must wait for it.
 class SimDriver {
  public:
-  SimDriver(lcm::LCM* lcm, int64_t last_tick, std::function<bool(int64_t)> before_tick, std::function<void()> done)
-      : lcm_(lcm), last_tick_(last_tick), before_tick_(std::move(before_tick)), done_(std::move(done)) {
+  SimDriver(lcm::LCM* lcm, int64_t last_tick, std::function<bool(int64_t)> before_tick,
+            std::function<void()> done)
+      : lcm_(lcm),
+        last_tick_(last_tick),
+        before_tick_(std::move(before_tick)),
+        done_(std::move(done)) {
     lcm_->subscribe(ch::kSimClockAck, &SimDriver::OnAck, this);
   }
   ~SimDriver() {
@@ -168,11 +172,13 @@ void RunLockstep(SimRun* run, PerceptionProcessOptions options, int64_t last_tic
                  std::function<bool(int64_t)> before_tick) {
   options.sim_clock = true;
   PerceptionProcess process(options, run->lcm.get());
-  SimDriver driver(run->lcm.get(), last_tick, std::move(before_tick), [&process] { process.Stop(); });
+  SimDriver driver(run->lcm.get(), last_tick, std::move(before_tick),
+                   [&process] { process.Stop(); });
   driver.Start();
   std::atomic<bool> finished{false}, timed_out{false};
   std::thread watchdog([&] {
-    for (int i = 0; i < 2400 && !finished; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (int i = 0; i < 2400 && !finished; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (!finished) {
       timed_out = true;
       process.Stop();
@@ -286,7 +292,8 @@ TEST(PerceptionProcessSimClock, MalformedInputsAreCountedAndSkipped) {
         break;
       }
       case 510: {  // not the intrinsics' size
-        const vsgrasp_lcm::image_t img = Image(cv::Mat(240, 320, CV_8UC3, cv::Scalar(0, 0, 0)), utime, 3);
+        const vsgrasp_lcm::image_t img =
+            Image(cv::Mat(240, 320, CV_8UC3, cv::Scalar(0, 0, 0)), utime, 3);
         lcm->publish(ch::kCameraImage, &img);
         break;
       }
@@ -322,8 +329,10 @@ TEST(PerceptionProcessSimClock, MalformedInputsAreCountedAndSkipped) {
   EXPECT_EQ(l.heartbeats[1].state, heartbeat_t::STATE_DEGRADED);
   EXPECT_EQ(l.heartbeats[1].message, "waiting for intrinsics");
   const int64_t errors_at[6] = {0, 2, 4, 6, 7, 7};  // at 0, 200, ..., 1000 ms
-  for (int i = 0; i < 6; ++i) EXPECT_EQ(l.heartbeats[i].errors, errors_at[i]) << "heartbeat at " << l.heartbeats[i].utime;
-  EXPECT_EQ(l.heartbeats[5].state, heartbeat_t::STATE_RUNNING) << "a good frame was processed since";
+  for (int i = 0; i < 6; ++i)
+    EXPECT_EQ(l.heartbeats[i].errors, errors_at[i]) << "heartbeat at " << l.heartbeats[i].utime;
+  EXPECT_EQ(l.heartbeats[5].state, heartbeat_t::STATE_RUNNING)
+      << "a good frame was processed since";
   EXPECT_EQ(l.heartbeats.back().errors, 7);
   EXPECT_EQ(l.heartbeats.back().state, heartbeat_t::STATE_STOPPING);
 }
@@ -347,14 +356,16 @@ TEST(PerceptionProcessSimClock, TheNewestFrameWinsAndRgbIsReadInPlace) {
   padded.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
   padded.data.assign(static_cast<size_t>(padded.stride) * padded.height, 0xee);
   for (int r = 0; r < rgb.rows; ++r) {
-    std::memcpy(&padded.data[static_cast<size_t>(r) * padded.stride], rgb.ptr(r), static_cast<size_t>(rgb.cols) * 3);
+    std::memcpy(&padded.data[static_cast<size_t>(r) * padded.stride], rgb.ptr(r),
+                static_cast<size_t>(rgb.cols) * 3);
   }
   padded.size = static_cast<int32_t>(padded.data.size());
   PerceptionProcessOptions o;
   o.camera = ReferenceCamera();
   RunLockstep(&run, o, 200, [&](int64_t tick) {
     if (tick == 50) {
-      const vsgrasp_lcm::image_t a = Image(cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0)), 48000, 1);
+      const vsgrasp_lcm::image_t a =
+          Image(cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0)), 48000, 1);
       const vsgrasp_lcm::image_t b = Image(bgr, 49000, 2);
       lcm->publish(ch::kCameraImage, &a);
       lcm->publish(ch::kCameraImage, &b);
@@ -398,7 +409,8 @@ TEST(PerceptionProcessWallClock, DetectsAFrameAndStopsWhenAsked) {
   lcm->publish(ch::kCameraInfo, &info);
   const vsgrasp_lcm::image_t img = Image(SceneWithMark(), 1004, 4);
   lcm->publish(ch::kCameraImage, &img);
-  for (int i = 0; i < 400 && listener.detection_count() == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  for (int i = 0; i < 400 && listener.detection_count() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
   process.Stop();
   for (int i = 0; i < 200 && !done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_TRUE(done) << "Stop() did not end the loop within 10 s";

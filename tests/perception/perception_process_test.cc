@@ -3,26 +3,24 @@
 // and camera infos are logged, counted in the heartbeat and survived; stale
 // frames are dropped rather than queued.
 
-#include <unistd.h>
-
+#include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <lcm/lcm-cpp.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <thread>
 
-#include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include "perception/detection_message.h"
-#include "tests/tools/run_command.h"
-#include "common/mark/mark.h"
 #include "common/io/camera_file.h"
 #include "common/io/image_message.h"
+#include "common/mark/mark.h"
+#include "perception/detection_message.h"
+#include "tests/tools/run_command.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/mark_detections_t.hpp"
@@ -50,7 +48,8 @@ class Listener {
                     const vsgrasp_lcm::mark_detections_t* m) {
     detections.push_back(*m);
   }
-  void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::heartbeat_t* m) {
+  void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&,
+                   const vsgrasp_lcm::heartbeat_t* m) {
     last_heartbeat = *m;
     ++heartbeats;
   }
@@ -201,9 +200,9 @@ TEST_F(PerceptionProcessTest, WorksOnTheNewestFrameAndCountsTheSkipped) {
   for (int i = 1; i <= 30; ++i) PublishImage(frame, i);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_EQ(kill(pid_, SIGCONT), 0);
-  WaitFor([&] {
-    return !listener_.detections.empty() && listener_.detections.back().image_seq == 30;
-  }, 10);
+  WaitFor(
+      [&] { return !listener_.detections.empty() && listener_.detections.back().image_seq == 30; },
+      10);
   ASSERT_FALSE(listener_.detections.empty());
   EXPECT_EQ(listener_.detections.back().image_seq, 30);  // the newest is never dropped
   int processed = static_cast<int>(listener_.detections.size());
@@ -238,7 +237,8 @@ TEST_F(PerceptionProcessTest, ReadsRgbAndPaddedRowsInPlace) {
   msg.stride = rgb.cols * 3 + 7;  // padded rows
   msg.pixel_format = vsgrasp_lcm::image_t::FORMAT_RGB8;
   msg.data.assign(static_cast<size_t>(msg.stride) * msg.height, 0xee);
-  for (int r = 0; r < rgb.rows; ++r) std::memcpy(&msg.data[static_cast<size_t>(r) * msg.stride], rgb.ptr(r), rgb.cols * 3);
+  for (int r = 0; r < rgb.rows; ++r)
+    std::memcpy(&msg.data[static_cast<size_t>(r) * msg.stride], rgb.ptr(r), rgb.cols * 3);
   msg.size = static_cast<int32_t>(msg.data.size());
   lcm_->publish("CAMERA_IMAGE", &msg);
   WaitFor([&] { return listener_.detections.size() >= 2; }, 10);
@@ -271,9 +271,11 @@ TEST_F(PerceptionProcessTest, ReadsRgbAndPaddedRowsInPlace) {
 // --rt-priority: a whole number in [0, 99], and only on the wall clock (on
 // SIM_CLOCK the simulator's --fast sets the pace, flat out).
 TEST(PerceptionCli, RealTimePriorityArgumentsAreChecked) {
-  const test::CommandResult sim_clock = test::RunTool("vsgrasp-perception", "--sim-clock --rt-priority 10");
+  const test::CommandResult sim_clock =
+      test::RunTool("vsgrasp-perception", "--sim-clock --rt-priority 10");
   EXPECT_EQ(sim_clock.exit_code, 2);
-  EXPECT_NE(sim_clock.err.find("--rt-priority needs the wall clock"), std::string::npos) << sim_clock.err;
+  EXPECT_NE(sim_clock.err.find("--rt-priority needs the wall clock"), std::string::npos)
+      << sim_clock.err;
   EXPECT_EQ(test::RunTool("vsgrasp-perception", "--rt-priority 100").exit_code, 2);
   EXPECT_EQ(test::RunTool("vsgrasp-perception", "--rt-priority 2.5").exit_code, 2);
 }

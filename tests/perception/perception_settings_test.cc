@@ -1,8 +1,8 @@
 #include "perception/perception_settings.h"
 
-#include <string>
-
 #include <gtest/gtest.h>
+
+#include <string>
 
 namespace vsgrasp {
 namespace {
@@ -47,7 +47,8 @@ std::string Error(const std::string& yaml) {
 }
 
 TEST(PerceptionSettingsTest, BadValuesNameTheKey) {
-  EXPECT_EQ(Error("ring: {max_mahalanobis: 0}\n"), "ring.max_mahalanobis: 0.0 is outside [0.5, 20.0]");
+  EXPECT_EQ(Error("ring: {max_mahalanobis: 0}\n"),
+            "ring.max_mahalanobis: 0.0 is outside [0.5, 20.0]");
   EXPECT_EQ(Error("code: {qr_decoders: [grid, quirc]}\n"),
             "code.qr_decoders[1]: expected one of grid | wechat | zbar | wechat+zbar, got 'quirc'");
   EXPECT_EQ(Error("ring: {colour: {covariance: [[0.01, 0.02], [0.0, 0.01]]}}\n"),

@@ -19,9 +19,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
-#include <vector>
-
 #include <opencv2/core/utility.hpp>
+#include <vector>
 
 #include "perception/code_reader.h"
 #include "perception/mark_detector.h"
@@ -51,7 +50,8 @@ int main(int argc, char** argv) {
   const int first_seed = argc > 2 ? std::atoi(argv[2]) : 7000;
   const int repeats = argc > 3 ? std::max(1, std::atoi(argv[3])) : 1;
   std::vector<test::Scene> scenes;
-  for (int i = 0; i < n; ++i) scenes.push_back(test::GenerateScene(test::SceneOptions(), first_seed + i));
+  for (int i = 0; i < n; ++i)
+    scenes.push_back(test::GenerateScene(test::SceneOptions(), first_seed + i));
 
   MarkDetectorConfig cold_config;
   cold_config.cache_codes = false;
@@ -101,7 +101,8 @@ int main(int argc, char** argv) {
   }
   // The frames around the median total: what the median frame is made of.
   const double med = Quantile(total, 0.5);
-  double m_ring = 0, m_seg = 0, m_comp = 0, m_cand = 0, m_read = 0, m_total = 0, m_full = 0, m_seg_full = 0;
+  double m_ring = 0, m_seg = 0, m_comp = 0, m_cand = 0, m_read = 0, m_total = 0, m_full = 0,
+         m_seg_full = 0;
   int m_n = 0;
   for (size_t i = 0; i < total.size(); ++i) {
     if (std::abs(total[i] - med) > 0.1 * med) continue;
@@ -116,9 +117,12 @@ int main(int argc, char** argv) {
     m_seg_full += segment_full[i];
   }
   m_n = std::max(1, m_n);
-  std::printf("full pipeline on %d generated 640x480 scenes (seeds %d..%d), one thread, thread CPU ms, "
-              "min of %d run(s) per frame\n\n", n, first_seed, first_seed + n - 1, repeats);
-  std::printf("| stage | median | p90 | mean over the %d frames within 10 %% of the median total |\n", m_n);
+  std::printf(
+      "full pipeline on %d generated 640x480 scenes (seeds %d..%d), one thread, thread CPU ms, "
+      "min of %d run(s) per frame\n\n",
+      n, first_seed, first_seed + n - 1, repeats);
+  std::printf(
+      "| stage | median | p90 | mean over the %d frames within 10 %% of the median total |\n", m_n);
   std::printf("| --- | --- | --- | --- |\n");
   auto row = [&](const char* name, const std::vector<double>& v, double m) {
     std::printf("| %s | %.3f | %.3f | %.3f |\n", name, Quantile(v, 0.5), Quantile(v, 0.9), m / m_n);
@@ -129,7 +133,8 @@ int main(int argc, char** argv) {
   row("  connected components", components, m_comp);
   row("  candidates (contours, ellipse fits, checks)", candidates, m_cand);
   row("CodeReader::Read, all rings of the frame", read, m_read);
-  row("RingDetector::Detect, every pixel tested (coarse_to_fine_segmentation off)", ring_full, m_full);
+  row("RingDetector::Detect, every pixel tested (coarse_to_fine_segmentation off)", ring_full,
+      m_full);
   row("  colour segmentation, every pixel", segment_full, m_seg_full);
   return 0;
 }

@@ -4,13 +4,13 @@
 
 #include "perception/qr_decode.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <numeric>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "common/mark/mark.h"
 #include "common/mark/payload.h"
@@ -61,7 +61,8 @@ TEST(ReedSolomon, CorrectsErrorsAndErasuresWithinTheBound) {
           const std::vector<int> pos = RandomPositions(rng, n, e + f);
           // Erased symbols may hold anything (also their right value); errors differ.
           for (int k = 0; k < f; ++k) got[pos[k]] = static_cast<unsigned char>(rng() & 0xFF);
-          for (int k = f; k < f + e; ++k) got[pos[k]] ^= static_cast<unsigned char>(1 + rng() % 255);
+          for (int k = f; k < f + e; ++k)
+            got[pos[k]] ^= static_cast<unsigned char>(1 + rng() % 255);
           const int errors = DecodeReedSolomon(got.data(), n, ec, pos.data(), f, spare);
           ASSERT_EQ(errors, e) << "n " << n << " ec " << ec << " f " << f << " e " << e;
           ASSERT_EQ(got, clean);
@@ -188,7 +189,8 @@ TEST(QrDecode, CoveredModulesDecodeAsErasures) {
 
 // The canonical payload's 1-L symbol with the given codewords wrong (every
 // module of theirs flipped) and reported unreliable.
-void Damage(const cv::Mat& clean, const std::vector<int>& codewords, cv::Mat* modules, cv::Mat* reliability) {
+void Damage(const cv::Mat& clean, const std::vector<int>& codewords, cv::Mat* modules,
+            cv::Mat* reliability) {
   const cv::Mat map = CodewordMap21();
   *modules = clean.clone();
   *reliability = cv::Mat(21, 21, CV_32F, cv::Scalar(1.0f));
@@ -299,7 +301,8 @@ TEST(QrDecode, ATextCheckStandsInForOneCheckSymbol) {
   EXPECT_FALSE(DecodeQrModules(modules, reliability).ok);
   QrDecodeOptions options = PayloadAware();
   options.accept_text = nullptr;
-  EXPECT_FALSE(DecodeQrModules(modules, reliability, options).ok) << "the hypothesis alone fixes none of them";
+  EXPECT_FALSE(DecodeQrModules(modules, reliability, options).ok)
+      << "the hypothesis alone fixes none of them";
   options = PayloadAware();
   const QrDecodeResult r = DecodeQrModules(modules, reliability, options);
   ASSERT_TRUE(r.ok) << r.error;

@@ -1,8 +1,8 @@
 #include "perception/ring_detector.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "common/mark/mark.h"
@@ -24,10 +24,10 @@ TEST(RingColourModelTest, DefaultIsGainInvariantAndRejectsGrey) {
                  r = std::min(255.0, 20 * gain);
     EXPECT_LT(m.Mahalanobis2(b, g, r), 0.5 * t2) << gain;
   }
-  EXPECT_GT(m.Mahalanobis2(128, 128, 128), t2);   // grey
-  EXPECT_GT(m.Mahalanobis2(60, 160, 40), t2);     // green
-  EXPECT_GT(m.Mahalanobis2(40, 60, 200), t2);     // red
-  EXPECT_GT(m.Mahalanobis2(230, 230, 230), t2);   // white paper
+  EXPECT_GT(m.Mahalanobis2(128, 128, 128), t2);  // grey
+  EXPECT_GT(m.Mahalanobis2(60, 160, 40), t2);    // green
+  EXPECT_GT(m.Mahalanobis2(40, 60, 200), t2);    // red
+  EXPECT_GT(m.Mahalanobis2(230, 230, 230), t2);  // white paper
 }
 
 TEST(RingColourModelTest, FitsALabelledRegion) {
@@ -72,7 +72,9 @@ TEST(RingDetectorTest, MaskIsExactlyTheColourTableForEveryColour) {
     std::vector<uchar> bin(1 << 15);
     for (int i = 0; i < (1 << 15); ++i) {
       const double B = (i >> 10) * 8 + 4, G = ((i >> 5) & 31) * 8 + 4, R = (i & 31) * 8 + 4;
-      bin[i] = B + G + R >= config.min_intensity_sum && config.colour.Mahalanobis2(B, G, R) <= t2 ? 255 : 0;
+      bin[i] = B + G + R >= config.min_intensity_sum && config.colour.Mahalanobis2(B, G, R) <= t2
+                   ? 255
+                   : 0;
     }
     int mismatches = 0, accepted = 0;
     for (int y = 0; y < all.rows; ++y) {

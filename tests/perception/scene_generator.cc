@@ -1,17 +1,16 @@
 #include "tests/perception/scene_generator.h"
 
-#include <algorithm>
-#include <cmath>
-#include <random>
-
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 
-#include "common/math/rotation.h"
 #include "common/mark/mark.h"
 #include "common/mark/payload.h"
+#include "common/math/rotation.h"
 
 namespace vsgrasp::test {
 namespace {
@@ -52,7 +51,8 @@ cv::Scalar RingBlue(double shade) {
 
 // Low-frequency random field in [0, 1], size `size`, features about `cell` px.
 cv::Mat SmoothNoise(Rng& rng, cv::Size size, double cell) {
-  const int w = std::max(2, int(size.width / cell) + 2), h = std::max(2, int(size.height / cell) + 2);
+  const int w = std::max(2, int(size.width / cell) + 2),
+            h = std::max(2, int(size.height / cell) + 2);
   cv::Mat small(h, w, CV_32F);
   for (int r = 0; r < h; ++r)
     for (int c = 0; c < w; ++c) small.at<float>(r, c) = float(Uniform(rng, 0, 1));
@@ -107,7 +107,8 @@ void DrawBackground(cv::Mat& canvas, Rng& rng) {
         for (int y = 0; y < s; y += cell)
           for (int x = 0; x < s; x += cell)
             if (Chance(rng, 0.5)) {
-              cv::rectangle(canvas, cv::Rect(p.x + x, p.y + y, cell, cell), cv::Scalar(20, 20, 20), -1);
+              cv::rectangle(canvas, cv::Rect(p.x + x, p.y + y, cell, cell), cv::Scalar(20, 20, 20),
+                            -1);
             }
         break;
       }
@@ -149,12 +150,14 @@ int DrawDistractors(cv::Mat& canvas, Rng& rng, const SceneOptions& o,
     const double s = Uniform(rng, 40, 360);
     if (PlaceAwayFrom(rng, canvas.size(), 0.8 * s, marks, &at)) {
       const float angle = float(Uniform(rng, 0, 180));
-      const cv::RotatedRect face(at, cv::Size2f(float(s), float(s * Uniform(rng, 0.4, 1.0))), angle);
+      const cv::RotatedRect face(at, cv::Size2f(float(s), float(s * Uniform(rng, 0.4, 1.0))),
+                                 angle);
       cv::Point2f p[4];
       face.points(p);
       std::vector<cv::Point> poly(p, p + 4);
       cv::fillConvexPoly(canvas, poly, RingBlue(Uniform(rng, 0.7, 1.1)), cv::LINE_AA);
-      const cv::Point2f shift(float(Uniform(rng, -0.3, 0.3) * s), float(Uniform(rng, 0.1, 0.3) * s));
+      const cv::Point2f shift(float(Uniform(rng, -0.3, 0.3) * s),
+                              float(Uniform(rng, 0.1, 0.3) * s));
       std::vector<cv::Point> side = {p[0], p[1], p[1] + shift, p[0] + shift};
       cv::fillConvexPoly(canvas, side, RingBlue(Uniform(rng, 0.5, 0.8)), cv::LINE_AA);
       ++drawn;
@@ -174,9 +177,9 @@ int DrawDistractors(cv::Mat& canvas, Rng& rng, const SceneOptions& o,
           const int x = int(at.x) - s / 2 + c, y = int(at.y) - s / 2 + r;
           if (x < 0 || y < 0 || x >= canvas.cols || y >= canvas.rows) continue;
           const cv::Scalar col = RingBlue(0.55 + 0.6 * folds.at<float>(r, c));
-          canvas.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(col[0]),
-                                                 cv::saturate_cast<uchar>(col[1]),
-                                                 cv::saturate_cast<uchar>(col[2]));
+          canvas.at<cv::Vec3b>(y, x) =
+              cv::Vec3b(cv::saturate_cast<uchar>(col[0]), cv::saturate_cast<uchar>(col[1]),
+                        cv::saturate_cast<uchar>(col[2]));
         }
       ++drawn;
     }
@@ -185,8 +188,9 @@ int DrawDistractors(cv::Mat& canvas, Rng& rng, const SceneOptions& o,
   if (Chance(rng, o.distractor_probability)) {
     const double r = Uniform(rng, 20, 150);
     if (PlaceAwayFrom(rng, canvas.size(), r, marks, &at)) {
-      cv::ellipse(canvas, cv::RotatedRect(at, cv::Size2f(float(2 * r), float(2 * r * Uniform(rng, 0.5, 1))),
-                                          float(Uniform(rng, 0, 180))),
+      cv::ellipse(canvas,
+                  cv::RotatedRect(at, cv::Size2f(float(2 * r), float(2 * r * Uniform(rng, 0.5, 1))),
+                                  float(Uniform(rng, 0, 180))),
                   RingBlue(Uniform(rng, 0.8, 1.1)), -1, cv::LINE_AA);
       ++drawn;
     }
@@ -199,10 +203,12 @@ int DrawDistractors(cv::Mat& canvas, Rng& rng, const SceneOptions& o,
       const double ratio = Chance(rng, 0.5) ? Uniform(rng, 0.4, 0.65) : Uniform(rng, 0.91, 0.95);
       const double aspect = Uniform(rng, 0.5, 1.0);
       const float angle = float(Uniform(rng, 0, 180));
-      cv::ellipse(canvas, cv::RotatedRect(at, cv::Size2f(float(2 * r), float(2 * r * aspect)), angle),
+      cv::ellipse(canvas,
+                  cv::RotatedRect(at, cv::Size2f(float(2 * r), float(2 * r * aspect)), angle),
                   RingBlue(Uniform(rng, 0.8, 1.1)), -1, cv::LINE_AA);
       cv::ellipse(canvas,
-                  cv::RotatedRect(at, cv::Size2f(float(2 * r * ratio), float(2 * r * ratio * aspect)), angle),
+                  cv::RotatedRect(
+                      at, cv::Size2f(float(2 * r * ratio), float(2 * r * ratio * aspect)), angle),
                   cv::Scalar(250, 250, 250), -1, cv::LINE_AA);
       ++drawn;
     }
@@ -221,7 +227,8 @@ void FillEllipse(cv::Mat& mask, const Ellipse& e, uchar value) {
 
 Ellipse ToCanvas(const Ellipse& e) {
   Ellipse c = e;
-  c.center = cv::Point2d(kSuper * e.center.x + (kSuper - 1) / 2.0, kSuper * e.center.y + (kSuper - 1) / 2.0);
+  c.center = cv::Point2d(kSuper * e.center.x + (kSuper - 1) / 2.0,
+                         kSuper * e.center.y + (kSuper - 1) / 2.0);
   c.semi_major *= kSuper;
   c.semi_minor *= kSuper;
   return c;
@@ -270,7 +277,8 @@ Scene GenerateScene(const SceneOptions& o, std::uint64_t seed) {
   for (int k = 0; k < n_marks; ++k) {
     for (int attempt = 0; attempt < 40; ++attempt) {
       SceneMark m;
-      const double d_px = std::exp(Uniform(rng, std::log(o.min_diameter_px), std::log(o.max_diameter_px)));
+      const double d_px =
+          std::exp(Uniform(rng, std::log(o.min_diameter_px), std::log(o.max_diameter_px)));
       m.diameter_mm = Uniform(rng, 40, 120);
       m.tilt_rad = Uniform(rng, 0, o.max_tilt_rad);
       const bool cut = Chance(rng, o.border_cut_probability);
@@ -299,10 +307,11 @@ Scene GenerateScene(const SceneOptions& o, std::uint64_t seed) {
       const Eigen::Matrix3d cam_R_ray =
           Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), ray).toRotationMatrix();
       const double phi = Uniform(rng, -M_PI, M_PI);
-      const Eigen::Matrix3d R = cam_R_ray *
-                                Eigen::AngleAxisd(m.tilt_rad, Eigen::Vector3d(std::cos(phi), std::sin(phi), 0))
-                                    .toRotationMatrix() *
-                                RotZ(Uniform(rng, -M_PI, M_PI));
+      const Eigen::Matrix3d R =
+          cam_R_ray *
+          Eigen::AngleAxisd(m.tilt_rad, Eigen::Vector3d(std::cos(phi), std::sin(phi), 0))
+              .toRotationMatrix() *
+          RotZ(Uniform(rng, -M_PI, M_PI));
       const Eigen::Vector3d t = distance_mm * ray;
       Eigen::Matrix3d P;
       P << R.col(0), R.col(1), t;
@@ -324,8 +333,10 @@ Scene GenerateScene(const SceneOptions& o, std::uint64_t seed) {
         for (int i = 0; i < 360; ++i) {
           const double a = i * M_PI / 180;
           const double ca = std::cos(m.outer.angle_rad), sa = std::sin(m.outer.angle_rad);
-          const double x = m.outer.center.x + m.outer.semi_major * std::cos(a) * ca - m.outer.semi_minor * std::sin(a) * sa;
-          const double y = m.outer.center.y + m.outer.semi_major * std::cos(a) * sa + m.outer.semi_minor * std::sin(a) * ca;
+          const double x = m.outer.center.x + m.outer.semi_major * std::cos(a) * ca -
+                           m.outer.semi_minor * std::sin(a) * sa;
+          const double y = m.outer.center.y + m.outer.semi_major * std::cos(a) * sa +
+                           m.outer.semi_minor * std::sin(a) * ca;
           if (x < -0.5 || y < -0.5 || x > o.width - 0.5 || y > o.height - 0.5) m.border_cut = true;
         }
       }
@@ -361,7 +372,8 @@ Scene GenerateScene(const SceneOptions& o, std::uint64_t seed) {
     cv::Matx33d warp;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) warp(r, c) = canvas_H_tex(r, c);
-    cv::warpPerspective(texture, canvas, warp, canvas.size(), cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+    cv::warpPerspective(texture, canvas, warp, canvas.size(), cv::INTER_LINEAR,
+                        cv::BORDER_TRANSPARENT);
 
     // Ring pixels (canvas), for the occluded and visible fractions.
     cv::Mat ring(canvas.size(), CV_8U, cv::Scalar(0));
@@ -408,7 +420,8 @@ Scene GenerateScene(const SceneOptions& o, std::uint64_t seed) {
       cv::Mat code(canvas.size(), CV_8U, cv::Scalar(0));
       cv::fillConvexPoly(code, square, cv::Scalar(255));
       const int code_px = cv::countNonZero(code);
-      m.code_occluded_fraction = code_px > 0 ? double(cv::countNonZero(code & occluder)) / code_px : 0;
+      m.code_occluded_fraction =
+          code_px > 0 ? double(cv::countNonZero(code & occluder)) / code_px : 0;
     }
     m.visible_fraction = cv::countNonZero(ring & ~occluder) / ring_area_full;
     scene.marks.push_back(m);

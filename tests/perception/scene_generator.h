@@ -9,12 +9,11 @@
 // (a camera integrates over its pixel), then light gain, Gaussian blur,
 // Gaussian noise and JPEG compression are applied in that order.
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "perception/ellipse.h"
 
@@ -29,7 +28,7 @@ struct SceneOptions {
   cv::Matx33d K = ReferenceCameraK();
   int min_marks = 1;
   int max_marks = 3;
-  double min_diameter_px = 40;   // apparent outer diameter (major axis), sampled log-uniformly
+  double min_diameter_px = 40;  // apparent outer diameter (major axis), sampled log-uniformly
   double max_diameter_px = 400;
   double max_tilt_rad = 60.0 * M_PI / 180.0;  // angle between mark normal and line of sight
   double border_cut_probability = 0.1;        // a mark placed across the image border
@@ -38,7 +37,7 @@ struct SceneOptions {
   double distractor_probability = 0.8;        // per kind: blue box, towel, disk, wrong hoop
   double min_gain = 0.5, max_gain = 1.5;
   double max_blur_sigma_px = 1.2;
-  double max_noise_sigma = 4.0;              // grey levels
+  double max_noise_sigma = 4.0;  // grey levels
   double jpeg_probability = 0.7;
   int min_jpeg_quality = 50, max_jpeg_quality = 95;
 };
@@ -46,17 +45,17 @@ struct SceneOptions {
 struct SceneMark {
   std::string payload_text;
   double diameter_mm = 0;
-  Eigen::Matrix3d image_H_plane;  // mark-plane mm -> image pixels
-  cv::Point2d center_px;          // projection of the ring centre
-  Ellipse outer, inner;           // images of the ring's two circles
+  Eigen::Matrix3d image_H_plane;    // mark-plane mm -> image pixels
+  cv::Point2d center_px;            // projection of the ring centre
+  Ellipse outer, inner;             // images of the ring's two circles
   double apparent_diameter_px = 0;  // 2 * outer major semi-axis
   double tilt_rad = 0;
-  bool border_cut = false;        // the outer ellipse is not wholly inside the image
-  double occluded_fraction = 0;   // of the ring's pixels
+  bool border_cut = false;       // the outer ellipse is not wholly inside the image
+  double occluded_fraction = 0;  // of the ring's pixels
   /// Of the QR symbol's square (0.5 D side): the occluder is placed and sized by
   /// the ring it covers, but a bar across the ring often reaches the code too.
   double code_occluded_fraction = 0;
-  double visible_fraction = 1;    // ring pixels inside the image and not occluded
+  double visible_fraction = 1;  // ring pixels inside the image and not occluded
 };
 
 struct Scene {

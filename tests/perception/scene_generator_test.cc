@@ -1,8 +1,8 @@
 #include "tests/perception/scene_generator.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -49,10 +49,11 @@ TEST(SceneGeneratorTest, GroundTruthMatchesThePixels) {
       int blue = 0;
       for (int i = 0; i < 36; ++i) {
         const double a = i * M_PI / 18;
-        const Eigen::Vector3d p = m.image_H_plane *
-            Eigen::Vector3d(0.45 * m.diameter_mm * std::cos(a), 0.45 * m.diameter_mm * std::sin(a), 1);
-        const cv::Vec3b px = s.image.at<cv::Vec3b>(int(std::lround(p.y() / p.z())),
-                                                   int(std::lround(p.x() / p.z())));
+        const Eigen::Vector3d p =
+            m.image_H_plane * Eigen::Vector3d(0.45 * m.diameter_mm * std::cos(a),
+                                              0.45 * m.diameter_mm * std::sin(a), 1);
+        const cv::Vec3b px =
+            s.image.at<cv::Vec3b>(int(std::lround(p.y() / p.z())), int(std::lround(p.x() / p.z())));
         if (px[0] > 150 && px[1] < 100 && px[2] < 60) ++blue;
       }
       EXPECT_GE(blue, 34);
@@ -60,10 +61,11 @@ TEST(SceneGeneratorTest, GroundTruthMatchesThePixels) {
       int white = 0;
       for (int i = 0; i < 36; ++i) {
         const double a = i * M_PI / 18;
-        const Eigen::Vector3d p = m.image_H_plane *
-            Eigen::Vector3d(0.38 * m.diameter_mm * std::cos(a), 0.38 * m.diameter_mm * std::sin(a), 1);
-        const cv::Vec3b px = s.image.at<cv::Vec3b>(int(std::lround(p.y() / p.z())),
-                                                   int(std::lround(p.x() / p.z())));
+        const Eigen::Vector3d p =
+            m.image_H_plane * Eigen::Vector3d(0.38 * m.diameter_mm * std::cos(a),
+                                              0.38 * m.diameter_mm * std::sin(a), 1);
+        const cv::Vec3b px =
+            s.image.at<cv::Vec3b>(int(std::lround(p.y() / p.z())), int(std::lround(p.x() / p.z())));
         if (px[0] > 200 && px[1] > 200 && px[2] > 200) ++white;
       }
       EXPECT_GE(white, 32);

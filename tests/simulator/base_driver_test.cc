@@ -3,10 +3,10 @@
 
 #include "simulator/base_driver.h"
 
-#include <cmath>
+#include <gtest/gtest.h>
 
 #include <Eigen/Core>
-#include <gtest/gtest.h>
+#include <cmath>
 
 namespace vsgrasp::sim {
 namespace {
@@ -92,9 +92,11 @@ TEST(BaseDriverTest, BumpersAreReportedInTheFlags) {
   BaseDriver base(Limits());
   EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), 0);
   base.SetBumpers(true, false);
-  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), BaseFlags::kBumperFront);
+  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear),
+            BaseFlags::kBumperFront);
   base.SetBumpers(false, true);
-  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), BaseFlags::kBumperRear);
+  EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear),
+            BaseFlags::kBumperRear);
   base.SetBumpers(false, false);
   EXPECT_EQ(base.flags() & (BaseFlags::kBumperFront | BaseFlags::kBumperRear), 0);
 }

@@ -4,10 +4,10 @@
 
 #include "simulator/camera_faults.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp::sim {
 namespace {
@@ -34,7 +34,8 @@ TEST(CameraFaultsTest, RandomFractionIsDroppedDeterministically) {
   FaultConfig c;
   c.drop_frame_fraction = 0.3;
   const int kFrames = 6000;
-  const std::vector<bool> a = Drops(c, 11, kFrames), b = Drops(c, 11, kFrames), other = Drops(c, 12, kFrames);
+  const std::vector<bool> a = Drops(c, 11, kFrames), b = Drops(c, 11, kFrames),
+                          other = Drops(c, 12, kFrames);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, other);
   int dropped = 0, runs_of_two = 0;
@@ -83,9 +84,9 @@ TEST(CameraFaultsTest, NoiseHasTheRequestedStdAndIsSeeded) {
     // Rounding to whole grey levels adds 1/12 to the variance.
     EXPECT_NEAR(stddev[ch], std::sqrt(25.0 + 1.0 / 12), 0.05);
   }
-  EXPECT_EQ(cv::norm(a, Noisy(c, 9, 3), cv::NORM_INF), 0.0);  // same seed, same frame
-  EXPECT_GT(cv::norm(a, Noisy(c, 9, 4), cv::NORM_INF), 0.0);  // another frame
-  EXPECT_GT(cv::norm(a, Noisy(c, 10, 3), cv::NORM_INF), 0.0); // another seed
+  EXPECT_EQ(cv::norm(a, Noisy(c, 9, 3), cv::NORM_INF), 0.0);   // same seed, same frame
+  EXPECT_GT(cv::norm(a, Noisy(c, 9, 4), cv::NORM_INF), 0.0);   // another frame
+  EXPECT_GT(cv::norm(a, Noisy(c, 10, 3), cv::NORM_INF), 0.0);  // another seed
   // Saturation, not wrap-around.
   FaultConfig loud;
   loud.image_noise_std = 60;
@@ -96,7 +97,8 @@ TEST(CameraFaultsTest, NoiseHasTheRequestedStdAndIsSeeded) {
   double lo = 0, hi = 0;
   cv::minMaxLoc(white.reshape(1), &lo, &hi);
   EXPECT_EQ(hi, 255.0);
-  EXPECT_GT(cv::mean(white)[0], 200.0);  // 255 - 60/sqrt(2 pi) = 231; wrapped values would pull it far lower
+  EXPECT_GT(cv::mean(white)[0],
+            200.0);  // 255 - 60/sqrt(2 pi) = 231; wrapped values would pull it far lower
 }
 
 TEST(CameraFaultsTest, ZeroNoiseIsANoOpAndLatencyIsInMicroseconds) {

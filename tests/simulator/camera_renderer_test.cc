@@ -4,13 +4,13 @@
 
 #include "simulator/camera_renderer.h"
 
-#include <cmath>
-#include <sstream>
-#include <vector>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <vector>
 
 #include "common/mark/mark.h"
 #include "perception/mark_detector.h"
@@ -76,7 +76,8 @@ TEST_F(CameraRendererTest, SpheresAtKnownPositionsAppearAtTheirProjectionWithinH
   for (double v : {30.0, 120.0, 221.07601, 330.0, 420.0}) {
     for (double u : {40.0, 170.0, 391.05409, 500.0, 605.0}) {
       const double z_cm = 40.0 + 9.0 * (n % 7);
-      const Eigen::Vector3d p_cam((u - k.cx_px) / k.fx_px * z_cm, (v - k.cy_px) / k.fy_px * z_cm, z_cm);
+      const Eigen::Vector3d p_cam((u - k.cx_px) / k.fx_px * z_cm, (v - k.cy_px) / k.fy_px * z_cm,
+                                  z_cm);
       const Eigen::Vector3d p_world = world_T_cam * p_cam;
       targets.push_back({{u, v}, p_world});
       const double radius_m = 0.01 * z_cm * 4.0 / k.fy_px;  // about 4 px
@@ -94,9 +95,11 @@ TEST_F(CameraRendererTest, SpheresAtKnownPositionsAppearAtTheirProjectionWithinH
     World world(test::WriteTestScene(
         spheres.str(),
         "<global offwidth=\"800\" offheight=\"600\"/><quality shadowsize=\"0\" offsamples=\"" +
-            std::to_string(samples) + "\"/>"
-        "<headlight ambient=\"0 0 0\" diffuse=\"0 0 0\" specular=\"0 0 0\"/>",
-        "<material name=\"glow\" rgba=\"1 1 1 1\" emission=\"1\" specular=\"0\" shininess=\"0\"/>"));
+            std::to_string(samples) +
+            "\"/>"
+            "<headlight ambient=\"0 0 0\" diffuse=\"0 0 0\" specular=\"0 0 0\"/>",
+        "<material name=\"glow\" rgba=\"1 1 1 1\" emission=\"1\" specular=\"0\" "
+        "shininess=\"0\"/>"));
     world.SetArmPositions(kArmLookingForward);
     CameraRenderer renderer(world.model(), world.CameraId(), k);
     cv::Mat rgb;
@@ -162,12 +165,14 @@ TEST_F(CameraRendererTest, MarkLabelAppearsWhereProjectedAndNotMirrored) {
   R << xmat[0], xmat[1], xmat[2], xmat[3], xmat[4], xmat[5], xmat[6], xmat[7], xmat[8];
   const double h = m->geom_size[3 * geom], t = m->geom_size[3 * geom + 2];
   auto corner = [&](double x, double y) {
-    const Eigen::Vector3d p = Eigen::Vector3d(xpos[0], xpos[1], xpos[2]) + R * Eigen::Vector3d(x, y, t);
+    const Eigen::Vector3d p =
+        Eigen::Vector3d(xpos[0], xpos[1], xpos[2]) + R * Eigen::Vector3d(x, y, t);
     const Eigen::Vector2d uv = Project(k, world.world_T_cam_cm(), 100.0 * p);
     return cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
   };
   // Label image top-left = label (-x, +y); x to the right, y up (home.xml).
-  const std::vector<cv::Point2f> image_corners = {corner(-h, h), corner(h, h), corner(h, -h), corner(-h, -h)};
+  const std::vector<cv::Point2f> image_corners = {corner(-h, h), corner(h, h), corner(h, -h),
+                                                  corner(-h, -h)};
   for (const cv::Point2f& p : image_corners) {
     ASSERT_TRUE(p.x > 0 && p.x < 639 && p.y > 0 && p.y < 479) << "label not fully in view: " << p;
   }
@@ -177,13 +182,15 @@ TEST_F(CameraRendererTest, MarkLabelAppearsWhereProjectedAndNotMirrored) {
   spec.payload_text = cup->payload_text;
   const cv::Mat mark = RenderMark(spec, 8.0);
   const float s = static_cast<float>(mark.cols);
-  const std::vector<cv::Point2f> mark_corners = {{-0.5f, -0.5f}, {s - 0.5f, -0.5f}, {s - 0.5f, s - 0.5f}, {-0.5f, s - 0.5f}};
+  const std::vector<cv::Point2f> mark_corners = {
+      {-0.5f, -0.5f}, {s - 0.5f, -0.5f}, {s - 0.5f, s - 0.5f}, {-0.5f, s - 0.5f}};
   const cv::Mat H = cv::getPerspectiveTransform(mark_corners, image_corners);
 
   // Compare over the code square only (side 0.5 D, common/mark/mark.h): the ring is
   // symmetric and would correlate with a mirrored mark too.
   const double c = 0.5 * kMarkCodeSideToOuterDiameter * cup->diameter_mm / 1000.0;
-  const std::vector<cv::Point2f> code_corners = {corner(-c, c), corner(c, c), corner(c, -c), corner(-c, -c)};
+  const std::vector<cv::Point2f> code_corners = {corner(-c, c), corner(c, c), corner(c, -c),
+                                                 corner(-c, -c)};
   cv::Mat gray;
   cv::cvtColor(rgb, gray, cv::COLOR_RGB2GRAY);
   auto correlation = [&](const cv::Mat& mark_bgr) {
@@ -238,8 +245,9 @@ TEST_F(CameraRendererTest, MarkFrameIsThePrintedConventionOfTheDetectorsPoints) 
   double worst = 0;
   for (const MarkPoint& p : cup->points) {
     if (p.mark_mm.x == 0 && p.mark_mm.y == 0) continue;
-    const Eigen::Vector2d uv = Project(
-        k, world.world_T_cam_cm(), world_T_mark * Eigen::Vector3d(p.mark_mm.x / 10, p.mark_mm.y / 10, 0));
+    const Eigen::Vector2d uv =
+        Project(k, world.world_T_cam_cm(),
+                world_T_mark * Eigen::Vector3d(p.mark_mm.x / 10, p.mark_mm.y / 10, 0));
     worst = std::max(worst, (uv - Eigen::Vector2d(p.px.x, p.px.y)).norm());
     ++n;
   }

@@ -5,14 +5,14 @@
 
 #include "simulator/contact_filter.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "simulator/robot_sim.h"
 #include "simulator/world.h"
@@ -56,8 +56,9 @@ TEST(ContactFilterTest, BoxesApartMeansNoContactInTheNarrowPhase) {
         std::string xml = "<mujoco><option timestep=\"0.002\"/><worldbody>";
         for (int k = 0; k < 2; ++k) {
           const int t = k == 0 ? a : b;
-          xml += std::string("<body name=\"b") + std::to_string(k) + "\"><freejoint/><geom type=\"" + types[t] +
-                 "\" size=\"" + sizes[t] + "\" margin=\"" + std::to_string(margin) + "\"/></body>";
+          xml += std::string("<body name=\"b") + std::to_string(k) +
+                 "\"><freejoint/><geom type=\"" + types[t] + "\" size=\"" + sizes[t] +
+                 "\" margin=\"" + std::to_string(margin) + "\"/></body>";
         }
         xml += "</worldbody></mujoco>";
         const std::string path = ::testing::TempDir() + "contact_filter_pair.xml";
@@ -92,7 +93,8 @@ TEST(ContactFilterTest, BoxesApartMeansNoContactInTheNarrowPhase) {
           if (contacts > 0) ++touching;
           if (contacts > 0 && apart) ++wrongly_apart;
           const double dist = mju_dist3(d->geom_xpos, d->geom_xpos + 3);
-          if (apart && dist < m->geom_rbound[0] + m->geom_rbound[1] + margin) ++apart_spheres_overlapping;
+          if (apart && dist < m->geom_rbound[0] + m->geom_rbound[1] + margin)
+            ++apart_spheres_overlapping;
         }
         mj_deleteData(d);
         mj_deleteModel(m);
@@ -114,8 +116,12 @@ TEST(ContactFilterTest, SkipsTheWallsButNotTheTableUnderTheCup) {
   EXPECT_EQ(ContactFilter(m, d, cup, mj_name2id(m, mjOBJ_GEOM, "table_top")), 0);
   // Labels never collide; the robot's own links never collide with each other.
   EXPECT_EQ(ContactFilter(m, d, cup, mj_name2id(m, mjOBJ_GEOM, "cup_label")), 1);
-  EXPECT_EQ(ContactFilter(m, d, mj_name2id(m, mjOBJ_GEOM, "pad_l"), mj_name2id(m, mjOBJ_GEOM, "pad_r")), 1);
-  EXPECT_EQ(ContactFilter(m, d, mj_name2id(m, mjOBJ_GEOM, "chassis"), mj_name2id(m, mjOBJ_GEOM, "track_l")), 1);
+  EXPECT_EQ(
+      ContactFilter(m, d, mj_name2id(m, mjOBJ_GEOM, "pad_l"), mj_name2id(m, mjOBJ_GEOM, "pad_r")),
+      1);
+  EXPECT_EQ(ContactFilter(m, d, mj_name2id(m, mjOBJ_GEOM, "chassis"),
+                          mj_name2id(m, mjOBJ_GEOM, "track_l")),
+            1);
 }
 
 // home.xml and robot.xml exclude body pairs from the broad phase to save MuJoCo
@@ -129,8 +135,8 @@ TEST(ContactFilterTest, ExcludedBodyPairsNeverCollideAnyway) {
     for (int g1 = m->body_geomadr[b1]; g1 < m->body_geomadr[b1] + m->body_geomnum[b1]; ++g1) {
       for (int g2 = m->body_geomadr[b2]; g2 < m->body_geomadr[b2] + m->body_geomnum[b2]; ++g2) {
         EXPECT_TRUE(BuiltinFilterDiscards(m, g1, g2))
-            << mj_id2name(m, mjOBJ_BODY, b1) << " - " << mj_id2name(m, mjOBJ_BODY, b2) << ": geoms " << g1 << ", "
-            << g2;
+            << mj_id2name(m, mjOBJ_BODY, b1) << " - " << mj_id2name(m, mjOBJ_BODY, b2) << ": geoms "
+            << g1 << ", " << g2;
       }
     }
   }
@@ -139,7 +145,8 @@ TEST(ContactFilterTest, ExcludedBodyPairsNeverCollideAnyway) {
 // Two Worlds of one scene, one stepped with MuJoCo's built-in filter and one with
 // ours, driven alike from `base_x_m`: after every step the same contacts and the
 // same state. Returns the number of steps with a contact of the robot's.
-int ExpectSameRun(const std::string& scene, void (*drive)(RobotSim&, double), int steps, double base_x_m) {
+int ExpectSameRun(const std::string& scene, void (*drive)(RobotSim&, double), int steps,
+                  double base_x_m) {
   World ours_world(scene), theirs_world(scene);
   for (World* w : {&ours_world, &theirs_world}) w->SetBasePose({base_x_m, 0.0, 0.0});
   RobotSim ours(&ours_world, true), theirs(&theirs_world, true);
@@ -164,7 +171,8 @@ int ExpectSameRun(const std::string& scene, void (*drive)(RobotSim&, double), in
     if (::testing::Test::HasFailure()) return robot_touching_steps;
     bool robot_touches = false;
     for (int c = 0; c < a->ncon; ++c) {
-      robot_touches = robot_touches || m->body_rootid[m->geom_bodyid[a->contact[c].geom1]] == robot_root ||
+      robot_touches = robot_touches ||
+                      m->body_rootid[m->geom_bodyid[a->contact[c].geom1]] == robot_root ||
                       m->body_rootid[m->geom_bodyid[a->contact[c].geom2]] == robot_root;
     }
     robot_touching_steps += robot_touches;
@@ -187,7 +195,8 @@ void DriveIntoTheTable(RobotSim& sim, double t) {
 
 TEST(ContactFilterTest, HomeSceneSameContactsAndStateBitForBit) {
   // The base starts with its front 0.25 m before the table's edge (x = 1.0 m).
-  const int robot_touching = ExpectSameRun(World::DefaultSceneFile(), DriveIntoTheTable, 1500, 0.45);
+  const int robot_touching =
+      ExpectSameRun(World::DefaultSceneFile(), DriveIntoTheTable, 1500, 0.45);
   EXPECT_GT(robot_touching, 100);
 }
 
@@ -204,7 +213,8 @@ std::string ChainScene(bool filterparent) {
       "<geom type=\"capsule\" fromto=\"0 0 -0.1 0 0 0.1\" size=\"0.06\"/>"
       "<body name=\"c\" pos=\"0 0 0.12\"><joint type=\"hinge\" axis=\"0 1 0\"/>"
       "<geom type=\"cylinder\" size=\"0.08 0.05\"/>"
-      "<body name=\"w\" pos=\"0 0 0.05\"><geom type=\"sphere\" size=\"0.05\"/></body>"  // welded to c
+      "<body name=\"w\" pos=\"0 0 0.05\"><geom type=\"sphere\" size=\"0.05\"/></body>"  // welded to
+                                                                                        // c
       "</body></body></body>"
       "<geom name=\"floor\" type=\"plane\" size=\"5 5 0.1\"/>";
   std::string path = test::WriteTestScene(chain);
@@ -215,7 +225,8 @@ std::string ChainScene(bool filterparent) {
     text << in.rdbuf();
     std::string s = text.str();
     const std::string option = "jacobian=\"sparse\"/>";
-    s.replace(s.find(option), option.size(), "jacobian=\"sparse\"><flag filterparent=\"disable\"/></option>");
+    s.replace(s.find(option), option.size(),
+              "jacobian=\"sparse\"><flag filterparent=\"disable\"/></option>");
     std::ofstream(path) << s;
   }
   return path;

@@ -3,9 +3,9 @@
 
 #include "simulator/powercube_module.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace vsgrasp::sim {
 namespace {

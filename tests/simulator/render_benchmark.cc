@@ -17,19 +17,18 @@
 // multicast send of each 921,600-byte image), else memq:// (in process).
 // Shadows and reflections are off (CameraRenderer), per docs/platform.md.
 
+#include <EGL/egl.h>
+#include <GL/gl.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <vector>
-
-#include <memory>
-#include <string>
-
-#include <EGL/egl.h>
-#include <GL/gl.h>
 #include <lcm/lcm-cpp.hpp>
+#include <memory>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
 #include "common/runtime/runtime.h"
 #include "simulator/camera_renderer.h"
@@ -67,16 +66,20 @@ void RunProcess(bool fast, double seconds) {
     std::printf("\n| vsgrasp-sim --fast alone (%s), %.0f s simulated | value |\n| --- | --- |\n",
                 url != nullptr ? url : "memq://", s.sim_s);
     std::printf("| real-time factor | %.2f |\n", rtf);
-    std::printf("| ms per frame, whole loop (wall / frames) | %.2f |\n", 1000.0 * s.wall_s / s.frames);
+    std::printf("| ms per frame, whole loop (wall / frames) | %.2f |\n",
+                1000.0 * s.wall_s / s.frames);
     std::printf("| ms per frame, rendering only | %.2f |\n", 1000.0 * s.render_s / s.frames);
     std::printf("| share of wall time rendering | %.1f %% |\n", 100.0 * s.render_s / s.wall_s);
-    std::printf("| share of wall time outside rendering | %.1f %% |\n", 100.0 * (1.0 - s.render_s / s.wall_s));
+    std::printf("| share of wall time outside rendering | %.1f %% |\n",
+                100.0 * (1.0 - s.render_s / s.wall_s));
   } else {
     std::printf("\n| vsgrasp-sim --realtime (%s), %.0f s | value |\n| --- | --- |\n",
                 url != nullptr ? url : "memq://", s.sim_s);
     std::printf("| frames published | %lld |\n", static_cast<long long>(s.frames_published));
-    std::printf("| late frames (> 33.3 + 5 ms after due) | %lld |\n", static_cast<long long>(s.late_frames));
-    std::printf("| frames skipped (loop > 33.3 ms behind) | %lld |\n", static_cast<long long>(s.frames_skipped));
+    std::printf("| late frames (> 33.3 + 5 ms after due) | %lld |\n",
+                static_cast<long long>(s.late_frames));
+    std::printf("| frames skipped (loop > 33.3 ms behind) | %lld |\n",
+                static_cast<long long>(s.frames_skipped));
     std::printf("| publication delay after capture, ms p50 / p99 / max | %.1f / %.1f / %.1f |\n",
                 s.frame_delay_ms_p50, s.frame_delay_ms_p99, s.frame_delay_ms_max);
     std::printf("| real-time factor | %.3f |\n", rtf);
@@ -119,15 +122,18 @@ void LibraryLoop(double sim_seconds, int offsamples) {
   }
   const double wall_ms = Ms(Clock::now() - start);
   const double rtf = 1000.0 * world.time_s() / wall_ms;
-  std::printf("sim_render_benchmark: home scene, %.1f s simulated, timestep %.1f ms, camera 30 Hz, offsamples %d\n",
-              world.time_s(), 1000 * world.timestep_s(), world.model()->vis.quality.offsamples);
+  std::printf(
+      "sim_render_benchmark: home scene, %.1f s simulated, timestep %.1f ms, camera 30 Hz, "
+      "offsamples %d\n",
+      world.time_s(), 1000 * world.timestep_s(), world.model()->vis.quality.offsamples);
   std::printf("| what | median | p90 | max |\n| --- | --- | --- | --- |\n");
   std::printf("| frame (updateScene+render+readPixels+warp), ms | %.2f | %.2f | %.2f |\n",
               Percentile(frame_ms, 0.5), Percentile(frame_ms, 0.9), Percentile(frame_ms, 1.0));
   std::printf("| World::Step (mj_step1 + drivers + mj_step2), us | %.1f | %.1f | %.1f |\n",
               Percentile(step_us, 0.5), Percentile(step_us, 0.9), Percentile(step_us, 1.0));
   std::printf("| frames | %zu | | |\n", frame_ms.size());
-  std::printf("| rendering share of wall time | %.1f %% | | |\n", 100.0 * render_total_ms / wall_ms);
+  std::printf("| rendering share of wall time | %.1f %% | | |\n",
+              100.0 * render_total_ms / wall_ms);
   std::printf("| physics share of wall time | %.1f %% | | |\n", 100.0 * step_total_ms / wall_ms);
   std::printf("| real-time factor (physics + camera 30 Hz) | %.2f | | |\n", rtf);
 }
@@ -162,7 +168,8 @@ void FrameSteps(int frames) {
     std::printf("sim_render_benchmark: no glFinish/glReadPixels through EGL; table 4 skipped\n");
     return;
   }
-  cv::Mat rgb(height, width, CV_8UC3), rgba(height, width, CV_8UC4), out(k.height_px, k.width_px, CV_8UC3);
+  cv::Mat rgb(height, width, CV_8UC3), rgba(height, width, CV_8UC4),
+      out(k.height_px, k.width_px, CV_8UC3);
   const double s = k.fx_px / k.fy_px;
   const cv::Matx23d dst_to_raw(1.0 / s, 0.0, 2.0, 0.0, -1.0, height - 1.0);
   const mjrRect viewport = {0, 0, width, height};
@@ -180,7 +187,8 @@ void FrameSteps(int frames) {
     const auto t4 = Clock::now();
     gl_read(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
     const auto t5 = Clock::now();
-    cv::warpAffine(rgb, out, dst_to_raw, out.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    cv::warpAffine(rgb, out, dst_to_raw, out.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                   cv::BORDER_REPLICATE);
     const auto t6 = Clock::now();
     if (i < 10) continue;  // llvmpipe compiles its shaders on the first frames
     update_ms.push_back(Ms(t1 - t0));
@@ -193,11 +201,14 @@ void FrameSteps(int frames) {
   mjr_freeContext(&context);
   mjv_freeScene(&scene);
   const char* lp = std::getenv("LP_NUM_THREADS");
-  std::printf("\n| a frame's steps, %d frames, %d x %d rendered, LP_NUM_THREADS %s, OpenCV threads %d | median ms | p90 | max |\n"
-              "| --- | --- | --- | --- |\n",
-              frames, width, height, lp != nullptr ? lp : "(default)", cv::getNumThreads());
+  std::printf(
+      "\n| a frame's steps, %d frames, %d x %d rendered, LP_NUM_THREADS %s, OpenCV threads %d | "
+      "median ms | p90 | max |\n"
+      "| --- | --- | --- | --- |\n",
+      frames, width, height, lp != nullptr ? lp : "(default)", cv::getNumThreads());
   auto row = [](const char* what, const std::vector<double>& v) {
-    std::printf("| %s | %.3f | %.3f | %.3f |\n", what, Percentile(v, 0.5), Percentile(v, 0.9), Percentile(v, 1.0));
+    std::printf("| %s | %.3f | %.3f | %.3f |\n", what, Percentile(v, 0.5), Percentile(v, 0.9),
+                Percentile(v, 1.0));
   };
   row("mjv_updateScene", update_ms);
   row("mjr_render (its own calls)", render_ms);

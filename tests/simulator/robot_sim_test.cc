@@ -4,10 +4,10 @@
 
 #include "simulator/robot_sim.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "common/math/rotation.h"
 #include "tests/simulator/test_scene.h"
@@ -25,13 +25,15 @@ std::string BlockScene(const Transform& world_T_ee_cm) {
   const Eigen::Vector3d p = world_T_ee_cm.translation() / 100.0;
   // Upright block, turned about z so its x axis follows the jaws' closing axis x_E.
   const Eigen::Vector3d x_e = world_T_ee_cm.linear().col(0);
-  const Eigen::Quaterniond q(Eigen::AngleAxisd(std::atan2(x_e.y(), x_e.x()), Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond q(
+      Eigen::AngleAxisd(std::atan2(x_e.y(), x_e.x()), Eigen::Vector3d::UnitZ()));
   std::ostringstream xml;
-  xml << "<body name=\"block\" pos=\"" << p.x() << " " << p.y() << " " << p.z() << "\" quat=\"" << q.w()
-      << " " << q.x() << " " << q.y() << " " << q.z() << "\"><freejoint/>"
-      << "<geom name=\"block\" type=\"box\" size=\"0.02 0.02 0.03\" mass=\"0.15\" friction=\"1 0.01 0.001\" condim=\"4\"/></body>\n"
-      << "<geom name=\"pedestal\" type=\"box\" pos=\"" << p.x() << " " << p.y() << " " << p.z() - 0.13
-      << "\" size=\"0.05 0.05 0.1\"/>\n";
+  xml << "<body name=\"block\" pos=\"" << p.x() << " " << p.y() << " " << p.z() << "\" quat=\""
+      << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << "\"><freejoint/>"
+      << "<geom name=\"block\" type=\"box\" size=\"0.02 0.02 0.03\" mass=\"0.15\" friction=\"1 "
+         "0.01 0.001\" condim=\"4\"/></body>\n"
+      << "<geom name=\"pedestal\" type=\"box\" pos=\"" << p.x() << " " << p.y() << " "
+      << p.z() - 0.13 << "\" size=\"0.05 0.05 0.1\"/>\n";
   return xml.str();
 }
 
@@ -66,13 +68,14 @@ TEST_F(GripperHoldTest, HoldsTheBlockWhileTheArmMoves) {
   ASSERT_TRUE(sim_->gripper().object_detected());
   ASSERT_TRUE(world_->IsHeld("block"));
   EXPECT_TRUE(world_->TouchesOtherThanJaws("block"));  // still on the pedestal
-  EXPECT_NEAR(world_->GripperWidth(), 0.04, 0.003);  // soft contact: ~1 mm per pad
+  EXPECT_NEAR(world_->GripperWidth(), 0.04, 0.003);    // soft contact: ~1 mm per pad
   // The motor force is the force limit; with both jaws on the block each presses
   // with it (the coupling carries the reaction to the other jaw).
   EXPECT_NEAR(std::abs(world_->GripperMotorForce()), 40.0, 1.0);
   EXPECT_NEAR(world_->GripperContactForce(), 20.0, 2.0);  // per jaw
 
-  const Transform ee_T_block0 = world_->world_T_ee_cm().inverse() * world_->world_T_body_cm("block");
+  const Transform ee_T_block0 =
+      world_->world_T_ee_cm().inverse() * world_->world_T_body_cm("block");
   const double z0 = world_->world_T_body_cm("block").translation().z();
   // Lift and swing: shoulder back 0.6 rad, roll 1 rad, wrist 0.4 rad, with ramps.
   sim_->module(1).MoveRamp(0.6, 1.0, 2.0, sim_->now_s());
@@ -81,14 +84,16 @@ TEST_F(GripperHoldTest, HoldsTheBlockWhileTheArmMoves) {
   double worst_cm = 0, worst_deg = 0;
   for (int i = 0; i < 1500; ++i) {
     sim_->Step();
-    const Transform ee_T_block = world_->world_T_ee_cm().inverse() * world_->world_T_body_cm("block");
+    const Transform ee_T_block =
+        world_->world_T_ee_cm().inverse() * world_->world_T_body_cm("block");
     worst_cm = std::max(worst_cm, (ee_T_block.translation() - ee_T_block0.translation()).norm());
-    worst_deg = std::max(worst_deg, RotationAngleBetween(ee_T_block.linear(), ee_T_block0.linear()) * 180 / M_PI);
+    worst_deg = std::max(
+        worst_deg, RotationAngleBetween(ee_T_block.linear(), ee_T_block0.linear()) * 180 / M_PI);
     ASSERT_TRUE(world_->IsHeld("block")) << "dropped at t = " << sim_->now_s();
   }
   for (int i = 1; i < 4; ++i) EXPECT_TRUE(sim_->module(i).state() & M5State::kRampEnd) << i;
   EXPECT_GT(world_->world_T_body_cm("block").translation().z() - z0, 10.0);  // lifted > 10 cm
-  EXPECT_FALSE(world_->TouchesOtherThanJaws("block"));  // off its pedestal
+  EXPECT_FALSE(world_->TouchesOtherThanJaws("block"));                       // off its pedestal
   // Ground truth's object frame: the centre of the block's bottom face.
   const Transform bottom = world_->world_T_object_bottom_cm("block");
   const Transform centre = world_->world_T_body_cm("block");
@@ -122,7 +127,8 @@ TEST(RobotSimTest, ArmJointsFollowTheModuleRamps) {
   for (int i = 0; i < 1500; ++i) {
     sim.Step();
     for (int j = 0; j < 4; ++j) {
-      worst = std::max(worst, std::abs(world.ArmPosition(j) - sim.module(j).setpoint_position_rad()));
+      worst =
+          std::max(worst, std::abs(world.ArmPosition(j) - sim.module(j).setpoint_position_rad()));
     }
   }
   EXPECT_NEAR(world.ArmPosition(1), 1.0, 0.002);
@@ -139,8 +145,10 @@ TEST(RobotSimTest, BaseObeysVelocityCommandsWithSmallSlip) {
   int i = 0;
   while (sim.now_s() < 5.0) {
     if (i++ % 5 == 0) {
-      if (sim.now_s() < 3.0) sim.base().CommandVelocity(0.4, 0.0, sim.now_s());
-      else sim.base().CommandVelocity(0.0, 0.8, sim.now_s());
+      if (sim.now_s() < 3.0)
+        sim.base().CommandVelocity(0.4, 0.0, sim.now_s());
+      else
+        sim.base().CommandVelocity(0.0, 0.8, sim.now_s());
     }
     sim.Step();
   }

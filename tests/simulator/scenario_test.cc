@@ -4,12 +4,12 @@
 
 #include "simulator/scenario.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "common/io/cli.h"
 
@@ -54,12 +54,15 @@ TEST_F(ScenarioTest, EveryKeyIsValidatedWithAClearError) {
       {R"({"arm_start": [0, 3.0, 0, 0]})", "arm_start[1]"},
       {R"({"modules_homed": 1})", "modules_homed must be true or false"},
       {R"({"lighting": {"scale": "bright"}})", "lighting.scale"},
-      {R"({"track_slip": {"longitudinal": 0.95}})", "track_slip.longitudinal = 0.95 is outside [0, 0.9]"},
-      {R"({"faults": {"module_error": {"module_id": 9, "time_s": 1}}})", "faults.module_error.module_id = 9"},
+      {R"({"track_slip": {"longitudinal": 0.95}})",
+       "track_slip.longitudinal = 0.95 is outside [0, 0.9]"},
+      {R"({"faults": {"module_error": {"module_id": 9, "time_s": 1}}})",
+       "faults.module_error.module_id = 9"},
       {R"({"faults": {"module_error": {"module_id": 2}}})", "needs module_id (1..4) and time_s"},
       {R"({"faults": {"module_error": {"module_id": 2.5, "time_s": 1}}})", "whole number 1..4"},
       {R"({"faults": {"drop_every_nth_frame": 1}})", "1 would drop every frame"},
-      {R"({"faults": {"drop_frame_fraction": 1.0}})", "faults.drop_frame_fraction = 1 is outside [0, 0.99]"},
+      {R"({"faults": {"drop_frame_fraction": 1.0}})",
+       "faults.drop_frame_fraction = 1 is outside [0, 0.99]"},
       {R"({"faults": {"dropped": 0.1}})", "faults: unknown key 'dropped'"},
       {R"({"randomize": {"target": "teapot"}})", "no object with a mark named 'teapot'"},
       {R"({"randomize": {"target": "blue_ball"}})", "no object with a mark named 'blue_ball'"},
@@ -67,27 +70,38 @@ TEST_F(ScenarioTest, EveryKeyIsValidatedWithAClearError) {
       {R"({"randomize": {"target": []}})", "non-empty list"},
       {R"({"randomize": {"target": [3]}})", "randomize.target must be"},
       {R"({"randomize": {"distance_m": [1, 2]}})", "give randomize.target"},
-      {R"({"randomize": {"target": "cup", "distance_m": [3, 1]}})", "randomize.distance_m = [3, 1] has lo > hi"},
-      {R"({"randomize": {"target": "cup", "distance_m": 2}})", "randomize.distance_m must be a range [lo, hi]"},
-      {R"({"randomize": {"target": "cup", "bearing_deg": [-200, 0]}})", "randomize.bearing_deg[0] = -200"},
+      {R"({"randomize": {"target": "cup", "distance_m": [3, 1]}})",
+       "randomize.distance_m = [3, 1] has lo > hi"},
+      {R"({"randomize": {"target": "cup", "distance_m": 2}})",
+       "randomize.distance_m must be a range [lo, hi]"},
+      {R"({"randomize": {"target": "cup", "bearing_deg": [-200, 0]}})",
+       "randomize.bearing_deg[0] = -200"},
       {R"({"randomize": {"target": "cup", "heading_deg": [0, "x"]}})", "randomize.heading_deg[1]"},
       {R"({"randomize": {"lighting_scale": [0.5, 9]}})", "randomize.lighting_scale[1] = 9"},
-      {R"({"randomize": {"track_slip": {"lateral": [0, 1]}}})", "randomize.track_slip: unknown key 'lateral'"},
-      {R"({"randomize": {"track_slip": {"yaw": [0, 0.95]}}})", "randomize.track_slip.yaw[1] = 0.95"},
+      {R"({"randomize": {"track_slip": {"lateral": [0, 1]}}})",
+       "randomize.track_slip: unknown key 'lateral'"},
+      {R"({"randomize": {"track_slip": {"yaw": [0, 0.95]}}})",
+       "randomize.track_slip.yaw[1] = 0.95"},
       {R"({"randomize": {"seed": 3}})", "randomize: unknown key 'seed'"},
-      {R"({"camera": {"antialias_samples": 2.5}})", "camera.antialias_samples must be a whole number"},
-      {R"({"camera": {"antialias_samples": 32}})", "camera.antialias_samples = 32 is outside [0, 16]"},
+      {R"({"camera": {"antialias_samples": 2.5}})",
+       "camera.antialias_samples must be a whole number"},
+      {R"({"camera": {"antialias_samples": 32}})",
+       "camera.antialias_samples = 32 is outside [0, 16]"},
       {R"({"camera": {"fps": 10}})", "camera: unknown key 'fps'"},
-      {R"({"robot_start": {"x_m": 1}, "randomize": {"target": "cup"}})", "robot_start and randomize.target"},
-      {R"({"lighting": {"scale": 1}, "randomize": {"lighting_scale": [0.5, 1]}})", "lighting.scale and randomize"},
-      {R"({"track_slip": {"yaw": 0.1}, "randomize": {"track_slip": {"yaw": [0, 0.1]}}})", "track_slip and randomize"},
+      {R"({"robot_start": {"x_m": 1}, "randomize": {"target": "cup"}})",
+       "robot_start and randomize.target"},
+      {R"({"lighting": {"scale": 1}, "randomize": {"lighting_scale": [0.5, 1]}})",
+       "lighting.scale and randomize"},
+      {R"({"track_slip": {"yaw": 0.1}, "randomize": {"track_slip": {"yaw": [0, 0.1]}}})",
+       "track_slip and randomize"},
   };
   for (const Case& c : cases) {
     const std::string error = ErrorOf(c.json, *world_);
     EXPECT_NE(error.find(c.message), std::string::npos) << c.json << "\n gave: '" << error << "'";
   }
   // The unknown-key message lists what is allowed.
-  EXPECT_NE(ErrorOf(R"({"faults": {"dropped": 0.1}})", *world_).find("drop_frame_fraction"), std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"faults": {"dropped": 0.1}})", *world_).find("drop_frame_fraction"),
+            std::string::npos);
 }
 
 TEST_F(ScenarioTest, ValidScenarioParses) {
@@ -154,7 +168,8 @@ TEST_F(ScenarioTest, RandomizationHonoursItsRangesAndTheGeometry) {
     const Eigen::Vector2d to_robot(pose.x_m - mark_m.x(), pose.y_m - mark_m.y());
     EXPECT_NEAR(to_robot.norm(), r.distance_m, 1e-9);
     const Eigen::Vector3d n = -world_T_mark.linear().col(2);  // out of the label
-    const double bearing = WrapAngle(std::atan2(to_robot.y(), to_robot.x()) - std::atan2(n.y(), n.x()));
+    const double bearing =
+        WrapAngle(std::atan2(to_robot.y(), to_robot.x()) - std::atan2(n.y(), n.x()));
     EXPECT_NEAR(bearing * 180 / M_PI, r.bearing_deg, 1e-6);
     const double facing = std::atan2(-to_robot.y(), -to_robot.x());
     EXPECT_NEAR(WrapAngle(pose.yaw_rad - facing) * 180 / M_PI, r.heading_deg, 1e-6);
@@ -205,7 +220,8 @@ TEST_F(ScenarioTest, RandomizationIsDeterministicInTheSeed) {
 TEST_F(ScenarioTest, LightingAndSlipAloneLeaveThePoseAlone) {
   World world(World::DefaultSceneFile());
   const Scenario s = ParseScenario(
-      json::parse(R"({"robot_start": {"x_m": 0.3}, "randomize": {"lighting_scale": [0.6, 1.2]}})"), world);
+      json::parse(R"({"robot_start": {"x_m": 0.3}, "randomize": {"lighting_scale": [0.6, 1.2]}})"),
+      world);
   const RealizedScenario r = SetUpWorld(s, 5, &world);
   EXPECT_TRUE(r.randomized);
   EXPECT_TRUE(r.target.empty());
@@ -220,19 +236,23 @@ TEST_F(ScenarioTest, AntialiasSamplesReachTheModel) {
   const int model_default = world.model()->vis.quality.offsamples;
   SetUpWorld(ParseScenario(json::parse("{}"), world), 1, &world);
   EXPECT_EQ(world.model()->vis.quality.offsamples, model_default);
-  SetUpWorld(ParseScenario(json::parse(R"({"camera": {"antialias_samples": 0}})"), world), 1, &world);
+  SetUpWorld(ParseScenario(json::parse(R"({"camera": {"antialias_samples": 0}})"), world), 1,
+             &world);
   EXPECT_EQ(world.model()->vis.quality.offsamples, 0);
 }
 
 TEST_F(ScenarioTest, ImpossibleRangesAreAClearError) {
   World world(World::DefaultSceneFile());
   // Eight metres from the cup is outside the 5 x 5 m room whatever the bearing.
-  const Scenario s = ParseScenario(json::parse(R"({"randomize": {"target": "cup", "distance_m": [7.5, 8]}})"), world);
+  const Scenario s = ParseScenario(
+      json::parse(R"({"randomize": {"target": "cup", "distance_m": [7.5, 8]}})"), world);
   try {
     SetUpWorld(s, 1, &world);
     FAIL() << "expected an error";
   } catch (const cli::CliError& e) {
-    EXPECT_NE(std::string(e.what()).find("no start 7.5 to 8 m from the mark of 'cup'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no start 7.5 to 8 m from the mark of 'cup'"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -3,20 +3,19 @@
 // process), so the tests need no multicast route, except the one that checks the
 // simulator's kernel-side receive filter over udpm.
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-
-#include "lcmtypes/channels.h"
 #include "common/runtime/runtime.h"
+#include "lcmtypes/channels.h"
 #include "tests/tools/run_command.h"
 #include "vsgrasp_lcm/base_command_t.hpp"
 #include "vsgrasp_lcm/base_status_t.hpp"
@@ -101,7 +100,8 @@ TEST_F(SimCliTest, ValidScenarioRuns) {
 // Same seed and scenario, same trajectory and images, bit for bit (the digest covers
 // qpos, qvel and the last rendered frame, noise included); another seed differs.
 TEST_F(SimCliTest, FastRunsAreDeterministic) {
-  const std::string path = WriteFile(R"({"robot_start": {"x_m": 0.3}, "arm_start": [0, 0.25, 0, -1.5],
+  const std::string path =
+      WriteFile(R"({"robot_start": {"x_m": 0.3}, "arm_start": [0, 0.25, 0, -1.5],
                                          "faults": {"image_noise_std": 4}})");
   auto digest = [&](int seed) {
     const auto r = RunTool("vsgrasp-sim", "--fast --duration 0.6 --seed " + std::to_string(seed) +
@@ -134,11 +134,13 @@ TEST_F(SimCliTest, BadArgumentsAreErrors) {
 
 TEST_F(SimCliTest, SilentSyncProcessIsAClearError) {
   // Never started: the start-up timeout applies (not --sync-timeout), and says so.
-  const auto r = RunTool("vsgrasp-sim",
-                         "--fast --sync CONTROLLER --sync-timeout 100 --sync-startup-timeout 0.3 --duration 1");
+  const auto r = RunTool(
+      "vsgrasp-sim",
+      "--fast --sync CONTROLLER --sync-timeout 100 --sync-startup-timeout 0.3 --duration 1");
   EXPECT_EQ(r.exit_code, 4);
-  EXPECT_NE(r.err.find("'CONTROLLER' did not acknowledge tick 0 within the start-up timeout of 0.3 s"),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find("'CONTROLLER' did not acknowledge tick 0 within the start-up timeout of 0.3 s"),
+      std::string::npos)
       << r.err;
   EXPECT_EQ(RunTool("vsgrasp-sim", "--fast --sync A --sync-startup-timeout 0").exit_code, 2);
 }
@@ -151,14 +153,17 @@ TEST_F(SimCliTest, ViewWithoutADisplayIsAClearError) {
   const auto r = RunTool("vsgrasp-sim", "--view --fast --duration 0.1");
   if (display != nullptr) setenv("DISPLAY", saved.c_str(), 1);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("--view needs a display, and DISPLAY is not set"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--view needs a display, and DISPLAY is not set"), std::string::npos)
+      << r.err;
 }
 
 // A smoke run of the window under a virtual X server, when xvfb-run is installed.
 TEST_F(SimCliTest, ViewOpensAWindowUnderXvfb) {
-  if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) GTEST_SKIP() << "xvfb-run is not installed";
-  const std::string cmd = std::string("xvfb-run -a -s '-screen 0 1280x1024x24' ") + VSGRASP_BIN_DIR +
-                          "/vsgrasp-sim --view --fast --duration 0.5 2>/tmp/vsgrasp_sim_view_err.txt";
+  if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "xvfb-run is not installed";
+  const std::string cmd =
+      std::string("xvfb-run -a -s '-screen 0 1280x1024x24' ") + VSGRASP_BIN_DIR +
+      "/vsgrasp-sim --view --fast --duration 0.5 2>/tmp/vsgrasp_sim_view_err.txt";
   FILE* pipe = popen(cmd.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string out;
@@ -167,7 +172,8 @@ TEST_F(SimCliTest, ViewOpensAWindowUnderXvfb) {
   while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
   const int status = pclose(pipe);
   std::ifstream err_file("/tmp/vsgrasp_sim_view_err.txt");
-  const std::string err((std::istreambuf_iterator<char>(err_file)), std::istreambuf_iterator<char>());
+  const std::string err((std::istreambuf_iterator<char>(err_file)),
+                        std::istreambuf_iterator<char>());
   std::remove("/tmp/vsgrasp_sim_view_err.txt");
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << err;
@@ -183,8 +189,8 @@ TEST_F(SimCliTest, RandomizedScenarioReportsWhatItDrew) {
   ASSERT_NE(at, std::string::npos) << a.err;
   const std::string line = a.err.substr(at, a.err.find('\n', at) - at);
   const nlohmann::json j = nlohmann::json::parse(line.substr(line.find('{')));
-  for (const char* key : {"target", "distance_m", "bearing_deg", "heading_deg", "robot_start", "lighting_scale",
-                          "track_slip"}) {
+  for (const char* key : {"target", "distance_m", "bearing_deg", "heading_deg", "robot_start",
+                          "lighting_scale", "track_slip"}) {
     EXPECT_TRUE(j.contains(key)) << key << " missing in " << line;
   }
   const auto b = RunTool("vsgrasp-sim", "--fast --duration 0.1 --seed 5 --scenario " + path);
@@ -208,8 +214,10 @@ TEST_F(SimCliTest, RealtimeSummaryCountsLateFrames) {
   // Frames are published or, on an overloaded machine, skipped; never lost silently.
   EXPECT_EQ(j.at("frames_published").get<int>() + j.at("frames_skipped").get<int>(), 15);
   EXPECT_LE(j.at("late_frames").get<int>(), j.at("frames_published").get<int>());
-  EXPECT_GE(j.at("frame_delay_ms").at("max").get<double>(), j.at("frame_delay_ms").at("p50").get<double>());
-  EXPECT_NE(r.err.find(std::to_string(j.at("frames_published").get<int>()) + " frames published"), std::string::npos)
+  EXPECT_GE(j.at("frame_delay_ms").at("max").get<double>(),
+            j.at("frame_delay_ms").at("p50").get<double>());
+  EXPECT_NE(r.err.find(std::to_string(j.at("frames_published").get<int>()) + " frames published"),
+            std::string::npos)
       << r.err;
 }
 
@@ -217,8 +225,8 @@ TEST_F(SimCliTest, RealtimeSummaryCountsLateFrames) {
 // (runtime::FilterUdpmReceive): a synced process's acknowledgements and base
 // commands still reach it, while it publishes its images and clock on the same bus.
 TEST_F(SimCliTest, OverUdpmTheReceiveFilterPassesCommandsAndAcknowledgements) {
-  const std::string url =
-      "udpm://239.255.76.67:" + std::to_string(7500 + getpid() % 90) + "?ttl=0&recv_buf_size=4194304";
+  const std::string url = "udpm://239.255.76.67:" + std::to_string(7500 + getpid() % 90) +
+                          "?ttl=0&recv_buf_size=4194304";
   setenv("LCM_DEFAULT_URL", url.c_str(), 1);
   lcm::LCM lcm(url);
   if (!lcm.good()) GTEST_SKIP() << "LCM cannot open " << url;
@@ -233,7 +241,8 @@ TEST_F(SimCliTest, OverUdpmTheReceiveFilterPassesCommandsAndAcknowledgements) {
       vsgrasp_lcm::base_command_t cmd{};
       cmd.utime = c->utime;
       cmd.seq = commands++;
-      cmd.mode = c->tick < 5 ? vsgrasp_lcm::base_command_t::MODE_ENABLE : vsgrasp_lcm::base_command_t::MODE_VELOCITY;
+      cmd.mode = c->tick < 5 ? vsgrasp_lcm::base_command_t::MODE_ENABLE
+                             : vsgrasp_lcm::base_command_t::MODE_VELOCITY;
       cmd.v_m_s = 0.2;
       cmd.source_image_utime = -1;
       lcm->publish(channels::kBaseCommand, &cmd);
@@ -243,14 +252,18 @@ TEST_F(SimCliTest, OverUdpmTheReceiveFilterPassesCommandsAndAcknowledgements) {
       ack.process = "TESTER";
       lcm->publish(channels::kSimClockAck, &ack);
     }
-    void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* b) { base = *b; }
+    void OnBase(const lcm::ReceiveBuffer*, const std::string&,
+                const vsgrasp_lcm::base_status_t* b) {
+      base = *b;
+    }
   } tester{&lcm};
   lcm.subscribe(channels::kSimClock, &Tester::OnClock, &tester);
   lcm.subscribe(channels::kBaseStatus, &Tester::OnBase, &tester);
   std::atomic<bool> done{false};
   test::CommandResult r;
   std::thread sim([&] {
-    r = RunTool("vsgrasp-sim", "--fast --sync TESTER --duration 1 --sync-startup-timeout 30 --sync-timeout 10");
+    r = RunTool("vsgrasp-sim",
+                "--fast --sync TESTER --duration 1 --sync-startup-timeout 30 --sync-timeout 10");
     done = true;
   });
   while (!done) runtime::HandleOne(lcm, 20);
@@ -264,8 +277,9 @@ TEST_F(SimCliTest, OverUdpmTheReceiveFilterPassesCommandsAndAcknowledgements) {
 }
 
 TEST_F(SimCliTest, ExitsCleanlyOnSigterm) {
-  const std::string cmd = std::string("sh -c '") + VSGRASP_BIN_DIR +
-                          "/vsgrasp-sim --realtime >/dev/null 2>&1 & p=$!; sleep 3; kill -TERM $p; wait $p'";
+  const std::string cmd =
+      std::string("sh -c '") + VSGRASP_BIN_DIR +
+      "/vsgrasp-sim --realtime >/dev/null 2>&1 & p=$!; sleep 3; kill -TERM $p; wait $p'";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);

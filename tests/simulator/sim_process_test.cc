@@ -7,6 +7,7 @@
 
 #include "simulator/sim_process.h"
 
+#include <gtest/gtest.h>
 #include <sched.h>
 #include <unistd.h>
 
@@ -16,14 +17,12 @@
 #include <fstream>
 #include <functional>
 #include <map>
-#include <set>
 #include <memory>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "common/runtime/realtime.h"
 #include "lcmtypes/channels.h"
@@ -58,8 +57,8 @@ class Harness {
     lcm_->subscribe(ch::kSimGroundTruth, &Harness::OnTruth, this);
     lcm_->subscribe(ch::kCameraImage, &Harness::OnImage, this);
     lcm_->subscribe("HEARTBEAT_SIM", &Harness::OnHeartbeat, this);
-    for (const char* c : {ch::kBaseStatus, ch::kArmStatus, ch::kGripperStatus, ch::kSimGroundTruth, ch::kCameraInfo,
-                          ch::kCameraImage}) {
+    for (const char* c : {ch::kBaseStatus, ch::kArmStatus, ch::kGripperStatus, ch::kSimGroundTruth,
+                          ch::kCameraInfo, ch::kCameraImage}) {
       lcm_->subscribe(c, &Harness::OnRaw, this);
     }
   }
@@ -101,15 +100,21 @@ class Harness {
     clocks.push_back(*m);
     if (on_clock) on_clock(*m);
   }
-  void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) { base.push_back(*m); }
-  void OnArm(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_status_t* m) { arm.push_back(*m); }
-  void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* m) {
+  void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) {
+    base.push_back(*m);
+  }
+  void OnArm(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_status_t* m) {
+    arm.push_back(*m);
+  }
+  void OnTruth(const lcm::ReceiveBuffer*, const std::string&,
+               const vsgrasp_lcm::ground_truth_t* m) {
     truth.push_back(*m);
   }
   void OnImage(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::image_t* m) {
     images.push_back({m->utime, m->seq, clocks.empty() ? -1 : clocks.back().utime});
   }
-  void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::heartbeat_t* m) {
+  void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&,
+                   const vsgrasp_lcm::heartbeat_t* m) {
     heartbeats.push_back(*m);
   }
   void OnRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
@@ -202,12 +207,14 @@ TEST(SimProcessTest, SyncedRunOverUdpIsBitForBitWhateverTheProcessTiming) {
       std::mt19937 jitter;
       int64_t last_tick = -1;
       int64_t seq = 0;
-      void OnClock(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::sim_clock_t* c) {
+      void OnClock(const lcm::ReceiveBuffer*, const std::string&,
+                   const vsgrasp_lcm::sim_clock_t* c) {
         if (c->tick <= last_tick) return;  // tick 0 repeated at start-up
         last_tick = c->tick;
         using M = vsgrasp_lcm::base_command_t;
         if (c->tick % 10 == 0) {
-          if (jitter_seed != 0) std::this_thread::sleep_for(std::chrono::microseconds(jitter() % 3000));
+          if (jitter_seed != 0)
+            std::this_thread::sleep_for(std::chrono::microseconds(jitter() % 3000));
           vsgrasp_lcm::base_command_t cmd{};
           cmd.utime = c->utime;
           cmd.seq = seq++;
@@ -229,7 +236,8 @@ TEST(SimProcessTest, SyncedRunOverUdpIsBitForBitWhateverTheProcessTiming) {
     std::thread thread([&] {
       while (!done) ctl_lcm.handleTimeout(10);
     });
-    SimProcess sim(Fast(0.3, {"CTL"}), json::parse(R"({"faults": {"image_noise_std": 2}})"), &sim_lcm);
+    SimProcess sim(Fast(0.3, {"CTL"}), json::parse(R"({"faults": {"image_noise_std": 2}})"),
+                   &sim_lcm);
     const SimSummary s = sim.Run();
     done = true;
     thread.join();
@@ -296,7 +304,8 @@ TEST(SimProcessTest, PerTickTimeoutAppliesOnceStarted) {
 
 TEST(SimProcessTest, ModuleErrorStartsAtItsTimeAndStays) {
   Harness h;
-  SimProcess sim(Fast(0.4), json::parse(R"({"faults": {"module_error": {"module_id": 2, "time_s": 0.25}}})"),
+  SimProcess sim(Fast(0.4),
+                 json::parse(R"({"faults": {"module_error": {"module_id": 2, "time_s": 0.25}}})"),
                  h.lcm());
   ASSERT_EQ(sim.Run().exit_code, 0);
   ASSERT_GE(h.arm.size(), 35u);
@@ -304,7 +313,8 @@ TEST(SimProcessTest, ModuleErrorStartsAtItsTimeAndStays) {
     ASSERT_EQ(a.modules.size(), 4u);
     const bool error = a.modules[1].state & vsgrasp_lcm::arm_module_status_t::STATE_ERROR;
     EXPECT_EQ(error, a.utime >= 250000) << "at " << a.utime;
-    for (int i : {0, 2, 3}) EXPECT_FALSE(a.modules[i].state & vsgrasp_lcm::arm_module_status_t::STATE_ERROR);
+    for (int i : {0, 2, 3})
+      EXPECT_FALSE(a.modules[i].state & vsgrasp_lcm::arm_module_status_t::STATE_ERROR);
   }
 }
 
@@ -326,7 +336,8 @@ TEST(SimProcessTest, DroppedFramesAndAddedLatencyAsScheduled) {
   CameraFaults expected(config, 21);
   std::vector<int64_t> expected_seq;
   for (int64_t n = 0; n < 60; ++n) {
-    const int64_t capture_us = ((n * 1000000 + 29) / 30 + 999) / 1000 * 1000;  // the tick it falls in
+    const int64_t capture_us =
+        ((n * 1000000 + 29) / 30 + 999) / 1000 * 1000;  // the tick it falls in
     if (!expected.NextFrameDropped(n) && capture_us + 50000 < 2000000) expected_seq.push_back(n);
   }
   std::vector<int64_t> seq;
@@ -356,7 +367,8 @@ double TruthOverOdometry(const char* scenario) {
   EXPECT_FALSE(h.truth.empty());
   if (h.base.empty() || h.truth.empty()) return 0;
   const double odom = h.base.back().x_m;
-  const double truth = h.truth.back().world_T_base.position_m[0] - h.truth.front().world_T_base.position_m[0];
+  const double truth =
+      h.truth.back().world_T_base.position_m[0] - h.truth.front().world_T_base.position_m[0];
   EXPECT_GT(odom, 0.3);
   return truth / odom;
 }
@@ -406,7 +418,8 @@ TEST(SimProcessTest, PublishedMessagesAreByteIdenticalAcrossRuns) {
 // times are in order (capture, render start, render end, publish).
 TEST(SimProcessTest, RealTimeFramesKeepTheirFaultsStampsAndOrder) {
   Harness h;
-  const json scenario = json::parse(R"({"faults": {"drop_every_nth_frame": 3, "image_noise_std": 2}})");
+  const json scenario =
+      json::parse(R"({"faults": {"drop_every_nth_frame": 3, "image_noise_std": 2}})");
   SimOptions o;
   o.fast = false;
   o.duration_s = 1.0;
@@ -437,12 +450,14 @@ TEST(SimProcessTest, RealTimeFramesKeepTheirFaultsStampsAndOrder) {
   }
   EXPECT_EQ(static_cast<int64_t>(h.images.size()), s.frames_published);
   if (s.frames_skipped == 0) {
-    for (int64_t n = 0; n < s.frames; ++n) EXPECT_EQ(seen.count(n), (n + 1) % 3 != 0 ? 1u : 0u) << "frame " << n;
+    for (int64_t n = 0; n < s.frames; ++n)
+      EXPECT_EQ(seen.count(n), (n + 1) % 3 != 0 ? 1u : 0u) << "frame " << n;
   }
   // Consecutive captures one frame period of ticks apart, on the wall clock.
   for (size_t i = 1; i < h.images.size(); ++i) {
     const int64_t a = h.images[i - 1].seq, b = h.images[i].seq;
-    const int64_t expected_us = ((b * 1000000 + 29) / 30 + 999) / 1000 * 1000 - ((a * 1000000 + 29) / 30 + 999) / 1000 * 1000;
+    const int64_t expected_us = ((b * 1000000 + 29) / 30 + 999) / 1000 * 1000 -
+                                ((a * 1000000 + 29) / 30 + 999) / 1000 * 1000;
     EXPECT_EQ(h.images[i].utime - h.images[i - 1].utime, expected_us);
   }
   std::ifstream log(log_path);
@@ -451,8 +466,11 @@ TEST(SimProcessTest, RealTimeFramesKeepTheirFaultsStampsAndOrder) {
   int lines = 0;
   while (std::getline(log, line)) {
     long long v[6];
-    ASSERT_EQ(std::sscanf(line.c_str(), "%lld,%lld,%lld,%lld,%lld,%lld", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]), 6);
-    EXPECT_LE(v[1], v[2] + 1000) << line;  // the render starts at the capture tick (its loop's wake-up aside)
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lld,%lld,%lld,%lld,%lld,%lld", &v[0], &v[1], &v[2], &v[3],
+                          &v[4], &v[5]),
+              6);
+    EXPECT_LE(v[1], v[2] + 1000)
+        << line;  // the render starts at the capture tick (its loop's wake-up aside)
     EXPECT_LE(v[2], v[3]) << line;
     EXPECT_LE(v[3], v[4]) << line;
     EXPECT_LE(v[4], v[5]) << line;

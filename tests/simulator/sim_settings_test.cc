@@ -1,8 +1,8 @@
 #include "simulator/sim_settings.h"
 
-#include <string>
-
 #include <gtest/gtest.h>
+
+#include <string>
 
 namespace vsgrasp::sim {
 namespace {
@@ -23,7 +23,8 @@ TEST(SimSettingsTest, ShippedDefaultFileIsTheBuiltInDefault) {
   settings::ReadFile(std::string(VSGRASP_SOURCE_DIR) + "/config/simulator/default.yaml",
                      SimSettingsTable(), &from_file);
   EXPECT_EQ(Tree(from_file), Tree(SimSettings()))
-      << "config/simulator/default.yaml is out of date: regenerate it with vsgrasp-sim --print-config";
+      << "config/simulator/default.yaml is out of date: regenerate it with vsgrasp-sim "
+         "--print-config";
 }
 
 TEST(SimSettingsTest, RoundTripsAndNamesBadKeys) {

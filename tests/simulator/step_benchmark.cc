@@ -5,18 +5,19 @@
 // tolerance, iterations, noslip_iterations; filter=0 steps it with MuJoCo's
 // built-in contact filter instead of simulator/contact_filter.h's; idle=1 starts
 // it as vsgrasp-sim without a scenario (base at the origin, arm at 0) and sends no
-// commands (the first contender decides which drive the others get compared in). Every contender runs the same scripted
-// drive (the base weaving forward/back and turning, the arm ramping between two
-// poses, the gripper opening and closing) with the real drivers (RobotSim), in
-// blocks of 1 simulated second alternated between contenders, so a changing load
-// on the machine falls on all of them alike. Prints, per contender, the median and
-// mean of RobotSim::Step in us, MuJoCo's own stage timers (mjcb_time) in us a
-// step, the mean contact and constraint counts, whether its state stayed equal to
-// the first contender's bit for bit, and how far its trajectory parts from the
+// commands (the first contender decides which drive the others get compared in). Every contender
+// runs the same scripted drive (the base weaving forward/back and turning, the arm ramping between
+// two poses, the gripper opening and closing) with the real drivers (RobotSim), in blocks of 1
+// simulated second alternated between contenders, so a changing load on the machine falls on all of
+// them alike. Prints, per contender, the median and mean of RobotSim::Step in us, MuJoCo's own
+// stage timers (mjcb_time) in us a step, the mean contact and constraint counts, whether its state
+// stayed equal to the first contender's bit for bit, and how far its trajectory parts from the
 // first's (base and free objects, mm, at the end and at most).
 // --pairs also times MuJoCo's narrow phase per geom pair (its exported table of
 // pair functions, mjCOLLISIONFUNC, wrapped) and prints the costliest pairs of the
 // first contender: calls and us a step, and the contacts they make.
+
+#include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <chrono>
@@ -30,8 +31,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "simulator/contact_filter.h"
 #include "simulator/robot_sim.h"
@@ -55,7 +54,8 @@ mjfCollision g_original[mjNGEOMTYPES][mjNGEOMTYPES];
 std::map<std::pair<int, int>, PairCost>* g_pairs = nullptr;
 const mjModel* g_profiled = nullptr;
 
-int TimedCollision(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2, mjtNum margin) {
+int TimedCollision(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2,
+                   mjtNum margin) {
   const auto t0 = Clock::now();
   const int n = g_original[m->geom_type[g1]][m->geom_type[g2]](m, d, con, g1, g2, margin);
   if (m == g_profiled) {
@@ -123,7 +123,8 @@ struct Contender {
 void ApplyOverride(Contender* c, const std::string& kv) {
   mjModel* m = c->world->mutable_model();
   const size_t eq = kv.find('=');
-  if (eq == std::string::npos) throw std::invalid_argument("override '" + kv + "' is not key=value");
+  if (eq == std::string::npos)
+    throw std::invalid_argument("override '" + kv + "' is not key=value");
   const std::string key = kv.substr(0, eq);
   const double value = std::atof(kv.c_str() + eq + 1);
   if (key == "filter") {
@@ -219,7 +220,8 @@ int main(int argc, char** argv) {
   }
   mjcb_time = NowUs;
   const int per_block = static_cast<int>(std::lround(1.0 / contenders[0]->world->timestep_s()));
-  const int command_every = static_cast<int>(std::lround(0.02 / contenders[0]->world->timestep_s()));
+  const int command_every =
+      static_cast<int>(std::lround(0.02 / contenders[0]->world->timestep_s()));
   const int blocks = static_cast<int>(std::lround(seconds));
   for (auto& c : contenders) {
     for (int i = 0; i < mjNTIMER; ++i) c->world->data()->timer[i] = mjTimerStat{0, 0};
@@ -227,7 +229,8 @@ int main(int argc, char** argv) {
   for (int block = 0; block < blocks; ++block) {
     for (auto& c : contenders) {
       RobotSim& sim = *c->sim;
-      mjcb_contactfilter = c->filter ? (pairs ? TimedFilter : vsgrasp::sim::ContactFilter) : nullptr;
+      mjcb_contactfilter =
+          c->filter ? (pairs ? TimedFilter : vsgrasp::sim::ContactFilter) : nullptr;
       for (int s = 0; s < per_block; ++s) {
         if (!c->idle && c->steps % command_every == 0) Command(sim, sim.now_s());
         const auto t0 = Clock::now();
@@ -251,16 +254,23 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("sim_step_benchmark: %d s simulated each, %d steps of %.1f ms, 1 s blocks alternated\n", blocks,
-              per_block * blocks, 1000 * contenders[0]->world->timestep_s());
+  std::printf(
+      "sim_step_benchmark: %d s simulated each, %d steps of %.1f ms, 1 s blocks alternated\n",
+      blocks, per_block * blocks, 1000 * contenders[0]->world->timestep_s());
   const mjOption& o = contenders[0]->world->model()->opt;
-  std::printf("first contender's options: mpr_tolerance %g, mpr_iterations %d, tolerance %g, iterations %d, "
-              "solver %d, jacobian %d, cone %d\n",
-              o.mpr_tolerance, o.mpr_iterations, o.tolerance, o.iterations, o.solver, o.jacobian, o.cone);
-  std::printf("| contender | step us p50 | mean | p90 | kinematics | inertia | collision | make constraint | "
-              "project | velocity | constraint solver | rest | contacts | rows | same as first | parts from first, "
-              "mm end / max |\n"
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::printf(
+      "first contender's options: mpr_tolerance %g, mpr_iterations %d, tolerance %g, iterations "
+      "%d, "
+      "solver %d, jacobian %d, cone %d\n",
+      o.mpr_tolerance, o.mpr_iterations, o.tolerance, o.iterations, o.solver, o.jacobian, o.cone);
+  std::printf(
+      "| contender | step us p50 | mean | p90 | kinematics | inertia | collision | make constraint "
+      "| "
+      "project | velocity | constraint solver | rest | contacts | rows | same as first | parts "
+      "from first, "
+      "mm end / max |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | "
+      "--- |\n");
   for (auto& c : contenders) {
     const mjData* d = c->world->data();
     const double n = static_cast<double>(c->steps);
@@ -268,8 +278,9 @@ int main(int argc, char** argv) {
     double mean = 0;
     for (double x : c->step_us) mean += x;
     mean /= n;
-    const int stages[] = {mjTIMER_POS_KINEMATICS, mjTIMER_POS_INERTIA, mjTIMER_POS_COLLISION, mjTIMER_POS_MAKE,
-                          mjTIMER_POS_PROJECT, mjTIMER_VELOCITY, mjTIMER_CONSTRAINT};
+    const int stages[] = {mjTIMER_POS_KINEMATICS, mjTIMER_POS_INERTIA, mjTIMER_POS_COLLISION,
+                          mjTIMER_POS_MAKE,       mjTIMER_POS_PROJECT, mjTIMER_VELOCITY,
+                          mjTIMER_CONSTRAINT};
     double rest = mean;
     std::printf("| %s | %.1f | %.1f | %.1f |", c->spec.empty() ? "home.xml" : c->spec.c_str(),
                 Percentile(c->step_us, 0.5), mean, Percentile(c->step_us, 0.9));
@@ -277,34 +288,46 @@ int main(int argc, char** argv) {
       std::printf(" %.1f |", timer(t));
       rest -= timer(t);
     }
-    std::printf(" %.1f | %.1f | %.1f | %s | %.3f / %.3f |\n", rest, c->ncon_sum / n, c->nefc_sum / n,
-                c->identical ? "bit for bit" : "no", c->end_part_mm, c->max_part_mm);
+    std::printf(" %.1f | %.1f | %.1f | %s | %.3f / %.3f |\n", rest, c->ncon_sum / n,
+                c->nefc_sum / n, c->identical ? "bit for bit" : "no", c->end_part_mm,
+                c->max_part_mm);
   }
   if (pairs) {
     const mjModel* m = contenders[0]->world->model();
     const double n = static_cast<double>(contenders[0]->steps);
-    std::vector<std::pair<std::pair<int, int>, PairCost>> sorted(pair_costs.begin(), pair_costs.end());
-    std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second.us > b.second.us; });
+    std::vector<std::pair<std::pair<int, int>, PairCost>> sorted(pair_costs.begin(),
+                                                                 pair_costs.end());
+    std::sort(sorted.begin(), sorted.end(),
+              [](const auto& a, const auto& b) { return a.second.us > b.second.us; });
     double total = 0;
     for (const auto& p : sorted) total += p.second.us;
-    std::printf("\nnarrow phase of %s: %.1f us a step in %zu geom pairs (timed; the timing adds ~0.05 us a call)\n",
-                contenders[0]->spec.empty() ? "home.xml" : contenders[0]->spec.c_str(), total / n, sorted.size());
-    std::printf("contact filter: %.1f calls a step, %.2f us a step (timed)\n", g_filter_calls / n, g_filter_us / n);
-    std::vector<std::pair<std::pair<int, int>, BodyPairCalls>> bodies(g_body_pairs.begin(), g_body_pairs.end());
-    std::sort(bodies.begin(), bodies.end(), [](const auto& a, const auto& b) { return a.second.calls > b.second.calls; });
-    std::printf("| body pair | filter calls a step | passed to the narrow phase a step |\n| --- | --- | --- |\n");
+    std::printf(
+        "\nnarrow phase of %s: %.1f us a step in %zu geom pairs (timed; the timing adds ~0.05 us a "
+        "call)\n",
+        contenders[0]->spec.empty() ? "home.xml" : contenders[0]->spec.c_str(), total / n,
+        sorted.size());
+    std::printf("contact filter: %.1f calls a step, %.2f us a step (timed)\n", g_filter_calls / n,
+                g_filter_us / n);
+    std::vector<std::pair<std::pair<int, int>, BodyPairCalls>> bodies(g_body_pairs.begin(),
+                                                                      g_body_pairs.end());
+    std::sort(bodies.begin(), bodies.end(),
+              [](const auto& a, const auto& b) { return a.second.calls > b.second.calls; });
+    std::printf(
+        "| body pair | filter calls a step | passed to the narrow phase a step |\n| --- | --- | "
+        "--- |\n");
     for (size_t i = 0; i < bodies.size() && i < 40; ++i) {
       std::printf("| %s - %s | %.1f | %.3f |\n", mj_id2name(m, mjOBJ_BODY, bodies[i].first.first),
                   mj_id2name(m, mjOBJ_BODY, bodies[i].first.second), bodies[i].second.calls / n,
                   bodies[i].second.passed / n);
     }
-    std::printf("| geom pair | types | calls a step | us a step | us a call | contacts a step |\n"
-                "| --- | --- | --- | --- | --- | --- |\n");
+    std::printf(
+        "| geom pair | types | calls a step | us a step | us a call | contacts a step |\n"
+        "| --- | --- | --- | --- | --- | --- |\n");
     for (size_t i = 0; i < sorted.size() && i < 25; ++i) {
       const auto& [g, c] = sorted[i];
       std::printf("| %s - %s | %d-%d | %.2f | %.2f | %.2f | %.2f |\n", GeomName(m, g.first).c_str(),
-                  GeomName(m, g.second).c_str(), m->geom_type[g.first], m->geom_type[g.second], c.calls / n,
-                  c.us / n, c.us / std::max(c.calls, 1.0), c.contacts / n);
+                  GeomName(m, g.second).c_str(), m->geom_type[g.first], m->geom_type[g.second],
+                  c.calls / n, c.us / n, c.us / std::max(c.calls, 1.0), c.contacts / n);
     }
   }
   return 0;

@@ -29,13 +29,15 @@ inline std::string WriteTestScene(const std::string& worldbody_xml,
   robot << robot_in.rdbuf();
   std::ofstream(std::string(dir) + "/robot.xml") << robot.str();
   const std::string path = std::string(dir) + "/scene.xml";
-  std::ofstream(path) << "<mujoco model=\"test\">\n"
-                      << "<compiler angle=\"radian\" autolimits=\"true\"/>\n"
-                      << "<option timestep=\"0.002\" cone=\"elliptic\" impratio=\"5\" jacobian=\"sparse\"/>\n"
-                      << "<visual>" << visual_xml << "</visual>\n"
-                      << "<asset>" << asset_xml << "</asset>\n"
-                      << "<include file=\"robot.xml\"/>\n"
-                      << "<worldbody>\n" << worldbody_xml << "\n</worldbody>\n</mujoco>\n";
+  std::ofstream(path)
+      << "<mujoco model=\"test\">\n"
+      << "<compiler angle=\"radian\" autolimits=\"true\"/>\n"
+      << "<option timestep=\"0.002\" cone=\"elliptic\" impratio=\"5\" jacobian=\"sparse\"/>\n"
+      << "<visual>" << visual_xml << "</visual>\n"
+      << "<asset>" << asset_xml << "</asset>\n"
+      << "<include file=\"robot.xml\"/>\n"
+      << "<worldbody>\n"
+      << worldbody_xml << "\n</worldbody>\n</mujoco>\n";
   return path;
 }
 

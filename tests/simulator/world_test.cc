@@ -3,14 +3,14 @@
 
 #include "simulator/world.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 
-#include <gtest/gtest.h>
-
+#include "common/mark/payload.h"
 #include "common/math/kinematics.h"
 #include "common/math/rotation.h"
-#include "common/mark/payload.h"
 
 namespace vsgrasp::sim {
 namespace {
@@ -33,8 +33,8 @@ TEST(WorldTest, EndEffectorPoseMatchesMethodForwardKinematics) {
     world.SetArmPositions(arm);
     JointVector q;
     const double theta1 = std::atan2(base.y_m, base.x_m);
-    q << theta1, 100.0 * std::hypot(base.x_m, base.y_m), base.yaw_rad + arm[0] - theta1, arm[1], arm[2],
-        arm[3];
+    q << theta1, 100.0 * std::hypot(base.x_m, base.y_m), base.yaw_rad + arm[0] - theta1, arm[1],
+        arm[2], arm[3];
     const Transform fk = ForwardKinematics(q);
     const Transform sim = world.world_T_ee_cm();
     const double err_mm = 10.0 * (fk.translation() - sim.translation()).norm();
@@ -110,8 +110,12 @@ TEST(WorldTest, CameraAndEndEffectorPosesAreOfTheSameInstantWhileMoving) {
   // The raw state hands out current poses too (the renderer reads data()).
   const mjData* d = world.data();
   const int ee = mj_name2id(world.model(), mjOBJ_SITE, "ee");
-  EXPECT_LT((Eigen::Vector3d(d->site_xpos[3 * ee], d->site_xpos[3 * ee + 1], d->site_xpos[3 * ee + 2]) * 100.0 -
-             world.world_T_ee_cm().translation()).norm(), 1e-12);
+  EXPECT_LT(
+      (Eigen::Vector3d(d->site_xpos[3 * ee], d->site_xpos[3 * ee + 1], d->site_xpos[3 * ee + 2]) *
+           100.0 -
+       world.world_T_ee_cm().translation())
+          .norm(),
+      1e-12);
 }
 
 TEST(WorldTest, HomeSceneHasFourMarkedObjectsWithValidPayloadsAndDistractors) {
@@ -124,7 +128,8 @@ TEST(WorldTest, HomeSceneHasFourMarkedObjectsWithValidPayloadsAndDistractors) {
     EXPECT_EQ(*decoded.payload.diameter_mm, static_cast<int>(mark.diameter_mm));
   }
   const std::vector<std::string> bodies = world.FreeBodies();
-  for (const char* name : {"cup", "bottle", "box", "book", "blue_ball", "blue_coaster", "blue_cushion"}) {
+  for (const char* name :
+       {"cup", "bottle", "box", "book", "blue_ball", "blue_coaster", "blue_cushion"}) {
     EXPECT_NE(std::find(bodies.begin(), bodies.end(), name), bodies.end()) << name;
   }
 }

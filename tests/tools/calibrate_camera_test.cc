@@ -8,6 +8,7 @@
 
 #include "tools/calibrate_camera/calibrate_camera.h"
 
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -15,22 +16,20 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <random>
-#include <string>
-#include <vector>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <string>
+#include <vector>
 
 extern "C" {
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 }
 
-#include "tests/tools/run_command.h"
 #include "common/io/camera_file.h"
+#include "tests/tools/run_command.h"
 
 namespace vsgrasp {
 namespace {
@@ -58,29 +57,29 @@ class BoardRenderer {
     }
     // The default 5 iterations of undistortPoints are not enough to invert a
     // real lens model to well below a pixel; iterate to convergence.
-    cv::undistortPoints(px, rays_, cv::Mat(camera.K), camera.distortion, cv::noArray(),
-                        cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+    cv::undistortPoints(
+        px, rays_, cv::Mat(camera.K), camera.distortion, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   }
 
   // cam_R_board, cam_p_board_mm: the board frame (origin at the first inner
   // corner, x along a row of corners, z = 0 on the paper) in the camera frame.
   cv::Mat Render(const CheckerboardSpec& board, const cv::Matx33d& cam_R_board,
                  const cv::Vec3d& cam_p_board_mm, uint32_t noise_seed) const {
-    return RenderShaded([&](const cv::Vec3d& b) { return Shade(board, board.square_mm, b); }, cam_R_board,
-                        cam_p_board_mm, noise_seed);
+    return RenderShaded([&](const cv::Vec3d& b) { return Shade(board, board.square_mm, b); },
+                        cam_R_board, cam_p_board_mm, noise_seed);
   }
 
   // Any planar target: `shade` gives the grey level at homogeneous board
   // coordinates (mm).
   template <typename ShadeFn>
-  cv::Mat RenderShaded(const ShadeFn& shade, const cv::Matx33d& cam_R_board, const cv::Vec3d& cam_p_board_mm,
-                       uint32_t noise_seed) const {
+  cv::Mat RenderShaded(const ShadeFn& shade, const cv::Matx33d& cam_R_board,
+                       const cv::Vec3d& cam_p_board_mm, uint32_t noise_seed) const {
     // Points of the plane z = 0 map to rays by H = [r1 r2 t]; invert it to
     // map each ray back to board coordinates.
-    const cv::Matx33d H(cam_R_board(0, 0), cam_R_board(0, 1), cam_p_board_mm[0],
-                        cam_R_board(1, 0), cam_R_board(1, 1), cam_p_board_mm[1],
-                        cam_R_board(2, 0), cam_R_board(2, 1), cam_p_board_mm[2]);
+    const cv::Matx33d H(cam_R_board(0, 0), cam_R_board(0, 1), cam_p_board_mm[0], cam_R_board(1, 0),
+                        cam_R_board(1, 1), cam_p_board_mm[1], cam_R_board(2, 0), cam_R_board(2, 1),
+                        cam_p_board_mm[2]);
     const cv::Matx33d board_H_ray = H.inv();
     cv::Mat image(camera_.height, camera_.width, CV_8UC1);
     std::mt19937 rng(noise_seed);
@@ -132,8 +131,8 @@ struct Pose {
 // the image width, centre anywhere it fits, so that the views reach into the
 // image corners where distortion is largest (as a careful user moves a board).
 // Every other view is pushed towards a random image corner.
-std::vector<Pose> RandomPoses(const CameraModel& camera, const CheckerboardSpec& board,
-                              int count, uint32_t seed) {
+std::vector<Pose> RandomPoses(const CameraModel& camera, const CheckerboardSpec& board, int count,
+                              uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double s = board.square_mm;
@@ -161,7 +160,8 @@ std::vector<Pose> RandomPoses(const CameraModel& camera, const CheckerboardSpec&
     }
     const double u = camera.width * fu;
     const double v = camera.height * fv;
-    const cv::Vec3d ray((u - camera.K(0, 2)) / camera.K(0, 0), (v - camera.K(1, 2)) / camera.K(1, 1), 1);
+    const cv::Vec3d ray((u - camera.K(0, 2)) / camera.K(0, 0),
+                        (v - camera.K(1, 2)) / camera.K(1, 1), 1);
     const cv::Vec3d p = ray * z - R * centre;
     std::vector<cv::Point2d> projected;
     cv::Vec3d rvec;
@@ -182,8 +182,9 @@ std::vector<CalibrationImage> RenderViews(const CameraModel& camera, const Check
   std::vector<CalibrationImage> images;
   uint32_t n = 0;
   for (const Pose& pose : RandomPoses(camera, board, count, seed)) {
-    images.push_back({"view" + std::to_string(n),
-                      renderer.Render(board, pose.cam_R_board, pose.cam_p_board_mm, seed + 1000 + n)});
+    images.push_back(
+        {"view" + std::to_string(n),
+         renderer.Render(board, pose.cam_R_board, pose.cam_p_board_mm, seed + 1000 + n)});
     ++n;
   }
   return images;
@@ -205,8 +206,9 @@ double MaxProjectionDifferencePx(const CameraModel& truth, const CameraModel& es
     for (int i = 0; i <= 8; ++i) px.emplace_back(truth.width * i / 8.0, truth.height * j / 6.0);
   }
   std::vector<cv::Point2d> rays;
-  cv::undistortPoints(px, rays, cv::Mat(truth.K), truth.distortion, cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+  cv::undistortPoints(
+      px, rays, cv::Mat(truth.K), truth.distortion, cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   std::vector<cv::Point3d> points;
   for (const cv::Point2d& r : rays) points.emplace_back(r.x, r.y, 1.0);
   std::vector<cv::Point2d> again;
@@ -319,17 +321,19 @@ const AprilGridSpec kGrid{5, 4, 30.0, 7.5, 0, 4};
 cv::Mat TagModules(int id) {
   apriltag_family_t* family = tag36h11_create();
   image_u8_t* im = apriltag_to_image(family, uint32_t(id));
-  const int start = (family->total_width - family->width_at_border) / 2, n = family->width_at_border;
+  const int start = (family->total_width - family->width_at_border) / 2,
+            n = family->width_at_border;
   cv::Mat dark(n, n, CV_8UC1);
   for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c) dark.at<uchar>(r, c) = im->buf[(r + start) * im->stride + c + start] < 128;
+    for (int c = 0; c < n; ++c)
+      dark.at<uchar>(r, c) = im->buf[(r + start) * im->stride + c + start] < 128;
   image_u8_destroy(im);
   tag36h11_destroy(family);
   return dark;
 }
 
-std::vector<CalibrationImage> RenderGridViews(const CameraModel& camera, const AprilGridSpec& grid, int count,
-                                              uint32_t seed) {
+std::vector<CalibrationImage> RenderGridViews(const CameraModel& camera, const AprilGridSpec& grid,
+                                              int count, uint32_t seed) {
   const double pitch = grid.tag_size_mm + grid.spacing_mm;
   const CheckerboardSpec sheet{grid.cols - 2, grid.rows - 2, pitch};
   std::vector<cv::Mat> bits;
@@ -338,7 +342,8 @@ std::vector<CalibrationImage> RenderGridViews(const CameraModel& camera, const A
     constexpr double kBackground = 70, kWhite = 215, kBlack = 25;
     if (b[2] == 0) return kBackground;
     const double x = b[0] / b[2], y = b[1] / b[2];
-    if (x < -2 * pitch || y < -2 * pitch || x > (sheet.cols + 1) * pitch || y > (sheet.rows + 1) * pitch) {
+    if (x < -2 * pitch || y < -2 * pitch || x > (sheet.cols + 1) * pitch ||
+        y > (sheet.rows + 1) * pitch) {
       return kBackground;
     }
     const double u = x + 1.5 * pitch, v = y + 1.5 * pitch;  // grid frame
@@ -347,15 +352,17 @@ std::vector<CalibrationImage> RenderGridViews(const CameraModel& camera, const A
     const double du = u - c * pitch, dv = v - r * pitch;
     if (du >= grid.tag_size_mm || dv >= grid.tag_size_mm) return kWhite;
     const cv::Mat& m = bits[size_t(r * grid.cols + c)];
-    const int bc = std::min(7, int(du / grid.tag_size_mm * 8)), br = std::min(7, int(dv / grid.tag_size_mm * 8));
+    const int bc = std::min(7, int(du / grid.tag_size_mm * 8)),
+              br = std::min(7, int(dv / grid.tag_size_mm * 8));
     return m.at<uchar>(br, bc) ? kBlack : kWhite;
   };
   const BoardRenderer renderer(camera);
   std::vector<CalibrationImage> images;
   uint32_t n = 0;
   for (const Pose& pose : RandomPoses(camera, sheet, count, seed)) {
-    images.push_back({"grid" + std::to_string(n),
-                      renderer.RenderShaded(shade, pose.cam_R_board, pose.cam_p_board_mm, seed + 1000 + n)});
+    images.push_back(
+        {"grid" + std::to_string(n),
+         renderer.RenderShaded(shade, pose.cam_R_board, pose.cam_p_board_mm, seed + 1000 + n)});
     ++n;
   }
   return images;
@@ -400,12 +407,14 @@ TEST(CalibrateCameraTest, AprilGridRejectsImagesWithoutTagsAndBadSpecs) {
   ASSERT_EQ(r.status, CalibrationStatus::kOk) << r.message;
   EXPECT_EQ(r.images_used, 3);
   EXPECT_FALSE(r.images[3].used);
-  EXPECT_NE(r.images[3].reject_reason.find("0 grid tag(s) decoded"), std::string::npos) << r.images[3].reject_reason;
+  EXPECT_NE(r.images[3].reject_reason.find("0 grid tag(s) decoded"), std::string::npos)
+      << r.images[3].reject_reason;
   EXPECT_EQ(r.images[4].reject_reason, "unreadable");
   // Tags of another id range are not this grid: nothing decodes.
   AprilGridSpec other = kGrid;
   other.first_id = 100;
-  EXPECT_EQ(CalibrateFromAprilGrid(images, other, options).status, CalibrationStatus::kTooFewImages);
+  EXPECT_EQ(CalibrateFromAprilGrid(images, other, options).status,
+            CalibrationStatus::kTooFewImages);
   AprilGridSpec bad = kGrid;
   bad.tag_size_mm = 0;
   EXPECT_THROW(CalibrateFromAprilGrid(images, bad), std::invalid_argument);
@@ -569,7 +578,8 @@ TEST_F(CalibrateCameraCliTest, CalibratesAndWritesTheCameraFile) {
   ExpectIntrinsicsNear(truth, loaded, 0.01, 2.0);
   EXPECT_DOUBLE_EQ(loaded.K(0, 0), summary["K"][0][0].get<double>());
   EXPECT_DOUBLE_EQ(loaded.distortion.at<double>(0), summary["distortion"][0].get<double>());
-  EXPECT_LT(MaxProjectionDifferencePx(truth, loaded), 3.0);  // 10 views: measured 2.3 px at the corners
+  EXPECT_LT(MaxProjectionDifferencePx(truth, loaded),
+            3.0);  // 10 views: measured 2.3 px at the corners
 }
 
 TEST_F(CalibrateCameraCliTest, CalibratesFromAnAprilGrid) {
@@ -582,8 +592,9 @@ TEST_F(CalibrateCameraCliTest, CalibratesFromAnAprilGrid) {
   }
   const std::string out = dir_ + "/grid_camera.yaml";
   const auto r = test::RunTool(
-      kTool, "--board apriltag --cols 5 --rows 4 --tag-mm 30 --spacing-mm 7.5 --distortion none --out " + out +
-                 paths);
+      kTool,
+      "--board apriltag --cols 5 --rows 4 --tag-mm 30 --spacing-mm 7.5 --distortion none --out " +
+          out + paths);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto summary = nlohmann::json::parse(r.out);
   EXPECT_EQ(summary["images_used"], 6);
@@ -591,10 +602,12 @@ TEST_F(CalibrateCameraCliTest, CalibratesFromAnAprilGrid) {
   ExpectIntrinsicsNear(ReferenceCamera(), LoadCameraFile(out), 0.01, 3.0);
   // The wrong id range decodes no grid tag: refused.
   const auto wrong = test::RunTool(
-      kTool, "--board apriltag --cols 5 --rows 4 --tag-mm 30 --spacing-mm 7.5 --first-id 200" + paths);
+      kTool,
+      "--board apriltag --cols 5 --rows 4 --tag-mm 30 --spacing-mm 7.5 --first-id 200" + paths);
   EXPECT_EQ(wrong.exit_code, 1);
-  const auto bad = test::RunTool(
-      kTool, "--board apriltag --cols 30 --rows 20 --tag-mm 30 --spacing-mm 7.5" + paths);  // 600 ids
+  const auto bad =
+      test::RunTool(kTool, "--board apriltag --cols 30 --rows 20 --tag-mm 30 --spacing-mm 7.5" +
+                               paths);  // 600 ids
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_EQ(Lines(bad.err), 1) << bad.err;
 }
@@ -613,8 +626,8 @@ TEST_F(CalibrateCameraCliTest, RefusesWithTooFewImagesAndWritesNothing) {
 
 TEST_F(CalibrateCameraCliTest, RefusesAboveTheRmsLimit) {
   const std::string out = dir_ + "/rms.yaml";
-  const auto r = test::RunTool(
-      kTool, std::string(kBoardArgs) + " --max-rms-px 0.01 --out " + out + paths_);
+  const auto r =
+      test::RunTool(kTool, std::string(kBoardArgs) + " --max-rms-px 0.01 --out " + out + paths_);
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_FALSE(Exists(out));
   EXPECT_NE(r.err.find("exceeds the limit"), std::string::npos) << r.err;
@@ -622,10 +635,10 @@ TEST_F(CalibrateCameraCliTest, RefusesAboveTheRmsLimit) {
 
 TEST_F(CalibrateCameraCliTest, BadArgumentsExit2WithOneLine) {
   const std::vector<std::string> bad = {
-      "",                                                          // nothing
-      "--cols 9 --rows 6 --square-mm 25" + paths_,                 // no --board
+      "",                                           // nothing
+      "--cols 9 --rows 6 --square-mm 25" + paths_,  // no --board
       "--board apriltag --cols 9 --rows 6 --square-mm 25" + paths_,
-      "--board checkerboard --cols 9 --rows 6" + paths_,           // no square size
+      "--board checkerboard --cols 9 --rows 6" + paths_,  // no square size
       "--board checkerboard --cols 9.5 --rows 6 --square-mm 25" + paths_,
       "--board checkerboard --cols 1 --rows 6 --square-mm 25" + paths_,
       "--board checkerboard --cols 9 --rows 6 --square-mm -3" + paths_,
@@ -634,8 +647,8 @@ TEST_F(CalibrateCameraCliTest, BadArgumentsExit2WithOneLine) {
       "--board checkerboard --cols 9 --rows 6 --square-mm 25 --distortion fisheye" + paths_,
       "--board checkerboard --cols 9 --rows 6 --square-mm 25 --min-images 2" + paths_,
       std::string(kBoardArgs) + " --frobnicate" + paths_,
-      std::string(kBoardArgs),                                     // no images
-      std::string(kBoardArgs) + " --out",                          // missing value
+      std::string(kBoardArgs),             // no images
+      std::string(kBoardArgs) + " --out",  // missing value
   };
   for (const std::string& args : bad) {
     const auto r = test::RunTool(kTool, args);
@@ -646,8 +659,8 @@ TEST_F(CalibrateCameraCliTest, BadArgumentsExit2WithOneLine) {
 }
 
 TEST_F(CalibrateCameraCliTest, UnwritableOutputExits2) {
-  const auto r = test::RunTool(kTool, std::string(kBoardArgs) + " --out " + dir_ +
-                                          "/no/such/dir/camera.yaml" + paths_);
+  const auto r = test::RunTool(
+      kTool, std::string(kBoardArgs) + " --out " + dir_ + "/no/such/dir/camera.yaml" + paths_);
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_EQ(Lines(r.err), 1) << r.err;
 }

@@ -3,6 +3,9 @@
 // vsgrasp-calibrate-handeye against vsgrasp-sim --fast --sync over LCM, checked
 // against the model's true ee_T_cam (2 mm, 0.2 deg) and the renderer's K.
 
+#include "tools/calibrate_handeye/calibrate_handeye.h"
+
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,29 +15,27 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
-#include <nlohmann/json.hpp>
-
+#include "common/io/camera_file.h"
+#include "common/io/cli.h"
 #include "common/math/kinematics.h"
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
 #include "simulator/scenario.h"
 #include "simulator/world.h"
 #include "tests/tools/run_command.h"
-#include "tools/calibrate_handeye/calibrate_handeye.h"
-#include "common/io/camera_file.h"
-#include "common/io/cli.h"
 
 namespace vsgrasp::handeye_cal {
 namespace {
 
 using test::RunTool;
 
-const std::string kScenario = std::string(VSGRASP_SOURCE_DIR) + "/simulator/scenarios/calibration.json";
+const std::string kScenario =
+    std::string(VSGRASP_SOURCE_DIR) + "/simulator/scenarios/calibration.json";
 const ArmJoints kStart = {0.0, 0.6, 0.0, -1.6};  // calibration.json's arm_start
 
 double AngleDeg(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
@@ -58,7 +59,8 @@ TEST(CalibrateHandEyeLibTest, ArmKinematicsAddModuleOneToTheta3) {
   EXPECT_TRUE(BaseTEeOfArm(j).isApprox(ForwardKinematics(q), 1e-12));
   // Module axes: module 1 turns {E} about the base's vertical.
   const auto axes = ModuleAxesInEe(j);
-  const Eigen::Vector3d vertical_in_ee = BaseTEeOfArm(j).linear().transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d vertical_in_ee =
+      BaseTEeOfArm(j).linear().transpose() * Eigen::Vector3d::UnitZ();
   EXPECT_NEAR(std::abs(axes[0].dot(vertical_in_ee)), 1.0, 1e-6);
 }
 
@@ -75,11 +77,12 @@ TEST(CalibrateHandEyeLibTest, MovementFiles) {
   EXPECT_FALSE(abs.relative);
   EXPECT_EQ(Targets(abs, kStart)[1][2], 0.2);
 
-  for (const char* bad : {R"([1, 2])", R"({"configuration": []})", R"({"configurations": [[0, 0, 0, 0]]})",
-                          R"({"configurations": [[0, 0, 0], [0, 0, 0, 0]]})",
-                          R"({"configurations": [[0, 0, 0, "x"], [0, 0, 0, 0]]})",
-                          R"({"configurations": [[0, 0, 0, 7], [0, 0, 0, 0]]})",
-                          R"({"relative": 1, "configurations": [[0, 0, 0, 0], [0, 0, 0, 0]]})"}) {
+  for (const char* bad :
+       {R"([1, 2])", R"({"configuration": []})", R"({"configurations": [[0, 0, 0, 0]]})",
+        R"({"configurations": [[0, 0, 0], [0, 0, 0, 0]]})",
+        R"({"configurations": [[0, 0, 0, "x"], [0, 0, 0, 0]]})",
+        R"({"configurations": [[0, 0, 0, 7], [0, 0, 0, 0]]})",
+        R"({"relative": 1, "configurations": [[0, 0, 0, 0], [0, 0, 0, 0]]})"}) {
     SCOPED_TRACE(bad);
     EXPECT_THROW(MovementsFromJson(nlohmann::json::parse(bad)), cli::CliError);
   }
@@ -88,11 +91,13 @@ TEST(CalibrateHandEyeLibTest, MovementFiles) {
 TEST(CalibrateHandEyeLibTest, SceneFileOfScenario) {
   using sim::SceneFileOf;
   EXPECT_EQ(SceneFileOf(nlohmann::json()), sim::World::DefaultSceneFile());
-  EXPECT_EQ(SceneFileOf(nlohmann::json::parse(R"({"arm_start": [0, 0, 0, 0]})")), sim::World::DefaultSceneFile());
+  EXPECT_EQ(SceneFileOf(nlohmann::json::parse(R"({"arm_start": [0, 0, 0, 0]})")),
+            sim::World::DefaultSceneFile());
   EXPECT_EQ(SceneFileOf(nlohmann::json::parse(R"({"scene": "calibration.xml"})")),
             sim::World::ModelsDirectory() + "/calibration.xml");
-  for (const char* bad : {R"({"scene": 3})", R"({"scene": "../models/home.xml"})", R"({"scene": "missing.xml"})",
-                          R"({"scene": "robot"})", R"({"scene": ""})"}) {
+  for (const char* bad :
+       {R"({"scene": 3})", R"({"scene": "../models/home.xml"})", R"({"scene": "missing.xml"})",
+        R"({"scene": "robot"})", R"({"scene": ""})"}) {
     SCOPED_TRACE(bad);
     EXPECT_THROW(SceneFileOf(nlohmann::json::parse(bad)), cli::CliError);
   }
@@ -109,7 +114,8 @@ class RenderedViews : public ::testing::Test {
     world_ = new sim::World(sim::World::ModelsDirectory() + "/calibration.xml");
     gl_ = new sim::HeadlessGlContext();
     gl_->MakeCurrent();
-    renderer_ = new sim::CameraRenderer(world_->model(), world_->CameraId(), sim::PinholeIntrinsics::Reference());
+    renderer_ = new sim::CameraRenderer(world_->model(), world_->CameraId(),
+                                        sim::PinholeIntrinsics::Reference());
   }
   static void TearDownTestSuite() {
     delete renderer_;
@@ -145,8 +151,9 @@ TEST_F(RenderedViews, DefaultMovementsRecoverTheTrueCameraMount) {
   const Transform truth = world_->ee_T_cam_cm();
   const double t_mm = 10 * (r.ee_T_cam.translation() - truth.translation()).norm();
   const double rot_deg = AngleDeg(r.ee_T_cam.linear(), truth.linear());
-  std::printf("library, 25 rendered views: %.3f mm, %.4f deg off the truth; jackknife %.3f mm, %.4f deg\n", t_mm,
-              rot_deg, 10 * r.translation_std_cm, r.rotation_std_rad * 180 / M_PI);
+  std::printf(
+      "library, 25 rendered views: %.3f mm, %.4f deg off the truth; jackknife %.3f mm, %.4f deg\n",
+      t_mm, rot_deg, 10 * r.translation_std_cm, r.rotation_std_rad * 180 / M_PI);
   EXPECT_LT(t_mm, 2.0);
   EXPECT_LT(rot_deg, 0.2);
   const CameraModel ref = ReferenceCamera();
@@ -161,7 +168,8 @@ TEST_F(RenderedViews, DefaultMovementsRecoverTheTrueCameraMount) {
 TEST_F(RenderedViews, OneJointOnlyIsRefusedWithTheMovementToAdd) {
   // The wrist alone (module 4): every rotation is about one axis.
   std::vector<ArmJoints> visit;
-  for (double d : {0.0, -0.08, -0.06, -0.04, -0.02, 0.02, 0.04, 0.06, 0.08}) visit.push_back({0.0, 0.6, 0.0, -1.6 + d});
+  for (double d : {0.0, -0.08, -0.06, -0.04, -0.02, 0.02, 0.04, 0.06, 0.08})
+    visit.push_back({0.0, 0.6, 0.0, -1.6 + d});
   const Result r = Calibrate(Render(visit), Settings{});
   EXPECT_FALSE(r.accepted);
   for (const ViewReport& v : r.views) EXPECT_TRUE(v.used) << v.name << ": " << v.reject_reason;
@@ -171,11 +179,13 @@ TEST_F(RenderedViews, OneJointOnlyIsRefusedWithTheMovementToAdd) {
   EXPECT_NE(problems.find("rotations about one axis only"), std::string::npos) << problems;
   EXPECT_NE(problems.find("module 4"), std::string::npos) << problems;  // the axis moved
   EXPECT_NE(advice.find("add movements of module"), std::string::npos) << advice;
-  EXPECT_EQ(advice.find("add movements of module 4"), std::string::npos) << advice;  // not the same one
+  EXPECT_EQ(advice.find("add movements of module 4"), std::string::npos)
+      << advice;  // not the same one
 }
 
 TEST_F(RenderedViews, ViewsWithoutTheBoardAreReportedNotFatal) {
-  std::vector<ArmJoints> visit = {kStart, {0.0, 0.6, 0.0, -0.4}};  // the second looks far above the board
+  std::vector<ArmJoints> visit = {kStart,
+                                  {0.0, 0.6, 0.0, -0.4}};  // the second looks far above the board
   const Result r = Calibrate(Render(visit), Settings{});
   EXPECT_FALSE(r.accepted);
   ASSERT_EQ(r.views.size(), 2u);
@@ -192,7 +202,8 @@ TEST_F(RenderedViews, ViewsWithoutTheBoardAreReportedNotFatal) {
 pid_t StartSim(const std::string& args) {
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string cmd = std::string(VSGRASP_BIN_DIR) + "/vsgrasp-sim " + args + " >/dev/null 2>&1";
+    const std::string cmd =
+        std::string(VSGRASP_BIN_DIR) + "/vsgrasp-sim " + args + " >/dev/null 2>&1";
     execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -208,18 +219,21 @@ void StopSim(pid_t pid) {
 class CalibrateHandEyeCliTest : public ::testing::Test {
  protected:
   void SetUpPort(int port) {
-    setenv("LCM_DEFAULT_URL",
-           ("udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304").c_str(), 1);
+    setenv(
+        "LCM_DEFAULT_URL",
+        ("udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304").c_str(),
+        1);
   }
 };
 
 TEST_F(CalibrateHandEyeCliTest, SimulatedCalibrationMatchesGroundTruth) {
   SetUpPort(7741);
   const std::string dir = TempDir("sim");
-  const pid_t sim = StartSim("--fast --sync CALIBRATE --sync-startup-timeout 30 --scenario " + kScenario);
-  const auto r = RunTool("vsgrasp-calibrate-handeye",
-                         "--sim-clock --ground-truth --camera-out " + dir + "/camera.yaml --handeye-out " + dir +
-                             "/handeye.json");
+  const pid_t sim =
+      StartSim("--fast --sync CALIBRATE --sync-startup-timeout 30 --scenario " + kScenario);
+  const auto r = RunTool("vsgrasp-calibrate-handeye", "--sim-clock --ground-truth --camera-out " +
+                                                          dir + "/camera.yaml --handeye-out " +
+                                                          dir + "/handeye.json");
   StopSim(sim);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json summary = nlohmann::json::parse(r.out);
@@ -233,8 +247,10 @@ TEST_F(CalibrateHandEyeCliTest, SimulatedCalibrationMatchesGroundTruth) {
   const Transform truth = world.ee_T_cam_cm();
   const double t_mm = 10 * (X.translation() - truth.translation()).norm();
   const double rot_deg = AngleDeg(X.linear(), truth.linear());
-  std::printf("vsgrasp-calibrate-handeye on vsgrasp-sim: %.3f mm, %.4f deg off the model's ee_T_cam; %.1f s wall\n",
-              t_mm, rot_deg, summary.value("wall_s", 0.0));
+  std::printf(
+      "vsgrasp-calibrate-handeye on vsgrasp-sim: %.3f mm, %.4f deg off the model's ee_T_cam; %.1f "
+      "s wall\n",
+      t_mm, rot_deg, summary.value("wall_s", 0.0));
   EXPECT_LT(t_mm, 2.0);
   EXPECT_LT(rot_deg, 0.2);
   // The tool's own ground-truth check (SIM_GROUND_TRUTH) agrees.
@@ -262,8 +278,9 @@ TEST_F(CalibrateHandEyeCliTest, LostSimulatorHaltsAndFails) {
     kill(sim, SIGKILL);
     _exit(0);
   }
-  const auto r = RunTool("vsgrasp-calibrate-handeye", "--sim-clock --lost-timeout-s 1 --startup-timeout-s 10 --camera-out " + dir +
-                                                          "/camera.yaml --handeye-out " + dir + "/handeye.json");
+  const auto r = RunTool("vsgrasp-calibrate-handeye",
+                         "--sim-clock --lost-timeout-s 1 --startup-timeout-s 10 --camera-out " +
+                             dir + "/camera.yaml --handeye-out " + dir + "/handeye.json");
   waitpid(killer, nullptr, 0);
   StopSim(sim);
   EXPECT_EQ(r.exit_code, 3) << r.err;
@@ -282,8 +299,9 @@ TEST_F(CalibrateHandEyeCliTest, ModuleErrorHaltsAndFails) {
   scenario["faults"] = {{"module_error", {{"module_id", 3}, {"time_s", 1.5}}}};
   std::ofstream(dir + "/scenario.json") << scenario.dump();
   const pid_t sim = StartSim("--fast --sync CALIBRATE --scenario " + dir + "/scenario.json");
-  const auto r = RunTool("vsgrasp-calibrate-handeye", "--sim-clock --camera-out " + dir +
-                                                          "/camera.yaml --handeye-out " + dir + "/handeye.json");
+  const auto r = RunTool(
+      "vsgrasp-calibrate-handeye",
+      "--sim-clock --camera-out " + dir + "/camera.yaml --handeye-out " + dir + "/handeye.json");
   StopSim(sim);
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("module 3 is in error"), std::string::npos) << r.err;
@@ -294,7 +312,8 @@ TEST_F(CalibrateHandEyeCliTest, ModuleErrorHaltsAndFails) {
 
 TEST_F(CalibrateHandEyeCliTest, NoArmDriverIsAClearError) {
   SetUpPort(7743);
-  const auto r = RunTool("vsgrasp-calibrate-handeye", "--startup-timeout-s 0.5 --camera-out /tmp/x.yaml");
+  const auto r =
+      RunTool("vsgrasp-calibrate-handeye", "--startup-timeout-s 0.5 --camera-out /tmp/x.yaml");
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("no ARM_STATUS"), std::string::npos) << r.err;
 }
@@ -307,9 +326,10 @@ TEST_F(CalibrateHandEyeCliTest, MalformedInputExitsTwo) {
     std::ofstream(dir + "/short.json") << "{\"configurations\": [[0, 0, 0, 0]]}";
   }
   for (const std::string& args :
-       {"--movements " + dir + "/bad.json", "--movements " + dir + "/short.json", "--movements " + dir + "/none.json",
-        std::string("--board 1x3"), std::string("--board 3by3"), std::string("--square-mm -2"),
-        std::string("--speed nan"), std::string("--distortion fisheye"), std::string("--frobnicate"),
+       {"--movements " + dir + "/bad.json", "--movements " + dir + "/short.json",
+        "--movements " + dir + "/none.json", std::string("--board 1x3"),
+        std::string("--board 3by3"), std::string("--square-mm -2"), std::string("--speed nan"),
+        std::string("--distortion fisheye"), std::string("--frobnicate"),
         std::string("--save-images /nonexistent_dir"), "--from-views " + dir}) {
     SCOPED_TRACE(args);
     const auto r = RunTool("vsgrasp-calibrate-handeye", args);

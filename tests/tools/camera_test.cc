@@ -2,6 +2,7 @@
 // rejected with a reason), the folder source, and vsgrasp-camera end to end
 // over LCM.
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -10,17 +11,15 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
-#include <string>
-#include <vector>
-
-#include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
 #include "common/io/camera_file.h"
-#include "tools/camera/frame_source.h"
 #include "common/io/image_message.h"
+#include "tools/camera/frame_source.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 
 namespace vsgrasp {
@@ -73,18 +72,22 @@ TEST(CameraFileTest, RejectsBadFilesNamingTheProblem) {
     return "";
   };
   const std::string K_ok =
-      "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [800, 0, 320, 0, 800, 240, 0, 0, 1]\n";
+      "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [800, 0, 320, 0, "
+      "800, 240, 0, 0, 1]\n";
   EXPECT_NE(error_of("%YAML:1.0\n" + K_ok).find("missing image_width"), std::string::npos);
-  EXPECT_NE(error_of("%YAML:1.0\nimage_width: 640\nimage_height: 480\n").find("missing camera_matrix"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of("%YAML:1.0\nimage_width: 640\nimage_height: 480\n").find("missing camera_matrix"),
+      std::string::npos);
   EXPECT_NE(error_of("%YAML:1.0\nimage_width: 0\nimage_height: 480\n" + K_ok).find("must be > 0"),
             std::string::npos);
-  EXPECT_NE(error_of("%YAML:1.0\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n"
-                     "  rows: 3\n  cols: 3\n  dt: d\n  data: [-800, 0, 320, 0, 800, 240, 0, 0, 1]\n")
-                .find("fx, fy > 0"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of("%YAML:1.0\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n"
+               "  rows: 3\n  cols: 3\n  dt: d\n  data: [-800, 0, 320, 0, 800, 240, 0, 0, 1]\n")
+          .find("fx, fy > 0"),
+      std::string::npos);
   EXPECT_NE(error_of("%YAML:1.0\nimage_width: 640\nimage_height: 480\n" + K_ok +
-                     "distortion_coefficients: !!opencv-matrix\n  rows: 1\n  cols: 3\n  dt: d\n  data: [0, 0, 0]\n")
+                     "distortion_coefficients: !!opencv-matrix\n  rows: 1\n  cols: 3\n  dt: d\n  "
+                     "data: [0, 0, 0]\n")
                 .find("4, 5, 8, 12 or 14"),
             std::string::npos);
   EXPECT_NE(error_of("not: [yaml").find("camera file"), std::string::npos);
@@ -168,7 +171,11 @@ TEST(ImageMessageTest, RejectsEveryMalformedMessageWithAReason) {
       {"needs", [](auto& m) { m.height = 200; }},
       {"needs", [](auto& m) { m.stride = m.stride * 2; }},
       {"unknown pixel format", [](auto& m) { m.pixel_format = 42; }},
-      {"even width", [](auto& m) { m.pixel_format = vsgrasp_lcm::image_t::FORMAT_YUYV; m.width = 63; }},
+      {"even width",
+       [](auto& m) {
+         m.pixel_format = vsgrasp_lcm::image_t::FORMAT_YUYV;
+         m.width = 63;
+       }},
       {"does not decode", [](auto& m) { m.pixel_format = vsgrasp_lcm::image_t::FORMAT_MJPEG; }},
   };
   for (const auto& c : cases) {
@@ -177,7 +184,8 @@ TEST(ImageMessageTest, RejectsEveryMalformedMessageWithAReason) {
     cv::Mat out;
     error.clear();
     EXPECT_FALSE(FromImageMessage(msg, &out, &error)) << c.expect;
-    EXPECT_NE(error.find(c.expect), std::string::npos) << "expected '" << c.expect << "', got '" << error << "'";
+    EXPECT_NE(error.find(c.expect), std::string::npos)
+        << "expected '" << c.expect << "', got '" << error << "'";
   }
   // MJPEG whose picture is not the stated size.
   std::vector<uint8_t> jpeg;
@@ -256,7 +264,8 @@ TEST(CameraProcessTest, PublishesAFolderWithIntrinsicsAndSkipsBadFiles) {
   FILE* proc = popen(cmd.c_str(), "r");
   ASSERT_NE(proc, nullptr);
   const auto start = std::chrono::steady_clock::now();
-  while (got.images.size() < 3 && std::chrono::steady_clock::now() - start < std::chrono::seconds(10)) {
+  while (got.images.size() < 3 &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(10)) {
     lcm.handleTimeout(100);
   }
   const int status = pclose(proc);
@@ -281,7 +290,9 @@ TEST(CameraProcessTest, BadArgumentsExitTwo) {
   EXPECT_EQ(WEXITSTATUS(system((bin + " 2>/dev/null").c_str())), 2);
   EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /nonexistent 2>/dev/null").c_str())), 2);
   EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --rate nan 2>/dev/null").c_str())), 2);
-  EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --camera /nonexistent.yaml 2>/dev/null").c_str())), 2);
+  EXPECT_EQ(
+      WEXITSTATUS(system((bin + " --folder /tmp --camera /nonexistent.yaml 2>/dev/null").c_str())),
+      2);
   // --rt-priority: a whole number in [0, 99].
   EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --rt-priority 100 2>/dev/null").c_str())), 2);
   EXPECT_EQ(WEXITSTATUS(system((bin + " --folder /tmp --rt-priority 2.5 2>/dev/null").c_str())), 2);

@@ -6,17 +6,16 @@
 
 #include "tools/campaign/campaign.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sstream>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/tools/run_command.h"
 
@@ -54,7 +53,8 @@ TEST(CampaignSeedTest, TrialSeedsAreFixedDistinctAndFitEveryParser) {
 
 DrawSpec ThreeObjects() {
   DrawSpec spec;
-  spec.objects = ObjectsOfScenario(json::parse(R"({"randomize": {"target": ["cup", "bottle", "box"]}})"));
+  spec.objects =
+      ObjectsOfScenario(json::parse(R"({"randomize": {"target": ["cup", "bottle", "box"]}})"));
   return spec;
 }
 
@@ -107,10 +107,13 @@ TEST(CampaignScenarioTest, ObjectsAndTrialScenario) {
   const auto one = ObjectsOfScenario(json::parse(R"({"randomize": {"target": "box"}})"));
   ASSERT_EQ(one.size(), 1u);
   EXPECT_EQ(one[0].id, "Cb1");
-  EXPECT_THROW(ObjectsOfScenario(json::parse(R"({"randomize": {"target": ["mug"]}})")), std::invalid_argument);
-  EXPECT_THROW(ObjectsOfScenario(json::parse(R"({"randomize": {"target": []}})")), std::invalid_argument);
-  EXPECT_THROW(ObjectsOfScenario(json::parse(R"({"robot_start": {"x_m": 0, "y_m": 0, "yaw_rad": 0}})")),
+  EXPECT_THROW(ObjectsOfScenario(json::parse(R"({"randomize": {"target": ["mug"]}})")),
                std::invalid_argument);
+  EXPECT_THROW(ObjectsOfScenario(json::parse(R"({"randomize": {"target": []}})")),
+               std::invalid_argument);
+  EXPECT_THROW(
+      ObjectsOfScenario(json::parse(R"({"robot_start": {"x_m": 0, "y_m": 0, "yaw_rad": 0}})")),
+      std::invalid_argument);
 
   const json base = json::parse(
       R"({"arm_start": [0, 0.25, 0, -1.75], "randomize": {"target": ["cup", "box"], "distance_m": [1, 3]}})");
@@ -130,7 +133,8 @@ TEST(CampaignScenarioTest, ObjectTableMatchesTheHomeScenesMarks) {
   const std::string xml = ss.str();
   const std::regex mark(R"re(<text name="mark:(\w+)" data="(\w\w\w))re");
   int found = 0;
-  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), mark); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), mark); it != std::sregex_iterator();
+       ++it) {
     const auto o = ObjectOfBody((*it)[1]);
     ASSERT_TRUE(o.has_value()) << "body " << (*it)[1] << " is missing from HomeSceneObjects()";
     EXPECT_EQ(o->id, (*it)[2]) << (*it)[1];
@@ -163,7 +167,8 @@ ProcessOutcome Exited(int code, const std::string& out) {
 }
 
 TEST(CampaignEpisodeOutputTest, AcceptsAVerdictKeepingItsExtras) {
-  const EpisodeVerdict v = ReadEpisodeOutput(Exited(1, std::string("some chatter\n") + kGood + "\n\n"));
+  const EpisodeVerdict v =
+      ReadEpisodeOutput(Exited(1, std::string("some chatter\n") + kGood + "\n\n"));
   EXPECT_FALSE(v.process_failure.has_value());
   EXPECT_EQ(v.episode["reason"], "controller FAILED: mark lost");
   EXPECT_EQ(v.episode["randomized"]["distance_m"], 2.1);
@@ -174,7 +179,8 @@ TEST(CampaignEpisodeOutputTest, GarbageCrashesAndTimeoutsAreFailedTrials) {
     const EpisodeVerdict v = ReadEpisodeOutput(o);
     ASSERT_TRUE(v.process_failure.has_value()) << reason_part;
     EXPECT_NE(v.process_failure->find(reason_part), std::string::npos) << *v.process_failure;
-    EXPECT_FALSE(CheckEpisodeJson(v.episode).has_value()) << v.episode.dump();  // still the verdict's format
+    EXPECT_FALSE(CheckEpisodeJson(v.episode).has_value())
+        << v.episode.dump();  // still the verdict's format
     EXPECT_FALSE(v.episode["success"].get<bool>());
     EXPECT_EQ(v.episode["phase_reached"], "UNKNOWN");
     EXPECT_EQ(v.episode["reason"], *v.process_failure);
@@ -215,15 +221,16 @@ TrialRecord Record(int trial, const std::string& config, bool success, std::opti
   r.draw.episode_seed = TrialSeed(5, trial);
   r.draw.object = *ObjectOfBody("bottle");
   r.draw.depth_guess_scale = 1.1;
-  r.episode = {{"success", success},
-               {"phase_reached", phase},
-               {"time_s", 70.0 + trial},
-               {"grasped", grasp_s.has_value()},
-               {"delivered", success},
-               {"final_cam_error", {{"cm", cm ? json(*cm) : json()}, {"deg", cm ? json(*cm * 2) : json()}}},
-               {"reason", success ? json() : json(reason)},
-               {"time_to_grasp_s", grasp_s ? json(*grasp_s) : json()},
-               {"randomized", {{"distance_m", 1.0 + 0.1 * trial}}}};
+  r.episode = {
+      {"success", success},
+      {"phase_reached", phase},
+      {"time_s", 70.0 + trial},
+      {"grasped", grasp_s.has_value()},
+      {"delivered", success},
+      {"final_cam_error", {{"cm", cm ? json(*cm) : json()}, {"deg", cm ? json(*cm * 2) : json()}}},
+      {"reason", success ? json() : json(reason)},
+      {"time_to_grasp_s", grasp_s ? json(*grasp_s) : json()},
+      {"randomized", {{"distance_m", 1.0 + 0.1 * trial}}}};
   r.wall_s = 60;
   return r;
 }
@@ -231,7 +238,7 @@ TrialRecord Record(int trial, const std::string& config, bool success, std::opti
 TEST(CampaignSummaryTest, QuantilesInterpolateLinearly) {
   EXPECT_FALSE(Quantile({}, 0.5).has_value());
   EXPECT_DOUBLE_EQ(*Quantile({3}, 0.9), 3);
-  EXPECT_DOUBLE_EQ(*Quantile({4, 1, 3, 2}, 0.5), 2.5);          // unsorted input
+  EXPECT_DOUBLE_EQ(*Quantile({4, 1, 3, 2}, 0.5), 2.5);                     // unsorted input
   EXPECT_DOUBLE_EQ(*Quantile({1, 2, 3, 4, 5, 6, 7, 8, 9, 10}, 0.9), 9.1);  // numpy: 9.1
   EXPECT_DOUBLE_EQ(*Quantile({1, 2, 3}, 0), 1);
   EXPECT_DOUBLE_EQ(*Quantile({1, 2, 3}, 1), 3);
@@ -240,8 +247,10 @@ TEST(CampaignSummaryTest, QuantilesInterpolateLinearly) {
 TEST(CampaignSummaryTest, ReasonKindsMaskNumbers) {
   EXPECT_EQ(ReasonKind("controller FAILED: gripper closed to 0.3 cm without an object"),
             "controller FAILED: gripper closed to # cm without an object");
-  EXPECT_EQ(ReasonKind("the object was released away from the delivery pose (base 0.25 m and 20.4 deg from it)"),
-            "the object was released away from the delivery pose (base # m and # deg from it)");
+  EXPECT_EQ(
+      ReasonKind(
+          "the object was released away from the delivery pose (base 0.25 m and 20.4 deg from it)"),
+      "the object was released away from the delivery pose (base # m and # deg from it)");
   EXPECT_EQ(ReasonKind("arm module 4 (theta6) error 4 (tracking) in APPROACH"),
             "arm module # (theta#) error # (tracking) in APPROACH");
   EXPECT_EQ(ReasonKind("offset -12.5 cm, object Rc1"), "offset # cm, object Rc#");
@@ -251,10 +260,14 @@ TEST(CampaignSummaryTest, ReasonKindsMaskNumbers) {
 TEST(CampaignSummaryTest, SuccessRateFailuresAndSpreads) {
   std::vector<TrialRecord> rs;
   for (int i = 0; i < 7; ++i) rs.push_back(Record(i, "default", true, 0.2 * (i + 1), 40.0 + i));
-  rs.push_back(Record(7, "default", false, std::nullopt, std::nullopt, "SEARCH", "timeout after 240 s in phase SEARCH"));
-  rs.push_back(Record(8, "default", false, std::nullopt, std::nullopt, "SEARCH", "timeout after 240 s in phase SEARCH"));
-  rs.push_back(Record(9, "default", false, 3.0, 50.0, "LIFT", "the object was not held lifted >= 5 cm for 2 s"));
-  rs.push_back(Record(0, "paper", false, std::nullopt, std::nullopt, "APPROACH", "controller FAILED: x"));
+  rs.push_back(Record(7, "default", false, std::nullopt, std::nullopt, "SEARCH",
+                      "timeout after 240 s in phase SEARCH"));
+  rs.push_back(Record(8, "default", false, std::nullopt, std::nullopt, "SEARCH",
+                      "timeout after 240 s in phase SEARCH"));
+  rs.push_back(Record(9, "default", false, 3.0, 50.0, "LIFT",
+                      "the object was not held lifted >= 5 cm for 2 s"));
+  rs.push_back(
+      Record(0, "paper", false, std::nullopt, std::nullopt, "APPROACH", "controller FAILED: x"));
 
   const ConfigSummary s = Summarize(rs, "default");
   EXPECT_EQ(s.trials, 10);
@@ -276,7 +289,9 @@ TEST(CampaignSummaryTest, SuccessRateFailuresAndSpreads) {
   const json j = SummaryJson(5, 10, {"default", "paper"}, rs);
   EXPECT_EQ(j["configs"]["default"]["success_rate"], 0.7);
   EXPECT_EQ(j["configs"]["default"]["failures"]["SEARCH"]["count"], 2);
-  EXPECT_EQ(j["configs"]["default"]["failures"]["SEARCH"]["kinds"]["timeout after # s in phase SEARCH"], 2);
+  EXPECT_EQ(
+      j["configs"]["default"]["failures"]["SEARCH"]["kinds"]["timeout after # s in phase SEARCH"],
+      2);
   EXPECT_EQ(j["configs"]["paper"]["trials"], 1);
   EXPECT_TRUE(j["configs"]["paper"]["final_cam_error"]["cm"]["p50"].is_null());  // none measured
   EXPECT_EQ(j["paired"]["trials"], 1);  // only trial 0 ran under both
@@ -293,7 +308,8 @@ TEST(CampaignRecordTest, JsonlRoundTripSkipsATornLine) {
   {
     std::ofstream out(path);
     out << TrialToJson(Record(0, "default", true, 0.5, 30.0)).dump() << "\n";
-    out << TrialToJson(Record(1, "paper", false, std::nullopt, std::nullopt, "SEARCH", "r")).dump() << "\n";
+    out << TrialToJson(Record(1, "paper", false, std::nullopt, std::nullopt, "SEARCH", "r")).dump()
+        << "\n";
     const std::string torn = TrialToJson(Record(2, "default", true, 0.5, 30.0)).dump();
     out << torn.substr(0, torn.size() / 2);  // the campaign was killed mid-write
   }
@@ -333,13 +349,17 @@ std::vector<json> ReadJsonl(const fs::path& path) {
 
 TEST(CampaignPortsTest, ReadsTheBoundPortsOfProcNetUdp) {
   const std::string text =
-      "   sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  timeout inode ref pointer "
+      "   sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  timeout "
+      "inode ref pointer "
       "drops\n"
-      "  120: 00000000:1E14 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 4221 2 "
+      "  120: 00000000:1E14 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 "
+      "4221 2 "
       "0000000000000000 0\n"
-      "  931: 3500007F:0035 00000000:0000 07 00000000:00000000 00:00000000 00000000   102        0 1712 2 "
+      "  931: 3500007F:0035 00000000:0000 07 00000000:00000000 00:00000000 00000000   102        0 "
+      "1712 2 "
       "0000000000000000 0\n"
-      "  57: 00000000000000000000000000000000:22C4 00000000000000000000000000000000:0000 07 00000000:00000000 "
+      "  57: 00000000000000000000000000000000:22C4 00000000000000000000000000000000:0000 07 "
+      "00000000:00000000 "
       "00:00000000 00000000 0 0 99 2 0000000000000000 0\n"
       "garbage line\n";
   EXPECT_EQ(PortsOfProcNetUdp(text), (std::set<int>{0x1E14, 53, 0x22C4}));
@@ -362,8 +382,11 @@ TEST_F(CampaignCliTest, BadArgumentsExit2) {
   EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 0 --seed 1").exit_code, 2);
   EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed -1").exit_code, 2);
   EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --config fast").exit_code, 2);
-  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --depth-scale 0.2,1").exit_code, 2);
-  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --scenario /nonexistent.json").exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --depth-scale 0.2,1").exit_code,
+            2);
+  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --scenario /nonexistent.json")
+                .exit_code,
+            2);
   EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--summarize /nonexistent").exit_code, 2);
   const auto r = test::RunTool("vsgrasp-campaign", "--trials 1 --seed 1 --bogus");
   EXPECT_EQ(r.exit_code, 2);
@@ -376,15 +399,17 @@ TEST_F(CampaignCliTest, BadArgumentsExit2) {
 TEST_F(CampaignCliTest, ATimedOutEpisodeIsACleanFailedTrial) {
   // Depth scale 1: the controller gets no --depth-guess-scale (the pass-through
   // has its own test below).
-  const auto r = test::RunTool("vsgrasp-campaign",
-                               "--trials 1 --seed 3 --timeout 1 --depth-scale 1,1 --out " + dir_.string());
+  const auto r =
+      test::RunTool("vsgrasp-campaign",
+                    "--trials 1 --seed 3 --timeout 1 --depth-scale 1,1 --out " + dir_.string());
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const json summary = LastJsonLine(r.out);
   EXPECT_EQ(summary["configs"]["default"]["trials"], 1);
   EXPECT_EQ(summary["configs"]["default"]["successes"], 0);
   EXPECT_EQ(summary["configs"]["default"]["success_rate"], 0.0);
   EXPECT_EQ(summary["trials_recorded"], 1);
-  EXPECT_EQ(summary["plots"].size(), 1u) << summary.dump();  // success_by_draw (no grasp, no histograms)
+  EXPECT_EQ(summary["plots"].size(), 1u)
+      << summary.dump();  // success_by_draw (no grasp, no histograms)
 
   const auto lines = ReadJsonl(dir_ / "trials.jsonl");
   ASSERT_EQ(lines.size(), 1u);
@@ -395,7 +420,8 @@ TEST_F(CampaignCliTest, ATimedOutEpisodeIsACleanFailedTrial) {
   spec.depth_guess_scale_min = spec.depth_guess_scale_max = 1.0;
   const TrialDraw d = DrawTrial(3, 0, spec);
   EXPECT_EQ(t["object"], d.object.id);
-  EXPECT_EQ(t["object"], DrawTrial(3, 0, ThreeObjects()).object.id);  // the scale range does not change it
+  EXPECT_EQ(t["object"],
+            DrawTrial(3, 0, ThreeObjects()).object.id);  // the scale range does not change it
   EXPECT_EQ(t["depth_guess_scale"].get<double>(), 1.0);
   EXPECT_TRUE(t["process_failure"].is_null()) << t.dump();  // the episode ran and judged
   const json& e = t["episode"];
@@ -413,15 +439,20 @@ TEST_F(CampaignCliTest, ATimedOutEpisodeIsACleanFailedTrial) {
   EXPECT_TRUE(fs::exists(dir_ / "success_by_draw.png"));
   EXPECT_NE(r.out.find("total default 0/1 succeeded"), std::string::npos) << r.out;
 
-  const auto again = test::RunTool("vsgrasp-campaign", "--summarize " + dir_.string() + " --no-plots");
+  const auto again =
+      test::RunTool("vsgrasp-campaign", "--summarize " + dir_.string() + " --no-plots");
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(LastJsonLine(again.out)["configs"], summary["configs"]);
 
   // Same --out without --resume is refused; with it nothing is rerun.
-  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 1 --seed 3 --out " + dir_.string()).exit_code, 2);
-  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 1 --seed 4 --resume --out " + dir_.string()).exit_code, 2);
+  EXPECT_EQ(
+      test::RunTool("vsgrasp-campaign", "--trials 1 --seed 3 --out " + dir_.string()).exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 1 --seed 4 --resume --out " + dir_.string())
+                .exit_code,
+            2);
   const auto resumed = test::RunTool(
-      "vsgrasp-campaign", "--trials 1 --seed 3 --depth-scale 1,1 --resume --no-plots --out " + dir_.string());
+      "vsgrasp-campaign",
+      "--trials 1 --seed 3 --depth-scale 1,1 --resume --no-plots --out " + dir_.string());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_EQ(ReadJsonl(dir_ / "trials.jsonl").size(), 1u);
   EXPECT_EQ(resumed.err.find("trial 0 default: seed"), std::string::npos) << resumed.err;
@@ -429,9 +460,10 @@ TEST_F(CampaignCliTest, ATimedOutEpisodeIsACleanFailedTrial) {
 
 // An episode over its wall-clock budget is stopped and recorded as failed.
 TEST_F(CampaignCliTest, AWallClockTimeoutStopsTheEpisode) {
-  const auto r = test::RunTool("vsgrasp-campaign",
-                               "--trials 1 --seed 3 --timeout 200 --wall-timeout 3 --depth-scale 1,1 --no-plots --out " +
-                                   dir_.string());
+  const auto r = test::RunTool(
+      "vsgrasp-campaign",
+      "--trials 1 --seed 3 --timeout 200 --wall-timeout 3 --depth-scale 1,1 --no-plots --out " +
+          dir_.string());
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const auto lines = ReadJsonl(dir_ / "trials.jsonl");
   ASSERT_EQ(lines.size(), 1u);
@@ -450,11 +482,14 @@ TEST_F(CampaignCliTest, AWallClockTimeoutStopsTheEpisode) {
 TEST_F(CampaignCliTest, JobsRunTheSameTrialsAsOneAtATime) {
   const std::string common = "--seed 11 --timeout 2 --no-plots ";
   const fs::path one = dir_ / "one", two = dir_ / "two";
-  const auto a = test::RunTool("vsgrasp-campaign", common + "--trials 2 --jobs 1 --out " + one.string());
+  const auto a =
+      test::RunTool("vsgrasp-campaign", common + "--trials 2 --jobs 1 --out " + one.string());
   ASSERT_EQ(a.exit_code, 0) << a.out << a.err;
-  const auto b = test::RunTool("vsgrasp-campaign", common + "--trials 2 --jobs 2 --out " + two.string());
+  const auto b =
+      test::RunTool("vsgrasp-campaign", common + "--trials 2 --jobs 2 --out " + two.string());
   ASSERT_EQ(b.exit_code, 0) << b.out << b.err;
-  const auto c = test::RunTool("vsgrasp-campaign", common + "--trials 3 --jobs 2 --resume --out " + two.string());
+  const auto c = test::RunTool("vsgrasp-campaign",
+                               common + "--trials 3 --jobs 2 --resume --out " + two.string());
   ASSERT_EQ(c.exit_code, 0) << c.out << c.err;
   EXPECT_EQ(c.err.find("trial 0 default: seed"), std::string::npos) << c.err;  // not rerun
   const auto serial = ReadJsonl(one / "trials.jsonl");
@@ -475,7 +510,8 @@ TEST_F(CampaignCliTest, JobsRunTheSameTrialsAsOneAtATime) {
     EXPECT_TRUE(parallel[k]["process_failure"].is_null()) << parallel[k].dump();
     digests.insert(parallel[k]["episode"]["sim_digest"].dump());
     if (k < 2) {
-      EXPECT_EQ(outcome(serial[k]), outcome(parallel[k])) << serial[k].dump() << "\n" << parallel[k].dump();
+      EXPECT_EQ(outcome(serial[k]), outcome(parallel[k])) << serial[k].dump() << "\n"
+                                                          << parallel[k].dump();
     }
   }
   EXPECT_EQ(digests.size(), 3u);  // three different trials
@@ -487,8 +523,10 @@ TEST_F(CampaignCliTest, JobsRunTheSameTrialsAsOneAtATime) {
 TEST_F(CampaignCliTest, TheEpisodePassesTheDepthGuessScaleOn) {
   EXPECT_EQ(test::RunTool("vsgrasp-episode", "--depth-guess-scale 2.5").exit_code, 2);
   EXPECT_EQ(test::RunTool("vsgrasp-episode", "--depth-guess-scale x").exit_code, 2);
-  const auto r = test::RunTool("vsgrasp-episode", "--seed 3 --object Wb1 --timeout 0.5 --depth-guess-scale 1.25 "
-                                                  "--run-dir " + dir_.string());
+  const auto r = test::RunTool("vsgrasp-episode",
+                               "--seed 3 --object Wb1 --timeout 0.5 --depth-guess-scale 1.25 "
+                               "--run-dir " +
+                                   dir_.string());
   const json verdict = LastJsonLine(r.out);
   EXPECT_FALSE(CheckEpisodeJson(verdict).has_value()) << r.out;
   std::string launch;
@@ -500,8 +538,9 @@ TEST_F(CampaignCliTest, TheEpisodePassesTheDepthGuessScaleOn) {
       launch = ss.str();
     }
   }
-  EXPECT_NE(launch.find("vsgrasp-controller --sim-clock --config default --depth-guess-scale 1.25\n"),
-            std::string::npos)
+  EXPECT_NE(
+      launch.find("vsgrasp-controller --sim-clock --config default --depth-guess-scale 1.25\n"),
+      std::string::npos)
       << launch;
 }
 

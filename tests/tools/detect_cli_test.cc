@@ -1,25 +1,25 @@
 // vsgrasp-detect: JSON lines in order, error lines that do not stop the run,
 // exit codes, the camera file, and payload/points content.
 
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <Eigen/Dense>
-#include <gtest/gtest.h>
-#include <unistd.h>
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include "common/math/rotation.h"
-#include "common/mark/mark.h"
-#include "tests/tools/run_command.h"
 #include "common/io/camera_file.h"
+#include "common/mark/mark.h"
+#include "common/math/rotation.h"
+#include "tests/tools/run_command.h"
 
 namespace vsgrasp {
 namespace {
@@ -37,7 +37,8 @@ std::vector<json> Lines(const std::string& out) {
 
 // One mark of `payload` seen at `distance_mm`, tilted, on a grey background;
 // written as PNG to `path`. Returns the true centre.
-cv::Point2d WriteMarkImage(const std::string& path, const std::string& payload, double distance_mm, double tilt) {
+cv::Point2d WriteMarkImage(const std::string& path, const std::string& payload, double distance_mm,
+                           double tilt) {
   MarkSpec spec;
   spec.payload_text = payload;
   const CameraModel cam = ReferenceCamera();
@@ -100,7 +101,8 @@ TEST_F(DetectCli, OneLinePerImageInOrderAndErrorsDoNotStopTheRun) {
   EXPECT_NEAR(m["center_px"][0].get<double>(), ca.x, 0.5);
   EXPECT_NEAR(m["center_px"][1].get<double>(), ca.y, 0.5);
   EXPECT_GT(m["m00"].get<double>(), 1000);
-  EXPECT_GT(m["outer_ellipse"]["semi_axes_px"][0].get<double>(), m["inner_ellipse"]["semi_axes_px"][0].get<double>());
+  EXPECT_GT(m["outer_ellipse"]["semi_axes_px"][0].get<double>(),
+            m["inner_ellipse"]["semi_axes_px"][0].get<double>());
   EXPECT_EQ(m["code_type"], "qr");
   EXPECT_EQ(m["payload_raw"], "Cu108*08*12gMmf");
   EXPECT_EQ(m["payload"]["name"], "Cu");
@@ -150,9 +152,10 @@ TEST_F(DetectCli, AnImageWithoutMarksGivesAnEmptyList) {
 TEST_F(DetectCli, BadArgumentsExitTwo) {
   const std::string a = dir_ + "/a.png";
   cv::imwrite(a, cv::Mat(480, 640, CV_8UC3, cv::Scalar(200, 180, 160)));
-  for (const std::string& args : std::vector<std::string>{"", "--camera", "--camera " + dir_ + "/nope.yaml " + a,
-                                  "--bogus " + a, "--grid-stride 2.5 " + a, "--grid-stride -1 " + a,
-                                  "--registry " + dir_ + "/nope.json " + a}) {
+  for (const std::string& args :
+       std::vector<std::string>{"", "--camera", "--camera " + dir_ + "/nope.yaml " + a,
+                                "--bogus " + a, "--grid-stride 2.5 " + a, "--grid-stride -1 " + a,
+                                "--registry " + dir_ + "/nope.json " + a}) {
     const auto r = RunTool("vsgrasp-detect", args);
     EXPECT_EQ(r.exit_code, 2) << "args: " << args;
     EXPECT_TRUE(r.out.empty()) << "args: " << args;

@@ -4,9 +4,9 @@
 
 #include "tools/episode/episode_judge.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 namespace vsgrasp {
@@ -41,7 +41,8 @@ class Script {
       vsgrasp_lcm::ground_truth_t gt{};
       gt.utime = Utime();
       // Base: start pose, moved base_fwd_m along its heading.
-      gt.world_T_base = Pose(1 + base_fwd_m * std::cos(0.3), 2 + base_fwd_m * std::sin(0.3), 0, 0.3);
+      gt.world_T_base =
+          Pose(1 + base_fwd_m * std::cos(0.3), 2 + base_fwd_m * std::sin(0.3), 0, 0.3);
       // The camera is 31 cm in front of the mark (goal: 30 cm): 1 cm error.
       gt.world_T_camera = Pose(5, 0, -0.31);
       vsgrasp_lcm::object_state_t o{};
@@ -128,7 +129,9 @@ TEST(EpisodeJudgeTest, ReleaseAwayFromTheDeliveryPoseFails) {
   EXPECT_FALSE(r.success);
   EXPECT_FALSE(r.delivered);
   // The base stood 1 m along its heading from the delivery pose, heading unchanged.
-  EXPECT_EQ(r.reason.value_or(""), "the object was released away from the delivery pose (base 1.00 m and 0.0 deg from it)");
+  EXPECT_EQ(
+      r.reason.value_or(""),
+      "the object was released away from the delivery pose (base 1.00 m and 0.0 deg from it)");
 }
 
 TEST(EpisodeJudgeTest, ControllerFailureCarriesItsReason) {

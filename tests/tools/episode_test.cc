@@ -13,12 +13,11 @@
 // (simulator/README.md, "Sparse SIM_CLOCK"); a third run with every 1 ms tick
 // (--every-tick, the full protocol) must be the same run, verdict and digest.
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "tests/tools/run_command.h"
 
@@ -38,8 +37,9 @@ json RunEpisode(const std::string& args) {
 }
 
 TEST(EpisodeTest, SameSeedGivesTheSameClosedLoopRunBitForBit) {
-  const std::string args = "--object Wb1 --seed 3 --timeout 22 --run-dir /tmp/vsgrasp_episode_test_" +
-                           std::to_string(getpid());
+  const std::string args =
+      "--object Wb1 --seed 3 --timeout 22 --run-dir /tmp/vsgrasp_episode_test_" +
+      std::to_string(getpid());
   const json a = RunEpisode(args);
   const json b = RunEpisode(args);
   ASSERT_TRUE(a.is_object() && b.is_object()) << a.dump() << "\n" << b.dump();

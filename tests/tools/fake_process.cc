@@ -23,12 +23,18 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&] { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
-    if (a == "--name") name = next();
-    else if (a == "--running-after") running_after_s = std::atof(next().c_str());
-    else if (a == "--exit-after") exit_after_s = std::atof(next().c_str());
-    else if (a == "--exit-code") exit_code = std::atoi(next().c_str());
-    else if (a == "--ignore-sigterm") ignore_sigterm = true;
-    else if (a == "--count-file") count_file = next();
+    if (a == "--name")
+      name = next();
+    else if (a == "--running-after")
+      running_after_s = std::atof(next().c_str());
+    else if (a == "--exit-after")
+      exit_after_s = std::atof(next().c_str());
+    else if (a == "--exit-code")
+      exit_code = std::atoi(next().c_str());
+    else if (a == "--ignore-sigterm")
+      ignore_sigterm = true;
+    else if (a == "--count-file")
+      count_file = next();
   }
   if (!count_file.empty()) {  // one line per start, so a test can count restarts
     if (FILE* f = std::fopen(count_file.c_str(), "a")) {
@@ -45,7 +51,8 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "fake %s stderr line\n", name.c_str());
   const auto start = std::chrono::steady_clock::now();
   while (!vsgrasp::runtime::StopRequested()) {
-    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double t =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (exit_after_s >= 0 && t >= exit_after_s) return exit_code;
     hb.SetState(t >= running_after_s ? vsgrasp_lcm::heartbeat_t::STATE_RUNNING
                                      : vsgrasp_lcm::heartbeat_t::STATE_STARTING);

@@ -1,17 +1,16 @@
 // vsgrasp-handeye end to end: writes pose files, runs the tool, reads its JSON.
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "common/handeye_opencv/handeye_opencv.h"
 #include "tests/common/math/handeye_synthetic.h"
@@ -43,10 +42,10 @@ nlohmann::json PosesJson(const std::vector<HandEyePose>& poses) {
   nlohmann::json list = nlohmann::json::array();
   for (size_t i = 0; i < poses.size(); ++i) {
     const bool matrix = i % 2 == 0;
-    list.push_back({{"base_T_ee", matrix ? MatrixJson(poses[i].base_T_ee)
-                                         : RpyJson(poses[i].base_T_ee)},
-                    {"cam_T_target", matrix ? RpyJson(poses[i].cam_T_target)
-                                            : MatrixJson(poses[i].cam_T_target)}});
+    list.push_back(
+        {{"base_T_ee", matrix ? MatrixJson(poses[i].base_T_ee) : RpyJson(poses[i].base_T_ee)},
+         {"cam_T_target",
+          matrix ? RpyJson(poses[i].cam_T_target) : MatrixJson(poses[i].cam_T_target)}});
   }
   return {{"poses", list}};
 }
@@ -113,8 +112,7 @@ TEST(HandEyeCli, RecoversTheMountingWithExactKeys) {
   std::set<std::string> got;
   for (const auto& item : out["methods"].items()) {
     got.insert(item.key());
-    EXPECT_EQ(Keys(item.value()), (std::vector<std::string>{"ee_T_cam", "residual"}))
-        << item.key();
+    EXPECT_EQ(Keys(item.value()), (std::vector<std::string>{"ee_T_cam", "residual"})) << item.key();
     const Transform X = TransformFromOutput(item.value()["ee_T_cam"]);
     EXPECT_LT(test::RotationErrorRad(X, data.ee_T_cam), 1e-6) << item.key();
     EXPECT_LT(test::TranslationErrorCm(X, data.ee_T_cam), 1e-5) << item.key();
@@ -156,8 +154,8 @@ TEST(HandEyeCli, NoiseSigmasWeightTheRefinement) {
   const test::SyntheticHandEye data = test::MakeSyntheticHandEye(10, 0.002, 0.5, rng);
   const TempFile file(PosesJson(data.noisy).dump());
   const test::CommandResult a = RunTool("vsgrasp-handeye", file.path());
-  const test::CommandResult b =
-      RunTool("vsgrasp-handeye", file.path() + " --rotation-sigma-rad 0.05 --translation-sigma-cm 0.1");
+  const test::CommandResult b = RunTool(
+      "vsgrasp-handeye", file.path() + " --rotation-sigma-rad 0.05 --translation-sigma-cm 0.1");
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   const Transform Xa = TransformFromOutput(nlohmann::json::parse(a.out)["ee_T_cam"]);
@@ -230,10 +228,9 @@ TEST(HandEyeCli, MalformedInputExitsTwoWithOneLine) {
 }
 
 TEST(HandEyeCli, BadCommandLinesExitTwo) {
-  for (const std::string& args :
-       {std::string(""), std::string("/nonexistent/poses.json"), std::string("/tmp"),
-        std::string("a.json b.json"), std::string("--bogus"),
-        std::string("- --rotation-sigma-rad")}) {
+  for (const std::string& args : {std::string(""), std::string("/nonexistent/poses.json"),
+                                  std::string("/tmp"), std::string("a.json b.json"),
+                                  std::string("--bogus"), std::string("- --rotation-sigma-rad")}) {
     const test::CommandResult r = RunTool("vsgrasp-handeye", args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_NE(r.err.find("vsgrasp-handeye: error: "), std::string::npos) << args << ": " << r.err;

@@ -1,12 +1,12 @@
 // Runs the vsgrasp-kin binary and checks its JSON against the library.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "common/math/kinematics.h"
 #include "tests/tools/run_command.h"
@@ -151,8 +151,8 @@ TEST(KinCliTest, IkLimitsMarkValidityAndNoValidSolutionExitsOne) {
   JointVector lower, upper;
   lower << -M_PI, 0.0, -M_PI, 0.0, -M_PI, -M_PI;
   upper << M_PI, 1e9, M_PI, 1.5, M_PI, M_PI;
-  CommandResult r = RunTool("vsgrasp-kin",
-                            "ik" + Args(pose) + " --lower" + Args(lower) + " --upper" + Args(upper));
+  CommandResult r = RunTool(
+      "vsgrasp-kin", "ik" + Args(pose) + " --lower" + Args(lower) + " --upper" + Args(upper));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json j = ParseOutput(r);
   JointLimits limits;
@@ -192,22 +192,22 @@ TEST(KinCliTest, UnreachablePoseExitsOneWithEmptyResultAndReason) {
 
 TEST(KinCliTest, MalformedInputExitsTwoWithOneLineMessage) {
   const char* cases[] = {
-      "",                                  // no subcommand
-      "bogus 1 2 3 4 5 6",                 // unknown subcommand
-      "fk 1 2 3 4 5",                      // too few
-      "fk 1 2 3 4 5 6 7",                  // too many
-      "jac 1 2 3 x 5 6",                   // not a number
-      "jac 1 2 3 4 5 6abc",                // trailing characters
-      "fk 1 2 3 nan 5 6",                  // NaN
-      "ik 1 2 3 4 5 inf",                  // infinity
-      "ik 1 2 3 4 5 -inf",                 // infinity
-      "ik 0 0 0 0 0 60 1e999",             // overflow, and too many
-      "fk 1 2 3 4 5 1e999",                // overflow
-      "ik 0 0 0 0 0 60 --from 1 2 3",      // short option vector
-      "ik 0 0 0 0 0 60 --bogus",           // unknown option
-      "fk 1 2 3 4 5 6 --from 1 2 3 4 5 6", // option of another subcommand
+      "",                                                         // no subcommand
+      "bogus 1 2 3 4 5 6",                                        // unknown subcommand
+      "fk 1 2 3 4 5",                                             // too few
+      "fk 1 2 3 4 5 6 7",                                         // too many
+      "jac 1 2 3 x 5 6",                                          // not a number
+      "jac 1 2 3 4 5 6abc",                                       // trailing characters
+      "fk 1 2 3 nan 5 6",                                         // NaN
+      "ik 1 2 3 4 5 inf",                                         // infinity
+      "ik 1 2 3 4 5 -inf",                                        // infinity
+      "ik 0 0 0 0 0 60 1e999",                                    // overflow, and too many
+      "fk 1 2 3 4 5 1e999",                                       // overflow
+      "ik 0 0 0 0 0 60 --from 1 2 3",                             // short option vector
+      "ik 0 0 0 0 0 60 --bogus",                                  // unknown option
+      "fk 1 2 3 4 5 6 --from 1 2 3 4 5 6",                        // option of another subcommand
       "ik 0 0 0 0 0 60 --lower 0 0 0 0 0 0 --upper 0 0 0 0 0 0",  // empty range
-      "ik '' 0 0 0 0 60",                  // empty argument
+      "ik '' 0 0 0 0 60",                                         // empty argument
   };
   for (const char* args : cases) {
     const CommandResult r = RunTool("vsgrasp-kin", args);

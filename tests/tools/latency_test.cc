@@ -2,6 +2,7 @@
 // the CLI checking its JSON's shape (the real pipeline, a few seconds).
 
 #include <dirent.h>
+#include <gtest/gtest.h>
 #include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -11,13 +12,11 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
-#include <sstream>
+#include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/tools/run_command.h"
 #include "tools/latency/latency_stats.h"
@@ -54,13 +53,13 @@ TEST(Percentiles, SummarizeUnsortedIgnoresNonFiniteAndReportsEmpty) {
 TEST(TraceJoiner, JoinsOneImageThroughEveryStage) {
   TraceJoiner j;
   const std::int64_t cap = 1'000'000'000;
-  j.OnServoStatus(cap, cap + 21'000);                   // consumed before the harness saw it
+  j.OnServoStatus(cap, cap + 21'000);  // consumed before the harness saw it
   j.OnDetections(cap, 7, cap + 16'000, cap + 20'000, cap + 20'100);
   j.OnImage(cap, 7, cap + 15'000);
-  j.OnCommand(cap + 21'000, 100, cap, cap + 21'300);         // the first command from it
-  j.OnCommand(cap + 31'000, 101, cap, cap + 31'200);         // a later one, same source
-  j.OnBaseStatus(cap + 21'000, cap + 22'300, cap);      // the simulator applied the first
-  j.OnServoStatus(cap, cap + 31'000);                   // repeats keep the first
+  j.OnCommand(cap + 21'000, 100, cap, cap + 21'300);  // the first command from it
+  j.OnCommand(cap + 31'000, 101, cap, cap + 31'200);  // a later one, same source
+  j.OnBaseStatus(cap + 21'000, cap + 22'300, cap);    // the simulator applied the first
+  j.OnServoStatus(cap, cap + 31'000);                 // repeats keep the first
   const auto s = j.StageSamples();
   auto one = [&](const char* name) -> double {
     auto it = s.find(name);
@@ -77,7 +76,7 @@ TEST(TraceJoiner, JoinsOneImageThroughEveryStage) {
   EXPECT_DOUBLE_EQ(one(kCaptureToImageOnBus), 15.0);
   EXPECT_NEAR(one(kDetectionTransport), 0.1, 1e-9);
   EXPECT_EQ(s.at(kCommandTransport).size(), 2u);
-  ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);  // only the command the base reported
+  ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);      // only the command the base reported
   EXPECT_DOUBLE_EQ(s.at(kCommandToApplied)[0], 1.3);  // from the command's own stamp
 }
 
@@ -89,7 +88,8 @@ TEST(TraceJoiner, SimulatorFrameLogSplitsRenderSendAndTransport) {
   j.OnDetections(cap, 3, cap + 7'000, cap + 9'000, cap + 9'100);
   j.OnImage(cap, 3, cap + 6'500);
   j.OnSimFrame(cap, 3, cap + 500, cap + 4'500, cap + 5'000, cap + 5'400);
-  j.OnSimFrame(cap + 33'333, 4, cap + 33'900, cap + 38'000, cap + 38'100, cap + 38'300);  // never received
+  j.OnSimFrame(cap + 33'333, 4, cap + 33'900, cap + 38'000, cap + 38'100,
+               cap + 38'300);  // never received
   const auto s = j.StageSamples();
   EXPECT_DOUBLE_EQ(s.at(kCaptureToRenderStart).front(), 0.5);
   EXPECT_DOUBLE_EQ(s.at(kRender).front(), 4.0);
@@ -107,8 +107,8 @@ TEST(TraceJoiner, AppliedCountsOnlyForTheImagesFirstCommand) {
   j.OnCommand(cap + 30'000, 8, cap, cap + 30'100);
   j.OnBaseStatus(cap + 30'000, cap + 31'000, cap);  // the base reports the second
   const auto s = j.StageSamples();
-  EXPECT_EQ(s.count(kCaptureToApplied), 0u);       // not the image's first command
-  ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);   // but a command sample all the same
+  EXPECT_EQ(s.count(kCaptureToApplied), 0u);      // not the image's first command
+  ASSERT_EQ(s.at(kCommandToApplied).size(), 1u);  // but a command sample all the same
   EXPECT_NEAR(s.at(kCommandToApplied)[0], 1.0, 1e-9);
 }
 
@@ -192,7 +192,8 @@ Case RunCase(std::vector<double> x, int skip, bool with_second) {
     second.push_back(m.p99[i]);
   }
   Case c{std::move(x), {}};
-  c.bounds = CycleBoundsFromWindows(cycles, maxima, with_second ? second : std::vector<double>{}, w);
+  c.bounds =
+      CycleBoundsFromWindows(cycles, maxima, with_second ? second : std::vector<double>{}, w);
   return c;
 }
 
@@ -286,11 +287,14 @@ TEST(LatencyCli, BadArgumentsExitTwo) {
 TEST(LatencyCli, RefusesABusyBus) {
   const std::string url =
       "udpm://239.255.76.67:" + std::to_string(40000 + getpid() % 20000) + "?ttl=0";
-  const std::string fake = std::string(VSGRASP_TEST_BIN_DIR) + "/fake_process --name SIM --exit-after 4";
-  ASSERT_EQ(std::system(("LCM_DEFAULT_URL='" + url + "' " + fake + " >/dev/null 2>&1 &").c_str()), 0);
+  const std::string fake =
+      std::string(VSGRASP_TEST_BIN_DIR) + "/fake_process --name SIM --exit-after 4";
+  ASSERT_EQ(std::system(("LCM_DEFAULT_URL='" + url + "' " + fake + " >/dev/null 2>&1 &").c_str()),
+            0);
   setenv("LCM_DEFAULT_URL", url.c_str(), 1);
   usleep(300000);
-  const test::CommandResult r = test::RunTool("vsgrasp-latency", "--seconds 2 --json --out /tmp/vsgrasp_latency_busy");
+  const test::CommandResult r =
+      test::RunTool("vsgrasp-latency", "--seconds 2 --json --out /tmp/vsgrasp_latency_busy");
   unsetenv("LCM_DEFAULT_URL");
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("another vsgrasp process is running"), std::string::npos) << r.err;
@@ -380,7 +384,8 @@ TEST(LatencyCli, LostProcessIsAnErrorNotACrash) {
   std::ifstream e(err), o(out);
   const std::string err_text((std::istreambuf_iterator<char>(e)), {});
   const std::string out_text((std::istreambuf_iterator<char>(o)), {});
-  EXPECT_NE(err_text.find("lost process perception (killed by signal"), std::string::npos) << err_text;
+  EXPECT_NE(err_text.find("lost process perception (killed by signal"), std::string::npos)
+      << err_text;
   EXPECT_TRUE(out_text.empty()) << out_text;
   EXPECT_NE(kill(sim, 0), 0);  // nothing left behind: the simulator was stopped and reaped
 }
@@ -436,8 +441,10 @@ TEST(LatencyCli, ThreadsRunInTheDocumentedPriorityOrder) {
   const pid_t perception = ChildRunning(harness, "/vsgrasp-perception");
   const pid_t echo = ChildRunning(harness, "/vsgrasp-latency");
   const pid_t sim = ChildRunning(harness, "/vsgrasp-sim");
-  const std::vector<ThreadSched> harness_threads = ThreadPolicies(harness), echo_threads = ThreadPolicies(echo);
-  const std::vector<ThreadSched> sim_threads = ThreadPolicies(sim), perception_threads = ThreadPolicies(perception);
+  const std::vector<ThreadSched> harness_threads = ThreadPolicies(harness),
+                                 echo_threads = ThreadPolicies(echo);
+  const std::vector<ThreadSched> sim_threads = ThreadPolicies(sim),
+                                 perception_threads = ThreadPolicies(perception);
   kill(harness, SIGTERM);
   int status = 0;
   ASSERT_EQ(waitpid(harness, &status, 0), harness);
@@ -447,8 +454,9 @@ TEST(LatencyCli, ThreadsRunInTheDocumentedPriorityOrder) {
   ASSERT_GT(sim, 0);
   ASSERT_FALSE(harness_threads.empty());
   // Where SCHED_FIFO is not permitted every thread runs at normal priority.
-  const bool realtime = std::count_if(harness_threads.begin(), harness_threads.end(),
-                                      [](const ThreadSched& t) { return t.policy == SCHED_FIFO; }) > 0;
+  const bool realtime =
+      std::count_if(harness_threads.begin(), harness_threads.end(),
+                    [](const ThreadSched& t) { return t.policy == SCHED_FIFO; }) > 0;
   if (!realtime) GTEST_SKIP() << "SCHED_FIFO not permitted for this user";
   auto expect_all = [](const std::vector<ThreadSched>& threads, int priority, const char* who) {
     EXPECT_FALSE(threads.empty()) << who;
@@ -462,7 +470,8 @@ TEST(LatencyCli, ThreadsRunInTheDocumentedPriorityOrder) {
     EXPECT_GE(fifo, 2) << who << ": the main thread and LCM's receive thread at least";
   };
   EXPECT_GE(harness_threads.size(), 3u);  // main + two LCM receive threads
-  for (const ThreadSched& t : harness_threads) EXPECT_EQ(t.policy, SCHED_FIFO) << "a harness thread";
+  for (const ThreadSched& t : harness_threads)
+    EXPECT_EQ(t.policy, SCHED_FIFO) << "a harness thread";
   expect_all(harness_threads, 45, "harness");
   expect_all(echo_threads, 45, "echo");
   expect_all(perception_threads, 30, "perception");
@@ -512,7 +521,8 @@ TEST(LatencyCli, ShortRunPrintsTheJsonShape) {
   const double of = j["overrun_fraction"].get<double>();
   EXPECT_TRUE(of >= 0 && of <= 1);
   // The per-sample files and the histogram were written.
-  for (const char* f : {"images.csv", "commands.csv", "controller.csv", "floor.csv", "latency_hist.png"}) {
+  for (const char* f :
+       {"images.csv", "commands.csv", "controller.csv", "floor.csv", "latency_hist.png"}) {
     EXPECT_EQ(access((std::string(dir) + "/" + f).c_str(), R_OK), 0) << f;
   }
 }

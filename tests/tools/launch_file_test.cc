@@ -3,11 +3,10 @@
 
 #include "tools/launch/launch_file.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp::launch {
 namespace {
@@ -88,7 +87,8 @@ TEST(LaunchFileTest, RejectsUnknownKeyWithItsLine) {
   EXPECT_EQ(ErrorOf("[process a]\ncommand = x\n\ncolour = blue\n"),
             "test.launch:4: unknown key 'colour' in [process a] (known: command, heartbeat, "
             "after, respawn, max_restarts, startup_timeout_s, exit_with)");
-  EXPECT_NE(ErrorOf("[launch]\nspeed = 3\n[process a]\ncommand = x\n").find("test.launch:2: unknown key 'speed'"),
+  EXPECT_NE(ErrorOf("[launch]\nspeed = 3\n[process a]\ncommand = x\n")
+                .find("test.launch:2: unknown key 'speed'"),
             std::string::npos);
 }
 
@@ -113,18 +113,24 @@ TEST(LaunchFileTest, RejectsEveryOtherMistake) {
     const char* expected;
   };
   const Case cases[] = {
-      {"[process a]\ncommand = x\nafter = nobody\n", "test.launch:3: after: unknown process 'nobody'"},
+      {"[process a]\ncommand = x\nafter = nobody\n",
+       "test.launch:3: after: unknown process 'nobody'"},
       {"[process a]\ncommand = x\nafter = a\n", "test.launch:3: process 'a' is after itself"},
       {"[process a]\n", "test.launch:1: process 'a' has no command"},
-      {"[process a]\ncommand = x\n[process a]\ncommand = y\n", "test.launch:3: process 'a' is defined twice"},
+      {"[process a]\ncommand = x\n[process a]\ncommand = y\n",
+       "test.launch:3: process 'a' is defined twice"},
       {"[process a b]\ncommand = x\n", "test.launch:1: [process NAME]: NAME must be"},
       {"[robot]\n", "test.launch:1: unknown section [robot]"},
       {"command = x\n", "test.launch:1: 'command' outside any section"},
       {"[process a]\ncommand = x\nrespawn = sometimes\n", "test.launch:3: respawn: expected never"},
-      {"[process a]\ncommand = x\nmax_restarts = -1\n", "test.launch:3: max_restarts: expected a number"},
-      {"[process a]\ncommand = x\nmax_restarts = 1.5\n", "test.launch:3: max_restarts: expected a whole"},
-      {"[process a]\ncommand = x\nstartup_timeout_s = 0\n", "test.launch:3: startup_timeout_s: must be > 0"},
-      {"[process a]\ncommand = x\nexit_with = maybe\n", "test.launch:3: exit_with: expected true or false"},
+      {"[process a]\ncommand = x\nmax_restarts = -1\n",
+       "test.launch:3: max_restarts: expected a number"},
+      {"[process a]\ncommand = x\nmax_restarts = 1.5\n",
+       "test.launch:3: max_restarts: expected a whole"},
+      {"[process a]\ncommand = x\nstartup_timeout_s = 0\n",
+       "test.launch:3: startup_timeout_s: must be > 0"},
+      {"[process a]\ncommand = x\nexit_with = maybe\n",
+       "test.launch:3: exit_with: expected true or false"},
       {"[process a]\ncommand = x \"unclosed\n", "test.launch:2: command: unterminated quote"},
       {"[process a]\ncommand = x ${NOPE}\n", "test.launch:2: unknown variable ${NOPE}"},
       {"[process a]\ncommand = x\ncommand = y\n", "test.launch:3: key 'command' given twice"},

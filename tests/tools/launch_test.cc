@@ -2,13 +2,12 @@
 // real LCM: start order, output prefixes, exit_with, respawn, startup
 // timeouts, and a stop within 2 s even of a process that ignores SIGTERM.
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "tests/tools/run_command.h"
 
@@ -46,9 +45,9 @@ size_t Find(const std::string& text, const std::string& what) {
 }
 
 TEST_F(LaunchTest, StartsInOrderPrefixesOutputAndExitsWithTheResult) {
-  const auto file = Write("[process a]\n" + Fake("--name A --running-after 0.5") +
-                          "[process b]\n" + Fake("--name B --exit-after 0.5 --exit-code 3") +
-                          "after = a\nexit_with = true\n");
+  const auto file =
+      Write("[process a]\n" + Fake("--name A --running-after 0.5") + "[process b]\n" +
+            Fake("--name B --exit-after 0.5 --exit-code 3") + "after = a\nexit_with = true\n");
   const auto r = RunTool("vsgrasp-launch", Launch(file));
   EXPECT_EQ(r.exit_code, 3) << r.out << r.err;
   // b starts only once a is RUNNING.
@@ -62,9 +61,9 @@ TEST_F(LaunchTest, StartsInOrderPrefixesOutputAndExitsWithTheResult) {
 TEST_F(LaunchTest, RecordsEveryChannelButTheExcludedOnes) {
   const std::string path = dir_ + "/rec.launch";
   std::ofstream(path) << "[launch]\nrecord = true\nrecord_exclude = HEARTBEAT_B\n"
-                         "status_interval_s = 0\n[process a]\n" + Fake("--name A") +
-                             "[process b]\n" + Fake("--name B --exit-after 1.0") +
-                             "after = a\nexit_with = true\n";
+                         "status_interval_s = 0\n[process a]\n" +
+                             Fake("--name A") + "[process b]\n" +
+                             Fake("--name B --exit-after 1.0") + "after = a\nexit_with = true\n";
   const auto r = RunTool("vsgrasp-launch", Launch(path));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   Find(r.out, "recording every channel but HEARTBEAT_B to ");
@@ -79,9 +78,10 @@ TEST_F(LaunchTest, RecordsEveryChannelButTheExcludedOnes) {
 
 TEST_F(LaunchTest, RespawnsOnFailureUpToMaxRestarts) {
   const std::string count = dir_ + "/count";
-  const auto file = Write("[process flaky]\n" +
-                          Fake("--name FLAKY --exit-after 0.2 --exit-code 1 --count-file " + count) +
-                          "respawn = on-failure\nmax_restarts = 2\n");
+  const auto file =
+      Write("[process flaky]\n" +
+            Fake("--name FLAKY --exit-after 0.2 --exit-code 1 --count-file " + count) +
+            "respawn = on-failure\nmax_restarts = 2\n");
   const auto r = RunTool("vsgrasp-launch", Launch(file));
   EXPECT_EQ(r.exit_code, 1) << r.out;
   Find(r.out, "restarting in 1 s (restart 2 of 2)");
@@ -110,15 +110,14 @@ TEST_F(LaunchTest, BadFileIsRejectedBeforeAnythingStarts) {
 }
 
 TEST_F(LaunchTest, SigtermStopsEverythingWithinTwoSecondsEvenAStubbornProcess) {
-  const auto file = Write("[process polite]\n" + Fake("--name POLITE") +
-                          "[process stubborn]\n" + Fake("--name STUBBORN --ignore-sigterm") +
-                          "after = polite\n");
+  const auto file = Write("[process polite]\n" + Fake("--name POLITE") + "[process stubborn]\n" +
+                          Fake("--name STUBBORN --ignore-sigterm") + "after = polite\n");
   // The shell starts the launcher, lets everything come up, sends SIGTERM and
   // reports how long the launcher took to exit.
-  const std::string script =
-      Launch(file) + " > " + dir_ + "/out.txt 2>&1 & p=$!; sleep 2; "
-      "s=$(date +%s%N); kill -TERM $p; wait $p; rc=$?; e=$(date +%s%N); "
-      "echo $rc $(( (e - s) / 1000000 ))";
+  const std::string script = Launch(file) + " > " + dir_ +
+                             "/out.txt 2>&1 & p=$!; sleep 2; "
+                             "s=$(date +%s%N); kill -TERM $p; wait $p; rc=$?; e=$(date +%s%N); "
+                             "echo $rc $(( (e - s) / 1000000 ))";
   const auto r = RunTool("vsgrasp-launch", script);
   int rc = -1, stop_ms = -1;
   ASSERT_EQ(std::sscanf(r.out.c_str(), "%d %d", &rc, &stop_ms), 2) << r.out;

@@ -1,15 +1,15 @@
 // Tests of the vsgrasp-mark tool (tools/mark). Kept with the perception tests
 // because the tool is a thin shell over common/mark/mark.h.
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <fstream>
 #include <iterator>
-#include <string>
-#include <vector>
-
-#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/wechat_qrcode.hpp>
+#include <string>
+#include <vector>
 
 #include "common/mark/mark.h"
 #include "common/mark/registry.h"
@@ -20,7 +20,9 @@ namespace {
 
 using test::RunTool;
 
-std::string Temp(const std::string& name) { return ::testing::TempDir() + "/vsgrasp_mark_cli_" + name; }
+std::string Temp(const std::string& name) {
+  return ::testing::TempDir() + "/vsgrasp_mark_cli_" + name;
+}
 
 std::vector<std::uint8_t> ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -29,7 +31,8 @@ std::vector<std::uint8_t> ReadBytes(const std::string& path) {
 
 TEST(MarkCliTest, WritesSvgAtTrueScale) {
   const std::string out = Temp("a.svg");
-  const auto r = RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf' --diameter-mm 60 --out " + out);
+  const auto r =
+      RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf' --diameter-mm 60 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::uint8_t> bytes = ReadBytes(out);
   const std::string svg(bytes.begin(), bytes.end());
@@ -41,7 +44,8 @@ TEST(MarkCliTest, WritesPngWithDpiThatDecodes) {
   const std::string out = Temp("b.png");
   const auto r = RunTool("vsgrasp-mark",
                          "--payload 'Cu108*08*12gMmf' --diameter-mm 50 --dpi 200 --embed-diameter "
-                         "--margin-mm 2 --out " + out);
+                         "--margin-mm 2 --out " +
+                             out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::uint8_t> png = ReadBytes(out);
   EXPECT_EQ(PngPixelsPerMetre(png), 7874u);  // 200 dpi
@@ -56,16 +60,21 @@ TEST(MarkCliTest, WritesPngWithDpiThatDecodes) {
 
 TEST(MarkCliTest, InvalidPayloadExitsTwoNamingTheField) {
   const std::string out = Temp("c.svg");
-  const auto r = RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMxf' --diameter-mm 80 --out " + out);
+  const auto r =
+      RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMxf' --diameter-mm 80 --out " + out);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("position"), std::string::npos) << r.err;
   EXPECT_TRUE(ReadBytes(out).empty());  // nothing written
-  const auto inconsistent = RunTool(
-      "vsgrasp-mark", "--payload 'Cu108*08*12gMmf;v1;D070' --diameter-mm 80 --out " + out);
+  const auto inconsistent =
+      RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf;v1;D070' --diameter-mm 80 --out " + out);
   EXPECT_EQ(inconsistent.exit_code, 2);
   EXPECT_NE(inconsistent.err.find("70"), std::string::npos) << inconsistent.err;
-  EXPECT_EQ(RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf' --diameter-mm 80 --out x.jpg").exit_code, 2);
-  EXPECT_EQ(RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf' --diameter-mm abc --out " + out).exit_code, 2);
+  EXPECT_EQ(
+      RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf' --diameter-mm 80 --out x.jpg").exit_code,
+      2);
+  EXPECT_EQ(RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf' --diameter-mm abc --out " + out)
+                .exit_code,
+            2);
   EXPECT_EQ(RunTool("vsgrasp-mark", "--payload 'Cu108*08*12gMmf' --out " + out).exit_code, 2);
   EXPECT_EQ(RunTool("vsgrasp-mark", "--bogus").exit_code, 2);
 }

@@ -2,15 +2,14 @@
 // from the channels it needs, absent channels are reported as skipped, and a
 // bad or cut-short log gives a clear message.
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "tests/tools/run_command.h"
 #include "vsgrasp_lcm/base_status_t.hpp"

@@ -5,10 +5,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdlib>
-
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -32,20 +31,20 @@ inline CommandResult RunTool(const std::string& tool, const std::string& args,
   char in_path[] = "/tmp/vsgrasp_test_stdin_XXXXXX";
   const int in_fd = mkstemp(in_path);
   if (in_fd < 0) throw std::runtime_error("mkstemp failed");
-  if (!stdin_text.empty() &&
-      write(in_fd, stdin_text.data(), stdin_text.size()) !=
-          static_cast<ssize_t>(stdin_text.size())) {
+  if (!stdin_text.empty() && write(in_fd, stdin_text.data(), stdin_text.size()) !=
+                                 static_cast<ssize_t>(stdin_text.size())) {
     throw std::runtime_error("write failed");
   }
   close(in_fd);
-  const std::string command = std::string(VSGRASP_BIN_DIR) + "/" + tool + " " + args +
-                              " <" + in_path + " 2>" + err_path;
+  const std::string command =
+      std::string(VSGRASP_BIN_DIR) + "/" + tool + " " + args + " <" + in_path + " 2>" + err_path;
   CommandResult result;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) throw std::runtime_error("popen failed: " + command);
   std::array<char, 4096> buffer;
   size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.out.append(buffer.data(), n);
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.out.append(buffer.data(), n);
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   if (FILE* f = fopen(err_path, "r")) {

@@ -2,24 +2,23 @@
 // robot and objects move (as vsgrasp-sim would log them), the video read back with
 // cv::VideoCapture, and the CLI's errors on logs it cannot replay.
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <string>
-#include <vector>
-
-#include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <string>
+#include <vector>
 
-#include "lcmtypes/channels.h"
 #include "common/runtime/pose.h"
+#include "lcmtypes/channels.h"
 #include "simulator/world.h"
 #include "tests/tools/run_command.h"
 #include "tools/video/episode_renderer.h"
@@ -135,8 +134,9 @@ void WriteSyntheticLog(const std::string& path, const SyntheticOptions& o = {}) 
 class VideoTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("vsgrasp_video_test_" + std::to_string(getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("vsgrasp_video_test_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -238,7 +238,8 @@ TEST_F(VideoTest, CliWritesTheExpectedFramesInBothContainers) {
   WriteSyntheticLog(log);
   for (const std::string name : {"episode.avi", "episode.mp4"}) {
     const std::string video = Path(name), still = Path(name + ".png");
-    const auto r = RunTool("vsgrasp-video", log + " --out " + video + " --fps 5 --still " + still + " --still-at 1.5");
+    const auto r = RunTool(
+        "vsgrasp-video", log + " --out " + video + " --fps 5 --still " + still + " --still-at 1.5");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     // 2 s at 5 frames a second: frames at 0, 0.2, ..., 2.0.

@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <limits>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -32,17 +31,20 @@ std::vector<cv::Point3f> CheckerboardObjectPoints(const CheckerboardSpec& board)
 namespace {
 
 void Fit(const std::vector<std::vector<cv::Point3f>>& object_points,
-         const std::vector<std::vector<cv::Point2f>>& image_points, const std::vector<size_t>& used_index,
-         const cv::Size& image_size, const CalibrationOptions& options, CalibrationResult* out);
+         const std::vector<std::vector<cv::Point2f>>& image_points,
+         const std::vector<size_t>& used_index, const cv::Size& image_size,
+         const CalibrationOptions& options, CalibrationResult* out);
 
 // An input image as 8-bit grey, or false with the reason it is rejected.
 // `image_size` is set by the first readable image; later ones must match it.
-bool PrepareGrey(const cv::Mat& image, cv::Size* image_size, cv::Mat* grey, std::string* reject_reason) {
+bool PrepareGrey(const cv::Mat& image, cv::Size* image_size, cv::Mat* grey,
+                 std::string* reject_reason) {
   if (image.empty()) {
     *reject_reason = "unreadable";
     return false;
   }
-  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
+  if (image.depth() != CV_8U ||
+      (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)) {
     *reject_reason = "not an 8-bit grey or colour image";
     return false;
   }
@@ -64,8 +66,7 @@ bool PrepareGrey(const cv::Mat& image, cv::Size* image_size, cv::Mat* grey, std:
 int CalibrateFlags(DistortionModel model) {
   switch (model) {
     case DistortionModel::kNone:
-      return cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K1 | cv::CALIB_FIX_K2 |
-             cv::CALIB_FIX_K3;
+      return cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K1 | cv::CALIB_FIX_K2 | cv::CALIB_FIX_K3;
     case DistortionModel::kRadial2:
       return cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K3;
     case DistortionModel::kRadial2Tangential:
@@ -87,8 +88,10 @@ int SubPixHalfWindow(const std::vector<cv::Point2f>& corners, const Checkerboard
   for (int r = 0; r < board.rows; ++r) {
     for (int c = 0; c < board.cols; ++c) {
       const cv::Point2f& p = corners[r * board.cols + c];
-      if (c + 1 < board.cols) min_spacing = std::min(min_spacing, cv::norm(corners[r * board.cols + c + 1] - p));
-      if (r + 1 < board.rows) min_spacing = std::min(min_spacing, cv::norm(corners[(r + 1) * board.cols + c] - p));
+      if (c + 1 < board.cols)
+        min_spacing = std::min(min_spacing, cv::norm(corners[r * board.cols + c + 1] - p));
+      if (r + 1 < board.rows)
+        min_spacing = std::min(min_spacing, cv::norm(corners[(r + 1) * board.cols + c] - p));
     }
   }
   const int half = static_cast<int>(std::floor(0.4 * min_spacing));
@@ -141,8 +144,7 @@ CalibrationResult CalibrateFromCheckerboard(const std::vector<CalibrationImage>&
   if (result.images_used < options.min_images) {
     result.status = CalibrationStatus::kTooFewImages;
     result.message = "the board was found in " + std::to_string(result.images_used) +
-                     " image(s); at least " + std::to_string(options.min_images) +
-                     " are needed";
+                     " image(s); at least " + std::to_string(options.min_images) + " are needed";
     return result;
   }
 
@@ -156,16 +158,16 @@ namespace {
 
 // Zhang's fit on the views' correspondences, per-image RMS, status.
 void Fit(const std::vector<std::vector<cv::Point3f>>& object_points,
-         const std::vector<std::vector<cv::Point2f>>& image_points, const std::vector<size_t>& used_index,
-         const cv::Size& image_size, const CalibrationOptions& options, CalibrationResult* out) {
+         const std::vector<std::vector<cv::Point2f>>& image_points,
+         const std::vector<size_t>& used_index, const cv::Size& image_size,
+         const CalibrationOptions& options, CalibrationResult* out) {
   CalibrationResult& result = *out;
   cv::Mat K, distortion;
   std::vector<cv::Mat> rvecs, tvecs;
   cv::Mat std_intrinsics, std_extrinsics, per_view_errors;
   const double rms = cv::calibrateCamera(
       object_points, image_points, image_size, K, distortion, rvecs, tvecs, std_intrinsics,
-      std_extrinsics, per_view_errors,
-      CalibrateFlags(options.distortion),
+      std_extrinsics, per_view_errors, CalibrateFlags(options.distortion),
       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
 
   result.rms_px = rms;
@@ -211,11 +213,13 @@ std::vector<cv::Point3f> AprilGridTagCorners(const AprilGridSpec& grid, int inde
 }
 
 CalibrationResult CalibrateFromAprilGrid(const std::vector<CalibrationImage>& images,
-                                         const AprilGridSpec& grid, const CalibrationOptions& options) {
+                                         const AprilGridSpec& grid,
+                                         const CalibrationOptions& options) {
   VSGRASP_THROW_UNLESS(grid.cols >= 1 && grid.rows >= 1 && grid.cols * grid.rows >= 2);
   VSGRASP_THROW_UNLESS(std::isfinite(grid.tag_size_mm) && grid.tag_size_mm > 0);
   VSGRASP_THROW_UNLESS(std::isfinite(grid.spacing_mm) && grid.spacing_mm >= 0);
-  VSGRASP_THROW_UNLESS(grid.first_id >= 0 && grid.first_id + grid.cols * grid.rows <= 587);  // tag36h11 ids
+  VSGRASP_THROW_UNLESS(grid.first_id >= 0 &&
+                       grid.first_id + grid.cols * grid.rows <= 587);  // tag36h11 ids
   VSGRASP_THROW_UNLESS(grid.min_tags_per_image >= 2);
   VSGRASP_THROW_UNLESS(options.min_images >= 3);
   VSGRASP_THROW_UNLESS(std::isfinite(options.max_rms_px) && options.max_rms_px > 0);

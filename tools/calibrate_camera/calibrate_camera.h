@@ -12,10 +12,9 @@
 // A library function with no file I/O, so it is tested on synthesized images;
 // vsgrasp-calibrate-camera is a thin shell over it.
 
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "common/io/camera_file.h"
 
@@ -34,15 +33,15 @@ struct CheckerboardSpec {
 /// trades off against k1/k2 (OpenCV's own documentation advises fixing it
 /// unless the lens is very wide).
 enum class DistortionModel {
-  kNone,          // pinhole only
-  kRadial2,       // k1, k2
+  kNone,               // pinhole only
+  kRadial2,            // k1, k2
   kRadial2Tangential,  // k1, k2, p1, p2 (default)
   kRadial3Tangential,  // k1, k2, p1, p2, k3
 };
 
 struct CalibrationOptions {
   DistortionModel distortion = DistortionModel::kRadial2Tangential;
-  int min_images = 3;  // Zhang: 3 views of a plane fix 5 intrinsics (skew is not fitted)
+  int min_images = 3;       // Zhang: 3 views of a plane fix 5 intrinsics (skew is not fitted)
   double max_rms_px = 1.0;  // above this the calibration is refused
 };
 

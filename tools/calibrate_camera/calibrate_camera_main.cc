@@ -10,16 +10,15 @@
 
 #include <cmath>
 #include <cstdio>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
 
-#include "tools/calibrate_camera/calibrate_camera.h"
 #include "common/io/camera_file.h"
 #include "common/io/cli.h"
+#include "tools/calibrate_camera/calibrate_camera.h"
 
 namespace {
 
@@ -45,8 +44,8 @@ using vsgrasp::cli::CliError;
 int ParseInt(const std::string& text, const std::string& what, int min_value) {
   const double v = vsgrasp::cli::ParseFiniteDouble(text, what);
   if (v != std::floor(v) || v < min_value || v > 1e6) {
-    throw CliError(what + " must be an integer >= " + std::to_string(min_value) + ", got '" +
-                   text + "'");
+    throw CliError(what + " must be an integer >= " + std::to_string(min_value) + ", got '" + text +
+                   "'");
   }
   return static_cast<int>(v);
 }
@@ -65,7 +64,8 @@ int Run(int argc, char** argv) {
   vsgrasp::CheckerboardSpec board;
   vsgrasp::AprilGridSpec grid;
   vsgrasp::CalibrationOptions options;
-  bool have_cols = false, have_rows = false, have_square = false, have_tag = false, have_spacing = false;
+  bool have_cols = false, have_rows = false, have_square = false, have_tag = false,
+       have_spacing = false;
   std::vector<std::string> paths;
   for (vsgrasp::cli::ArgReader args(argc, argv); args.Next();) {
     const std::string& a = args.arg();
@@ -128,7 +128,8 @@ int Run(int argc, char** argv) {
   }
   if (apriltag) {
     if (!have_cols || !have_rows || !have_tag || !have_spacing) {
-      throw CliError("--cols, --rows, --tag-mm and --spacing-mm are required with --board apriltag");
+      throw CliError(
+          "--cols, --rows, --tag-mm and --spacing-mm are required with --board apriltag");
     }
     if (grid.cols * grid.rows < 2) throw CliError("the grid needs at least 2 tags");
     if (grid.first_id + grid.cols * grid.rows > 587) {
@@ -138,7 +139,8 @@ int Run(int argc, char** argv) {
     if (!have_cols || !have_rows || !have_square) {
       throw CliError("--cols, --rows and --square-mm are required");
     }
-    if (board.cols < 2 || board.rows < 2) throw CliError("--cols and --rows must be >= 2 for a checkerboard");
+    if (board.cols < 2 || board.rows < 2)
+      throw CliError("--cols and --rows must be >= 2 for a checkerboard");
     if (board.cols * board.rows < 5) throw CliError("the board needs at least 5 inner corners");
   }
   if (paths.empty()) throw CliError("give at least one IMAGE (see --help)");
@@ -156,8 +158,9 @@ int Run(int argc, char** argv) {
     images.push_back(std::move(image));
   }
 
-  const vsgrasp::CalibrationResult result = apriltag ? vsgrasp::CalibrateFromAprilGrid(images, grid, options)
-                                                     : vsgrasp::CalibrateFromCheckerboard(images, board, options);
+  const vsgrasp::CalibrationResult result =
+      apriltag ? vsgrasp::CalibrateFromAprilGrid(images, grid, options)
+               : vsgrasp::CalibrateFromCheckerboard(images, board, options);
 
   nlohmann::json summary;
   const bool fitted = result.status != vsgrasp::CalibrationStatus::kTooFewImages;

@@ -1,21 +1,21 @@
 #include "tools/calibrate_handeye/calibrate_handeye.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/calib3d.hpp>
 #include <stdexcept>
 
-#include <Eigen/Dense>
-#include <opencv2/calib3d.hpp>
-
-#include "common/math/kinematics.h"
 #include "common/io/cli.h"
+#include "common/math/kinematics.h"
 
 namespace vsgrasp::handeye_cal {
 namespace {
 
-constexpr const char* kModuleNames[4] = {"module 1 (arm_j1, vertical)", "module 2 (theta4, shoulder)",
-                                         "module 3 (theta5, upper-arm roll)", "module 4 (theta6, wrist)"};
+constexpr const char* kModuleNames[4] = {
+    "module 1 (arm_j1, vertical)", "module 2 (theta4, shoulder)",
+    "module 3 (theta5, upper-arm roll)", "module 4 (theta6, wrist)"};
 
 double Deg(double rad) { return rad * 180.0 / M_PI; }
 
@@ -74,19 +74,19 @@ struct Candidate {
   std::vector<cv::Point2f> corners;  // in the order of CheckerboardObjectPoints
 };
 
-bool SolvePose(const std::vector<cv::Point2f>& image, const CheckerboardSpec& board, const CameraModel& camera,
-               Transform* cam_T_target) {
+bool SolvePose(const std::vector<cv::Point2f>& image, const CheckerboardSpec& board,
+               const CameraModel& camera, Transform* cam_T_target) {
   cv::Mat rvec, tvec;
-  if (!cv::solvePnP(CheckerboardObjectPoints(board), image, cv::Mat(camera.K), camera.distortion, rvec, tvec, false,
-                    cv::SOLVEPNP_ITERATIVE)) {
+  if (!cv::solvePnP(CheckerboardObjectPoints(board), image, cv::Mat(camera.K), camera.distortion,
+                    rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) {
     return false;
   }
   *cam_T_target = PoseFromRvecTvecMm(rvec, tvec);
   return cam_T_target->matrix().allFinite();
 }
 
-std::vector<Candidate> CandidatePoses(const std::vector<cv::Point2f>& corners, const CheckerboardSpec& board,
-                                      const CameraModel& camera) {
+std::vector<Candidate> CandidatePoses(const std::vector<cv::Point2f>& corners,
+                                      const CheckerboardSpec& board, const CameraModel& camera) {
   std::vector<Candidate> out;
   for (const std::vector<int>& perm : GridSymmetries(board.cols, board.rows)) {
     std::vector<cv::Point2f> image(corners.size());
@@ -100,8 +100,8 @@ std::vector<Candidate> CandidatePoses(const std::vector<cv::Point2f>& corners, c
 }
 
 struct MotionDiagnosis {
-  double observability = 0;           // smallest singular value of stacked (I - RA_i)
-  Eigen::Vector3d weak_direction_ee;  // its singular vector, in {E} of view 0
+  double observability = 0;             // smallest singular value of stacked (I - RA_i)
+  Eigen::Vector3d weak_direction_ee;    // its singular vector, in {E} of view 0
   Eigen::Vector3d rotation_spread_deg;  // sqrt of eigenvalues of sum(theta^2 a a^T), ascending
   Eigen::Matrix3d rotation_axes;        // the matching eigenvectors, in {E} of view 0
 };
@@ -122,7 +122,8 @@ MotionDiagnosis Diagnose(const std::vector<HandEyePose>& poses) {
   d.observability = svd.singularValues()(2);
   d.weak_direction_ee = svd.matrixV().col(2);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(spread);
-  for (int k = 0; k < 3; ++k) d.rotation_spread_deg(k) = Deg(std::sqrt(std::max(0.0, es.eigenvalues()(k))));
+  for (int k = 0; k < 3; ++k)
+    d.rotation_spread_deg(k) = Deg(std::sqrt(std::max(0.0, es.eigenvalues()(k))));
   d.rotation_axes = es.eigenvectors();
   return d;
 }
@@ -130,7 +131,8 @@ MotionDiagnosis Diagnose(const std::vector<HandEyePose>& poses) {
 // The module whose rotation axis is most nearly perpendicular to `direction`
 // (a rotation about it moves the camera offset along `direction`), or most
 // nearly parallel when `parallel`.
-int BestModule(const std::array<Eigen::Vector3d, 4>& axes, const Eigen::Vector3d& direction, bool parallel) {
+int BestModule(const std::array<Eigen::Vector3d, 4>& axes, const Eigen::Vector3d& direction,
+               bool parallel) {
   int best = 0;
   double best_score = -1;
   for (int k = 0; k < 4; ++k) {
@@ -163,29 +165,36 @@ void AdviseMovements(const std::vector<HandEyePose>& poses, const ArmJoints& ref
     if (along.empty()) along = kModuleNames[BestModule(axes, main_axis, true)];
     // The module whose axis is the farthest from the main one adds a second axis.
     const int add = BestModule(axes, main_axis, false);
-    result->problems.push_back(Format("rotations about one axis only (%.1f deg about the axis of ", diagnosis->rotation_spread_deg(2)) +
-                               along + Format("; %.1f deg about any other)", diagnosis->rotation_spread_deg(1)));
+    result->problems.push_back(
+        Format("rotations about one axis only (%.1f deg about the axis of ",
+               diagnosis->rotation_spread_deg(2)) +
+        along + Format("; %.1f deg about any other)", diagnosis->rotation_spread_deg(1)));
     result->advice.push_back("add movements of " + std::string(kModuleNames[add]) +
                              " (0.2 to 0.4 rad each way) with the board kept in view");
   }
   if (diagnosis->observability < settings.min_translation_observability) {
     const Eigen::Vector3d v = diagnosis->weak_direction_ee;
     const int add = BestModule(axes, v, false);
-    result->problems.push_back(Format("the camera offset along {E} direction (%.2f, %.2f, %.2f) is poorly observed", v.x(), v.y(), v.z()) +
-                               Format(" (observability %.3f < %.3f: the rotations are too small or about too few axes)",
-                                      diagnosis->observability, settings.min_translation_observability));
+    result->problems.push_back(
+        Format("the camera offset along {E} direction (%.2f, %.2f, %.2f) is poorly observed", v.x(),
+               v.y(), v.z()) +
+        Format(" (observability %.3f < %.3f: the rotations are too small or about too few axes)",
+               diagnosis->observability, settings.min_translation_observability));
     result->advice.push_back("add larger movements of " + std::string(kModuleNames[add]) +
                              ", whose axis is the most nearly perpendicular to that direction");
   }
 }
 
-
 int DistortionCount(DistortionModel model) {
   switch (model) {
-    case DistortionModel::kNone: return 0;
-    case DistortionModel::kRadial2: return 2;
-    case DistortionModel::kRadial2Tangential: return 4;
-    case DistortionModel::kRadial3Tangential: return 5;
+    case DistortionModel::kNone:
+      return 0;
+    case DistortionModel::kRadial2:
+      return 2;
+    case DistortionModel::kRadial2Tangential:
+      return 4;
+    case DistortionModel::kRadial3Tangential:
+      return 5;
   }
   return 0;
 }
@@ -264,13 +273,15 @@ struct JointFit {
 // scale and the camera poses up to these 12 parameters, which is what makes the
 // intrinsics well determined from a small board seen at similar tilts (Zhang
 // alone, with a free pose per view, is not).
-JointFit RefineJointly(const std::vector<std::vector<cv::Point2f>>& corners, const std::vector<Transform>& base_T_ee,
-                       const CheckerboardSpec& board, const CameraModel& camera0, const Transform& X0,
-                       const Transform& Y0, DistortionModel model) {
+JointFit RefineJointly(const std::vector<std::vector<cv::Point2f>>& corners,
+                       const std::vector<Transform>& base_T_ee, const CheckerboardSpec& board,
+                       const CameraModel& camera0, const Transform& X0, const Transform& Y0,
+                       DistortionModel model) {
   JointProblem pr;
   pr.corners = &corners;
   pr.base_T_ee = &base_T_ee;
-  for (const cv::Point3f& q : CheckerboardObjectPoints(board)) pr.object_cm.emplace_back(q.x / 10.0, q.y / 10.0, q.z / 10.0);
+  for (const cv::Point3f& q : CheckerboardObjectPoints(board))
+    pr.object_cm.emplace_back(q.x / 10.0, q.y / 10.0, q.z / 10.0);
   pr.n_dist = DistortionCount(model);
   pr.RX0 = X0.linear();
   pr.RY0 = Y0.linear();
@@ -359,35 +370,43 @@ MovementSet DefaultMovements() {
   MovementSet set;
   set.relative = true;
   set.configurations = {
-      {0.300, 0.000, -0.450, 0.000},    {-0.300, 0.075, 0.300, 0.075},    {-0.300, -0.225, 0.375, -0.150},
-      {0.000, -0.225, -0.150, -0.150},  {0.225, -0.225, -0.225, -0.150},  {-0.225, -0.075, 0.150, -0.075},
-      {0.150, -0.075, -0.300, -0.075},  {0.300, -0.225, -0.375, -0.150},  {-0.075, -0.150, 0.075, -0.075},
-      {-0.300, 0.075, 0.375, 0.075},    {0.225, -0.225, -0.375, -0.150},  {0.075, -0.225, -0.225, -0.225},
-      {0.300, 0.000, -0.375, 0.000},    {-0.225, -0.225, 0.300, -0.225},  {0.300, -0.150, -0.300, -0.150},
-      {-0.150, -0.225, 0.075, -0.150},  {0.075, -0.150, -0.075, -0.150},  {0.075, -0.225, -0.150, -0.150},
-      {-0.075, -0.225, 0.000, -0.225},  {-0.225, -0.075, 0.225, -0.075},  {0.150, -0.150, -0.225, -0.150},
-      {-0.075, 0.000, 0.075, 0.000},    {-0.300, -0.075, 0.375, -0.075},  {0.075, -0.225, -0.075, -0.150},
+      {0.300, 0.000, -0.450, 0.000},   {-0.300, 0.075, 0.300, 0.075},
+      {-0.300, -0.225, 0.375, -0.150}, {0.000, -0.225, -0.150, -0.150},
+      {0.225, -0.225, -0.225, -0.150}, {-0.225, -0.075, 0.150, -0.075},
+      {0.150, -0.075, -0.300, -0.075}, {0.300, -0.225, -0.375, -0.150},
+      {-0.075, -0.150, 0.075, -0.075}, {-0.300, 0.075, 0.375, 0.075},
+      {0.225, -0.225, -0.375, -0.150}, {0.075, -0.225, -0.225, -0.225},
+      {0.300, 0.000, -0.375, 0.000},   {-0.225, -0.225, 0.300, -0.225},
+      {0.300, -0.150, -0.300, -0.150}, {-0.150, -0.225, 0.075, -0.150},
+      {0.075, -0.150, -0.075, -0.150}, {0.075, -0.225, -0.150, -0.150},
+      {-0.075, -0.225, 0.000, -0.225}, {-0.225, -0.075, 0.225, -0.075},
+      {0.150, -0.150, -0.225, -0.150}, {-0.075, 0.000, 0.075, 0.000},
+      {-0.300, -0.075, 0.375, -0.075}, {0.075, -0.225, -0.075, -0.150},
   };
   return set;
 }
 
 MovementSet MovementsFromJson(const nlohmann::json& j) {
-  if (!j.is_object()) throw cli::CliError("movements: expected an object {\"configurations\": [...]}");
+  if (!j.is_object())
+    throw cli::CliError("movements: expected an object {\"configurations\": [...]}");
   for (const auto& item : j.items()) {
     if (item.key() != "relative" && item.key() != "configurations") {
-      throw cli::CliError("movements: unknown key '" + item.key() + "' (known: relative, configurations)");
+      throw cli::CliError("movements: unknown key '" + item.key() +
+                          "' (known: relative, configurations)");
     }
   }
   MovementSet set;
   if (j.contains("relative")) {
-    if (!j["relative"].is_boolean()) throw cli::CliError("movements.relative: expected true or false");
+    if (!j["relative"].is_boolean())
+      throw cli::CliError("movements.relative: expected true or false");
     set.relative = j["relative"].get<bool>();
   }
   if (!j.contains("configurations") || !j["configurations"].is_array()) {
     throw cli::CliError("movements: missing array 'configurations'");
   }
   const nlohmann::json& list = j["configurations"];
-  if (list.size() < 2) throw cli::CliError("movements.configurations: at least 2 are needed (3 views in all)");
+  if (list.size() < 2)
+    throw cli::CliError("movements.configurations: at least 2 are needed (3 views in all)");
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string what = "movements.configurations[" + std::to_string(i) + "]";
     if (!list[i].is_array() || list[i].size() != 4) {
@@ -396,7 +415,8 @@ MovementSet MovementsFromJson(const nlohmann::json& j) {
     ArmJoints q;
     for (int k = 0; k < 4; ++k) {
       q[k] = cli::FiniteNumberFromJson(list[i][k], what + "[" + std::to_string(k) + "]");
-      if (std::abs(q[k]) > M_PI) throw cli::CliError(what + ": joint values must be within [-pi, pi]");
+      if (std::abs(q[k]) > M_PI)
+        throw cli::CliError(what + ": joint values must be within [-pi, pi]");
     }
     set.configurations.push_back(q);
   }
@@ -434,7 +454,9 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
   }
   if (result.intrinsics.status != CalibrationStatus::kOk) {
     result.problems.push_back("intrinsics: " + result.intrinsics.message);
-    result.advice.push_back("make sure the whole board (with its white border) is in view and sharp at every configuration");
+    result.advice.push_back(
+        "make sure the whole board (with its white border) is in view and sharp at every "
+        "configuration");
     return result;
   }
   const CameraModel& camera = result.intrinsics.camera;
@@ -463,10 +485,12 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
       reference_corners = candidates.front().corners;
     } else {
       const Transform& ref_cam_T_target = result.views[reference].cam_T_target;
-      const double arm_angle = AngleOf(r.base_T_ee.linear().transpose() * result.views[reference].base_T_ee.linear());
+      const double arm_angle =
+          AngleOf(r.base_T_ee.linear().transpose() * result.views[reference].base_T_ee.linear());
       double best = 1e9;
       for (const Candidate& c : candidates) {
-        const double cam_angle = AngleOf(ref_cam_T_target.linear() * c.cam_T_target.linear().transpose());
+        const double cam_angle =
+            AngleOf(ref_cam_T_target.linear() * c.cam_T_target.linear().transpose());
         if (std::abs(cam_angle - arm_angle) < best) {
           best = std::abs(cam_angle - arm_angle);
           r.cam_T_target = c.cam_T_target;
@@ -474,7 +498,10 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
         }
       }
       if (best > settings.max_view_angle_mismatch_rad) {
-        r.reject_reason = Format("the board turned %.2f deg more or less than the arm: board moved, arm not settled, or a misdetection", Deg(best));
+        r.reject_reason = Format(
+            "the board turned %.2f deg more or less than the arm: board moved, arm not settled, or "
+            "a misdetection",
+            Deg(best));
         continue;
       }
     }
@@ -484,9 +511,11 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
     pose_corners.push_back(reference_corners);
   }
   MotionDiagnosis diagnosis;
-  if (poses.size() >= 2) AdviseMovements(poses, views[reference].joints, settings, &diagnosis, &result);
+  if (poses.size() >= 2)
+    AdviseMovements(poses, views[reference].joints, settings, &diagnosis, &result);
   if (static_cast<int>(poses.size()) < settings.min_views) {
-    result.problems.push_back(Format("only %.0f usable views (at least %.0f needed)", poses.size(), settings.min_views));
+    result.problems.push_back(
+        Format("only %.0f usable views (at least %.0f needed)", poses.size(), settings.min_views));
     result.advice.push_back("add configurations that keep the whole board in view");
     return result;
   }
@@ -503,8 +532,9 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
   // Intrinsics, ee_T_cam and the board pose together on the reprojection error.
   std::vector<Transform> base_T_ee;
   for (const HandEyePose& pose : poses) base_T_ee.push_back(pose.base_T_ee);
-  const JointFit fit = RefineJointly(pose_corners, base_T_ee, settings.board, camera, linear.ee_T_cam,
-                                     linear.base_T_target, settings.intrinsics.distortion);
+  const JointFit fit =
+      RefineJointly(pose_corners, base_T_ee, settings.board, camera, linear.ee_T_cam,
+                    linear.base_T_target, settings.intrinsics.distortion);
   if (!fit.ok) {
     result.problems.push_back("the joint refinement of intrinsics and ee_T_cam failed");
     return result;
@@ -541,8 +571,8 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
       c.push_back(pose_corners[i]);
       e.push_back(base_T_ee[i]);
     }
-    const JointFit sub = RefineJointly(c, e, settings.board, fit.camera, fit.ee_T_cam, fit.base_T_target,
-                                       settings.intrinsics.distortion);
+    const JointFit sub = RefineJointly(c, e, settings.board, fit.camera, fit.ee_T_cam,
+                                       fit.base_T_target, settings.intrinsics.distortion);
     if (!sub.ok) {
       sum_rot2 += 1e6;
       sum_t2 += 1e6;
@@ -571,26 +601,39 @@ Result Calibrate(const std::vector<BoardView>& views, const Settings& settings) 
   bool residual_poor = false;
   if (res.rotation_rad > settings.max_rotation_residual_rad) {
     residual_poor = true;
-    result.problems.push_back(Format("rotation residual %.3f deg RMS > %.3f deg", Deg(res.rotation_rad), Deg(settings.max_rotation_residual_rad)));
+    result.problems.push_back(Format("rotation residual %.3f deg RMS > %.3f deg",
+                                     Deg(res.rotation_rad),
+                                     Deg(settings.max_rotation_residual_rad)));
   }
   if (res.translation_cm > settings.max_translation_residual_cm) {
     residual_poor = true;
-    result.problems.push_back(Format("translation residual %.2f mm RMS > %.2f mm", 10 * res.translation_cm, 10 * settings.max_translation_residual_cm));
+    result.problems.push_back(Format("translation residual %.2f mm RMS > %.2f mm",
+                                     10 * res.translation_cm,
+                                     10 * settings.max_translation_residual_cm));
   }
   if (fit.rms_px > settings.max_joint_rms_px) {
     residual_poor = true;
-    result.problems.push_back(Format("reprojection error of the joint fit %.2f px RMS > %.2f px", fit.rms_px, settings.max_joint_rms_px));
+    result.problems.push_back(Format("reprojection error of the joint fit %.2f px RMS > %.2f px",
+                                     fit.rms_px, settings.max_joint_rms_px));
   }
   if (residual_poor) {
-    result.advice.push_back("the views disagree with the arm's motions: check that the board and base did not move and the arm "
-                            "settled; the view that fits worst is '" + worst_name + Format("' (%.1f mm off)", 10 * worst_t));
+    result.advice.push_back(
+        "the views disagree with the arm's motions: check that the board and base did not move and "
+        "the arm "
+        "settled; the view that fits worst is '" +
+        worst_name + Format("' (%.1f mm off)", 10 * worst_t));
   }
-  if (result.rotation_std_rad > settings.max_rotation_std_rad || result.translation_std_cm > settings.max_translation_std_cm) {
-    result.problems.push_back(Format("uncertain: leaving one view out moves ee_T_cam by %.3f deg and %.2f mm (limits %.3f deg, %.2f mm)",
-                                     Deg(result.rotation_std_rad), 10 * result.translation_std_cm,
-                                     Deg(settings.max_rotation_std_rad), 10 * settings.max_translation_std_cm));
-    const int add = BestModule(ModuleAxesInEe(views[reference].joints), diagnosis.weak_direction_ee, false);
-    result.advice.push_back("add more views, with larger movements of " + std::string(kModuleNames[add]));
+  if (result.rotation_std_rad > settings.max_rotation_std_rad ||
+      result.translation_std_cm > settings.max_translation_std_cm) {
+    result.problems.push_back(
+        Format("uncertain: leaving one view out moves ee_T_cam by %.3f deg and %.2f mm (limits "
+               "%.3f deg, %.2f mm)",
+               Deg(result.rotation_std_rad), 10 * result.translation_std_cm,
+               Deg(settings.max_rotation_std_rad), 10 * settings.max_translation_std_cm));
+    const int add =
+        BestModule(ModuleAxesInEe(views[reference].joints), diagnosis.weak_direction_ee, false);
+    result.advice.push_back("add more views, with larger movements of " +
+                            std::string(kModuleNames[add]));
   }
   result.accepted = result.problems.empty();
   return result;
@@ -603,7 +646,8 @@ nlohmann::json HandEyeFileJson(const Result& result) {
   nlohmann::json methods = nlohmann::json::object();
   for (const HandEyeSolution& s : result.handeye.solutions) {
     methods[HandEyeMethodName(s.method)] =
-        s.ok ? nlohmann::json{{"ee_T_cam", cli::TransformToJson(s.ee_T_cam)}, {"residual", residual(s.residual)}}
+        s.ok ? nlohmann::json{{"ee_T_cam", cli::TransformToJson(s.ee_T_cam)},
+                              {"residual", residual(s.residual)}}
              : nlohmann::json{{"error", s.error}};
   }
   nlohmann::json views = nlohmann::json::array();
@@ -612,14 +656,17 @@ nlohmann::json HandEyeFileJson(const Result& result) {
     if (!v.used) j["reject_reason"] = v.reject_reason;
     views.push_back(j);
   }
-  methods["joint"] = {{"ee_T_cam", cli::TransformToJson(result.ee_T_cam)}, {"residual", residual(result.residual)}};
+  methods["joint"] = {{"ee_T_cam", cli::TransformToJson(result.ee_T_cam)},
+                      {"residual", residual(result.residual)}};
   return {{"ee_T_cam", cli::TransformToJson(result.ee_T_cam)},
           {"method", "joint"},
           {"residual", residual(result.residual)},
           {"reprojection_rms_px", result.joint_rms_px},
           {"base_T_target", cli::TransformToJson(result.base_T_target)},
           {"methods", methods},
-          {"uncertainty", {{"rotation_std_deg", Deg(result.rotation_std_rad)}, {"translation_std_mm", 10 * result.translation_std_cm}}},
+          {"uncertainty",
+           {{"rotation_std_deg", Deg(result.rotation_std_rad)},
+            {"translation_std_mm", 10 * result.translation_std_cm}}},
           {"translation_observability", result.translation_observability},
           {"intrinsics_rms_px", result.intrinsics.rms_px},
           {"accepted", result.accepted},

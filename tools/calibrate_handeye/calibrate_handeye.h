@@ -11,11 +11,10 @@
 // over LCM and hands the views here; tests call it on rendered views.
 
 #include <array>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <string>
+#include <vector>
 
 #include "common/handeye_opencv/handeye_opencv.h"
 #include "common/math/rotation.h"
@@ -92,7 +91,7 @@ struct ViewReport {
   std::string name;
   bool used = false;
   std::string reject_reason;
-  double rms_px = 0;                     // reprojection RMS (Zhang), when found
+  double rms_px = 0;                               // reprojection RMS (Zhang), when found
   Transform cam_T_target = Transform::Identity();  // cm, when used
   Transform base_T_ee = Transform::Identity();
 };
@@ -101,7 +100,7 @@ struct Result {
   bool accepted = false;
   std::vector<std::string> problems;  // why not accepted (empty when accepted)
   std::vector<std::string> advice;    // what to add or change
-  CalibrationResult intrinsics;  // Zhang alone: the starting point
+  CalibrationResult intrinsics;       // Zhang alone: the starting point
   bool handeye_solved = false;
   /// The answer: intrinsics, ee_T_cam and the board's pose fitted together to
   /// every corner of every view (maximum likelihood; see RefineJointly in the .cc).

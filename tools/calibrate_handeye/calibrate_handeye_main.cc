@@ -29,21 +29,20 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include "lcmtypes/channels.h"
+#include "common/io/camera_file.h"
+#include "common/io/cli.h"
+#include "common/io/image_message.h"
 #include "common/runtime/pose.h"
 #include "common/runtime/runtime.h"
+#include "lcmtypes/channels.h"
 #include "tools/calibrate_handeye/calibrate_handeye.h"
-#include "common/io/camera_file.h"
-#include "common/io/image_message.h"
-#include "common/io/cli.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
 #include "vsgrasp_lcm/arm_status_t.hpp"
 #include "vsgrasp_lcm/ground_truth_t.hpp"
@@ -93,7 +92,8 @@ struct Options {
   std::string save_images, from_views;
   std::string sync_name = "CALIBRATE";
   Settings settings;
-  double speed = 1.0, accel = 2.0, settle_s = 0.2, move_timeout_s = 20, lost_timeout_s = 2, startup_timeout_s = 30;
+  double speed = 1.0, accel = 2.0, settle_s = 0.2, move_timeout_s = 20, lost_timeout_s = 2,
+         startup_timeout_s = 30;
   bool sim_clock = false, ground_truth = false;
 };
 
@@ -126,9 +126,10 @@ Options ParseOptions(int argc, char** argv) {
       const std::string v = args.Value();
       int cols = 0, rows = 0;
       char x = 0, extra = 0;
-      if (std::sscanf(v.c_str(), "%d%c%d%c", &cols, &x, &rows, &extra) != 3 || x != 'x' || cols < 2 || rows < 2 ||
-          cols > 50 || rows > 50) {
-        throw CliError("--board: expected COLSxROWS inner corners, e.g. 3x3 (2..50 each), got '" + v + "'");
+      if (std::sscanf(v.c_str(), "%d%c%d%c", &cols, &x, &rows, &extra) != 3 || x != 'x' ||
+          cols < 2 || rows < 2 || cols > 50 || rows > 50) {
+        throw CliError("--board: expected COLSxROWS inner corners, e.g. 3x3 (2..50 each), got '" +
+                       v + "'");
       }
       o.settings.board.cols = cols;
       o.settings.board.rows = rows;
@@ -136,11 +137,19 @@ Options ParseOptions(int argc, char** argv) {
       o.settings.board.square_mm = Positive(args.Value(), a);
     } else if (a == "--distortion") {
       const std::string v = args.Value();
-      if (v == "none") o.settings.intrinsics.distortion = DistortionModel::kNone;
-      else if (v == "radial2") o.settings.intrinsics.distortion = DistortionModel::kRadial2;
-      else if (v == "radial2-tangential") o.settings.intrinsics.distortion = DistortionModel::kRadial2Tangential;
-      else if (v == "radial3-tangential") o.settings.intrinsics.distortion = DistortionModel::kRadial3Tangential;
-      else throw CliError("--distortion: expected none, radial2, radial2-tangential or radial3-tangential, got '" + v + "'");
+      if (v == "none")
+        o.settings.intrinsics.distortion = DistortionModel::kNone;
+      else if (v == "radial2")
+        o.settings.intrinsics.distortion = DistortionModel::kRadial2;
+      else if (v == "radial2-tangential")
+        o.settings.intrinsics.distortion = DistortionModel::kRadial2Tangential;
+      else if (v == "radial3-tangential")
+        o.settings.intrinsics.distortion = DistortionModel::kRadial3Tangential;
+      else
+        throw CliError(
+            "--distortion: expected none, radial2, radial2-tangential or radial3-tangential, got "
+            "'" +
+            v + "'");
     } else if (a == "--speed") {
       o.speed = Positive(args.Value(), a);
     } else if (a == "--accel") {
@@ -193,7 +202,8 @@ class RobotError : public std::runtime_error {
 // The LCM side: latest arm status, images on request, ground truth.
 class Session {
  public:
-  Session(lcm::LCM* lcm, const Options& o) : lcm_(lcm), o_(o), clock_(lcm, o.sim_clock, o.sync_name) {
+  Session(lcm::LCM* lcm, const Options& o)
+      : lcm_(lcm), o_(o), clock_(lcm, o.sim_clock, o.sync_name) {
     lcm_->subscribe(channels::kArmStatus, &Session::OnStatus, this);
     lcm_->subscribe(channels::kCameraImage, &Session::OnImage, this);
     if (o.ground_truth) lcm_->subscribe(channels::kSimGroundTruth, &Session::OnTruth, this);
@@ -218,9 +228,10 @@ class Session {
       const bool running = o_.sim_clock ? clock_.tick() >= 1 : have_status_;
       const double limit_s = running ? o_.lost_timeout_s : o_.startup_timeout_s;
       if ((now_wall - last_alive_wall_) * 1e-6 > limit_s) {
-        throw RobotError(std::string("lost the ") +
-                         (o_.sim_clock ? "simulator: no SIM_CLOCK tick" : "arm driver: no ARM_STATUS") + " for " +
-                         Format(limit_s) + " s");
+        throw RobotError(
+            std::string("lost the ") +
+            (o_.sim_clock ? "simulator: no SIM_CLOCK tick" : "arm driver: no ARM_STATUS") +
+            " for " + Format(limit_s) + " s");
       }
       if (!o_.sim_clock && (n == 0 || now_wall - start > 10000)) return;
     }
@@ -239,7 +250,9 @@ class Session {
   int64_t image_utime() const { return image_utime_; }
   const std::optional<Transform>& truth_ee_T_cam() const { return truth_; }
 
-  void Publish(const vsgrasp_lcm::arm_command_t& msg) { lcm_->publish(channels::kArmCommand, &msg); }
+  void Publish(const vsgrasp_lcm::arm_command_t& msg) {
+    lcm_->publish(channels::kArmCommand, &msg);
+  }
   void Acknowledge() { clock_.Acknowledge(); }
 
   static std::string Format(double v) {
@@ -249,7 +262,8 @@ class Session {
   }
 
  private:
-  void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_status_t* msg) {
+  void OnStatus(const lcm::ReceiveBuffer*, const std::string&,
+                const vsgrasp_lcm::arm_status_t* msg) {
     status_ = *msg;
     have_status_ = true;
     last_status_wall_ = runtime::WallUtime();
@@ -267,8 +281,10 @@ class Session {
     image_utime_ = msg->utime;
     image_ready_ = true;
   }
-  void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* msg) {
-    truth_ = runtime::TransformFromPose(msg->world_T_ee, 100.0).inverse() * runtime::TransformFromPose(msg->world_T_camera, 100.0);
+  void OnTruth(const lcm::ReceiveBuffer*, const std::string&,
+               const vsgrasp_lcm::ground_truth_t* msg) {
+    truth_ = runtime::TransformFromPose(msg->world_T_ee, 100.0).inverse() *
+             runtime::TransformFromPose(msg->world_T_camera, 100.0);
     const Transform base = runtime::TransformFromPose(msg->world_T_base, 100.0);
     if (!base0_) base0_ = base;
     base_drift_cm_ = std::max(base_drift_cm_, (base.translation() - base0_->translation()).norm());
@@ -307,7 +323,8 @@ ArmState ReadArm(const vsgrasp_lcm::arm_status_t& s) {
     const int k = ms.module_id - 1;
     if (k < 0 || k > 3) continue;
     if (!std::isfinite(ms.position_rad) || !std::isfinite(ms.velocity_rad_s)) {
-      throw RobotError("ARM_STATUS: module " + std::to_string(ms.module_id) + " reports a non-finite position");
+      throw RobotError("ARM_STATUS: module " + std::to_string(ms.module_id) +
+                       " reports a non-finite position");
     }
     seen[k] = true;
     a.position[k] = ms.position_rad;
@@ -315,19 +332,24 @@ ArmState ReadArm(const vsgrasp_lcm::arm_status_t& s) {
     a.state[k] = ms.state;
     if (ms.state & arm_module_status_t::STATE_ERROR) {
       throw RobotError("module " + std::to_string(ms.module_id) + " is in error (error code " +
-                       std::to_string(ms.error_code) + "): reset it (MODE_RESET) and check its limits");
+                       std::to_string(ms.error_code) +
+                       "): reset it (MODE_RESET) and check its limits");
     }
     if (!(ms.state & arm_module_status_t::STATE_HOME)) {
-      throw RobotError("module " + std::to_string(ms.module_id) + " is not homed: home the arm first");
+      throw RobotError("module " + std::to_string(ms.module_id) +
+                       " is not homed: home the arm first");
     }
   }
   for (int k = 0; k < 4; ++k) {
-    if (!seen[k]) throw RobotError("ARM_STATUS has no module " + std::to_string(k + 1) + " (the arm has modules 1..4)");
+    if (!seen[k])
+      throw RobotError("ARM_STATUS has no module " + std::to_string(k + 1) +
+                       " (the arm has modules 1..4)");
   }
   return a;
 }
 
-vsgrasp_lcm::arm_command_t Command(int8_t mode, const ArmJoints& target, const Options& o, int64_t utime, int64_t seq) {
+vsgrasp_lcm::arm_command_t Command(int8_t mode, const ArmJoints& target, const Options& o,
+                                   int64_t utime, int64_t seq) {
   vsgrasp_lcm::arm_command_t msg{};
   msg.utime = utime;
   msg.seq = seq;
@@ -361,7 +383,8 @@ void MoveAndSettle(Session& s, const ArmJoints& target, const Options& o, int64_
     const ArmState a = ReadArm(s.status());
     bool still = true, near = true;
     for (int k = 0; k < 4; ++k) {
-      if (std::abs(a.velocity[k]) > 0.002 || (a.state[k] & arm_module_status_t::STATE_MOTION)) still = false;
+      if (std::abs(a.velocity[k]) > 0.002 || (a.state[k] & arm_module_status_t::STATE_MOTION))
+        still = false;
       if (std::abs(a.position[k] - target[k]) > 0.02) near = false;
     }
     if (still && near) {
@@ -376,8 +399,8 @@ void MoveAndSettle(Session& s, const ArmJoints& target, const Options& o, int64_
     }
     if ((now - t0) * 1e-6 > o.move_timeout_s) {
       char b[200];
-      std::snprintf(b, sizeof(b), "the move to [%.3f %.3f %.3f %.3f] did not settle within %.1f s", target[0], target[1],
-                    target[2], target[3], o.move_timeout_s);
+      std::snprintf(b, sizeof(b), "the move to [%.3f %.3f %.3f %.3f] did not settle within %.1f s",
+                    target[0], target[1], target[2], target[3], o.move_timeout_s);
       throw RobotError(b);
     }
   }
@@ -390,8 +413,11 @@ void SaveViews(const std::string& dir, const std::vector<BoardView>& views) {
   nlohmann::json list = nlohmann::json::array();
   for (const BoardView& v : views) {
     const std::string file = v.name + ".png";
-    if (!cv::imwrite(dir + "/" + file, v.image)) throw std::runtime_error("cannot write " + dir + "/" + file);
-    list.push_back({{"name", v.name}, {"joints", {v.joints[0], v.joints[1], v.joints[2], v.joints[3]}}, {"image", file}});
+    if (!cv::imwrite(dir + "/" + file, v.image))
+      throw std::runtime_error("cannot write " + dir + "/" + file);
+    list.push_back({{"name", v.name},
+                    {"joints", {v.joints[0], v.joints[1], v.joints[2], v.joints[3]}},
+                    {"image", file}});
   }
   std::ofstream f(dir + "/views.json");
   f << nlohmann::json{{"views", list}}.dump(1) << "\n";
@@ -414,14 +440,17 @@ std::vector<BoardView> LoadViews(const std::string& dir) {
   for (size_t i = 0; i < j["views"].size(); ++i) {
     const nlohmann::json& e = j["views"][i];
     const std::string what = "views[" + std::to_string(i) + "]";
-    if (!e.is_object() || !e.contains("joints") || !e["joints"].is_array() || e["joints"].size() != 4 ||
-        !e.contains("image") || !e["image"].is_string()) {
-      throw CliError("--from-views: " + what + ": expected {\"name\", \"joints\": [4 numbers], \"image\": FILE}");
+    if (!e.is_object() || !e.contains("joints") || !e["joints"].is_array() ||
+        e["joints"].size() != 4 || !e.contains("image") || !e["image"].is_string()) {
+      throw CliError("--from-views: " + what +
+                     ": expected {\"name\", \"joints\": [4 numbers], \"image\": FILE}");
     }
     BoardView v;
     v.name = e.value("name", what);
-    for (int k = 0; k < 4; ++k) v.joints[k] = cli::FiniteNumberFromJson(e["joints"][k], what + ".joints");
-    v.image = cv::imread(dir + "/" + e["image"].get<std::string>(), cv::IMREAD_COLOR);  // empty: rejected later
+    for (int k = 0; k < 4; ++k)
+      v.joints[k] = cli::FiniteNumberFromJson(e["joints"][k], what + ".joints");
+    v.image = cv::imread(dir + "/" + e["image"].get<std::string>(),
+                         cv::IMREAD_COLOR);  // empty: rejected later
     views.push_back(std::move(v));
   }
   return views;
@@ -432,14 +461,16 @@ int Finish(const Options& o, const std::vector<BoardView>& views, const nlohmann
 
 int Run(int argc, char** argv) {
   const Options o = ParseOptions(argc, argv);
-  const MovementSet movements = o.movements_file.empty() ? DefaultMovements() : ReadMovements(o.movements_file);
+  const MovementSet movements =
+      o.movements_file.empty() ? DefaultMovements() : ReadMovements(o.movements_file);
   if (!o.save_images.empty()) {
     struct stat st {};
     if (stat(o.save_images.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
       throw CliError("--save-images: '" + o.save_images + "' is not a directory");
     }
   }
-  if (!o.from_views.empty()) return Finish(o, LoadViews(o.from_views), nlohmann::json::object(), std::nullopt);
+  if (!o.from_views.empty())
+    return Finish(o, LoadViews(o.from_views), nlohmann::json::object(), std::nullopt);
   runtime::InstallStopHandlers();
   std::unique_ptr<lcm::LCM> lcm = runtime::OpenLcm();
   Session s(lcm.get(), o);
@@ -450,7 +481,8 @@ int Run(int argc, char** argv) {
   int64_t protocol0 = 0;
   const int64_t wall0 = runtime::WallUtime();
   try {
-    std::fprintf(stderr, "%s: waiting for ARM_STATUS%s\n", kTool, o.sim_clock ? " (on SIM_CLOCK)" : "");
+    std::fprintf(stderr, "%s: waiting for ARM_STATUS%s\n", kTool,
+                 o.sim_clock ? " (on SIM_CLOCK)" : "");
     while (!s.have_status() || s.Now() < 0) s.Spin();
     start = ReadArm(s.status()).position;
     started = true;
@@ -481,7 +513,8 @@ int Run(int argc, char** argv) {
       while (!s.image_ready()) {
         s.Spin();
         ReadArm(s.status());  // a module error while waiting is still an error
-        if ((s.Now() - asked) * 1e-6 > 3.0) throw RobotError("no CAMERA_IMAGE within 3 s of the arm settling");
+        if ((s.Now() - asked) * 1e-6 > 3.0)
+          throw RobotError("no CAMERA_IMAGE within 3 s of the arm settling");
       }
       BoardView v;
       char name[32];
@@ -489,15 +522,16 @@ int Run(int argc, char** argv) {
       v.name = name;
       v.joints = ReadArm(s.status()).position;  // measured, while still
       v.image = s.image();
-      std::fprintf(stderr, "%s: %s at [%.3f %.3f %.3f %.3f] rad\n", kTool, name, v.joints[0], v.joints[1], v.joints[2],
-                   v.joints[3]);
+      std::fprintf(stderr, "%s: %s at [%.3f %.3f %.3f %.3f] rad\n", kTool, name, v.joints[0],
+                   v.joints[1], v.joints[2], v.joints[3]);
       views.push_back(std::move(v));
     }
     MoveAndSettle(s, start, o, &seq);  // back where it started
   } catch (const RobotError& e) {
     // Halt every module (harmless if the driver is gone), then report.
     const int64_t now = s.Now() < 0 ? 0 : s.Now();
-    s.Publish(Command(arm_module_command_t::MODE_HALT, started ? start : ArmJoints{}, o, now, seq++));
+    s.Publish(
+        Command(arm_module_command_t::MODE_HALT, started ? start : ArmJoints{}, o, now, seq++));
     s.Acknowledge();
     std::fprintf(stderr, "%s: error: %s; arm halted\n", kTool, e.what());
     return 3;
@@ -505,8 +539,8 @@ int Run(int argc, char** argv) {
   s.Acknowledge();
   const double wall_s = (runtime::WallUtime() - wall0) * 1e-6;
   const double protocol_s = (s.Now() - protocol0) * 1e-6;
-  std::fprintf(stderr, "%s: %zu views in %.1f s (%.1f s of %s time)\n", kTool, views.size(), wall_s, protocol_s,
-               o.sim_clock ? "simulated" : "wall");
+  std::fprintf(stderr, "%s: %zu views in %.1f s (%.1f s of %s time)\n", kTool, views.size(), wall_s,
+               protocol_s, o.sim_clock ? "simulated" : "wall");
   if (!o.save_images.empty()) SaveViews(o.save_images, views);
   nlohmann::json extra = {{"wall_s", wall_s}, {"protocol_s", protocol_s}};
   if (o.ground_truth) extra["ground_truth_base_drift_mm"] = 10 * s.base_drift_cm();
@@ -520,12 +554,17 @@ int Finish(const Options& o, const std::vector<BoardView>& views, const nlohmann
   for (const auto& item : extra.items()) out[item.key()] = item.value();
   auto intrinsics_json = [](const CameraModel& c) {
     std::vector<double> d(c.distortion.begin<double>(), c.distortion.end<double>());
-    return nlohmann::json{{"fx", c.K(0, 0)}, {"fy", c.K(1, 1)}, {"cx", c.K(0, 2)}, {"cy", c.K(1, 2)}, {"distortion", d}};
+    return nlohmann::json{{"fx", c.K(0, 0)},
+                          {"fy", c.K(1, 1)},
+                          {"cx", c.K(0, 2)},
+                          {"cy", c.K(1, 2)},
+                          {"distortion", d}};
   };
   if (result.intrinsics.status != CalibrationStatus::kTooFewImages) {
     out["intrinsics_zhang"] = intrinsics_json(result.intrinsics.camera);
-    out["intrinsics_zhang"]["std_px"] = {result.intrinsics.intrinsics_std_px[0], result.intrinsics.intrinsics_std_px[1],
-                                         result.intrinsics.intrinsics_std_px[2], result.intrinsics.intrinsics_std_px[3]};
+    out["intrinsics_zhang"]["std_px"] = {
+        result.intrinsics.intrinsics_std_px[0], result.intrinsics.intrinsics_std_px[1],
+        result.intrinsics.intrinsics_std_px[2], result.intrinsics.intrinsics_std_px[3]};
   }
   if (result.handeye_solved) out["intrinsics"] = intrinsics_json(result.camera);
   if (truth_opt && result.handeye_solved) {
@@ -536,17 +575,21 @@ int Finish(const Options& o, const std::vector<BoardView>& views, const nlohmann
       if (!sol.ok) continue;
       gt[HandEyeMethodName(sol.method)] = {
           {"translation_mm", 10 * (sol.ee_T_cam.translation() - truth.translation()).norm()},
-          {"rotation_deg", Deg(Eigen::AngleAxisd(sol.ee_T_cam.linear() * truth.linear().transpose()).angle())}};
+          {"rotation_deg",
+           Deg(Eigen::AngleAxisd(sol.ee_T_cam.linear() * truth.linear().transpose()).angle())}};
     }
-    gt["joint"] = {{"translation_mm", 10 * (X.translation() - truth.translation()).norm()},
-                   {"rotation_deg", Deg(Eigen::AngleAxisd(X.linear() * truth.linear().transpose()).angle())}};
+    gt["joint"] = {
+        {"translation_mm", 10 * (X.translation() - truth.translation()).norm()},
+        {"rotation_deg", Deg(Eigen::AngleAxisd(X.linear() * truth.linear().transpose()).angle())}};
     out["ground_truth_error"] = {
         {"translation_mm", 10 * (X.translation() - truth.translation()).norm()},
         {"rotation_deg", Deg(Eigen::AngleAxisd(X.linear() * truth.linear().transpose()).angle())},
         {"methods", gt}};
   }
-  for (const std::string& p : result.problems) std::fprintf(stderr, "%s: problem: %s\n", kTool, p.c_str());
-  for (const std::string& a : result.advice) std::fprintf(stderr, "%s: advice: %s\n", kTool, a.c_str());
+  for (const std::string& p : result.problems)
+    std::fprintf(stderr, "%s: problem: %s\n", kTool, p.c_str());
+  for (const std::string& a : result.advice)
+    std::fprintf(stderr, "%s: advice: %s\n", kTool, a.c_str());
   if (!result.accepted) {
     out["written"] = false;
     std::printf("%s\n", out.dump().c_str());
@@ -570,4 +613,6 @@ int Finish(const Options& o, const std::vector<BoardView>& views, const nlohmann
 }  // namespace
 }  // namespace vsgrasp::handeye_cal
 
-int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-calibrate-handeye", vsgrasp::handeye_cal::Run, argc, argv); }
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-calibrate-handeye", vsgrasp::handeye_cal::Run, argc, argv);
+}

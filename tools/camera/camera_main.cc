@@ -17,13 +17,13 @@
 #include <cstdio>
 #include <string>
 
-#include "lcmtypes/channels.h"
+#include "common/io/camera_file.h"
+#include "common/io/cli.h"
+#include "common/io/image_message.h"
 #include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
-#include "common/io/camera_file.h"
+#include "lcmtypes/channels.h"
 #include "tools/camera/frame_source.h"
-#include "common/io/image_message.h"
-#include "common/io/cli.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 
 namespace {
@@ -120,7 +120,8 @@ int Run(int argc, char** argv) {
 
   std::unique_ptr<vsgrasp::FrameSource> source;
   try {
-    if (!device.empty()) source = vsgrasp::OpenDeviceSource(device, width, height, rate_hz > 0 ? rate_hz : 30);
+    if (!device.empty())
+      source = vsgrasp::OpenDeviceSource(device, width, height, rate_hz > 0 ? rate_hz : 30);
     if (!video.empty()) source = vsgrasp::OpenVideoFileSource(video, loop);
     if (!folder.empty()) source = vsgrasp::OpenFolderSource(folder, loop);
   } catch (const std::runtime_error& e) {
@@ -128,7 +129,8 @@ int Run(int argc, char** argv) {
   }
   if (rate_hz <= 0) rate_hz = source->SuggestedRateHz() > 0 ? source->SuggestedRateHz() : 30.0;
   if (!have_camera) {
-    std::fprintf(stderr, "vsgrasp-camera: warning: no --camera file; CAMERA_INFO is not published\n");
+    std::fprintf(stderr,
+                 "vsgrasp-camera: warning: no --camera file; CAMERA_INFO is not published\n");
   }
 
   vsgrasp::runtime::InstallStopHandlers();

@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <stdexcept>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace vsgrasp {
 
@@ -93,7 +92,8 @@ std::unique_ptr<FrameSource> OpenFolderSource(const std::string& folder, bool lo
   std::error_code ec;
   std::vector<std::string> files;
   for (const auto& entry : std::filesystem::directory_iterator(folder, ec)) {
-    if (entry.is_regular_file() && IsImageFile(entry.path())) files.push_back(entry.path().string());
+    if (entry.is_regular_file() && IsImageFile(entry.path()))
+      files.push_back(entry.path().string());
   }
   if (ec) throw std::runtime_error("cannot read folder " + folder + ": " + ec.message());
   if (files.empty()) throw std::runtime_error("folder " + folder + " holds no image file");

@@ -7,11 +7,10 @@
 // Ownership: a FrameSource owns its capture handle and closes it when destroyed.
 
 #include <memory>
-#include <string>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
+#include <string>
+#include <vector>
 
 namespace vsgrasp {
 

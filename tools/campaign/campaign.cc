@@ -55,14 +55,10 @@ std::string Excerpt(const std::string& text, size_t max_chars = 120) {
 }
 
 json FailedEpisode(const std::string& reason) {
-  return {{"success", false},
-          {"phase_reached", "UNKNOWN"},
-          {"time_s", 0.0},
-          {"grasped", false},
-          {"delivered", false},
-          {"final_cam_error", {{"cm", nullptr}, {"deg", nullptr}}},
-          {"reason", reason},
-          {"time_to_grasp_s", nullptr}};
+  return {{"success", false},   {"phase_reached", "UNKNOWN"},
+          {"time_s", 0.0},      {"grasped", false},
+          {"delivered", false}, {"final_cam_error", {{"cm", nullptr}, {"deg", nullptr}}},
+          {"reason", reason},   {"time_to_grasp_s", nullptr}};
 }
 
 std::string Fixed(std::optional<double> v, int decimals) {
@@ -108,19 +104,22 @@ TrialDraw DrawTrial(uint64_t campaign_seed, int trial_index, const DrawSpec& spe
   const size_t n = spec.objects.size();
   const size_t k = std::min(n - 1, static_cast<size_t>(Uniform01(rng()) * n));
   d.object = spec.objects[k];
-  d.depth_guess_scale = spec.depth_guess_scale_min +
-                        Uniform01(rng()) * (spec.depth_guess_scale_max - spec.depth_guess_scale_min);
+  d.depth_guess_scale =
+      spec.depth_guess_scale_min +
+      Uniform01(rng()) * (spec.depth_guess_scale_max - spec.depth_guess_scale_min);
   return d;
 }
 
 std::vector<SceneObject> ObjectsOfScenario(const json& base) {
   if (!base.is_object()) throw std::invalid_argument("the scenario is not a JSON object");
   if (base.contains("robot_start")) {
-    throw std::invalid_argument("the scenario fixes robot_start; a campaign randomizes the start (remove it)");
+    throw std::invalid_argument(
+        "the scenario fixes robot_start; a campaign randomizes the start (remove it)");
   }
   std::vector<SceneObject> objects;
   const json* target = nullptr;
-  if (base.contains("randomize") && base["randomize"].is_object() && base["randomize"].contains("target")) {
+  if (base.contains("randomize") && base["randomize"].is_object() &&
+      base["randomize"].contains("target")) {
     target = &base["randomize"]["target"];
   }
   if (target == nullptr) {
@@ -138,11 +137,14 @@ std::vector<SceneObject> ObjectsOfScenario(const json& base) {
       bodies.push_back(b.get<std::string>());
     }
   } else {
-    throw std::invalid_argument("randomize.target must be an object name or a non-empty list of them");
+    throw std::invalid_argument(
+        "randomize.target must be an object name or a non-empty list of them");
   }
   for (const std::string& b : bodies) {
     const auto o = ObjectOfBody(b);
-    if (!o) throw std::invalid_argument("randomize.target: '" + b + "' is not a marked object of the home scene");
+    if (!o)
+      throw std::invalid_argument("randomize.target: '" + b +
+                                  "' is not a marked object of the home scene");
     objects.push_back(*o);
   }
   return objects;
@@ -163,9 +165,11 @@ std::optional<std::string> CheckEpisodeJson(const json& j) {
   for (const char* key : {"success", "grasped", "delivered"}) {
     if (!has(key) || !j[key].is_boolean()) return std::string("\"") + key + "\" is not a boolean";
   }
-  if (!has("phase_reached") || !j["phase_reached"].is_string()) return "\"phase_reached\" is not text";
+  if (!has("phase_reached") || !j["phase_reached"].is_string())
+    return "\"phase_reached\" is not text";
   if (!NumberAt(j, "time_s")) return "\"time_s\" is not a finite number";
-  if (!has("final_cam_error") || !j["final_cam_error"].is_object()) return "\"final_cam_error\" is not an object";
+  if (!has("final_cam_error") || !j["final_cam_error"].is_object())
+    return "\"final_cam_error\" is not an object";
   for (const char* key : {"cm", "deg"}) {
     const json& e = j["final_cam_error"];
     if (!e.contains(key)) return std::string("\"final_cam_error\" has no \"") + key + "\"";
@@ -176,7 +180,8 @@ std::optional<std::string> CheckEpisodeJson(const json& j) {
   if (!has("reason") || !(j["reason"].is_null() || j["reason"].is_string())) {
     return "\"reason\" is neither text nor null";
   }
-  if (j["success"].get<bool>() != j["reason"].is_null()) return "\"success\" and \"reason\" disagree";
+  if (j["success"].get<bool>() != j["reason"].is_null())
+    return "\"success\" and \"reason\" disagree";
   return std::nullopt;
 }
 
@@ -191,7 +196,8 @@ EpisodeVerdict ReadEpisodeOutput(const ProcessOutcome& o) {
   const std::string line = LastNonEmptyLine(o.stdout_text);
   if (o.wall_timeout) {
     char buf[96];
-    std::snprintf(buf, sizeof buf, "wall-clock timeout: the episode was stopped after %.0f s", o.wall_timeout_s);
+    std::snprintf(buf, sizeof buf, "wall-clock timeout: the episode was stopped after %.0f s",
+                  o.wall_timeout_s);
     return fail(buf);
   }
   if (o.term_signal != 0) {
@@ -199,12 +205,13 @@ EpisodeVerdict ReadEpisodeOutput(const ProcessOutcome& o) {
                 (line.empty() ? "" : "; last output: " + Excerpt(line)));
   }
   if (line.empty()) {
-    return fail("the episode exited with code " + std::to_string(o.exit_code) + " and printed nothing");
+    return fail("the episode exited with code " + std::to_string(o.exit_code) +
+                " and printed nothing");
   }
   const json j = json::parse(line, nullptr, false);
   if (j.is_discarded() || !j.is_object()) {
-    return fail("the episode (exit code " + std::to_string(o.exit_code) + ") printed no JSON verdict: " +
-                Excerpt(line));
+    return fail("the episode (exit code " + std::to_string(o.exit_code) +
+                ") printed no JSON verdict: " + Excerpt(line));
   }
   if (const auto problem = CheckEpisodeJson(j)) {
     return fail("the episode's verdict is malformed (" + *problem + "): " + Excerpt(line));
@@ -212,8 +219,8 @@ EpisodeVerdict ReadEpisodeOutput(const ProcessOutcome& o) {
   const bool success = j["success"].get<bool>();
   const bool code_agrees = success ? o.exit_code == 0 : (o.exit_code == 1 || o.exit_code == 3);
   if (!code_agrees) {
-    return fail("the episode exited with code " + std::to_string(o.exit_code) + " but printed success=" +
-                (success ? "true" : "false"));
+    return fail("the episode exited with code " + std::to_string(o.exit_code) +
+                " but printed success=" + (success ? "true" : "false"));
   }
   v.episode = j;
   return v;
@@ -227,7 +234,8 @@ bool TrialRecord::Success() const {
 }
 
 std::string TrialRecord::PhaseReached() const {
-  if (episode.is_object() && episode.contains("phase_reached") && episode["phase_reached"].is_string()) {
+  if (episode.is_object() && episode.contains("phase_reached") &&
+      episode["phase_reached"].is_string()) {
     return episode["phase_reached"].get<std::string>();
   }
   return "UNKNOWN";
@@ -242,16 +250,20 @@ std::optional<std::string> TrialRecord::Reason() const {
 }
 
 std::optional<double> TrialRecord::CamErrorCm() const {
-  return episode.is_object() && episode.contains("final_cam_error") ? NumberAt(episode["final_cam_error"], "cm")
-                                                                     : std::nullopt;
+  return episode.is_object() && episode.contains("final_cam_error")
+             ? NumberAt(episode["final_cam_error"], "cm")
+             : std::nullopt;
 }
 
 std::optional<double> TrialRecord::CamErrorDeg() const {
-  return episode.is_object() && episode.contains("final_cam_error") ? NumberAt(episode["final_cam_error"], "deg")
-                                                                     : std::nullopt;
+  return episode.is_object() && episode.contains("final_cam_error")
+             ? NumberAt(episode["final_cam_error"], "deg")
+             : std::nullopt;
 }
 
-std::optional<double> TrialRecord::TimeToGraspS() const { return NumberAt(episode, "time_to_grasp_s"); }
+std::optional<double> TrialRecord::TimeToGraspS() const {
+  return NumberAt(episode, "time_to_grasp_s");
+}
 
 std::optional<double> TrialRecord::TimeS() const { return NumberAt(episode, "time_s"); }
 
@@ -259,7 +271,6 @@ std::optional<double> TrialRecord::Drawn(const std::string& key) const {
   if (!episode.is_object() || !episode.contains("randomized")) return std::nullopt;
   return NumberAt(episode["randomized"], key);
 }
-
 
 std::set<int> PortsOfProcNetUdp(const std::string& text) {
   std::set<int> ports;
@@ -364,10 +375,11 @@ Spread SpreadOf(const std::vector<double>& values) {
 std::string ReasonKind(const std::string& reason) {
   std::string out;
   for (size_t i = 0; i < reason.size();) {
-    const bool starts_number = std::isdigit(static_cast<unsigned char>(reason[i])) ||
-                               ((reason[i] == '-' || reason[i] == '.') && i + 1 < reason.size() &&
-                                std::isdigit(static_cast<unsigned char>(reason[i + 1])) &&
-                                (i == 0 || !std::isalnum(static_cast<unsigned char>(reason[i - 1]))));
+    const bool starts_number =
+        std::isdigit(static_cast<unsigned char>(reason[i])) ||
+        ((reason[i] == '-' || reason[i] == '.') && i + 1 < reason.size() &&
+         std::isdigit(static_cast<unsigned char>(reason[i + 1])) &&
+         (i == 0 || !std::isalnum(static_cast<unsigned char>(reason[i - 1]))));
     if (!starts_number) {
       out += reason[i++];
       continue;
@@ -412,7 +424,8 @@ ConfigSummary Summarize(const std::vector<TrialRecord>& records, const std::stri
   return s;
 }
 
-PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a, const std::string& b) {
+PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a,
+                   const std::string& b) {
   PairedSummary p;
   p.a = a;
   p.b = b;
@@ -426,10 +439,14 @@ PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a
     if (it == in_b.end()) continue;
     ++p.trials;
     const bool sa = *success_a, sb = *it->second;
-    if (sa && sb) ++p.both;
-    else if (sa) ++p.only_a;
-    else if (sb) ++p.only_b;
-    else ++p.neither;
+    if (sa && sb)
+      ++p.both;
+    else if (sa)
+      ++p.only_a;
+    else if (sb)
+      ++p.only_b;
+    else
+      ++p.neither;
   }
   return p;
 }
@@ -459,14 +476,15 @@ json ConfigSummaryToJson(const ConfigSummary& s) {
           {"successes", s.successes},
           {"success_rate", s.success_rate},
           {"failures", failures},
-          {"final_cam_error", {{"cm", SpreadToJson(s.cam_error_cm)}, {"deg", SpreadToJson(s.cam_error_deg)}}},
+          {"final_cam_error",
+           {{"cm", SpreadToJson(s.cam_error_cm)}, {"deg", SpreadToJson(s.cam_error_deg)}}},
           {"time_to_grasp_s", SpreadToJson(s.time_to_grasp_s)},
           {"success_time_s", SpreadToJson(s.success_time_s)},
           {"wall_s", SpreadToJson(s.wall_s)}};
 }
 
-json SummaryJson(uint64_t campaign_seed, int trials_requested, const std::vector<std::string>& configs,
-                 const std::vector<TrialRecord>& records) {
+json SummaryJson(uint64_t campaign_seed, int trials_requested,
+                 const std::vector<std::string>& configs, const std::vector<TrialRecord>& records) {
   json j;
   j["campaign_seed"] = campaign_seed;
   j["trials_requested"] = trials_requested;
@@ -475,24 +493,22 @@ json SummaryJson(uint64_t campaign_seed, int trials_requested, const std::vector
   j["configs"] = per;
   if (configs.size() == 2) {
     const PairedSummary p = Pair(records, configs[0], configs[1]);
-    j["paired"] = {{"configs", {p.a, p.b}},
-                   {"trials", p.trials},
-                   {"both_succeeded", p.both},
-                   {"only_" + p.a, p.only_a},
-                   {"only_" + p.b, p.only_b},
-                   {"neither", p.neither}};
+    j["paired"] = {{"configs", {p.a, p.b}},   {"trials", p.trials},      {"both_succeeded", p.both},
+                   {"only_" + p.a, p.only_a}, {"only_" + p.b, p.only_b}, {"neither", p.neither}};
   } else {
     j["paired"] = nullptr;
   }
   return j;
 }
 
-std::string FormatTable(const std::vector<TrialRecord>& records, const std::vector<std::string>& configs) {
+std::string FormatTable(const std::vector<TrialRecord>& records,
+                        const std::vector<std::string>& configs) {
   std::ostringstream out;
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%5s %-7s %10s %-4s %5s %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6s  %s\n",
-                "trial", "config", "seed", "obj", "Zscl", "d_m", "bear", "head", "light", "ok", "phase", "e_cm",
-                "e_deg", "t_grasp", "t_sim", "wall", "reason");
+  std::snprintf(buf, sizeof buf,
+                "%5s %-7s %10s %-4s %5s %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6s  %s\n",
+                "trial", "config", "seed", "obj", "Zscl", "d_m", "bear", "head", "light", "ok",
+                "phase", "e_cm", "e_deg", "t_grasp", "t_sim", "wall", "reason");
   out << buf;
   std::vector<TrialRecord> sorted = records;
   std::stable_sort(sorted.begin(), sorted.end(), [&](const TrialRecord& x, const TrialRecord& y) {
@@ -502,30 +518,35 @@ std::string FormatTable(const std::vector<TrialRecord>& records, const std::vect
     return ix < iy;
   });
   for (const TrialRecord& r : sorted) {
-    std::snprintf(buf, sizeof buf, "%5d %-7s %10llu %-4s %5.2f %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6.0f  %s\n",
-                  r.trial, r.config.c_str(), static_cast<unsigned long long>(r.draw.episode_seed),
-                  r.draw.object.id.c_str(), r.draw.depth_guess_scale, Fixed(r.Drawn("distance_m"), 2).c_str(),
-                  Fixed(r.Drawn("bearing_deg"), 1).c_str(), Fixed(r.Drawn("heading_deg"), 1).c_str(),
-                  Fixed(r.Drawn("lighting_scale"), 2).c_str(), r.Success() ? "yes" : "NO",
-                  r.PhaseReached().c_str(), Fixed(r.CamErrorCm(), 2).c_str(), Fixed(r.CamErrorDeg(), 2).c_str(),
-                  Fixed(r.TimeToGraspS(), 1).c_str(), Fixed(r.TimeS(), 1).c_str(), r.wall_s,
-                  r.Success() ? "" : r.Reason().value_or("").c_str());
+    std::snprintf(
+        buf, sizeof buf,
+        "%5d %-7s %10llu %-4s %5.2f %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6.0f  %s\n", r.trial,
+        r.config.c_str(), static_cast<unsigned long long>(r.draw.episode_seed),
+        r.draw.object.id.c_str(), r.draw.depth_guess_scale, Fixed(r.Drawn("distance_m"), 2).c_str(),
+        Fixed(r.Drawn("bearing_deg"), 1).c_str(), Fixed(r.Drawn("heading_deg"), 1).c_str(),
+        Fixed(r.Drawn("lighting_scale"), 2).c_str(), r.Success() ? "yes" : "NO",
+        r.PhaseReached().c_str(), Fixed(r.CamErrorCm(), 2).c_str(),
+        Fixed(r.CamErrorDeg(), 2).c_str(), Fixed(r.TimeToGraspS(), 1).c_str(),
+        Fixed(r.TimeS(), 1).c_str(), r.wall_s, r.Success() ? "" : r.Reason().value_or("").c_str());
     out << buf;
   }
   for (const std::string& c : configs) {
     const ConfigSummary s = Summarize(records, c);
     std::snprintf(buf, sizeof buf,
-                  "total %-7s %d/%d succeeded (%.1f %%); camera error at the grasp p50 %s cm %s deg, p90 %s cm "
+                  "total %-7s %d/%d succeeded (%.1f %%); camera error at the grasp p50 %s cm %s "
+                  "deg, p90 %s cm "
                   "%s deg (n=%d); time to grasp p50 %s s p90 %s s (n=%d)\n",
-                  c.c_str(), s.successes, s.trials, 100.0 * s.success_rate, Fixed(s.cam_error_cm.p50, 2).c_str(),
-                  Fixed(s.cam_error_deg.p50, 2).c_str(), Fixed(s.cam_error_cm.p90, 2).c_str(),
-                  Fixed(s.cam_error_deg.p90, 2).c_str(), s.cam_error_cm.n, Fixed(s.time_to_grasp_s.p50, 1).c_str(),
+                  c.c_str(), s.successes, s.trials, 100.0 * s.success_rate,
+                  Fixed(s.cam_error_cm.p50, 2).c_str(), Fixed(s.cam_error_deg.p50, 2).c_str(),
+                  Fixed(s.cam_error_cm.p90, 2).c_str(), Fixed(s.cam_error_deg.p90, 2).c_str(),
+                  s.cam_error_cm.n, Fixed(s.time_to_grasp_s.p50, 1).c_str(),
                   Fixed(s.time_to_grasp_s.p90, 1).c_str(), s.time_to_grasp_s.n);
     out << buf;
   }
   if (configs.size() == 2) {
     const PairedSummary p = Pair(records, configs[0], configs[1]);
-    std::snprintf(buf, sizeof buf, "paired on %d trials: both %d, only %s %d, only %s %d, neither %d\n", p.trials,
+    std::snprintf(buf, sizeof buf,
+                  "paired on %d trials: both %d, only %s %d, only %s %d, neither %d\n", p.trials,
                   p.both, p.a.c_str(), p.only_a, p.b.c_str(), p.only_b, p.neither);
     out << buf;
   }

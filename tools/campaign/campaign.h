@@ -8,12 +8,11 @@
 
 #include <cstdint>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace vsgrasp::campaign {
 
@@ -52,8 +51,8 @@ std::optional<SceneObject> ObjectOfBody(const std::string& body);
 /// redraws until the start is collision-free and sees the mark); the campaign
 /// draws what the simulator does not know about.
 struct DrawSpec {
-  std::vector<SceneObject> objects;      // drawn uniformly
-  double depth_guess_scale_min = 0.7;    // Z* times this, uniform in [min, max]
+  std::vector<SceneObject> objects;    // drawn uniformly
+  double depth_guess_scale_min = 0.7;  // Z* times this, uniform in [min, max]
   double depth_guess_scale_max = 1.3;
 };
 
@@ -92,8 +91,8 @@ nlohmann::json TrialScenario(const nlohmann::json& base_scenario, const SceneObj
 /// How the episode process ended.
 struct ProcessOutcome {
   std::string stdout_text;
-  int exit_code = -1;      // exit status, or -1 when killed by a signal
-  int term_signal = 0;     // the signal that ended it, 0 when it exited
+  int exit_code = -1;   // exit status, or -1 when killed by a signal
+  int term_signal = 0;  // the signal that ended it, 0 when it exited
   bool wall_timeout = false;
   double wall_timeout_s = 0;
   bool spawn_failed = false;
@@ -102,8 +101,8 @@ struct ProcessOutcome {
 
 /// The episode verdict of one trial in vsgrasp-episode's format (seven keys,
 /// tools/episode/episode_main.cc, plus the episode's extras when it printed
-/// them), and why the trial failed as a process when it did. A verdict is accepted when the last non-empty line of
-/// stdout is a JSON object whose seven keys have the documented types and the
+/// them), and why the trial failed as a process when it did. A verdict is accepted when the last
+/// non-empty line of stdout is a JSON object whose seven keys have the documented types and the
 /// exit status agrees with it (0 success; 1 or 3 failure). Otherwise (no
 /// output, garbage, a crash, a wall-clock timeout, a contradiction) the
 /// verdict is a failure with phase_reached "UNKNOWN" and the reason, never an
@@ -131,10 +130,10 @@ struct TrialRecord {
   std::string config = "default";
   uint64_t campaign_seed = 0;
   TrialDraw draw;
-  nlohmann::json episode;      // the verdict (its seven keys + extras)
+  nlohmann::json episode;  // the verdict (its seven keys + extras)
   std::optional<std::string> process_failure;
   double wall_s = 0;
-  std::string trial_dir;       // where its files are
+  std::string trial_dir;  // where its files are
 
   // Read from `episode` (derived, not stored separately).
   bool Success() const;
@@ -199,7 +198,8 @@ struct PairedSummary {
   std::string a, b;
   int trials = 0, both = 0, only_a = 0, only_b = 0, neither = 0;
 };
-PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a, const std::string& b);
+PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a,
+                   const std::string& b);
 
 nlohmann::json SpreadToJson(const Spread& s);
 nlohmann::json ConfigSummaryToJson(const ConfigSummary& s);

@@ -38,15 +38,14 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "tools/campaign/campaign.h"
 #include "common/io/cli.h"
+#include "tools/campaign/campaign.h"
 
 namespace {
 
@@ -62,7 +61,8 @@ constexpr char kUsage[] =
     "  --scenario FILE    base scenario (default simulator/scenarios/randomized.json); its\n"
     "                     randomize.target lists the objects to draw from\n"
     "  --timeout S        simulated seconds per episode before it fails (default 240)\n"
-    "  --wall-timeout S   wall seconds per episode before it is stopped (default 120 + 5 x timeout)\n"
+    "  --wall-timeout S   wall seconds per episode before it is stopped (default 120 + 5 x "
+    "timeout)\n"
     "  --depth-scale LO,HI  range of the depth guess scale (default 0.7,1.3)\n"
     "  --out DIR          where trials.jsonl, summary.json, plots and trial folders go\n"
     "                     (default runs/campaigns/campaign-<time>-seed<S>)\n"
@@ -91,7 +91,8 @@ struct Options {
 long long WholeNumber(const std::string& text, const std::string& what, double lo, double hi) {
   const double v = vsgrasp::cli::ParseFiniteDouble(text, what);
   if (v != static_cast<double>(static_cast<long long>(v)) || v < lo || v > hi) {
-    throw CliError(what + ": expected a whole number in [" + std::to_string(static_cast<long long>(lo)) + ", " +
+    throw CliError(what + ": expected a whole number in [" +
+                   std::to_string(static_cast<long long>(lo)) + ", " +
                    std::to_string(static_cast<long long>(hi)) + "]");
   }
   return static_cast<long long>(v);
@@ -110,9 +111,12 @@ Options Parse(int argc, char** argv) {
       o.seed = WholeNumber(args.Value(), "--seed", 0, 9.0e15);
     } else if (a == "--config") {
       const std::string c = args.Value();
-      if (c == "both") o.configs = {"default", "paper"};
-      else if (c == "default" || c == "paper") o.configs = {c};
-      else throw CliError("--config: default, paper or both");
+      if (c == "both")
+        o.configs = {"default", "paper"};
+      else if (c == "default" || c == "paper")
+        o.configs = {c};
+      else
+        throw CliError("--config: default, paper or both");
     } else if (a == "--scenario") {
       o.scenario = args.Value();
     } else if (a == "--timeout") {
@@ -170,7 +174,8 @@ double Now() {
 // polls them all. Never throws.
 class EpisodeProcess {
  public:
-  EpisodeProcess(const std::vector<std::string>& args, const std::string& stderr_path, double wall_timeout_s)
+  EpisodeProcess(const std::vector<std::string>& args, const std::string& stderr_path,
+                 double wall_timeout_s)
       : stderr_path_(stderr_path), start_(Now()) {
     out_.wall_timeout_s = wall_timeout_s;
     int pipe_fd[2];
@@ -226,8 +231,10 @@ class EpisodeProcess {
   void Service(bool stop) {
     if (done_) return;
     if (kill_at_ < 0 && (Now() - start_ > out_.wall_timeout_s || stop)) {
-      if (stop) interrupted_ = true;
-      else out_.wall_timeout = true;
+      if (stop)
+        interrupted_ = true;
+      else
+        out_.wall_timeout = true;
       kill(-pid_, SIGTERM);  // the episode and its vsgrasp-launch, which stops its children
       kill_at_ = Now() + 15;
     }
@@ -337,14 +344,17 @@ std::vector<std::string> ConfigsOf(const std::vector<campaign::TrialRecord>& rec
     }
   }
   for (const auto& r : records) {
-    if (std::find(configs.begin(), configs.end(), r.config) == configs.end()) configs.push_back(r.config);
+    if (std::find(configs.begin(), configs.end(), r.config) == configs.end())
+      configs.push_back(r.config);
   }
   return configs;
 }
 
 // Table on stdout, summary.json and plots in `out`, the summary as the last line.
-int Finish(const fs::path& out, uint64_t seed, int trials_requested, const std::vector<std::string>& configs,
-           const std::vector<campaign::TrialRecord>& records, bool plots, int bad_lines, bool interrupted) {
+int Finish(const fs::path& out, uint64_t seed, int trials_requested,
+           const std::vector<std::string>& configs,
+           const std::vector<campaign::TrialRecord>& records, bool plots, int bad_lines,
+           bool interrupted) {
   std::fputs(campaign::FormatTable(records, configs).c_str(), stdout);
   json summary = campaign::SummaryJson(seed, trials_requested, configs, records);
   summary["trials_recorded"] = records.size();
@@ -366,7 +376,8 @@ int Finish(const fs::path& out, uint64_t seed, int trials_requested, const std::
       if (status == 0 && j.is_object() && j.contains("plots")) {
         summary["plots"] = j["plots"];
       } else {
-        summary["plots_error"] = "vsgrasp-campaign-plot failed; see " + (out / "plot.stderr").string();
+        summary["plots_error"] =
+            "vsgrasp-campaign-plot failed; see " + (out / "plot.stderr").string();
       }
     } else {
       summary["plots_error"] = "cannot run vsgrasp-campaign-plot";
@@ -427,12 +438,14 @@ int Main(int argc, char** argv) {
   std::vector<campaign::TrialRecord> records;
   int bad = 0;
   if (fs::exists(jsonl)) {
-    if (!o.resume) throw CliError("--out " + out.string() + " already holds a campaign (use --resume or another --out)");
+    if (!o.resume)
+      throw CliError("--out " + out.string() +
+                     " already holds a campaign (use --resume or another --out)");
     records = campaign::ReadTrialsJsonl(jsonl.string(), &bad);
     for (const auto& r : records) {
       if (r.campaign_seed != seed) {
-        throw CliError("--resume: " + jsonl.string() + " is campaign seed " + std::to_string(r.campaign_seed) +
-                       ", not " + std::to_string(seed));
+        throw CliError("--resume: " + jsonl.string() + " is campaign seed " +
+                       std::to_string(r.campaign_seed) + ", not " + std::to_string(seed));
       }
     }
   }
@@ -495,8 +508,11 @@ int Main(int argc, char** argv) {
   // the same images), unless the caller chose.
   if (o.jobs > 1 && std::getenv("LP_NUM_THREADS") == nullptr) setenv("LP_NUM_THREADS", "1", 1);
   bool interrupted = false;
-  std::fprintf(stderr, "vsgrasp-campaign: %d trials x %zu configuration(s), seed %llu, %d at a time, into %s\n",
-               o.trials, o.configs.size(), static_cast<unsigned long long>(seed), o.jobs, out.string().c_str());
+  std::fprintf(
+      stderr,
+      "vsgrasp-campaign: %d trials x %zu configuration(s), seed %llu, %d at a time, into %s\n",
+      o.trials, o.configs.size(), static_cast<unsigned long long>(seed), o.jobs,
+      out.string().c_str());
   // Ports for the jobs' buses: from a range apart from vsgrasp-episode's own
   // choice (7700-8699), starting at a place of this campaign's, never one
   // that is bound (another bus) or given to a running job.
@@ -535,18 +551,30 @@ int Main(int argc, char** argv) {
         if (other.process && !other.handled) in_use.insert(other.port);
       }
       w.port = choose_port(in_use);
-      std::vector<std::string> args = {episode, "--scenario", scenario.string(), "--seed",
-                                       std::to_string(w.draw.episode_seed), "--object", w.draw.object.id,
-                                       "--depth-guess-scale", scale, "--config", w.config, "--timeout",
-                                       timeout, "--run-dir", w.dir.string()};
+      std::vector<std::string> args = {episode,
+                                       "--scenario",
+                                       scenario.string(),
+                                       "--seed",
+                                       std::to_string(w.draw.episode_seed),
+                                       "--object",
+                                       w.draw.object.id,
+                                       "--depth-guess-scale",
+                                       scale,
+                                       "--config",
+                                       w.config,
+                                       "--timeout",
+                                       timeout,
+                                       "--run-dir",
+                                       w.dir.string()};
       if (w.port > 0) {
         args.push_back("--lcm-port");
         args.push_back(std::to_string(w.port));
       }
-      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: seed %llu, %s, depth guess x%s ...\n", w.trial,
-                   w.config.c_str(), static_cast<unsigned long long>(w.draw.episode_seed),
+      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: seed %llu, %s, depth guess x%s ...\n",
+                   w.trial, w.config.c_str(), static_cast<unsigned long long>(w.draw.episode_seed),
                    w.draw.object.id.c_str(), scale);
-      w.process = std::make_unique<EpisodeProcess>(args, (w.dir / "episode.stderr").string(), o.wall_timeout_s);
+      w.process = std::make_unique<EpisodeProcess>(args, (w.dir / "episode.stderr").string(),
+                                                   o.wall_timeout_s);
       ++running;
     }
     if (running == 0) break;  // stopped: nothing runs, nothing more starts
@@ -554,7 +582,8 @@ int Main(int argc, char** argv) {
     std::vector<pollfd> fds;
     for (size_t k = next_record; k < next_start; ++k) {
       const Work& w = work[k];
-      if (w.process && !w.handled && w.process->fd() >= 0) fds.push_back({w.process->fd(), POLLIN, 0});
+      if (w.process && !w.handled && w.process->fd() >= 0)
+        fds.push_back({w.process->fd(), POLLIN, 0});
     }
     if (fds.empty()) {
       usleep(100000);
@@ -585,9 +614,9 @@ int Main(int argc, char** argv) {
       r.wall_s = w.process->wall_s();
       r.trial_dir = w.dir.string();
       w.finished = true;
-      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: %s in %.0f s wall%s%s\n", w.trial, w.config.c_str(),
-                   r.Success() ? "success" : "FAILED", r.wall_s, r.Success() ? "" : ": ",
-                   r.Success() ? "" : r.Reason().value_or("").c_str());
+      std::fprintf(stderr, "vsgrasp-campaign: trial %d %s: %s in %.0f s wall%s%s\n", w.trial,
+                   w.config.c_str(), r.Success() ? "success" : "FAILED", r.wall_s,
+                   r.Success() ? "" : ": ", r.Success() ? "" : r.Reason().value_or("").c_str());
     }
     // Record, in trial order, every finished trial whose predecessors are recorded.
     while (next_record < next_start && work[next_record].finished) {
@@ -602,7 +631,8 @@ int Main(int argc, char** argv) {
     for (size_t k = next_record; k < work.size(); ++k) lost += work[k].finished ? 1 : 0;
     if (lost > 0) {
       std::fprintf(stderr,
-                   "vsgrasp-campaign: interrupted: %d finished trial(s) after the first unfinished one are not "
+                   "vsgrasp-campaign: interrupted: %d finished trial(s) after the first unfinished "
+                   "one are not "
                    "recorded (trials.jsonl stays in trial order); --resume reruns them\n",
                    lost);
     }
@@ -614,4 +644,6 @@ int Main(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-campaign", Main, argc, argv); }
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-campaign", Main, argc, argv);
+}

@@ -25,19 +25,18 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
 
-#include "perception/mark_detector.h"
-#include "common/mark/payload.h"
-#include "common/mark/registry.h"
 #include "common/io/camera_file.h"
 #include "common/io/cli.h"
+#include "common/mark/payload.h"
+#include "common/mark/registry.h"
+#include "perception/mark_detector.h"
 
 namespace vsgrasp {
 namespace {
@@ -130,7 +129,8 @@ int Run(int argc, char** argv) {
       config.code.unordered_corners = true;
     } else if (a == "--grid-stride") {
       const double s = cli::ParseFiniteDouble(args.Value(), "--grid-stride");
-      if (s != std::floor(s) || s < 0 || s > 64) throw CliError("--grid-stride must be an integer in 0..64");
+      if (s != std::floor(s) || s < 0 || s > 64)
+        throw CliError("--grid-stride must be an integer in 0..64");
       config.code.module_grid_stride = int(s);
     } else if (a == "--help" || a == "-h") {
       std::printf("%s\n", kUsage);
@@ -156,16 +156,18 @@ int Run(int argc, char** argv) {
       image.release();  // reported below as unreadable
     }
     if (image.empty()) {
-      line["error"] = "cannot read the image (missing, unreadable or not an image format OpenCV knows)";
+      line["error"] =
+          "cannot read the image (missing, unreadable or not an image format OpenCV knows)";
       ++failures;
     } else {
       if (image.cols != camera.width || image.rows != camera.height) {
-        std::fprintf(stderr, "vsgrasp-detect: warning: %s is %dx%d, the camera is %dx%d\n", path.c_str(),
-                     image.cols, image.rows, camera.width, camera.height);
+        std::fprintf(stderr, "vsgrasp-detect: warning: %s is %dx%d, the camera is %dx%d\n",
+                     path.c_str(), image.cols, image.rows, camera.width, camera.height);
       }
       const auto t0 = std::chrono::steady_clock::now();
       const MarkDetectStatus status = detector.Detect(image, &marks);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       if (status != MarkDetectStatus::kOk) {
         line["error"] = "the detector rejected the image";
         ++failures;

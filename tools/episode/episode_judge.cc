@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-
 #include <nlohmann/json.hpp>
 
 #include "common/math/rotation.h"
@@ -12,8 +11,8 @@ namespace vsgrasp {
 
 namespace {
 
-constexpr const char* kPhaseNames[] = {"IDLE", "SEARCH", "APPROACH", "LOOK", "MOVE",
-                                       "GRASP", "LIFT", "DELIVER", "DONE", "FAILED"};
+constexpr const char* kPhaseNames[] = {"IDLE",  "SEARCH", "APPROACH", "LOOK", "MOVE",
+                                       "GRASP", "LIFT",   "DELIVER",  "DONE", "FAILED"};
 
 double Yaw(const Eigen::Isometry3d& T) {
   const Eigen::Vector3d x = T.linear().col(0);
@@ -46,8 +45,9 @@ void EpisodeJudge::OnServoStatus(const vsgrasp_lcm::servo_status_t& status) {
     controller_ended_ = true;
     controller_end_utime_ = now_utime_;
     if (phase == 9) {
-      controller_reason_ = status.failure_reason.empty() ? "controller FAILED without a reason"
-                                                         : "controller FAILED: " + status.failure_reason;
+      controller_reason_ = status.failure_reason.empty()
+                               ? "controller FAILED without a reason"
+                               : "controller FAILED: " + status.failure_reason;
     }
   }
 }
@@ -79,10 +79,11 @@ void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
     // then, against where the controller meant it to be.
     if (grasp_started_ && !cam_error_cm_ && have_goal_) {
       const Eigen::Isometry3d mark_T_cam =
-          runtime::TransformFromPose(object->world_T_mark, 1.0).inverse() * runtime::TransformFromPose(gt.world_T_camera, 1.0);
+          runtime::TransformFromPose(object->world_T_mark, 1.0).inverse() *
+          runtime::TransformFromPose(gt.world_T_camera, 1.0);
       cam_error_cm_ = 100.0 * (mark_T_cam.translation() - mark_T_cam_goal_.translation()).norm();
-      cam_error_deg_ = RotationAngleBetween(mark_T_cam.linear(), mark_T_cam_goal_.linear()) *
-                       180.0 / M_PI;
+      cam_error_deg_ =
+          RotationAngleBetween(mark_T_cam.linear(), mark_T_cam_goal_.linear()) * 180.0 / M_PI;
     }
     const bool lifted_and_held = object->held && object->lift_m >= criteria_.min_lift_m;
     if (object->held && !grasped_) {
@@ -147,7 +148,8 @@ EpisodeResult EpisodeJudge::Result() const {
       r.reason = "the object was not held lifted >= 5 cm for 2 s";
     } else if (released_elsewhere_) {
       char where[96];
-      std::snprintf(where, sizeof where, " (base %.2f m and %.1f deg from it)", released_off_m_, released_off_deg_);
+      std::snprintf(where, sizeof where, " (base %.2f m and %.1f deg from it)", released_off_m_,
+                    released_off_deg_);
       r.reason = "the object was released away from the delivery pose" + std::string(where);
     } else {
       r.reason = finished_ ? "the object was not delivered" : "episode not finished";

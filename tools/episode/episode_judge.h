@@ -13,10 +13,9 @@
 //
 // Pure logic fed with decoded messages, so tests drive it without LCM.
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <string>
-
-#include <Eigen/Geometry>
 
 #include "vsgrasp_lcm/ground_truth_t.hpp"
 #include "vsgrasp_lcm/servo_status_t.hpp"
@@ -26,9 +25,9 @@ namespace vsgrasp {
 struct EpisodeCriteria {
   double min_lift_m = 0.05;
   double min_hold_s = 2.0;
-  double delivery_tolerance_m = 0.15;     // base position at release
-  double delivery_tolerance_rad = 0.35;   // base heading at release
-  double timeout_s = 240.0;               // simulated seconds after the task
+  double delivery_tolerance_m = 0.15;    // base position at release
+  double delivery_tolerance_rad = 0.35;  // base heading at release
+  double timeout_s = 240.0;              // simulated seconds after the task
 };
 
 struct EpisodeResult {

@@ -21,17 +21,16 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "lcmtypes/channels.h"
-#include "common/runtime/runtime.h"
 #include "common/io/cli.h"
+#include "common/runtime/runtime.h"
+#include "lcmtypes/channels.h"
 #include "tools/episode/episode_judge.h"
 #include "vsgrasp_lcm/task_request_t.hpp"
 
@@ -77,7 +76,8 @@ Options Parse(int argc, char** argv) {
       o.scenario = args.Value();
     } else if (a == "--seed") {
       const double s = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--seed");
-      if (s < 0 || s != static_cast<long long>(s)) throw CliError("--seed: expected a whole number >= 0");
+      if (s < 0 || s != static_cast<long long>(s))
+        throw CliError("--seed: expected a whole number >= 0");
       o.seed = static_cast<long long>(s);
     } else if (a == "--object") {
       o.object = args.Value();
@@ -94,7 +94,8 @@ Options Parse(int argc, char** argv) {
       if (o.timeout_s <= 0) throw CliError("--timeout must be > 0");
     } else if (a == "--config") {
       o.config = args.Value();
-      if (o.config != "default" && o.config != "paper") throw CliError("--config: default or paper");
+      if (o.config != "default" && o.config != "paper")
+        throw CliError("--config: default or paper");
     } else if (a == "--depth-guess-scale") {
       o.depth_guess_scale = vsgrasp::cli::ParseFiniteDouble(args.Value(), "--depth-guess-scale");
       if (!(o.depth_guess_scale >= 0.5 && o.depth_guess_scale <= 2.0)) {
@@ -139,7 +140,8 @@ class Judge {
 
   /// Every channel the judge subscribes to (its own and its Clock's).
   static std::vector<std::string> Channels() {
-    return {vsgrasp::channels::kSimGroundTruth, vsgrasp::channels::kServoStatus, vsgrasp::channels::kSimClock};
+    return {vsgrasp::channels::kSimGroundTruth, vsgrasp::channels::kServoStatus,
+            vsgrasp::channels::kSimClock};
   }
 
   static vsgrasp::EpisodeCriteria Criteria(const Options& o) {
@@ -185,7 +187,8 @@ class Judge {
   }
 
  private:
-  void OnTruth(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::ground_truth_t* gt) {
+  void OnTruth(const lcm::ReceiveBuffer*, const std::string&,
+               const vsgrasp_lcm::ground_truth_t* gt) {
     if (judge_.Finished()) return;  // the verdict stands
     judge_.OnGroundTruth(*gt);
     last_truth_utime_ = gt->utime;
@@ -210,7 +213,8 @@ class Judge {
     }
   }
 
-  void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::servo_status_t* s) {
+  void OnStatus(const lcm::ReceiveBuffer*, const std::string&,
+                const vsgrasp_lcm::servo_status_t* s) {
     if (s->task_id == 1) acknowledged_ = true;
     if (acknowledged_) judge_.OnServoStatus(*s);
   }
@@ -313,9 +317,9 @@ int RunEpisode(const Options& o) {
   char stamp[32];
   const std::time_t now = std::time(nullptr);
   std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
-  const fs::path folder = fs::absolute(o.run_dir) /
-                          ("episode-" + std::string(stamp) + "-seed" + std::to_string(o.seed) +
-                           "-" + std::to_string(getpid()));
+  const fs::path folder =
+      fs::absolute(o.run_dir) / ("episode-" + std::string(stamp) + "-seed" +
+                                 std::to_string(o.seed) + "-" + std::to_string(getpid()));
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (ec) throw CliError("cannot create " + folder.string() + ": " + ec.message());
@@ -329,9 +333,10 @@ int RunEpisode(const Options& o) {
   std::ostringstream launch;
   launch << "# written by vsgrasp-episode\n[launch]\nrecord = true\nrecord_exclude = CAMERA_IMAGE\n"
          << "status_interval_s = 0\n\n"
-         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER JUDGE --clock-every "
-         << (o.every_tick ? 0 : 10) << " --seed "
-         << o.seed << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
+         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER JUDGE "
+            "--clock-every "
+         << (o.every_tick ? 0 : 10) << " --seed " << o.seed
+         << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
          << " --write-config ${RUN_DIR}/sim.settings.yaml"
          << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n"
          << "[process perception]\ncommand = vsgrasp-perception --sim-clock"
@@ -350,11 +355,12 @@ int RunEpisode(const Options& o) {
   // Its own LCM port, so an episode never mixes with a running system or
   // another episode (FreeUdpPort; vsgrasp-campaign --jobs passes one per job).
   if (o.lcm_port > 0 && BoundUdpPorts().count(o.lcm_port)) {
-    throw CliError("--lcm-port " + std::to_string(o.lcm_port) + ": a socket is already bound to it (another LCM bus?)");
+    throw CliError("--lcm-port " + std::to_string(o.lcm_port) +
+                   ": a socket is already bound to it (another LCM bus?)");
   }
   const int port = o.lcm_port > 0 ? o.lcm_port : FreeUdpPort();
-  const std::string url = "udpm://239.255.76.67:" + std::to_string(port) +
-                          "?ttl=0&recv_buf_size=4194304";
+  const std::string url =
+      "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304";
   const fs::path log = folder / "launch.log";
   const std::string cmd = "LCM_DEFAULT_URL=" + Quote(url) + " " + Quote(bin + "/vsgrasp-launch") +
                           " " + Quote(launch_file.string()) + " --run-dir " +
@@ -401,8 +407,10 @@ int Main(int argc, char** argv) {
     // Only its inputs reach the judge: on udpm the kernel otherwise hands it
     // every camera image and every process's SIM_CLOCK_ACK, three a tick.
     if (url.rfind("udpm://", 0) == 0) {
-      const std::string why = vsgrasp::runtime::FilterUdpmReceive(url, Judge::Channels(), 4, inherited);
-      if (!why.empty()) std::fprintf(stderr, "vsgrasp-episode --judge: receiving every message: %s\n", why.c_str());
+      const std::string why =
+          vsgrasp::runtime::FilterUdpmReceive(url, Judge::Channels(), 4, inherited);
+      if (!why.empty())
+        std::fprintf(stderr, "vsgrasp-episode --judge: receiving every message: %s\n", why.c_str());
     }
     return judge.Run();
   }
@@ -411,4 +419,6 @@ int Main(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-episode", Main, argc, argv); }
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-episode", Main, argc, argv);
+}

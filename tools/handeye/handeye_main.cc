@@ -11,11 +11,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "common/handeye_opencv/handeye_opencv.h"
 #include "common/io/cli.h"

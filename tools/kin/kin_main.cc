@@ -6,13 +6,12 @@
 
 #include <cstdio>
 #include <cstring>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "common/math/kinematics.h"
 #include "common/io/cli.h"
+#include "common/math/kinematics.h"
 
 namespace vsgrasp {
 namespace {
@@ -89,8 +88,8 @@ Arguments ParseArguments(int argc, char** argv) {
       continue;
     }
     const int position = static_cast<int>(args.numbers.size()) + 1;
-    args.numbers.push_back(cli::ParseFiniteDouble(
-        arg, args.command + " argument " + std::to_string(position)));
+    args.numbers.push_back(
+        cli::ParseFiniteDouble(arg, args.command + " argument " + std::to_string(position)));
   }
   if (args.numbers.size() != 6) {
     throw cli::CliError(args.command + " takes 6 numbers, got " +
@@ -123,9 +122,9 @@ nlohmann::json MatrixToJson(const Jacobian& J) {
 void Print(const nlohmann::json& value) { std::printf("%s\n", value.dump().c_str()); }
 
 int RunIk(const Arguments& args) {
-  const Transform base_T_ee = TransformFromRpyP(
-      Eigen::Vector3d(args.numbers[0], args.numbers[1], args.numbers[2]),
-      Eigen::Vector3d(args.numbers[3], args.numbers[4], args.numbers[5]));
+  const Transform base_T_ee =
+      TransformFromRpyP(Eigen::Vector3d(args.numbers[0], args.numbers[1], args.numbers[2]),
+                        Eigen::Vector3d(args.numbers[3], args.numbers[4], args.numbers[5]));
   const IkSolutions ik = InverseKinematics(base_T_ee, args.limits, args.from);
   nlohmann::json solutions = nlohmann::json::array();
   nlohmann::json valid = nlohmann::json::array();

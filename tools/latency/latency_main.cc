@@ -24,17 +24,17 @@
 //                 the harness's, or its stamps wait for that process).
 //
 // It starts vsgrasp-sim --realtime, vsgrasp-perception and vsgrasp-controller from
-// its own bin/ folder, on $LCM_DEFAULT_URL or else a port of its own, (each after the previous one's RUNNING heartbeat), sends a
-// FETCH task, listens on LCM, and pings an echo child of its own for the LCM
-// floor on the same bus, with the sizes of the messages it hears. Exit codes: 0
+// its own bin/ folder, on $LCM_DEFAULT_URL or else a port of its own, (each after the previous
+// one's RUNNING heartbeat), sends a FETCH task, listens on LCM, and pings an echo child of its own
+// for the LCM floor on the same bus, with the sizes of the messages it hears. Exit codes: 0
 // measured (targets are reported, not judged by the exit code), 1 the run failed
 // (a process lost or never running, no data for a stage, another pipeline on the
 // bus, interrupted), 2 bad arguments, 3 internal error.
 
 #include <sched.h>
 #include <signal.h>
-#include <sys/select.h>
 #include <sys/prctl.h>
+#include <sys/select.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -50,17 +50,16 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "lcmtypes/channels.h"
-#include "common/runtime/runtime.h"
 #include "common/io/cli.h"
+#include "common/runtime/runtime.h"
+#include "lcmtypes/channels.h"
 #include "tools/latency/latency_stats.h"
 #include "vsgrasp_lcm/base_command_t.hpp"
 #include "vsgrasp_lcm/base_status_t.hpp"
@@ -137,8 +136,10 @@ Options ParseOptions(int argc, char** argv) {
       o.sim_rt_priority = o.perception_rt_priority = 0;
     } else if (a == "--sim-rt-priority" || a == "--perception-rt-priority") {
       const double p = cli::ParseFiniteDouble(args.Value(), a);
-      if (!(p >= 0 && p <= 99 && p == std::floor(p))) throw CliError(a + " must be a whole number in [0, 99]");
-      (a == "--sim-rt-priority" ? o.sim_rt_priority : o.perception_rt_priority) = static_cast<int>(p);
+      if (!(p >= 0 && p <= 99 && p == std::floor(p)))
+        throw CliError(a + " must be a whole number in [0, 99]");
+      (a == "--sim-rt-priority" ? o.sim_rt_priority : o.perception_rt_priority) =
+          static_cast<int>(p);
     } else if (a == "--echo") {  // internal: the floor's echo child
       o.echo = true;
     } else if (a == "-h" || a == "--help") {
@@ -236,8 +237,10 @@ void PumpTwo(lcm::LCM& small, lcm::LCM& big, int ms) {
     FD_SET(fd_big, &fds);
     timeval tv{static_cast<time_t>(left / 1000000), static_cast<suseconds_t>(left % 1000000)};
     const int n = select(std::max(fd_small, fd_big) + 1, &fds, nullptr, nullptr, &tv);
-    if (n < 0 && errno != EINTR) throw std::runtime_error(std::string("select: ") + std::strerror(errno));
-    if (n > 0 && FD_ISSET(fd_big, &fds) && !FD_ISSET(fd_small, &fds) && runtime::HandleOne(big, 0) < 0)
+    if (n < 0 && errno != EINTR)
+      throw std::runtime_error(std::string("select: ") + std::strerror(errno));
+    if (n > 0 && FD_ISSET(fd_big, &fds) && !FD_ISSET(fd_small, &fds) &&
+        runtime::HandleOne(big, 0) < 0)
       throw std::runtime_error("LCM receive error");
   }
 }
@@ -246,9 +249,11 @@ void PumpTwo(lcm::LCM& small, lcm::LCM& big, int ms) {
 // it to be this process's only receive socket on the URL besides `inherited`).
 void FilterSmall(const std::vector<std::string>& channels, const std::vector<int>& inherited,
                  const char* who) {
-  const std::string why = runtime::FilterUdpmReceive(runtime::LcmUrl(), channels, kSmallMaxFragments, inherited);
+  const std::string why =
+      runtime::FilterUdpmReceive(runtime::LcmUrl(), channels, kSmallMaxFragments, inherited);
   if (!why.empty() && runtime::LcmUrl().rfind("udpm://", 0) == 0)
-    std::fprintf(stderr, "vsgrasp-latency: %s: short messages not filtered (%s)\n", who, why.c_str());
+    std::fprintf(stderr, "vsgrasp-latency: %s: short messages not filtered (%s)\n", who,
+                 why.c_str());
 }
 
 // ---------------------------------------------------------------------------
@@ -359,7 +364,8 @@ int RunEcho() {
       if ((kind == 0) == image_kind) lcm->publish(kPong, rb->data, rb->data_size);
     }
   };
-  auto pong = OpenLcmOn(FloorUrl(runtime::LcmUrl(), kImagePongPort));  // publish only: no receive socket
+  auto pong =
+      OpenLcmOn(FloorUrl(runtime::LcmUrl(), kImagePongPort));  // publish only: no receive socket
   Echo echo_small{small.get(), false}, echo_big{pong.get(), true};
   small->subscribe(kPing, &Echo::On, &echo_small);
   FilterSmall({kPing}, inherited, "echo");
@@ -387,7 +393,7 @@ struct ServoSample {
 
 struct FloorKind {
   const char* name;
-  int size = 0;      // bytes on the wire (the message's encoded size)
+  int size = 0;  // bytes on the wire (the message's encoded size)
   std::int64_t next_seq = 0;
   std::vector<double> rtt_ms;
 };
@@ -400,7 +406,8 @@ class Listener {
     small->subscribe(ch::kServoStatus, &Listener::OnServo, this);
     small->subscribe(ch::kBaseCommand, &Listener::OnCommand, this);
     small->subscribe(ch::kBaseStatus, &Listener::OnBase, this);
-    for (const std::string& c : HeartbeatChannels()) small->subscribe(c, &Listener::OnHeartbeat, this);
+    for (const std::string& c : HeartbeatChannels())
+      small->subscribe(c, &Listener::OnHeartbeat, this);
     small->subscribe(kPong, &Listener::OnPongSmall, this);
     floor_[0].name = "image";
     floor_[1].name = "detections";
@@ -412,11 +419,13 @@ class Listener {
 
   static std::vector<std::string> HeartbeatChannels() {
     std::vector<std::string> v;
-    for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER"}) v.push_back(std::string(ch::kHeartbeatPrefix) + p);
+    for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER"})
+      v.push_back(std::string(ch::kHeartbeatPrefix) + p);
     return v;
   }
   static std::vector<std::string> SmallChannels() {
-    std::vector<std::string> v = {ch::kMarkDetections, ch::kServoStatus, ch::kBaseCommand, ch::kBaseStatus, kPong};
+    std::vector<std::string> v = {ch::kMarkDetections, ch::kServoStatus, ch::kBaseCommand,
+                                  ch::kBaseStatus, kPong};
     for (const std::string& c : HeartbeatChannels()) v.push_back(c);
     return v;
   }
@@ -471,7 +480,8 @@ class Listener {
     if (rb->data_size < 24) return;
     const auto* p = static_cast<const std::uint8_t*>(rb->data);
     const std::int64_t utime = BigEndian64(p + 8), seq = BigEndian64(p + 16);
-    if (last_image_seq_ >= 0 && seq > last_image_seq_ + 1) image_seq_gaps += seq - last_image_seq_ - 1;
+    if (last_image_seq_ >= 0 && seq > last_image_seq_ + 1)
+      image_seq_gaps += seq - last_image_seq_ - 1;
     last_image_seq_ = seq;
     floor_[0].size = static_cast<int>(rb->data_size);
     ++images;
@@ -485,7 +495,8 @@ class Listener {
     perception_skipped += m->frames_skipped;
     joiner.OnDetections(m->image_utime, m->image_seq, m->receive_utime, m->utime, rx);
   }
-  void OnServo(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::servo_status_t* m) {
+  void OnServo(const lcm::ReceiveBuffer*, const std::string&,
+               const vsgrasp_lcm::servo_status_t* m) {
     last_task_id = m->task_id;
     joiner.OnServoStatus(m->detection_image_utime, m->detection_consumed_utime);
     servo.push_back({m->utime, m->cycles, m->overruns, m->compute_ms_max, m->compute_ms_p99,
@@ -507,11 +518,13 @@ class Listener {
     const std::int64_t now = runtime::WallUtime();
     auto it = last_heartbeat_rx.find(m->process);
     if (measuring && it != last_heartbeat_rx.end())
-      max_heartbeat_gap_s[m->process] = std::max(max_heartbeat_gap_s[m->process], (now - it->second) * 1e-6);
+      max_heartbeat_gap_s[m->process] =
+          std::max(max_heartbeat_gap_s[m->process], (now - it->second) * 1e-6);
     last_heartbeat_rx[m->process] = now;
     heartbeats[m->process] = *m;
   }
-  void OnAnyHeartbeat(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::heartbeat_t* m) {
+  void OnAnyHeartbeat(const lcm::ReceiveBuffer*, const std::string&,
+                      const vsgrasp_lcm::heartbeat_t* m) {
     heard_on_bus[m->process] = *m;
   }
   // Kind 0 (the image size) arrives on `big` only; the others on both, taken from `small`.
@@ -541,10 +554,10 @@ class Listener {
 struct Run {
   const Options& opt;
   std::string out_dir, bin;
-  std::unique_ptr<lcm::LCM> lcm;      // short messages (filtered)
-  std::unique_ptr<lcm::LCM> bus_lcm;    // unfiltered on the bus, until the measurement (AttachBus)
-  std::unique_ptr<lcm::LCM> pong_lcm;   // the image-sized pongs (FloorUrl)
-  std::unique_ptr<lcm::LCM> ping_lcm;   // the image-sized pings, publish only
+  std::unique_ptr<lcm::LCM> lcm;       // short messages (filtered)
+  std::unique_ptr<lcm::LCM> bus_lcm;   // unfiltered on the bus, until the measurement (AttachBus)
+  std::unique_ptr<lcm::LCM> pong_lcm;  // the image-sized pongs (FloorUrl)
+  std::unique_ptr<lcm::LCM> ping_lcm;  // the image-sized pings, publish only
   std::int64_t frames_published = 0, frame_seq_gaps = 0;  // in the window, from the frame log
   std::unique_ptr<Listener> listen;
   std::vector<Child> children;
@@ -603,7 +616,8 @@ struct Run {
       if (c.pid <= 0 || c.exited) continue;
       if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
         c.exited = true;
-        throw RunError("lost process " + c.name + " (" + DescribeExit(c.status) + "); see " + c.log);
+        throw RunError("lost process " + c.name + " (" + DescribeExit(c.status) + "); see " +
+                       c.log);
       }
     }
     if (!heartbeats) return;
@@ -631,7 +645,8 @@ struct Run {
       Pump(50);
       CheckAlive(false);
       auto it = listen->heartbeats.find(process);
-      if (it != listen->heartbeats.end() && it->second.state == vsgrasp_lcm::heartbeat_t::STATE_RUNNING)
+      if (it != listen->heartbeats.end() &&
+          it->second.state == vsgrasp_lcm::heartbeat_t::STATE_RUNNING)
         return;
     }
     throw RunError(process + " never reported RUNNING within " + std::to_string(int(timeout_s)) +
@@ -654,8 +669,8 @@ struct Run {
     // Another pipeline on this bus would mix its messages into the join.
     for (int i = 0; i < 8; ++i) Pump(100);
     for (const auto& [p, hb] : listen->heard_on_bus) {
-      throw RunError("another vsgrasp process is running on " + runtime::LcmUrl() + " (heard HEARTBEAT_" +
-                     p + " from pid " + std::to_string(hb.pid) +
+      throw RunError("another vsgrasp process is running on " + runtime::LcmUrl() +
+                     " (heard HEARTBEAT_" + p + " from pid " + std::to_string(hb.pid) +
                      "); stop it, or set LCM_DEFAULT_URL to another group/port for both");
     }
     MakeDirs(out_dir);
@@ -676,12 +691,15 @@ struct Run {
     char duration[32];
     // The simulator's own end is a backstop; the harness stops it first.
     std::snprintf(duration, sizeof duration, "%.0f", total_s + 90);
-    std::vector<std::string> sim_args = {bin + "/vsgrasp-sim", "--realtime", "--duration", duration, "--frame-log",
-                                         out_dir + "/sim_frames.csv"};
+    std::vector<std::string> sim_args = {bin + "/vsgrasp-sim", "--realtime",
+                                         "--duration",         duration,
+                                         "--frame-log",        out_dir + "/sim_frames.csv"};
     std::vector<std::string> perception_args = {bin + "/vsgrasp-perception"};
-    if (opt.sim_rt_priority >= 0) sim_args.insert(sim_args.end(), {"--rt-priority", std::to_string(opt.sim_rt_priority)});
+    if (opt.sim_rt_priority >= 0)
+      sim_args.insert(sim_args.end(), {"--rt-priority", std::to_string(opt.sim_rt_priority)});
     if (opt.perception_rt_priority >= 0)
-      perception_args.insert(perception_args.end(), {"--rt-priority", std::to_string(opt.perception_rt_priority)});
+      perception_args.insert(perception_args.end(),
+                             {"--rt-priority", std::to_string(opt.perception_rt_priority)});
     Start("sim", sim_args);
     WaitRunning("SIM", 90);
     Start("perception", perception_args);
@@ -762,7 +780,8 @@ struct Run {
     std::getline(f, line);  // header
     while (std::getline(f, line)) {
       long long v[6];
-      if (std::sscanf(line.c_str(), "%lld,%lld,%lld,%lld,%lld,%lld", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]) != 6)
+      if (std::sscanf(line.c_str(), "%lld,%lld,%lld,%lld,%lld,%lld", &v[0], &v[1], &v[2], &v[3],
+                      &v[4], &v[5]) != 6)
         continue;
       listen->joiner.OnSimFrame(v[1], v[0], v[2], v[3], v[4], v[5]);
       if (v[1] < window_from || v[1] > window_to) continue;
@@ -800,17 +819,19 @@ void WriteCsv(const Run& run, const std::vector<CycleBound>& compute,
     std::ofstream f(run.out_dir + "/images.csv");
     f << "seq,capture_utime," << kCaptureToPerceptionRx << "," << kPerceptionDetect << ","
       << kDetectionTransport << "," << kDetectionToController << "," << kControllerToCommand << ","
-      << kCaptureToCommand << "," << kCaptureToApplied << "," << kCaptureToRenderStart << "," << kRender << ","
-      << kImagePublish << "," << kImageTransport << "\n";
+      << kCaptureToCommand << "," << kCaptureToApplied << "," << kCaptureToRenderStart << ","
+      << kRender << "," << kImagePublish << "," << kImageTransport << "\n";
     for (const ImageTrace& t : run.listen->joiner.Images()) {
-      f << t.seq << "," << t.capture_utime << "," << ms(t.perception_rx_utime, t.capture_utime) << ","
-        << ms(t.detection_pub_utime, t.perception_rx_utime) << ","
+      f << t.seq << "," << t.capture_utime << "," << ms(t.perception_rx_utime, t.capture_utime)
+        << "," << ms(t.detection_pub_utime, t.perception_rx_utime) << ","
         << ms(t.detection_rx_utime, t.detection_pub_utime) << ","
         << ms(t.consumed_utime, t.detection_pub_utime) << ","
-        << ms(t.command_pub_utime, t.consumed_utime) << "," << ms(t.command_pub_utime, t.capture_utime)
-        << "," << ms(t.applied_utime, t.capture_utime) << "," << ms(t.render_start_utime, t.capture_utime) << ","
-        << ms(t.render_end_utime, t.render_start_utime) << "," << ms(t.publish_end_utime, t.publish_start_utime)
-        << "," << ms(t.perception_rx_utime, t.publish_start_utime) << "\n";
+        << ms(t.command_pub_utime, t.consumed_utime) << ","
+        << ms(t.command_pub_utime, t.capture_utime) << "," << ms(t.applied_utime, t.capture_utime)
+        << "," << ms(t.render_start_utime, t.capture_utime) << ","
+        << ms(t.render_end_utime, t.render_start_utime) << ","
+        << ms(t.publish_end_utime, t.publish_start_utime) << ","
+        << ms(t.perception_rx_utime, t.publish_start_utime) << "\n";
     }
   }
   {
@@ -890,25 +911,25 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
   r.stages["controller_wakeup_lateness"] = r.lateness;
 
   const auto samples = L.joiner.StageSamples();
-  const char* required[] = {kCaptureToPerceptionRx, kPerceptionDetect,  kDetectionToController,
-                            kControllerToCommand,   kCommandToApplied,  kCaptureToCommand,
-                            kDetectionTransport,    kCommandTransport,
-                            kCaptureToRenderStart,  kRender,            kImagePublish,
-                            kImageTransport};
-  const char* why[] = {"no detections of images captured in the window",
-                       "no detections of images captured in the window",
-                       "the controller reported no detection it consumed (servo_status_t."
-                       "detection_consumed_utime)",
-                       "no BASE_COMMAND named a consumed image (source_image_utime)",
-                       "the base never reported applying a command (motors off? "
-                       "base_status_t.last_command_applied_utime)",
-                       "no BASE_COMMAND named an image captured in the window",
-                       "the harness heard no detections",
-                       "the harness heard no commands",
-                       "the simulator's --frame-log (sim_frames.csv) has no frame captured in the window",
-                       "the simulator's --frame-log (sim_frames.csv) has no frame captured in the window",
-                       "the simulator's --frame-log (sim_frames.csv) has no frame captured in the window",
-                       "no frame of the simulator's --frame-log was received by perception"};
+  const char* required[] = {
+      kCaptureToPerceptionRx, kPerceptionDetect, kDetectionToController, kControllerToCommand,
+      kCommandToApplied,      kCaptureToCommand, kDetectionTransport,    kCommandTransport,
+      kCaptureToRenderStart,  kRender,           kImagePublish,          kImageTransport};
+  const char* why[] = {
+      "no detections of images captured in the window",
+      "no detections of images captured in the window",
+      "the controller reported no detection it consumed (servo_status_t."
+      "detection_consumed_utime)",
+      "no BASE_COMMAND named a consumed image (source_image_utime)",
+      "the base never reported applying a command (motors off? "
+      "base_status_t.last_command_applied_utime)",
+      "no BASE_COMMAND named an image captured in the window",
+      "the harness heard no detections",
+      "the harness heard no commands",
+      "the simulator's --frame-log (sim_frames.csv) has no frame captured in the window",
+      "the simulator's --frame-log (sim_frames.csv) has no frame captured in the window",
+      "the simulator's --frame-log (sim_frames.csv) has no frame captured in the window",
+      "no frame of the simulator's --frame-log was received by perception"};
   for (size_t i = 0; i < std::size(required); ++i) {
     auto it = samples.find(required[i]);
     std::optional<Percentiles> p;
@@ -918,7 +939,8 @@ Results Analyse(const Run& run, std::vector<CycleBound>* compute_bounds,
   }
   // The harness takes no image while it measures (Listener::AttachBus): the two
   // stages timed by its own receipt of an image have samples only from tests.
-  for (const char* optional_stage : {kCaptureToApplied, kImageDeliveredToCommand, kCaptureToImageOnBus}) {
+  for (const char* optional_stage :
+       {kCaptureToApplied, kImageDeliveredToCommand, kCaptureToImageOnBus}) {
     auto it = samples.find(optional_stage);
     if (it == samples.end()) continue;
     if (auto p = Summarize(it->second)) r.stages[optional_stage] = *p;
@@ -945,7 +967,8 @@ json ToJson(const Results& r) {
   const Percentiles& e = r.stages.at(kCaptureToCommand);
   j["end_to_end"] = {{"p50_ms", e.p50_ms}, {"p99_ms", e.p99_ms}, {"max_ms", e.max_ms}};
   json floor = json::object();
-  for (const auto& [name, p] : r.floor_rtt) floor[name] = {{"p50_ms", p.p50_ms}, {"p99_ms", p.p99_ms}};
+  for (const auto& [name, p] : r.floor_rtt)
+    floor[name] = {{"p50_ms", p.p50_ms}, {"p99_ms", p.p99_ms}};
   j["floor"] = floor;
   j["overrun_fraction"] = r.overrun_fraction;
   return j;
@@ -960,10 +983,12 @@ void PrintTable(const Run& run, const Results& r) {
     if (p < 0) p = default_p;
     return p == 0 ? std::string("normal") : std::to_string(p);
   };
-  std::printf("harness and echo at %s (controller 50, perception %s, sim %s); short messages on a socket of their "
-              "own, no image taken while measuring, image-sized floor on ports +1/+2\n",
-              run.realtime_listener ? "SCHED_FIFO 45" : "normal priority (SCHED_FIFO not permitted)",
-              prio(run.opt.perception_rt_priority, 30).c_str(), prio(run.opt.sim_rt_priority, 40).c_str());
+  std::printf(
+      "harness and echo at %s (controller 50, perception %s, sim %s); short messages on a socket "
+      "of their "
+      "own, no image taken while measuring, image-sized floor on ports +1/+2\n",
+      run.realtime_listener ? "SCHED_FIFO 45" : "normal priority (SCHED_FIFO not permitted)",
+      prio(run.opt.perception_rt_priority, 30).c_str(), prio(run.opt.sim_rt_priority, 40).c_str());
   std::printf("CPU while measuring, share of one core:");
   for (const auto& [name, to] : run.cpu_to) {
     auto from = run.cpu_from.find(name);
@@ -971,11 +996,13 @@ void PrintTable(const Run& run, const Results& r) {
       std::printf(" %s %.3f", name.c_str(), (to - from->second) / run.cpu_window_s);
   }
   std::printf(" (harness itself %.3f)\n", run.harness_cpu_share);
-  std::printf("images published %lld (frame log; seq gaps %lld), perception skipped %lld stale, detections %lld, "
-              "commands %lld\n\n",
-              static_cast<long long>(run.frames_published), static_cast<long long>(run.frame_seq_gaps),
-              static_cast<long long>(L.perception_skipped), static_cast<long long>(L.detections),
-              static_cast<long long>(L.commands));
+  std::printf(
+      "images published %lld (frame log; seq gaps %lld), perception skipped %lld stale, detections "
+      "%lld, "
+      "commands %lld\n\n",
+      static_cast<long long>(run.frames_published), static_cast<long long>(run.frame_seq_gaps),
+      static_cast<long long>(L.perception_skipped), static_cast<long long>(L.detections),
+      static_cast<long long>(L.commands));
   std::printf("longest heartbeat gap while measuring (the launcher calls > 1 s lost):");
   for (const auto& [p, gap] : L.max_heartbeat_gap_s) std::printf(" %s %.2f s", p.c_str(), gap);
   std::printf("\n");
@@ -983,7 +1010,8 @@ void PrintTable(const Run& run, const Results& r) {
     std::printf("%-40s %6lld %8.3f %8.3f %8.3f %8.3f %8.3f\n", name.c_str(),
                 static_cast<long long>(p.n), p.p50_ms, p.p90_ms, p.p99_ms, p.p999_ms, p.max_ms);
   };
-  std::printf("%-40s %6s %8s %8s %8s %8s %8s\n", "stage (ms)", "n", "p50", "p90", "p99", "p99.9", "max");
+  std::printf("%-40s %6s %8s %8s %8s %8s %8s\n", "stage (ms)", "n", "p50", "p90", "p99", "p99.9",
+              "max");
   for (const char* s : {kCaptureToPerceptionRx, kPerceptionDetect, kDetectionToController,
                         kControllerToCommand, kCommandToApplied}) {
     row(s, r.stages.at(s));
@@ -992,7 +1020,8 @@ void PrintTable(const Run& run, const Results& r) {
   row(kCaptureToCommand, r.stages.at(kCaptureToCommand));
   if (r.stages.count(kCaptureToApplied)) row(kCaptureToApplied, r.stages.at(kCaptureToApplied));
   std::printf("-- inside the stages\n");
-  if (r.stages.count(kCaptureToImageOnBus)) row(kCaptureToImageOnBus, r.stages.at(kCaptureToImageOnBus));
+  if (r.stages.count(kCaptureToImageOnBus))
+    row(kCaptureToImageOnBus, r.stages.at(kCaptureToImageOnBus));
   row(kCaptureToRenderStart, r.stages.at(kCaptureToRenderStart));
   row(kRender, r.stages.at(kRender));
   row(kImagePublish, r.stages.at(kImagePublish));
@@ -1004,9 +1033,10 @@ void PrintTable(const Run& run, const Results& r) {
   std::printf("-- controller, per cycle (upper bounds from SERVO_STATUS window top-2)\n");
   row("controller_cycle_compute", r.compute);
   row("controller_wakeup_lateness", r.lateness);
-  std::printf("cycles %lld, overruns %lld (fraction %.5f), SERVO_STATUS missed by the harness %lld\n",
-              static_cast<long long>(r.cycles), static_cast<long long>(r.overruns), r.overrun_fraction,
-              static_cast<long long>(r.servo_missed));
+  std::printf(
+      "cycles %lld, overruns %lld (fraction %.5f), SERVO_STATUS missed by the harness %lld\n",
+      static_cast<long long>(r.cycles), static_cast<long long>(r.overruns), r.overrun_fraction,
+      static_cast<long long>(r.servo_missed));
   std::printf("-- floor: LCM round trip on the same bus, same sizes\n");
   for (const FloorKind& k : L.floor_) {
     const Percentiles& p = r.floor_rtt.at(k.name);
@@ -1016,12 +1046,13 @@ void PrintTable(const Run& run, const Results& r) {
   }
   if (run.sim_summary.is_object() && run.sim_summary.contains("frame_delay_ms")) {
     const auto& d = run.sim_summary["frame_delay_ms"];
-    std::printf("-- simulator's own summary (whole run): capture to image published p50 %.3f p99 %.3f "
-                "max %.3f ms; late frames %s, skipped %s, render share %.2f\n",
-                d.value("p50", 0.0), d.value("p99", 0.0), d.value("max", 0.0),
-                run.sim_summary.value("late_frames", json(0)).dump().c_str(),
-                run.sim_summary.value("frames_skipped", json(0)).dump().c_str(),
-                run.sim_summary.value("render_share", 0.0));
+    std::printf(
+        "-- simulator's own summary (whole run): capture to image published p50 %.3f p99 %.3f "
+        "max %.3f ms; late frames %s, skipped %s, render share %.2f\n",
+        d.value("p50", 0.0), d.value("p99", 0.0), d.value("max", 0.0),
+        run.sim_summary.value("late_frames", json(0)).dump().c_str(),
+        run.sim_summary.value("frames_skipped", json(0)).dump().c_str(),
+        run.sim_summary.value("render_share", 0.0));
   }
 
   // Targets (tools/latency/README.md, "Targets").
@@ -1034,8 +1065,8 @@ void PrintTable(const Run& run, const Results& r) {
     const Percentiles& f = r.floor_rtt.at(kind);
     // One way on the floor is half its round trip.
     const double p50 = t.p50_ms / (f.p50_ms / 2), p99 = t.p99_ms / (f.p99_ms / 2);
-    std::printf("%s: p50 %.3f ms = %.2fx one-way floor, p99 %.3f ms = %.2fx: %s\n", stage, t.p50_ms, p50,
-                t.p99_ms, p99, (p50 <= 2 && p99 <= 2) ? "MET (<= 2x)" : "MISSED (> 2x)");
+    std::printf("%s: p50 %.3f ms = %.2fx one-way floor, p99 %.3f ms = %.2fx: %s\n", stage, t.p50_ms,
+                p50, t.p99_ms, p99, (p50 <= 2 && p99 <= 2) ? "MET (<= 2x)" : "MISSED (> 2x)");
   };
   transport(kDetectionTransport, "detections");
   transport(kCommandTransport, "command");
@@ -1064,8 +1095,9 @@ int Main(int argc, char** argv) {
   // another pipeline (the children inherit the variable).
   if (std::getenv("LCM_DEFAULT_URL") == nullptr) {
     // Ports 3 apart: the image floor takes the next two (FloorUrl).
-    const std::string url = "udpm://239.255.76.67:" + std::to_string(20000 + 3 * (getpid() % 6666)) +
-                            "?ttl=0&recv_buf_size=4194304";
+    const std::string url =
+        "udpm://239.255.76.67:" + std::to_string(20000 + 3 * (getpid() % 6666)) +
+        "?ttl=0&recv_buf_size=4194304";
     setenv("LCM_DEFAULT_URL", url.c_str(), 1);
   }
   Run run(opt);
@@ -1081,8 +1113,8 @@ int Main(int argc, char** argv) {
       PrintTable(run, r);
     }
     std::fflush(stdout);
-    const std::string plot = std::string(VSGRASP_PYTHON) + " " + VSGRASP_LATENCY_PLOT + " '" +
-                             run.out_dir + "' >&2";
+    const std::string plot =
+        std::string(VSGRASP_PYTHON) + " " + VSGRASP_LATENCY_PLOT + " '" + run.out_dir + "' >&2";
     NormalPriority();  // the plot is no part of the measurement
     if (std::system(plot.c_str()) != 0) run.Log("warning: the histogram plot failed (see above)");
     return 0;

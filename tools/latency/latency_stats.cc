@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cassert>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 namespace vsgrasp::latency {
@@ -48,9 +48,9 @@ void TraceJoiner::OnImage(std::int64_t capture_utime, std::int64_t seq, std::int
   if (t.image_recv_utime < 0) t.image_recv_utime = recv_utime;
 }
 
-void TraceJoiner::OnSimFrame(std::int64_t capture_utime, std::int64_t seq, std::int64_t render_start_utime,
-                              std::int64_t render_end_utime, std::int64_t publish_start_utime,
-                              std::int64_t publish_end_utime) {
+void TraceJoiner::OnSimFrame(std::int64_t capture_utime, std::int64_t seq,
+                             std::int64_t render_start_utime, std::int64_t render_end_utime,
+                             std::int64_t publish_start_utime, std::int64_t publish_end_utime) {
   if (capture_utime <= 0) return;
   ImageTrace& t = Image(capture_utime);
   t.seq = seq;
@@ -251,12 +251,13 @@ std::string FloorUrl(const std::string& bus_url, int port_offset) {
   const std::string scheme = "udpm://";
   if (bus_url.compare(0, scheme.size(), scheme) != 0) return bus_url;
   const size_t query = bus_url.find('?');
-  const std::string network =
-      bus_url.substr(scheme.size(), query == std::string::npos ? std::string::npos : query - scheme.size());
+  const std::string network = bus_url.substr(
+      scheme.size(), query == std::string::npos ? std::string::npos : query - scheme.size());
   const std::string options = query == std::string::npos ? "" : bus_url.substr(query);
   const size_t colon = network.find(':');
   const std::string group = colon == std::string::npos ? network : network.substr(0, colon);
-  const long port = colon == std::string::npos ? 7667 : std::strtol(network.c_str() + colon + 1, nullptr, 10);
+  const long port =
+      colon == std::string::npos ? 7667 : std::strtol(network.c_str() + colon + 1, nullptr, 10);
   return scheme + group + ":" + std::to_string(port + port_offset) + options;
 }
 

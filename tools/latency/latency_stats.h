@@ -34,17 +34,18 @@ std::optional<Percentiles> Summarize(std::vector<double> samples_ms);
 /// Everything known about one camera image on its way through the pipeline.
 /// -1: not seen (yet).
 struct ImageTrace {
-  std::int64_t capture_utime = -1;      // image_t.utime
-  std::int64_t seq = -1;                // image_t.seq
-  std::int64_t image_rx_utime = -1;     // the harness got the image
-  std::int64_t image_recv_utime = -1;   //   LCM's receive stamp of it (ReceiveBuffer::recv_utime)
+  std::int64_t capture_utime = -1;        // image_t.utime
+  std::int64_t seq = -1;                  // image_t.seq
+  std::int64_t image_rx_utime = -1;       // the harness got the image
+  std::int64_t image_recv_utime = -1;     //   LCM's receive stamp of it (ReceiveBuffer::recv_utime)
   std::int64_t perception_rx_utime = -1;  // mark_detections_t.receive_utime
   std::int64_t detection_pub_utime = -1;  // mark_detections_t.utime
   std::int64_t detection_rx_utime = -1;   // the harness got the detections
-  std::int64_t consumed_utime = -1;     // servo_status_t.detection_consumed_utime
-  std::int64_t command_utime = -1;      // first base_command_t with this source: its utime
-  std::int64_t command_pub_utime = -1;  //   and when it was published (CommandTrace::PublishedUtime)
-  std::int64_t applied_utime = -1;      // the simulator applied that very command
+  std::int64_t consumed_utime = -1;       // servo_status_t.detection_consumed_utime
+  std::int64_t command_utime = -1;        // first base_command_t with this source: its utime
+  std::int64_t command_pub_utime =
+      -1;                           //   and when it was published (CommandTrace::PublishedUtime)
+  std::int64_t applied_utime = -1;  // the simulator applied that very command
   // The simulator's --frame-log (wall times of its rendering and publication).
   std::int64_t render_start_utime = -1, render_end_utime = -1;
   std::int64_t publish_start_utime = -1, publish_end_utime = -1;
@@ -52,13 +53,13 @@ struct ImageTrace {
 
 /// One command as heard on BASE_COMMAND.
 struct CommandTrace {
-  std::int64_t utime = -1;          // stamped by the controller after its drain, before its step
-  std::int64_t seq = -1;            // the controller's cycle: its counter is seq + 1
+  std::int64_t utime = -1;  // stamped by the controller after its drain, before its step
+  std::int64_t seq = -1;    // the controller's cycle: its counter is seq + 1
   std::int64_t source_image_utime = 0;
-  std::int64_t rx_utime = -1;       // the harness's handler got it
-  std::int64_t recv_utime = -1;     // LCM's receive stamp (ReceiveBuffer::recv_utime)
+  std::int64_t rx_utime = -1;         // the harness's handler got it
+  std::int64_t recv_utime = -1;       // LCM's receive stamp (ReceiveBuffer::recv_utime)
   std::int64_t cycle_end_utime = -1;  // utime + that cycle's compute bound (SetComputeBounds)
-  std::int64_t applied_utime = -1;  // from base_status_t, when it names this command
+  std::int64_t applied_utime = -1;    // from base_status_t, when it names this command
   /// When it was published, from above: the earliest of the times known to
   /// come after its publication (the cycle's end, LCM's stamp, the harness's
   /// receipt) -- -1 when none is known.

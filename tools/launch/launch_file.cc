@@ -41,8 +41,8 @@ bool IsExecutableFile(const std::string& path) {
   struct stat st {};
   // access(X_OK) alone is true for root on any file with an x bit for anyone;
   // require one explicitly so a data file is never taken for a program.
-  return stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) &&
-         (st.st_mode & 0111) != 0 && access(path.c_str(), X_OK) == 0;
+  return stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && (st.st_mode & 0111) != 0 &&
+         access(path.c_str(), X_OK) == 0;
 }
 
 bool ValidName(const std::string& name) {
@@ -190,8 +190,8 @@ LaunchSpec ParseLaunchFile(
       } else if (header.rfind("process", 0) == 0) {
         const std::string name = Trim(header.substr(7));
         if (!ValidName(name)) {
-          p.Fail(line_no, "[process NAME]: NAME must be letters, digits, '_' or '-', got '" +
-                              name + "'");
+          p.Fail(line_no,
+                 "[process NAME]: NAME must be letters, digits, '_' or '-', got '" + name + "'");
         }
         for (const auto& other : processes) {
           if (other.name == name) {
@@ -227,7 +227,8 @@ LaunchSpec ParseLaunchFile(
       } else if (key == "record") {
         spec.record = p.ParseBool(value, line_no, key);
       } else if (key == "record_exclude") {
-        if (value.empty()) p.Fail(line_no, "record_exclude: empty (leave it out to record everything)");
+        if (value.empty())
+          p.Fail(line_no, "record_exclude: empty (leave it out to record everything)");
         spec.record_exclude = value;
       } else if (key == "status_interval_s") {
         spec.status_interval_s = p.ParseNonNegative(value, line_no, key);

@@ -37,9 +37,9 @@ enum class Respawn { kNever, kOnFailure, kAlways };
 
 struct ProcessSpec {
   std::string name;
-  int line = 0;                      // line of its [process NAME] header
-  std::vector<std::string> argv;     // command split into words; argv[0] resolved
-  std::string heartbeat;             // HEARTBEAT_<heartbeat>; empty: don't wait
+  int line = 0;                   // line of its [process NAME] header
+  std::vector<std::string> argv;  // command split into words; argv[0] resolved
+  std::string heartbeat;          // HEARTBEAT_<heartbeat>; empty: don't wait
   std::vector<std::string> after;
   Respawn respawn = Respawn::kNever;
   int max_restarts = 3;

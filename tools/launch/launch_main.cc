@@ -120,8 +120,9 @@ int main(int argc, char** argv) {
   if (spec.record) {
     const auto logger = ResolveProgram("lcm-logger", {bin});
     if (!logger) {
-      std::fprintf(stderr, "vsgrasp-launch: error: record = true but lcm-logger is not "
-                           "installed (Debian package liblcm-bin)\n");
+      std::fprintf(stderr,
+                   "vsgrasp-launch: error: record = true but lcm-logger is not "
+                   "installed (Debian package liblcm-bin)\n");
       return 2;
     }
     options.logger_program = *logger;

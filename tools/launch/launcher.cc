@@ -32,12 +32,18 @@ void OnStatusSignal(int) { g_status_requested.store(true); }
 
 const char* StateName(int8_t state) {
   switch (state) {
-    case vsgrasp_lcm::heartbeat_t::STATE_STARTING: return "STARTING";
-    case vsgrasp_lcm::heartbeat_t::STATE_RUNNING: return "RUNNING";
-    case vsgrasp_lcm::heartbeat_t::STATE_DEGRADED: return "DEGRADED";
-    case vsgrasp_lcm::heartbeat_t::STATE_ERROR: return "ERROR";
-    case vsgrasp_lcm::heartbeat_t::STATE_STOPPING: return "STOPPING";
-    default: return "?";
+    case vsgrasp_lcm::heartbeat_t::STATE_STARTING:
+      return "STARTING";
+    case vsgrasp_lcm::heartbeat_t::STATE_RUNNING:
+      return "RUNNING";
+    case vsgrasp_lcm::heartbeat_t::STATE_DEGRADED:
+      return "DEGRADED";
+    case vsgrasp_lcm::heartbeat_t::STATE_ERROR:
+      return "ERROR";
+    case vsgrasp_lcm::heartbeat_t::STATE_STOPPING:
+      return "STOPPING";
+    default:
+      return "?";
   }
 }
 
@@ -70,7 +76,8 @@ void PrintLines(const std::string& name, OutputPipe& pipe, bool flush_all) {
   for (;;) {
     const size_t nl = pipe.pending.find('\n', start);
     if (nl == std::string::npos) break;
-    std::fprintf(pipe.sink, "[%s] %s\n", name.c_str(), pipe.pending.substr(start, nl - start).c_str());
+    std::fprintf(pipe.sink, "[%s] %s\n", name.c_str(),
+                 pipe.pending.substr(start, nl - start).c_str());
     start = nl + 1;
   }
   pipe.pending.erase(0, start);
@@ -186,8 +193,7 @@ class Supervisor {
 
   void StartLogger() {
     const std::string log_path = options_.run_dir + "/lcm.log";
-    logger_argv_ = {options_.logger_program, "--quiet", "--force",
-                    "--lcm-url=" + options_.lcm_url};
+    logger_argv_ = {options_.logger_program, "--quiet", "--force", "--lcm-url=" + options_.lcm_url};
     if (!options_.record_exclude.empty()) {
       // lcm-logger's -v inverts -c: log every channel that does not match.
       logger_argv_.push_back("--invert-channels");
@@ -198,9 +204,9 @@ class Supervisor {
     if (logger_.pid < 0) {
       Note("cannot start lcm-logger: " + std::string(std::strerror(errno)));
     } else {
-      Note("recording " + (options_.record_exclude.empty()
-                               ? std::string("every channel")
-                               : "every channel but " + options_.record_exclude) +
+      Note("recording " +
+           (options_.record_exclude.empty() ? std::string("every channel")
+                                            : "every channel but " + options_.record_exclude) +
            " to " + log_path);
     }
   }
@@ -266,8 +272,10 @@ class Supervisor {
   }
 
   void DrainPipes(Child& c) {
-    while (c.out.fd >= 0 && ReadPipe(c.spec->name, c.out) && HasData(c.out.fd)) {}
-    while (c.err.fd >= 0 && ReadPipe(c.spec->name, c.err) && HasData(c.err.fd)) {}
+    while (c.out.fd >= 0 && ReadPipe(c.spec->name, c.out) && HasData(c.out.fd)) {
+    }
+    while (c.err.fd >= 0 && ReadPipe(c.spec->name, c.err) && HasData(c.err.fd)) {
+    }
   }
 
   static bool HasData(int fd) {
@@ -308,18 +316,19 @@ class Supervisor {
       Finish(WIFEXITED(status) ? WEXITSTATUS(status) : 1);
       return;
     }
-    const bool policy = c.spec->respawn == Respawn::kAlways ||
-                        (c.spec->respawn == Respawn::kOnFailure && failed);
+    const bool policy =
+        c.spec->respawn == Respawn::kAlways || (c.spec->respawn == Respawn::kOnFailure && failed);
     if (policy && c.restarts < c.spec->max_restarts) {
       ++c.restarts;
       c.state = Child::kRestartPending;
       c.restart_at = Clock::now() + std::chrono::seconds(1);
-      Note(c.spec->name + " " + how + "; restarting in 1 s (restart " +
-           std::to_string(c.restarts) + " of " + std::to_string(c.spec->max_restarts) + ")");
+      Note(c.spec->name + " " + how + "; restarting in 1 s (restart " + std::to_string(c.restarts) +
+           " of " + std::to_string(c.spec->max_restarts) + ")");
       return;
     }
     c.state = Child::kEnded;
-    Note(c.spec->name + " " + how + (policy ? "; no restarts left" : "; respawn policy: no restart") +
+    Note(c.spec->name + " " + how +
+         (policy ? "; no restarts left" : "; respawn policy: no restart") +
          "; stopping the launch");
     Finish(1);
   }
@@ -363,17 +372,19 @@ class Supervisor {
     std::string line = "status:";
     for (const auto& c : children_) {
       char part[256];
-      const char* state = c.state == Child::kWaiting           ? "waiting"
-                          : c.state == Child::kRestartPending  ? "restarting"
-                          : c.state == Child::kEnded           ? "ended"
-                                                               : nullptr;
+      const char* state = c.state == Child::kWaiting          ? "waiting"
+                          : c.state == Child::kRestartPending ? "restarting"
+                          : c.state == Child::kEnded          ? "ended"
+                                                              : nullptr;
       if (state != nullptr) {
         std::snprintf(part, sizeof part, " | %s %s", c.spec->name.c_str(), state);
       } else if (!c.has_heartbeat) {
-        std::snprintf(part, sizeof part, " | %s pid %d, no heartbeat yet", c.spec->name.c_str(), c.pid);
+        std::snprintf(part, sizeof part, " | %s pid %d, no heartbeat yet", c.spec->name.c_str(),
+                      c.pid);
       } else {
         std::snprintf(part, sizeof part,
-                      " | %s %s, loop %.1f Hz, overruns %lld, errors %lld, heartbeat %.1f s ago (%.1f Hz), restarts %d",
+                      " | %s %s, loop %.1f Hz, overruns %lld, errors %lld, heartbeat %.1f s ago "
+                      "(%.1f Hz), restarts %d",
                       c.spec->name.c_str(), StateName(c.heartbeat.state), c.heartbeat.loop_rate_hz,
                       static_cast<long long>(c.heartbeat.overruns),
                       static_cast<long long>(c.heartbeat.errors), SecondsSince(c.last_heartbeat),

@@ -11,19 +11,18 @@
 // missing one of its processes is not safe to leave running); with exit_with
 // set, its exit code becomes the launcher's.
 
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <string>
-
-#include <lcm/lcm-cpp.hpp>
 
 #include "tools/launch/launch_file.h"
 
 namespace vsgrasp::launch {
 
 struct LauncherOptions {
-  std::string run_dir;        // this run's folder (made by the caller)
-  std::string logger_program; // lcm-logger's path; empty: no recording
-  std::string record_exclude; // channels regex lcm-logger leaves out; empty: none
+  std::string run_dir;         // this run's folder (made by the caller)
+  std::string logger_program;  // lcm-logger's path; empty: no recording
+  std::string record_exclude;  // channels regex lcm-logger leaves out; empty: none
   std::string lcm_url;
   double stop_grace_s = 2.0;  // SIGTERM, then SIGKILL after this long
 };

@@ -21,10 +21,10 @@
 #include <string>
 #include <vector>
 
+#include "common/io/cli.h"
 #include "common/mark/mark.h"
 #include "common/mark/payload.h"
 #include "common/mark/registry.h"
-#include "common/io/cli.h"
 
 #ifdef VSGRASP_HAVE_CAIRO
 #include <cairo-pdf.h>
@@ -60,8 +60,8 @@ void WriteFile(const std::string& path, const void* data, size_t size) {
 void WritePdf(const MarkSpec& spec, const std::string& path) {
   const MarkVectorShapes s = MarkShapes(spec);
   constexpr double kPointsPerMm = 72.0 / 25.4;
-  cairo_surface_t* surface = cairo_pdf_surface_create(
-      path.c_str(), s.label_side_mm * kPointsPerMm, s.label_side_mm * kPointsPerMm);
+  cairo_surface_t* surface = cairo_pdf_surface_create(path.c_str(), s.label_side_mm * kPointsPerMm,
+                                                      s.label_side_mm * kPointsPerMm);
   cairo_t* cr = cairo_create(surface);
   cairo_scale(cr, kPointsPerMm, kPointsPerMm);  // draw in mm
   cairo_set_source_rgb(cr, 1, 1, 1);
@@ -130,12 +130,14 @@ int Main(int argc, char** argv) {
   }
   if (!have_diameter) throw CliError(std::string("--diameter-mm is required\n") + kUsage);
   if (out_path.empty()) throw CliError(std::string("--out is required\n") + kUsage);
-  if (!have_tag && !have_payload) throw CliError(std::string("--payload or --apriltag is required\n") + kUsage);
+  if (!have_tag && !have_payload)
+    throw CliError(std::string("--payload or --apriltag is required\n") + kUsage);
   if (!(diameter_mm >= 5.0 && diameter_mm <= 2000.0)) {
     throw CliError("--diameter-mm must be in [5, 2000]");
   }
   if (!(dpi >= 50.0 && dpi <= 4800.0)) throw CliError("--dpi must be in [50, 4800]");
-  if (!(margin_mm >= 0.0 && margin_mm <= 1000.0)) throw CliError("--margin-mm must be in [0, 1000]");
+  if (!(margin_mm >= 0.0 && margin_mm <= 1000.0))
+    throw CliError("--margin-mm must be in [0, 1000]");
   if (!registry_path.empty() && !(have_tag && have_payload)) {
     throw CliError("--registry needs --apriltag and --payload");
   }
@@ -224,4 +226,6 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace vsgrasp
 
-int main(int argc, char** argv) { return vsgrasp::cli::RunCli("vsgrasp-mark", vsgrasp::Main, argc, argv); }
+int main(int argc, char** argv) {
+  return vsgrasp::cli::RunCli("vsgrasp-mark", vsgrasp::Main, argc, argv);
+}

@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace vsgrasp::video {
 namespace {
@@ -15,10 +14,11 @@ constexpr double kDegPerRad = 180.0 / M_PI;
 void Label(cv::Mat* img, const std::string& text, int x, int y, double scale) {
   int baseline = 0;
   const cv::Size size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline);
-  cv::rectangle(*img, cv::Point(x - 4, y - size.height - 4), cv::Point(x + size.width + 4, y + baseline + 2),
-                cv::Scalar(30, 30, 30), cv::FILLED);
-  cv::putText(*img, text, cv::Point(x, y), cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255), 1,
-              cv::LINE_AA);
+  cv::rectangle(*img, cv::Point(x - 4, y - size.height - 4),
+                cv::Point(x + size.width + 4, y + baseline + 2), cv::Scalar(30, 30, 30),
+                cv::FILLED);
+  cv::putText(*img, text, cv::Point(x, y), cv::FONT_HERSHEY_SIMPLEX, scale,
+              cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
 }
 
 }  // namespace
@@ -52,7 +52,8 @@ void FollowCamera::Fill(const mjModel* model, const mjData* data, mjvCamera* cam
   // stop short of the first static geom (wall, ceiling, furniture); moving
   // geoms (the robot, objects) are stepped through.
   const double az = azimuth_deg_ / kDegPerRad, el = config_.elevation_deg / kDegPerRad;
-  const mjtNum back[3] = {-std::cos(el) * std::cos(az), -std::cos(el) * std::sin(az), -std::sin(el)};
+  const mjtNum back[3] = {-std::cos(el) * std::cos(az), -std::cos(el) * std::sin(az),
+                          -std::sin(el)};
   double distance = config_.distance_m;
   mjtNum start[3] = {lookat_[0], lookat_[1], lookat_[2]};
   double travelled = 0;
@@ -89,7 +90,8 @@ FreeViewRenderer::~FreeViewRenderer() {
   mjv_freeScene(&scene_);
 }
 
-void FreeViewRenderer::Render(const mjModel* model, mjData* data, const mjvCamera& camera, cv::Mat* rgb) {
+void FreeViewRenderer::Render(const mjModel* model, mjData* data, const mjvCamera& camera,
+                              cv::Mat* rgb) {
   mjvCamera cam = camera;
   mjv_updateScene(model, data, &option_, nullptr, &cam, mjCAT_ALL, &scene_);
   const mjrRect viewport = {0, 0, width_, height_};
@@ -134,7 +136,8 @@ void EpisodeRenderer::Render(const std::string& caption, double dt_s, cv::Mat* b
   cv::cvtColor(outside_rgb_, right, cv::COLOR_RGB2BGR);
   Label(&left, "eye-in-hand camera, re-rendered from the logged state", 8, 22, 0.5);
   Label(&right, "outside view, following the robot", 8, 22, 0.5);
-  cv::line(*bgr, cv::Point(view_width_, 0), cv::Point(view_width_, view_height_ - 1), cv::Scalar(45, 45, 45), 2);
+  cv::line(*bgr, cv::Point(view_width_, 0), cv::Point(view_width_, view_height_ - 1),
+           cv::Scalar(45, 45, 45), 2);
   cv::putText(*bgr, caption, cv::Point(10, view_height_ + 27), cv::FONT_HERSHEY_SIMPLEX, 0.65,
               cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
 }

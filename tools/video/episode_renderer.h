@@ -8,12 +8,11 @@
 // context binds its framebuffer once (mjr_setBuffer) and CameraRenderer relies on
 // that binding, so the outside view must not rebind it under the camera's context.
 
-#include <memory>
-#include <string>
-
-#include <opencv2/core.hpp>
-
 #include <mujoco/mujoco.h>
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
 
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
@@ -28,10 +27,10 @@ namespace vsgrasp::video {
 /// robot.
 struct FollowCameraConfig {
   double distance_m = 2.4;
-  double elevation_deg = -28;       // negative: looking down
-  double azimuth_offset_deg = 45;   // from the base's heading; 0 = straight behind
+  double elevation_deg = -28;      // negative: looking down
+  double azimuth_offset_deg = 45;  // from the base's heading; 0 = straight behind
   double lookat_height_m = 0.45;
-  double lookat_ahead_m = 0.35;     // ahead of the turning centre, toward the arm
+  double lookat_ahead_m = 0.35;  // ahead of the turning centre, toward the arm
   double smoothing_tau_s = 1.5;
   double min_distance_m = 0.6;
 };

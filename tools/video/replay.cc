@@ -2,11 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <lcm/lcm-cpp.hpp>
 
-#include "lcmtypes/channels.h"
 #include "common/runtime/pose.h"
+#include "lcmtypes/channels.h"
 
 namespace vsgrasp::video {
 namespace {
@@ -24,14 +23,16 @@ void DecodeInto(const lcm::LogEvent& event, std::vector<Msg>* out) {
 
 template <class Msg>
 void SortByUtime(std::vector<Msg>* v) {
-  std::stable_sort(v->begin(), v->end(), [](const Msg& a, const Msg& b) { return a.utime < b.utime; });
+  std::stable_sort(v->begin(), v->end(),
+                   [](const Msg& a, const Msg& b) { return a.utime < b.utime; });
 }
 
 // The newest element with utime <= t, else the first; nullptr if empty.
 template <class Msg>
 const Msg* NewestAtOrBefore(const std::vector<Msg>& v, int64_t t) {
   if (v.empty()) return nullptr;
-  auto it = std::upper_bound(v.begin(), v.end(), t, [](int64_t u, const Msg& m) { return u < m.utime; });
+  auto it =
+      std::upper_bound(v.begin(), v.end(), t, [](int64_t u, const Msg& m) { return u < m.utime; });
   return it == v.begin() ? &v.front() : &*(it - 1);
 }
 
@@ -53,10 +54,12 @@ void Validate(const vsgrasp_lcm::ground_truth_t& gt) {
     throw ReplayError("SIM_GROUND_TRUTH at utime " + std::to_string(gt.utime) + ": " + what);
   };
   if (!ValidPose(gt.world_T_base)) fail("world_T_base is not a finite pose with a unit quaternion");
-  if (!ValidPose(gt.world_T_camera)) fail("world_T_camera is not a finite pose with a unit quaternion");
+  if (!ValidPose(gt.world_T_camera))
+    fail("world_T_camera is not a finite pose with a unit quaternion");
   if (!std::isfinite(gt.gripper_width_m)) fail("gripper_width_m is not finite");
   for (const vsgrasp_lcm::object_state_t& o : gt.objects) {
-    if (!ValidPose(o.world_T_object)) fail("object " + o.id + ": world_T_object is not a finite pose");
+    if (!ValidPose(o.world_T_object))
+      fail("object " + o.id + ": world_T_object is not a finite pose");
   }
 }
 
@@ -94,7 +97,8 @@ EpisodeLog ReadEpisodeLog(const std::string& path) {
     throw ReplayError(path + ": no " + std::string(channels::kSimGroundTruth) +
                       " message (only simulated runs can be replayed)");
   }
-  if (log.arm.empty()) throw ReplayError(path + ": no " + std::string(channels::kArmStatus) + " message");
+  if (log.arm.empty())
+    throw ReplayError(path + ": no " + std::string(channels::kArmStatus) + " message");
   for (const auto& gt : log.ground_truth) Validate(gt);
   for (const auto& arm : log.arm) Validate(arm);
   SortByUtime(&log.ground_truth);
@@ -134,7 +138,8 @@ SceneReplayer::SceneReplayer(sim::World* world) : world_(world) {
 void SceneReplayer::Apply(const ReplayState& state) {
   const vsgrasp_lcm::ground_truth_t& gt = *state.ground_truth;
   // Base: world_T_base = planar(x, y, yaw) * base_body_in_joint_frame.
-  const Transform planar = runtime::TransformFromPose(gt.world_T_base, 100.0) * base_body_in_joint_frame_cm_.inverse();
+  const Transform planar =
+      runtime::TransformFromPose(gt.world_T_base, 100.0) * base_body_in_joint_frame_cm_.inverse();
   sim::BasePose2d base;
   base.x_m = planar.translation().x() / 100.0;
   base.y_m = planar.translation().y() / 100.0;
@@ -161,10 +166,13 @@ void SceneReplayer::Apply(const ReplayState& state) {
   for (const vsgrasp_lcm::object_state_t& o : gt.objects) {
     auto it = bodies_by_id_.find(o.id);
     if (it == bodies_by_id_.end()) {
-      throw ReplayError("object '" + o.id + "' of the log is not in the scene (another scene file?)");
+      throw ReplayError("object '" + o.id +
+                        "' of the log is not in the scene (another scene file?)");
     }
-    const Transform body_cm = runtime::TransformFromPose(o.world_T_object, 100.0) * body_in_object_frame_cm_.at(it->second);
-    world_->SetBodyPose(it->second, body_cm.translation() / 100.0, Eigen::Quaterniond(body_cm.linear()));
+    const Transform body_cm = runtime::TransformFromPose(o.world_T_object, 100.0) *
+                              body_in_object_frame_cm_.at(it->second);
+    world_->SetBodyPose(it->second, body_cm.translation() / 100.0,
+                        Eigen::Quaterniond(body_cm.linear()));
   }
   world_->Forward();
 

@@ -10,8 +10,8 @@
 //    theta4..6, not the first module's joint);
 //  - SERVO_STATUS (optional): the controller's phase, for the caption.
 // The state at a time t is the newest ground truth at or before t and the arm status
-// of that same tick (zero-order hold, no interpolation: what is shown was logged). CAMERA_IMAGE is not in an
-// episode's log (vsgrasp-episode excludes it), so the eye-in-hand view is re-rendered
+// of that same tick (zero-order hold, no interpolation: what is shown was logged). CAMERA_IMAGE is
+// not in an episode's log (vsgrasp-episode excludes it), so the eye-in-hand view is re-rendered
 // from that state; lighting changes of a scenario are not in the log and are not
 // reproduced.
 //
@@ -92,7 +92,7 @@ class SceneReplayer {
 
  private:
   sim::World* world_;
-  Transform base_body_in_joint_frame_cm_;                 // base body at planar pose 0
+  Transform base_body_in_joint_frame_cm_;  // base body at planar pose 0
   std::map<std::string, std::string> bodies_by_id_;
   std::map<std::string, Transform> body_in_object_frame_cm_;  // by body
   double camera_mismatch_m_ = 0, camera_mismatch_rad_ = 0;

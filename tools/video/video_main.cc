@@ -17,12 +17,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <string>
+#include <vector>
 
 #include "common/io/cli.h"
 #include "tools/video/episode_renderer.h"
@@ -90,13 +89,15 @@ Options Parse(int argc, char** argv) {
     }
   }
   if (o.log.empty()) throw CliError("no LOG given (see --help)");
-  if (o.out.empty() && o.still.empty()) throw CliError("nothing to write: give --out FILE and/or --still PNG");
+  if (o.out.empty() && o.still.empty())
+    throw CliError("nothing to write: give --out FILE and/or --still PNG");
   if (o.scene.empty()) o.scene = vsgrasp::sim::World::DefaultSceneFile();
   return o;
 }
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // Motion JPEG in AVI and MPEG-4 part 2 in MP4: both written by Debian's OpenCV 4.6
@@ -104,7 +105,8 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 // does not always find.
 int FourccFor(const std::string& path) {
   std::string lower = path;
-  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   if (EndsWith(lower, ".avi")) return cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
   if (EndsWith(lower, ".mp4")) return cv::VideoWriter::fourcc('m', 'p', '4', 'v');
   throw CliError("--out " + path + ": the name must end in .avi (Motion JPEG) or .mp4 (MPEG-4)");
@@ -117,8 +119,9 @@ std::string Caption(const video::ReplayState& s, double t_s) {
   for (const auto& o : s.ground_truth->objects) {
     if (o.held) held += (held.empty() ? "" : ",") + o.id;
   }
-  std::snprintf(text, sizeof text, "t = %6.2f s   phase %-9s   gripper %3.0f mm   %s", t_s, phase.c_str(),
-                1000.0 * s.ground_truth->gripper_width_m, held.empty() ? "holding nothing" : ("holding " + held).c_str());
+  std::snprintf(text, sizeof text, "t = %6.2f s   phase %-9s   gripper %3.0f mm   %s", t_s,
+                phase.c_str(), 1000.0 * s.ground_truth->gripper_width_m,
+                held.empty() ? "holding nothing" : ("holding " + held).c_str());
   return text;
 }
 
@@ -129,7 +132,8 @@ int Main(int argc, char** argv) {
     if (file.empty()) continue;
     const std::filesystem::path dir = std::filesystem::absolute(file).parent_path();
     if (!std::filesystem::is_directory(dir) || access(dir.c_str(), W_OK) != 0) {
-      throw CliError("cannot open " + file + " for writing: " + dir.string() + " is not a writable folder");
+      throw CliError("cannot open " + file + " for writing: " + dir.string() +
+                     " is not a writable folder");
     }
   }
   video::EpisodeLog log;
@@ -140,9 +144,11 @@ int Main(int argc, char** argv) {
   }
   const double log_s = log.duration_s();
   if (o.start_s > log_s) {
-    throw CliError("--start " + std::to_string(o.start_s) + " s is past the log's end (" + std::to_string(log_s) + " s)");
+    throw CliError("--start " + std::to_string(o.start_s) + " s is past the log's end (" +
+                   std::to_string(log_s) + " s)");
   }
-  const double span_s = o.duration_s > 0 ? std::min(o.duration_s, log_s - o.start_s) : log_s - o.start_s;
+  const double span_s =
+      o.duration_s > 0 ? std::min(o.duration_s, log_s - o.start_s) : log_s - o.start_s;
   const double still_at_s = o.still_at_s >= 0 ? o.still_at_s : o.start_s;
   if (!o.still.empty() && still_at_s > log_s) throw CliError("--still-at is past the log's end");
 
@@ -193,7 +199,8 @@ int Main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       show(o.start_s + k * step_s, k == 0 ? 0 : step_s, &frame);
       writer.write(frame);
-      frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      frame_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++frames;
     }
     writer.release();
@@ -204,7 +211,8 @@ int Main(int argc, char** argv) {
   // 0.30 deg in the demo's episode). Beyond 1 cm or 1 deg the scene differs.
   if (mismatch_m > 0.01 || mismatch_rad > 1.0 * M_PI / 180) {
     std::fprintf(stderr,
-                 "vsgrasp-video: warning: the replayed camera is up to %.1f mm / %.2f deg from the logged one "
+                 "vsgrasp-video: warning: the replayed camera is up to %.1f mm / %.2f deg from the "
+                 "logged one "
                  "(was the episode run in another scene than %s?)\n",
                  1000 * mismatch_m, mismatch_rad * 180 / M_PI, o.scene.c_str());
   }

@@ -1,10 +1,10 @@
 #include "common/io/settings.h"
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp::settings {
 namespace {
@@ -42,11 +42,14 @@ SettingsTable<Outer> OuterTable() {
       [](const settings::Tree& v, Outer* o, const std::string& path) {
         if (!v.is_array() || v.size() != 2) throw SettingsError(path + ": expected [x, y]");
         for (int i = 0; i < 2; ++i) {
-          o->pose[i] = SettingsTable<Outer>::ReadNumber(v[i], {}, path + "[" + std::to_string(i) + "]");
+          o->pose[i] =
+              SettingsTable<Outer>::ReadNumber(v[i], {}, path + "[" + std::to_string(i) + "]");
         }
       },
-      [](const Outer& o) { return settings::Tree::array({o.pose[0], o.pose[1]}); }, "m",
-      "where");
+      [](const Outer& o) {
+        return settings::Tree::array({o.pose[0], o.pose[1]});
+      },
+      "m", "where");
   return t;
 }
 
@@ -137,7 +140,8 @@ TEST(SettingsTest, LoadsJsonWithCommentsAndYamlFiles) {
   const std::string dir = ::testing::TempDir();
   const std::string json_path = dir + "/settings_test.json";
   const std::string yaml_path = dir + "/settings_test.yaml";
-  std::ofstream(json_path) << "{\n  // a comment\n  \"lift_cm\": 3.5, \"inner\": {\"retries\": 1}\n}\n";
+  std::ofstream(json_path)
+      << "{\n  // a comment\n  \"lift_cm\": 3.5, \"inner\": {\"retries\": 1}\n}\n";
   std::ofstream(yaml_path) << "# a comment\nlift_cm: 4.5\n";
   Outer o;
   ReadFile(json_path, OuterTable(), &o);

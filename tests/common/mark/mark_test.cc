@@ -1,16 +1,16 @@
 #include "common/mark/mark.h"
 
-#include <cmath>
-#include <cstdio>
-#include <fstream>
-#include <string>
-
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/wechat_qrcode.hpp>
+#include <string>
 
 #include "common/mark/registry.h"
 
@@ -77,7 +77,7 @@ TEST(MarkTest, RenderedGeometryMatchesTheSpecification) {
   const cv::Vec3b white(255, 255, 255);
   for (double angle = 0; angle < 6.28; angle += 0.3) {
     const double c = std::cos(angle), s = std::sin(angle);
-    EXPECT_EQ(pixel_at_mm(36 * c, 36 * s), blue);    // ring middle: radius 0.45 D
+    EXPECT_EQ(pixel_at_mm(36 * c, 36 * s), blue);  // ring middle: radius 0.45 D
     EXPECT_EQ(pixel_at_mm(39.2 * c, 39.2 * s), blue);
     EXPECT_EQ(pixel_at_mm(32.8 * c, 32.8 * s), blue);
     EXPECT_EQ(pixel_at_mm(31.0 * c, 31.0 * s), white);  // inside the inner edge 0.4 D
@@ -86,8 +86,8 @@ TEST(MarkTest, RenderedGeometryMatchesTheSpecification) {
   // Code side 0.5 D = 40 mm: the top-left finder's dark corner is at (-20, -20).
   EXPECT_EQ(pixel_at_mm(-19.5, -19.5), cv::Vec3b(0, 0, 0));
   EXPECT_EQ(pixel_at_mm(-20.5, -19.5), white);
-  EXPECT_EQ(pixel_at_mm(19.5, -19.5), cv::Vec3b(0, 0, 0));   // top-right finder
-  EXPECT_EQ(pixel_at_mm(-19.5, 19.5), cv::Vec3b(0, 0, 0));   // bottom-left finder
+  EXPECT_EQ(pixel_at_mm(19.5, -19.5), cv::Vec3b(0, 0, 0));  // top-right finder
+  EXPECT_EQ(pixel_at_mm(-19.5, 19.5), cv::Vec3b(0, 0, 0));  // bottom-left finder
   // Outside the ring, the label (here without margin: only the corners) is white.
   EXPECT_EQ(image.at<cv::Vec3b>(0, 0), white);
 }
@@ -156,7 +156,8 @@ TEST(MarkTest, SvgIsTrueScaleAndCoversExactlyTheDarkModules) {
   EXPECT_NEAR(area, cv::countNonZero(modules) * module_mm * module_mm, 1e-9);
   // One <rect> per merged run, plus the white background.
   size_t rects = 0;
-  for (size_t at = svg.find("<rect"); at != std::string::npos; at = svg.find("<rect", at + 1)) ++rects;
+  for (size_t at = svg.find("<rect"); at != std::string::npos; at = svg.find("<rect", at + 1))
+    ++rects;
   EXPECT_EQ(rects, shapes.dark_rects_mm.size() + 1);
 }
 

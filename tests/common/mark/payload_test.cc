@@ -1,10 +1,10 @@
 #include "common/mark/payload.h"
 
+#include <gtest/gtest.h>
+
 #include <random>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp {
 namespace {
@@ -132,7 +132,10 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(PayloadTest, RejectsControlBytesWithAReadableMessage) {
-  const std::string text("Cu1\x01" "0*08*12gMmf", 15);
+  const std::string text(
+      "Cu1\x01"
+      "0*08*12gMmf",
+      15);
   const PayloadDecodeResult r = DecodePayload(text);
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.field, "length");
@@ -204,7 +207,8 @@ TEST(PayloadTest, KnownBitsAreSharedByEveryValidPayload) {
   for (const char* text : {"Cu108*08*12gMmf", "zZ999*99*99tTbr", "Ab101*01*01pHua"}) {
     ASSERT_TRUE(DecodePayload(text).ok) << text;
     for (int i = 0; i < kCanonicalPayloadBytes; ++i) {
-      EXPECT_EQ(std::uint8_t(text[i]) & bits[size_t(i)][0], bits[size_t(i)][1]) << text << " byte " << i;
+      EXPECT_EQ(std::uint8_t(text[i]) & bits[size_t(i)][0], bits[size_t(i)][1])
+          << text << " byte " << i;
       for (int b = 0; b < 8; ++b) {
         if (!((bits[size_t(i)][0] >> b) & 1)) continue;
         std::string t(text);

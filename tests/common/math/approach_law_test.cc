@@ -1,12 +1,12 @@
 #include "common/math/approach_law.h"
 
-#include <cmath>
-#include <limits>
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <limits>
+#include <random>
 
 #include "common/math/kinematics.h"
 #include "common/math/rotation.h"
@@ -36,17 +36,14 @@ Eigen::Vector3d LogRotation(const Eigen::Matrix3d& R) {
 
 // Central-difference body twist of a path a_T_b(h) through the identity at
 // h = 0, from its values at +h and -h.
-Vector6d BodyTwistByCentralDifference(const Transform& T_plus, const Transform& T_minus,
-                                      double h) {
+Vector6d BodyTwistByCentralDifference(const Transform& T_plus, const Transform& T_minus, double h) {
   Vector6d xi;
   xi.head<3>() = (T_plus.translation() - T_minus.translation()) / (2.0 * h);
   xi.tail<3>() = (LogRotation(T_plus.linear()) - LogRotation(T_minus.linear())) / (2.0 * h);
   return xi;
 }
 
-Eigen::Vector2d Project(const Eigen::Vector3d& P_cam) {
-  return P_cam.head<2>() / P_cam.z();
-}
+Eigen::Vector2d Project(const Eigen::Vector3d& P_cam) { return P_cam.head<2>() / P_cam.z(); }
 
 Eigen::Matrix3d RandomRotation(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
@@ -96,9 +93,9 @@ TEST(PointInteractionMatrix, MatchesFiniteDifferences) {
     // docs/method.md writes -(1 + y^2) in row 1 of the w_y column; the projection
     // says -(1 + x^2). Show that docs/method.md's entry is wrong wherever x^2 != y^2.
     if (std::abs(m.x() * m.x() - m.y() * m.y()) > 0.05) {
-      const Eigen::Vector2d fd_wy =
-          (Project(TwistStep(Vector6d::Unit(4), h).inverse() * P) -
-           Project(TwistStep(Vector6d::Unit(4), -h).inverse() * P)) / (2.0 * h);
+      const Eigen::Vector2d fd_wy = (Project(TwistStep(Vector6d::Unit(4), h).inverse() * P) -
+                                     Project(TwistStep(Vector6d::Unit(4), -h).inverse() * P)) /
+                                    (2.0 * h);
       EXPECT_GT(std::abs(fd_wy.x() - (-(1.0 + m.y() * m.y()))), 0.04);
     }
   }
@@ -189,8 +186,8 @@ TEST(FeatureJointJacobian, EndEffectorJacobianIsValidAtZeroBaseJoints) {
 TEST(FeatureJointJacobian, MatchesFiniteDifferencesThroughForwardKinematics) {
   const Transform ee_T_cam = WristCamera();
   std::mt19937 rng(3);
-  std::uniform_real_distribution<double> angle(-2.5, 2.5), feature(-0.4, 0.4),
-      depth(30.0, 250.0), reach(0.0, 200.0);
+  std::uniform_real_distribution<double> angle(-2.5, 2.5), feature(-0.4, 0.4), depth(30.0, 250.0),
+      reach(0.0, 200.0);
   std::vector<JointVector> postures;
   postures.push_back(ApproachJointVector(ForwardLookingArm()));  // d2 = 0 exactly
   for (int k = 0; k < 20; ++k) {
@@ -338,8 +335,8 @@ TEST(ComputeApproachLaw, DrivesForwardWhileFarAndSwitchesAtTheArea) {
   const double v = ForwardSpeedCmPerS(gains);
 
   // Far: area a tenth of the desired one.
-  ApproachCommand far = ComputeApproachLaw(Features(0.1, -0.05, 100.0), desired, q,
-                                           WristCamera(), gains);
+  ApproachCommand far =
+      ComputeApproachLaw(Features(0.1, -0.05, 100.0), desired, q, WristCamera(), gains);
   ASSERT_EQ(far.status, ApproachStatus::kOk);
   EXPECT_FALSE(far.switch_to_grasp);
   EXPECT_DOUBLE_EQ(far.area_error, 100.0 - 500.0);
@@ -349,16 +346,16 @@ TEST(ComputeApproachLaw, DrivesForwardWhileFarAndSwitchesAtTheArea) {
   EXPECT_NEAR((far.center_error - Eigen::Vector2d(0.1, -0.05)).norm(), 0.0, 1e-15);
 
   // Exactly at alpha m00*: switch, no forward motion (sgn(0) = 0).
-  ApproachCommand at = ComputeApproachLaw(Features(0.0, 0.0, 500.0), desired, q,
-                                          WristCamera(), gains);
+  ApproachCommand at =
+      ComputeApproachLaw(Features(0.0, 0.0, 500.0), desired, q, WristCamera(), gains);
   ASSERT_EQ(at.status, ApproachStatus::kOk);
   EXPECT_TRUE(at.switch_to_grasp);
   EXPECT_EQ(at.qdot(1), 0.0);
   EXPECT_NEAR(at.qdot.norm(), 0.0, 1e-15) << "centred and at the area: nothing to do";
 
   // Past it: still switched; the literal law would back off.
-  ApproachCommand near = ComputeApproachLaw(Features(0.0, 0.0, 800.0), desired, q,
-                                            WristCamera(), gains);
+  ApproachCommand near =
+      ComputeApproachLaw(Features(0.0, 0.0, 800.0), desired, q, WristCamera(), gains);
   ASSERT_EQ(near.status, ApproachStatus::kOk);
   EXPECT_TRUE(near.switch_to_grasp);
   EXPECT_DOUBLE_EQ(near.qdot(1), -v);
@@ -405,7 +402,9 @@ TEST(ComputeApproachLaw, DegenerateInputGivesStatusAndZeroRates) {
   };
   std::vector<Case> cases;
   auto add = [&](ApproachFeatures c, ApproachFeatures d, JointVector qq, Transform t,
-                 ApproachGains g, ApproachStatus s) { cases.push_back({c, d, qq, t, g, s}); };
+                 ApproachGains g, ApproachStatus s) {
+    cases.push_back({c, d, qq, t, g, s});
+  };
   add(Features(0.1, 0.1, 0.0), desired, q, cam, gains, ApproachStatus::kBadArea);
   add(Features(0.1, 0.1, -3.0), desired, q, cam, gains, ApproachStatus::kBadArea);
   add(Features(0.1, 0.1, kNaN), desired, q, cam, gains, ApproachStatus::kBadArea);
@@ -421,8 +420,7 @@ TEST(ComputeApproachLaw, DegenerateInputGivesStatusAndZeroRates) {
   cam_nan.linear()(1, 1) = kNaN;
   add(Features(0.1, 0.1, 100.0), desired, q, cam_nan, gains, ApproachStatus::kBadPose);
   for (auto mutate : std::vector<void (*)(ApproachGains*)>{
-           [](ApproachGains* g) { g->alpha = 0.0; },
-           [](ApproachGains* g) { g->lambda = -0.1; },
+           [](ApproachGains* g) { g->alpha = 0.0; }, [](ApproachGains* g) { g->lambda = -0.1; },
            [](ApproachGains* g) { g->lambda1 = kNaN; },
            [](ApproachGains* g) { g->desired_depth_cm = 0.0; },
            [](ApproachGains* g) { g->time_unit_s = 0.0; },
@@ -445,8 +443,8 @@ TEST(ComputeApproachLaw, DegenerateInputGivesStatusAndZeroRates) {
     EXPECT_EQ(u.arm_rates_rad_s.norm(), 0.0);
   }
   // The switch is still reported when only the centring part fails.
-  const ApproachCommand late = ComputeApproachLaw(Features(kNaN, 0.0, 900.0), desired, q, cam,
-                                                  gains);
+  const ApproachCommand late =
+      ComputeApproachLaw(Features(kNaN, 0.0, 900.0), desired, q, cam, gains);
   EXPECT_EQ(late.status, ApproachStatus::kBadFeature);
   EXPECT_TRUE(late.switch_to_grasp);
 }
@@ -458,8 +456,8 @@ TEST(ComputeUnicycleApproach, SplitsTheLawAtZeroBaseJoints) {
   EXPECT_EQ(q.head<3>().norm(), 0.0);
   EXPECT_EQ(q.tail<3>(), arm);
   const ApproachFeatures current = Features(0.15, -0.1, 120.0), desired = Features(0, 0, 900.0);
-  const UnicycleApproachCommand u = ComputeUnicycleApproach(current, desired, arm, WristCamera(),
-                                                            gains);
+  const UnicycleApproachCommand u =
+      ComputeUnicycleApproach(current, desired, arm, WristCamera(), gains);
   const ApproachCommand law = ComputeApproachLaw(current, desired, q, WristCamera(), gains);
   ASSERT_EQ(u.law.status, ApproachStatus::kOk);
   EXPECT_EQ(u.v_cm_s, law.qdot(1));
@@ -475,12 +473,12 @@ TEST(ComputeUnicycleApproach, SplitsTheLawAtZeroBaseJoints) {
 
 struct LoopCase {
   const char* name;
-  double ahead_cm;    // mark ahead of the robot (along its initial heading)
-  double left_cm;     // and to its left
-  double height_cm;   // mark centre above the floor plane of {0}
+  double ahead_cm;                // mark ahead of the robot (along its initial heading)
+  double left_cm;                 // and to its left
+  double height_cm;               // mark centre above the floor plane of {0}
   double guess_desired_depth_cm;  // Z* given to the law
   Eigen::Vector2d desired_center;
-  double max_center_error;        // allowed |e1| at the switch (normalized)
+  double max_center_error;  // allowed |e1| at the switch (normalized)
 };
 
 struct LoopResult {
@@ -549,8 +547,8 @@ LoopResult RunClosedLoop(const LoopCase& c) {
       FeatureJacobian L_true, L_hat;
       if (FeatureJointJacobian(current.center_normalized, P_cam.z(), q, ee_T_cam, &L_true) ==
               ApproachStatus::kOk &&
-          FeatureJointJacobian(current.center_normalized, cmd.law.depth_estimate_cm, q,
-                               ee_T_cam, &L_hat) == ApproachStatus::kOk) {
+          FeatureJointJacobian(current.center_normalized, cmd.law.depth_estimate_cm, q, ee_T_cam,
+                               &L_hat) == ApproachStatus::kOk) {
         r.predicted_lag = (L_true - L_hat) * last_qdot / CenteringRatePerS(gains);
       }
       break;
@@ -585,8 +583,7 @@ TEST_P(ApproachClosedLoop, CentresTheMarkAndReachesTheSwitchingArea) {
   EXPECT_LT(r.final_center_error.norm(), c.max_center_error) << r.final_center_error.transpose();
   // And the residual is the predicted lag (within the quasi-static
   // approximation), not an unexplained bias.
-  EXPECT_LT((r.final_center_error - r.predicted_lag).norm(),
-            0.35 * r.predicted_lag.norm() + 2e-4)
+  EXPECT_LT((r.final_center_error - r.predicted_lag).norm(), 0.35 * r.predicted_lag.norm() + 2e-4)
       << "e1 " << r.final_center_error.transpose() << " predicted " << r.predicted_lag.transpose();
   // m00 = alpha m00* with m00 ~ 1/Z^2: Z = Z_true* / sqrt(alpha), whatever Z*.
   EXPECT_NEAR(r.final_depth_cm, kTrueDesiredDepthCm / std::sqrt(0.5), 0.3);
@@ -606,8 +603,13 @@ INSTANTIATE_TEST_SUITE_P(
         LoopCase{"Near_Left_TrueGuess", 150.0, 30.0, 20.0, kTrueDesiredDepthCm, {0.0, 0.0}, 1e-3},
         LoopCase{"Mid_Right_TrueGuess", 200.0, -40.0, 35.0, kTrueDesiredDepthCm, {0.0, 0.0}, 1e-3},
         LoopCase{"Far_Left_TrueGuess", 300.0, 80.0, 10.0, kTrueDesiredDepthCm, {0.0, 0.0}, 1e-3},
-        LoopCase{"Far_OffCentreGoal_TrueGuess", 280.0, -60.0, 25.0, kTrueDesiredDepthCm,
-                 {0.05, -0.04}, 1e-3}),
+        LoopCase{"Far_OffCentreGoal_TrueGuess",
+                 280.0,
+                 -60.0,
+                 25.0,
+                 kTrueDesiredDepthCm,
+                 {0.05, -0.04},
+                 1e-3}),
     [](const ::testing::TestParamInfo<LoopCase>& info) { return std::string(info.param.name); });
 
 }  // namespace

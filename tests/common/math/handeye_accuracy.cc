@@ -4,7 +4,8 @@
 // the camera's target poses, 100 trials with a fixed seed. Prints median and p90
 // of the rotation error (deg) and translation error (cm) of each method.
 //
-// Run: build/benchmarks/handeye_accuracy [trials] [poses] [rotation_sigma_rad] [translation_sigma_cm]
+// Run: build/benchmarks/handeye_accuracy [trials] [poses] [rotation_sigma_rad]
+// [translation_sigma_cm]
 //
 // Two more "refined" rows use a camera rotation sigma 10x too large or 10x too
 // small (the translation sigma right), to show how much the answer depends on
@@ -108,13 +109,13 @@ int main(int argc, char** argv) {
     record(tight_name, RefineHandEye(data.noisy, start, tight_options));
   }
 
-  std::printf("hand-eye accuracy: %d trials, %d poses, camera noise %.4g rad and %.4g cm "
-              "(1 sigma per axis), errors vs. the true ee_T_cam\n\n",
-              trials, num_poses, rotation_sigma, translation_sigma);
-  std::printf("%-28s %9s %9s %9s %9s %9s %9s %6s\n", "method", "rot med", "rot p90",
-              "rot rms", "t med", "t p90", "t rms", "failed");
-  std::printf("%-28s %9s %9s %9s %9s %9s %9s %6s\n", "", "deg", "deg", "deg", "cm", "cm", "cm",
-              "");
+  std::printf(
+      "hand-eye accuracy: %d trials, %d poses, camera noise %.4g rad and %.4g cm "
+      "(1 sigma per axis), errors vs. the true ee_T_cam\n\n",
+      trials, num_poses, rotation_sigma, translation_sigma);
+  std::printf("%-28s %9s %9s %9s %9s %9s %9s %6s\n", "method", "rot med", "rot p90", "rot rms",
+              "t med", "t p90", "t rms", "failed");
+  std::printf("%-28s %9s %9s %9s %9s %9s %9s %6s\n", "", "deg", "deg", "deg", "cm", "cm", "cm", "");
   for (const std::string& name : names) {
     const Errors& e = errors[name];
     std::printf("%-28s %9.4f %9.4f %9.4f %9.4f %9.4f %9.4f %6d\n", name.c_str(),

@@ -3,9 +3,9 @@
 //
 // Run: build/benchmarks/handeye_benchmark
 
-#include <random>
-
 #include <benchmark/benchmark.h>
+
+#include <random>
 
 #include "common/handeye_opencv/handeye_opencv.h"
 #include "tests/common/math/handeye_synthetic.h"
@@ -42,11 +42,26 @@ void BM_CalibrateAll(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Kronecker)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_OpenCv, tsai, HandEyeMethod::kTsai)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_OpenCv, park, HandEyeMethod::kPark)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_OpenCv, horaud, HandEyeMethod::kHoraud)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_OpenCv, andreff, HandEyeMethod::kAndreff)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_OpenCv, daniilidis, HandEyeMethod::kDaniilidis)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_OpenCv, tsai, HandEyeMethod::kTsai)
+    ->Arg(6)
+    ->Arg(30)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_OpenCv, park, HandEyeMethod::kPark)
+    ->Arg(6)
+    ->Arg(30)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_OpenCv, horaud, HandEyeMethod::kHoraud)
+    ->Arg(6)
+    ->Arg(30)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_OpenCv, andreff, HandEyeMethod::kAndreff)
+    ->Arg(6)
+    ->Arg(30)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_OpenCv, daniilidis, HandEyeMethod::kDaniilidis)
+    ->Arg(6)
+    ->Arg(30)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Refined)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_CalibrateAll)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
 

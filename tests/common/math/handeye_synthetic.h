@@ -102,8 +102,7 @@ inline SyntheticHandEye MakeSyntheticHandEye(int num_poses, double rotation_sigm
     HandEyePose noisy = pose;
     noisy.cam_T_target.linear() =
         RandomSmallRotation(rotation_sigma_rad, rng) * pose.cam_T_target.linear();
-    noisy.cam_T_target.translation() +=
-        translation_sigma_cm * RandomNormal3(rng);
+    noisy.cam_T_target.translation() += translation_sigma_cm * RandomNormal3(rng);
     data.noisy.push_back(noisy);
   }
   return data;

@@ -1,4 +1,4 @@
-#include "common/handeye_opencv/handeye_opencv.h"
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,7 @@
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
+#include "common/handeye_opencv/handeye_opencv.h"
 #include "tests/common/math/handeye_synthetic.h"
 
 namespace vsgrasp {
@@ -90,17 +89,15 @@ TEST(HandEyeExact, EveryMethodRecoversTheMounting) {
   EXPECT_LT(RotationErrorRad(kronecker, data.ee_T_cam), 1e-9);
   EXPECT_LT(TranslationErrorCm(kronecker, data.ee_T_cam), 1e-9);
   // OpenCV's answer cam2gripper is ee_T_cam itself (not its inverse).
-  for (HandEyeMethod method : {HandEyeMethod::kTsai, HandEyeMethod::kPark,
-                               HandEyeMethod::kHoraud, HandEyeMethod::kAndreff,
-                               HandEyeMethod::kDaniilidis}) {
+  for (HandEyeMethod method : {HandEyeMethod::kTsai, HandEyeMethod::kPark, HandEyeMethod::kHoraud,
+                               HandEyeMethod::kAndreff, HandEyeMethod::kDaniilidis}) {
     const Transform X = SolveHandEyeOpenCv(data.exact, method);
     EXPECT_LT(RotationErrorRad(X, data.ee_T_cam), 1e-6) << HandEyeMethodName(method);
     EXPECT_LT(TranslationErrorCm(X, data.ee_T_cam), 1e-5) << HandEyeMethodName(method);
   }
   // Refinement from a start 2 deg and 1 cm off lands back on the truth.
   Transform start = data.ee_T_cam;
-  start.linear() = Eigen::AngleAxisd(0.035, Eigen::Vector3d(1, 2, 3).normalized()) *
-                   start.linear();
+  start.linear() = Eigen::AngleAxisd(0.035, Eigen::Vector3d(1, 2, 3).normalized()) * start.linear();
   start.translation() += Eigen::Vector3d(0.6, -0.5, 0.6);
   Transform base_T_target;
   const Transform refined = RefineHandEye(data.exact, start, {}, &base_T_target);
@@ -221,8 +218,8 @@ TEST(HandEyeReference, SixImagesFromKnownArmMovementsWithTheBaseStill) {
   const Transform ee_T_cam = test::TrueEeTCam();
   const Transform base_T_target = test::TrueBaseTTarget();
   const Transform base_T_cam_start =
-      base_T_target * TransformFromRpyP(Eigen::Vector3d(M_PI, 0.0, 0.0),
-                                        Eigen::Vector3d(4.4, 4.4, 32.0));
+      base_T_target *
+      TransformFromRpyP(Eigen::Vector3d(M_PI, 0.0, 0.0), Eigen::Vector3d(4.4, 4.4, 32.0));
   const std::vector<Eigen::Vector3d> axes = {
       {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {1, -1, 0.3}, {0.2, 1, -0.4}};
   const std::vector<double> angles_deg = {15, -20, 25, -12, 30};
@@ -233,9 +230,8 @@ TEST(HandEyeReference, SixImagesFromKnownArmMovementsWithTheBaseStill) {
       // Turn the camera about an axis through the board centre (4.4, 4.4, 0 in the
       // target frame), as an arm keeping the board in view does.
       const Eigen::Vector3d centre = base_T_target * Eigen::Vector3d(4.4, 4.4, 0.0);
-      turn.linear() =
-          Eigen::AngleAxisd(angles_deg[i - 1] * M_PI / 180.0, axes[i - 1].normalized())
-              .toRotationMatrix();
+      turn.linear() = Eigen::AngleAxisd(angles_deg[i - 1] * M_PI / 180.0, axes[i - 1].normalized())
+                          .toRotationMatrix();
       turn.translation() = centre - turn.linear() * centre;
     }
     const Transform base_T_cam = turn * base_T_cam_start;
@@ -279,8 +275,8 @@ TEST(HandEyeValidation, RejectsParallelRotationAxes) {
   std::vector<HandEyePose> poses;
   for (double angle_deg : {0.0, 10.0, -15.0, 25.0, 30.0}) {
     Transform turn = Transform::Identity();
-    turn.linear() = Eigen::AngleAxisd(angle_deg * M_PI / 180.0, joint_axis_in_ee)
-                        .toRotationMatrix();
+    turn.linear() =
+        Eigen::AngleAxisd(angle_deg * M_PI / 180.0, joint_axis_in_ee).toRotationMatrix();
     HandEyePose pose;
     pose.base_T_ee = base_T_ee0 * turn;
     pose.cam_T_target = (pose.base_T_ee * ee_T_cam).inverse() * base_T_target;

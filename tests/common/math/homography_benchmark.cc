@@ -4,13 +4,13 @@
 // The scene: 50 corners of a mark 30 cm away, docs/method.md §5's K, pixels with 0.5 px
 // noise; the RANSAC cases replace 30% of the matches by random points.
 
-#include <cmath>
-#include <random>
-#include <vector>
-
 #include <benchmark/benchmark.h>
+
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <random>
+#include <vector>
 
 #include "common/math/homography.h"
 #include "common/math/rotation.h"
@@ -18,14 +18,14 @@
 namespace vsgrasp {
 namespace {
 
-const Eigen::Matrix3d kK = (Eigen::Matrix3d() << 816.09924, 0, 391.05409, 0, 800.56461,
-                            221.07601, 0, 0, 1).finished();
+const Eigen::Matrix3d kK =
+    (Eigen::Matrix3d() << 816.09924, 0, 391.05409, 0, 800.56461, 221.07601, 0, 0, 1).finished();
 
 struct Data {
-  Eigen::Matrix2Xd p1, p2;            // pixels, inliers only
-  Eigen::Matrix2Xd p1_out, p2_out;    // pixels, 30% outliers
+  Eigen::Matrix2Xd p1, p2;          // pixels, inliers only
+  Eigen::Matrix2Xd p1_out, p2_out;  // pixels, 30% outliers
   std::vector<cv::Point2d> cv1, cv2, cv1_out, cv2_out;
-  Eigen::Matrix3d H_euclidean;        // c'H_c between normalized coordinates
+  Eigen::Matrix3d H_euclidean;  // c'H_c between normalized coordinates
   Transform cam_prime_T_cam;
   Plane plane_in_cam_prime;
 };
@@ -39,8 +39,8 @@ const Data& GetData() {
     Plane plane;
     plane.normal = -(RotX(0.3) * RotY(-0.2) * Eigen::Vector3d::UnitZ());
     plane.distance_cm = 30;
-    d.cam_prime_T_cam = TransformFromRpyP(Eigen::Vector3d(0.05, -0.1, 0.2),
-                                          Eigen::Vector3d(6, -3, 2));
+    d.cam_prime_T_cam =
+        TransformFromRpyP(Eigen::Vector3d(0.05, -0.1, 0.2), Eigen::Vector3d(6, -3, 2));
     const int n = 50;
     d.p1.resize(2, n);
     d.p2.resize(2, n);
@@ -64,7 +64,8 @@ const Data& GetData() {
       d.cv2_out.emplace_back(d.p2_out(0, i), d.p2_out(1, i));
     }
     d.H_euclidean = EuclideanHomographyFromPixelHomography(HomographyDlt(d.p1, d.p2).H, kK);
-    d.plane_in_cam_prime = PlaneFromKnownMotion(d.H_euclidean, d.cam_prime_T_cam).plane_in_cam_prime;
+    d.plane_in_cam_prime =
+        PlaneFromKnownMotion(d.H_euclidean, d.cam_prime_T_cam).plane_in_cam_prime;
     return d;
   }();
   return data;
@@ -126,7 +127,8 @@ BENCHMARK(BM_PlaneFromKnownMotion);
 void BM_PoseFromHomographyAndPlane(benchmark::State& state) {
   const Data& d = GetData();
   for (auto _ : state) {
-    PoseFromHomographyEstimate est = PoseFromHomographyAndPlane(d.H_euclidean, d.plane_in_cam_prime);
+    PoseFromHomographyEstimate est =
+        PoseFromHomographyAndPlane(d.H_euclidean, d.plane_in_cam_prime);
     benchmark::DoNotOptimize(est);
   }
 }

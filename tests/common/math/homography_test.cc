@@ -1,17 +1,17 @@
 #include "common/math/homography.h"
 
-#include <algorithm>
-#include <cmath>
-#include <cstdlib>
-#include <random>
-#include <vector>
+#include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
-#include <gtest/gtest.h>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <random>
+#include <vector>
 
 #include "common/math/rotation.h"
 
@@ -53,8 +53,8 @@ using Eigen::Vector2d;
 using Eigen::Vector3d;
 
 // docs/method.md §5's intrinsics, for tests in pixels.
-const Matrix3d kK = (Matrix3d() << 816.09924, 0, 391.05409, 0, 800.56461, 221.07601, 0, 0,
-                     1).finished();
+const Matrix3d kK =
+    (Matrix3d() << 816.09924, 0, 391.05409, 0, 800.56461, 221.07601, 0, 0, 1).finished();
 
 Matrix3d Canon(const Matrix3d& H) {
   const Matrix3d unit = H / H.norm();
@@ -73,15 +73,15 @@ double Uniform(std::mt19937& rng, double lo, double hi) {
 // tilted by up to max_tilt from square-on.
 Plane RandomPlane(std::mt19937& rng, double max_tilt = 0.8) {
   Plane plane;
-  plane.normal = -(RotZ(Uniform(rng, -M_PI, M_PI)) * RotX(Uniform(rng, 0, max_tilt)) *
-                   Vector3d::UnitZ());
+  plane.normal =
+      -(RotZ(Uniform(rng, -M_PI, M_PI)) * RotX(Uniform(rng, 0, max_tilt)) * Vector3d::UnitZ());
   plane.distance_cm = Uniform(rng, 20, 45);
   return plane;
 }
 
 // Points on the plane seen at normalized image coordinates within +-half_width.
-Matrix3Xd PointsOnPlane(const Plane& plane, int count, std::mt19937& rng,
-                        double half_width = 0.3, double half_height = -1) {
+Matrix3Xd PointsOnPlane(const Plane& plane, int count, std::mt19937& rng, double half_width = 0.3,
+                        double half_height = -1) {
   if (half_height < 0) half_height = half_width;
   Matrix3Xd X(3, count);
   for (int i = 0; i < count; ++i) {
@@ -96,11 +96,11 @@ Matrix3Xd PointsOnPlane(const Plane& plane, int count, std::mt19937& rng,
 
 Transform RandomMotion(std::mt19937& rng, double max_angle, double max_translation_cm) {
   Transform T = Transform::Identity();
-  T.linear() = RotationFromRpy(Uniform(rng, -max_angle, max_angle),
-                               Uniform(rng, -max_angle, max_angle),
-                               Uniform(rng, -max_angle, max_angle));
-  T.translation() = Vector3d(Uniform(rng, -1, 1), Uniform(rng, -1, 1), Uniform(rng, -1, 1)) *
-                    max_translation_cm;
+  T.linear() =
+      RotationFromRpy(Uniform(rng, -max_angle, max_angle), Uniform(rng, -max_angle, max_angle),
+                      Uniform(rng, -max_angle, max_angle));
+  T.translation() =
+      Vector3d(Uniform(rng, -1, 1), Uniform(rng, -1, 1), Uniform(rng, -1, 1)) * max_translation_cm;
   return T;
 }
 
@@ -195,17 +195,15 @@ TEST(HomographyConventionTest, MethodFormMatchesImagesForNormalTowardCamera) {
     const Matrix3d H = MethodHomography(pair.cam_prime_T_cam, pair.plane_in_cam);
     EXPECT_LT(RmsTransferError(H, pair.x_cam, pair.x_cam_prime), 1e-12);
     // R + t n^T / d is the homography only with the other plane convention.
-    const Matrix3d wrong_sign =
-        pair.cam_prime_T_cam.linear() +
-        pair.cam_prime_T_cam.translation() * n.transpose() / pair.plane_in_cam.distance_cm;
+    const Matrix3d wrong_sign = pair.cam_prime_T_cam.linear() + pair.cam_prime_T_cam.translation() *
+                                                                    n.transpose() /
+                                                                    pair.plane_in_cam.distance_cm;
     EXPECT_GT(RmsTransferError(wrong_sign, pair.x_cam, pair.x_cam_prime), 1e-3);
     // docs/method.md's d' = d - n'^T t is right for this convention: points seen from {c'}.
     const Plane plane_prime = TransformPlane(pair.cam_prime_T_cam, pair.plane_in_cam);
-    const Matrix3Xd X_prime =
-        Apply(pair.cam_prime_T_cam, PointsOnPlane(pair.plane_in_cam, 5, rng));
+    const Matrix3Xd X_prime = Apply(pair.cam_prime_T_cam, PointsOnPlane(pair.plane_in_cam, 5, rng));
     for (Eigen::Index i = 0; i < X_prime.cols(); ++i) {
-      EXPECT_NEAR(plane_prime.normal.dot(X_prime.col(i)) + plane_prime.distance_cm, 0,
-                  1e-10);
+      EXPECT_NEAR(plane_prime.normal.dot(X_prime.col(i)) + plane_prime.distance_cm, 0, 1e-10);
     }
   }
 }
@@ -327,8 +325,8 @@ TEST(HomographyDltTest, KeepsSvdAccuracyWhereNormalEquationsLoseDigits) {
     std::sort(normal.begin(), normal.end());
     const double ours_median = ours[ours.size() / 2];
     const double normal_median = normal[normal.size() / 2];
-    std::printf("aspect %g: median |H - H_true| streaming QR %.2e, normal equations %.2e\n",
-                aspect, ours_median, normal_median);
+    std::printf("aspect %g: median |H - H_true| streaming QR %.2e, normal equations %.2e\n", aspect,
+                ours_median, normal_median);
     EXPECT_LT(ours_median, 1e-12);
     EXPECT_GT(normal_median, 30 * ours_median);
   }
@@ -373,8 +371,7 @@ TEST(HomographyDltTest, DegenerateInputGivesAStatusNeverNan) {
   const Matrix2Xd& x1 = pair.x_cam;
   const Matrix2Xd& x2 = pair.x_cam_prime;
   ExpectFailure(HomographyDlt(x1.leftCols(3), x2.leftCols(3)), HomographyStatus::kTooFewPoints);
-  ExpectFailure(HomographyDlt(Matrix2Xd(2, 0), Matrix2Xd(2, 0)),
-                HomographyStatus::kTooFewPoints);
+  ExpectFailure(HomographyDlt(Matrix2Xd(2, 0), Matrix2Xd(2, 0)), HomographyStatus::kTooFewPoints);
   for (double bad : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
     Matrix2Xd y = x2;
     y(1, 7) = bad;
@@ -431,8 +428,7 @@ struct OutlierSet {
 
 // count correspondences in pixels, a fraction of them replaced by random
 // matches at least 20 px from where H puts them.
-OutlierSet MakeOutlierSet(std::mt19937& rng, int count, double outlier_fraction,
-                          double sigma_px) {
+OutlierSet MakeOutlierSet(std::mt19937& rng, int count, double outlier_fraction, double sigma_px) {
   const ImagePair pair = RandomImagePair(rng, count);
   OutlierSet set;
   set.H_px = kK * MethodHomography(pair.cam_prime_T_cam, pair.plane_in_cam) * kK.inverse();
@@ -612,12 +608,10 @@ TEST(PlaneFromKnownMotionTest, RecoversKnownPlaneFromNoiselessImages) {
     EXPECT_NEAR(est.plane_in_cam_prime.distance_cm, truth_prime.distance_cm, 1e-7);
     EXPECT_LT(est.residual_rms, 1e-10);
     // lambda H = R - t n^T / d, with lambda carrying H's scale and sign.
-    EXPECT_LT((est.lambda * H.H - MethodHomography(pair.cam_prime_T_cam, pair.plane_in_cam))
-                  .norm(),
+    EXPECT_LT((est.lambda * H.H - MethodHomography(pair.cam_prime_T_cam, pair.plane_in_cam)).norm(),
               1e-8);
     EXPECT_NEAR(est.baseline_ratio,
-                pair.cam_prime_T_cam.translation().norm() / pair.plane_in_cam.distance_cm,
-                1e-9);
+                pair.cam_prime_T_cam.translation().norm() / pair.plane_in_cam.distance_cm, 1e-9);
     // Scale and sign of the given H do not matter.
     const PlaneFromMotionEstimate scaled = PlaneFromKnownMotion(-3.0 * H.H, pair.cam_prime_T_cam);
     ASSERT_EQ(scaled.status, HomographyStatus::kOk);
@@ -637,8 +631,8 @@ TEST(PlaneFromKnownMotionTest, DegradesGracefullyWithNoise) {
     const Matrix2Xd p2 = AddNoise(ToPixels(pair.x_cam_prime), sigma_px, rng);
     const HomographyEstimate H = HomographyDlt(p1, p2);
     ASSERT_EQ(H.status, HomographyStatus::kOk);
-    const PlaneFromMotionEstimate est = PlaneFromKnownMotion(
-        EuclideanHomographyFromPixelHomography(H.H, kK), pair.cam_prime_T_cam);
+    const PlaneFromMotionEstimate est =
+        PlaneFromKnownMotion(EuclideanHomographyFromPixelHomography(H.H, kK), pair.cam_prime_T_cam);
     ASSERT_EQ(est.status, HomographyStatus::kOk);
     const Plane truth_prime = TransformPlane(pair.cam_prime_T_cam, pair.plane_in_cam);
     angle_errors.push_back(
@@ -707,9 +701,11 @@ TEST(PlaneFromMetricHomographyTest, RecoversThePlaneOfOneViewAtKnownSize) {
         {Uniform(rng, -0.6, 0.6), Uniform(rng, -0.6, 0.6), Uniform(rng, -M_PI, M_PI)},
         {Uniform(rng, -5, 5), Uniform(rng, -5, 5), Uniform(rng, 15, 60)});
     Matrix2Xd on_mark(2, 12);
-    for (int i = 0; i < 12; ++i) on_mark.col(i) = Vector2d(Uniform(rng, -2, 2), Uniform(rng, -2, 2));
+    for (int i = 0; i < 12; ++i)
+      on_mark.col(i) = Vector2d(Uniform(rng, -2, 2), Uniform(rng, -2, 2));
     Matrix3Xd X(3, 12);
-    for (int i = 0; i < 12; ++i) X.col(i) = cam_T_mark * Vector3d(on_mark(0, i), on_mark(1, i), 0.0);
+    for (int i = 0; i < 12; ++i)
+      X.col(i) = cam_T_mark * Vector3d(on_mark(0, i), on_mark(1, i), 0.0);
     const HomographyEstimate H = HomographyDlt(on_mark, Project(X));
     ASSERT_EQ(H.status, HomographyStatus::kOk);
     // The truth: through the mark's origin, normal +-z_mark toward the camera.
@@ -729,7 +725,8 @@ TEST(PlaneFromMetricHomographyTest, RecoversThePlaneOfOneViewAtKnownSize) {
   // the normal within 3 deg.
   const Transform cam_T_mark = TransformFromRpyP({0.3, -0.2, 0.4}, {1.0, -2.0, 25.0});
   Matrix2Xd on_mark(2, 24);
-  for (int i = 0; i < 24; ++i) on_mark.col(i) = Vector2d(Uniform(rng, -2.5, 2.5), Uniform(rng, -2.5, 2.5));
+  for (int i = 0; i < 24; ++i)
+    on_mark.col(i) = Vector2d(Uniform(rng, -2.5, 2.5), Uniform(rng, -2.5, 2.5));
   Matrix3Xd X(3, 24);
   for (int i = 0; i < 24; ++i) X.col(i) = cam_T_mark * Vector3d(on_mark(0, i), on_mark(1, i), 0.0);
   const HomographyEstimate H = HomographyDlt(on_mark, AddNoise(Project(X), 0.1 / 800.0, rng));
@@ -747,7 +744,8 @@ TEST(PlaneFromMetricHomographyTest, BadInputGivesAStatusNeverNan) {
   Matrix3d nan = Matrix3d::Identity();
   nan(0, 1) = std::nan("");
   EXPECT_EQ(PlaneFromMetricHomography(nan).status, HomographyStatus::kNonFiniteInput);
-  EXPECT_EQ(PlaneFromMetricHomography(Matrix3d::Zero()).status, HomographyStatus::kInvalidHomography);
+  EXPECT_EQ(PlaneFromMetricHomography(Matrix3d::Zero()).status,
+            HomographyStatus::kInvalidHomography);
   Matrix3d rank2 = Matrix3d::Identity();
   rank2(2, 2) = 0.0;  // the mark's origin at infinity
   EXPECT_EQ(PlaneFromMetricHomography(rank2).status, HomographyStatus::kInvalidHomography);
@@ -765,8 +763,8 @@ TEST(PlaneFromMetricHomographyTest, BadInputGivesAStatusNeverNan) {
 TEST(RotationTakingNormalToZTest, FollowsMethodsDefinitionAndHandlesTheAxis) {
   std::mt19937 rng(30);
   for (int trial = 0; trial < 1000; ++trial) {
-    const Vector3d n = Vector3d(Uniform(rng, -1, 1), Uniform(rng, -1, 1), Uniform(rng, -1, 1))
-                           .normalized();
+    const Vector3d n =
+        Vector3d(Uniform(rng, -1, 1), Uniform(rng, -1, 1), Uniform(rng, -1, 1)).normalized();
     const Matrix3d R = RotationTakingNormalToZ(n);
     EXPECT_LT((R * n - Vector3d::UnitZ()).norm(), 1e-14);
     // docs/method.md: about k1 = (n x e3)/|n x e3| by acos(n^T e3).
@@ -787,8 +785,9 @@ TEST(RotationTakingNormalToZTest, FollowsMethodsDefinitionAndHandlesTheAxis) {
     }
   }
   // An unnormalized normal is normalized.
-  EXPECT_LT((RotationTakingNormalToZ(Vector3d(0, 3, 4)) * Vector3d(0, 0.6, 0.8) -
-             Vector3d::UnitZ()).norm(), 1e-15);
+  EXPECT_LT((RotationTakingNormalToZ(Vector3d(0, 3, 4)) * Vector3d(0, 0.6, 0.8) - Vector3d::UnitZ())
+                .norm(),
+            1e-15);
 }
 
 // {c'} and the desired {c*} looking at the plane (n', d') given in {c'}.
@@ -856,14 +855,15 @@ TEST(PoseFromHomographyAndPlaneTest, DegradesGracefullyWithNoise) {
     ASSERT_EQ(est.status, HomographyStatus::kOk);
     rotation_errors.push_back(RotationAngleBetween(est.cam_star_T_cam_prime.linear(),
                                                    pair.cam_star_T_cam_prime.linear()));
-    translation_errors.push_back((est.cam_star_T_cam_prime.translation() -
-                                  pair.cam_star_T_cam_prime.translation()).norm());
+    translation_errors.push_back(
+        (est.cam_star_T_cam_prime.translation() - pair.cam_star_T_cam_prime.translation()).norm());
   }
   std::sort(rotation_errors.begin(), rotation_errors.end());
   std::sort(translation_errors.begin(), translation_errors.end());
-  std::printf("step 2, 0.5 px noise, exact plane: median rotation error %.3f deg, "
-              "translation error %.3f cm\n",
-              rotation_errors[100] * 180 / M_PI, translation_errors[100]);
+  std::printf(
+      "step 2, 0.5 px noise, exact plane: median rotation error %.3f deg, "
+      "translation error %.3f cm\n",
+      rotation_errors[100] * 180 / M_PI, translation_errors[100]);
   EXPECT_LT(rotation_errors[100], 0.5 * M_PI / 180);
   EXPECT_LT(translation_errors[100], 0.5);
   EXPECT_GT(translation_errors[100], 0.0);
@@ -882,8 +882,7 @@ TEST(PoseFromHomographyAndPlaneTest, OneOfOpenCvsDecompositionsEqualsOurs) {
     cv::eigen2cv(H.H, cv_H);
     cv::eigen2cv(Matrix3d::Identity().eval(), cv_K);
     std::vector<cv::Mat> rotations, translations, normals;
-    const int solutions =
-        cv::decomposeHomographyMat(cv_H, cv_K, rotations, translations, normals);
+    const int solutions = cv::decomposeHomographyMat(cv_H, cv_K, rotations, translations, normals);
     ASSERT_GE(solutions, 1);
     // OpenCV writes H = R + t n^T / d for the plane n^T X = d: its normal is ours
     // negated, its t is ours divided by d'.
@@ -953,8 +952,7 @@ TEST(PoseChainTest, HelpersMatchTheCameraPosesTheyStandFor) {
     const Transform base_T_ee_star =
         BaseTEeStarFromCameraPose(base_T_ee_prime, ee_T_cam, cam_star_T_cam_prime);
     EXPECT_TRUE((base_T_ee_star * ee_T_cam)
-                    .isApprox(base_T_ee_prime * ee_T_cam * cam_star_T_cam_prime.inverse(),
-                              1e-12));
+                    .isApprox(base_T_ee_prime * ee_T_cam * cam_star_T_cam_prime.inverse(), 1e-12));
     // Not moving the arm gives no camera motion.
     EXPECT_TRUE(CamPrimeTCamFromArmMotion(base_T_ee, base_T_ee, ee_T_cam)
                     .isApprox(Transform::Identity(), 1e-12));
@@ -1008,11 +1006,10 @@ bool RunMethod(const GraspScene& scene, const Matrix2Xd& px_cam, const Matrix2Xd
   if (H1.status != HomographyStatus::kOk) return false;
   const Transform cam_prime_T_cam =
       CamPrimeTCamFromArmMotion(scene.base_T_ee, scene.base_T_ee_prime, scene.ee_T_cam);
-  const PlaneFromMotionEstimate plane = PlaneFromKnownMotion(
-      EuclideanHomographyFromPixelHomography(H1.H, kK), cam_prime_T_cam);
+  const PlaneFromMotionEstimate plane =
+      PlaneFromKnownMotion(EuclideanHomographyFromPixelHomography(H1.H, kK), cam_prime_T_cam);
   if (plane.status != HomographyStatus::kOk) return false;
-  const RansacHomographyEstimate H2 =
-      HomographyRansac(px_cam_prime, px_cam_star, options, mask);
+  const RansacHomographyEstimate H2 = HomographyRansac(px_cam_prime, px_cam_star, options, mask);
   if (H2.status != HomographyStatus::kOk) return false;
   const PoseFromHomographyEstimate pose = PoseFromHomographyAndPlane(
       EuclideanHomographyFromPixelHomography(H2.H, kK), plane.plane_in_cam_prime);
@@ -1027,10 +1024,9 @@ TEST(PoseChainTest, WholeMethodRecoversKnownDesiredEndEffectorPose) {
   for (int trial = 0; trial < 100; ++trial) {
     const GraspScene scene = RandomGraspScene(rng, 40);
     Transform base_T_ee_star;
-    ASSERT_TRUE(RunMethod(scene, scene.px_cam, scene.px_cam_prime, scene.px_cam_star,
-                          &base_T_ee_star));
-    EXPECT_LT(RotationAngleBetween(base_T_ee_star.linear(), scene.base_T_ee_star.linear()),
-              1e-8);
+    ASSERT_TRUE(
+        RunMethod(scene, scene.px_cam, scene.px_cam_prime, scene.px_cam_star, &base_T_ee_star));
+    EXPECT_LT(RotationAngleBetween(base_T_ee_star.linear(), scene.base_T_ee_star.linear()), 1e-8);
     EXPECT_LT((base_T_ee_star.translation() - scene.base_T_ee_star.translation()).norm(), 1e-6);
   }
 }
@@ -1056,10 +1052,11 @@ TEST(PoseChainTest, WholeMethodWithNoiseAndOutliersStaysClose) {
   }
   std::sort(rotation_errors.begin(), rotation_errors.end());
   std::sort(translation_errors.begin(), translation_errors.end());
-  std::printf("whole chain, 0.3 px noise + 20%% outliers: median 0T_E* error %.3f deg, "
-              "%.3f cm; 90th percentile %.3f deg, %.3f cm\n",
-              rotation_errors[50] * 180 / M_PI, translation_errors[50],
-              rotation_errors[90] * 180 / M_PI, translation_errors[90]);
+  std::printf(
+      "whole chain, 0.3 px noise + 20%% outliers: median 0T_E* error %.3f deg, "
+      "%.3f cm; 90th percentile %.3f deg, %.3f cm\n",
+      rotation_errors[50] * 180 / M_PI, translation_errors[50], rotation_errors[90] * 180 / M_PI,
+      translation_errors[90]);
   EXPECT_LT(rotation_errors[50], 1.0 * M_PI / 180);
   EXPECT_LT(translation_errors[50], 1.0);
 }
@@ -1080,7 +1077,10 @@ TEST(HomographyAllocationTest, PerCycleFunctionsDoNotTouchTheHeap) {
   // The counter works: a heap-allocated Eigen matrix is seen.
   g_allocations = 0;
   g_count_allocations = true;
-  { Eigen::MatrixXd heap(50, 50); heap.setZero(); }
+  {
+    Eigen::MatrixXd heap(50, 50);
+    heap.setZero();
+  }
   g_count_allocations = false;
   ASSERT_GT(g_allocations, 0);
 

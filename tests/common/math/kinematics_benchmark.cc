@@ -36,13 +36,13 @@
 //   call, failures included; the counters give the convergence rate and mean
 //   iterations, so a reader can also judge per converged solution.
 
+#include <benchmark/benchmark.h>
+
 #include <cstdio>
 #include <map>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "common/math/kinematics.h"
 
@@ -54,7 +54,8 @@ constexpr double kNumericTolerance = 1e-10;
 
 // The cold start: mid-range drive, arm joints away from the s4 = 0 and s5 = 0
 // singularities (at q = 0 the Jacobian is singular and Newton cannot start).
-const JointVector kNominalQ = (JointVector() << 0.0, 75.0, 0.0, M_PI / 4, M_PI / 4, M_PI / 4).finished();
+const JointVector kNominalQ =
+    (JointVector() << 0.0, 75.0, 0.0, M_PI / 4, M_PI / 4, M_PI / 4).finished();
 
 struct Pool {
   std::vector<JointVector> q;
@@ -229,7 +230,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
     std::printf("\nSummary (CPU %s, ns):\n", any_median_ ? "medians" : "times");
     std::printf("  closed-form IK, all solutions: %8.0f ns (target <= 1000)\n", closed);
     if (select > 0.0) std::printf("  closed-form IK + select:       %8.0f ns\n", select);
-    if (fk_j > 0.0) std::printf("  FK + Jacobian:                 %8.0f ns (target <= 1000)\n", fk_j);
+    if (fk_j > 0.0)
+      std::printf("  FK + Jacobian:                 %8.0f ns (target <= 1000)\n", fk_j);
     std::printf("  numeric IK / closed form (target >= 20x vs all solutions):\n");
     std::printf("    %-28s %11s  %14s  %12s\n", "", "CPU", "/ all solutions", "/ IK + select");
     for (const char* name : {"BM_NewtonRaphsonIkWarm", "BM_NewtonRaphsonIkCold",

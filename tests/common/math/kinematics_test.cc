@@ -1,11 +1,11 @@
 #include "common/math/kinematics.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp {
 namespace {
@@ -77,10 +77,10 @@ Transform MethodClosedForm(const JointVector& q) {
   M(0, 2) = -c13 * c4 * c5 * s6 + c13 * s4 * c6 + s13 * s5 * s6;
   M(1, 2) = -s13 * c4 * c5 * s6 + s13 * s4 * c6 - c13 * s5 * s6;
   M(2, 2) = s4 * c5 * s6 + c4 * c6;
-  M(0, 3) = -28 * c13 * c4 * c5 * s6 + 28 * c13 * s4 * c6 + 6.5 * c13 * c4 +
-            28.5 * c13 * s4 - 6.5 * c13 + 28 * s13 * s5 * s6 + d2 * c1;
-  M(1, 3) = -28 * s13 * c4 * c5 * s6 + 28 * s13 * s4 * c6 + 6.5 * s13 * c4 +
-            28.5 * s13 * s4 - 6.5 * s13 - 28 * c13 * s5 * s6 + d2 * s1;
+  M(0, 3) = -28 * c13 * c4 * c5 * s6 + 28 * c13 * s4 * c6 + 6.5 * c13 * c4 + 28.5 * c13 * s4 -
+            6.5 * c13 + 28 * s13 * s5 * s6 + d2 * c1;
+  M(1, 3) = -28 * s13 * c4 * c5 * s6 + 28 * s13 * s4 * c6 + 6.5 * s13 * c4 + 28.5 * s13 * s4 -
+            6.5 * s13 - 28 * c13 * s5 * s6 + d2 * s1;
   M(2, 3) = 28 * s4 * c5 * s6 + 28 * c4 * c6 - 6.5 * s4 + 28.5 * c4 + 25;
   Transform T;
   T.matrix() = M;
@@ -109,8 +109,8 @@ std::array<JointVector, 4> MethodLiteralIk(const Transform& T) {
       const double c5 = std::cos(t5), s5 = std::sin(t5);
       const double t6 = std::atan2((s13 * ax - c13 * ay) / s5, (-s13 * nx + c13 * ny) / s5);
       const double c6 = std::cos(t6), s6 = std::sin(t6);
-      const double X = c13 * px + s13 * py + 28 * c4 * c5 * s6 - 28 * s4 * c6 - 6.5 * c4 -
-                       28.5 * s4 + 6.5;
+      const double X =
+          c13 * px + s13 * py + 28 * c4 * c5 * s6 - 28 * s4 * c6 - 6.5 * c4 - 28.5 * s4 + 6.5;
       const double Y = -28 * s5 * s6 + s13 * px - c13 * py;
       const double d2 = std::sqrt(X * X + Y * Y);
       const double t3 = std::atan2(Y, X);
@@ -180,9 +180,7 @@ TEST(ForwardKinematicsTest, MatchesMethodPrintedClosedForm) {
   std::mt19937 rng(2);
   for (int i = 0; i < 2000; ++i) {
     const JointVector q = RandomQ(rng);
-    EXPECT_LT((ForwardKinematics(q).matrix() - MethodClosedForm(q).matrix())
-                  .cwiseAbs()
-                  .maxCoeff(),
+    EXPECT_LT((ForwardKinematics(q).matrix() - MethodClosedForm(q).matrix()).cwiseAbs().maxCoeff(),
               1e-12);
   }
 }
@@ -207,8 +205,7 @@ TEST(LinkToEndEffectorTransformsTest, EachMatchesTheDhProductFromThatLink) {
       EXPECT_LT((link_T_ee[i].matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-12)
           << "link " << i << ", q = " << q.transpose();
     }
-    EXPECT_LT((link_T_ee[0].matrix() - ForwardKinematics(q).matrix()).cwiseAbs().maxCoeff(),
-              1e-12);
+    EXPECT_LT((link_T_ee[0].matrix() - ForwardKinematics(q).matrix()).cwiseAbs().maxCoeff(), 1e-12);
   }
 }
 
@@ -634,7 +631,8 @@ TEST(FastAtan2Test, MatchesLongDoubleAtan2EverywhereToAFewUlp) {
       for (double sx : {1.0, -1.0}) {
         for (bool swap : {false, true}) {
           const double y = sy * (swap ? 8.0 : k), x = sx * (swap ? k : 8.0);
-          const long double exact = std::atan2(static_cast<long double>(y), static_cast<long double>(x));
+          const long double exact =
+              std::atan2(static_cast<long double>(y), static_cast<long double>(x));
           EXPECT_LT(std::abs(internal::FastAtan2(y, x) - exact), 1e-15) << y << " " << x;
         }
       }
@@ -644,10 +642,10 @@ TEST(FastAtan2Test, MatchesLongDoubleAtan2EverywhereToAFewUlp) {
 
 TEST(FastAtan2Test, KeepsStdAtan2ConventionsAtZerosInfinitiesAndNaN) {
   const double inf = INFINITY;
-  const double cases[][2] = {{0.0, 0.0},   {-0.0, 0.0},  {0.0, -0.0}, {-0.0, -0.0},
-                             {0.0, 1.0},   {-0.0, 1.0},  {0.0, -1.0}, {-0.0, -1.0},
-                             {1.0, 0.0},   {-1.0, 0.0},  {1.0, -0.0}, {inf, 1.0},
-                             {1.0, inf},   {1.0, -inf},  {inf, inf},  {-inf, -inf},
+  const double cases[][2] = {{0.0, 0.0},    {-0.0, 0.0},   {0.0, -0.0},    {-0.0, -0.0},
+                             {0.0, 1.0},    {-0.0, 1.0},   {0.0, -1.0},    {-0.0, -1.0},
+                             {1.0, 0.0},    {-1.0, 0.0},   {1.0, -0.0},    {inf, 1.0},
+                             {1.0, inf},    {1.0, -inf},   {inf, inf},     {-inf, -inf},
                              {5e-324, 1.0}, {1.0, 5e-324}, {1e308, 1e-308}};
   for (const auto& c : cases) {
     const double fast = internal::FastAtan2(c[0], c[1]), ref = std::atan2(c[0], c[1]);

@@ -1,20 +1,19 @@
 #include "common/math/rotation.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp {
 namespace {
 
 TEST(RotationTest, RpyIsRotXThenRotYThenRotZAboutMovingAxes) {
   const double r = 0.3, p = -0.7, y = 1.9;
-  const Eigen::Matrix3d expected =
-      (Eigen::AngleAxisd(r, Eigen::Vector3d::UnitX()) *
-       Eigen::AngleAxisd(p, Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(y, Eigen::Vector3d::UnitZ()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d expected = (Eigen::AngleAxisd(r, Eigen::Vector3d::UnitX()) *
+                                    Eigen::AngleAxisd(p, Eigen::Vector3d::UnitY()) *
+                                    Eigen::AngleAxisd(y, Eigen::Vector3d::UnitZ()))
+                                       .toRotationMatrix();
   EXPECT_TRUE(RotationFromRpy(r, p, y).isApprox(expected, 1e-14));
 }
 

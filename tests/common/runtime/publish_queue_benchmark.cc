@@ -9,14 +9,13 @@
 //
 //   publish_queue_benchmark [--benchmark_repetitions=5]
 
+#include <benchmark/benchmark.h>
 #include <time.h>
 
 #include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "common/runtime/publish_queue.h"
 #include "common/runtime/runtime.h"

@@ -4,6 +4,7 @@
 
 #include "common/runtime/publish_queue.h"
 
+#include <gtest/gtest.h>
 #include <pthread.h>
 #include <sched.h>
 
@@ -13,8 +14,6 @@
 #include <thread>
 #include <utility>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "common/runtime/runtime.h"
 #include "vsgrasp_lcm/base_command_t.hpp"
@@ -112,9 +111,10 @@ TEST_F(PublishQueueTest, HeldMessagesKeepTheirChannelsOrderWhenTheRingFreesUp) {
   ASSERT_TRUE(q.Publish(a, Msg(1)));
   ASSERT_TRUE(q.Publish(b, Msg(2)));  // held
   ASSERT_TRUE(q.Publish(a, Msg(3)));  // held
-  q.Close();                           // as a sender would: ring, then held in order
+  q.Close();                          // as a sender would: ring, then held in order
   Receive();
-  const std::vector<std::pair<std::string, int64_t>> expected = {{"A", 0}, {"A", 1}, {"B", 2}, {"A", 3}};
+  const std::vector<std::pair<std::string, int64_t>> expected = {
+      {"A", 0}, {"A", 1}, {"B", 2}, {"A", 3}};
   EXPECT_EQ(received_.got, expected);
   EXPECT_EQ(q.counters().superseded, 0);
 }
@@ -128,8 +128,8 @@ TEST_F(PublishQueueTest, AMessageLargerThanASlotIsRefusedAndCountedNeverHalfWrit
   EXPECT_FALSE(q.Publish(a, Msg(1)));
   const unsigned char small[4] = {1, 2, 3, 4};
   EXPECT_TRUE(q.PublishRaw(a, small, 4));
-  EXPECT_TRUE(q.PublishRaw(a, small, 3));   // held (one slot)
-  EXPECT_FALSE(q.Publish(a, Msg(2)));       // too large: the held 3 bytes stay intact
+  EXPECT_TRUE(q.PublishRaw(a, small, 3));  // held (one slot)
+  EXPECT_FALSE(q.Publish(a, Msg(2)));      // too large: the held 3 bytes stay intact
   const PublishQueue::Counters k = q.counters();
   EXPECT_EQ(k.too_large, 2);
   EXPECT_EQ(k.enqueued, 2);

@@ -8,6 +8,7 @@
 
 #include "common/runtime/realtime.h"
 
+#include <gtest/gtest.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -18,8 +19,6 @@
 #include <cerrno>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 namespace vsgrasp::runtime {
 namespace {
@@ -128,7 +127,8 @@ TEST(RealtimeTest, TheProcessScopeRaisesEveryNormalThreadAndLowersThemBack) {
   EXPECT_EQ(PolicyOf(normal.tid()), SCHED_OTHER);
   if (s.sched_errno != 0) {
     ASSERT_FALSE(s.warnings.empty());
-    EXPECT_NE(s.warnings.back().find("SCHED_FIFO not allowed"), std::string::npos) << s.warnings.back();
+    EXPECT_NE(s.warnings.back().find("SCHED_FIFO not allowed"), std::string::npos)
+        << s.warnings.back();
     GTEST_SKIP() << "SCHED_FIFO not permitted: checked the refusal only";
   }
   EXPECT_TRUE(s.warnings.empty());

@@ -4,6 +4,7 @@
 
 #include "common/runtime/runtime.h"
 
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -12,8 +13,6 @@
 #include <map>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "lcmtypes/channels.h"
 #include "vsgrasp_lcm/sim_clock_ack_t.hpp"
@@ -108,7 +107,8 @@ struct ChannelCounter {
 class UdpmFilterTest : public ::testing::Test {
  protected:
   // A port of this test's own, so no other process's traffic is counted.
-  std::string url_ = "udpm://239.255.76.67:" + std::to_string(7600 + getpid() % 60) + "?ttl=0&recv_buf_size=4194304";
+  std::string url_ = "udpm://239.255.76.67:" + std::to_string(7600 + getpid() % 60) +
+                     "?ttl=0&recv_buf_size=4194304";
 
   // Publishes the test traffic from `tx`, then an end marker on SIM_CLOCK_ACK, and
   // handles `rx` until the marker arrives (or 3 s).
@@ -119,18 +119,19 @@ class UdpmFilterTest : public ::testing::Test {
       const std::vector<uint8_t> data(bytes, 0x5a);
       tx.publish(channel, data.data(), static_cast<unsigned int>(data.size()));
     };
-    send("ESTOP", 10);           // subscribed, one datagram
-    send("ESTOPX", 10);          // a longer name with it as prefix
-    send("ESTO", 10);            // a prefix of it
+    send("ESTOP", 10);   // subscribed, one datagram
+    send("ESTOPX", 10);  // a longer name with it as prefix
+    send("ESTO", 10);    // a prefix of it
     send("BASE_COMMAND", 100);
-    send("CAMERA_IMAGE", 100);   // not in the filter's list
-    send("ESTOP", 150000);       // 3 datagrams: under the limit
-    send("ESTOP", 400000);       // 7 datagrams: over it
+    send("CAMERA_IMAGE", 100);     // not in the filter's list
+    send("ESTOP", 150000);         // 3 datagrams: under the limit
+    send("ESTOP", 400000);         // 7 datagrams: over it
     send("CAMERA_IMAGE", 921659);  // an image's size
-    send("OTHER_BIG", 100000);   // 2 datagrams: passes the kernel, whatever the channel
+    send("OTHER_BIG", 100000);     // 2 datagrams: passes the kernel, whatever the channel
     send("SIM_CLOCK_ACK", 20);
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(3);
-    while (counter.count["SIM_CLOCK_ACK"] == 0 && std::chrono::steady_clock::now() < end) HandleOne(rx, 50);
+    while (counter.count["SIM_CLOCK_ACK"] == 0 && std::chrono::steady_clock::now() < end)
+      HandleOne(rx, 50);
     DrainLcm(rx);
     rx.unsubscribe(sub);
     counter.count.erase("LCM_SELF_TEST");
@@ -154,7 +155,7 @@ TEST_F(UdpmFilterTest, KernelDropsWhatTheSubscriptionsWouldDiscard) {
 
   ASSERT_EQ(FilterUdpmReceive(url_, channels, 4), "");
   std::map<std::string, int> kept = Exchange(tx, rx);
-  EXPECT_EQ(kept["ESTOP"], 2);          // the short one and the 3-datagram one
+  EXPECT_EQ(kept["ESTOP"], 2);  // the short one and the 3-datagram one
   EXPECT_EQ(kept["BASE_COMMAND"], 1);
   EXPECT_EQ(kept["SIM_CLOCK_ACK"], 1);
   EXPECT_EQ(kept["OTHER_BIG"], 1);

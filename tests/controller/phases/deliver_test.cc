@@ -42,7 +42,8 @@ TEST_F(DeliverPhaseTest, TheRouteRetracesThePathAndEndsAtTheDeliveryPoint) {
     by_corner |= (phases_->deliver.waypoint_cm(i) - Eigen::Vector2d(100.0, 0.0)).norm() <
                  config_.retrace_tolerance_cm + 1.0;
   EXPECT_TRUE(by_corner);
-  EXPECT_NEAR((phases_->deliver.waypoint_cm(n - 1) - Eigen::Vector2d(-50.0, 0.0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((phases_->deliver.waypoint_cm(n - 1) - Eigen::Vector2d(-50.0, 0.0)).norm(), 0.0,
+              1e-9);
   // The first leg is a coarse waypoint, reversed to (it lies behind the base).
   EXPECT_TRUE(ctx_->base_goal.coarse());
   EXPECT_NEAR(ctx_->base_goal.path_heading_rad(), M_PI / 2, 1e-6);

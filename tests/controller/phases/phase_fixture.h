@@ -3,10 +3,10 @@
 // A shared context and the phase objects on their own, without
 // ServoController: a phase is entered and stepped with hand-made inputs.
 
+#include <gtest/gtest.h>
+
 #include <cstring>
 #include <memory>
-
-#include <gtest/gtest.h>
 
 #include "controller/controller_context.h"
 #include "controller/driver_bits.h"
@@ -46,14 +46,29 @@ class PhaseTest : public ::testing::Test {
     ctx_->clock.now_utime = in_->now_utime;
     ctx_->commands.BeginCycle();
     switch (ctx_->clock.phase) {
-      case Phase::kSearch: phases_->search.Step(*ctx_, *phases_, *in_); break;
-      case Phase::kApproach: phases_->approach.Step(*ctx_, *phases_, *in_); break;
-      case Phase::kLook: phases_->look.Step(*ctx_, *phases_, *in_); break;
-      case Phase::kMove: phases_->move.Step(*ctx_, *phases_, *in_); break;
-      case Phase::kGrasp: phases_->grasp.Step(*ctx_, *phases_, *in_); break;
-      case Phase::kLift: phases_->lift.Step(*ctx_, *phases_, *in_); break;
-      case Phase::kDeliver: phases_->deliver.Step(*ctx_, *phases_, *in_); break;
-      default: break;
+      case Phase::kSearch:
+        phases_->search.Step(*ctx_, *phases_, *in_);
+        break;
+      case Phase::kApproach:
+        phases_->approach.Step(*ctx_, *phases_, *in_);
+        break;
+      case Phase::kLook:
+        phases_->look.Step(*ctx_, *phases_, *in_);
+        break;
+      case Phase::kMove:
+        phases_->move.Step(*ctx_, *phases_, *in_);
+        break;
+      case Phase::kGrasp:
+        phases_->grasp.Step(*ctx_, *phases_, *in_);
+        break;
+      case Phase::kLift:
+        phases_->lift.Step(*ctx_, *phases_, *in_);
+        break;
+      case Phase::kDeliver:
+        phases_->deliver.Step(*ctx_, *phases_, *in_);
+        break;
+      default:
+        break;
     }
   }
 

@@ -4,9 +4,9 @@
 
 #include "controller/phases/search.h"
 
-#include <cstring>
-
 #include <gtest/gtest.h>
+
+#include <cstring>
 
 #include "tests/controller/phases/phase_fixture.h"
 
