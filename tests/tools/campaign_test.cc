@@ -539,7 +539,7 @@ TEST_F(CampaignCliTest, TheEpisodePassesTheDepthGuessScaleOn) {
     }
   }
   EXPECT_NE(
-      launch.find("vsgrasp-controller --sim-clock --config default --depth-guess-scale 1.25\n"),
+      launch.find("vsgrasp-controller --sim-clock --config default --depth-guess-scale 1.25 "),
       std::string::npos)
       << launch;
 }
