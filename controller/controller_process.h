@@ -70,7 +70,6 @@
 #include "common/runtime/publish_queue.h"
 #include "common/runtime/realtime.h"
 #include "controller/desired_grasp.h"
-#include "controller/look_and_move.h"  // servo_config.h uses it
 #include "controller/servo_config.h"
 
 namespace vsgrasp {
@@ -104,7 +103,6 @@ struct ControllerProcessOptions {
   int rt_priority = 0;
 };
 
-/// The ServoConfig the options ask for.
 /// What a run did.
 struct ControllerRunSummary {
   /// 0; 1 when the cycle log could not be written. (An LCM failure ends the
