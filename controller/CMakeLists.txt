@@ -35,8 +35,14 @@ target_link_libraries(vsgrasp_controller_lcm PUBLIC vsgrasp_controller vsgrasp_l
 
 # The process loop (the two clocks, wake-up on detections, the sender thread,
 # the accounting), a class so tests run it in process on LCM memq://;
-# vsgrasp-controller only parses its command line.
-vsgrasp_library(vsgrasp_controller_process controller_process.cc)
+# vsgrasp-controller only parses its command line. The inputs, the publishing
+# (the sender thread) and the cycle accounting are files of their own.
+vsgrasp_library(vsgrasp_controller_process
+  controller_process.cc
+  cycle_accounting.cc
+  process_inputs.cc
+  process_publisher.cc
+)
 target_link_libraries(vsgrasp_controller_process PUBLIC vsgrasp_controller_lcm vsgrasp_runtime vsgrasp_base)
 
 add_executable(vsgrasp-controller controller_main.cc)

@@ -1,7 +1,6 @@
 #include "controller/controller_process.h"
 
 #include <poll.h>
-#include <sched.h>
 #include <sys/timerfd.h>
 #include <time.h>
 #include <unistd.h>
@@ -12,298 +11,27 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "common/base/assert.h"
 #include "common/runtime/runtime.h"
+#include "controller/cycle_accounting.h"
 #include "controller/lcm_convert.h"
+#include "controller/process_inputs.h"
+#include "controller/process_publisher.h"
 #include "controller/servo_controller.h"
-#include "lcmtypes/channels.h"
 
 namespace vsgrasp {
 namespace {
 
 using namespace controller_lcm;
-namespace ch = channels;
-
-// Receives every input channel into the plain structs; rejects malformed ones.
-class Inputs {
- public:
-  Inputs(runtime::HeartbeatPublisher* hb, CameraIntrinsics* K) : hb_(hb), K_(K) {}
-  void Subscribe(lcm::LCM* lcm) {
-    lcm->subscribe(ch::kMarkDetections, &Inputs::OnDetections, this);
-    lcm->subscribe(ch::kBaseStatus, &Inputs::OnBase, this);
-    lcm->subscribe(ch::kArmStatus, &Inputs::OnArm, this);
-    lcm->subscribe(ch::kGripperStatus, &Inputs::OnGripper, this);
-    lcm->subscribe(ch::kTaskRequest, &Inputs::OnTask, this);
-    lcm->subscribe(ch::kEstop, &Inputs::OnEstop, this);
-    lcm->subscribe(ch::kCameraInfo, &Inputs::OnCameraInfo, this);
-  }
-  /// Every channel the process subscribes to: the above and runtime::Clock's.
-  static std::vector<std::string> Channels() {
-    return {ch::kMarkDetections, ch::kBaseStatus, ch::kArmStatus,  ch::kGripperStatus,
-            ch::kTaskRequest,    ch::kEstop,      ch::kCameraInfo, ch::kSimClock};
-  }
-  ControllerInputs in;
-  // The newest accepted MARK_DETECTIONS: LCM's receive stamp (its receive
-  // thread read the datagram) and when this process decoded it, wall clock.
-  std::int64_t detection_recv_utime = 0, detection_handled_utime = 0;
-
- private:
-  void Reject(const char* why) {
-    hb_->CountError();
-    // Log the first few and then every 100th, so a flood cannot stall the loop.
-    if (hb_->errors() <= 5 || hb_->errors() % 100 == 0)
-      std::fprintf(stderr, "vsgrasp-controller: rejected (%lld so far): %s\n",
-                   static_cast<long long>(hb_->errors()), why);
-  }
-  void OnDetections(const lcm::ReceiveBuffer* rbuf, const std::string&,
-                    const vsgrasp_lcm::mark_detections_t* m) {
-    if (!DetectionsFromLcm(*m, *K_, &in.detections, why_)) {
-      Reject(why_);
-      return;
-    }
-    detection_handled_utime = runtime::WallUtime();
-    // LCM stamps with gettimeofday, the wall clock; a missing or future stamp
-    // (impossible on udpm) falls back to the handling time.
-    detection_recv_utime = rbuf->recv_utime > 0 && rbuf->recv_utime <= detection_handled_utime
-                               ? rbuf->recv_utime
-                               : detection_handled_utime;
-  }
-  void OnBase(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::base_status_t* m) {
-    if (!BaseStatusFromLcm(*m, &in.base, why_)) Reject(why_);
-  }
-  void OnArm(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_status_t* m) {
-    if (!ArmStatusFromLcm(*m, &in.arm, why_)) Reject(why_);
-  }
-  void OnGripper(const lcm::ReceiveBuffer*, const std::string&,
-                 const vsgrasp_lcm::gripper_status_t* m) {
-    if (!GripperStatusFromLcm(*m, &in.gripper, why_)) Reject(why_);
-  }
-  void OnTask(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::task_request_t* m) {
-    TaskFromLcm(*m, &in.task);  // validated by the controller, answered on SERVO_STATUS
-  }
-  void OnEstop(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::estop_t* m) {
-    EstopFromLcm(*m, &in.estop);
-    std::fprintf(stderr, "vsgrasp-controller: e-stop %s by '%s': %s\n",
-                 m->engaged ? "ENGAGED" : "released", m->source.c_str(), m->reason.c_str());
-  }
-  void OnCameraInfo(const lcm::ReceiveBuffer*, const std::string&,
-                    const vsgrasp_lcm::camera_info_t* m) {
-    if (!CameraFromLcm(*m, K_, why_)) Reject(why_);
-  }
-
-  runtime::HeartbeatPublisher* hb_;
-  CameraIntrinsics* K_;
-  char why_[kReasonCapacity] = {};
-};
-
-// What the cycle sends. Wall clock: through a PublishQueue to its sender thread,
-// which publishes on `send_lcm` (vsgrasp-controller's is publish-only: no
-// receive socket), so the cycle makes no system call to send. Simulated clock:
-// encoded into a preallocated buffer and published at once on the process's
-// lcm::LCM, the socket SIM_CLOCK_ACK leaves on, so commands precede the tick's ack.
-class Publisher {
- public:
-  enum Channel { kBase, kArm, kGripper, kStatus, kHeartbeat, kChannels };
-
-  Publisher(lcm::LCM* lcm, lcm::LCM* send_lcm, bool threaded, const std::string& heartbeat_channel)
-      : lcm_(lcm), buffer_(1 << 16) {
-    names_[kBase] = ch::kBaseCommand;
-    names_[kArm] = ch::kArmCommand;
-    names_[kGripper] = ch::kGripperCommand;
-    names_[kStatus] = ch::kServoStatus;
-    names_[kHeartbeat] = heartbeat_channel;
-    if (!threaded) return;
-    runtime::PublishQueue::Options o;
-    // 5 messages a cycle at most: 64 slots ride out 120 ms of a starved sender
-    // at 100 Hz before a channel's older messages give way to its newest.
-    o.slots = 64;
-    o.slot_bytes = 4096;  // servo_status_t with a full reason: under 600 bytes
-    o.log_name = "vsgrasp-controller";
-    queue_ = std::make_unique<runtime::PublishQueue>(send_lcm != nullptr ? send_lcm : lcm, o);
-    for (int c = 0; c < kChannels; ++c) ids_[c] = queue_->AddChannel(names_[c]);
-  }
-  /// Starts the sender, after the process took its real-time priority (the
-  /// sender runs one below it).
-  void Start() {
-    if (queue_ == nullptr) return;
-    queue_->Start();
-  }
-  template <typename Msg>
-  void Publish(Channel c, const Msg& msg) {
-    if (queue_ != nullptr) {
-      queue_->Publish(ids_[c], msg);  // false: larger than a slot, counted in too_large
-      return;
-    }
-    const int n = msg.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
-    if (n > 0) lcm_->publish(names_[c], buffer_.data(), static_cast<unsigned>(n));
-  }
-  /// Sends what is queued and stops the sender (at exit).
-  void Close() {
-    if (queue_ != nullptr) queue_->Close();
-  }
-  /// The sender's figures and scheduling (policy -1 on the simulated clock).
-  void Report(ControllerRunSummary* s) const {
-    if (queue_ == nullptr) return;
-    s->sender = queue_->counters();
-    s->sender_policy = queue_->sender_policy();
-    s->sender_priority = queue_->sender_priority();
-  }
-  /// For the exit line: "" on the simulated clock.
-  std::string Describe() const {
-    if (queue_ == nullptr) return "";
-    const runtime::PublishQueue::Counters k = queue_->counters();
-    char line[256];
-    std::snprintf(line, sizeof(line),
-                  "; sender thread (%s %d): %lld sent, %lld failed, %lld held (queue full), %lld "
-                  "superseded, %lld too large",
-                  queue_->sender_policy() == SCHED_FIFO ? "SCHED_FIFO" : "normal",
-                  queue_->sender_priority(), static_cast<long long>(k.published),
-                  static_cast<long long>(k.failed), static_cast<long long>(k.held),
-                  static_cast<long long>(k.superseded), static_cast<long long>(k.too_large));
-    return line;
-  }
-
- private:
-  lcm::LCM* lcm_;
-  std::vector<std::uint8_t> buffer_;
-  std::string names_[kChannels];
-  std::unique_ptr<runtime::PublishQueue> queue_;
-  int ids_[kChannels] = {};
-};
-
-// Why a wall-clock cycle ran when it did.
-enum class Trigger : std::int8_t { kTimer = 0, kDetection = 1 };
-
-// The cycle's compute time and its parts, kept for the exit line: preallocated,
-// the newest kCapacity cycles (exact, where SERVO_STATUS has windows' top 2).
-// With wake-up on detections also the handling of messages between cycles and
-// the wake-up lateness of each kind of cycle.
-class CycleParts {
- public:
-  static constexpr int kCapacity = 1 << 16;  // 11 minutes at 100 Hz
-  enum Part { kTotal, kDrain, kStep, kSend, kBetween, kLateness, kParts };
-  CycleParts() {
-    for (std::vector<float>& v : ms_) v.resize(kCapacity);
-    trigger_.resize(kCapacity);
-  }
-  void Record(double total_ms, double drain_ms, double step_ms, double send_ms, double between_ms,
-              double lateness_ms, Trigger trigger, bool ended_past_own_deadline) {
-    const size_t i = static_cast<size_t>(n_ % kCapacity);
-    ms_[kTotal][i] = static_cast<float>(total_ms);
-    ms_[kDrain][i] = static_cast<float>(drain_ms);
-    ms_[kStep][i] = static_cast<float>(step_ms);
-    ms_[kSend][i] = static_cast<float>(send_ms);
-    ms_[kBetween][i] = static_cast<float>(between_ms);
-    ms_[kLateness][i] = static_cast<float>(lateness_ms);
-    trigger_[i] = trigger;
-    if (trigger == Trigger::kDetection) ++detection_cycles_;
-    if (ended_past_own_deadline) ++past_own_deadline_;
-    ++n_;
-  }
-  long long detection_cycles() const { return detection_cycles_; }
-  std::string Describe(bool wake) const {
-    const size_t n = static_cast<size_t>(std::min<long long>(n_, kCapacity));
-    if (n == 0) return "no cycle";
-    // Nearest rank, as LoopStats; of the cycles whose trigger matches (any: -1).
-    auto quantiles = [this, n](const std::vector<float>& all, int trigger) {
-      std::vector<float> v;
-      v.reserve(n);
-      for (size_t i = 0; i < n; ++i)
-        if (trigger < 0 || static_cast<int>(trigger_[i]) == trigger) v.push_back(all[i]);
-      if (v.empty()) return std::string("none");
-      std::sort(v.begin(), v.end());
-      const size_t m = v.size();
-      auto at = [&v, m](double p) {
-        const size_t k = static_cast<size_t>(std::ceil(p * static_cast<double>(m)));
-        return v[std::min(m - 1, k == 0 ? 0 : k - 1)];
-      };
-      char s[96];
-      std::snprintf(s, sizeof(s), "%.3f / %.3f / %.3f / %.3f", at(0.5), at(0.99), at(0.999),
-                    v[m - 1]);
-      return std::string(s);
-    };
-    std::string line = "compute ms p50 / p99 / p99.9 / max over the last " + std::to_string(n) +
-                       " cycles: " + quantiles(ms_[kTotal], -1) + "; drain " +
-                       quantiles(ms_[kDrain], -1) + ", step " + quantiles(ms_[kStep], -1) +
-                       ", encode+send " + quantiles(ms_[kSend], -1);
-    if (!wake) return line;
-    const int kT = static_cast<int>(Trigger::kTimer), kD = static_cast<int>(Trigger::kDetection);
-    return line + "\nvsgrasp-controller: wake on detection: " + std::to_string(detection_cycles_) +
-           " of " + std::to_string(n_) + " cycles ran on a detection, " +
-           std::to_string(past_own_deadline_) +
-           " of them ended after their own deadline; lateness ms (p50 / p99 / p99.9 / max) on a "
-           "detection (from its arrival) " +
-           quantiles(ms_[kLateness], kD) + ", on the timer " + quantiles(ms_[kLateness], kT) +
-           "; messages handled between cycles, ms per cycle " + quantiles(ms_[kBetween], -1);
-  }
-
- private:
-  std::vector<float> ms_[kParts];
-  std::vector<Trigger> trigger_;
-  long long n_ = 0, detection_cycles_ = 0, past_own_deadline_ = 0;
-};
-
-// --cycle-log: what each wall-clock cycle was, for tests and diagnosis.
-// Preallocated (only when asked for), the newest kCapacity cycles, written at exit.
-class CycleLog {
- public:
-  struct Row {
-    std::int64_t period;           // n: the deadline is D_0 + n T
-    std::int64_t deadline_utime;   // D_n
-    std::int64_t scheduled_utime;  // D_n (timer) or max(arrival, D_n - T) (detection)
-    std::int64_t start_utime;      // when the wait ended and the cycle began
-    std::int64_t end_utime;        // its last command enqueued
-    std::int64_t image_utime;      // the detections it was given (0: none yet)
-    std::int64_t detection_recv_utime, detection_handled_utime;  // of those detections
-    Trigger trigger;
-    bool overrun;
-  };
-  static constexpr int kCapacity = 1 << 16;
-  explicit CycleLog(std::string path) : path_(std::move(path)) {
-    if (!path_.empty()) rows_.resize(kCapacity);
-  }
-  bool enabled() const { return !path_.empty(); }
-  void Record(const Row& r) {
-    if (!enabled()) return;
-    rows_[static_cast<size_t>(n_ % kCapacity)] = r;
-    ++n_;
-  }
-  /// Writes the CSV; false (and a line on stderr) when the file cannot be written.
-  bool Write(std::int64_t period_us) const {
-    if (!enabled()) return true;
-    std::ofstream f(path_);
-    f << "# period_us " << period_us << "\n";
-    f << "period,trigger,deadline_utime,scheduled_utime,start_utime,end_utime,overrun,image_utime,"
-         "detection_recv_utime,detection_handled_utime\n";
-    const long long first = std::max(0LL, n_ - kCapacity);
-    for (long long k = first; k < n_; ++k) {
-      const Row& r = rows_[static_cast<size_t>(k % kCapacity)];
-      f << r.period << ',' << (r.trigger == Trigger::kDetection ? "detection" : "timer") << ','
-        << r.deadline_utime << ',' << r.scheduled_utime << ',' << r.start_utime << ','
-        << r.end_utime << ',' << (r.overrun ? 1 : 0) << ',' << r.image_utime << ','
-        << r.detection_recv_utime << ',' << r.detection_handled_utime << '\n';
-    }
-    f.close();
-    if (!f)
-      std::fprintf(stderr, "vsgrasp-controller: cannot write --cycle-log %s\n", path_.c_str());
-    return static_cast<bool>(f);
-  }
-
- private:
-  std::string path_;
-  std::vector<Row> rows_;
-  long long n_ = 0;
-};
-
-double MonoMs() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
+using controller_process::CycleLog;
+using controller_process::CycleParts;
+using controller_process::Inputs;
+using controller_process::MonoMs;
+using controller_process::Publisher;
+using controller_process::Trigger;
 
 timespec FromUtime(std::int64_t utime) {
   timespec ts;
