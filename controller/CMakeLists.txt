@@ -33,15 +33,21 @@ target_link_libraries(vsgrasp_controller PUBLIC vsgrasp_math)
 vsgrasp_library(vsgrasp_controller_lcm lcm_convert.cc servo_settings.cc)
 target_link_libraries(vsgrasp_controller_lcm PUBLIC vsgrasp_controller vsgrasp_lcmtypes vsgrasp_io)
 
-# The process loop (the two clocks, wake-up on detections, the sender thread,
-# the accounting), a class so tests run it in process on LCM memq://;
-# vsgrasp-controller only parses its command line. The inputs, the publishing
-# (the sender thread) and the cycle accounting are files of their own.
+# The process loop, a class so tests run it in process on LCM memq://;
+# vsgrasp-controller only parses its command line. controller_process.cc sets
+# the process up and ends it; one cycle (process_cycle.cc: inputs in, Step,
+# commands and status out, accounting) runs on either clock's loop
+# (wall_clock_loop.cc: the deadline grid, wake-up on detections;
+# sim_clock_loop.cc: the SIM_CLOCK lockstep). The inputs, the publishing (the
+# sender thread) and the cycle accounting are files of their own.
 vsgrasp_library(vsgrasp_controller_process
   controller_process.cc
   cycle_accounting.cc
+  process_cycle.cc
   process_inputs.cc
   process_publisher.cc
+  sim_clock_loop.cc
+  wall_clock_loop.cc
 )
 target_link_libraries(vsgrasp_controller_process PUBLIC vsgrasp_controller_lcm vsgrasp_runtime vsgrasp_base)
 

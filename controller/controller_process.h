@@ -15,25 +15,27 @@
 // value stays. At the stop: a final zero command (base stopped, arm modules at
 // zero velocity) and a STOPPING heartbeat, then the exit lines on stderr.
 //
-// The two clocks:
+// The two clocks, each a loop of its own around the same cycle (how each
+// waits, in detail: wall_clock_loop.h, sim_clock_loop.h; the cycle:
+// process_cycle.h):
 //
 //  - The wall clock (ClockMode::kWall). The cycles sit on an absolute grid of
 //    deadlines D_n = D_0 + n T (T = 1 / rate), and period n is [D_n - T, D_n):
-//    at most one cycle per period. With wake_on_detection (the default) the
-//    wait for D_n is a poll() on LCM's descriptor and a timerfd armed at D_n
-//    (TFD_TIMER_ABSTIME on CLOCK_REALTIME), handling messages as they arrive;
-//    a MARK_DETECTIONS fresher than the last one a cycle took in (a later
-//    image_utime), handled before D_n, runs period n's cycle at once, and the
-//    next wait is for D_{n+1} with no cycle of period n+1 before D_n. Cycles are
-//    then 0 to 2 T apart, still one per period, and a 30 Hz camera's
-//    detection does not wait up to a period for the next cycle. Without it,
-//    every cycle runs at D_n (clock_nanosleep TIMER_ABSTIME). After a stall
-//    the missed deadlines are skipped rather than run as a burst of late
+//    at most one cycle per period. With wake_on_detection (the default)
+//    messages are handled as they arrive during the wait for D_n (a poll() on
+//    LCM's descriptor and a timerfd armed at D_n); a MARK_DETECTIONS fresher
+//    than the last one a cycle took in (a later image_utime), handled before
+//    D_n, runs period n's cycle at once, and the next wait is for D_{n+1} with
+//    no cycle of period n+1 before D_n. Cycles are then 0 to 2 T apart, still
+//    one per period, and a 30 Hz camera's detection does not wait up to a
+//    period for the next cycle. Without it, every cycle runs at D_n. After a
+//    stall the missed deadlines are skipped rather than run as a burst of late
 //    cycles. The cycle's messages go through a runtime::PublishQueue to a
-//    sender thread, one real-time priority below the cycle, that makes the
-//    lcm_publish calls (on udpm a sendmsg that delivers to every subscriber
-//    inside the call, most of a cycle's time otherwise); a full ring blocks
-//    nothing and loses no channel's newest message (publish_queue.h).
+//    sender thread (process_publisher.h), one real-time priority below the
+//    cycle, that makes the lcm_publish calls (on udpm a sendmsg that delivers
+//    to every subscriber inside the call, most of a cycle's time otherwise); a
+//    full ring blocks nothing and loses no channel's newest message
+//    (publish_queue.h).
 //  - The simulated clock (ClockMode::kSim; vsgrasp-sim --fast --sync
 //    CONTROLLER). Messages are taken one at a time until a SIM_CLOCK tick, so
 //    a cycle sees exactly what arrived before that tick (simulator/README.md,
@@ -52,7 +54,8 @@
 // finishes after the next deadline D_{n+1}; the exit line also counts early
 // cycles that finish after their own D_n. With wake-up the messages are
 // decoded as they arrive, during the wait: that is reported beside the compute
-// time ("between cycles"), not in it.
+// time ("between cycles"), not in it. (process_cycle.cc measures;
+// cycle_accounting.h keeps the exit lines' figures and the cycle log.)
 //
 // Allocation: Step allocates nothing and messages are encoded into
 // preallocated slots or buffers; decoding received messages (lcm-gen's code)
