@@ -25,16 +25,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "lcmtypes/channels.h"
+#include "tests/controller/cycle_log_reader.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
 #include "vsgrasp_lcm/arm_status_t.hpp"
 #include "vsgrasp_lcm/base_command_t.hpp"
@@ -509,34 +508,7 @@ TEST(ControllerProcessSimClock, AStaleStatusHoldsTheRobotThenFailsTheTask) {
 
 // --- The wall clock ---------------------------------------------------------
 
-struct Row {
-  std::int64_t period = 0;
-  bool detection = false;
-  std::int64_t deadline = 0, scheduled = 0, start = 0, end = 0;
-};
-
-std::vector<Row> ReadCycleLog(const std::string& path, std::int64_t* period_us) {
-  std::vector<Row> rows;
-  std::ifstream f(path);
-  std::string line;
-  if (!std::getline(f, line) || line.rfind("# period_us ", 0) != 0) return rows;
-  *period_us = std::stoll(line.substr(12));
-  std::getline(f, line);  // the header
-  while (std::getline(f, line)) {
-    std::stringstream s(line);
-    std::string field[6];
-    for (std::string& x : field) std::getline(s, x, ',');
-    Row r;
-    r.period = std::stoll(field[0]);
-    r.detection = field[1] == "detection";
-    r.deadline = std::stoll(field[2]);
-    r.scheduled = std::stoll(field[3]);
-    r.start = std::stoll(field[4]);
-    r.end = std::stoll(field[5]);
-    rows.push_back(r);
-  }
-  return rows;
-}
+using Row = test::CycleLogRow;
 
 // The loop on a thread of its own: Stop() from this one ends it, the final
 // zero command follows, every message enqueued reaches the bus through the
@@ -606,8 +578,9 @@ TEST(ControllerProcessWallClock, RunsOnTheGridUntilStoppedFromAnotherThread) {
   // Detections were taken in: the newest status names one of them.
   EXPECT_GT(rec.status.back().detection_image_utime, 0);
 
-  std::int64_t T = 0;
-  const std::vector<Row> rows = ReadCycleLog(log_path, &T);
+  const test::CycleLogFile log = test::ReadCycleLog(log_path);
+  const std::int64_t T = log.period_us;
+  const std::vector<Row>& rows = log.rows;
   std::remove(log_path.c_str());
   EXPECT_EQ(T, 10000);
   ASSERT_EQ(static_cast<std::int64_t>(rows.size()), summary.cycles);
@@ -655,8 +628,7 @@ TEST(ControllerProcessWallClock, WithoutWakeOnDetectionEveryCycleRunsAtItsDeadli
   }
   process.Stop();
   loop.join();
-  std::int64_t T = 0;
-  const std::vector<Row> rows = ReadCycleLog(log_path, &T);
+  const std::vector<Row> rows = test::ReadCycleLog(log_path).rows;
   std::remove(log_path.c_str());
   ASSERT_GE(rows.size(), 5u);
   for (const Row& r : rows) {

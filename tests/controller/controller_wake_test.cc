@@ -15,7 +15,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
-#include <fstream>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <random>
@@ -26,51 +25,15 @@
 
 #include "common/runtime/runtime.h"
 #include "lcmtypes/channels.h"
+#include "tests/controller/cycle_log_reader.h"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/mark_detections_t.hpp"
 
 namespace vsgrasp {
 namespace {
 
-struct Row {
-  std::int64_t period = 0;
-  bool detection = false;
-  std::int64_t deadline = 0, scheduled = 0, start = 0, end = 0;
-  bool overrun = false;
-  std::int64_t image = 0, recv = 0, handled = 0;
-};
-
-struct Log {
-  std::int64_t period_us = 0;
-  std::vector<Row> rows;
-};
-
-Log ReadLog(const std::string& path) {
-  Log log;
-  std::ifstream f(path);
-  std::string line;
-  if (!std::getline(f, line) || line.rfind("# period_us ", 0) != 0) return log;
-  log.period_us = std::stoll(line.substr(12));
-  std::getline(f, line);  // the header
-  while (std::getline(f, line)) {
-    std::stringstream s(line);
-    std::string field[10];
-    for (std::string& x : field) std::getline(s, x, ',');
-    Row r;
-    r.period = std::stoll(field[0]);
-    r.detection = field[1] == "detection";
-    r.deadline = std::stoll(field[2]);
-    r.scheduled = std::stoll(field[3]);
-    r.start = std::stoll(field[4]);
-    r.end = std::stoll(field[5]);
-    r.overrun = field[6] == "1";
-    r.image = std::stoll(field[7]);
-    r.recv = std::stoll(field[8]);
-    r.handled = std::stoll(field[9]);
-    log.rows.push_back(r);
-  }
-  return log;
-}
+using Log = test::CycleLogFile;
+using Row = test::CycleLogRow;
 
 struct HeartbeatWatch {
   int8_t state = -1;
@@ -133,7 +96,7 @@ Log RunController(const std::string& flags, std::vector<std::int64_t>* sent, uns
   int status = 0;
   EXPECT_EQ(waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
-  Log log = ReadLog(log_path);
+  Log log = test::ReadCycleLog(log_path);
   std::remove(log_path.c_str());
   return log;
 }
