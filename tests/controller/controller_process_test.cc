@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "lcmtypes/channels.h"
+#include "tests/common/runtime/run_with_watchdog.h"
 #include "tests/controller/cycle_log_reader.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
 #include "vsgrasp_lcm/arm_status_t.hpp"
@@ -233,22 +234,11 @@ void RunLockstep(SimRun* run, const ControllerProcessOptions& options, std::int6
   ControllerProcess process(options, run->lcm.get());
   SimDriver driver(run->lcm.get(), last_tick, std::move(inputs), [&process] { process.Stop(); });
   driver.Start();
-  std::atomic<bool> finished{false}, timed_out{false};
-  std::thread watchdog([&] {
-    for (int i = 0; i < 1200 && !finished; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (!finished) {
-      timed_out = true;
-      process.Stop();
-    }
-  });
-  run->summary = process.Run();
-  finished = true;
-  watchdog.join();
-  EXPECT_FALSE(timed_out) << "the lockstep stalled";
-  // The final zero command and heartbeat, published after the loop ended.
-  while (run->lcm->handleTimeout(0) > 0) {
-  }
+  // The final zero command and heartbeat, published after the loop ended,
+  // are handled before this returns.
+  const auto watched = test::RunWithWatchdog(&process, run->lcm.get(), std::chrono::seconds(60));
+  run->summary = watched.summary;
+  EXPECT_FALSE(watched.timed_out) << "the lockstep stalled";
 }
 
 TEST(ControllerProcessSimClock, OneCyclePerPeriodEveryTickAcknowledgedAfterItsCommands) {

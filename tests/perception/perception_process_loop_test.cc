@@ -31,6 +31,7 @@
 #include "common/mark/mark.h"
 #include "lcmtypes/channels.h"
 #include "perception/perception_process.h"
+#include "tests/common/runtime/run_with_watchdog.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/image_t.hpp"
@@ -175,21 +176,9 @@ void RunLockstep(SimRun* run, PerceptionProcessOptions options, int64_t last_tic
   SimDriver driver(run->lcm.get(), last_tick, std::move(before_tick),
                    [&process] { process.Stop(); });
   driver.Start();
-  std::atomic<bool> finished{false}, timed_out{false};
-  std::thread watchdog([&] {
-    for (int i = 0; i < 2400 && !finished; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (!finished) {
-      timed_out = true;
-      process.Stop();
-    }
-  });
-  run->summary = process.Run();
-  finished = true;
-  watchdog.join();
-  EXPECT_FALSE(timed_out) << "the lockstep stalled";
-  while (run->lcm->handleTimeout(0) > 0) {
-  }
+  const auto watched = test::RunWithWatchdog(&process, run->lcm.get(), std::chrono::seconds(120));
+  run->summary = watched.summary;
+  EXPECT_FALSE(watched.timed_out) << "the lockstep stalled";
 }
 
 // Every tick acknowledged once; a frame published before tick N is processed
