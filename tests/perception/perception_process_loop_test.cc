@@ -28,10 +28,10 @@
 
 #include "common/io/camera_file.h"
 #include "common/io/image_message.h"
-#include "common/mark/mark.h"
 #include "lcmtypes/channels.h"
 #include "perception/perception_process.h"
 #include "tests/common/runtime/run_with_watchdog.h"
+#include "tests/perception/scene_with_mark.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
 #include "vsgrasp_lcm/image_t.hpp"
@@ -46,19 +46,8 @@ namespace ch = channels;
 using vsgrasp_lcm::heartbeat_t;
 using vsgrasp_lcm::mark_detections_t;
 
-constexpr char kPayload[] = "Wb106*06*24pSmf;v1;D060";
-
-// A 640x480 grey scene with one fronto-parallel mark about 200 px across.
-cv::Mat SceneWithMark() {
-  MarkSpec spec;
-  spec.diameter_mm = 60;
-  spec.payload_text = kPayload;
-  spec.margin_mm = 4;
-  const cv::Mat label = RenderMark(spec, 200.0 / 60.0);
-  cv::Mat scene(480, 640, CV_8UC3, cv::Scalar(120, 130, 125));
-  label.copyTo(scene(cv::Rect(200, 120, label.cols, label.rows)));
-  return scene;
-}
+using test::kScenePayload;
+using test::SceneWithMark;
 
 vsgrasp_lcm::camera_info_t Info(double fx = 816.09924) {
   const CameraModel ref = ReferenceCamera();
@@ -214,7 +203,7 @@ TEST(PerceptionProcessSimClock, AFrameIsProcessedBeforeTheNextTickIsAcknowledged
     EXPECT_EQ(d.height, 480);
     ASSERT_EQ(d.num_marks, 1);
     EXPECT_TRUE(d.marks[0].payload.valid);
-    EXPECT_EQ(d.marks[0].payload.raw, kPayload);
+    EXPECT_EQ(d.marks[0].payload.raw, kScenePayload);
   }
   // The detections of the frame before tick 50 come just before ack 50.
   for (size_t i = 0; i + 1 < l.order.size(); ++i) {
@@ -310,7 +299,7 @@ TEST(PerceptionProcessSimClock, MalformedInputsAreCountedAndSkipped) {
   EXPECT_EQ(l.detections[0].image_seq, 4);
   EXPECT_EQ(l.detections[0].utime, 710000);
   ASSERT_EQ(l.detections[0].num_marks, 1);
-  EXPECT_EQ(l.detections[0].marks[0].payload.raw, kPayload);
+  EXPECT_EQ(l.detections[0].marks[0].payload.raw, kScenePayload);
   // The heartbeats say DEGRADED while there were no intrinsics, and count the
   // errors as they came: the frame and the camera info by 200 ms, two images
   // by 400 ms, ...
@@ -374,7 +363,7 @@ TEST(PerceptionProcessSimClock, TheNewestFrameWinsAndRgbIsReadInPlace) {
   ASSERT_EQ(l.detections[1].num_marks, 1);
   const auto& a = l.detections[0].marks[0];
   const auto& b = l.detections[1].marks[0];
-  EXPECT_EQ(b.payload.raw, kPayload);
+  EXPECT_EQ(b.payload.raw, kScenePayload);
   EXPECT_EQ(a.center_px[0], b.center_px[0]);
   EXPECT_EQ(a.center_px[1], b.center_px[1]);
   EXPECT_EQ(a.m00_px, b.m00_px);
@@ -413,7 +402,7 @@ TEST(PerceptionProcessWallClock, DetectsAFrameAndStopsWhenAsked) {
   EXPECT_GE(d.utime, d.receive_utime);
   EXPECT_GT(d.process_ms, 0.0);
   ASSERT_EQ(d.num_marks, 1);
-  EXPECT_EQ(d.marks[0].payload.raw, kPayload);
+  EXPECT_EQ(d.marks[0].payload.raw, kScenePayload);
   EXPECT_TRUE(listener.acks.empty());
   EXPECT_EQ(summary.exit_code, 0);
   EXPECT_EQ(summary.frames_published, 1);

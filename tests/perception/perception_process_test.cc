@@ -18,8 +18,8 @@
 
 #include "common/io/camera_file.h"
 #include "common/io/image_message.h"
-#include "common/mark/mark.h"
 #include "perception/detection_message.h"
+#include "tests/perception/scene_with_mark.h"
 #include "tests/tools/run_command.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
@@ -28,19 +28,8 @@
 namespace vsgrasp {
 namespace {
 
-constexpr char kPayload[] = "Wb106*06*24pSmf;v1;D060";
-
-// A 640x480 grey scene with one fronto-parallel mark about 200 px across.
-cv::Mat SceneWithMark() {
-  MarkSpec spec;
-  spec.diameter_mm = 60;
-  spec.payload_text = kPayload;
-  spec.margin_mm = 4;
-  const cv::Mat label = RenderMark(spec, 200.0 / 60.0);
-  cv::Mat scene(480, 640, CV_8UC3, cv::Scalar(120, 130, 125));
-  label.copyTo(scene(cv::Rect(200, 120, label.cols, label.rows)));
-  return scene;
-}
+using test::kScenePayload;
+using test::SceneWithMark;
 
 class Listener {
  public:
@@ -166,7 +155,7 @@ TEST_F(PerceptionProcessTest, DetectsTheMarkAndSurvivesMalformedInput) {
   ASSERT_EQ(d.num_marks, 1);
   const auto& m = d.marks[0];
   EXPECT_TRUE(m.payload.valid) << m.payload.raw << " " << m.payload.error;
-  EXPECT_EQ(m.payload.raw, kPayload);
+  EXPECT_EQ(m.payload.raw, kScenePayload);
   EXPECT_EQ(m.payload.name, "Wb");
   EXPECT_EQ(m.payload.serial, '1');
   EXPECT_DOUBLE_EQ(m.payload.diameter_mm, 60.0);
@@ -249,7 +238,7 @@ TEST_F(PerceptionProcessTest, ReadsRgbAndPaddedRowsInPlace) {
   EXPECT_EQ(b.image_utime, 1011);
   ASSERT_EQ(a.num_marks, 1);
   ASSERT_EQ(b.num_marks, 1);
-  EXPECT_EQ(b.marks[0].payload.raw, kPayload);
+  EXPECT_EQ(b.marks[0].payload.raw, kScenePayload);
   EXPECT_EQ(a.marks[0].center_px[0], b.marks[0].center_px[0]);
   EXPECT_EQ(a.marks[0].center_px[1], b.marks[0].center_px[1]);
   EXPECT_EQ(a.marks[0].m00_px, b.marks[0].m00_px);
