@@ -25,16 +25,16 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "lcmtypes/channels.h"
+#include "tests/common/runtime/run_with_watchdog.h"
+#include "tests/controller/cycle_log_reader.h"
 #include "vsgrasp_lcm/arm_command_t.hpp"
 #include "vsgrasp_lcm/arm_status_t.hpp"
 #include "vsgrasp_lcm/base_command_t.hpp"
@@ -234,22 +234,11 @@ void RunLockstep(SimRun* run, const ControllerProcessOptions& options, std::int6
   ControllerProcess process(options, run->lcm.get());
   SimDriver driver(run->lcm.get(), last_tick, std::move(inputs), [&process] { process.Stop(); });
   driver.Start();
-  std::atomic<bool> finished{false}, timed_out{false};
-  std::thread watchdog([&] {
-    for (int i = 0; i < 1200 && !finished; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (!finished) {
-      timed_out = true;
-      process.Stop();
-    }
-  });
-  run->summary = process.Run();
-  finished = true;
-  watchdog.join();
-  EXPECT_FALSE(timed_out) << "the lockstep stalled";
-  // The final zero command and heartbeat, published after the loop ended.
-  while (run->lcm->handleTimeout(0) > 0) {
-  }
+  // The final zero command and heartbeat, published after the loop ended,
+  // are handled before this returns.
+  const auto watched = test::RunWithWatchdog(&process, run->lcm.get(), std::chrono::seconds(60));
+  run->summary = watched.summary;
+  EXPECT_FALSE(watched.timed_out) << "the lockstep stalled";
 }
 
 TEST(ControllerProcessSimClock, OneCyclePerPeriodEveryTickAcknowledgedAfterItsCommands) {
@@ -509,34 +498,7 @@ TEST(ControllerProcessSimClock, AStaleStatusHoldsTheRobotThenFailsTheTask) {
 
 // --- The wall clock ---------------------------------------------------------
 
-struct Row {
-  std::int64_t period = 0;
-  bool detection = false;
-  std::int64_t deadline = 0, scheduled = 0, start = 0, end = 0;
-};
-
-std::vector<Row> ReadCycleLog(const std::string& path, std::int64_t* period_us) {
-  std::vector<Row> rows;
-  std::ifstream f(path);
-  std::string line;
-  if (!std::getline(f, line) || line.rfind("# period_us ", 0) != 0) return rows;
-  *period_us = std::stoll(line.substr(12));
-  std::getline(f, line);  // the header
-  while (std::getline(f, line)) {
-    std::stringstream s(line);
-    std::string field[6];
-    for (std::string& x : field) std::getline(s, x, ',');
-    Row r;
-    r.period = std::stoll(field[0]);
-    r.detection = field[1] == "detection";
-    r.deadline = std::stoll(field[2]);
-    r.scheduled = std::stoll(field[3]);
-    r.start = std::stoll(field[4]);
-    r.end = std::stoll(field[5]);
-    rows.push_back(r);
-  }
-  return rows;
-}
+using Row = test::CycleLogRow;
 
 // The loop on a thread of its own: Stop() from this one ends it, the final
 // zero command follows, every message enqueued reaches the bus through the
@@ -606,8 +568,9 @@ TEST(ControllerProcessWallClock, RunsOnTheGridUntilStoppedFromAnotherThread) {
   // Detections were taken in: the newest status names one of them.
   EXPECT_GT(rec.status.back().detection_image_utime, 0);
 
-  std::int64_t T = 0;
-  const std::vector<Row> rows = ReadCycleLog(log_path, &T);
+  const test::CycleLogFile log = test::ReadCycleLog(log_path);
+  const std::int64_t T = log.period_us;
+  const std::vector<Row>& rows = log.rows;
   std::remove(log_path.c_str());
   EXPECT_EQ(T, 10000);
   ASSERT_EQ(static_cast<std::int64_t>(rows.size()), summary.cycles);
@@ -655,8 +618,7 @@ TEST(ControllerProcessWallClock, WithoutWakeOnDetectionEveryCycleRunsAtItsDeadli
   }
   process.Stop();
   loop.join();
-  std::int64_t T = 0;
-  const std::vector<Row> rows = ReadCycleLog(log_path, &T);
+  const std::vector<Row> rows = test::ReadCycleLog(log_path).rows;
   std::remove(log_path.c_str());
   ASSERT_GE(rows.size(), 5u);
   for (const Row& r : rows) {
