@@ -52,10 +52,7 @@ struct ControllerProcess::Impl {
     request.priority = priority;
     request.threads = runtime::ThreadScope::kCallingThread;
     request.memory = runtime::MemoryLock::kAll;
-    runtime::RealtimeStatus status = runtime::EnterRealtime(request);
-    for (const std::string& w : status.warnings)
-      std::fprintf(stderr, "vsgrasp-controller: warning: %s\n", w.c_str());
-    return status;
+    return runtime::EnterRealtimeOrWarn(request, "vsgrasp-controller");
   }
 
   ControllerRunSummary Run() {

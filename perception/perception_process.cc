@@ -136,10 +136,7 @@ struct PerceptionProcess::Impl {
     request.priority = priority;
     request.threads = runtime::ThreadScope::kProcess;
     request.memory = runtime::MemoryLock::kOnFault;
-    runtime::RealtimeStatus status = runtime::EnterRealtime(request);
-    for (const std::string& w : status.warnings)
-      std::fprintf(stderr, "vsgrasp-perception: warning: %s\n", w.c_str());
-    return status;
+    return runtime::EnterRealtimeOrWarn(request, "vsgrasp-perception");
   }
 
   bool StopRequested() const {

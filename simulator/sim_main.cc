@@ -64,9 +64,7 @@ void TryRealtime(int priority) {
   request.priority = priority;
   request.threads = runtime::ThreadScope::kProcess;
   request.memory = runtime::MemoryLock::kOnFault;
-  const runtime::RealtimeStatus status = runtime::EnterRealtime(request);
-  for (const std::string& w : status.warnings)
-    std::fprintf(stderr, "vsgrasp-sim: warning: %s\n", w.c_str());
+  const runtime::RealtimeStatus status = runtime::EnterRealtimeOrWarn(request, "vsgrasp-sim");
   if (status.sched_errno == 0) {
     std::fprintf(stderr, "vsgrasp-sim: SCHED_FIFO %d for %d threads (--rt-priority)\n", priority,
                  status.threads_raised);

@@ -5,6 +5,7 @@
 #include <sys/mman.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -89,6 +90,13 @@ RealtimeStatus EnterRealtime(const RealtimeRequest& request) {
         (s.threads_raised > 0 ? "some threads at normal priority" : "running at normal priority"));
   }
   return s;
+}
+
+RealtimeStatus EnterRealtimeOrWarn(const RealtimeRequest& request, const char* process) {
+  RealtimeStatus status = EnterRealtime(request);
+  for (const std::string& w : status.warnings)
+    std::fprintf(stderr, "%s: warning: %s\n", process, w.c_str());
+  return status;
 }
 
 }  // namespace vsgrasp::runtime

@@ -61,6 +61,11 @@ struct RealtimeStatus {
 /// Locks memory and sets SCHED_FIFO as `request` asks (nothing at priority 0).
 RealtimeStatus EnterRealtime(const RealtimeRequest& request);
 
+/// EnterRealtime, then each warning on stderr as "<process>: warning: <warning>",
+/// the one line a process prints for each refusal (the run goes on at normal
+/// priority).
+RealtimeStatus EnterRealtimeOrWarn(const RealtimeRequest& request, const char* process);
+
 /// Raises every thread of this process that runs at SCHED_OTHER to SCHED_FIFO
 /// `priority` (ThreadScope::kProcess). Returns how many were raised;
 /// `*failed_errno` is the errno of the last refusal (or of reading the thread

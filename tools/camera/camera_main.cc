@@ -140,9 +140,7 @@ int Run(int argc, char** argv) {
   realtime.priority = rt_priority;
   realtime.threads = vsgrasp::runtime::ThreadScope::kProcess;
   realtime.memory = vsgrasp::runtime::MemoryLock::kOnFault;
-  for (const std::string& w : vsgrasp::runtime::EnterRealtime(realtime).warnings) {
-    std::fprintf(stderr, "vsgrasp-camera: warning: %s\n", w.c_str());
-  }
+  vsgrasp::runtime::EnterRealtimeOrWarn(realtime, "vsgrasp-camera");
   vsgrasp::runtime::HeartbeatPublisher heartbeat(lcm.get(), "CAMERA");
   heartbeat.SetState(vsgrasp_lcm::heartbeat_t::STATE_RUNNING);
   const auto info = InfoMessage(camera, source->Id());

@@ -155,6 +155,25 @@ TEST(RealtimeTest, AnImpossiblePriorityIsAWarningNotAnError) {
   EXPECT_EQ(s.warnings[0], "SCHED_FIFO not allowed (Invalid argument); running at normal priority");
 }
 
+TEST(RealtimeTest, OrWarnPrintsEachRefusalAsTheProcessesLine) {
+  RealtimeStatus s;
+  std::string printed;
+  std::thread t([&] {
+    RealtimeRequest r;
+    r.priority = 100;
+    r.memory = MemoryLock::kNone;
+    ::testing::internal::CaptureStderr();
+    s = EnterRealtimeOrWarn(r, "vsgrasp-test");
+    printed = ::testing::internal::GetCapturedStderr();
+  });
+  t.join();
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_EQ(printed, "vsgrasp-test: warning: " + s.warnings[0] + "\n");
+  ::testing::internal::CaptureStderr();
+  EnterRealtimeOrWarn(RealtimeRequest{}, "vsgrasp-test");  // priority 0: nothing to refuse
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
 TEST(RealtimeTest, MemoryIsLockedOrTheRefusalSaysWhy) {
   RealtimeStatus s;
   std::thread t([&] {
