@@ -143,7 +143,7 @@ settings::Tree WriteStyles(const GraspConfig& c) {
 Table<MarkPlacement> PlacementTable() {
   Table<MarkPlacement> t;
   t.Number("mark_height_fraction", &MarkPlacement::mark_height_fraction, kFraction, "of the height",
-           "where the label's centre sits on the object, from its bottom");
+           "the mark's centre sits at this fraction of the object's height");
   return t;
 }
 
@@ -152,26 +152,27 @@ Table<GraspConfig> GraspTable() {
   Table<C> t;
   t.Section("placement", &C::placement, PlacementTable(), "where marks are stuck on objects");
   t.Number("default_diameter_mm", &C::default_diameter_mm, kPositive, "mm",
-           "printed ring diameter assumed when the payload does not give it");
+           "ring diameter D assumed when the payload is the canonical form (no ;v1;D)");
   t.Number("standoff_cm", &C::standoff_cm, kPositive, "cm",
-           "camera to mark at the desired pose c*");
-  t.Number("max_standoff_cm", &C::max_standoff_cm, kPositive, "cm", "... at most");
+           "the pre-grasp: the grasp pose backed off this far along -z_m");
+  t.Number("max_standoff_cm", &C::max_standoff_cm, kPositive, "cm",
+           "... grown in 1 cm steps up to this until the ring is in view at c*");
   t.Number("upper_fraction", &C::upper_fraction, kFraction, "of the height",
            "grasp height of operation position u (upper)");
   t.Number("middle_fraction", &C::middle_fraction, kFraction, "of the height", "... m (middle)");
   t.Number("bottom_fraction", &C::bottom_fraction, kFraction, "of the height", "... b (bottom)");
   t.Number("clearance_cm", &C::clearance_cm, kNonNegative, "cm",
-           "the gripper opens to the object's length plus this");
+           "the jaws open to the object's length plus this (capped at the widest opening)");
   t.Number("gripper_max_width_cm", &C::gripper_max_width_cm, kPositive, "cm",
            "the jaws' widest opening");
   t.Number("min_clearance_cm", &C::min_clearance_cm, kNonNegative, "cm",
-           "an object wider than the opening less this is not grasped");
+           "an object needs at least this much room left at the widest opening");
   t.Custom("force_n", ReadForces, WriteForces, "N",
            "grip force per operation force letter of the payload");
   t.Custom("candidate_styles", ReadStyles, WriteStyles, "rad",
            "grasp styles tried in order (SelectGraspStyle): approach pitch, jaw direction, roll");
-  t.Number("refine_pitch_step_rad", &C::refine_pitch_step_rad, {1e-6, 1}, "rad",
-           "pitch refinement step around the chosen style");
+  t.Number("refine_pitch_step_rad", &C::refine_pitch_step_rad, {0, 1}, "rad",
+           "the best style's pitch is refined within +- this (0: the grid's pitch)");
   t.Number("image_margin_px", &C::image_margin_px, kNonNegative, "px",
            "the mark must stay this far inside the image at c*");
   return t;
@@ -300,18 +301,21 @@ Table<HomographyLookAndMoveOptions> LookAndMoveTable() {
 Table<TurnSurveyOptions> SurveyTable() {
   using C = TurnSurveyOptions;
   Table<C> t;
-  t.Number("min_k", &C::min_k, kPositive, "", "yaw scale (true turn / odometric) accepted, lowest");
-  t.Number("max_k", &C::max_k, kPositive, "", "... highest");
+  t.Number(
+      "min_k", &C::min_k, kPositive, "",
+      "the yaw scale k (true / odometric turn) is searched from this (slip only loses turn) ...");
+  t.Number("max_k", &C::max_k, kPositive, "",
+           "... to this (a little above 1 covers calibration error)");
   t.Number("max_row_diff_px", &C::max_row_diff_px, kNonNegative, "px",
-           "a ring's two crossings: image rows at most this far apart");
+           "a crossing matches an earlier one when their rows agree this well ...");
   t.Number("max_area_ratio", &C::max_area_ratio, {1, kInf}, "",
-           "... areas at most this ratio apart");
+           "... and their areas within this ratio");
   t.Number("period_agreement_rad", &C::period_agreement_rad, kPositive, "rad",
-           "periods of different rings must agree to this");
+           "two ambiguous crossings confirm a period when theirs agree this well");
   t.Number("max_row_step_px", &C::max_row_step_px, kNonNegative, "px",
-           "frame to frame, a tracked ring moves at most this many rows");
+           "frame to frame, a tracked ring's row moves at most this much ...");
   t.Number("col_shift_tolerance", &C::col_shift_tolerance, kNonNegative, "",
-           "... and its column this fraction off the turn's prediction");
+           "... and its column by the predicted shift within this fraction ...");
   t.Number("max_col_slack_px", &C::max_col_slack_px, kNonNegative, "px", "... plus this");
   return t;
 }

@@ -44,13 +44,13 @@ depth_guess_scale: 1.0
 grasp:
   # where marks are stuck on objects
   placement:
-    # where the label's centre sits on the object, from its bottom [of the height]
+    # the mark's centre sits at this fraction of the object's height [of the height]
     mark_height_fraction: 0.5
-  # printed ring diameter assumed when the payload does not give it [mm]
+  # ring diameter D assumed when the payload is the canonical form (no ;v1;D) [mm]
   default_diameter_mm: 80.0
-  # camera to mark at the desired pose c* [cm]
+  # the pre-grasp: the grasp pose backed off this far along -z_m [cm]
   standoff_cm: 15.0
-  # ... at most [cm]
+  # ... grown in 1 cm steps up to this until the ring is in view at c* [cm]
   max_standoff_cm: 30.0
   # grasp height of operation position u (upper) [of the height]
   upper_fraction: 0.75
@@ -58,11 +58,11 @@ grasp:
   middle_fraction: 0.5
   # ... b (bottom) [of the height]
   bottom_fraction: 0.25
-  # the gripper opens to the object's length plus this [cm]
+  # the jaws open to the object's length plus this (capped at the widest opening) [cm]
   clearance_cm: 1.5
   # the jaws' widest opening [cm]
   gripper_max_width_cm: 6.8
-  # an object wider than the opening less this is not grasped [cm]
+  # an object needs at least this much room left at the widest opening [cm]
   min_clearance_cm: 0.3
   # grip force per operation force letter of the payload [N]
   force_n:
@@ -147,7 +147,7 @@ grasp:
     - {pitch_rad: -0.7417649320975901, x_e_along_mark_x: false, roll_rad: 0.0}
     - {pitch_rad: 0.7853981633974483, x_e_along_mark_x: false, roll_rad: 0.0}
     - {pitch_rad: -0.7853981633974483, x_e_along_mark_x: false, roll_rad: 0.0}
-  # pitch refinement step around the chosen style [rad]
+  # the best style's pitch is refined within +- this (0: the grid's pitch) [rad]
   refine_pitch_step_rad: 0.04363323129985824
   # the mark must stay this far inside the image at c* [px]
   image_margin_px: 40.0
@@ -240,19 +240,19 @@ search:
   resurvey_min_gain: 0.01
   # the survey's ring tracking (odometry_calibration.h)
   survey:
-    # yaw scale (true turn / odometric) accepted, lowest
+    # the yaw scale k (true / odometric turn) is searched from this (slip only loses turn) ...
     min_k: 0.7
-    # ... highest
+    # ... to this (a little above 1 covers calibration error)
     max_k: 1.02
-    # a ring's two crossings: image rows at most this far apart [px]
+    # a crossing matches an earlier one when their rows agree this well ... [px]
     max_row_diff_px: 4.0
-    # ... areas at most this ratio apart
+    # ... and their areas within this ratio
     max_area_ratio: 1.35
-    # periods of different rings must agree to this [rad]
+    # two ambiguous crossings confirm a period when theirs agree this well [rad]
     period_agreement_rad: 0.01
-    # frame to frame, a tracked ring moves at most this many rows [px]
+    # frame to frame, a tracked ring's row moves at most this much ... [px]
     max_row_step_px: 6.0
-    # ... and its column this fraction off the turn's prediction
+    # ... and its column by the predicted shift within this fraction ...
     col_shift_tolerance: 0.6
     # ... plus this [px]
     max_col_slack_px: 12.0
