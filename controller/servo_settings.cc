@@ -102,42 +102,13 @@ settings::Tree WriteForces(const GraspConfig& c) {
           {"T", c.force_n[4]}};
 }
 
-void ReadStyles(const settings::Tree& v, GraspConfig* c, const std::string& path) {
-  if (!v.is_array() || v.size() != c->candidate_styles.size()) {
-    throw SettingsError(path + ": expected a list of " +
-                        std::to_string(c->candidate_styles.size()) +
-                        " styles {pitch_rad, x_e_along_mark_x, roll_rad}");
-  }
-  std::array<GraspStyle, kNumGraspStyles> styles = c->candidate_styles;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    const std::string p = path + "[" + std::to_string(i) + "]";
-    if (!v[i].is_object())
-      throw SettingsError(p + ": expected {pitch_rad, x_e_along_mark_x, roll_rad}");
-    for (auto it = v[i].begin(); it != v[i].end(); ++it) {
-      const std::string kp = p + "." + it.key();
-      if (it.key() == "pitch_rad") {
-        styles[i].pitch_rad = Table<GraspConfig>::ReadNumber(it.value(), kAngle, kp);
-      } else if (it.key() == "roll_rad") {
-        styles[i].roll_rad = Table<GraspConfig>::ReadNumber(it.value(), kAngle, kp);
-      } else if (it.key() == "x_e_along_mark_x") {
-        styles[i].x_e_along_mark_x = Table<GraspConfig>::ReadFlag(it.value(), kp);
-      } else {
-        throw SettingsError(
-            kp + ": unknown setting (known here: pitch_rad, x_e_along_mark_x, roll_rad)");
-      }
-    }
-  }
-  c->candidate_styles = styles;
-}
-
-settings::Tree WriteStyles(const GraspConfig& c) {
-  settings::Tree out = settings::Tree::array();
-  for (const GraspStyle& s : c.candidate_styles) {
-    out.push_back({{"pitch_rad", s.pitch_rad},
-                   {"x_e_along_mark_x", s.x_e_along_mark_x},
-                   {"roll_rad", s.roll_rad}});
-  }
-  return out;
+Table<GraspStyle> StyleTable() {
+  using C = GraspStyle;
+  Table<C> t;
+  t.Number("pitch_rad", &C::pitch_rad, kAngle, "rad", "the approach axis pitched down by this");
+  t.Flag("x_e_along_mark_x", &C::x_e_along_mark_x, "the jaws close along +x_m (false: -x_m)");
+  t.Number("roll_rad", &C::roll_rad, kAngle, "rad", "roll about the approach axis");
+  return t;
 }
 
 Table<MarkPlacement> PlacementTable() {
@@ -169,8 +140,8 @@ Table<GraspConfig> GraspTable() {
            "an object needs at least this much room left at the widest opening");
   t.Custom("force_n", ReadForces, WriteForces, "N",
            "grip force per operation force letter of the payload");
-  t.Custom("candidate_styles", ReadStyles, WriteStyles, "rad",
-           "grasp styles tried in order (SelectGraspStyle): approach pitch, jaw direction, roll");
+  t.List("candidate_styles", &C::candidate_styles, StyleTable(),
+         "grasp styles tried in order (SelectGraspStyle): approach pitch, jaw direction, roll");
   t.Number("refine_pitch_step_rad", &C::refine_pitch_step_rad, {0, 1}, "rad",
            "the best style's pitch is refined within +- this (0: the grid's pitch)");
   t.Number("image_margin_px", &C::image_margin_px, kNonNegative, "px",
@@ -178,54 +149,29 @@ Table<GraspConfig> GraspTable() {
   return t;
 }
 
-void ReadModules(const settings::Tree& v, PowercubeLimits* c, const std::string& path) {
-  using T = Table<PowercubeLimits>;
-  if (!v.is_array() || v.size() != c->modules.size()) {
-    throw SettingsError(path + ": expected a list of 3 modules (theta4, theta5, theta6)");
-  }
-  auto modules = c->modules;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    const std::string p = path + "[" + std::to_string(i) + "]";
-    if (!v[i].is_object()) throw SettingsError(p + ": expected a mapping of limits");
-    for (auto it = v[i].begin(); it != v[i].end(); ++it) {
-      const std::string kp = p + "." + it.key();
-      if (it.key() == "min_position_rad") {
-        modules[i].min_position_rad = T::ReadNumber(it.value(), kAngle, kp);
-      } else if (it.key() == "max_position_rad") {
-        modules[i].max_position_rad = T::ReadNumber(it.value(), kAngle, kp);
-      } else if (it.key() == "max_velocity_rad_s") {
-        modules[i].max_velocity_rad_s = T::ReadNumber(it.value(), kPositive, kp);
-      } else if (it.key() == "max_acceleration_rad_s2") {
-        modules[i].max_acceleration_rad_s2 = T::ReadNumber(it.value(), kPositive, kp);
-      } else {
-        throw SettingsError(kp +
-                            ": unknown setting (known here: min_position_rad, max_position_rad, "
-                            "max_velocity_rad_s, max_acceleration_rad_s2)");
-      }
-    }
-    if (!(modules[i].min_position_rad < modules[i].max_position_rad)) {
-      throw SettingsError(p + ": min_position_rad must be below max_position_rad");
-    }
-  }
-  c->modules = modules;
+Table<ModuleLimits> ModuleTable() {
+  using C = ModuleLimits;
+  Table<C> t;
+  t.Number("min_position_rad", &C::min_position_rad, kAngle, "rad", "lowest position");
+  t.Number("max_position_rad", &C::max_position_rad, kAngle, "rad", "highest position");
+  t.Number("max_velocity_rad_s", &C::max_velocity_rad_s, kPositive, "rad/s", "velocity limit");
+  t.Number("max_acceleration_rad_s2", &C::max_acceleration_rad_s2, kPositive, "rad/s^2",
+           "acceleration limit");
+  return t;
 }
 
-settings::Tree WriteModules(const PowercubeLimits& c) {
-  settings::Tree out = settings::Tree::array();
-  for (const ModuleLimits& m : c.modules) {
-    out.push_back({{"min_position_rad", m.min_position_rad},
-                   {"max_position_rad", m.max_position_rad},
-                   {"max_velocity_rad_s", m.max_velocity_rad_s},
-                   {"max_acceleration_rad_s2", m.max_acceleration_rad_s2}});
+void CheckModule(const ModuleLimits& m, const std::string& path) {
+  if (!(m.min_position_rad < m.max_position_rad)) {
+    throw SettingsError(path + ": min_position_rad must be below max_position_rad");
   }
-  return out;
 }
 
 Table<PowercubeLimits> ArmLimitsTable() {
   using C = PowercubeLimits;
   Table<C> t;
-  t.Custom("modules", ReadModules, WriteModules, "",
-           "limits of theta4, theta5, theta6 (M5 ids 2, 3, 4), as the modules report them");
+  t.List("modules", &C::modules, ModuleTable(),
+         "limits of theta4, theta5, theta6 (M5 ids 2, 3, 4), as the modules report them",
+         CheckModule);
   t.Number("position_margin_rad", &C::position_margin_rad, {0, 1}, "rad",
            "the controller stays this far inside the position limits");
   t.Number("rate_fraction", &C::rate_fraction, {1e-3, 1}, "",

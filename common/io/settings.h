@@ -28,12 +28,14 @@
 // grammar is not worth writing by hand) and converted. Not for per-cycle use:
 // everything here allocates and throws.
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -158,6 +160,37 @@ class SettingsTable {
       table.Read(v, &(out->*field), path);
     };
     e.write = [field, table](const T& in) { return table.Write(in.*field); };
+    entries_.push_back(std::move(e));
+    return *this;
+  }
+
+  /// A fixed-size array of structs, as a list of exactly N mappings, each read
+  /// and written by `element`'s table (an element's missing keys keep their
+  /// value). `check`, when given, validates each element after it is read and
+  /// throws SettingsError naming the element's path ("modules[0]").
+  template <class E, std::size_t N>
+  SettingsTable& List(
+      std::string key, std::array<E, N> T::*field, SettingsTable<E> element, std::string doc,
+      typename std::common_type<std::function<void(const E&, const std::string&)>>::type check =
+          {}) {
+    Entry e{std::move(key), std::move(doc), "", {}, {}};
+    e.read = [field, element, check](const Tree& v, T* out, const std::string& path) {
+      if (!v.is_array() || v.size() != N) {
+        throw SettingsError(path + ": expected a list of " + std::to_string(N) + " mappings");
+      }
+      std::array<E, N> values = out->*field;
+      for (std::size_t i = 0; i < N; ++i) {
+        const std::string p = path + "[" + std::to_string(i) + "]";
+        element.Read(v[i], &values[i], p);
+        if (check) check(values[i], p);
+      }
+      out->*field = values;
+    };
+    e.write = [field, element](const T& in) {
+      Tree out = Tree::array();
+      for (const E& value : in.*field) out.push_back(element.Write(value));
+      return out;
+    };
     entries_.push_back(std::move(e));
     return *this;
   }

@@ -71,7 +71,7 @@ grasp:
     M: 60.0
     S: 30.0
     T: 12.0
-  # grasp styles tried in order (SelectGraspStyle): approach pitch, jaw direction, roll [rad]
+  # grasp styles tried in order (SelectGraspStyle): approach pitch, jaw direction, roll
   candidate_styles:
     - {pitch_rad: 0.0, x_e_along_mark_x: true, roll_rad: 0.0}
     - {pitch_rad: 0.04363323129985824, x_e_along_mark_x: true, roll_rad: 0.0}

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -161,6 +162,38 @@ TEST(SettingsTest, LoadsJsonWithCommentsAndYamlFiles) {
   EXPECT_THROW(ReadFile(dir + "/no_such_file.yaml", OuterTable(), &o), SettingsError);
   std::remove(json_path.c_str());
   std::remove(yaml_path.c_str());
+}
+
+struct Holder {
+  std::array<Inner, 2> inners;
+};
+
+TEST(SettingsTest, AListReadsEachElementByItsTableAndChecksIt) {
+  SettingsTable<Holder> t;
+  t.List("inners", &Holder::inners, InnerTable(), "two loops",
+         [](const Inner& in, const std::string& path) {
+           if (in.retries > 5) throw SettingsError(path + ": too many retries");
+         });
+  Holder h;
+  t.Read(TreeFromYaml("inners: [{gain: 0.25}, {retries: 4}]\n", "t"), &h);
+  EXPECT_EQ(h.inners[0].gain, 0.25);
+  EXPECT_EQ(h.inners[0].retries, 3);  // not given: kept
+  EXPECT_EQ(h.inners[1].retries, 4);
+  Holder back;
+  t.Read(TreeFromYaml(ToYaml(t.Write(h), t.Docs(), "x"), "written"), &back);
+  EXPECT_EQ(t.Write(back), t.Write(h));
+  auto error = [&](const std::string& yaml) {
+    try {
+      t.Read(TreeFromYaml(yaml, "t"), &h);
+    } catch (const SettingsError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("inners: [{}]\n"), "inners: expected a list of 2 mappings");
+  EXPECT_EQ(error("inners: [{}, {gian: 1}]\n"),
+            "inners[1].gian: unknown setting (known here: gain, retries)");
+  EXPECT_EQ(error("inners: [{retries: 6}, {}]\n"), "inners[0]: too many retries");
 }
 
 TEST(SettingsTest, EmptyYamlSetsNothing) {
