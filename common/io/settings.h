@@ -52,7 +52,8 @@ class SettingsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The folder of the shipped settings files (the repository's config/).
+/// The folder of the shipped settings files: config/ of the data folder
+/// (common/io/install_layout.h), the source tree's config/ in a build tree.
 std::string ConfigDir();
 
 /// The settings file `name_or_path` names: a path (anything with a '/' or a
@@ -91,7 +92,7 @@ class SettingsTable {
   /// "" for none).
   SettingsTable& Number(std::string key, double T::*field, Range range, std::string unit,
                         std::string doc) {
-    Entry e{std::move(key), std::move(doc), std::move(unit), {}, {}};
+    Entry e{std::move(key), std::move(doc), std::move(unit), {}, {}, {}};
     e.read = [field, range](const Tree& v, T* out, const std::string& path) {
       out->*field = ReadNumber(v, range, path);
     };
@@ -103,7 +104,7 @@ class SettingsTable {
   /// An integer in `range` (bounds inclusive).
   SettingsTable& Integer(std::string key, int T::*field, Range range, std::string unit,
                          std::string doc) {
-    Entry e{std::move(key), std::move(doc), std::move(unit), {}, {}};
+    Entry e{std::move(key), std::move(doc), std::move(unit), {}, {}, {}};
     e.read = [field, range](const Tree& v, T* out, const std::string& path) {
       out->*field = ReadInteger(v, range, path);
     };
@@ -114,7 +115,7 @@ class SettingsTable {
 
   /// true or false.
   SettingsTable& Flag(std::string key, bool T::*field, std::string doc) {
-    Entry e{std::move(key), std::move(doc), "", {}, {}};
+    Entry e{std::move(key), std::move(doc), "", {}, {}, {}};
     e.read = [field](const Tree& v, T* out, const std::string& path) {
       out->*field = ReadFlag(v, path);
     };
@@ -129,7 +130,7 @@ class SettingsTable {
                         std::string doc) {
     std::string listed;
     for (const auto& n : names) listed += (listed.empty() ? "" : " | ") + n.first;
-    Entry e{std::move(key), std::move(doc) + " (" + listed + ")", "", {}, {}};
+    Entry e{std::move(key), std::move(doc) + " (" + listed + ")", "", {}, {}, {}};
     e.read = [field, names, listed](const Tree& v, T* out, const std::string& path) {
       if (v.is_string()) {
         for (const auto& n : names) {
@@ -154,7 +155,7 @@ class SettingsTable {
   /// A nested struct, read and written as a mapping by its own table.
   template <class S>
   SettingsTable& Section(std::string key, S T::*field, SettingsTable<S> table, std::string doc) {
-    Entry e{std::move(key), std::move(doc), "", {}, {}};
+    Entry e{std::move(key), std::move(doc), "", {}, {}, {}};
     e.section_docs = table.Docs();
     e.read = [field, table](const Tree& v, T* out, const std::string& path) {
       table.Read(v, &(out->*field), path);
@@ -173,7 +174,7 @@ class SettingsTable {
       std::string key, std::array<E, N> T::*field, SettingsTable<E> element, std::string doc,
       typename std::common_type<std::function<void(const E&, const std::string&)>>::type check =
           {}) {
-    Entry e{std::move(key), std::move(doc), "", {}, {}};
+    Entry e{std::move(key), std::move(doc), "", {}, {}, {}};
     e.read = [field, element, check](const Tree& v, T* out, const std::string& path) {
       if (!v.is_array() || v.size() != N) {
         throw SettingsError(path + ": expected a list of " + std::to_string(N) + " mappings");
@@ -198,7 +199,7 @@ class SettingsTable {
   /// More keys of T itself, under a heading of their own: a section of the file
   /// that is not a nested struct (a flat struct's keys grouped by purpose).
   SettingsTable& Group(std::string key, SettingsTable<T> table, std::string doc) {
-    Entry e{std::move(key), std::move(doc), "", {}, {}};
+    Entry e{std::move(key), std::move(doc), "", {}, {}, {}};
     e.section_docs = table.Docs();
     e.read = [table](const Tree& v, T* out, const std::string& path) { table.Read(v, out, path); };
     e.write = [table](const T& in) { return table.Write(in); };
@@ -212,8 +213,8 @@ class SettingsTable {
   SettingsTable& Custom(std::string key,
                         std::function<void(const Tree&, T*, const std::string&)> read,
                         std::function<Tree(const T&)> write, std::string unit, std::string doc) {
-    entries_.push_back(
-        Entry{std::move(key), std::move(doc), std::move(unit), std::move(read), std::move(write)});
+    entries_.push_back(Entry{
+        std::move(key), std::move(doc), std::move(unit), std::move(read), std::move(write), {}});
     return *this;
   }
 
