@@ -14,7 +14,7 @@ record_exclude = CAMERA_IMAGE
 status_interval_s = 5
 
 [process camera]
-command = vsgrasp-camera --device /dev/video0 --camera config/camera.yaml
+command = vsgrasp-camera --device /dev/video0 --camera ${LAUNCH_DIR}/camera.yaml
 heartbeat = CAMERA
 
 [process base_driver]
@@ -28,11 +28,11 @@ heartbeat = ARM_DRIVER
 respawn = never
 
 [process perception]
-command = vsgrasp-perception --camera config/camera.yaml --write-config ${RUN_DIR}/perception.settings.yaml
+command = vsgrasp-perception --camera ${LAUNCH_DIR}/camera.yaml --write-config ${RUN_DIR}/perception.settings.yaml
 after = camera
 respawn = on-failure
 
 [process controller]
-command = vsgrasp-controller --rate 100 --camera config/camera.yaml --handeye config/handeye.json --write-config ${RUN_DIR}/controller.settings.yaml
+command = vsgrasp-controller --rate 100 --camera ${LAUNCH_DIR}/camera.yaml --handeye ${LAUNCH_DIR}/handeye.json --write-config ${RUN_DIR}/controller.settings.yaml
 after = perception, base_driver, arm_driver
 respawn = never

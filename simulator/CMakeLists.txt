@@ -12,10 +12,9 @@ vsgrasp_library(vsgrasp_sim
   robot_sim.cc
 )
 target_link_libraries(vsgrasp_sim PUBLIC
-  vsgrasp_math vsgrasp_mark mujoco::mujoco OpenGL::EGL ${OpenCV_LIBS})
-# The models are read from the source tree (they are text; nothing is generated).
-target_compile_definitions(vsgrasp_sim PRIVATE
-  VSGRASP_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
+  vsgrasp_math vsgrasp_mark vsgrasp_io mujoco::mujoco OpenGL::EGL ${OpenCV_LIBS})
+# The models (simulator/models/, text) are found through the data folder
+# (common/io/install_layout.h): the source tree, or <prefix>/share/vsgrasp.
 
 # vsgrasp_sim_process: scenarios (JSON, randomization), camera faults, the --view
 # window and the process loop on LCM; tests run the loop in process on memq://.

@@ -7,12 +7,9 @@
 #include <stdexcept>
 
 #include "common/base/assert.h"
+#include "common/io/install_layout.h"
 #include "common/mark/mark.h"
 #include "simulator/contact_filter.h"
-
-#ifndef VSGRASP_SIM_MODELS_DIR
-#error "VSGRASP_SIM_MODELS_DIR must be defined by simulator/CMakeLists.txt"
-#endif
 
 namespace vsgrasp::sim {
 namespace {
@@ -61,7 +58,7 @@ const Eigen::Matrix3d kMjCamToCvCam = Eigen::Vector3d(1, -1, -1).asDiagonal();
 
 }  // namespace
 
-std::string World::ModelsDirectory() { return VSGRASP_SIM_MODELS_DIR; }
+std::string World::ModelsDirectory() { return io::DataPath("simulator/models"); }
 std::string World::DefaultSceneFile() { return ModelsDirectory() + "/home.xml"; }
 
 World::World(const std::string& scene_file) {

@@ -8,9 +8,7 @@
 #include <regex>
 #include <sstream>
 
-#ifndef VSGRASP_CONFIG_DIR
-#error "VSGRASP_CONFIG_DIR must name the config/ folder (common/io/CMakeLists.txt)"
-#endif
+#include "common/io/install_layout.h"
 
 namespace vsgrasp::settings {
 namespace {
@@ -144,7 +142,7 @@ void WriteMapping(const Tree& tree, const Tree& docs, int indent, std::ostringst
 
 }  // namespace
 
-std::string ConfigDir() { return VSGRASP_CONFIG_DIR; }
+std::string ConfigDir() { return io::DataPath("config"); }
 
 std::string SettingsPath(const std::string& name_or_path, const std::string& process) {
   if (name_or_path.find('/') != std::string::npos || name_or_path.find('.') != std::string::npos) {

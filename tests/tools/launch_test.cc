@@ -131,6 +131,22 @@ TEST_F(LaunchTest, SigtermStopsEverythingWithinTwoSecondsEvenAStubbornProcess) {
   Find(out, "all processes stopped");
 }
 
+TEST_F(LaunchTest, LaunchDirIsTheLaunchFilesOwnFolder) {
+  // A launch file names the files beside it (a robot's camera.yaml) as
+  // ${LAUNCH_DIR}/..., wherever it is copied to and whatever the working folder.
+  const auto file = Write("[process a]\n" +
+                          Fake("--name A --exit-after 0.3 --count-file ${LAUNCH_DIR}/beside.txt") +
+                          "exit_with = true\n");
+  const auto r = RunTool("vsgrasp-launch", "--check " + file);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const auto run = test::RunTool("vsgrasp-launch", Launch(file));
+  EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
+  std::ifstream beside(dir_ + "/beside.txt");
+  std::string line;
+  EXPECT_TRUE(std::getline(beside, line)) << "nothing written beside the launch file";
+  EXPECT_EQ(line, "start");
+}
+
 TEST(ShippedLaunchFilesTest, SimLaunchIsValidAndRobotLaunchNamesItsMissingDrivers) {
   const std::string config = std::string(VSGRASP_SOURCE_DIR) + "/config/";
   auto r = RunTool("vsgrasp-launch", "--check " + config + "sim.launch");

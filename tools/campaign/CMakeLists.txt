@@ -6,13 +6,8 @@ target_link_libraries(vsgrasp_campaign PUBLIC nlohmann_json::nlohmann_json)
 
 add_executable(vsgrasp-campaign campaign_main.cc)
 target_link_libraries(vsgrasp-campaign PRIVATE vsgrasp_campaign vsgrasp_io)
-target_compile_definitions(vsgrasp-campaign PRIVATE
-  VSGRASP_DEFAULT_SCENARIO="${CMAKE_SOURCE_DIR}/simulator/scenarios/randomized.json")
 # It runs these (found next to itself in bin/).
 add_dependencies(vsgrasp-campaign vsgrasp-episode vsgrasp-launch vsgrasp-sim vsgrasp-perception
   vsgrasp-controller)
 
-configure_file(vsgrasp-campaign-plot.in ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/vsgrasp-campaign-plot
-  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
-                   WORLD_READ WORLD_EXECUTE
-  @ONLY)
+vsgrasp_script(vsgrasp-campaign-plot vsgrasp-campaign-plot.in)

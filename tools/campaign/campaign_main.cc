@@ -45,6 +45,7 @@
 #include <vector>
 
 #include "common/io/cli.h"
+#include "common/io/install_layout.h"
 #include "tools/campaign/campaign.h"
 
 namespace {
@@ -79,7 +80,7 @@ struct Options {
   int trials = -1;
   long long seed = -1;
   std::vector<std::string> configs = {"default"};
-  std::string scenario = VSGRASP_DEFAULT_SCENARIO;
+  std::string scenario = vsgrasp::io::DataPath("simulator/scenarios/randomized.json");
   double timeout_s = 240;
   double wall_timeout_s = -1;
   double depth_lo = 0.7, depth_hi = 1.3;
@@ -153,14 +154,6 @@ Options Parse(int argc, char** argv) {
   if (o.seed < 0) throw CliError("--seed S is required");
   if (o.wall_timeout_s < 0) o.wall_timeout_s = 120 + 5 * o.timeout_s;
   return o;
-}
-
-std::string BinDir() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  buf[n] = '\0';
-  return fs::path(buf).parent_path().string();
 }
 
 double Now() {
@@ -364,8 +357,8 @@ int Finish(const fs::path& out, uint64_t seed, int trials_requested,
   summary["load_average_at_end"] = LoadAverage();
   summary["plots"] = json::array();
   if (plots && !records.empty()) {
-    const std::string cmd = "'" + BinDir() + "/vsgrasp-campaign-plot' '" + out.string() + "' 2>'" +
-                            (out / "plot.stderr").string() + "'";
+    const std::string cmd = "'" + vsgrasp::io::ExecutableDir() + "/vsgrasp-campaign-plot' '" +
+                            out.string() + "' 2>'" + (out / "plot.stderr").string() + "'";
     std::string text;
     if (FILE* p = popen(cmd.c_str(), "r")) {
       char buf[4096];
@@ -502,7 +495,7 @@ int Main(int argc, char** argv) {
     }
   }
 
-  const std::string episode = BinDir() + "/vsgrasp-episode";
+  const std::string episode = vsgrasp::io::ExecutableDir() + "/vsgrasp-episode";
   // Several simulators at once: one llvmpipe rasterizer thread each rather
   // than one per core (README, "Several episodes at once": faster on 2 cores,
   // the same images), unless the caller chose.

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "common/io/cli.h"
+#include "common/io/install_layout.h"
 #include "common/runtime/runtime.h"
 #include "lcmtypes/channels.h"
 #include "tools/episode/episode_judge.h"
@@ -229,14 +230,6 @@ class Judge {
   bool acknowledged_ = false;
 };
 
-std::string SelfPath() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return "vsgrasp-episode";
-  buf[n] = '\0';
-  return buf;
-}
-
 std::string Quote(const std::string& s) { return "'" + s + "'"; }
 
 // The UDP ports some socket on this machine is bound to (/proc/net/udp and
@@ -312,7 +305,7 @@ void AddLaunchLogFacts(const std::string& log_path, nlohmann::json* out) {
 
 int RunEpisode(const Options& o) {
   namespace fs = std::filesystem;
-  const std::string self = SelfPath();
+  const std::string self = vsgrasp::io::ExecutablePath("vsgrasp-episode");
   const std::string bin = fs::path(self).parent_path().string();
   char stamp[32];
   const std::time_t now = std::time(nullptr);

@@ -58,6 +58,7 @@
 #include <vector>
 
 #include "common/io/cli.h"
+#include "common/io/install_layout.h"
 #include "common/runtime/runtime.h"
 #include "lcmtypes/channels.h"
 #include "tools/latency/latency_stats.h"
@@ -155,15 +156,6 @@ Options ParseOptions(int argc, char** argv) {
     }
   }
   return o;
-}
-
-std::string BinDir() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) throw std::runtime_error("cannot read /proc/self/exe");
-  buf[n] = 0;
-  std::string s(buf);
-  return s.substr(0, s.rfind('/'));
 }
 
 void MakeDirs(const std::string& path) {
@@ -654,7 +646,7 @@ struct Run {
   }
 
   void Execute() {
-    bin = BinDir();
+    bin = vsgrasp::io::ExecutableDir();
     realtime_listener = TryListenerPriority();
     const std::vector<int> inherited = runtime::UdpmReceiveSockets(runtime::LcmUrl());
     lcm = runtime::OpenLcm();
@@ -1113,8 +1105,9 @@ int Main(int argc, char** argv) {
       PrintTable(run, r);
     }
     std::fflush(stdout);
-    const std::string plot =
-        std::string(VSGRASP_PYTHON) + " " + VSGRASP_LATENCY_PLOT + " '" + run.out_dir + "' >&2";
+    const std::string plot = std::string(VSGRASP_PYTHON) + " '" +
+                             vsgrasp::io::DataPath("tools/latency/latency_plot.py") + "' '" +
+                             run.out_dir + "' >&2";
     NormalPriority();  // the plot is no part of the measurement
     if (std::system(plot.c_str()) != 0) run.Log("warning: the histogram plot failed (see above)");
     return 0;

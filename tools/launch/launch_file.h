@@ -71,7 +71,7 @@ std::optional<std::string> ResolveProgram(const std::string& program,
                                           const std::vector<std::string>& search_dirs);
 
 /// Parses launch-file text. `variables` are substituted as ${NAME} in commands
-/// (the launcher passes BIN and RUN_DIR). `resolve` maps a program name to its
+/// (the launcher passes BIN, LAUNCH_DIR and RUN_DIR). `resolve` maps a program name to its
 /// path or nullopt (ResolveProgram in the launcher; a fake in tests). Throws
 /// LaunchFileError for the first problem found.
 LaunchSpec ParseLaunchFile(

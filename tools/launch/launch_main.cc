@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 
+#include "common/io/install_layout.h"
 #include "common/runtime/runtime.h"
 #include "tools/launch/launch_file.h"
 #include "tools/launch/launcher.h"
@@ -27,15 +28,6 @@ constexpr char kUsage[] =
     "  within 2 s on SIGINT/SIGTERM. SIGUSR1 prints a status line.\n"
     "  --check        validate FILE, print the start order, start nothing\n"
     "  --run-dir DIR  parent of the per-run folder (default: the file's run_dir)\n";
-
-std::string SelfBinDir() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  buf[n] = '\0';
-  std::string path(buf);
-  return path.substr(0, path.find_last_of('/'));
-}
 
 bool MakeDirs(const std::string& path) {
   std::error_code ec;
@@ -93,15 +85,24 @@ int main(int argc, char** argv) {
   std::stringstream text;
   text << in.rdbuf();
 
-  const std::string bin = SelfBinDir();
+  const std::string bin = vsgrasp::io::ExecutableDir();
+  // ${LAUNCH_DIR}: the launch file's folder, so that a launch file names the
+  // files beside it (a robot's camera.yaml) wherever it is copied to.
+  std::error_code ec;
+  const std::string launch_dir =
+      std::filesystem::absolute(std::filesystem::path(file), ec).parent_path().string();
   auto resolve = [&](const std::string& program) { return ResolveProgram(program, {bin}); };
   LaunchSpec spec;
   std::string run_folder;
   try {
     // Pass 1 finds run_dir (and every error); pass 2 substitutes the real ${RUN_DIR}.
-    spec = ParseLaunchFile(text.str(), file, {{"BIN", bin}, {"RUN_DIR", "RUN_DIR"}}, resolve);
+    spec = ParseLaunchFile(text.str(), file,
+                           {{"BIN", bin}, {"LAUNCH_DIR", launch_dir}, {"RUN_DIR", "RUN_DIR"}},
+                           resolve);
     run_folder = NewRunFolderName(run_parent.empty() ? spec.run_dir : run_parent);
-    spec = ParseLaunchFile(text.str(), file, {{"BIN", bin}, {"RUN_DIR", run_folder}}, resolve);
+    spec = ParseLaunchFile(text.str(), file,
+                           {{"BIN", bin}, {"LAUNCH_DIR", launch_dir}, {"RUN_DIR", run_folder}},
+                           resolve);
   } catch (const LaunchFileError& e) {
     std::fprintf(stderr, "vsgrasp-launch: error: %s\n", e.what());
     return 2;

@@ -1,1 +1,6 @@
 vsgrasp_test(settings_test settings_test.cc vsgrasp_io)
+# install_layout_test copies install_layout_probe into made-up installed trees.
+vsgrasp_test_program(install_layout_probe install_layout_probe.cc)
+target_link_libraries(install_layout_probe PRIVATE vsgrasp_io)
+vsgrasp_test(install_layout_test install_layout_test.cc vsgrasp_io)
+add_dependencies(install_layout_test install_layout_probe)
