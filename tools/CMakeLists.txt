@@ -14,4 +14,5 @@ add_subdirectory(detect)
 add_subdirectory(calibrate_camera)
 add_subdirectory(video)
 add_subdirectory(latency)
-add_subdirectory(calibrate_handeye)  # calibrate_handeye
+add_subdirectory(calibrate_handeye)
+add_subdirectory(spy)
