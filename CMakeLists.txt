@@ -43,4 +43,8 @@ add_subdirectory(controller)
 add_subdirectory(perception)
 add_subdirectory(simulator)
 add_subdirectory(tools)
+# `cmake --install` and the .deb (docs/install.md); tests/install tries both.
+include(VsgraspInstall)
+include(VsgraspPackaging)
+
 add_subdirectory(tests)

@@ -41,9 +41,16 @@ add_custom_command(
 add_custom_target(vsgrasp_lcmtypes_cpp DEPENDS ${cpp_out})
 add_library(vsgrasp_lcmtypes INTERFACE)
 add_dependencies(vsgrasp_lcmtypes vsgrasp_lcmtypes_cpp)
-# The generated headers ("vsgrasp_lcm/image_t.hpp") and lcmtypes/channels.h.
-target_include_directories(vsgrasp_lcmtypes INTERFACE ${gen}/cpp $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+# The generated headers ("vsgrasp_lcm/image_t.hpp") and lcmtypes/channels.h;
+# installed as vsgrasp::lcmtypes (cmake/VsgraspInstall.cmake) under include/vsgrasp/.
+# (Two file sets: a build folder may lie inside the source tree, and one set's
+# base folders may not contain one another.)
+target_sources(vsgrasp_lcmtypes INTERFACE
+  FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR} FILES ${CMAKE_CURRENT_SOURCE_DIR}/channels.h
+  FILE_SET generated TYPE HEADERS BASE_DIRS ${gen}/cpp FILES ${cpp_out})
 target_link_libraries(vsgrasp_lcmtypes INTERFACE PkgConfig::LCM)
+set_target_properties(vsgrasp_lcmtypes PROPERTIES EXPORT_NAME lcmtypes)
+add_library(vsgrasp::lcmtypes ALIAS vsgrasp_lcmtypes)
 
 # The jar lcm-spy loads (scripts/spy puts it on the class path).
 set(CMAKE_JAVA_INCLUDE_PATH ${LCM_JAR})

@@ -11,6 +11,10 @@ vsgrasp_library(vsgrasp_perception
 target_link_libraries(vsgrasp_perception PUBLIC
   vsgrasp_mark vsgrasp_math ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   apriltag::apriltag apriltag::apriltag-utils PkgConfig::ZBAR)
+# Installed for other programs as vsgrasp::perception (the detector alone; the
+# process libraries below stay inside the tree).
+vsgrasp_export(vsgrasp_perception perception HEADERS
+  ellipse.h ring_detector.h qr_decode.h code_reader.h mark_detector.h)
 
 # The perception process: a thin LCM shell over MarkDetector. Its loop is a
 # class (perception_process.h) so tests run it in process on LCM memq://;

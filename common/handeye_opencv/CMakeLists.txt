@@ -3,3 +3,4 @@
 # out of vsgrasp_math so that the math core links Eigen only.
 vsgrasp_library(vsgrasp_handeye_opencv handeye_opencv.cc)
 target_link_libraries(vsgrasp_handeye_opencv PUBLIC vsgrasp_math opencv_core opencv_calib3d)
+vsgrasp_export(vsgrasp_handeye_opencv handeye_opencv HEADERS handeye_opencv.h)

@@ -6,3 +6,4 @@ vsgrasp_library(vsgrasp_mark payload.cc mark.cc registry.cc)
 target_link_libraries(vsgrasp_mark PUBLIC
   vsgrasp_base opencv_core opencv_imgproc opencv_imgcodecs opencv_objdetect
   nlohmann_json::nlohmann_json apriltag::apriltag apriltag::apriltag-utils ZLIB::ZLIB)
+vsgrasp_export(vsgrasp_mark mark HEADERS payload.h mark.h registry.h)

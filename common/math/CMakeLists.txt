@@ -9,3 +9,5 @@ vsgrasp_library(vsgrasp_math
   approach_law.cc
 )
 target_link_libraries(vsgrasp_math PUBLIC vsgrasp_base Eigen3::Eigen)
+vsgrasp_export(vsgrasp_math math HEADERS
+  rotation.h kinematics.h handeye.h homography.h approach_law.h)

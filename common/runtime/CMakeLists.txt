@@ -4,3 +4,4 @@
 # publish_queue.h, realtime.h, pose.h.
 vsgrasp_library(vsgrasp_runtime runtime.cc publish_queue.cc realtime.cc)
 target_link_libraries(vsgrasp_runtime PUBLIC vsgrasp_lcmtypes Eigen3::Eigen Threads::Threads)
+vsgrasp_export(vsgrasp_runtime runtime HEADERS runtime.h publish_queue.h realtime.h pose.h)
