@@ -8,9 +8,11 @@
 #                                        heartbeats, clocks, publishing thread)
 #   io/              vsgrasp_io          strict parsing, pose JSON, camera files, image messages
 #   mark/            vsgrasp_mark        the mark's geometry, rendering and payload codec
+#   serial/          vsgrasp_serial      a raw-mode serial device and a pseudo-terminal pair
 add_subdirectory(base)
 add_subdirectory(math)
 add_subdirectory(handeye_opencv)
 add_subdirectory(runtime)
 add_subdirectory(io)
 add_subdirectory(mark)
+add_subdirectory(serial)

@@ -1,0 +1,1 @@
+vsgrasp_test(serial_port_test serial_port_test.cc vsgrasp_serial)
