@@ -9,6 +9,7 @@
 #   io/              vsgrasp_io          strict parsing, pose JSON, camera files, image messages
 #   mark/            vsgrasp_mark        the mark's geometry, rendering and payload codec
 #   serial/          vsgrasp_serial      a raw-mode serial device and a pseudo-terminal pair
+#   can/             vsgrasp_can_frame   the CAN frame, its candump text, its bits on the wire
 add_subdirectory(base)
 add_subdirectory(math)
 add_subdirectory(handeye_opencv)
@@ -16,3 +17,4 @@ add_subdirectory(runtime)
 add_subdirectory(io)
 add_subdirectory(mark)
 add_subdirectory(serial)
+add_subdirectory(can)

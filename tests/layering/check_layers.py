@@ -32,6 +32,7 @@ COMMON = {
     "common/io": {"lcmtypes", "common/base", "common/math"},
     "common/mark": {"common/base"},
     "common/serial": {"common/base"},
+    "common/can": {"common/base", "common/serial"},
 }
 PROCESSES = ("perception", "controller", "simulator", "drivers")
 GROUND = {"lcmtypes"} | set(COMMON)

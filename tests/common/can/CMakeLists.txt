@@ -1,0 +1,2 @@
+vsgrasp_test(candump_test candump_test.cc vsgrasp_can_frame)
+vsgrasp_test(bus_load_test bus_load_test.cc vsgrasp_can_frame)
