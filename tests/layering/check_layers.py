@@ -33,6 +33,7 @@ COMMON = {
     "common/mark": {"common/base"},
     "common/serial": {"common/base"},
     "common/can": {"common/base", "common/serial"},
+    "common/m5": {"common/base", "common/can"},
 }
 PROCESSES = ("perception", "controller", "simulator", "drivers")
 GROUND = {"lcmtypes"} | set(COMMON)
