@@ -10,6 +10,7 @@
 #   mark/            vsgrasp_mark        the mark's geometry, rendering and payload codec
 #   serial/          vsgrasp_serial      a raw-mode serial device and a pseudo-terminal pair
 #   can/             vsgrasp_can_frame   the CAN frame, its candump text, its bits on the wire
+#                    vsgrasp_can         CAN transports behind one interface: SocketCAN, SLCAN
 #   m5/              vsgrasp_m5          the PowerCube M5 protocol codec, both directions, no I/O
 add_subdirectory(base)
 add_subdirectory(math)
