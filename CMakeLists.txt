@@ -6,7 +6,7 @@ project(vsgrasp VERSION 0.1.0 LANGUAGES C CXX)
 # (tests/layering keeps it so):
 #   lcmtypes/    the LCM protocol; C++, Java and Python generated at build time
 #   common/      the ground floor: math core, process runtime, parsing and files,
-#                the mark's codec
+#                the mark's codec, serial devices, CAN transports, the M5 codec
 #   perception/  ring and code detector, the perception process
 #   controller/  the switching servo and the controller process
 #   simulator/   the MuJoCo 2.2 stand-in for base, arm, gripper and camera

@@ -4,6 +4,8 @@
 // parse what modules answer. Pure: no I/O, no heap, no exceptions; every function
 // is safe to call in a 100 Hz loop. The module's side is module_codec.h.
 //
+// Ownership: none; frames are values, passed in and returned.
+//
 // Encoders. Contract (VSGRASP_DEMAND, a developer's promise): module_id is valid
 // (IsValidModuleId; a driver checks its configured ids once, at start-up) and float
 // values are finite (a driver rejects a non-finite command message before it gets

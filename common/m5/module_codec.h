@@ -12,6 +12,8 @@
 // never undefined behaviour. It does not decide what the module does with a valid
 // request (a module in error refusing motion is the module model's business).
 //
+// Ownership: none; frames are values, passed in and returned.
+//
 // Encoders: same contract as host_codec.h's (valid module id, finite floats,
 // the parameter's own type), else VSGRASP_DEMAND fails.
 
