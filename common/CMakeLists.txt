@@ -8,9 +8,13 @@
 #                                        heartbeats, clocks, publishing thread)
 #   io/              vsgrasp_io          strict parsing, pose JSON, camera files, image messages
 #   mark/            vsgrasp_mark        the mark's geometry, rendering and payload codec
+#   arcos/           vsgrasp_arcos       the ARCOS base protocol as a pure codec (packets,
+#                                        commands, SIPs, stream parser, connect sequence) and
+#                                        the BaseProtocol interface a base driver uses
 add_subdirectory(base)
 add_subdirectory(math)
 add_subdirectory(handeye_opencv)
 add_subdirectory(runtime)
 add_subdirectory(io)
 add_subdirectory(mark)
+add_subdirectory(arcos)

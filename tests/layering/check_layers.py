@@ -31,6 +31,7 @@ COMMON = {
     "common/runtime": {"lcmtypes", "common/base", "common/math"},
     "common/io": {"lcmtypes", "common/base", "common/math"},
     "common/mark": {"common/base"},
+    "common/arcos": {"common/base"},
 }
 PROCESSES = ("perception", "controller", "simulator", "drivers")
 GROUND = {"lcmtypes"} | set(COMMON)

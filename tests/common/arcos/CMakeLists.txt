@@ -1,0 +1,5 @@
+vsgrasp_test(arcos_packet_test packet_test.cc vsgrasp_arcos)
+vsgrasp_test(arcos_commands_test commands_test.cc vsgrasp_arcos)
+vsgrasp_test(arcos_sip_test sip_test.cc vsgrasp_arcos)
+vsgrasp_test(arcos_stream_parser_test stream_parser_test.cc vsgrasp_arcos)
+vsgrasp_test(arcos_protocol_test arcos_protocol_test.cc vsgrasp_arcos)
