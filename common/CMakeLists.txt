@@ -11,6 +11,8 @@
 #   arcos/           vsgrasp_arcos       the ARCOS base protocol as a pure codec (packets,
 #                                        commands, SIPs, stream parser, connect sequence) and
 #                                        the BaseProtocol interface a base driver uses
+#   task/            vsgrasp_task_progress  how far a task got and how it ended, from
+#                                        SERVO_STATUS (the episode judge and vsgrasp-task)
 add_subdirectory(base)
 add_subdirectory(math)
 add_subdirectory(handeye_opencv)
@@ -18,3 +20,4 @@ add_subdirectory(runtime)
 add_subdirectory(io)
 add_subdirectory(mark)
 add_subdirectory(arcos)
+add_subdirectory(task)

@@ -32,6 +32,7 @@ COMMON = {
     "common/io": {"lcmtypes", "common/base", "common/math"},
     "common/mark": {"common/base"},
     "common/arcos": {"common/base"},
+    "common/task": {"lcmtypes"},
 }
 PROCESSES = ("perception", "controller", "simulator", "drivers")
 GROUND = {"lcmtypes"} | set(COMMON)

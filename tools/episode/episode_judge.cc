@@ -11,9 +11,6 @@ namespace vsgrasp {
 
 namespace {
 
-constexpr const char* kPhaseNames[] = {"IDLE",  "SEARCH", "APPROACH", "LOOK", "MOVE",
-                                       "GRASP", "LIFT",   "DELIVER",  "DONE", "FAILED"};
-
 double Yaw(const Eigen::Isometry3d& T) {
   const Eigen::Vector3d x = T.linear().col(0);
   return std::atan2(x.y(), x.x());
@@ -35,21 +32,12 @@ void EpisodeJudge::OnServoStatus(const vsgrasp_lcm::servo_status_t& status) {
   if (finished_ || task_utime_ < 0) return;
   const int phase = status.phase;
   if (phase < 0 || phase > 9) return;
-  if (phase != 9 && phase > highest_phase_) highest_phase_ = phase;
+  if (progress_.OnServoStatus(status)) controller_end_utime_ = now_utime_;
   if (status.has_goal) {
     have_goal_ = true;
     mark_T_cam_goal_ = runtime::TransformFromPose(status.mark_T_cam_goal, 1.0);
   }
   if (phase >= 5 && phase <= 8) grasp_started_ = true;
-  if ((phase == 8 || phase == 9) && !controller_ended_) {
-    controller_ended_ = true;
-    controller_end_utime_ = now_utime_;
-    if (phase == 9) {
-      controller_reason_ = status.failure_reason.empty()
-                               ? "controller FAILED without a reason"
-                               : "controller FAILED: " + status.failure_reason;
-    }
-  }
 }
 
 void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
@@ -114,11 +102,11 @@ void EpisodeJudge::OnGroundTruth(const vsgrasp_lcm::ground_truth_t& gt) {
     was_held_ = object->held;
   }
 
-  if (controller_ended_ && gt.utime - controller_end_utime_ >= 500000) {
-    Finish(controller_reason_);
+  if (progress_.ended() && gt.utime - controller_end_utime_ >= 500000) {
+    Finish(progress_.Reason());
   } else if (task_utime_ >= 0 && (gt.utime - task_utime_) * 1e-6 > criteria_.timeout_s) {
     Finish("timeout after " + std::to_string(static_cast<int>(criteria_.timeout_s)) +
-           " s in phase " + kPhaseNames[highest_phase_]);
+           " s in phase " + ServoPhaseName(progress_.highest_phase()));
   }
 }
 
@@ -129,7 +117,7 @@ void EpisodeJudge::Finish(const std::string& reason_if_failed) {
 
 EpisodeResult EpisodeJudge::Result() const {
   EpisodeResult r;
-  r.phase_reached = kPhaseNames[highest_phase_];
+  r.phase_reached = ServoPhaseName(progress_.highest_phase());
   r.time_s = task_utime_ >= 0 ? (now_utime_ - task_utime_) * 1e-6 : 0.0;
   r.grasped = grasped_;
   if (first_held_utime_ >= 0) r.time_to_grasp_s = (first_held_utime_ - task_utime_) * 1e-6;

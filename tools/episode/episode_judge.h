@@ -17,6 +17,7 @@
 #include <optional>
 #include <string>
 
+#include "common/task/task_progress.h"
 #include "vsgrasp_lcm/ground_truth_t.hpp"
 #include "vsgrasp_lcm/servo_status_t.hpp"
 
@@ -74,10 +75,8 @@ class EpisodeJudge {
   int64_t task_utime_ = -1;
   int64_t now_utime_ = 0;
 
-  int highest_phase_ = 0;
-  bool controller_ended_ = false;
+  TaskProgress progress_;  // the controller's word on the task (common/task)
   int64_t controller_end_utime_ = 0;
-  std::string controller_reason_;
   bool have_goal_ = false;
   Eigen::Isometry3d mark_T_cam_goal_ = Eigen::Isometry3d::Identity();
   bool grasp_started_ = false;

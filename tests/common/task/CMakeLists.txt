@@ -1,0 +1,1 @@
+vsgrasp_test(task_progress_test task_progress_test.cc vsgrasp_task_progress)
