@@ -15,3 +15,4 @@ add_subdirectory(calibrate_camera)
 add_subdirectory(video)
 add_subdirectory(latency)
 add_subdirectory(calibrate_handeye)  # calibrate_handeye
+add_subdirectory(task)
