@@ -16,3 +16,4 @@ add_subdirectory(video)
 add_subdirectory(latency)
 add_subdirectory(calibrate_handeye)  # calibrate_handeye
 add_subdirectory(task)
+add_subdirectory(estop)

@@ -1,0 +1,43 @@
+#pragma once
+
+// An LCM udpm URL on a port of the test's own, for tests that run a tool as a
+// child process (memq:// is in-process only): the first port from `base` +
+// pid % 1000 on that no socket on this machine is bound to (/proc/net/udp and
+// udp6), so two test runs, or a running system, never share the bus.
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+namespace vsgrasp::test {
+
+inline std::set<int> BoundUdpPorts() {
+  std::set<int> ports;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    std::ifstream in(table);
+    std::string line;
+    std::getline(in, line);  // the header
+    while (std::getline(in, line)) {
+      std::istringstream fields(line);
+      std::string slot, local;
+      if (!(fields >> slot >> local)) continue;
+      const size_t colon = local.rfind(':');
+      if (colon == std::string::npos) continue;
+      ports.insert(static_cast<int>(std::strtol(local.c_str() + colon + 1, nullptr, 16)));
+    }
+  }
+  return ports;
+}
+
+inline std::string PrivateUdpmUrl(int base = 41000) {
+  const std::set<int> bound = BoundUdpPorts();
+  int port = base + static_cast<int>(getpid() % 1000);
+  while (bound.count(port)) ++port;
+  return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0";
+}
+
+}  // namespace vsgrasp::test
