@@ -34,7 +34,7 @@ vsgrasp_lcm::estop_t SendEstop(lcm::LCM* lcm, const EstopRequest& request) {
 }
 
 std::string EstopJson(const vsgrasp_lcm::estop_t& sent, const EstopRequest& request) {
-  nlohmann::json j;
+  nlohmann::ordered_json j;
   j["channel"] = channels::kEstop;
   j["engaged"] = static_cast<bool>(sent.engaged);
   j["source"] = sent.source;

@@ -31,10 +31,11 @@ int CancelOutcome::ExitCode() const {
 
 std::string CancelOutcome::Json() const {
   const char* names[] = {"cancelled", "unconfirmed", "nothing_to_cancel", "no_controller"};
-  nlohmann::json j;
+  nlohmann::ordered_json j;
   j["outcome"] = names[static_cast<int>(kind)];
   j["task_id"] = task_id;
-  j["final_phase"] = final_phase.empty() ? nlohmann::json() : nlohmann::json(final_phase);
+  j["final_phase"] =
+      final_phase.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(final_phase);
   return j.dump();
 }
 

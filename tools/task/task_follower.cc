@@ -81,13 +81,15 @@ int TaskOutcome::ExitCode() const {
 }
 
 std::string TaskOutcome::Json() const {
-  nlohmann::json j;
+  nlohmann::ordered_json j;
   j["outcome"] = ToString(kind);
   j["object"] = object;
   j["serial"] = std::string(1, serial);
-  j["failure_reason"] = failure_reason.empty() ? nlohmann::json() : nlohmann::json(failure_reason);
+  j["failure_reason"] =
+      failure_reason.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(failure_reason);
   j["elapsed_s"] = std::round(elapsed_s * 1000.0) / 1000.0;
-  j["final_phase"] = final_phase.empty() ? nlohmann::json() : nlohmann::json(final_phase);
+  j["final_phase"] =
+      final_phase.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(final_phase);
   j["task_id"] = task_id;
   j["acknowledged"] = acknowledged;
   return j.dump();
