@@ -12,6 +12,11 @@
 #   can/             vsgrasp_can_frame   the CAN frame, its candump text, its bits on the wire
 #                    vsgrasp_can         CAN transports behind one interface: SocketCAN, SLCAN
 #   m5/              vsgrasp_m5          the PowerCube M5 protocol codec, both directions, no I/O
+#   arcos/           vsgrasp_arcos       the ARCOS base protocol as a pure codec (packets,
+#                                        commands, SIPs, stream parser, connect sequence) and
+#                                        the BaseProtocol interface a base driver uses
+#   task/            vsgrasp_task_progress  how far a task got and how it ended, from
+#                                        SERVO_STATUS (the episode judge and vsgrasp-task)
 add_subdirectory(base)
 add_subdirectory(math)
 add_subdirectory(handeye_opencv)
@@ -21,3 +26,5 @@ add_subdirectory(mark)
 add_subdirectory(serial)
 add_subdirectory(can)
 add_subdirectory(m5)
+add_subdirectory(arcos)
+add_subdirectory(task)

@@ -34,6 +34,8 @@ COMMON = {
     "common/serial": {"common/base"},
     "common/can": {"common/base", "common/serial"},
     "common/m5": {"common/base", "common/can"},
+    "common/arcos": {"common/base"},
+    "common/task": {"lcmtypes"},
 }
 PROCESSES = ("perception", "controller", "simulator", "drivers")
 GROUND = {"lcmtypes"} | set(COMMON)
