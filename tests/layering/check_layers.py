@@ -31,6 +31,11 @@ COMMON = {
     "common/runtime": {"lcmtypes", "common/base", "common/math"},
     "common/io": {"lcmtypes", "common/base", "common/math"},
     "common/mark": {"common/base"},
+    "common/serial": {"common/base"},
+    "common/can": {"common/base", "common/serial"},
+    "common/m5": {"common/base", "common/can"},
+    "common/arcos": {"common/base"},
+    "common/task": {"lcmtypes"},
 }
 PROCESSES = ("perception", "controller", "simulator", "drivers")
 GROUND = {"lcmtypes"} | set(COMMON)
