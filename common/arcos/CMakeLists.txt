@@ -9,3 +9,5 @@
 vsgrasp_library(vsgrasp_arcos packet.cc commands.cc sip.cc sip_odometry.cc sync2_reply.cc
   stream_parser.cc connect_sequence.cc arcos_protocol.cc)
 target_link_libraries(vsgrasp_arcos PUBLIC vsgrasp_base)
+vsgrasp_export(vsgrasp_arcos arcos HEADERS
+  arcos_protocol.h base_protocol.h commands.h connect_sequence.h packet.h sip.h sip_odometry.h stream_parser.h sync2_reply.h)

@@ -6,3 +6,4 @@
 vsgrasp_library(vsgrasp_m5 protocol.cc state_word.cc decode_error.cc host_codec.cc
   module_codec.cc)
 target_link_libraries(vsgrasp_m5 PUBLIC vsgrasp_base vsgrasp_can_frame)
+vsgrasp_export(vsgrasp_m5 m5 HEADERS decode_error.h host_codec.h module_codec.h protocol.h state_word.h wire.h)

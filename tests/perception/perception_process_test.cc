@@ -20,6 +20,7 @@
 #include "common/io/image_message.h"
 #include "perception/detection_message.h"
 #include "tests/perception/scene_with_mark.h"
+#include "tests/tools/private_lcm_url.h"
 #include "tests/tools/run_command.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 #include "vsgrasp_lcm/heartbeat_t.hpp"
@@ -50,7 +51,8 @@ class Listener {
 class PerceptionProcessTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    url_ = "udpm://239.255.76.67:7713?ttl=0&recv_buf_size=4194304";
+    // A bus of its own: ctest -j runs this fixture's tests side by side.
+    url_ = test::PrivateUdpmUrl(42000, "ttl=0&recv_buf_size=4194304");
     lcm_ = std::make_unique<lcm::LCM>(url_);
     ASSERT_TRUE(lcm_->good());
     lcm_->subscribe("MARK_DETECTIONS", &Listener::OnDetections, &listener_);

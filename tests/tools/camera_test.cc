@@ -19,6 +19,7 @@
 
 #include "common/io/camera_file.h"
 #include "common/io/image_message.h"
+#include "tests/tools/private_lcm_url.h"
 #include "tools/camera/frame_source.h"
 #include "vsgrasp_lcm/camera_info_t.hpp"
 
@@ -252,7 +253,7 @@ TEST(CameraProcessTest, PublishesAFolderWithIntrinsicsAndSkipsBadFiles) {
   SaveCameraFile(dir / "cam.yaml", ReferenceCamera());
 
   // A port of its own, so no other test's traffic mixes in.
-  const std::string url = "udpm://239.255.76.67:7711?ttl=0&recv_buf_size=4194304";
+  const std::string url = test::PrivateUdpmUrl(43000, "ttl=0&recv_buf_size=4194304");
   lcm::LCM lcm(url);
   ASSERT_TRUE(lcm.good());
   Received got;

@@ -33,11 +33,13 @@ inline std::set<int> BoundUdpPorts() {
   return ports;
 }
 
-inline std::string PrivateUdpmUrl(int base = 41000) {
+/// `options` is the URL's query: images need LCM's larger receive buffer
+/// ("ttl=0&recv_buf_size=4194304", docs/platform.md).
+inline std::string PrivateUdpmUrl(int base = 41000, const std::string& options = "ttl=0") {
   const std::set<int> bound = BoundUdpPorts();
   int port = base + static_cast<int>(getpid() % 1000);
   while (bound.count(port)) ++port;
-  return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0";
+  return "udpm://239.255.76.67:" + std::to_string(port) + "?" + options;
 }
 
 }  // namespace vsgrasp::test

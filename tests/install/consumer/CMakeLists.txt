@@ -10,4 +10,4 @@ find_package(vsgrasp 0.1 REQUIRED)
 add_executable(consumer consumer.cc)
 target_link_libraries(consumer PRIVATE
   vsgrasp::perception vsgrasp::math vsgrasp::handeye_opencv vsgrasp::lcmtypes
-  vsgrasp::runtime vsgrasp::io)
+  vsgrasp::runtime vsgrasp::io vsgrasp::m5 vsgrasp::can vsgrasp::arcos)

@@ -2,8 +2,9 @@
 // It includes every installed header (all_headers.h, which the test generates
 // from the installed include/vsgrasp/), so a header that needs one that was not
 // installed fails to compile; then it uses the libraries: prints a mark with
-// the mark codec, finds it with the detector, runs the kinematics and encodes
-// an LCM message. Prints one JSON line; exit 0 when everything agreed.
+// the mark codec, finds it with the detector, runs the kinematics, encodes an
+// LCM message and a frame of each driver protocol. Prints one JSON line; exit 0 when everything
+// agreed.
 
 #include <cmath>
 #include <cstdio>
@@ -48,11 +49,18 @@ int main() {
                       decoded.decode(buffer.data(), 0, buffer.size()) > 0 && decoded.engaged &&
                       decoded.source == "consumer";
 
-  const bool ok = detected && centre_error_px >= 0 && centre_error_px < 1.0 && finite && lcm_ok;
+  // The drivers' protocols: FRAMP to 1 rad for module 3 (docs/hardware.md §1),
+  // and the ARCOS checksum of SYNC0's one data byte.
+  const std::string framp = vsgrasp::FormatCandumpFrame(vsgrasp::m5::EncodeFramp(3, 1.0f));
+  const uint8_t sync0[] = {0};
+  const bool protocols_ok = framp == "0E3#0B040000803F" && vsgrasp::arcos::Checksum(sync0, 1) == 0;
+
+  const bool ok =
+      detected && centre_error_px >= 0 && centre_error_px < 1.0 && finite && lcm_ok && protocols_ok;
   std::printf(
       "{\"detected\": %s, \"centre_error_px\": %.3f, \"fk_finite\": %s, \"lcm_round_trip\": %s, "
-      "\"channel\": \"%s\"}\n",
+      "\"channel\": \"%s\", \"framp\": \"%s\"}\n",
       detected ? "true" : "false", centre_error_px, finite ? "true" : "false",
-      lcm_ok ? "true" : "false", vsgrasp::channels::kEstop);
+      lcm_ok ? "true" : "false", vsgrasp::channels::kEstop, framp.c_str());
   return ok ? 0 : 1;
 }
