@@ -2,7 +2,11 @@
 //
 // It writes a launch file (simulator --fast, synchronous with perception,
 // controller and this program in --judge mode), runs it with vsgrasp-launch
-// (so the run is recorded like any other), and prints the judge's verdict:
+// (so the run is recorded like any other), and prints the judge's verdict.
+// --realtime runs the same system on the wall clock instead (as
+// config/sim.launch does; not reproducible tick for tick), and --hil in real
+// time with the real drivers between the simulator and the controller, the
+// simulator answering them on the wire (config/sim-hil.launch). The verdict:
 //   {"success": bool, "phase_reached": TEXT, "time_s": sim seconds, "grasped": bool,
 //    "delivered": bool, "final_cam_error": {"cm": float, "deg": float}, "reason": TEXT or null}
 // plus extra keys: "time_to_grasp_s" (the judge's), "run_folder" (the launch's
@@ -52,7 +56,11 @@ constexpr char kUsage[] =
     "  --every-tick         SIM_CLOCK on every 1 ms tick (the full protocol; the default\n"
     "                       publishes it only on the ticks a process acts on: the same run)\n"
     "  --lcm-port P         the episode's own udpm port (default: the first free one from\n"
-    "                       7700 + pid % 1000 on; an episode never shares a bus)\n";
+    "                       7700 + pid % 1000 on; an episode never shares a bus)\n"
+    "  --realtime           run on the wall clock (the simulator --realtime), not --fast\n"
+    "  --hil                hardware in the loop, in real time: vsgrasp-arm-driver and\n"
+    "                       vsgrasp-base-driver between the simulator and the controller,\n"
+    "                       the simulator answering M5 and ARCOS on pseudo-terminals\n";
 
 struct Options {
   std::string scenario, object = "Wb1", config = "default", run_dir = "runs/episodes";
@@ -64,6 +72,8 @@ struct Options {
   std::string result_path;
   int lcm_port = 0;  // 0: chosen (FreeUdpPort)
   bool every_tick = false;
+  bool realtime = false;  // the wall clock; implied by hil
+  bool hil = false;
 };
 
 Options Parse(int argc, char** argv) {
@@ -112,6 +122,10 @@ Options Parse(int argc, char** argv) {
       o.lcm_port = static_cast<int>(port);
     } else if (a == "--every-tick") {
       o.every_tick = true;
+    } else if (a == "--realtime") {
+      o.realtime = true;
+    } else if (a == "--hil") {
+      o.hil = o.realtime = true;
     } else if (a == "--judge") {
       o.judge = true;
     } else if (a == "--result") {
@@ -120,6 +134,7 @@ Options Parse(int argc, char** argv) {
       throw CliError("unknown argument '" + a + "' (see --help)");
     }
   }
+  if (o.realtime && o.every_tick) throw CliError("--every-tick is for --fast runs only");
   if (!o.scenario.empty() && access(o.scenario.c_str(), R_OK) != 0) {
     throw CliError("--scenario: cannot read " + o.scenario);
   }
@@ -133,7 +148,7 @@ class Judge {
   Judge(const Options& o, lcm::LCM* lcm)
       : options_(o),
         lcm_(lcm),
-        clock_(lcm, /*use_sim_clock=*/true, "JUDGE"),
+        clock_(lcm, /*use_sim_clock=*/!o.realtime, "JUDGE"),
         judge_(o.object, o.deliver[0], o.deliver[1], o.deliver[2], Criteria(o)) {
     lcm_->subscribe(vsgrasp::channels::kSimGroundTruth, &Judge::OnTruth, this);
     lcm_->subscribe(vsgrasp::channels::kServoStatus, &Judge::OnStatus, this);
@@ -151,7 +166,22 @@ class Judge {
     return c;
   }
 
-  int Run() {
+  int Run() { return options_.realtime ? RunOnWallClock() : RunOnSimClock(); }
+
+ private:
+  // On the wall clock nothing is synchronous: the task goes out once ground
+  // truth has placed the object, and the judge ends with its verdict.
+  int RunOnWallClock() {
+    const auto wall_start = std::time(nullptr);
+    while (!vsgrasp::runtime::StopRequested() && !judge_.Finished()) {
+      if (vsgrasp::runtime::HandleFor(*lcm_, 20) < 0) break;
+      if (seen_truth_) MaybeSendTask(clock_.NowUtime());
+      if (std::time(nullptr) - wall_start > 3 * 3600) break;
+    }
+    return WriteResult();
+  }
+
+  int RunOnSimClock() {
     const auto wall_start = std::time(nullptr);
     // Finished on the ground truth of tick N, the judge acknowledges SIM_CLOCK N
     // and then waits, without acknowledging, for SIM_CLOCK N + 1: the simulator
@@ -182,12 +212,15 @@ class Judge {
       // A guard on wall time too, in case simulated time stops altogether.
       if (std::time(nullptr) - wall_start > 3 * 3600) break;
     }
+    return WriteResult();
+  }
+
+  int WriteResult() {
     std::ofstream out(options_.result_path);
     out << vsgrasp::EpisodeResultJson(judge_.Result()) << "\n";
     return out ? 0 : 1;
   }
 
- private:
   void OnTruth(const lcm::ReceiveBuffer*, const std::string&,
                const vsgrasp_lcm::ground_truth_t* gt) {
     if (judge_.Finished()) return;  // the verdict stands
@@ -323,24 +356,43 @@ int RunEpisode(const Options& o) {
   // perception's frames, the judge's tick after each ground truth. The episode
   // is the same tick for tick as with every 1 ms tick, at a sixth of the
   // round trips.
+  //
+  // --realtime and --hil: everything on the wall clock, no --sync; with --hil
+  // the drivers of config/sim-hil.launch sit between the simulator and the
+  // controller.
+  const std::string sim_clock = o.realtime ? "" : " --sim-clock";
   std::ostringstream launch;
   launch << "# written by vsgrasp-episode\n[launch]\nrecord = true\nrecord_exclude = CAMERA_IMAGE\n"
          << "status_interval_s = 0\n\n"
-         << "[process sim]\ncommand = vsgrasp-sim --fast --sync PERCEPTION CONTROLLER JUDGE "
-            "--clock-every "
-         << (o.every_tick ? 0 : 10) << " --seed " << o.seed
+         << "[process sim]\ncommand = vsgrasp-sim";
+  if (o.realtime) {
+    launch << " --realtime"
+           << (o.hil ? " --hil-arm ${RUN_DIR}/arm.pty --hil-base ${RUN_DIR}/base.pty" : "");
+  } else {
+    launch << " --fast --sync PERCEPTION CONTROLLER JUDGE --clock-every "
+           << (o.every_tick ? 0 : 10);
+  }
+  launch << " --seed " << o.seed
          << (o.scenario.empty() ? "" : " --scenario " + Quote(fs::absolute(o.scenario).string()))
          << " --write-config ${RUN_DIR}/sim.settings.yaml"
-         << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n"
-         << "[process perception]\ncommand = vsgrasp-perception --sim-clock"
+         << "\nheartbeat = SIM\nstartup_timeout_s = 60\n\n";
+  if (o.hil) {
+    launch << "[process arm_driver]\ncommand = vsgrasp-arm-driver --can slcan:${RUN_DIR}/arm.pty"
+           << "\nheartbeat = ARM_DRIVER\nafter = sim\n\n"
+           << "[process base_driver]\ncommand = vsgrasp-base-driver --port ${RUN_DIR}/base.pty"
+           << "\nheartbeat = BASE_DRIVER\nafter = sim\n\n";
+  }
+  launch << "[process perception]\ncommand = vsgrasp-perception" << sim_clock
          << " --write-config ${RUN_DIR}/perception.settings.yaml\nafter = sim\n\n"
-         << "[process controller]\ncommand = vsgrasp-controller --sim-clock --config " << o.config
+         << "[process controller]\ncommand = vsgrasp-controller" << sim_clock << " --config "
+         << o.config
          << (o.depth_guess_scale != 1.0 ? " --depth-guess-scale " + Num(o.depth_guess_scale) : "")
          << " --write-config ${RUN_DIR}/controller.settings.yaml"
-         << "\nafter = perception\n\n"
+         << "\nafter = perception" << (o.hil ? ", arm_driver, base_driver" : "") << "\n\n"
          << "[process judge]\ncommand = " << Quote(self) << " --judge --object " << o.object
          << " --deliver " << o.deliver[0] << "," << o.deliver[1] << "," << o.deliver[2]
-         << " --timeout " << o.timeout_s << " --result ${RUN_DIR}/result.json\n"
+         << " --timeout " << o.timeout_s << (o.realtime ? " --realtime" : "")
+         << " --result ${RUN_DIR}/result.json\n"
          << "heartbeat = none\nafter = controller\nexit_with = true\n";
   const fs::path launch_file = folder / "episode.launch";
   std::ofstream(launch_file) << launch.str();
