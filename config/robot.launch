@@ -23,7 +23,10 @@ heartbeat = BASE_DRIVER
 respawn = never
 
 [process arm_driver]
-command = vsgrasp-arm-driver --can can0
+# drivers/arm (docs/hardware.md, "The arm driver"): the PowerCube modules and the
+# PG70 on an SLCAN adapter at 1 Mbit/s; the module ids in the settings file
+# (vsgrasp-arm-driver --can SPEC --probe lists the modules on the bus).
+command = vsgrasp-arm-driver --can slcan:/dev/ttyACM0@1000000 --modules ${LAUNCH_DIR}/arm_driver/default.yaml
 heartbeat = ARM_DRIVER
 respawn = never
 

@@ -55,10 +55,9 @@ SYSTEM_PATH = ["/usr/sbin", "/usr/bin", "/sbin", "/bin"]
 
 # Names the tree runs that exist on no machine yet. Keep it short; say why.
 EXPECTED_MISSING = {
-    # the real robot's drivers, named in config/robot.launch: the project's
-    # own drivers are a later issue (README, "Running on a real robot")
+    # the real robot's base driver, named in config/robot.launch: a later issue
+    # (README, "Running on a real robot"); vsgrasp-arm-driver is built by the tree
     "vsgrasp-base-driver": "real-robot driver not written yet",
-    "vsgrasp-arm-driver": "real-robot driver not written yet",
 }
 
 SHELL_BUILTINS = set("""
