@@ -259,6 +259,9 @@ CycleStats ArmDriver::Cycle(int64_t now_utime, Steady::time_point reply_deadline
   // The requests still waiting for their reply this cycle.
   std::vector<const ScheduledFrame*> outstanding;
   for (const ScheduledFrame& f : last_cycle_.frames) {
+    // A request counts as asked even when the bus refused it: a dead adapter must
+    // end in COMM_ERROR like a silent module.
+    if (f.module_index >= 0) ++requests[static_cast<size_t>(f.module_index)];
     const CanResult r = bus_->Send(f.frame);
     if (!r.ok()) {
       ++stats.send_errors;
@@ -266,7 +269,6 @@ CycleStats ArmDriver::Cycle(int64_t now_utime, Steady::time_point reply_deadline
     }
     ++stats.sent;
     if (f.module_index >= 0) {
-      ++requests[static_cast<size_t>(f.module_index)];
       if (f.reply_dlc > 0) outstanding.push_back(&f);
       if (f.is_motion &&
           models_[static_cast<size_t>(f.module_index)].motion() == MotionKind::kVelocity) {

@@ -23,23 +23,31 @@ struct ArmDriverProcess::Impl {
       : opt(o), lcm(l), bus(b), heartbeat(l, "ARM_DRIVER") {}
 
   void OnArm(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::arm_command_t* msg) {
-    Count([&] { driver->OnArmCommand(*msg, runtime::WallUtime()); });
+    driver->OnArmCommand(*msg, runtime::WallUtime());
+    Count();
   }
   void OnGripper(const lcm::ReceiveBuffer*, const std::string&,
                  const vsgrasp_lcm::gripper_command_t* msg) {
-    Count([&] { driver->OnGripperCommand(*msg, runtime::WallUtime()); });
+    driver->OnGripperCommand(*msg, runtime::WallUtime());
+    Count();
   }
   void OnEstop(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::estop_t* msg) {
+    if (msg->engaged != driver->estop_engaged()) {
+      std::fprintf(stderr, "vsgrasp-arm-driver: e-stop %s by '%s': %s\n",
+                   msg->engaged ? "engaged" : "released", msg->source.c_str(),
+                   msg->engaged ? "halting every module" : "modules stay halted until RESET");
+    }
     driver->OnEstop(*msg);
   }
-  // Logs a command the driver refused (one line each) and counts it in the heartbeat.
-  template <class F>
-  void Count(F f) {
-    const int64_t before = driver->rejected();
-    f();
-    for (int64_t i = before; i < driver->rejected(); ++i) heartbeat.CountError();
-    if (driver->rejected() > before)
+  // Brings the heartbeat's error count to the driver's refused commands plus its
+  // communication losses (a command refused inside a cycle counts too), and logs the
+  // newest refusal once.
+  void Count() {
+    if (driver->rejected() > logged_rejections) {
       std::fprintf(stderr, "vsgrasp-arm-driver: refused: %s\n", driver->last_rejection().c_str());
+      logged_rejections = driver->rejected();
+    }
+    for (; counted < driver->rejected() + driver->comm_errors(); ++counted) heartbeat.CountError();
   }
 
   ArmDriverProcessOptions opt;
@@ -47,6 +55,8 @@ struct ArmDriverProcess::Impl {
   CanBus* bus;
   runtime::HeartbeatPublisher heartbeat;
   std::unique_ptr<ArmDriver> driver;
+  int64_t counted = 0;            // errors reported in the heartbeat
+  int64_t logged_rejections = 0;  // refusals logged
 };
 
 ArmDriverProcess::ArmDriverProcess(const ArmDriverProcessOptions& options, lcm::LCM* lcm,
@@ -113,7 +123,6 @@ ArmDriverRunSummary ArmDriverProcess::Run() {
   auto next = start;
   int64_t rate_cycles = 0;
   auto rate_start = start;
-  int64_t comm_seen = 0;
   while (!stop_ && !runtime::StopRequested()) {
     if (s.opt.duration_s > 0 &&
         std::chrono::duration<double>(Steady::now() - start).count() >= s.opt.duration_s)
@@ -132,7 +141,7 @@ ArmDriverRunSummary ArmDriverProcess::Run() {
       const vsgrasp_lcm::gripper_status_t g = s.driver->GripperStatus(status_utime);
       s.lcm->publish(channels::kGripperStatus, &g);
     }
-    for (; comm_seen < s.driver->comm_errors(); ++comm_seen) s.heartbeat.CountError();
+    s.Count();
     ++summary.cycles;
     ++rate_cycles;
     const std::vector<int> lost = s.driver->comm_lost_ids();

@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <mutex>
 #include <thread>
 
@@ -117,6 +118,7 @@ TEST(ArmDriverProcessTest, EndToEndOverAPseudoTerminal) {
     bool commanded = false;
     bool running = false;
     bool module_ids_ok = true;
+    int64_t heartbeat_errors = 0;
   } seen;
   struct Handler {
     Seen* seen;
@@ -136,6 +138,11 @@ TEST(ArmDriverProcessTest, EndToEndOverAPseudoTerminal) {
       if (!seen->commanded) {
         seen->start_rad = q;
         seen->commanded = true;
+        // One malformed command: ignored whole, counted in the heartbeat.
+        vsgrasp_lcm::arm_command_t bad{};
+        bad.modules = {test::Velocity(2, std::nan(""))};
+        bad.num_modules = 1;
+        lcm->publish(channels::kArmCommand, &bad);
       }
       // The controller's 100 Hz: a velocity for module 2 with every status.
       vsgrasp_lcm::arm_command_t cmd{};
@@ -153,6 +160,7 @@ TEST(ArmDriverProcessTest, EndToEndOverAPseudoTerminal) {
     void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&,
                      const vsgrasp_lcm::heartbeat_t* msg) {
       if (msg->state == vsgrasp_lcm::heartbeat_t::STATE_RUNNING) seen->running = true;
+      seen->heartbeat_errors = msg->errors;
     }
   } handler{&seen, &lcm, &process};
   lcm.subscribe(channels::kArmStatus, &Handler::OnStatus, &handler);
@@ -167,7 +175,8 @@ TEST(ArmDriverProcessTest, EndToEndOverAPseudoTerminal) {
   EXPECT_TRUE(seen.module_ids_ok);
   EXPECT_TRUE(seen.running);
   EXPECT_GT(seen.moved_rad, 0.05);
-  EXPECT_EQ(run.summary.rejected, 0);
+  EXPECT_EQ(run.summary.rejected, 1);
+  EXPECT_EQ(seen.heartbeat_errors, 1);  // the final STOPPING heartbeat
   adapter.With([](test::ScriptedModules& m) {
     EXPECT_GT(m[2].position, 0.25);
     EXPECT_NEAR(m[1].position, 0.1, 1e-9);  // never asked to move: never moved

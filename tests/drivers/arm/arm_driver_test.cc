@@ -254,6 +254,27 @@ TEST(ArmDriverTest, SilentModuleIsCommErrorAfterFiveCyclesAndStaysInErrorUntilRe
   EXPECT_TRUE(Contains(f.Cycle(), "0E3#0B10"));
 }
 
+TEST(ArmDriverTest, AnUnpluggedAdapterPutsEveryModuleInCommErrorAndNeverCrashes) {
+  DriverFixture f;
+  f.Start();
+  f.Command({Velocity(2, 0.1)});
+  f.Cycle();
+  f.bus.unplugged = true;
+  for (int i = 0; i < 5; ++i) {
+    f.Command({Velocity(2, 0.1)});
+    f.Cycle();
+    EXPECT_GT(f.last_stats.send_errors, 0);
+  }
+  EXPECT_EQ(f.driver->comm_lost_ids(), (std::vector<int>{1, 2, 3, 4, 5}));
+  EXPECT_EQ(f.driver->comm_errors(), 5);
+  // Plugged back: the HALTs go out first; motion waits for RESET.
+  f.bus.unplugged = false;
+  const std::vector<std::string> frames = f.Cycle();
+  for (const char* halt : {"0E1#02", "0E2#02", "0E3#02", "0E4#02", "0E5#02"})
+    EXPECT_TRUE(Contains(frames, halt)) << halt;
+  EXPECT_TRUE(f.driver->comm_lost_ids().empty());
+}
+
 TEST(ArmDriverTest, GarbageRepliesAreCountedAndAreNoAnswer) {
   DriverFixture f;
   f.Start();

@@ -272,6 +272,7 @@ class ScriptedBus : public CanBus {
 
   CanResult Send(const CanFrame& frame) override {
     if (!IsValidCanFrame(frame)) return CanResult::Error("invalid frame");
+    if (unplugged) return CanResult::Error("scripted: the adapter is unplugged");
     sent_.push_back(frame);
     log_.push_back(FormatCandumpLine(time_s_, "can0", frame));
     for (const CanFrame& r : modules_.Handle(frame)) {
@@ -281,6 +282,7 @@ class ScriptedBus : public CanBus {
     return CanResult::Ok();
   }
   CanResult Receive(CanFrame* frame, std::chrono::milliseconds timeout) override {
+    if (unplugged) return CanResult::Error("scripted: the adapter is unplugged");
     if (queue_.empty()) {
       // Nothing can arrive: a real bus would wait out the timeout.
       if (timeout.count() > 0)
@@ -292,6 +294,9 @@ class ScriptedBus : public CanBus {
     return CanResult::Ok();
   }
   std::string Describe() const override { return "scripted"; }
+
+  /// Every Send and Receive fails, as when a USB adapter is pulled out.
+  bool unplugged = false;
 
   /// Advances the modules and the bus's time.
   void Advance(double dt_s) {
