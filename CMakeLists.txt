@@ -10,6 +10,7 @@ project(vsgrasp VERSION 0.1.0 LANGUAGES C CXX)
 #   perception/  ring and code detector, the perception process
 #   controller/  the switching servo and the controller process
 #   simulator/   the MuJoCo 2.2 stand-in for base, arm, gripper and camera
+#   drivers/     the real robot's drivers (drivers/arm: vsgrasp-arm-driver)
 #   tools/       command-line tools and the launcher (may use every layer)
 #   tests/       GoogleTest tests and benchmarks, mirroring the source folders
 

@@ -7,4 +7,4 @@ vsgrasp_test(arm_driver_test arm_driver_test.cc vsgrasp_arm_driver)
 # thread, the process on LCM memq://; and the program's --probe.
 vsgrasp_test(arm_driver_process_test arm_driver_process_test.cc vsgrasp_arm_driver_process
   Threads::Threads)
-vsgrasp_benchmark(arm_bus_budget bus_budget.cc vsgrasp_arm_driver)
+vsgrasp_benchmark(arm_bus_budget_benchmark bus_budget.cc vsgrasp_arm_driver)

@@ -2,7 +2,7 @@
 // 10 ms cycle and the bus load they make for 4 arm modules and the gripper, at
 // 500 kbit/s and 1 Mbit/s, with worst-case bit stuffing (common/can/bus_load.h),
 // for the scheduler's worst cycle and its steady VELOCITY cycle. A table-printing
-// harness; run by hand: build/benchmarks/arm_bus_budget
+// harness; run by hand: build/benchmarks/arm_bus_budget_benchmark
 
 #include <cstdio>
 
