@@ -232,8 +232,12 @@ void ArmDriver::CheckWatchdogs(int64_t now_utime) {
     }
     // The step goes at most dt + 10 ms ahead; one that would pass a limit is the
     // velocity command's limit violation (the simulator's module stops there in error).
+    // A step back toward the range from just beyond it (a module stopped a hair past
+    // its limit) is no violation.
     const StepTarget s = VelocityStep(m, now_utime, period_s_);
-    if (s.target < m.limits().min_position || s.target > m.limits().max_position) {
+    const ModuleLimits& lim = m.limits();
+    if ((s.target < lim.min_position && s.target < m.position()) ||
+        (s.target > lim.max_position && s.target > m.position())) {
       m.LatchError(error_code::kPositionLimit, m5::state::kBeyondSoft);
       Reject("module " + std::to_string(m.id()) + ": velocity step to " + std::to_string(s.target) +
              " would pass its position limit");

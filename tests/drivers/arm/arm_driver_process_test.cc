@@ -107,6 +107,9 @@ TEST(ArmDriverProcessTest, EndToEndOverAPseudoTerminal) {
 
   arm_driver::ArmDriverProcessOptions opt;
   opt.settings.startup_timeout_s = 3.0;
+  // This test is about the path, not comm-loss timing: a loaded test machine may
+  // stall the adapter thread for more than the default 50 ms.
+  opt.settings.comm_loss_s = 1.0;
   arm_driver::ArmDriverProcess process(opt, &lcm, bus.get());
 
   struct Seen {
@@ -182,6 +185,53 @@ TEST(ArmDriverProcessTest, EndToEndOverAPseudoTerminal) {
     EXPECT_NEAR(m[1].position, 0.1, 1e-9);  // never asked to move: never moved
     EXPECT_GT(m[1].watchdog_refreshes, 0);
   });
+}
+
+// A module that stops answering while the driver runs: COMM_ERROR in ARM_STATUS
+// and a DEGRADED heartbeat naming it, counted in the heartbeat's errors.
+TEST(ArmDriverProcessTest, ModuleLostWhileRunningIsCommErrorAndADegradedHeartbeat) {
+  PseudoTerminal pty = PseudoTerminal::Open();
+  AdapterWithModules adapter(&pty);
+  adapter.Start();
+  std::unique_ptr<CanBus> bus = OpenCanBus("slcan:" + pty.slave_path());
+  lcm::LCM lcm("memq://");
+  arm_driver::ArmDriverProcessOptions opt;
+  opt.settings.startup_timeout_s = 3.0;
+  opt.settings.comm_loss_s = 0.3;  // margin for a loaded machine's stalls (see above)
+  arm_driver::ArmDriverProcess process(opt, &lcm, bus.get());
+  struct Handler {
+    AdapterWithModules* adapter;
+    arm_driver::ArmDriverProcess* process;
+    bool silenced = false;
+    bool comm_error_seen = false;
+    std::string degraded_message;
+    int64_t errors = 0;
+    void OnStatus(const lcm::ReceiveBuffer*, const std::string&,
+                  const vsgrasp_lcm::arm_status_t* msg) {
+      if (!silenced) {
+        adapter->With([](test::ScriptedModules& m) { m[3].silent = true; });
+        silenced = true;
+      }
+      if (msg->modules[2].state & vsgrasp_lcm::arm_module_status_t::STATE_COMM_ERROR)
+        comm_error_seen = true;
+    }
+    void OnHeartbeat(const lcm::ReceiveBuffer*, const std::string&,
+                     const vsgrasp_lcm::heartbeat_t* msg) {
+      errors = msg->errors;
+      if (msg->state == vsgrasp_lcm::heartbeat_t::STATE_DEGRADED) {
+        degraded_message = msg->message;
+        process->Stop();
+      }
+    }
+  } handler{&adapter, &process};
+  lcm.subscribe(channels::kArmStatus, &Handler::OnStatus, &handler);
+  lcm.subscribe("HEARTBEAT_ARM_DRIVER", &Handler::OnHeartbeat, &handler);
+  const auto run = test::RunWithWatchdog(&process, &lcm, milliseconds(10000));
+  EXPECT_FALSE(run.timed_out);
+  EXPECT_TRUE(handler.comm_error_seen);
+  EXPECT_EQ(handler.degraded_message, "no answer from module(s) 3");
+  EXPECT_EQ(run.summary.comm_errors, 1);
+  EXPECT_EQ(handler.errors, 1);
 }
 
 TEST(ArmDriverProcessTest, MissingModuleStopsTheProcessNamingIt) {

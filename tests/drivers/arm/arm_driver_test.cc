@@ -74,6 +74,52 @@ TEST(ArmDriverTest, VelocityCommandIsFstepAckPerModuleThenStartMoveGolden) {
   EXPECT_FALSE(Contains(f.Cycles(3), "0E2#0B10"));
 }
 
+TEST(ArmDriverTest, RampAndEstopCyclesGolden) {
+  DriverFixture f;
+  f.Start();
+  f.Cycles(4);  // the watchdog broadcast went out at cycle 0; the next is due at cycle 4
+  f.bus.TakeLog();
+  // POSITION_RAMP of module 3 to -0.5 rad at 0.25 rad/s, 0.5 rad/s^2: the ramp
+  // parameters, then FRAMP_ACK (0x0E), START_MOVE; the other modules' reads; ACT_STATE
+  // of module 5 (cycle 4 of 5); the watchdog (40 ms after the last).
+  f.Command({Ramp(3, -0.5, 0.25, 0.5)});
+  f.Cycle();
+  const std::vector<std::string> ramp = {
+      "(0.040000) can0 0E3#084F0000803E",
+      "(0.040000) can0 0A3#084F64",
+      "(0.040000) can0 0E3#08500000003F",
+      "(0.040000) can0 0A3#085064",
+      "(0.040000) can0 0E3#0B0E000000BF",
+      "(0.040000) can0 0A3#0B0E9A99993E2000",
+      "(0.040000) can0 100#0F",
+      "(0.040000) can0 0C1#0A62",
+      "(0.040000) can0 0A1#0A62CDCCCC3D2000",
+      "(0.040000) can0 0C2#0A62",
+      "(0.040000) can0 0A2#0A62CDCC4C3E2000",
+      "(0.040000) can0 0C4#0A62",
+      "(0.040000) can0 0A4#0A62CDCCCC3E2000",
+      "(0.040000) can0 0C5#0A62",
+      "(0.040000) can0 0A5#0A6296438B3D2000",
+      "(0.040000) can0 0C5#0A27",
+      "(0.040000) can0 0A5#0A2702820000",
+      "(0.040000) can0 100#07",
+  };
+  EXPECT_EQ(f.bus.TakeLog(), ramp);
+  // E-stop: HALT to every module in the next cycle, each acknowledged, no motion and
+  // no START_MOVE; the round robin's ACT_STATE of module 1 now shows HALT (0x8206).
+  vsgrasp_lcm::estop_t estop{};
+  estop.engaged = true;
+  f.driver->OnEstop(estop);
+  f.Cycle();
+  const std::vector<std::string> halt = {
+      "(0.050000) can0 0E1#02", "(0.050000) can0 0A1#02",   "(0.050000) can0 0E2#02",
+      "(0.050000) can0 0A2#02", "(0.050000) can0 0E3#02",   "(0.050000) can0 0A3#02",
+      "(0.050000) can0 0E4#02", "(0.050000) can0 0A4#02",   "(0.050000) can0 0E5#02",
+      "(0.050000) can0 0A5#02", "(0.050000) can0 0C1#0A27", "(0.050000) can0 0A1#0A2706820000",
+  };
+  EXPECT_EQ(f.bus.TakeLog(), halt);
+}
+
 TEST(ArmDriverTest, ModulesTheControllerDidNotNameNeverMove) {
   DriverFixture f;
   f.Start();
@@ -167,6 +213,16 @@ TEST(ArmDriverTest, TargetBeyondALimitIsRefusedCountedAndNeverSent) {
   EXPECT_EQ(g.driver->rejected(), 1);
   EXPECT_EQ(g.driver->ArmStatus(g.now_utime).modules[3].error_code,
             arm_module_status_t::ERROR_POSITION_LIMIT);
+
+  // A module stopped a hair beyond its limit may step back, or hold, but not go on.
+  DriverFixture h;
+  h.bus.modules()[4].max_pos = 0.3999;
+  h.Start();
+  h.Command({Velocity(4, -0.2)});
+  EXPECT_TRUE(Contains(h.Cycle(), "0E4#0B10"));
+  h.Command({Velocity(4, 0.0)});
+  EXPECT_TRUE(Contains(h.Cycle(), "0E4#0B10"));
+  EXPECT_EQ(h.driver->rejected(), 0);
 }
 
 TEST(ArmDriverTest, MalformedCommandsAreIgnoredWholeAndCounted) {
