@@ -32,10 +32,14 @@ struct ArmDriverProcess::Impl {
     Count();
   }
   void OnEstop(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::estop_t* msg) {
-    if (msg->engaged != driver->estop_engaged()) {
+    if (msg->engaged != (driver ? driver->estop_engaged() : estop_before_start)) {
       std::fprintf(stderr, "vsgrasp-arm-driver: e-stop %s by '%s': %s\n",
                    msg->engaged ? "engaged" : "released", msg->source.c_str(),
                    msg->engaged ? "halting every module" : "modules stay halted until RESET");
+    }
+    if (!driver) {  // still starting: remembered, applied once the driver exists
+      estop_before_start = msg->engaged;
+      return;
     }
     driver->OnEstop(*msg);
   }
@@ -55,8 +59,9 @@ struct ArmDriverProcess::Impl {
   CanBus* bus;
   runtime::HeartbeatPublisher heartbeat;
   std::unique_ptr<ArmDriver> driver;
-  int64_t counted = 0;            // errors reported in the heartbeat
-  int64_t logged_rejections = 0;  // refusals logged
+  int64_t counted = 0;              // errors reported in the heartbeat
+  int64_t logged_rejections = 0;    // refusals logged
+  bool estop_before_start = false;  // an ESTOP heard during start-up
 };
 
 ArmDriverProcess::ArmDriverProcess(const ArmDriverProcessOptions& options, lcm::LCM* lcm,
@@ -70,6 +75,9 @@ ArmDriverRunSummary ArmDriverProcess::Run() {
   const ArmDriverSettings& cfg = s.opt.settings;
   s.heartbeat.SetState(heartbeat_t::STATE_STARTING, "reading the modules");
   s.heartbeat.Tick(runtime::WallUtime(), true);
+  // ESTOP from the start: one engaged during start-up is not lost (it is sent only a
+  // few times).
+  s.lcm->subscribe(channels::kEstop, &Impl::OnEstop, &s);
   std::vector<int> ids = cfg.arm_module_ids;
   if (cfg.gripper_module_id != 0) ids.push_back(cfg.gripper_module_id);
   std::vector<ModuleInfo> modules;
@@ -112,7 +120,11 @@ ArmDriverRunSummary ArmDriverProcess::Run() {
   s.driver = std::make_unique<ArmDriver>(s.bus, cfg, modules, s.opt.rate_hz);
   s.lcm->subscribe(channels::kArmCommand, &Impl::OnArm, &s);
   s.lcm->subscribe(channels::kGripperCommand, &Impl::OnGripper, &s);
-  s.lcm->subscribe(channels::kEstop, &Impl::OnEstop, &s);
+  if (s.estop_before_start) {
+    vsgrasp_lcm::estop_t engaged{};
+    engaged.engaged = true;
+    s.driver->OnEstop(engaged);
+  }
 
   const auto period = std::chrono::duration_cast<Steady::duration>(
       std::chrono::duration<double>(1.0 / s.opt.rate_hz));
