@@ -23,7 +23,12 @@ heartbeat = BASE_DRIVER
 respawn = never
 
 [process arm_driver]
-command = vsgrasp-arm-driver --can can0
+# drivers/arm (docs/hardware.md, "The arm driver"): the PowerCube modules and the
+# PG70 on an SLCAN adapter at 1 Mbit/s; the module ids in the settings file
+# (config/arm_driver/default.yaml; give a robot its own with --modules FILE, e.g.
+# ${LAUNCH_DIR}/arm_modules.yaml; vsgrasp-arm-driver --can SPEC --probe lists the
+# modules on the bus).
+command = vsgrasp-arm-driver --can slcan:/dev/ttyACM0@1000000 --modules default
 heartbeat = ARM_DRIVER
 respawn = never
 
