@@ -1,0 +1,4 @@
+vsgrasp_test(base_driver_test base_driver_test.cc vsgrasp_base_driver_process)
+vsgrasp_test(base_driver_settings_test base_driver_settings_test.cc vsgrasp_base_driver)
+vsgrasp_test(base_driver_process_test base_driver_process_test.cc vsgrasp_base_driver_process)
+add_dependencies(base_driver_process_test vsgrasp-base-driver)
