@@ -150,6 +150,7 @@ void BaseSerialDriver::OnPacket(const arcos::PacketView& packet, std::int64_t no
   } else if (result.kind == arcos::PacketKind::kStatus) {
     ++sip_count_;
     last_sip_us_ = now_us;
+    status_utime_ = now_us;
     if (stop_started_us_ >= 0 && now_us > stop_started_us_ && state_.v_m_s == 0 &&
         state_.w_rad_s == 0) {
       stop_confirmed_ = true;
@@ -160,7 +161,6 @@ void BaseSerialDriver::OnPacket(const arcos::PacketView& packet, std::int64_t no
 void BaseSerialDriver::OnConnected(std::int64_t now_us) {
   connected_ = true;
   connect_detail_.clear();
-  connected_us_ = now_us;
   // The connect sequence ends at the first status packet, which the protocol
   // has not read as status: the next one starts the odometry. Until then the
   // link counts as alive from now.
@@ -252,7 +252,7 @@ void BaseSerialDriver::WriteOutputs(std::int64_t now_us) {
 }
 
 void BaseSerialDriver::FillStatus(Status* b) {
-  b->utime = last_sip_us_ >= 0 && sip_count_ > 0 ? last_sip_us_ : -1;
+  b->utime = status_utime_;
   b->seq = seq_++;
   const double c = std::cos(yaw0_rad_), s = std::sin(yaw0_rad_);
   b->x_m = x0_m_ + c * state_.x_m - s * state_.y_m;

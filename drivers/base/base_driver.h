@@ -154,8 +154,8 @@ class BaseSerialDriver {
   // The status side.
   arcos::BaseState state_;
   std::int64_t sip_count_ = 0;
-  std::int64_t last_sip_us_ = -1;     // when the last status packet arrived
-  std::int64_t connected_us_ = -1;    // when the connection was made
+  std::int64_t last_sip_us_ = -1;     // the link's last sign of life (a SIP, or connecting)
+  std::int64_t status_utime_ = -1;    // when the status packet the state is from arrived
   std::int64_t error_until_us_ = -1;  // a line error shows as a fault until then
   bool link_lost_ = true;             // no contact or status overdue: motion stopped
   bool comm_fault_ = true;            // link_lost_ or a recent line error: FLAG_COMM_FAULT

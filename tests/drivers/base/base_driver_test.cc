@@ -196,12 +196,16 @@ TEST(BaseSerialDriverTest, WatchdogStops250msAfterTheLastCommand) {
   const std::int64_t last = rig.now;
   rig.Command(Cmd::MODE_VELOCITY, 0.3, 0);  // the last command, at `last`
   const std::size_t from = rig.robot.received.size();
-  rig.RunFor(0.24);  // up to last + 240 ms: still obeyed
+  // Shift the cycles by 10 ms so that one falls exactly 250 ms after the command.
+  rig.now += 10000;
+  rig.robot.Advance(rig.now);
+  rig.driver.Cycle(rig.now);
+  rig.RunFor(0.22);  // up to last + 230 ms: still obeyed
   EXPECT_EQ(rig.robot.NamesSince(from), std::vector<std::string>(12, "VEL2"));
   EXPECT_EQ(rig.Fill().flags & Status::FLAG_WATCHDOG_STOPPED, 0);
-  rig.RunFor(0.02);  // last + 260 ms: the watchdog has fired (>= 250 ms)
+  rig.RunFor(0.02);  // last + 250 ms: the watchdog fires (>= 250 ms, as the simulator's)
   EXPECT_EQ(rig.robot.received.back().name, "STOP");
-  EXPECT_EQ(rig.robot.received.back().t_us, last + 260000);
+  EXPECT_EQ(rig.robot.received.back().t_us, last + 250000);
   EXPECT_TRUE(rig.driver.watchdog_stopped());
   EXPECT_EQ(rig.robot.right_units, 0);
   // STOP every cycle until a SIP shows the base at rest, then the keep-alive.
@@ -419,7 +423,17 @@ TEST(BaseSerialDriverTest, ALongSilenceReconnectsAndKeepsTheOdometry) {
   EXPECT_EQ(rig.driver.reconnects(), 1);
   EXPECT_FALSE(rig.driver.connected());
   rig.robot.send_sips = true;  // the open controller's SIPs: the driver closes it first
-  rig.RunFor(1.5, [&] { rig.Command(Cmd::MODE_STOP); });
+  const std::int64_t sips_before = rig.driver.base_state().status_count;
+  int checked = 0;
+  rig.RunFor(1.5, [&] {
+    rig.Command(Cmd::MODE_STOP);
+    // Connected again but no new status yet: the status keeps its old time.
+    if (rig.driver.connected() && rig.driver.base_state().status_count == sips_before) {
+      EXPECT_EQ(rig.Fill().utime, before.utime);
+      ++checked;
+    }
+  });
+  EXPECT_GT(checked, 0);
   ASSERT_TRUE(rig.driver.connected()) << rig.driver.connect_detail();
   EXPECT_GE(rig.robot.Count("CLOSE", from), 1u);  // SIPs while syncing: close, start over
   EXPECT_GE(rig.robot.Count("SYNC0", from), 1u);
