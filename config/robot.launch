@@ -18,7 +18,7 @@ command = vsgrasp-camera --device /dev/video0 --camera config/camera.yaml
 heartbeat = CAMERA
 
 [process base_driver]
-command = vsgrasp-base-driver --port /dev/ttyUSB0
+command = vsgrasp-base-driver --port /dev/ttyUSB0 --config default --write-config ${RUN_DIR}/base_driver.settings.yaml
 heartbeat = BASE_DRIVER
 respawn = never
 

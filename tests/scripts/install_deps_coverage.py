@@ -57,7 +57,6 @@ SYSTEM_PATH = ["/usr/sbin", "/usr/bin", "/sbin", "/bin"]
 EXPECTED_MISSING = {
     # the real robot's drivers, named in config/robot.launch: the project's
     # own drivers are a later issue (README, "Running on a real robot")
-    "vsgrasp-base-driver": "real-robot driver not written yet",
     "vsgrasp-arm-driver": "real-robot driver not written yet",
 }
 

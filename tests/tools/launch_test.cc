@@ -136,11 +136,12 @@ TEST(ShippedLaunchFilesTest, SimLaunchIsValidAndRobotLaunchNamesItsMissingDriver
   auto r = RunTool("vsgrasp-launch", "--check " + config + "sim.launch");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("start order: sim perception controller"), std::string::npos) << r.out;
-  // The robot's drivers are the user's programs; until installed, the check
-  // says which one is missing and where.
+  // vsgrasp-base-driver is built; until the arm driver is, the check says it
+  // is missing and where.
   r = RunTool("vsgrasp-launch", "--check " + config + "robot.launch");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("robot.launch:21: command: program 'vsgrasp-base-driver' not found"),
+  EXPECT_EQ(r.err.find("vsgrasp-base-driver"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("robot.launch:26: command: program 'vsgrasp-arm-driver' not found"),
             std::string::npos)
       << r.err;
 }
