@@ -44,9 +44,11 @@ using test::ScriptedArcosRobot;
 class RobotOnPty {
  public:
   explicit RobotOnPty(PseudoTerminal* pty) : pty_(pty), thread_([this] { Loop(); }) {}
-  ~RobotOnPty() {
+  ~RobotOnPty() { Halt(); }
+  /// Ends the robot's thread (idempotent).
+  void Halt() {
     stop_ = true;
-    thread_.join();
+    if (thread_.joinable()) thread_.join();
   }
   template <typename F>
   auto With(F&& f) {
@@ -114,6 +116,7 @@ TEST(BaseDriverProcessTest, EndToEndOverAPseudoTerminal) {
   BaseDriverProcess process(options, &lcm, &transport, &protocol);
 
   std::atomic<bool> done{false};
+  std::atomic<std::int64_t> drive_us{0};  // from the first VELOCITY to the last
   std::thread user([&] {
     auto publish = [&](std::int8_t mode, double v, double w, std::int64_t source = 0) {
       Cmd c{};
@@ -127,7 +130,9 @@ TEST(BaseDriverProcessTest, EndToEndOverAPseudoTerminal) {
     // Wait for the connection (the first BASE_STATUS), then drive as the controller: 100 Hz.
     for (int i = 0; i < 300 && listener.Count() == 0; ++i) Sleep(0.01);
     for (int i = 0; i < 30; ++i, Sleep(0.01)) publish(Cmd::MODE_ENABLE, 0, 0);
+    const std::int64_t drive_start = runtime::WallUtime();
     for (int i = 0; i < 100; ++i, Sleep(0.01)) publish(Cmd::MODE_VELOCITY, 0.2, 0, 4242);
+    drive_us = runtime::WallUtime() - drive_start;
     publish(Cmd::MODE_VELOCITY, std::nan(""), 0);  // refused, counted
     publish(Cmd::MODE_VELOCITY, 0.9, 0);           // beyond 0.6 m/s: refused, counted
     Sleep(0.6);                                    // no commands: the watchdog stops it
@@ -136,6 +141,11 @@ TEST(BaseDriverProcessTest, EndToEndOverAPseudoTerminal) {
     e.source = "test";
     lcm.publish(channels::kEstop, &e);
     Sleep(0.3);
+    // The SIPs stop: a comm fault, the heartbeat DEGRADED; then they return.
+    robot.With([](ScriptedArcosRobot& r) { return r.send_sips = false; });
+    Sleep(0.7);
+    robot.With([](ScriptedArcosRobot& r) { return r.send_sips = true; });
+    Sleep(0.4);
     done = true;
     process.Stop();
   });
@@ -166,11 +176,16 @@ TEST(BaseDriverProcessTest, EndToEndOverAPseudoTerminal) {
   }
   EXPECT_TRUE(enabled);
   EXPECT_DOUBLE_EQ(max_v, 0.2);
-  EXPECT_GT(max_x, 0.15);
-  EXPECT_LT(max_x, 0.35);
+  // 0.2 m/s from the first VEL2 (the next cycle, <= 20 ms) until the watchdog's
+  // STOP 250-270 ms after the last obeyed command, to the robot's millimetre counts.
+  EXPECT_NEAR(max_x, 0.2 * (drive_us * 1e-6 + 0.25), 0.02) << drive_us;
   EXPECT_TRUE(watchdog_after);
   EXPECT_TRUE(estopped);
   EXPECT_TRUE(traced);
+  bool comm_fault = false;
+  for (const Status& s : listener.status) comm_fault |= (s.flags & Status::FLAG_COMM_FAULT) != 0;
+  EXPECT_TRUE(comm_fault);
+  EXPECT_EQ(listener.status.back().flags & Status::FLAG_COMM_FAULT, 0);
   EXPECT_EQ(listener.status.back().v_m_s, 0.0);
   robot.With([](ScriptedArcosRobot& r) {
     EXPECT_EQ(r.decode_errors, 0);
@@ -185,9 +200,42 @@ TEST(BaseDriverProcessTest, EndToEndOverAPseudoTerminal) {
   for (const auto& h : listener.heartbeats)
     running |= h.state == vsgrasp_lcm::heartbeat_t::STATE_RUNNING;
   EXPECT_TRUE(running);
+  bool degraded = false;
+  for (const auto& h : listener.heartbeats) {
+    degraded |= h.state == vsgrasp_lcm::heartbeat_t::STATE_DEGRADED &&
+                h.message.find("no status packet") != std::string::npos;
+  }
+  EXPECT_TRUE(degraded);
   EXPECT_EQ(listener.heartbeats.back().state, vsgrasp_lcm::heartbeat_t::STATE_STOPPING);
   EXPECT_EQ(listener.heartbeats.back().errors, 2);
   EXPECT_EQ(listener.heartbeats.back().process, "BASE_DRIVER");
+}
+
+TEST(BaseDriverProcessTest, ALostLineEndsTheRunWithAnError) {
+  PseudoTerminal pty = PseudoTerminal::Open();
+  RobotOnPty robot(&pty);
+  SerialPort port = SerialPort::Open(pty.slave_path(), 9600);
+  SerialTransport transport(&port);
+  arcos::ArcosProtocol protocol;
+  lcm::LCM lcm("memq://");
+  Listener listener(&lcm);
+  BaseDriverProcessOptions options;
+  options.port_name = pty.slave_path();
+  BaseDriverProcess process(options, &lcm, &transport, &protocol);
+  std::thread unplug([&] {
+    for (int i = 0; i < 300 && listener.Count() == 0; ++i) Sleep(0.01);
+    robot.Halt();
+    pty.master().Close();  // the adapter unplugged: the slave hangs up
+  });
+  const auto run = test::RunWithWatchdog(&process, &lcm, std::chrono::seconds(10));
+  unplug.join();
+  ASSERT_FALSE(run.timed_out);
+  EXPECT_EQ(run.summary.exit_code, 1);
+  EXPECT_FALSE(run.summary.error.empty());
+  std::lock_guard<std::mutex> lock(listener.mutex);
+  ASSERT_FALSE(listener.heartbeats.empty());
+  EXPECT_EQ(listener.heartbeats.back().state, vsgrasp_lcm::heartbeat_t::STATE_ERROR);
+  EXPECT_EQ(listener.heartbeats.back().message, run.summary.error);
 }
 
 TEST(BaseDriverProcessTest, ProbeProgramPrintsTheRobotsIdentity) {
@@ -202,10 +250,12 @@ TEST(BaseDriverProcessTest, ProbeProgramPrintsTheRobotsIdentity) {
   EXPECT_EQ(j["name"], "Grandar");
   EXPECT_EQ(j["type"], "AS-RF");
   EXPECT_EQ(j["subtype"], "scripted");
-  robot.With([](ScriptedArcosRobot& rb) {
-    EXPECT_FALSE(rb.open);  // closed again
-    return 0;
-  });
+  // Closed again (the robot's thread reads the CLOSE within a few ms).
+  bool closed = false;
+  for (int i = 0; i < 100 && !closed; ++i, Sleep(0.01)) {
+    closed = robot.With([](ScriptedArcosRobot& rb) { return !rb.open && rb.Count("CLOSE") == 1; });
+  }
+  EXPECT_TRUE(closed);
 }
 
 TEST(BaseDriverProcessTest, ProbeProgramFailsClearlyWhenNothingAnswers) {
