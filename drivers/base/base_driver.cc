@@ -113,8 +113,10 @@ void BaseSerialDriver::Send(const arcos::WireBytes& bytes) {
 }
 
 void BaseSerialDriver::ReadLine(std::int64_t now_us) {
+  // Bounded, so a line flooding bytes cannot hold the cycle: 16 reads of 256
+  // bytes is 4 KB a cycle, 200 KB/s at 50 Hz, beyond any serial rate.
   std::uint8_t buffer[256];
-  while (true) {
+  for (int reads = 0; reads < 16; ++reads) {
     const std::size_t n = transport_->Read(buffer, sizeof buffer, std::chrono::milliseconds(0));
     if (n == 0) break;
     const arcos::FramingErrors before = protocol_->framing_errors();
