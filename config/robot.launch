@@ -1,11 +1,10 @@
 # The whole system on the real robot: vsgrasp-launch config/robot.launch
 # Same perception and controller as in simulation; the camera source replaces the
-# simulator's camera, and the base and arm drivers are given by name. The
-# project has no hardware drivers of its own yet: put here programs that speak
-# the lcmtypes protocol (lcmtypes/README.md: BASE_COMMAND /
-# BASE_STATUS for the Grandar AS-RF, ARM_COMMAND / ARM_STATUS for the PowerCube
-# modules, GRIPPER_COMMAND / GRIPPER_STATUS, each with its HEARTBEAT_<NAME>).
-# vsgrasp-launch --check config/robot.launch says which programs are missing.
+# simulator's camera, and the project's drivers replace its base, arm and
+# gripper (drivers/: vsgrasp-base-driver on the base's serial line,
+# vsgrasp-arm-driver on the modules' CAN bus). Any other program that speaks the
+# lcmtypes protocol (lcmtypes/README.md) may take a driver's place.
+# vsgrasp-launch --check config/robot.launch checks the file and finds every program.
 
 [launch]
 run_dir = runs
@@ -18,7 +17,7 @@ command = vsgrasp-camera --device /dev/video0 --camera ${LAUNCH_DIR}/camera.yaml
 heartbeat = CAMERA
 
 [process base_driver]
-command = vsgrasp-base-driver --port /dev/ttyUSB0
+command = vsgrasp-base-driver --port /dev/ttyUSB0 --config default --write-config ${RUN_DIR}/base_driver.settings.yaml
 heartbeat = BASE_DRIVER
 respawn = never
 

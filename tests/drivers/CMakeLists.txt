@@ -1,1 +1,2 @@
 add_subdirectory(arm)
+add_subdirectory(base)

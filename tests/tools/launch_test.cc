@@ -147,18 +147,17 @@ TEST_F(LaunchTest, LaunchDirIsTheLaunchFilesOwnFolder) {
   EXPECT_EQ(line, "start");
 }
 
-TEST(ShippedLaunchFilesTest, SimLaunchIsValidAndRobotLaunchNamesItsMissingDrivers) {
+TEST(ShippedLaunchFilesTest, SimAndRobotLaunchAreValid) {
   const std::string config = std::string(VSGRASP_SOURCE_DIR) + "/config/";
   auto r = RunTool("vsgrasp-launch", "--check " + config + "sim.launch");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("start order: sim perception controller"), std::string::npos) << r.out;
-  // The robot's drivers are the user's programs; until installed, the check
-  // says which one is missing and where.
+  // Every program robot.launch names is the project's own.
   r = RunTool("vsgrasp-launch", "--check " + config + "robot.launch");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("robot.launch:21: command: program 'vsgrasp-base-driver' not found"),
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("start order: camera base_driver arm_driver perception controller"),
             std::string::npos)
-      << r.err;
+      << r.out;
 }
 
 }  // namespace
