@@ -105,6 +105,37 @@ ModuleCommandStatus PowercubeModule::MoveVelocity(double velocity_rad_s, double 
   return ModuleCommandStatus::kAccepted;
 }
 
+ModuleCommandStatus PowercubeModule::MoveStep(double target_rad, double time_s, double now_s) {
+  if (!std::isfinite(target_rad) || !std::isfinite(time_s))
+    return ModuleCommandStatus::kRejectedNonFinite;
+  if (error_ != ModuleError::kNone || halted_) return ModuleCommandStatus::kIgnoredInError;
+  if (!homed_) {
+    EnterError(ModuleError::kNotHomed, 0, pos_);
+    return ModuleCommandStatus::kEnteredError;
+  }
+  if (target_rad < limits_.soft_min_rad || target_rad > limits_.soft_max_rad) {
+    EnterError(ModuleError::kPositionLimit, M5State::kBeyondSoft, pos_);
+    return ModuleCommandStatus::kEnteredError;
+  }
+  const double distance = std::abs(target_rad - pos_);
+  const double wanted = time_s > 0 ? distance / time_s : limits_.max_velocity_rad_s;
+  step_limited_ = wanted > limits_.max_velocity_rad_s;
+  step_v_ = std::copysign(std::min(wanted, limits_.max_velocity_rad_s), target_rad - pos_);
+  target_ = target_rad;
+  // A zero distance leaves ramp_v_ 0: the ramp ends on its first step (at the target).
+  ramp_v_ = std::abs(step_v_);
+  ramp_a_ = limits_.max_acceleration_rad_s2;
+  mode_ = Mode::kRamp;
+  brake_ = false;
+  ramp_end_ = false;
+  (void)now_s;
+  return ModuleCommandStatus::kAccepted;
+}
+
+void PowercubeModule::WatchdogExpired() {
+  if (error_ == ModuleError::kNone) EnterError(ModuleError::kWatchdog, 0, pos_);
+}
+
 void PowercubeModule::InjectError() { EnterError(ModuleError::kInjected, 0, pos_); }
 
 void PowercubeModule::Step(double now_s, double dt_s, double measured_position_rad) {

@@ -67,6 +67,18 @@ class PowercubeModule {
                                double ramp_acceleration_rad_s2, double now_s);
   /// FVEL; |velocity| beyond the maximum is an error. Feeds the watchdog.
   ModuleCommandStatus MoveVelocity(double velocity_rad_s, double now_s);
+  /// FSTEP (HARDWARE.md: "position reached in a given time"): to `target_rad` at
+  /// the speed |target - setpoint| / time_s, limited to the maximum velocity
+  /// (step_velocity_limited() says whether it was), on the ramp of MoveRamp at
+  /// the maximum acceleration, so the target is reached about v / a_max after
+  /// time_s [assumed: the manuals give no acceleration for FSTEP]. time_s <= 0
+  /// means as fast as the module can. Targets beyond the soft limits, not homed,
+  /// in error: as MoveRamp. Does not feed the velocity watchdog (the move ends
+  /// by itself at its target).
+  ModuleCommandStatus MoveStep(double target_rad, double time_s, double now_s);
+  /// The module's communication watchdog (M5 WATCHDOG refresh by broadcast,
+  /// simulator/hil_m5_bus.h) ran out: enter error (ERROR_WATCHDOG) now.
+  void WatchdogExpired();
   /// Simulator fault injection: enter error (ERROR_INJECTED) now.
   void InjectError();
 
@@ -80,6 +92,10 @@ class PowercubeModule {
   ModuleError error() const { return error_; }
   bool brake_active() const { return brake_; }
   const ModuleLimits& limits() const { return limits_; }
+  /// The speed of the last accepted MoveStep and whether it was limited to the
+  /// maximum velocity.
+  double step_velocity_rad_s() const { return step_v_; }
+  bool step_velocity_limited() const { return step_limited_; }
 
  private:
   enum class Mode { kIdle, kRamp, kVelocity, kStopping };
@@ -99,6 +115,8 @@ class PowercubeModule {
   double target_ = 0, ramp_v_ = 0, ramp_a_ = 0;
   double velocity_target_ = 0;
   double last_velocity_command_s_ = 0;
+  double step_v_ = 0;
+  bool step_limited_ = false;
 };
 
 }  // namespace vsgrasp::sim

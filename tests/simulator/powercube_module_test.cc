@@ -198,5 +198,57 @@ TEST(PowercubeModuleTest, NonFiniteCommandsAreRejected) {
   EXPECT_FALSE(m.state() & M5State::kError);
 }
 
+TEST(PowercubeModuleTest, StepMoveRunsAtDistanceOverTimeAndArrivesAboutVOverALater) {
+  PowercubeModule m(Limits(), 0.0, true);
+  double t = 0;
+  // 0.6 rad in 1 s: 0.6 rad/s, reached after 1 s plus the acceleration's 0.6 / 3 = 0.2 s
+  // (half of it lost at the start, half at the end of the trapezoid).
+  ASSERT_EQ(m.MoveStep(0.6, 1.0, t), ModuleCommandStatus::kAccepted);
+  EXPECT_DOUBLE_EQ(m.step_velocity_rad_s(), 0.6);
+  EXPECT_FALSE(m.step_velocity_limited());
+  const double took = RunRamp(&m, &t, 0.6, 3.0, 5.0);
+  EXPECT_NEAR(took, 1.2, 0.02);
+  EXPECT_DOUBLE_EQ(m.setpoint_position_rad(), 0.6);
+  // Backwards, asking for more than the module's 1.5 rad/s: limited, and said so.
+  ASSERT_EQ(m.MoveStep(-1.4, 0.5, t), ModuleCommandStatus::kAccepted);
+  EXPECT_DOUBLE_EQ(m.step_velocity_rad_s(), -1.5);
+  EXPECT_TRUE(m.step_velocity_limited());
+  EXPECT_GT(RunRamp(&m, &t, 1.5, 3.0, 5.0), 0);
+  EXPECT_DOUBLE_EQ(m.setpoint_position_rad(), -1.4);
+  // No time: as fast as the module can.
+  ASSERT_EQ(m.MoveStep(-1.0, 0.0, t), ModuleCommandStatus::kAccepted);
+  EXPECT_DOUBLE_EQ(m.step_velocity_rad_s(), 1.5);
+}
+
+TEST(PowercubeModuleTest, StepMoveBeyondTheSoftLimitIsAnErrorLikeARamp) {
+  PowercubeModule m(Limits(), 0.0, true);
+  EXPECT_EQ(m.MoveStep(2.5, 1.0, 0.0), ModuleCommandStatus::kEnteredError);
+  EXPECT_EQ(m.error(), ModuleError::kPositionLimit);
+  EXPECT_TRUE(m.state() & M5State::kBeyondSoft);
+  EXPECT_EQ(m.MoveStep(0.5, 1.0, 0.0), ModuleCommandStatus::kIgnoredInError);
+  EXPECT_EQ(m.MoveStep(NAN, 1.0, 0.0), ModuleCommandStatus::kRejectedNonFinite);
+  m.Reset(0.0);
+  EXPECT_EQ(m.MoveStep(0.5, 1.0, 0.0), ModuleCommandStatus::kAccepted);
+  PowercubeModule unhomed(Limits(), 0.0, false);
+  EXPECT_EQ(unhomed.MoveStep(0.5, 1.0, 0.0), ModuleCommandStatus::kEnteredError);
+  EXPECT_EQ(unhomed.error(), ModuleError::kNotHomed);
+}
+
+TEST(PowercubeModuleTest, CommunicationWatchdogExpiryIsAWatchdogErrorUntilReset) {
+  PowercubeModule m(Limits(), 0.0, true);
+  ASSERT_EQ(m.MoveRamp(1.0, 0, 0, 0.0), ModuleCommandStatus::kAccepted);
+  double t = 0;
+  for (int i = 0; i < 100; ++i, t += kDt) m.Step(t, kDt, m.setpoint_position_rad());
+  ASSERT_GT(m.setpoint_velocity_rad_s(), 0.0);
+  m.WatchdogExpired();
+  EXPECT_EQ(m.error(), ModuleError::kWatchdog);
+  EXPECT_TRUE(m.state() & M5State::kError);
+  for (int i = 0; i < 1000; ++i, t += kDt) m.Step(t, kDt, m.setpoint_position_rad());
+  EXPECT_EQ(m.setpoint_velocity_rad_s(), 0.0);  // stopped at the maximum deceleration
+  EXPECT_TRUE(m.brake_active());
+  m.Reset(t);
+  EXPECT_EQ(m.error(), ModuleError::kNone);
+}
+
 }  // namespace
 }  // namespace vsgrasp::sim
