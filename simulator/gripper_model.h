@@ -54,6 +54,7 @@ class GripperModel {
   int32_t state() const;  // M5 bits (powercube_module.h M5State)
   bool object_detected() const { return object_detected_; }
   double force_estimate_n() const { return force_n_; }
+  const GripperLimits& limits() const { return limits_; }
 
  private:
   enum class Mode { kIdle, kMove, kGrip };
