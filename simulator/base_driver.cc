@@ -43,6 +43,11 @@ CommandStatus BaseDriver::CommandEnable(double now_s) {
   return CommandStop(now_s);
 }
 
+void BaseDriver::CommandDisable() {
+  enabled_ = false;
+  v_target_ = w_target_ = 0;
+}
+
 void BaseDriver::EStop() {
   estopped_ = true;
   v_target_ = w_target_ = 0;

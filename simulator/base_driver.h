@@ -48,6 +48,9 @@ class BaseDriver {
   CommandStatus CommandStop(double now_s);
   /// Enable the motors, clear a latched e-stop, and stop.
   CommandStatus CommandEnable(double now_s);
+  /// Motors off (ARCOS ENABLE 0, CLOSE): decelerate to rest, ignore motion until
+  /// ENABLE. Not an e-stop: nothing latches.
+  void CommandDisable();
   /// Latch the e-stop: decelerate to rest, ignore motion until ENABLE.
   void EStop();
   /// The bumpers' state this period (the world's contacts), reported in
