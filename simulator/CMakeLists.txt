@@ -17,6 +17,16 @@ target_link_libraries(vsgrasp_sim PUBLIC
 target_compile_definitions(vsgrasp_sim PRIVATE
   VSGRASP_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 
+# vsgrasp_sim_hil: the hardware-in-the-loop mode's pure logic: the M5 modules
+# behind an SLCAN adapter, the base as an ARCOS robot, the faults at the wire
+# (simulator/README.md, "Hardware in the loop").
+vsgrasp_library(vsgrasp_sim_hil
+  hil_faults.cc
+  hil_m5_bus.cc
+  hil_arcos_robot.cc
+)
+target_link_libraries(vsgrasp_sim_hil PUBLIC vsgrasp_sim vsgrasp_m5 vsgrasp_can vsgrasp_arcos)
+
 # vsgrasp_sim_process: scenarios (JSON, randomization), camera faults, the --view
 # window and the process loop on LCM; tests run the loop in process on memq://.
 find_package(glfw3 3.3 REQUIRED)
@@ -26,9 +36,10 @@ vsgrasp_library(vsgrasp_sim_process
   viewer.cc
   sim_process.cc
   sim_settings.cc
+  hil_port.cc
 )
 target_link_libraries(vsgrasp_sim_process PUBLIC
-  vsgrasp_sim vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_io nlohmann_json::nlohmann_json
+  vsgrasp_sim vsgrasp_sim_hil vsgrasp_serial vsgrasp_runtime vsgrasp_lcmtypes vsgrasp_io nlohmann_json::nlohmann_json
   PRIVATE glfw)
 
 # vsgrasp-sim: the process on the LCM protocol (lcmtypes/README.md).

@@ -204,6 +204,51 @@ bool MarkInView(World* world, const std::string& target, const Eigen::Vector3d& 
   return false;
 }
 
+// "hil_faults": {...} (hil_faults.h; simulator/README.md, "Faults at the wire").
+HilFaultConfig ParseHilFaults(const json& f) {
+  HilFaultConfig c;
+  CheckKeys(f,
+            {"drop_request_fraction", "drop_reply_fraction", "silent_modules",
+             "arcos_bad_checksum_fraction", "arcos_garbage"},
+            "hil_faults");
+  if (f.contains("drop_request_fraction"))
+    c.drop_request_fraction =
+        Num(f["drop_request_fraction"], "hil_faults.drop_request_fraction", 0, 0.99);
+  if (f.contains("drop_reply_fraction"))
+    c.drop_reply_fraction =
+        Num(f["drop_reply_fraction"], "hil_faults.drop_reply_fraction", 0, 0.99);
+  if (f.contains("silent_modules")) {
+    const json& list = f["silent_modules"];
+    if (!list.is_array())
+      throw CliError("hil_faults.silent_modules must be a list of {\"module_id\", \"time_s\"}");
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string where = "hil_faults.silent_modules[" + std::to_string(i) + "]";
+      CheckKeys(list[i], {"module_id", "time_s"}, where);
+      if (!list[i].contains("module_id") || !list[i].contains("time_s"))
+        throw CliError(where + " needs module_id (an M5 id, 1..31) and time_s");
+      const double id = Num(list[i]["module_id"], where + ".module_id", 1, 31);
+      if (id != std::floor(id)) throw CliError(where + ".module_id must be a whole number 1..31");
+      c.silent_modules.push_back(
+          {static_cast<int>(id), Num(list[i]["time_s"], where + ".time_s", 0, 1e6)});
+    }
+  }
+  if (f.contains("arcos_bad_checksum_fraction"))
+    c.arcos_bad_checksum_fraction =
+        Num(f["arcos_bad_checksum_fraction"], "hil_faults.arcos_bad_checksum_fraction", 0, 0.99);
+  if (f.contains("arcos_garbage")) {
+    const json& g = f["arcos_garbage"];
+    CheckKeys(g, {"period_s", "bytes"}, "hil_faults.arcos_garbage");
+    if (!g.contains("period_s") || !g.contains("bytes"))
+      throw CliError("hil_faults.arcos_garbage needs period_s and bytes");
+    c.arcos_garbage_period_s = Num(g["period_s"], "hil_faults.arcos_garbage.period_s", 0.001, 3600);
+    const double n = Num(g["bytes"], "hil_faults.arcos_garbage.bytes", 1, 1000);
+    if (n != std::floor(n))
+      throw CliError("hil_faults.arcos_garbage.bytes must be a whole number 1..1000");
+    c.arcos_garbage_bytes = static_cast<int>(n);
+  }
+  return c;
+}
+
 }  // namespace
 
 double Uniform01(uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
@@ -252,7 +297,7 @@ Scenario ParseScenario(const json& j, const World& world) {
   if (j.is_null()) return s;
   CheckKeys(j,
             {"robot_start", "arm_start", "modules_homed", "lighting", "track_slip", "objects",
-             "faults", "randomize", "camera", "scene"},
+             "faults", "hil_faults", "randomize", "camera", "scene"},
             "scenario");
   if (j.contains("scene")) SceneFileOf(j);  // validated here too, for a clear error from either
   if (j.contains("camera")) {
@@ -354,6 +399,7 @@ Scenario ParseScenario(const json& j, const World& world) {
       c.error_time_s = Num(m["time_s"], "faults.module_error.time_s", 0, 1e6);
     }
   }
+  if (j.contains("hil_faults")) s.hil_faults = ParseHilFaults(j["hil_faults"]);
   if (j.contains("randomize")) {
     s.randomize = ParseRandomize(j["randomize"], world);
     const RandomizeSpec& r = s.randomize;

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "simulator/hil_faults.h"
 #include "simulator/world.h"
 
 namespace vsgrasp::sim {
@@ -65,6 +66,9 @@ struct Scenario {
   double slip_long = -1, slip_yaw = -1;                               // < 0: the model's defaults
   std::map<std::string, std::pair<Eigen::Vector3d, double>> objects;  // body -> (p_m, yaw_rad)
   FaultConfig faults;
+  /// "hil_faults": {...}: faults at the wire of the hardware-in-the-loop mode
+  /// (hil_faults.h); without --hil-arm / --hil-base they have nothing to act on.
+  HilFaultConfig hil_faults;
   RandomizeSpec randomize;
   /// "camera": {"antialias_samples": N}: the offscreen multisampling (MuJoCo's
   /// offsamples; home.xml has 0). 4 smooths edges at about half again the render

@@ -5,6 +5,7 @@
 //   vsgrasp-sim [--scenario FILE] [--seed N] [--realtime | --fast] [--duration S]
 //               [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] [--view]
 //               [--frame-log FILE] [--rt-priority P] [--clock-every MS]
+//               [--hil-arm PATH] [--hil-base PATH]
 //
 // Exit codes: 0 done, 2 bad arguments or scenario (or --view without a display),
 // 3 an internal error, 4 a --sync process stopped acknowledging.
@@ -118,6 +119,10 @@ Options ParseOptions(int argc, char** argv) {
       clock_every_ms = static_cast<int>(ms);
     } else if (a == "--frame-log") {
       o.sim.frame_log = args.Value();
+    } else if (a == "--hil-arm") {
+      o.sim.hil_arm = args.Value();
+    } else if (a == "--hil-base") {
+      o.sim.hil_base = args.Value();
     } else if (a == "--rt-priority") {
       o.rt_priority = cli::ParseRtPriority(args.Value());
     } else if (a == "--view") {
@@ -128,6 +133,7 @@ Options ParseOptions(int argc, char** argv) {
           "                   [--sync NAME...] [--sync-timeout S] [--sync-startup-timeout S] "
           "[--view]\n"
           "                   [--frame-log FILE] [--rt-priority P] [--clock-every MS]\n"
+          "                   [--hil-arm PATH] [--hil-base PATH]\n"
           "                   [--config NAME|FILE] [--print-config] [--write-config FILE]\n"
           "  --config NAME|FILE      tuning settings (YAML or JSON) over the defaults; NAME is a\n"
           "                          file of config/simulator/ (default); the flags below override "
@@ -146,6 +152,14 @@ Options ParseOptions(int argc, char** argv) {
           "  --frame-log FILE        CSV: each published frame's render and publish wall times\n"
           "  --rt-priority P         --realtime: SCHED_FIFO P for every thread (default 40; 0: "
           "normal priority)\n"
+          "  --hil-arm PATH          hardware in the loop: the arm's M5 modules and gripper behind "
+          "an SLCAN\n"
+          "                          adapter on a pseudo-terminal, PATH a symlink to it, for\n"
+          "                          vsgrasp-arm-driver --can slcan:PATH (no ARM_/GRIPPER_ "
+          "COMMAND/STATUS here)\n"
+          "  --hil-base PATH         the base as an ARCOS robot on a pseudo-terminal, for\n"
+          "                          vsgrasp-base-driver --port PATH (no BASE_COMMAND/STATUS "
+          "here)\n"
           "see simulator/README.md\n");
       std::exit(0);
     } else {
@@ -170,6 +184,10 @@ Options ParseOptions(int argc, char** argv) {
   o.sim.clock_every_ticks = o.settings.clock_every_ms;
   if (!o.sim.sync.empty() && !o.sim.fast)
     throw CliError("--sync needs --fast (real time is paced by the wall clock)");
+  if ((!o.sim.hil_arm.empty() || !o.sim.hil_base.empty()) && o.sim.fast)
+    throw CliError("--hil-arm / --hil-base need --realtime (the drivers run on the wall clock)");
+  if (!o.sim.hil_arm.empty() && o.sim.hil_arm == o.sim.hil_base)
+    throw CliError("--hil-arm and --hil-base must be different paths");
   if (o.sim.clock_every_ticks > 0 && !o.sim.fast)
     throw CliError("--clock-every needs --fast (there is no SIM_CLOCK in real time)");
   // --fast runs flat out: at SCHED_FIFO it would take a core from everything else.

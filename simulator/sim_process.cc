@@ -20,6 +20,9 @@
 #include "simulator/camera_faults.h"
 #include "simulator/camera_renderer.h"
 #include "simulator/gl_context.h"
+#include "simulator/hil_arcos_robot.h"
+#include "simulator/hil_m5_bus.h"
+#include "simulator/hil_port.h"
 #include "simulator/robot_sim.h"
 #include "simulator/viewer.h"
 #include "simulator/world.h"
@@ -77,9 +80,15 @@ struct BaseCommandTrace {
 class CommandHandler {
  public:
   // `now_utime` gives the protocol time at which a command is applied.
+  // `arm_hil` / `base_hil`: that part is behind its real driver (--hil-arm /
+  // --hil-base), which takes ESTOP itself.
   CommandHandler(RobotSim* sim, runtime::HeartbeatPublisher* heartbeat,
-                 std::function<int64_t()> now_utime)
-      : sim_(sim), hb_(heartbeat), now_utime_(std::move(now_utime)) {}
+                 std::function<int64_t()> now_utime, bool arm_hil, bool base_hil)
+      : sim_(sim),
+        hb_(heartbeat),
+        now_utime_(std::move(now_utime)),
+        arm_hil_(arm_hil),
+        base_hil_(base_hil) {}
 
   void OnBase(const lcm::ReceiveBuffer*, const std::string&,
               const vsgrasp_lcm::base_command_t* msg) {
@@ -178,7 +187,8 @@ class CommandHandler {
 
   void OnEstop(const lcm::ReceiveBuffer*, const std::string&, const vsgrasp_lcm::estop_t* msg) {
     if (!msg->engaged) return;  // released: the base waits for MODE_ENABLE
-    sim_->base().EStop();
+    if (!base_hil_) sim_->base().EStop();
+    if (arm_hil_) return;
     for (int i = 0; i < 4; ++i) sim_->module(i).Halt(sim_->now_s());
     sim_->gripper().Halt();
   }
@@ -209,26 +219,30 @@ class CommandHandler {
   std::function<int64_t()> now_utime_;
   std::map<std::string, int64_t> acks_;
   BaseCommandTrace trace_;
+  bool arm_hil_, base_hil_;
 };
 
 }  // namespace
 
 json SimSummary::ToJson() const {
-  return {{"sim_s", sim_s},
-          {"wall_s", wall_s},
-          {"frames", frames},
-          {"real_time_factor", wall_s > 0 ? sim_s / wall_s : 0.0},
-          {"frames_published", frames_published},
-          {"frames_dropped", frames_dropped},
-          {"late_frames", late_frames},
-          {"frames_skipped", frames_skipped},
-          {"frame_delay_ms",
-           {{"p50", frame_delay_ms_p50}, {"p99", frame_delay_ms_p99}, {"max", frame_delay_ms_max}}},
-          {"render_share", wall_s > 0 ? render_s / wall_s : 0.0},
-          {"physics_share", wall_s > 0 ? physics_s / wall_s : 0.0},
-          {"image_share", wall_s > 0 ? image_s / wall_s : 0.0},
-          {"receive_share", wall_s > 0 ? receive_s / wall_s : 0.0},
-          {"clock_ticks", clock_ticks}};
+  json j = {
+      {"sim_s", sim_s},
+      {"wall_s", wall_s},
+      {"frames", frames},
+      {"real_time_factor", wall_s > 0 ? sim_s / wall_s : 0.0},
+      {"frames_published", frames_published},
+      {"frames_dropped", frames_dropped},
+      {"late_frames", late_frames},
+      {"frames_skipped", frames_skipped},
+      {"frame_delay_ms",
+       {{"p50", frame_delay_ms_p50}, {"p99", frame_delay_ms_p99}, {"max", frame_delay_ms_max}}},
+      {"render_share", wall_s > 0 ? render_s / wall_s : 0.0},
+      {"physics_share", wall_s > 0 ? physics_s / wall_s : 0.0},
+      {"image_share", wall_s > 0 ? image_s / wall_s : 0.0},
+      {"receive_share", wall_s > 0 ? receive_s / wall_s : 0.0},
+      {"clock_ticks", clock_ticks}};
+  if (!hil.is_null()) j["hil"] = hil;
+  return j;
 }
 
 struct SimProcess::Impl {
@@ -243,7 +257,20 @@ struct SimProcess::Impl {
         renderer(world.model(), world.CameraId(), intrinsics),
         faults(scenario.faults, o.seed),
         heartbeat(l, "SIM"),
-        handler(&robot, &heartbeat, [this] { return ProtocolNow(); }) {
+        handler(
+            &robot, &heartbeat, [this] { return ProtocolNow(); }, !o.hil_arm.empty(),
+            !o.hil_base.empty()) {
+    if ((!o.hil_arm.empty() || !o.hil_base.empty()) && o.fast) {
+      throw cli::CliError(
+          "--hil-arm / --hil-base need --realtime: the drivers on the other end run on the wall "
+          "clock");
+    }
+    if (scenario.hil_faults.any() && o.hil_arm.empty() && o.hil_base.empty()) {
+      std::fprintf(stderr,
+                   "vsgrasp-sim: warning: the scenario's hil_faults act only with --hil-arm / "
+                   "--hil-base\n");
+    }
+    SetUpHil();
     if (realized.randomized) {
       std::fprintf(stderr, "vsgrasp-sim: randomized (seed %llu): %s\n",
                    static_cast<unsigned long long>(o.seed), realized.ToJson().dump().c_str());
@@ -269,13 +296,23 @@ struct SimProcess::Impl {
     frame_pixels_offset = frame_template.size() - frame_msg.data.size();
     frame_msg.data.clear();
     CheckFrameHeaderLayout();
-    lcm->subscribe(channels::kBaseCommand, &CommandHandler::OnBase, &handler);
-    lcm->subscribe(channels::kArmCommand, &CommandHandler::OnArm, &handler);
-    lcm->subscribe(channels::kGripperCommand, &CommandHandler::OnGripper, &handler);
-    lcm->subscribe(channels::kEstop, &CommandHandler::OnEstop, &handler);
+    // In hardware-in-the-loop mode a part's commands go to its real driver.
+    if (!base_port) {
+      lcm->subscribe(channels::kBaseCommand, &CommandHandler::OnBase, &handler);
+      subscribed.push_back(channels::kBaseCommand);
+    }
+    if (!arm_port) {
+      lcm->subscribe(channels::kArmCommand, &CommandHandler::OnArm, &handler);
+      lcm->subscribe(channels::kGripperCommand, &CommandHandler::OnGripper, &handler);
+      subscribed.push_back(channels::kArmCommand);
+      subscribed.push_back(channels::kGripperCommand);
+    }
+    if (!arm_port || !base_port) {
+      lcm->subscribe(channels::kEstop, &CommandHandler::OnEstop, &handler);
+      subscribed.push_back(channels::kEstop);
+    }
     lcm->subscribe(channels::kSimClockAck, &CommandHandler::OnAck, &handler);
-    subscribed = {channels::kBaseCommand, channels::kArmCommand, channels::kGripperCommand,
-                  channels::kEstop, channels::kSimClockAck};
+    subscribed.push_back(channels::kSimClockAck);
     if (!o.frame_log.empty()) {
       frame_log = std::fopen(o.frame_log.c_str(), "w");
       if (frame_log == nullptr) throw cli::CliError("cannot write --frame-log " + o.frame_log);
@@ -390,7 +427,7 @@ struct SimProcess::Impl {
     const int64_t tick_now = sim_us / kTickUs;
     // CAMERA_INFO first, so a process has the intrinsics before frame 0.
     PublishInfo(sim_us);
-    if (tick_now % 10 == 0) {  // ARM_STATUS, 100 Hz
+    if (tick_now % 10 == 0 && !arm_port) {  // ARM_STATUS, 100 Hz
       vsgrasp_lcm::arm_status_t msg{};
       msg.utime = utime;
       msg.seq = seq_arm++;
@@ -409,7 +446,7 @@ struct SimProcess::Impl {
       lcm->publish(channels::kArmStatus, &msg);
       ++state_messages;
     }
-    if (tick_now % 20 == 0) {  // BASE_STATUS, GRIPPER_STATUS, SIM_GROUND_TRUTH: 50 Hz
+    if (tick_now % 20 == 0 && !base_port) {  // BASE_STATUS, 50 Hz
       vsgrasp_lcm::base_status_t b{};
       b.utime = utime;
       b.seq = seq_base++;
@@ -426,7 +463,8 @@ struct SimProcess::Impl {
       b.last_command_source_image_utime = trace.source_image_utime;
       lcm->publish(channels::kBaseStatus, &b);
       ++state_messages;
-
+    }
+    if (tick_now % 20 == 0 && !arm_port) {  // GRIPPER_STATUS, 50 Hz
       vsgrasp_lcm::gripper_status_t g{};
       g.utime = utime;
       g.seq = seq_grip++;
@@ -438,7 +476,8 @@ struct SimProcess::Impl {
       g.object_detected = robot.gripper().object_detected();
       lcm->publish(channels::kGripperStatus, &g);
       ++state_messages;
-
+    }
+    if (tick_now % 20 == 0) {  // SIM_GROUND_TRUTH, 50 Hz
       vsgrasp_lcm::ground_truth_t gt{};
       gt.utime = utime;
       gt.world_T_base = runtime::PoseFromTransform(world.world_T_base_cm(), 100.0);
@@ -680,6 +719,7 @@ struct SimProcess::Impl {
         while (world.time_s() < t - 1e-9) robot.Step();
         physics_s += Seconds(Clock::now() - s0);
         InjectFaults(t);
+        ServeHil(t);
         // The frame first: its render starts at the capture instant, not after
         // the tick's state messages (whose sends wake the controller and the
         // harness, above this loop's priority); a frame tick's state then
@@ -728,6 +768,7 @@ struct SimProcess::Impl {
     mix(world.data()->qvel, sizeof(mjtNum) * world.model()->nv);
     if (rendered_any) mix(rgb.data, rgb.total() * rgb.elemSize());
     summary.digest = digest;
+    summary.hil = HilSummary();
     return summary;
   }
 
@@ -758,6 +799,108 @@ struct SimProcess::Impl {
                  100 * busy, 100 * opt.rt_overload_busy_fraction, lowered);
   }
 
+  // --hil-arm / --hil-base: opens the lines and builds the wire's models.
+  void SetUpHil() {
+    if (opt.hil_arm.empty() && opt.hil_base.empty()) return;
+    hil_faults = std::make_unique<HilWireFaults>(scenario.hil_faults, opt.seed);
+    try {
+      if (!opt.hil_arm.empty()) arm_port = std::make_unique<HilPort>(opt.hil_arm, "--hil-arm");
+      if (!opt.hil_base.empty()) base_port = std::make_unique<HilPort>(opt.hil_base, "--hil-base");
+    } catch (const HilPortError& e) {
+      throw cli::CliError(e.what());
+    }
+    if (arm_port) {
+      m5_bus = std::make_unique<HilM5Bus>(
+          std::array<PowercubeModule*, 4>{&robot.module(0), &robot.module(1), &robot.module(2),
+                                          &robot.module(3)},
+          &robot.gripper(), HilM5Options{}, hil_faults.get());
+      std::fprintf(stderr, "vsgrasp-sim: --hil-arm: SLCAN adapter and M5 modules on %s -> %s\n",
+                   arm_port->link_path().c_str(), arm_port->slave_path().c_str());
+    }
+    if (base_port) {
+      arcos_robot =
+          std::make_unique<HilArcosRobot>(&robot.base(), HilArcosOptions{}, hil_faults.get());
+      std::fprintf(stderr, "vsgrasp-sim: --hil-base: ARCOS robot on %s -> %s\n",
+                   base_port->link_path().c_str(), base_port->slave_path().c_str());
+    }
+  }
+
+  // One tick of the hardware-in-the-loop lines at simulated time t: what the
+  // drivers sent since the last tick is taken in now and answered now
+  // (hil_m5_bus.h: a module answers well inside a tick). Malformed input counts
+  // in the heartbeat's errors.
+  void ServeHil(double t) {
+    uint8_t buffer[4096];
+    if (m5_bus) {
+      for (int i = 0; i < 4; ++i)
+        m5_bus->SetMeasured(i, {world.ArmPosition(i), world.ArmVelocity(i), 0.0});
+      m5_bus->SetMeasured(4, {world.GripperWidth(), world.GripperWidthRate(),
+                              m5_bus->GripperCurrentA(robot.gripper().force_estimate_n())});
+      hil_out.clear();
+      for (size_t n; (n = arm_port->ReadAvailable(buffer, sizeof buffer)) > 0;)
+        m5_bus->Receive(buffer, n, t, &hil_out);
+      m5_bus->Tick(t);
+      arm_port->WriteOrDrop(hil_out);
+      const HilM5Stats& s = m5_bus->stats();
+      CountHilErrors(s.adapter_refusals + s.not_requests + s.rejected, &arm_errors_seen);
+    }
+    if (arcos_robot) {
+      hil_out.clear();
+      for (size_t n; (n = base_port->ReadAvailable(buffer, sizeof buffer)) > 0;)
+        arcos_robot->Receive(buffer, n, t, &hil_out);
+      arcos_robot->Tick(t, &hil_out);
+      base_port->WriteOrDrop(hil_out);
+      const arcos::StreamErrors& e = arcos_robot->parser_errors();
+      CountHilErrors(
+          static_cast<int64_t>(e.bad_checksum + e.bad_count) + arcos_robot->stats().bad_commands,
+          &base_errors_seen);
+    }
+  }
+
+  void CountHilErrors(int64_t total, int64_t* seen) {
+    for (; *seen < total; ++*seen) heartbeat.CountError();
+  }
+
+  json HilSummary() const {
+    if (!m5_bus && !arcos_robot) return json();
+    json j = json::object();
+    if (m5_bus) {
+      const HilM5Stats& s = m5_bus->stats();
+      j["arm"] = {{"host_lines", s.host_lines},
+                  {"adapter_refusals", s.adapter_refusals},
+                  {"frames", s.frames},
+                  {"dropped_requests", s.dropped_requests},
+                  {"not_requests", s.not_requests},
+                  {"unanswered", s.unanswered},
+                  {"replies", s.replies},
+                  {"dropped_replies", s.dropped_replies},
+                  {"rejected", s.rejected},
+                  {"unsupported", s.unsupported},
+                  {"ignored_writes", s.ignored_writes},
+                  {"start_moves", s.start_moves},
+                  {"watchdog_expiries", s.watchdog_expiries},
+                  {"bytes_dropped", arm_port->dropped_bytes()}};
+    }
+    if (arcos_robot) {
+      const HilArcosStats& s = arcos_robot->stats();
+      const arcos::StreamErrors& e = arcos_robot->parser_errors();
+      j["base"] = {{"stage", ToString(arcos_robot->stage())},
+                   {"packets", s.packets},
+                   {"bad_checksum", e.bad_checksum},
+                   {"bad_count", e.bad_count},
+                   {"skipped_bytes", e.skipped_bytes},
+                   {"bad_commands", s.bad_commands},
+                   {"out_of_sequence", s.out_of_sequence},
+                   {"ignored_closed", s.ignored_closed},
+                   {"sips", s.sips},
+                   {"corrupted_sent", s.corrupted_sent},
+                   {"garbage_bytes_sent", s.garbage_bytes_sent},
+                   {"watchdog_stops", s.watchdog_stops},
+                   {"bytes_dropped", base_port->dropped_bytes()}};
+    }
+    return j;
+  }
+
   void InjectFaults(double t) {
     const FaultConfig& f = scenario.faults;
     if (!error_injected && f.error_module_id > 0 && t >= f.error_time_s - 1e-9) {
@@ -779,6 +922,13 @@ struct SimProcess::Impl {
   runtime::HeartbeatPublisher heartbeat;
   CommandHandler handler;
   std::unique_ptr<Viewer> viewer;
+  // --hil-arm / --hil-base (SetUpHil); null when off.
+  std::unique_ptr<HilWireFaults> hil_faults;
+  std::unique_ptr<HilPort> arm_port, base_port;
+  std::unique_ptr<HilM5Bus> m5_bus;
+  std::unique_ptr<HilArcosRobot> arcos_robot;
+  std::string hil_out;  // this tick's bytes to a driver
+  int64_t arm_errors_seen = 0, base_errors_seen = 0;
 
   std::vector<std::string> subscribed;
   std::map<std::string, std::string> ids;

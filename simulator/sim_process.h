@@ -45,6 +45,14 @@ struct SimOptions {
   /// publishes a state message or a frame, and the tick after each
   /// SIM_GROUND_TRUTH; the other ticks are stepped in silence. 0: every tick.
   int clock_every_ticks = 0;
+  /// --hil-arm PATH / --hil-base PATH (simulator/README.md, "Hardware in the
+  /// loop"): the arm's modules and gripper answer M5 frames on an SLCAN
+  /// pseudo-terminal (hil_m5_bus.h), the base ARCOS on another
+  /// (hil_arcos_robot.h), each reached through the symlink PATH; the
+  /// simulator then neither takes that part's LCM commands (nor ESTOP for it)
+  /// nor publishes its status: the real driver between does. Empty: off.
+  /// Needs --realtime (the drivers run on the wall clock).
+  std::string hil_arm, hil_base;
 };
 
 /// What a run did. In --realtime a frame's delay is its wall publication time minus
@@ -71,6 +79,9 @@ struct SimSummary {
   double receive_s = 0;  // --fast: handling received messages after each tick
   bool rt_overload_fallback = false;  // the overload guard returned the threads to normal priority
   uint64_t digest = 0;                // FNV-1a of qpos, qvel and the last frame
+  /// With --hil-arm / --hil-base: the wire's counts ({"arm": {...}, "base":
+  /// {...}}, simulator/README.md); null (and absent from ToJson) otherwise.
+  nlohmann::json hil;
   /// The stdout line: {"sim_s", "wall_s", "frames", "real_time_factor", ...}.
   nlohmann::json ToJson() const;
 };

@@ -20,3 +20,8 @@ vsgrasp_test(sim_process_test sim_process_test.cc vsgrasp_sim_process)
 target_compile_definitions(sim_cli_test PRIVATE
   VSGRASP_SIM_SCENARIOS_DIR="${CMAKE_SOURCE_DIR}/simulator/scenarios")
 vsgrasp_test(sim_settings_test sim_settings_test.cc vsgrasp_sim_process)
+# The hardware-in-the-loop mode: the M5 bus and the ARCOS robot as pure logic, and
+# the pseudo-terminals in process (SlcanBus and SerialPort on the symlinks).
+vsgrasp_test(sim_hil_m5_bus_test hil_m5_bus_test.cc vsgrasp_sim_hil)
+vsgrasp_test(sim_hil_arcos_robot_test hil_arcos_robot_test.cc vsgrasp_sim_hil)
+vsgrasp_test(sim_hil_process_test hil_process_test.cc vsgrasp_sim_process vsgrasp_can)
