@@ -88,6 +88,19 @@ TEST_F(ScenarioTest, EveryKeyIsValidatedWithAClearError) {
       {R"({"camera": {"antialias_samples": 32}})",
        "camera.antialias_samples = 32 is outside [0, 16]"},
       {R"({"camera": {"fps": 10}})", "camera: unknown key 'fps'"},
+      {R"({"hil_faults": {"drop_request_fraction": 1}})",
+       "hil_faults.drop_request_fraction = 1 is outside [0, 0.99]"},
+      {R"({"hil_faults": {"silent_modules": {"module_id": 2}}})",
+       "hil_faults.silent_modules must be a list"},
+      {R"({"hil_faults": {"silent_modules": [{"module_id": 2}]}})",
+       "hil_faults.silent_modules[0] needs module_id"},
+      {R"({"hil_faults": {"silent_modules": [{"module_id": 40, "time_s": 1}]}})",
+       "hil_faults.silent_modules[0].module_id = 40"},
+      {R"({"hil_faults": {"arcos_garbage": {"period_s": 1}}})",
+       "hil_faults.arcos_garbage needs period_s and bytes"},
+      {R"({"hil_faults": {"arcos_garbage": {"period_s": 1, "bytes": 2.5}}})",
+       "hil_faults.arcos_garbage.bytes must be a whole number"},
+      {R"({"hil_faults": {"drop_fraction": 0.1}})", "hil_faults: unknown key 'drop_fraction'"},
       {R"({"robot_start": {"x_m": 1}, "randomize": {"target": "cup"}})",
        "robot_start and randomize.target"},
       {R"({"lighting": {"scale": 1}, "randomize": {"lighting_scale": [0.5, 1]}})",
@@ -254,6 +267,25 @@ TEST_F(ScenarioTest, ImpossibleRangesAreAClearError) {
               std::string::npos)
         << e.what();
   }
+}
+
+TEST_F(ScenarioTest, HilFaultsParse) {
+  const Scenario s = ParseScenario(json::parse(R"({"hil_faults": {
+    "drop_request_fraction": 0.02, "drop_reply_fraction": 0.01,
+    "silent_modules": [{"module_id": 3, "time_s": 12}, {"module_id": 5, "time_s": 20}],
+    "arcos_bad_checksum_fraction": 0.05, "arcos_garbage": {"period_s": 0.5, "bytes": 8}}})"),
+                                   *world_);
+  const HilFaultConfig& h = s.hil_faults;
+  EXPECT_TRUE(h.any());
+  EXPECT_EQ(h.drop_request_fraction, 0.02);
+  EXPECT_EQ(h.drop_reply_fraction, 0.01);
+  ASSERT_EQ(h.silent_modules.size(), 2u);
+  EXPECT_EQ(h.silent_modules[1].module_id, 5);
+  EXPECT_EQ(h.silent_modules[1].time_s, 20.0);
+  EXPECT_EQ(h.arcos_bad_checksum_fraction, 0.05);
+  EXPECT_EQ(h.arcos_garbage_period_s, 0.5);
+  EXPECT_EQ(h.arcos_garbage_bytes, 8);
+  EXPECT_FALSE(ParseScenario(json::object(), *world_).hil_faults.any());
 }
 
 TEST_F(ScenarioTest, ExampleScenariosStayValid) {

@@ -78,6 +78,15 @@ TEST_F(SimCliTest, ScenarioIsValidatedWithClearErrors) {
     EXPECT_NE(r.err.find(c.message), std::string::npos) << c.json << " gave: " << r.err;
     std::remove(path.c_str());
   }
+  // Hardware in the loop needs the wall clock (the drivers run on it), and two paths.
+  const auto hil_fast = RunTool("vsgrasp-sim", "--fast --duration 0.1 --hil-arm /tmp/never.pty");
+  EXPECT_EQ(hil_fast.exit_code, 2);
+  EXPECT_NE(hil_fast.err.find("--hil-arm / --hil-base need --realtime"), std::string::npos)
+      << hil_fast.err;
+  const auto hil_same =
+      RunTool("vsgrasp-sim", "--duration 0.1 --hil-arm /tmp/same.pty --hil-base /tmp/same.pty");
+  EXPECT_EQ(hil_same.exit_code, 2);
+  EXPECT_NE(hil_same.err.find("must be different paths"), std::string::npos) << hil_same.err;
   const auto missing = RunTool("vsgrasp-sim", "--fast --duration 0.1 --scenario /nonexistent.json");
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.err.find("/nonexistent.json"), std::string::npos);
