@@ -65,9 +65,8 @@
 // the jaws' opening in m, velocity m/s. FRAMP(width) is GripperModel::Move at the
 // kept FRAMPVEL (0: the model's default speed); FCUR with a negative current
 // (closing) is Grip with force |I| / kGripperMaxCurrentA * max_force_n at the kept
-// FRAMPVEL, a
-// positive one opens fully (Move); FVEL and FSTEP are not modelled for it
-// (unsupported, no motion). Values the model refuses (a width outside 0..68 mm, a
+// FRAMPVEL, a positive one opens fully (Move); FVEL and FSTEP are not modelled for
+// it (unsupported, no motion). Values the model refuses (a width outside 0..68 mm, a
 // force above its maximum) are answered but not obeyed (counted as rejected).
 //
 // Faults (hil_faults.h): requests and replies lost with their fractions, silent

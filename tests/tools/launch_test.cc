@@ -145,5 +145,19 @@ TEST(ShippedLaunchFilesTest, SimLaunchIsValidAndRobotLaunchNamesItsMissingDriver
       << r.err;
 }
 
+TEST(ShippedLaunchFilesTest, SimHilLaunchIsValidButForTheDriverPrograms) {
+  const std::string config = std::string(VSGRASP_SOURCE_DIR) + "/config/";
+  const auto r = RunTool("vsgrasp-launch", "--check " + config + "sim-hil.launch");
+  if (r.exit_code == 0) {  // the drivers are built
+    EXPECT_NE(r.out.find("start order: sim "), std::string::npos) << r.out;
+    return;
+  }
+  // Until the driver programs exist, the one error is the first of them missing.
+  EXPECT_EQ(r.exit_code, 2);
+  const bool arm = r.err.find("program 'vsgrasp-arm-driver' not found") != std::string::npos;
+  const bool base = r.err.find("program 'vsgrasp-base-driver' not found") != std::string::npos;
+  EXPECT_TRUE(arm || base) << r.err;
+}
+
 }  // namespace
 }  // namespace vsgrasp
