@@ -4,8 +4,10 @@
 // process on LCM memq://: commands in (BASE_COMMAND, ARM_COMMAND, GRIPPER_COMMAND,
 // ESTOP, SIM_CLOCK_ACK), state out at the rates of lcmtypes/README.md, the clock
 // (--realtime pacing or --fast SIM_CLOCK with the --sync handshake), scenario faults,
-// and the run summary. simulator/README.md documents the tick order and the
-// handshake exactly; sim_main.cc only parses the command line.
+// and the run summary; with --hil-arm / --hil-base the arm's or the base's side
+// is served on a pseudo-terminal instead (hil_m5_bus.h, hil_arcos_robot.h).
+// simulator/README.md documents the tick order and the handshake exactly;
+// sim_main.cc only parses the command line.
 
 #include <cstdint>
 #include <lcm/lcm-cpp.hpp>
