@@ -160,5 +160,14 @@ TEST(ShippedLaunchFilesTest, SimAndRobotLaunchAreValid) {
       << r.out;
 }
 
+TEST(ShippedLaunchFilesTest, SimHilLaunchIsValid) {
+  const std::string config = std::string(VSGRASP_SOURCE_DIR) + "/config/";
+  const auto r = RunTool("vsgrasp-launch", "--check " + config + "sim-hil.launch");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("start order: sim arm_driver base_driver perception controller"),
+            std::string::npos)
+      << r.out;
+}
+
 }  // namespace
 }  // namespace vsgrasp
