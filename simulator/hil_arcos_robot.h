@@ -67,7 +67,7 @@
 namespace vsgrasp::sim {
 
 struct HilArcosOptions {
-  arcos::ArcosGeometry geometry;  // the robot's factors (ArcosProtocol's defaults)
+  arcos::ArcosGeometry geometry = arcos::AsRfGeometry();  // the robot's factors, the driver's
   arcos::RobotIdentity identity{"vsgrasp-sim", "Grandar", "AS-RF"};
   double sip_period_s = 0.1;  // ARCOS's standard cycle
   double watchdog_s = 2.0;    // ARCOS's default WatchdogTime

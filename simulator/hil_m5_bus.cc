@@ -8,6 +8,16 @@
 namespace vsgrasp::sim {
 namespace {
 
+// The wire carries single-precision floats, and a module compares them with
+// its own limits, which are floats too: a target the host meant as the limit
+// arrives as float(limit), a little above or below the model's double limit
+// (float(0.068) = 0.0680000037). Such a value is the limit.
+double SnapToLimit(double value, double lo, double hi) {
+  if (static_cast<float>(value) == static_cast<float>(lo)) return lo;
+  if (static_cast<float>(value) == static_cast<float>(hi)) return hi;
+  return value;
+}
+
 using m5::Command;
 using m5::MotionMode;
 using m5::Parameter;
@@ -306,9 +316,17 @@ void HilM5Bus::HandleMotion(Node* node, const m5::Request& request, double now_s
   const double value = request.motion_value;
   if (IsGripper(*node)) {
     switch (mode) {
-      case MotionMode::kFramp:
-        Count(gripper_->Move(value, node->ramp_velocity));
+      case MotionMode::kFramp: {
+        const double width_m = SnapToLimit(value, 0.0, gripper_->limits().max_width_m);
+        if (width_m == 0.0 && node->max_current_a > 0) {
+          Count(gripper_->Grip(std::min(node->max_current_a / kGripperMaxCurrentA, 1.0) *
+                                   gripper_->limits().max_force_n,
+                               node->ramp_velocity));
+        } else {
+          Count(gripper_->Move(width_m, node->ramp_velocity));
+        }
         return;
+      }
       case MotionMode::kFcur:
         if (value < 0) {
           Count(gripper_->Grip(-value * gripper_->limits().max_force_n / kGripperMaxCurrentA,
@@ -327,7 +345,9 @@ void HilM5Bus::HandleMotion(Node* node, const m5::Request& request, double now_s
   PowercubeModule* module = arm_[node->index];
   switch (mode) {
     case MotionMode::kFramp:
-      Count(module->MoveRamp(value, node->ramp_velocity, node->ramp_acceleration, now_s));
+      Count(module->MoveRamp(
+          SnapToLimit(value, module->limits().soft_min_rad, module->limits().soft_max_rad),
+          node->ramp_velocity, node->ramp_acceleration, now_s));
       return;
     case MotionMode::kFvel:
       Count(module->MoveVelocity(value, now_s));

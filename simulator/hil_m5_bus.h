@@ -63,7 +63,10 @@
 // The gripper (HARDWARE.md §Schunk PG70: older firmware is one more M5 module;
 // its id is not fixed, [assumed] one above the arm's, 5) in SI units: position is
 // the jaws' opening in m, velocity m/s. FRAMP(width) is GripperModel::Move at the
-// kept FRAMPVEL (0: the model's default speed); FCUR with a negative current
+// kept FRAMPVEL (0: the model's default speed), except that FRAMP to the closed
+// end (0) with a current limit written (ACT_FMAXCUR) is a grip at the force of
+// that current (how the driver grips: a current-limited close, which stalls on
+// the object); FCUR with a negative current
 // (closing) is Grip with force |I| / kGripperMaxCurrentA * max_force_n at the kept
 // FRAMPVEL, a positive one opens fully (Move); FVEL and FSTEP are not modelled for
 // it (unsupported, no motion). Values the model refuses (a width outside 0..68 mm, a
@@ -91,8 +94,10 @@
 namespace vsgrasp::sim {
 
 /// [assumed] The PG70's current at its maximum force (200 N, GripperLimits):
-/// force is proportional to current. Not from a datasheet.
-inline constexpr double kGripperMaxCurrentA = 5.0;
+/// force is proportional to current. Not from a datasheet; the arm driver
+/// assumes the same, 200 N at 3 A (ArmDriverSettings::gripper_newton_per_amp
+/// 66.7), and the two ends of the wire must agree for a grip to be seen.
+inline constexpr double kGripperMaxCurrentA = 3.0;
 /// [assumed] The gripper's acceleration limit as ACT_FMAXACC reports it (the model
 /// has none: its jaw servo is rate-limited only).
 inline constexpr double kGripperMaxAcceleration_m_s2 = 0.5;

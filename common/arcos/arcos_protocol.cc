@@ -27,6 +27,13 @@ bool PositiveFinite(double x) { return std::isfinite(x) && x > 0; }
 
 }  // namespace
 
+ArcosGeometry AsRfGeometry() {
+  ArcosGeometry g;
+  g.max_v_m_s = 0.6;
+  g.max_w_rad_s = 1.5;
+  return g;
+}
+
 void ValidateArcosGeometry(const ArcosGeometry& g) {
   VSGRASP_THROW_UNLESS(PositiveFinite(g.track_width_m));
   VSGRASP_THROW_UNLESS(PositiveFinite(g.mm_per_count));

@@ -51,6 +51,13 @@ struct ArcosGeometry {
   double max_w_rad_s = 300.0 * 3.14159265358979323846 / 180.0;  // yaw rate limit [assumed]
 };
 
+/// The project's Grandar AS-RF, every figure [assumed] (docs/hardware.md §4):
+/// the Pioneer factors above with the simulated base's speed limits (0.6 m/s,
+/// 1.5 rad/s: simulator BaseLimits, robot.xml). The base driver and the
+/// simulator's hardware-in-the-loop base both start from it, so the two ends
+/// of the wire agree.
+ArcosGeometry AsRfGeometry();
+
 /// Throws std::invalid_argument (VSGRASP_THROW_UNLESS) unless every field is
 /// finite and positive: geometry comes from a settings file.
 void ValidateArcosGeometry(const ArcosGeometry& geometry);

@@ -232,6 +232,8 @@ void BaseSerialDriver::WriteOutputs(std::int64_t now_us) {
     enable_pending_ = false;
   }
   const bool stopping = watchdog_stopped_ || mode_ == Mode::kStop;
+  const bool driving = !estopped_ && enabled_ && !link_lost_ && !stopping;
+  if (!driving) residual_v_m_s_ = residual_w_rad_s_ = 0;
   if (estopped_) {
     Send(protocol_->EncodeEStop());
   } else if (!enabled_) {
@@ -242,8 +244,23 @@ void BaseSerialDriver::WriteOutputs(std::int64_t now_us) {
   } else if (stopping) {
     Send(protocol_->EncodeKeepAlive());
   } else {
-    const arcos::VelocityBytes vel = protocol_->EncodeVelocity(v_m_s_, w_rad_s_);
+    // Error diffusion: the wire carries speeds in steps (VEL2: 20 mm/s a
+    // track), so a slow request, the controller's last milliradians of a
+    // turn (0.006 rad/s is 1.8 mm/s a track), would round to no motion at all,
+    // every cycle.
+    // What one command could not carry is added to the next, so that the mean
+    // of what is sent is what was asked; the error stays within half a step a
+    // track, as each command rounds to the nearest.
+    double v = v_m_s_ + residual_v_m_s_, w = w_rad_s_ + residual_w_rad_s_;
+    arcos::VelocityBytes vel = protocol_->EncodeVelocity(v, w);
+    if (vel.limited) {  // the carried part pushed it over a limit: the request alone
+      v = v_m_s_;
+      w = w_rad_s_;
+      vel = protocol_->EncodeVelocity(v, w);
+    }
     VSGRASP_DEMAND(!vel.limited);  // OnCommand refused what the wire cannot carry
+    residual_v_m_s_ = v - vel.v_sent_m_s;
+    residual_w_rad_s_ = w - vel.w_sent_rad_s;
     Send(vel.bytes);
   }
   if (trace_pending_) {

@@ -146,6 +146,8 @@ class BaseSerialDriver {
   std::int64_t stop_started_us_ = -1;
   Mode mode_ = Mode::kStop;
   double v_m_s_ = 0, w_rad_s_ = 0;
+  // What the last velocity packet could not carry (Cycle, error diffusion).
+  double residual_v_m_s_ = 0, residual_w_rad_s_ = 0;
   std::int64_t last_command_us_ = -1;
   bool trace_pending_ = false;
   Trace pending_, trace_;

@@ -4,13 +4,6 @@ namespace vsgrasp::drivers {
 
 using settings::SettingsTable;
 
-arcos::ArcosGeometry AsRfGeometry() {
-  arcos::ArcosGeometry g;
-  g.max_v_m_s = 0.6;    // simulator BaseLimits::max_v_m_s, robot.xml base_max_v [assumed]
-  g.max_w_rad_s = 1.5;  // simulator BaseLimits::max_w_rad_s, robot.xml base_max_w [assumed]
-  return g;
-}
-
 namespace {
 
 SettingsTable<arcos::ArcosGeometry> GeometryTable() {

@@ -20,8 +20,8 @@
 
 namespace vsgrasp::drivers {
 
-/// ArcosGeometry with the AS-RF's assumed limits (above).
-arcos::ArcosGeometry AsRfGeometry();
+/// The AS-RF's assumed geometry and limits (common/arcos/arcos_protocol.h).
+using arcos::AsRfGeometry;
 
 struct BaseDriverSettings {
   arcos::ArcosGeometry geometry = AsRfGeometry();

@@ -292,15 +292,49 @@ TEST(HilM5BusTest, GripperMovesAndGripsWithCurrentAsForce) {
   EXPECT_EQ(rig.Frame(m5::EncodeFramp(5, 0.03f)), (Tokens{"z", "0A5#0B04"}));
   rig.Run(0.5);
   EXPECT_NEAR(rig.gripper_width, 0.05 - 0.02 * 0.5, 1e-6);  // on its way at 20 mm/s
-  // FCUR -2.5 A: grip at half the maximum current, so half the maximum force.
-  rig.Frame(m5::EncodeFcur(5, -2.5f));
+  // FCUR -1.5 A: grip at half the maximum current (kGripperMaxCurrentA), so
+  // half the maximum force.
+  rig.Frame(m5::EncodeFcur(5, -1.5f));
   const GripperServo servo = rig.gripper.Step(kDt, rig.gripper_width, 0, 0);
   EXPECT_DOUBLE_EQ(servo.force_limit_n, 100.0);
-  EXPECT_DOUBLE_EQ(rig.bus.GripperCurrentA(100.0), -2.5);
+  EXPECT_DOUBLE_EQ(rig.bus.GripperCurrentA(100.0), -1.5);
   // A width beyond the jaws is answered, not obeyed, and counted.
   const int64_t rejected = rig.bus.stats().rejected;
   EXPECT_EQ(rig.Frame(m5::EncodeFramp(5, 0.2f)).size(), 2u);
   EXPECT_EQ(rig.bus.stats().rejected, rejected + 1);
+}
+
+TEST(HilM5BusTest, ATargetAtTheLimitInSinglePrecisionIsTheLimit) {
+  // The driver opens the jaws fully with FRAMP to float(0.068 m), which is
+  // 0.0680000037: the module compares in floats, so that is the limit, not
+  // beyond it (the first hardware-in-the-loop episode failed on exactly this).
+  Rig rig;
+  rig.Open();
+  rig.Frame(m5::EncodeSetExtendedFloat(5, m5::Parameter::kActFrampVel, 0.04f));
+  const int64_t rejected = rig.bus.stats().rejected;
+  rig.Frame(m5::EncodeFramp(5, static_cast<float>(GripperLimits{}.max_width_m)));
+  EXPECT_EQ(rig.bus.stats().rejected, rejected);
+  rig.Run(2.0);                         // 18 mm at 40 mm/s, with the ramps
+  EXPECT_GT(rig.gripper_width, 0.067);  // open, to within the model's end of ramp
+  // An arm module's soft limit likewise: float(1.6 rad) is above 1.6, yet no error.
+  ASSERT_GT(static_cast<double>(static_cast<float>(LimitsOf(1).soft_max_rad)),
+            LimitsOf(1).soft_max_rad);
+  rig.Frame(m5::EncodeFramp(2, static_cast<float>(LimitsOf(1).soft_max_rad)));
+  EXPECT_EQ(rig.modules[1].error(), ModuleError::kNone);
+  rig.Run(0.5);
+  EXPECT_GT(rig.modules[1].setpoint_position_rad(), 0.05);
+}
+
+TEST(HilM5BusTest, FrampToClosedWithACurrentLimitIsAGripAtThatCurrentsForce) {
+  // How the arm driver grips: ACT_FMAXCUR, then FRAMP to 0, a current-limited
+  // close that stalls on the object; 0.45 A is 30 N (200 N at 3 A).
+  Rig rig;
+  rig.Open();
+  rig.Frame(m5::EncodeSetExtendedFloat(5, m5::Parameter::kActFmaxCur, 0.45f));
+  rig.Frame(m5::EncodeSetExtendedFloat(5, m5::Parameter::kActFrampVel, 0.04f));
+  rig.Frame(m5::EncodeFramp(5, 0.0f, m5::MotionReply::kWithState));
+  const GripperServo servo = rig.gripper.Step(kDt, rig.gripper_width, 0, 0);
+  EXPECT_NEAR(servo.force_limit_n, 30.0, 1e-4);
 }
 
 TEST(HilM5BusTest, FramesNoModuleReadsGetOnlyTheAdaptersAnswer) {

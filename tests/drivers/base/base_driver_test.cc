@@ -164,29 +164,56 @@ TEST(BaseSerialDriverTest, VelocityGoesOutAsVel2EveryCycle) {
   Rig rig;
   rig.ConnectAndEnable();
   std::size_t from = rig.robot.received.size();
-  // 0.2 m/s, 0.5 rad/s: right (0.2 + 0.5 * 0.294) / 0.02 = 17.35 -> 17, left
-  // 2.65 -> 3; data 20 3B 11 03, checksum 0x203B + 0x1103 = 0x313E.
-  rig.RunFor(0.2, [&] { rig.Command(Cmd::MODE_VELOCITY, 0.2, 0.5); });
+  // 0.4 m/s, 0.4 / 0.588 rad/s: right (0.4 + w * 0.294) / 0.02 = 30, left 10
+  // (VEL2 steps of 20 mm/s); data 20 3B 1E 0A, checksum 0x203B + 0x1E0A = 0x3E45.
+  // (Speeds a whole number of steps: a fraction would be carried over to the
+  // next packets, ASlowTurnBelowOneStepIsCarriedOverCyclesNotLost.)
+  rig.RunFor(0.2, [&] { rig.Command(Cmd::MODE_VELOCITY, 0.4, 0.4 / 0.588); });
   std::vector<std::string> names = rig.robot.NamesSince(from);
   ASSERT_EQ(names.size(), 10u);  // one packet per 20 ms cycle, nothing else
   for (std::size_t i = from; i < rig.robot.received.size(); ++i) {
     EXPECT_EQ(rig.robot.received[i].wire,
-              (Bytes{0xFA, 0xFB, 0x06, 0x20, 0x3B, 0x11, 0x03, 0x31, 0x3E}));
+              (Bytes{0xFA, 0xFB, 0x06, 0x20, 0x3B, 0x1E, 0x0A, 0x3E, 0x45}));
   }
-  EXPECT_EQ(rig.robot.right_units, 17);
-  EXPECT_EQ(rig.robot.left_units, 3);
-  // Backwards, 0.1 m/s: both -5 = 0xFB; 0x203B + 0xFBFB = 0x1C36 (16 bits).
+  EXPECT_EQ(rig.robot.right_units, 30);
+  EXPECT_EQ(rig.robot.left_units, 10);
+  // Backwards, 0.4 m/s: both -20 = 0xEC; 0x203B + 0xECEC = 0x0D27 (16 bits).
   from = rig.robot.received.size();
-  rig.RunFor(0.1, [&] { rig.Command(Cmd::MODE_VELOCITY, -0.1, 0); });
+  rig.RunFor(0.1, [&] { rig.Command(Cmd::MODE_VELOCITY, -0.4, 0); });
   ASSERT_EQ(rig.robot.NamesSince(from).size(), 5u);
   EXPECT_EQ(rig.robot.received.back().wire,
-            (Bytes{0xFA, 0xFB, 0x06, 0x20, 0x3B, 0xFB, 0xFB, 0x1C, 0x36}));
+            (Bytes{0xFA, 0xFB, 0x06, 0x20, 0x3B, 0xEC, 0xEC, 0x0D, 0x27}));
   // The measured speeds come back from the SIPs' wheel velocities.
-  rig.RunFor(0.2, [&] { rig.Command(Cmd::MODE_VELOCITY, -0.1, 0); });
+  rig.RunFor(0.2, [&] { rig.Command(Cmd::MODE_VELOCITY, -0.4, 0); });
   const Status s = rig.Fill();
-  EXPECT_DOUBLE_EQ(s.v_m_s, -0.1);
+  EXPECT_DOUBLE_EQ(s.v_m_s, -0.4);
   EXPECT_DOUBLE_EQ(s.w_rad_s, 0.0);
   EXPECT_EQ(s.flags & Status::FLAG_WATCHDOG_STOPPED, 0);
+}
+
+TEST(BaseSerialDriverTest, ASlowTurnBelowOneStepIsCarriedOverCyclesNotLost) {
+  // 0.006 rad/s is +-1.8 mm/s a track, a tenth of a 20 mm/s VEL2 step: rounded
+  // alone it would be no motion at all, and the controller's last
+  // milliradians of a turn would never come. What each packet cannot carry
+  // goes into the next, so over a second the tracks turn the base at
+  // 0.006 rad/s on average, each packet at most one step from the request.
+  Rig rig;
+  rig.ConnectAndEnable();
+  const double w = 0.006, step_rad_s = 2 * 0.020 / 0.588;
+  double sum_w = 0;
+  int packets = 0, moving = 0;
+  rig.RunFor(1.0, [&] {
+    rig.Command(Cmd::MODE_VELOCITY, 0.0, w);
+    if (packets++ == 0) return;  // before the first velocity packet
+    const double sent = rig.robot.w_rad_s();
+    EXPECT_LE(std::abs(sent - w), step_rad_s);
+    EXPECT_EQ(rig.robot.right_units, -rig.robot.left_units);  // no forward speed
+    sum_w += sent;
+    if (sent != 0) ++moving;
+  });
+  EXPECT_NEAR(sum_w / (packets - 1), w, step_rad_s / (packets - 1) + 1e-9);
+  EXPECT_GT(moving, 0);
+  EXPECT_LT(moving, packets - 1);  // some packets carry nothing: it is a slow turn
 }
 
 TEST(BaseSerialDriverTest, WatchdogStops250msAfterTheLastCommand) {

@@ -50,7 +50,7 @@ class ScriptedArcosRobot {
   arcos::RobotIdentity identity{"Grandar", "AS-RF", "scripted"};
   std::int64_t sip_period_us = 100000;
   double track_width_m = 0.588;  // ArcosGeometry's
-  double vel2_divisor_mm_s = 20;
+  double vel2_divisor_mm_s = 20;  // arcos::AsRfGeometry()
   double rad_per_angle_unit = 0.001534;
   bool left_stalled = false, right_stalled = false;
   std::uint8_t front_bumpers = 0, rear_bumpers = 0;
