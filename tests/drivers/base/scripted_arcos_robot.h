@@ -49,7 +49,7 @@ class ScriptedArcosRobot {
   bool send_sips = true;  // false: the SIPs stop (the controller stays open)
   arcos::RobotIdentity identity{"Grandar", "AS-RF", "scripted"};
   std::int64_t sip_period_us = 100000;
-  double track_width_m = 0.588;  // ArcosGeometry's
+  double track_width_m = 0.588;   // ArcosGeometry's
   double vel2_divisor_mm_s = 20;  // arcos::AsRfGeometry()
   double rad_per_angle_unit = 0.001534;
   bool left_stalled = false, right_stalled = false;
