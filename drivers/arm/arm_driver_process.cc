@@ -181,6 +181,18 @@ ArmDriverRunSummary ArmDriverProcess::Run() {
       std::this_thread::sleep_until(next);
     }
   }
+  // Stopped (SIGTERM from the launcher or systemd, Stop(), --duration): HALT
+  // every module and the gripper before leaving, as the e-stop does, so that
+  // no ramp or step runs on without its driver. After an LCM failure the bus
+  // still works, so this holds there too.
+  {
+    vsgrasp_lcm::estop_t halt{};
+    halt.engaged = true;
+    halt.source = "vsgrasp-arm-driver";
+    halt.reason = "driver stopping";
+    s.driver->OnEstop(halt);
+    s.driver->Cycle(runtime::WallUtime(), Steady::now() + reply_window);
+  }
   summary.rejected = s.driver->rejected();
   summary.comm_errors = s.driver->comm_errors();
   s.heartbeat.SetState(heartbeat_t::STATE_STOPPING);

@@ -184,6 +184,8 @@ TEST(ArmDriverProcessTest, EndToEndOverAPseudoTerminal) {
     EXPECT_GT(m[2].position, 0.25);
     EXPECT_NEAR(m[1].position, 0.1, 1e-9);  // never asked to move: never moved
     EXPECT_GT(m[1].watchdog_refreshes, 0);
+    // Stopping halted every module, the one moving too.
+    for (int id = 1; id <= 5; ++id) EXPECT_TRUE(m[id].halted) << "module " << id;
   });
 }
 
