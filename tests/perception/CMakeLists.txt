@@ -11,7 +11,7 @@ vsgrasp_test(ring_detector_test ring_detector_test.cc vsgrasp_scene_generator)
 vsgrasp_benchmark(decoder_benchmark decoder_benchmark.cc vsgrasp_scene_generator)
 vsgrasp_test(code_reader_test code_reader_test.cc vsgrasp_scene_generator)
 vsgrasp_test(mark_detector_test mark_detector_test.cc vsgrasp_scene_generator)
-vsgrasp_test(perception_process_test perception_process_test.cc vsgrasp_perception_lcm vsgrasp_io)
+vsgrasp_test(perception_process_test perception_process_test.cc vsgrasp_perception_lcm vsgrasp_io vsgrasp_runtime)
 add_dependencies(perception_process_test vsgrasp-perception)
 # The process loop in process on memq:// (both clocks); the test above runs the
 # binary on udpm.

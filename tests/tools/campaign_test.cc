@@ -347,25 +347,6 @@ std::vector<json> ReadJsonl(const fs::path& path) {
   return lines;
 }
 
-TEST(CampaignPortsTest, ReadsTheBoundPortsOfProcNetUdp) {
-  const std::string text =
-      "   sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  timeout "
-      "inode ref pointer "
-      "drops\n"
-      "  120: 00000000:1E14 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 "
-      "4221 2 "
-      "0000000000000000 0\n"
-      "  931: 3500007F:0035 00000000:0000 07 00000000:00000000 00:00000000 00000000   102        0 "
-      "1712 2 "
-      "0000000000000000 0\n"
-      "  57: 00000000000000000000000000000000:22C4 00000000000000000000000000000000:0000 07 "
-      "00000000:00000000 "
-      "00:00000000 00000000 0 0 99 2 0000000000000000 0\n"
-      "garbage line\n";
-  EXPECT_EQ(PortsOfProcNetUdp(text), (std::set<int>{0x1E14, 53, 0x22C4}));
-  EXPECT_TRUE(PortsOfProcNetUdp("").empty());
-}
-
 class CampaignCliTest : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -7,36 +7,17 @@
 
 #include <unistd.h>
 
-#include <cstdlib>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <string>
 
-namespace vsgrasp::test {
+#include "common/runtime/udp_ports.h"
 
-inline std::set<int> BoundUdpPorts() {
-  std::set<int> ports;
-  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
-    std::ifstream in(table);
-    std::string line;
-    std::getline(in, line);  // the header
-    while (std::getline(in, line)) {
-      std::istringstream fields(line);
-      std::string slot, local;
-      if (!(fields >> slot >> local)) continue;
-      const size_t colon = local.rfind(':');
-      if (colon == std::string::npos) continue;
-      ports.insert(static_cast<int>(std::strtol(local.c_str() + colon + 1, nullptr, 16)));
-    }
-  }
-  return ports;
-}
+namespace vsgrasp::test {
 
 /// `options` is the URL's query: images need LCM's larger receive buffer
 /// ("ttl=0&recv_buf_size=4194304", docs/platform.md).
 inline std::string PrivateUdpmUrl(int base = 41000, const std::string& options = "ttl=0") {
-  const std::set<int> bound = BoundUdpPorts();
+  const std::set<int> bound = runtime::BoundUdpPorts();
   int port = base + static_cast<int>(getpid() % 1000);
   while (bound.count(port)) ++port;
   return "udpm://239.255.76.67:" + std::to_string(port) + "?" + options;

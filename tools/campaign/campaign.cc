@@ -272,24 +272,6 @@ std::optional<double> TrialRecord::Drawn(const std::string& key) const {
   return NumberAt(episode["randomized"], key);
 }
 
-std::set<int> PortsOfProcNetUdp(const std::string& text) {
-  std::set<int> ports;
-  std::istringstream in(text);
-  std::string line;
-  std::getline(in, line);  // the header
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    std::string slot, local;
-    if (!(fields >> slot >> local) || slot.empty() || slot.back() != ':') continue;
-    const size_t colon = local.rfind(':');
-    if (colon == std::string::npos || colon + 1 >= local.size()) continue;
-    char* end = nullptr;
-    const long port = std::strtol(local.c_str() + colon + 1, &end, 16);
-    if (*end == '\0' && port > 0 && port <= 65535) ports.insert(static_cast<int>(port));
-  }
-  return ports;
-}
-
 json TrialToJson(const TrialRecord& r) {
   return {{"trial", r.trial},
           {"config", r.config},

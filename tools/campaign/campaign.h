@@ -116,12 +116,6 @@ EpisodeVerdict ReadEpisodeOutput(const ProcessOutcome& outcome);
 /// Checks the verdict's seven keys and their types; returns the first problem.
 std::optional<std::string> CheckEpisodeJson(const nlohmann::json& j);
 
-/// The local ports of the sockets listed in the text of /proc/net/udp or
-/// /proc/net/udp6 (a header line, then "sl local_address:PORT rem_address ..."
-/// with PORT in hex). The campaign gives each running episode an LCM udpm port
-/// no socket is bound to: every member of a udpm bus binds its port.
-std::set<int> PortsOfProcNetUdp(const std::string& text);
-
 // ---------------------------------------------------------------------------
 // Trial records (one JSON line each in trials.jsonl)
 

@@ -46,6 +46,7 @@
 
 #include "common/io/cli.h"
 #include "common/io/install_layout.h"
+#include "common/runtime/udp_ports.h"
 #include "tools/campaign/campaign.h"
 
 namespace {
@@ -296,20 +297,6 @@ class EpisodeProcess {
   double kill_at_ = -1, stopping_since_ = 0;
 };
 
-// The UDP ports bound on this machine (/proc/net/udp, udp6): every member of an
-// LCM udpm bus binds the bus's port.
-std::set<int> BoundUdpPorts() {
-  std::set<int> ports;
-  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
-    std::ifstream in(table);
-    std::stringstream text;
-    text << in.rdbuf();
-    const std::set<int> these = campaign::PortsOfProcNetUdp(text.str());
-    ports.insert(these.begin(), these.end());
-  }
-  return ports;
-}
-
 // The 1, 5 and 15 minute load averages (the machine is shared: figures are
 // quoted beside the load), or null when /proc/loadavg is unreadable.
 json LoadAverage() {
@@ -512,7 +499,7 @@ int Main(int argc, char** argv) {
   const int port_base = 8700, port_count = 1000;
   int port_next = static_cast<int>(getpid() % port_count);
   auto choose_port = [&](const std::set<int>& in_use) {
-    const std::set<int> bound = BoundUdpPorts();
+    const std::set<int> bound = vsgrasp::runtime::BoundUdpPorts();
     for (int k = 0; k < port_count; ++k) {
       const int port = port_base + (port_next + k) % port_count;
       if (!bound.count(port) && !in_use.count(port)) {

@@ -35,6 +35,7 @@
 #include "common/io/cli.h"
 #include "common/io/install_layout.h"
 #include "common/runtime/runtime.h"
+#include "common/runtime/udp_ports.h"
 #include "lcmtypes/channels.h"
 #include "tools/episode/episode_judge.h"
 #include "vsgrasp_lcm/task_request_t.hpp"
@@ -265,33 +266,12 @@ class Judge {
 
 std::string Quote(const std::string& s) { return "'" + s + "'"; }
 
-// The UDP ports some socket on this machine is bound to (/proc/net/udp and
-// udp6: "sl local_address:port ..." in hex). Every member of an LCM udpm bus
-// binds the bus's port, so a port in this set is somebody's bus.
-std::set<int> BoundUdpPorts() {
-  std::set<int> ports;
-  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
-    std::ifstream in(table);
-    std::string line;
-    std::getline(in, line);  // the header
-    while (std::getline(in, line)) {
-      std::istringstream fields(line);
-      std::string slot, local;
-      if (!(fields >> slot >> local)) continue;
-      const size_t colon = local.rfind(':');
-      if (colon == std::string::npos) continue;
-      ports.insert(static_cast<int>(std::strtol(local.c_str() + colon + 1, nullptr, 16)));
-    }
-  }
-  return ports;
-}
-
 // The episode's udpm port: the first one in [7700, 8700) from 7700 + pid % 1000
 // on that no socket is bound to, so an episode never joins a running system's
 // or another episode's bus (on Linux a udpm socket hears every group on its
 // port, so the port, not the group address, is what separates buses).
 int FreeUdpPort() {
-  const std::set<int> bound = BoundUdpPorts();
+  const std::set<int> bound = vsgrasp::runtime::BoundUdpPorts();
   const int first = static_cast<int>(getpid() % 1000);
   for (int k = 0; k < 1000; ++k) {
     const int port = 7700 + (first + k) % 1000;
@@ -399,7 +379,7 @@ int RunEpisode(const Options& o) {
 
   // Its own LCM port, so an episode never mixes with a running system or
   // another episode (FreeUdpPort; vsgrasp-campaign --jobs passes one per job).
-  if (o.lcm_port > 0 && BoundUdpPorts().count(o.lcm_port)) {
+  if (o.lcm_port > 0 && vsgrasp::runtime::BoundUdpPorts().count(o.lcm_port)) {
     throw CliError("--lcm-port " + std::to_string(o.lcm_port) +
                    ": a socket is already bound to it (another LCM bus?)");
   }
