@@ -307,7 +307,7 @@ TEST(HilM5BusTest, GripperMovesAndGripsWithCurrentAsForce) {
 TEST(HilM5BusTest, ATargetAtTheLimitInSinglePrecisionIsTheLimit) {
   // The driver opens the jaws fully with FRAMP to float(0.068 m), which is
   // 0.0680000037: the module compares in floats, so that is the limit, not
-  // beyond it (the first hardware-in-the-loop episode failed on exactly this).
+  // beyond it.
   Rig rig;
   rig.Open();
   rig.Frame(m5::EncodeSetExtendedFloat(5, m5::Parameter::kActFrampVel, 0.04f));
