@@ -11,12 +11,6 @@ namespace vsgrasp::arcos {
 
 namespace {
 
-WireBytes ToWire(const Frame& frame) {
-  WireBytes w;
-  w.Append(frame.data(), frame.size);
-  return w;
-}
-
 Packet FromView(const PacketView& view) {
   Packet p;
   for (std::size_t i = 0; i < view.size && i < kMaxDataBytes; ++i) p.Push(view.data[i]);

@@ -24,6 +24,8 @@
 #include <cstring>
 #include <string>
 
+#include "common/arcos/packet.h"
+
 namespace vsgrasp::arcos {
 
 /// Bytes to write to the port; owns them (at most kMaxWireBytes), empty for none.
@@ -42,6 +44,13 @@ struct WireBytes {
     return true;
   }
 };
+
+/// A framed packet as bytes to write.
+inline WireBytes ToWire(const Frame& frame) {
+  WireBytes w;
+  w.Append(frame.data(), frame.size);
+  return w;
+}
 
 /// One whole packet as the protocol's framing found it (its payload; for ARCOS
 /// the data bytes). Borrowed: valid until the protocol's next NextPacket().

@@ -8,12 +8,6 @@ namespace vsgrasp::arcos {
 
 namespace {
 
-WireBytes ToWire(const Frame& frame) {
-  WireBytes w;
-  w.Append(frame.data(), frame.size);
-  return w;
-}
-
 bool IsEcho(const Packet* p, std::uint8_t number) {
   return p != nullptr && p->size == 1 && p->data[0] == number;
 }

@@ -20,19 +20,9 @@ void SlcanAdapter::Answer(SlcanAdapterStep* step, bool accepted, char transmit_a
 }
 
 bool SlcanAdapter::Push(uint8_t byte, SlcanAdapterStep* step) {
-  if (byte == '\n') return false;
-  if (byte != '\r') {
-    if (length_ < kSlcanMaxLineChars) {
-      line_[length_++] = static_cast<char>(byte);
-    } else {
-      overlong_ = true;
-    }
-    return false;
-  }
-  const std::string_view line(line_, length_);
-  const bool overlong = overlong_;
-  length_ = 0;
-  overlong_ = false;
+  std::string_view line;
+  bool overlong = false;
+  if (!line_.Push(byte, &line, &overlong)) return false;
   *step = SlcanAdapterStep();
   if (overlong) {
     Answer(step, false);

@@ -54,9 +54,7 @@ class SlcanAdapter {
  private:
   void Answer(SlcanAdapterStep* step, bool accepted, char transmit_ack = 0);
 
-  char line_[kSlcanMaxLineChars];
-  size_t length_ = 0;
-  bool overlong_ = false;
+  SlcanLineBuffer line_;
   bool open_ = false;
   int bitrate_bps_ = 0;
 };

@@ -22,6 +22,7 @@
 // this is the project's own.
 
 #include <cstddef>
+#include <cstdint>
 #include <string_view>
 
 #include "common/can/can_frame.h"
@@ -57,6 +58,44 @@ struct SlcanFrameParse {
 
 /// Parses one frame line, without its '\r'.
 SlcanFrameParse ParseSlcanFrame(std::string_view line);
+
+/// One SLCAN line collected byte by byte in a fixed buffer, as both ends of
+/// the line read them (the host's SlcanStreamParser, the SlcanAdapter): '\r'
+/// ends a line, '\n' is ignored, a line longer than kSlcanMaxLineChars is
+/// kept short and reported overlong at its end.
+class SlcanLineBuffer {
+ public:
+  /// Adds `byte`; true at the end of a line, with the line in *line (its
+  /// characters valid until the next Push) and whether it was overlong.
+  bool Push(uint8_t byte, std::string_view* line, bool* overlong) {
+    if (byte == '\n') return false;
+    if (byte != '\r') {
+      if (length_ < kSlcanMaxLineChars) {
+        line_[length_++] = static_cast<char>(byte);
+      } else {
+        overlong_ = true;
+      }
+      return false;
+    }
+    *line = std::string_view(line_, length_);
+    *overlong = overlong_;
+    length_ = 0;
+    overlong_ = false;
+    return true;
+  }
+  /// Drops a partial line; true when there was one.
+  bool Clear() {
+    const bool partial = length_ > 0 || overlong_;
+    length_ = 0;
+    overlong_ = false;
+    return partial;
+  }
+
+ private:
+  char line_[kSlcanMaxLineChars];
+  size_t length_ = 0;
+  bool overlong_ = false;
+};
 
 /// The digit n of "Sn" for a bit rate (S0 10k, S1 20k, S2 50k, S3 100k, S4 125k,
 /// S5 250k, S6 500k, S7 800k, S8 1M), or 0 when the rate has none.

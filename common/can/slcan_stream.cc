@@ -5,28 +5,15 @@
 namespace vsgrasp {
 
 bool SlcanStreamParser::Push(uint8_t byte, SlcanEvent* event) {
-  if (byte == '\n') return false;
   if (byte == 0x07) {
-    if (length_ > 0 || overlong_) ++stats_.bad_lines;  // a partial line cut short
-    length_ = 0;
-    overlong_ = false;
+    if (line_.Clear()) ++stats_.bad_lines;  // a partial line cut short
     ++stats_.errors;
     event->kind = SlcanEventKind::kError;
     return true;
   }
-  if (byte != '\r') {
-    if (length_ < kSlcanMaxLineChars) {
-      line_[length_++] = static_cast<char>(byte);
-    } else {
-      overlong_ = true;
-    }
-    return false;
-  }
-  // End of a line.
-  const std::string_view line(line_, length_);
-  const bool overlong = overlong_;
-  length_ = 0;
-  overlong_ = false;
+  std::string_view line;
+  bool overlong = false;
+  if (!line_.Push(byte, &line, &overlong)) return false;
   if (overlong) {
     ++stats_.bad_lines;
     event->kind = SlcanEventKind::kBadLine;

@@ -45,9 +45,7 @@ class SlcanStreamParser {
   const SlcanStreamStats& stats() const { return stats_; }
 
  private:
-  char line_[kSlcanMaxLineChars];
-  size_t length_ = 0;
-  bool overlong_ = false;
+  SlcanLineBuffer line_;
   SlcanStreamStats stats_;
 };
 
