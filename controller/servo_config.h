@@ -58,7 +58,13 @@ struct ServoConfig {
 
   // Safety.
   double max_detection_age_s = 0.2;
-  double max_status_age_s = 0.1;
+  /// A status is stale when its source has missed several of its periods:
+  /// ARM_STATUS comes at 100 Hz (10 periods of scheduling slack); BASE_STATUS
+  /// carries the time its data was measured, and the slowest shipped base, an
+  /// ARCOS robot, measures every 100 ms (its SIP cycle): 2.5 periods, the
+  /// margin the base driver gives its own comm fault (status_timeout_s).
+  double max_arm_status_age_s = 0.1;
+  double max_base_status_age_s = 0.25;
   double stale_status_fail_s = 1.0;
 
   // SEARCH.

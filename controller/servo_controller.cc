@@ -224,8 +224,8 @@ bool ServoController::CheckFaults(const ControllerInputs& in) {
   bool arm_missing = false;
   for (const ArmModuleInput& m : in.arm.modules) arm_missing |= !m.present;
   const std::int64_t now = ctx_.clock.now_utime;
-  const bool base_stale = IsStale(now, in.base.utime, config_.max_status_age_s);
-  const bool arm_stale = arm_missing || IsStale(now, in.arm.utime, config_.max_status_age_s);
+  const bool base_stale = IsStale(now, in.base.utime, config_.max_base_status_age_s);
+  const bool arm_stale = arm_missing || IsStale(now, in.arm.utime, config_.max_arm_status_age_s);
   if (base_stale || arm_stale) {
     const char* hold_reason = base_stale ? "base status stale" : "arm status stale";
     ctx_.commands.hold_reason = hold_reason;

@@ -65,7 +65,8 @@
 //                            MOVE drives: move away and go on
 //                            (max_bumper_recoveries). GRASP ignores the bumpers:
 //                            its insertion may touch.
-//   base or arm status older than max_status_age_s -> all motion zero; longer
+//   base or arm status older than max_base_status_age_s / max_arm_status_age_s
+//                            -> all motion zero; longer
 //                            than stale_status_fail_s -> FAILED.
 // In the phases: a detection older than max_detection_age_s during APPROACH
 // holds base and arm (SEARCH's turns likewise); a held arm pushed off while

@@ -271,8 +271,10 @@ Table<ServoConfig> SafetyGroup() {
   Table<C> t;
   t.Number("max_detection_age_s", &C::max_detection_age_s, kTimeout, "s",
            "APPROACH holds still on a detection older than this");
-  t.Number("max_status_age_s", &C::max_status_age_s, kTimeout, "s",
-           "all motion zero on base or arm status older than this");
+  t.Number("max_arm_status_age_s", &C::max_arm_status_age_s, kTimeout, "s",
+           "all motion zero on arm status older than this (10 periods at 100 Hz)");
+  t.Number("max_base_status_age_s", &C::max_base_status_age_s, kTimeout, "s",
+           "... or base status older than this (2.5 SIP periods of an ARCOS base)");
   t.Number("stale_status_fail_s", &C::stale_status_fail_s, kTimeout, "s",
            "... and the task fails when it stays stale this long");
   return t;

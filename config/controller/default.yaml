@@ -216,8 +216,10 @@ look_and_move:
 safety:
   # APPROACH holds still on a detection older than this [s]
   max_detection_age_s: 0.2
-  # all motion zero on base or arm status older than this [s]
-  max_status_age_s: 0.1
+  # all motion zero on arm status older than this (10 periods at 100 Hz) [s]
+  max_arm_status_age_s: 0.1
+  # ... or base status older than this (2.5 SIP periods of an ARCOS base) [s]
+  max_base_status_age_s: 0.25
   # ... and the task fails when it stays stale this long [s]
   stale_status_fail_s: 1.0
 # SEARCH

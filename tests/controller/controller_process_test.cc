@@ -432,7 +432,7 @@ TEST(ControllerProcessSimClock, MalformedInputsAreCountedAndIgnored) {
   EXPECT_EQ(dirty.rec.status.back().phase, servo_status_t::PHASE_SEARCH);
 }
 
-// BASE_STATUS stops (the driver is gone): within max_status_age_s the robot is
+// BASE_STATUS stops (the driver is gone): within max_base_status_age_s the robot is
 // held (zero velocity everywhere), and stale_status_fail_s later the task
 // fails with the reason, the base stopped and the modules halted.
 TEST(ControllerProcessSimClock, AStaleStatusHoldsTheRobotThenFailsTheTask) {
@@ -455,7 +455,7 @@ TEST(ControllerProcessSimClock, AStaleStatusHoldsTheRobotThenFailsTheTask) {
   ASSERT_EQ(r.status.size(), 251u);
   const std::int64_t last_base_utime = kLastBaseTick * 1000;
   const std::int64_t hold_from =
-      last_base_utime + static_cast<std::int64_t>(config.max_status_age_s * 1e6);
+      last_base_utime + static_cast<std::int64_t>(config.max_base_status_age_s * 1e6);
   const std::int64_t fail_by =
       hold_from + static_cast<std::int64_t>(config.stale_status_fail_s * 1e6) + 20000;
   bool turned = false, held = false;

@@ -754,7 +754,7 @@ TEST(ServoControllerTest, StaleArmStatusHaltsMotionThenFails) {
   bool held = false;
   for (int i = 0; i < 300 && loop.controller.phase() != Phase::kFailed; ++i) {
     loop.Cycle();
-    if ((loop.in.now_utime - t0) * 1e-6 > config.max_status_age_s &&
+    if ((loop.in.now_utime - t0) * 1e-6 > config.max_arm_status_age_s &&
         loop.controller.phase() != Phase::kFailed) {
       held = true;
       EXPECT_EQ(loop.out.base.v_cm_s, 0.0);
