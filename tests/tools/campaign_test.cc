@@ -303,6 +303,54 @@ TEST(CampaignSummaryTest, SuccessRateFailuresAndSpreads) {
   EXPECT_NE(table.find("paired on 1 trials"), std::string::npos);
 }
 
+TEST(CampaignVariantTest, LabelsNameTheConfigurationAndTheMode) {
+  EXPECT_EQ((Variant{"default", "plain"}.Label()), "default");
+  EXPECT_EQ((Variant{"paper", "hil"}.Label()), "paper+hil");
+  EXPECT_EQ((Variant{"default", "realtime"}.Label()), "default+realtime");
+  EXPECT_TRUE((Variant{"default", "plain"}.EpisodeFlags().empty()));
+  EXPECT_EQ((Variant{"default", "hil"}.EpisodeFlags()), std::vector<std::string>{"--hil"});
+  EXPECT_EQ((Variant{"paper", "realtime"}.EpisodeFlags()), std::vector<std::string>{"--realtime"});
+  for (const std::string& mode : EpisodeModes()) {
+    const Variant v = VariantOfLabel(Variant{"paper", mode}.Label());
+    EXPECT_EQ(v.config, "paper");
+    EXPECT_EQ(v.mode, mode);
+  }
+  EXPECT_THROW(VariantOfLabel("default+fast"), std::invalid_argument);
+  EXPECT_THROW(VariantOfLabel("default+plain"), std::invalid_argument);  // one label per variant
+}
+
+// Two modes on the same trials: the pairing counts the outcomes and how far
+// apart the camera errors at the grasp are, over the trials where both grasped.
+TEST(CampaignSummaryTest, PairedVariantsCompareTheGraspErrorsTrialByTrial) {
+  std::vector<TrialRecord> rs = {
+      Record(0, "default", true, 0.5, 40.0),
+      Record(0, "default+hil", true, 0.6, 41.0),
+      Record(1, "default", true, 1.0, 40.0),
+      Record(1, "default+hil", false, 0.7, 42.0, "LIFT", "dropped"),
+      Record(2, "default", false, std::nullopt, std::nullopt, "SEARCH", "not found"),
+      Record(2, "default+hil", true, 0.3, 45.0),
+      Record(3, "default", true, 0.4, 40.0),  // not run through the drivers: not paired
+  };
+  const PairedSummary p = Pair(rs, "default", "default+hil");
+  EXPECT_EQ(p.trials, 3);
+  EXPECT_EQ(p.both, 1);
+  EXPECT_EQ(p.only_a, 1);
+  EXPECT_EQ(p.only_b, 1);
+  EXPECT_EQ(p.neither, 0);
+  ASSERT_EQ(p.cam_error_delta_cm.n, 2);  // trials 0 and 1
+  EXPECT_NEAR(*p.cam_error_delta_cm.p50, (0.1 + 0.3) / 2, 1e-12);
+  EXPECT_NEAR(*p.cam_error_delta_cm.max, 0.3, 1e-12);
+  EXPECT_NEAR(*p.cam_error_delta_deg.max, 0.6, 1e-12);  // Record's deg is twice its cm
+  const json j = SummaryJson(5, 4, {"default", "default+hil"}, rs);
+  EXPECT_EQ(j["paired"]["only_default+hil"], 1);
+  EXPECT_NEAR(j["paired"]["cam_error_delta"]["cm"]["max"].get<double>(), 0.3, 1e-12);
+  EXPECT_EQ(j["paired"]["cam_error_delta"]["deg"]["n"], 2);
+  const std::string table = FormatTable(rs, {"default", "default+hil"});
+  EXPECT_NE(table.find("|default - default+hil| p50 0.20 cm 0.40 deg, max 0.30 cm 0.60 deg (n=2)"),
+            std::string::npos)
+      << table;
+}
+
 TEST(CampaignRecordTest, JsonlRoundTripSkipsATornLine) {
   const std::string path = "/tmp/vsgrasp_campaign_test_" + std::to_string(getpid()) + ".jsonl";
   {
@@ -369,6 +417,11 @@ TEST_F(CampaignCliTest, BadArgumentsExit2) {
                 .exit_code,
             2);
   EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--summarize /nonexistent").exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --mode fast").exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --mode hil,hil").exit_code, 2);
+  EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 2 --seed 1 --mode plain,hil --config both")
+                .exit_code,
+            2);
   const auto r = test::RunTool("vsgrasp-campaign", "--trials 1 --seed 1 --bogus");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("unknown argument '--bogus'"), std::string::npos) << r.err;
@@ -497,6 +550,40 @@ TEST_F(CampaignCliTest, JobsRunTheSameTrialsAsOneAtATime) {
   }
   EXPECT_EQ(digests.size(), 3u);  // three different trials
   EXPECT_EQ(test::RunTool("vsgrasp-campaign", "--trials 1 --seed 1 --jobs 0").exit_code, 2);
+}
+
+// --mode plain,hil runs each trial twice on the same seed, the second through
+// the drivers, and pairs the two in the summary.
+TEST_F(CampaignCliTest, ModesRunEachTrialPlainAndThroughTheDrivers) {
+  const auto r = test::RunTool("vsgrasp-campaign",
+                               "--trials 1 --seed 3 --timeout 1 --depth-scale 1,1 --mode plain,hil "
+                               "--no-plots --out " +
+                                   dir_.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto lines = ReadJsonl(dir_ / "trials.jsonl");
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0]["config"], "default");
+  EXPECT_EQ(lines[1]["config"], "default+hil");
+  EXPECT_EQ(lines[0]["seed"], lines[1]["seed"]);
+  for (const json& t : lines) {
+    EXPECT_TRUE(t["process_failure"].is_null()) << t.dump();
+    EXPECT_EQ(t["episode"]["reason"].get<std::string>().rfind("timeout after 1 s in phase ", 0), 0u)
+        << t.dump();
+  }
+  const json summary = LastJsonLine(r.out);
+  EXPECT_EQ(summary["paired"]["trials"], 1);
+  EXPECT_EQ(summary["paired"]["neither"], 1);
+  std::string launch;
+  for (const auto& entry : fs::recursive_directory_iterator(dir_ / "trials" / "0000-default+hil")) {
+    if (entry.path().filename() == "episode.launch") {
+      std::ifstream file(entry.path());
+      std::stringstream ss;
+      ss << file.rdbuf();
+      launch = ss.str();
+    }
+  }
+  EXPECT_NE(launch.find("vsgrasp-arm-driver --can slcan:"), std::string::npos) << launch;
+  EXPECT_NE(launch.find("vsgrasp-base-driver --port "), std::string::npos) << launch;
 }
 
 // vsgrasp-episode hands its --depth-guess-scale to the controller (and only

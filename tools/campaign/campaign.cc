@@ -159,6 +159,34 @@ json TrialScenario(const json& base, const SceneObject& object) {
 
 // ---------------------------------------------------------------------------
 
+const std::vector<std::string>& EpisodeModes() {
+  static const std::vector<std::string> modes = {"plain", "realtime", "hil"};
+  return modes;
+}
+
+std::string Variant::Label() const { return mode == "plain" ? config : config + "+" + mode; }
+
+std::vector<std::string> Variant::EpisodeFlags() const {
+  if (mode == "realtime") return {"--realtime"};
+  if (mode == "hil") return {"--hil"};
+  return {};
+}
+
+Variant VariantOfLabel(const std::string& label) {
+  Variant v;
+  const size_t plus = label.find('+');
+  v.config = label.substr(0, plus);
+  if (plus == std::string::npos) return v;
+  v.mode = label.substr(plus + 1);
+  const auto& modes = EpisodeModes();
+  if (v.mode == "plain" || std::find(modes.begin(), modes.end(), v.mode) == modes.end()) {
+    throw std::invalid_argument("'" + label + "': after '+' comes realtime or hil");
+  }
+  return v;
+}
+
+// ---------------------------------------------------------------------------
+
 std::optional<std::string> CheckEpisodeJson(const json& j) {
   if (!j.is_object()) return "not a JSON object";
   auto has = [&](const char* key) { return j.contains(key); };
@@ -411,16 +439,22 @@ PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a
   PairedSummary p;
   p.a = a;
   p.b = b;
-  std::map<int, std::optional<bool>> in_a, in_b;
+  std::map<int, const TrialRecord*> in_a, in_b;
   for (const TrialRecord& r : records) {
-    if (r.config == a) in_a[r.trial] = r.Success();
-    if (r.config == b) in_b[r.trial] = r.Success();
+    if (r.config == a) in_a[r.trial] = &r;
+    if (r.config == b) in_b[r.trial] = &r;
   }
-  for (const auto& [trial, success_a] : in_a) {
+  std::vector<double> delta_cm, delta_deg;
+  for (const auto& [trial, ra] : in_a) {
     const auto it = in_b.find(trial);
     if (it == in_b.end()) continue;
+    const TrialRecord* rb = it->second;
     ++p.trials;
-    const bool sa = *success_a, sb = *it->second;
+    const std::optional<double> cm_a = ra->CamErrorCm(), cm_b = rb->CamErrorCm();
+    const std::optional<double> deg_a = ra->CamErrorDeg(), deg_b = rb->CamErrorDeg();
+    if (cm_a && cm_b) delta_cm.push_back(std::abs(*cm_a - *cm_b));
+    if (deg_a && deg_b) delta_deg.push_back(std::abs(*deg_a - *deg_b));
+    const bool sa = ra->Success(), sb = rb->Success();
     if (sa && sb)
       ++p.both;
     else if (sa)
@@ -430,6 +464,8 @@ PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a
     else
       ++p.neither;
   }
+  p.cam_error_delta_cm = SpreadOf(delta_cm);
+  p.cam_error_delta_deg = SpreadOf(delta_deg);
   return p;
 }
 
@@ -475,8 +511,15 @@ json SummaryJson(uint64_t campaign_seed, int trials_requested,
   j["configs"] = per;
   if (configs.size() == 2) {
     const PairedSummary p = Pair(records, configs[0], configs[1]);
-    j["paired"] = {{"configs", {p.a, p.b}},   {"trials", p.trials},      {"both_succeeded", p.both},
-                   {"only_" + p.a, p.only_a}, {"only_" + p.b, p.only_b}, {"neither", p.neither}};
+    j["paired"] = {{"configs", {p.a, p.b}},
+                   {"trials", p.trials},
+                   {"both_succeeded", p.both},
+                   {"only_" + p.a, p.only_a},
+                   {"only_" + p.b, p.only_b},
+                   {"neither", p.neither},
+                   {"cam_error_delta",
+                    {{"cm", SpreadToJson(p.cam_error_delta_cm)},
+                     {"deg", SpreadToJson(p.cam_error_delta_deg)}}}};
   } else {
     j["paired"] = nullptr;
   }
@@ -488,7 +531,7 @@ std::string FormatTable(const std::vector<TrialRecord>& records,
   std::ostringstream out;
   char buf[512];
   std::snprintf(buf, sizeof buf,
-                "%5s %-7s %10s %-4s %5s %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6s  %s\n",
+                "%5s %-12s %10s %-4s %5s %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6s  %s\n",
                 "trial", "config", "seed", "obj", "Zscl", "d_m", "bear", "head", "light", "ok",
                 "phase", "e_cm", "e_deg", "t_grasp", "t_sim", "wall", "reason");
   out << buf;
@@ -502,8 +545,8 @@ std::string FormatTable(const std::vector<TrialRecord>& records,
   for (const TrialRecord& r : sorted) {
     std::snprintf(
         buf, sizeof buf,
-        "%5d %-7s %10llu %-4s %5.2f %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6.0f  %s\n", r.trial,
-        r.config.c_str(), static_cast<unsigned long long>(r.draw.episode_seed),
+        "%5d %-12s %10llu %-4s %5.2f %5s %6s %6s %5s %-4s %-8s %6s %6s %7s %7s %6.0f  %s\n",
+        r.trial, r.config.c_str(), static_cast<unsigned long long>(r.draw.episode_seed),
         r.draw.object.id.c_str(), r.draw.depth_guess_scale, Fixed(r.Drawn("distance_m"), 2).c_str(),
         Fixed(r.Drawn("bearing_deg"), 1).c_str(), Fixed(r.Drawn("heading_deg"), 1).c_str(),
         Fixed(r.Drawn("lighting_scale"), 2).c_str(), r.Success() ? "yes" : "NO",
@@ -515,7 +558,7 @@ std::string FormatTable(const std::vector<TrialRecord>& records,
   for (const std::string& c : configs) {
     const ConfigSummary s = Summarize(records, c);
     std::snprintf(buf, sizeof buf,
-                  "total %-7s %d/%d succeeded (%.1f %%); camera error at the grasp p50 %s cm %s "
+                  "total %s %d/%d succeeded (%.1f %%); camera error at the grasp p50 %s cm %s "
                   "deg, p90 %s cm "
                   "%s deg (n=%d); time to grasp p50 %s s p90 %s s (n=%d)\n",
                   c.c_str(), s.successes, s.trials, 100.0 * s.success_rate,
@@ -528,8 +571,13 @@ std::string FormatTable(const std::vector<TrialRecord>& records,
   if (configs.size() == 2) {
     const PairedSummary p = Pair(records, configs[0], configs[1]);
     std::snprintf(buf, sizeof buf,
-                  "paired on %d trials: both %d, only %s %d, only %s %d, neither %d\n", p.trials,
-                  p.both, p.a.c_str(), p.only_a, p.b.c_str(), p.only_b, p.neither);
+                  "paired on %d trials: both %d, only %s %d, only %s %d, neither %d; camera "
+                  "error |%s - %s| p50 %s cm %s deg, max %s cm %s deg (n=%d)\n",
+                  p.trials, p.both, p.a.c_str(), p.only_a, p.b.c_str(), p.only_b, p.neither,
+                  p.a.c_str(), p.b.c_str(), Fixed(p.cam_error_delta_cm.p50, 2).c_str(),
+                  Fixed(p.cam_error_delta_deg.p50, 2).c_str(),
+                  Fixed(p.cam_error_delta_cm.max, 2).c_str(),
+                  Fixed(p.cam_error_delta_deg.max, 2).c_str(), p.cam_error_delta_cm.n);
     out << buf;
   }
   return out.str();

@@ -86,6 +86,30 @@ std::vector<SceneObject> ObjectsOfScenario(const nlohmann::json& base_scenario);
 nlohmann::json TrialScenario(const nlohmann::json& base_scenario, const SceneObject& object);
 
 // ---------------------------------------------------------------------------
+// Variants: a controller configuration run in one way
+
+/// How an episode runs: "plain" (the simulator in lockstep with the
+/// controller, as fast as it goes: vsgrasp-episode's default), "realtime" (the
+/// same on the wall clock) or "hil" (on the wall clock with vsgrasp-arm-driver
+/// and vsgrasp-base-driver between the simulator and the controller).
+const std::vector<std::string>& EpisodeModes();
+
+/// A configuration and the mode it runs in. Its label names it in the trial
+/// records, the summary and the trial folders: the configuration alone for
+/// "plain" ("default"), else configuration "+" mode ("default+hil").
+struct Variant {
+  std::string config = "default";
+  std::string mode = "plain";
+  std::string Label() const;
+  /// vsgrasp-episode's flags for the mode: none, --realtime or --hil.
+  std::vector<std::string> EpisodeFlags() const;
+};
+
+/// The variant a label names. Throws std::invalid_argument for an unknown
+/// mode after "+".
+Variant VariantOfLabel(const std::string& label);
+
+// ---------------------------------------------------------------------------
 // Episode output
 
 /// How the episode process ended.
@@ -191,6 +215,9 @@ ConfigSummary Summarize(const std::vector<TrialRecord>& records, const std::stri
 struct PairedSummary {
   std::string a, b;
   int trials = 0, both = 0, only_a = 0, only_b = 0, neither = 0;
+  /// |a - b| of the camera error at the grasp, over the trials where both
+  /// started the grasp: how closely the two agree trial by trial.
+  Spread cam_error_delta_cm, cam_error_delta_deg;
 };
 PairedSummary Pair(const std::vector<TrialRecord>& records, const std::string& a,
                    const std::string& b);

@@ -28,6 +28,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -60,6 +61,10 @@ constexpr char kUsage[] =
     "usage: vsgrasp-campaign --trials N --seed S [options]\n"
     "       vsgrasp-campaign --summarize DIR\n"
     "  --config NAME      default | paper | both (both: each trial under both, same seed)\n"
+    "  --mode M[,M]       how each episode runs: plain (lockstep, as fast as it goes; the\n"
+    "                     default) | realtime (the wall clock) | hil (the wall clock with the\n"
+    "                     arm and base drivers in the loop); two modes: each trial in both,\n"
+    "                     same seed, paired in the summary (e.g. plain,hil)\n"
     "  --scenario FILE    base scenario (default simulator/scenarios/randomized.json); its\n"
     "                     randomize.target lists the objects to draw from\n"
     "  --timeout S        simulated seconds per episode before it fails (default 240)\n"
@@ -81,6 +86,7 @@ struct Options {
   int trials = -1;
   long long seed = -1;
   std::vector<std::string> configs = {"default"};
+  std::vector<std::string> modes = {"plain"};
   std::string scenario = vsgrasp::io::DataPath("simulator/scenarios/randomized.json");
   double timeout_s = 240;
   double wall_timeout_s = -1;
@@ -119,6 +125,18 @@ Options Parse(int argc, char** argv) {
         o.configs = {c};
       else
         throw CliError("--config: default, paper or both");
+    } else if (a == "--mode") {
+      o.modes.clear();
+      std::stringstream list(args.Value());
+      for (std::string m; std::getline(list, m, ',');) {
+        const auto& known = campaign::EpisodeModes();
+        if (std::find(known.begin(), known.end(), m) == known.end())
+          throw CliError("--mode: '" + m + "' is not plain, realtime or hil");
+        if (std::find(o.modes.begin(), o.modes.end(), m) != o.modes.end())
+          throw CliError("--mode: '" + m + "' twice");
+        o.modes.push_back(m);
+      }
+      if (o.modes.empty()) throw CliError("--mode: expected plain, realtime or hil");
     } else if (a == "--scenario") {
       o.scenario = args.Value();
     } else if (a == "--timeout") {
@@ -154,6 +172,9 @@ Options Parse(int argc, char** argv) {
   if (o.trials < 0) throw CliError("--trials N is required");
   if (o.seed < 0) throw CliError("--seed S is required");
   if (o.wall_timeout_s < 0) o.wall_timeout_s = 120 + 5 * o.timeout_s;
+  if (o.configs.size() * o.modes.size() > 2) {
+    throw CliError("--config both runs one --mode (a summary pairs two variants at most)");
+  }
   return o;
 }
 
@@ -410,6 +431,13 @@ int Main(int argc, char** argv) {
   spec.depth_guess_scale_min = o.depth_lo;
   spec.depth_guess_scale_max = o.depth_hi;
 
+  // What each trial runs: every configuration in every mode, by label
+  // ("default", "default+hil").
+  std::vector<std::string> variants;
+  for (const std::string& config : o.configs) {
+    for (const std::string& mode : o.modes)
+      variants.push_back(campaign::Variant{config, mode}.Label());
+  }
   const uint64_t seed = static_cast<uint64_t>(o.seed);
   const fs::path out = fs::absolute(o.out.empty() ? "runs/campaigns/campaign-" + Stamp() + "-seed" +
                                                         std::to_string(seed)
@@ -435,7 +463,7 @@ int Main(int argc, char** argv) {
   {
     json c = {{"seed", seed},
               {"trials", o.trials},
-              {"configs", o.configs},
+              {"configs", variants},
               {"scenario", fs::absolute(o.scenario).string()},
               {"objects", json::array()},
               {"depth_guess_scale", {o.depth_lo, o.depth_hi}},
@@ -472,7 +500,7 @@ int Main(int argc, char** argv) {
   std::vector<Work> work;
   for (int i = 0; i < o.trials; ++i) {
     const campaign::TrialDraw draw = campaign::DrawTrial(seed, i, spec);
-    for (const std::string& config : o.configs) {
+    for (const std::string& config : variants) {
       if (done.count({i, config})) continue;
       Work w;
       w.trial = i;
@@ -488,10 +516,16 @@ int Main(int argc, char** argv) {
   // the same images), unless the caller chose.
   if (o.jobs > 1 && std::getenv("LP_NUM_THREADS") == nullptr) setenv("LP_NUM_THREADS", "1", 1);
   bool interrupted = false;
+  if (o.jobs > 1 && o.modes != std::vector<std::string>{"plain"}) {
+    std::fprintf(stderr,
+                 "vsgrasp-campaign: warning: --jobs %d with episodes on the wall clock: they share "
+                 "the cores and may run late (--jobs 1 is the comparable run)\n",
+                 o.jobs);
+  }
   std::fprintf(
       stderr,
       "vsgrasp-campaign: %d trials x %zu configuration(s), seed %llu, %d at a time, into %s\n",
-      o.trials, o.configs.size(), static_cast<unsigned long long>(seed), o.jobs,
+      o.trials, variants.size(), static_cast<unsigned long long>(seed), o.jobs,
       out.string().c_str());
   // Ports for the jobs' buses: from a range apart from vsgrasp-episode's own
   // choice (7700-8699), starting at a place of this campaign's, never one
@@ -541,11 +575,13 @@ int Main(int argc, char** argv) {
                                        "--depth-guess-scale",
                                        scale,
                                        "--config",
-                                       w.config,
+                                       campaign::VariantOfLabel(w.config).config,
                                        "--timeout",
                                        timeout,
                                        "--run-dir",
                                        w.dir.string()};
+      for (const std::string& flag : campaign::VariantOfLabel(w.config).EpisodeFlags())
+        args.push_back(flag);
       if (w.port > 0) {
         args.push_back("--lcm-port");
         args.push_back(std::to_string(w.port));
@@ -619,7 +655,7 @@ int Main(int argc, char** argv) {
     interrupted = true;
   }
   if (g_stop) interrupted = true;
-  return Finish(out, seed, o.trials, o.configs, records, o.plots, bad, interrupted);
+  return Finish(out, seed, o.trials, variants, records, o.plots, bad, interrupted);
 }
 
 }  // namespace
