@@ -77,7 +77,14 @@ double OdometryCorrector::RawUnwrappedYawAt(std::int64_t utime) const {
   const int first = (hist_next_ - hist_count_ + kHistory) % kHistory;
   const int last = (hist_next_ - 1 + kHistory) % kHistory;
   if (utime <= hist_utime_[first]) return hist_yaw_[first];
-  if (utime >= hist_utime_[last]) return hist_yaw_[last];
+  if (utime >= hist_utime_[last]) {
+    if (hist_count_ < 2 || max_extrapolation_us_ == 0) return hist_yaw_[last];
+    const int prev = (last - 1 + kHistory) % kHistory;
+    const double rate = (hist_yaw_[last] - hist_yaw_[prev]) /
+                        static_cast<double>(hist_utime_[last] - hist_utime_[prev]);
+    const std::int64_t ahead = std::min(utime - hist_utime_[last], max_extrapolation_us_);
+    return hist_yaw_[last] + rate * static_cast<double>(ahead);
+  }
   for (int j = 1; j < hist_count_; ++j) {
     const int b = (first + j) % kHistory, a = (first + j - 1) % kHistory;
     if (hist_utime_[b] >= utime) {

@@ -65,8 +65,17 @@ class OdometryCorrector {
   /// The raw yaw summed over every increment (not wrapped), rad.
   double raw_unwrapped_yaw() const { return raw_unwrapped_; }
   /// The raw unwrapped yaw at `utime`, interpolated over the last statuses
-  /// (the newest or oldest held when utime is outside them).
+  /// (the oldest held before them). After the newest, for at most
+  /// max_extrapolation_s, the yaw goes on at the rate of the last two statuses,
+  /// and is held beyond: a base that reports every 100 ms (an ARCOS SIP) would
+  /// otherwise give each frame between two reports the same yaw, and a survey
+  /// turning at 0.4 rad/s would see its rings jump 2 deg between frames whose
+  /// yaw did not move.
   double RawUnwrappedYawAt(std::int64_t utime) const;
+  /// 0 (the default): the newest status is held after it.
+  void set_max_extrapolation_s(double s) {
+    max_extrapolation_us_ = s > 0.0 && std::isfinite(s) ? static_cast<std::int64_t>(s * 1e6) : 0;
+  }
   double yaw_scale() const { return k_yaw_; }
   double longitudinal_scale() const { return k_long_; }
   bool started() const { return started_; }
@@ -81,6 +90,7 @@ class OdometryCorrector {
   double corrected_unwrapped_ = 0.0;
   double k_yaw_ = 1.0;
   double k_long_ = 1.0;
+  std::int64_t max_extrapolation_us_ = 0;
   // (utime, raw unwrapped yaw) of the last statuses, for RawUnwrappedYawAt.
   static constexpr int kHistory = 64;
   std::array<std::int64_t, kHistory> hist_utime_{};

@@ -170,6 +170,8 @@ void ServoController::HandleTask(const ControllerInputs& in) {
   // pose is in the driver's frame, and the slip may differ from the last task's.
   OdometryState& odometry = ctx_.odometry;
   odometry.corrector = OdometryCorrector{};
+  // Frames come between the base's reports; a report older than this is stale anyway.
+  odometry.corrector.set_max_extrapolation_s(config_.max_base_status_age_s);
   if (in.base.utime >= 0) {
     odometry.corrector.Reset({in.base.x_cm, in.base.y_cm, in.base.yaw_rad}, in.base.utime);
     odometry.base_pose = odometry.corrector.corrected();

@@ -82,6 +82,13 @@ TEST(OdometryCorrectorTest, RawYawAtAnInstantInterpolatesAndUnwraps) {
   EXPECT_NEAR(c.RawUnwrappedYawAt(1500), 3.0 + 0.5 * step, 1e-12);
   EXPECT_NEAR(c.RawUnwrappedYawAt(500), 3.0, 1e-12);          // before: the oldest
   EXPECT_NEAR(c.RawUnwrappedYawAt(9000), 3.0 + step, 1e-12);  // after: the newest
+  // With an extrapolation horizon the yaw goes on at the last rate, as far as it.
+  c.set_max_extrapolation_s(0.003);
+  EXPECT_NEAR(c.RawUnwrappedYawAt(2500), 3.0 + 1.5 * step, 1e-12);
+  EXPECT_NEAR(c.RawUnwrappedYawAt(9000), 3.0 + 4.0 * step, 1e-12);  // 3 ms ahead at most
+  EXPECT_NEAR(c.RawUnwrappedYawAt(1500), 3.0 + 0.5 * step, 1e-12);  // inside: as before
+  c.set_max_extrapolation_s(std::nan(""));                          // refused: held
+  EXPECT_NEAR(c.RawUnwrappedYawAt(9000), 3.0 + step, 1e-12);
   // Stale or non-finite statuses are ignored.
   c.Update({0, 0, 1.0}, 2000);
   c.Update({0, 0, std::nan("")}, 3000);

@@ -124,6 +124,10 @@ class Plant {
   bool arm_status_alive = true;
   std::mt19937 rng{7};
 
+  /// > 0: the base reports only this often, each report stamped when it was
+  /// measured (an ARCOS base's SIP every 0.1 s); 0: every cycle.
+  double base_report_period_s = 0.0;
+
   // Timing.
   std::int64_t t_us = 1000000;
   std::int64_t last_frame_us = 0;
@@ -308,15 +312,21 @@ class Plant {
   void FillInputs(ControllerInputs* in) {
     in->now_utime = t_us;
     in->task.fresh = false;
-    in->base.utime = t_us;
-    in->base.x_cm = odom_x_cm;
-    in->base.y_cm = odom_y_cm;
-    in->base.yaw_rad = odom_yaw;
-    in->base.v_cm_s = v;
-    in->base.w_rad_s = w;
-    in->base.motors_enabled = motors_enabled;
-    in->base.bumper = bumper_front || bumper_rear;
-    in->base.bumper_rear = bumper_rear;
+    if (base_report_period_s <= 0.0 || last_base_report_us_ < 0 ||
+        t_us - last_base_report_us_ >= static_cast<std::int64_t>(base_report_period_s * 1e6)) {
+      last_base_report_us_ = t_us;
+      reported_base_ = in->base;
+      reported_base_.utime = t_us;
+      reported_base_.x_cm = odom_x_cm;
+      reported_base_.y_cm = odom_y_cm;
+      reported_base_.yaw_rad = odom_yaw;
+      reported_base_.v_cm_s = v;
+      reported_base_.w_rad_s = w;
+      reported_base_.motors_enabled = motors_enabled;
+      reported_base_.bumper = bumper_front || bumper_rear;
+      reported_base_.bumper_rear = bumper_rear;
+    }
+    in->base = reported_base_;
     if (arm_status_alive) {
       in->arm.utime = t_us;
       for (int i = 0; i < 3; ++i) {
@@ -451,6 +461,8 @@ class Plant {
   std::int64_t seq_ = 0;
   std::vector<double> start_z_;
   double start_x_ = 0.0, start_y_ = 0.0;  // where turns may be blocked
+  BaseStatusInput reported_base_;         // the base's last report (base_report_period_s)
+  std::int64_t last_base_report_us_ = -1;
 };
 
 inline TaskInput FetchTask(const char* name, char serial, double dx = 0, double dy = 0,

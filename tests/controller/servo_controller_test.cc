@@ -165,6 +165,27 @@ TEST(ServoControllerTest, SurveyTurnTakesTheTrackSlipOutOfTheDelivery) {
   }
 }
 
+// A base that reports every 100 ms (an ARCOS SIP, stamped when measured), as
+// the real base driver publishes it, with most frames captured after the
+// newest report: the survey still measures the slip, nothing is held for a
+// stale status, and the delivery is as good as with a report every cycle.
+TEST(ServoControllerTest, ABaseReportingAt10HzStillMeasuresTheSlip) {
+  ServoConfig config = TestConfig();
+  Loop loop(config);
+  loop.plant.base_report_period_s = 0.1;
+  loop.plant.latency_s = 0.025;  // most frames are captured after the newest report
+  loop.plant.yaw_slip = 0.07;
+  loop.plant.yaw = 0.6;
+  StandardScene(&loop);
+  loop.Send(FetchTask("Bx", '1', -50.0, 0.0, M_PI));
+  PhaseTrace trace;
+  ASSERT_TRUE(RunTraced(&loop, Phase::kDone, 300.0, &trace))
+      << trace.text << " reason: " << Reason(loop);
+  EXPECT_NEAR(loop.controller.odometry_yaw_scale(), 0.93, 0.005);
+  EXPECT_LT(std::hypot(loop.plant.x_cm + 50.0, loop.plant.y_cm), 2.0);
+  EXPECT_LT(std::abs(WrapAngle(loop.plant.yaw - M_PI)), 0.03);
+}
+
 // The survey turn stalls for 3 s (the arm brushing furniture, the tracks
 // spinning) while no ring is in view, and measures a yaw scale ~0.1 low.
 // Only another object's mark is in the room, so SEARCH goes on turning in
