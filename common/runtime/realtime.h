@@ -4,8 +4,9 @@
 // for the calling thread or for every thread of the process.
 //
 // The pipeline's priorities (tools/latency/README.md, "Real-time scheduling"):
-// controller 50 (its sender thread 49), latency harness 45, simulator 40 (it
-// stands for the robot's hardware and camera), perception 30. Each process
+// controller 50 (its sender thread 49), the arm and base drivers 48, latency
+// harness 45, simulator 40 (it stands for the robot's hardware and camera),
+// perception 30. Each process
 // takes --rt-priority P, 0 for normal scheduling.
 //
 // Nothing here prints: EnterRealtime says what it did and gives, for each thing

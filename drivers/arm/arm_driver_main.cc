@@ -2,7 +2,7 @@
 // LCM protocol (drivers/arm/arm_driver_process.h; docs/hardware.md, "The arm
 // driver").
 //
-//   vsgrasp-arm-driver --can SPEC [--modules FILE] [--rate HZ] [--duration S]
+//   vsgrasp-arm-driver --can SPEC [--modules FILE] [--rate HZ] [--duration S] [--rt-priority P]
 //   vsgrasp-arm-driver --can SPEC --probe
 //   vsgrasp-arm-driver [--modules FILE] --print-config
 //
@@ -18,6 +18,7 @@
 #include "common/can/open_can_bus.h"
 #include "common/io/cli.h"
 #include "common/io/settings.h"
+#include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
 #include "drivers/arm/arm_driver_process.h"
 #include "drivers/arm/bus_io.h"
@@ -26,8 +27,14 @@ namespace {
 
 using namespace vsgrasp;
 
+// SCHED_FIFO 48: below the controller (50) and its sender (49), so a command
+// is out before its driver takes it; above the latency harness (45), the
+// simulator (40) and perception (30) (common/runtime/realtime.h).
+constexpr int kDefaultRtPriority = 48;
+
 constexpr char kUsage[] =
     "usage: vsgrasp-arm-driver --can SPEC [--modules FILE] [--rate HZ] [--duration S]\n"
+    "                          [--rt-priority P]\n"
     "       vsgrasp-arm-driver --can SPEC --probe\n"
     "       vsgrasp-arm-driver [--modules FILE] --print-config\n"
     "  --can SPEC      slcan:/dev/ttyACM0[@BITRATE] or socketcan:can0\n"
@@ -36,12 +43,14 @@ constexpr char kUsage[] =
     "                  which config/arm_driver/default.yaml lists)\n"
     "  --probe         ask ids 1..31 for DEF_VERSION; one JSON line per module found\n"
     "  --rate HZ       cycle rate (default 100)\n"
+    "  --rt-priority P  SCHED_FIFO P with memory locked (default 48; 0: normal scheduling)\n"
     "  --print-config  print the effective settings as YAML and exit\n";
 
 int Main(int argc, char** argv) {
   arm_driver::ArmDriverProcessOptions opt;
   std::string can_spec, modules_file;
   bool probe = false, print_config = false;
+  int rt_priority = kDefaultRtPriority;
   for (cli::ArgReader args(argc, argv); args.Next();) {
     const std::string& a = args.arg();
     if (a == "--can") {
@@ -53,6 +62,8 @@ int Main(int argc, char** argv) {
     } else if (a == "--rate") {
       opt.rate_hz = cli::ParseFiniteDouble(args.Value(), a);
       if (opt.rate_hz < 10 || opt.rate_hz > 1000) throw cli::CliError("--rate: expected 10..1000");
+    } else if (a == "--rt-priority") {
+      rt_priority = cli::ParseRtPriority(args.Value());
     } else if (a == "--duration") {
       opt.duration_s = cli::ParseFiniteDouble(args.Value(), a);
     } else if (a == "--print-config") {
@@ -105,6 +116,10 @@ int Main(int argc, char** argv) {
     return found.empty() ? 1 : 0;
   }
   runtime::InstallStopHandlers();
+  // Before LCM: its receive thread inherits the policy. The bus cycle and the
+  // modules' watchdog refresh must not wait for perception or the simulator.
+  runtime::EnterRealtimeOrWarn({rt_priority, runtime::ThreadScope::kCallingThread},
+                               "vsgrasp-arm-driver");
   auto lcm = runtime::OpenLcm();
   arm_driver::ArmDriverProcess process(opt, lcm.get(), bus.get());
   const arm_driver::ArmDriverRunSummary s = process.Run();

@@ -16,6 +16,7 @@
 #include "common/arcos/arcos_protocol.h"
 #include "common/io/cli.h"
 #include "common/io/settings.h"
+#include "common/runtime/realtime.h"
 #include "common/runtime/runtime.h"
 #include "common/serial/serial_port.h"
 #include "drivers/base/base_driver_process.h"
@@ -35,9 +36,15 @@ namespace settings = vsgrasp::settings;
 // the 960 B/s one way, a SIP with 16 sonars every 100 ms 780 B/s the other.
 constexpr int kDefaultBaud = 9600;
 
+// SCHED_FIFO 48: below the controller (50) and its sender (49), so a command
+// is out before its driver takes it; above the latency harness (45), the
+// simulator (40) and perception (30) (common/runtime/realtime.h).
+constexpr int kDefaultRtPriority = 48;
+
 struct Options {
   std::string port;
   int baud = kDefaultBaud;
+  int rt_priority = kDefaultRtPriority;
   bool probe = false;
   bool print_config = false;
   std::string write_config;
@@ -62,6 +69,8 @@ Options ParseOptions(int argc, char** argv) {
       o.process.rate_hz = vsgrasp::cli::ParseFiniteDouble(args.Value(), a);
       if (o.process.rate_hz < 1 || o.process.rate_hz > 1000)
         throw CliError("--rate must be in [1, 1000] Hz");
+    } else if (a == "--rt-priority") {
+      o.rt_priority = vsgrasp::cli::ParseRtPriority(args.Value());
     } else if (a == "--probe") {
       o.probe = true;
     } else if (a == "--config") {
@@ -72,12 +81,14 @@ Options ParseOptions(int argc, char** argv) {
       o.write_config = args.Value();
     } else if (a == "--help" || a == "-h") {
       std::printf(
-          "usage: vsgrasp-base-driver --port PATH [--baud N] [--rate HZ] [--probe]\n"
+          "usage: vsgrasp-base-driver --port PATH [--baud N] [--rate HZ] [--rt-priority P] "
+          "[--probe]\n"
           "                           [--config NAME|FILE] [--print-config] [--write-config "
           "FILE]\n"
           "  --port PATH           the base's serial device (/dev/ttyUSB0)\n"
           "  --baud N              bit/s (default 9600, ARCOS's power-up rate)\n"
           "  --rate HZ             the cycle: commands to the base and BASE_STATUS (default 50)\n"
+          "  --rt-priority P       SCHED_FIFO P with memory locked (default 48; 0: normal)\n"
           "  --probe               connect, print the base's identity as one JSON line, exit\n"
           "                        (0 connected, 1 nothing answered)\n"
           "  --config NAME|FILE    settings (YAML or JSON) over the defaults; NAME is a file of\n"
@@ -141,6 +152,9 @@ int Run(int argc, char** argv) {
     }
   }
   vsgrasp::runtime::InstallStopHandlers();
+  // Before LCM: its receive thread inherits the policy.
+  vsgrasp::runtime::EnterRealtimeOrWarn(
+      {o.rt_priority, vsgrasp::runtime::ThreadScope::kCallingThread}, "vsgrasp-base-driver");
   const std::string url = vsgrasp::runtime::LcmUrl();
   const std::vector<int> inherited = vsgrasp::runtime::UdpmReceiveSockets(url);  // a parent's
   std::unique_ptr<lcm::LCM> lcm = vsgrasp::runtime::OpenLcm();
