@@ -494,7 +494,9 @@ TEST(LatencyCli, ShortRunPrintsTheJsonShape) {
   std::vector<std::string> top;
   for (const auto& [k, v] : j.items()) top.push_back(k);
   std::sort(top.begin(), top.end());
-  EXPECT_EQ(top, (std::vector<std::string>{"end_to_end", "floor", "overrun_fraction", "stages"}));
+  EXPECT_EQ(top,
+            (std::vector<std::string>{"end_to_end", "floor", "hil", "overrun_fraction", "stages"}));
+  EXPECT_EQ(j["hil"], false);
   for (const char* s : {kCaptureToPerceptionRx, kPerceptionDetect, kDetectionToController,
                         kControllerToCommand, kCommandToApplied, kRender, kImageTransport}) {
     ASSERT_TRUE(j["stages"].contains(s)) << s;
@@ -523,6 +525,26 @@ TEST(LatencyCli, ShortRunPrintsTheJsonShape) {
   // The per-sample files and the histogram were written.
   for (const char* f :
        {"images.csv", "commands.csv", "controller.csv", "floor.csv", "latency_hist.png"}) {
+    EXPECT_EQ(access((std::string(dir) + "/" + f).c_str(), R_OK), 0) << f;
+  }
+}
+
+// --hil: the same measurement with the arm and base drivers between the
+// simulator's lines and the controller; the base's commands are then applied
+// by vsgrasp-base-driver (its trace), and the drivers' logs are in the folder.
+TEST(LatencyCli, HilRunMeasuresThroughTheDrivers) {
+  char dir[] = "/tmp/vsgrasp_latency_hil_test_XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const test::CommandResult r = test::RunTool(
+      "vsgrasp-latency", std::string("--hil --seconds 3 --warmup 1 --json --out ") + dir);
+  if (r.exit_code == 1 && r.err.find("another vsgrasp process is running") != std::string::npos)
+    GTEST_SKIP() << "another pipeline is on the bus: " << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["hil"], true);
+  ASSERT_TRUE(j["stages"].contains(kCommandToApplied)) << r.out;
+  EXPECT_GT(j["stages"][kCommandToApplied]["p50_ms"].get<double>(), 0.0);
+  for (const char* f : {"arm_driver.log", "base_driver.log"}) {
     EXPECT_EQ(access((std::string(dir) + "/" + f).c_str(), R_OK), 0) << f;
   }
 }

@@ -3,7 +3,7 @@
 //
 //   vsgrasp-latency [--seconds S] [--stress] [--json] [--out DIR] [--rate HZ]
 //                   [--warmup S] [--object ID] [--normal-priority]
-//                   [--sim-rt-priority P] [--perception-rt-priority P]
+//                   [--sim-rt-priority P] [--perception-rt-priority P] [--hil]
 //
 //   --seconds S   measurement length after the warm-up (default 30).
 //   --stress      a busy child process pinned to the last CPU, writing through a
@@ -22,6 +22,11 @@
 //   --sim-rt-priority P, --perception-rt-priority P  pass --rt-priority P to
 //                 that process instead (0: normal priority; keep P below 45,
 //                 the harness's, or its stamps wait for that process).
+//   --hil         hardware in the loop: the simulator answers M5 and ARCOS on two
+//                 pseudo-terminals (--hil-arm, --hil-base) and vsgrasp-arm-driver
+//                 and vsgrasp-base-driver stand between it and the controller;
+//                 the base's command_published_to_applied then ends when the base
+//                 driver wrote the command's bytes to the line.
 //
 // It starts vsgrasp-sim --realtime, vsgrasp-perception and vsgrasp-controller from
 // its own bin/ folder, on $LCM_DEFAULT_URL or else a port of its own, (each after the previous
@@ -106,7 +111,7 @@ std::unique_ptr<lcm::LCM> OpenLcmOn(const std::string& url) {
 
 struct Options {
   double seconds = 30, warmup_s = 3, rate_hz = 100;
-  bool stress = false, json = false, echo = false;
+  bool stress = false, json = false, echo = false, hil = false;
   int sim_rt_priority = -1, perception_rt_priority = -1;  // -1: the process's default
   std::string out_dir, object = "Wb1";
 };
@@ -126,6 +131,8 @@ Options ParseOptions(int argc, char** argv) {
       if (!(o.rate_hz >= 1 && o.rate_hz <= 2000)) throw CliError("--rate must be in [1, 2000] Hz");
     } else if (a == "--stress") {
       o.stress = true;
+    } else if (a == "--hil") {
+      o.hil = true;
     } else if (a == "--json") {
       o.json = true;
     } else if (a == "--out") {
@@ -147,7 +154,7 @@ Options ParseOptions(int argc, char** argv) {
       std::printf(
           "usage: vsgrasp-latency [--seconds S] [--stress] [--json] [--out DIR] [--rate HZ]\n"
           "                       [--warmup S] [--object ID] [--normal-priority]\n"
-          "                       [--sim-rt-priority P] [--perception-rt-priority P]\n"
+          "                       [--sim-rt-priority P] [--perception-rt-priority P] [--hil]\n"
           "Runs sim, perception and controller in real time and reports per-stage latency\n"
           "percentiles, controller timing and the LCM floor (tools/latency/README.md).\n");
       std::exit(0);
@@ -411,7 +418,7 @@ class Listener {
 
   static std::vector<std::string> HeartbeatChannels() {
     std::vector<std::string> v;
-    for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER"})
+    for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER", "ARM_DRIVER", "BASE_DRIVER"})
       v.push_back(std::string(ch::kHeartbeatPrefix) + p);
     return v;
   }
@@ -614,10 +621,12 @@ struct Run {
     }
     if (!heartbeats) return;
     const std::int64_t now = runtime::WallUtime();
-    for (const char* p : {"SIM", "PERCEPTION", "CONTROLLER"}) {
+    std::vector<std::string> watched = {"SIM", "PERCEPTION", "CONTROLLER"};
+    if (opt.hil) watched.insert(watched.end(), {"ARM_DRIVER", "BASE_DRIVER"});
+    for (const std::string& p : watched) {
       auto it = listen->last_heartbeat_rx.find(p);
       if (it == listen->last_heartbeat_rx.end() || now - it->second > kLostAfterUs)
-        throw RunError(std::string("lost process: no HEARTBEAT_") + p + " for over " +
+        throw RunError("lost process: no HEARTBEAT_" + p + " for over " +
                        std::to_string(kLostAfterUs / 1000000) + " s");
     }
   }
@@ -692,8 +701,18 @@ struct Run {
     if (opt.perception_rt_priority >= 0)
       perception_args.insert(perception_args.end(),
                              {"--rt-priority", std::to_string(opt.perception_rt_priority)});
+    if (opt.hil) {
+      sim_args.insert(sim_args.end(),
+                      {"--hil-arm", out_dir + "/arm.pty", "--hil-base", out_dir + "/base.pty"});
+    }
     Start("sim", sim_args);
     WaitRunning("SIM", 90);
+    if (opt.hil) {  // the drivers, between the simulator's lines and the controller
+      Start("arm_driver", {bin + "/vsgrasp-arm-driver", "--can", "slcan:" + out_dir + "/arm.pty"});
+      WaitRunning("ARM_DRIVER", 30);
+      Start("base_driver", {bin + "/vsgrasp-base-driver", "--port", out_dir + "/base.pty"});
+      WaitRunning("BASE_DRIVER", 30);
+    }
     Start("perception", perception_args);
     WaitRunning("PERCEPTION", 30);
     Start("controller", {bin + "/vsgrasp-controller", "--rate", rate});
@@ -968,8 +987,9 @@ json ToJson(const Results& r) {
 
 void PrintTable(const Run& run, const Results& r) {
   const Listener& L = *run.listen;
-  std::printf("vsgrasp-latency: %.0f s at %g Hz%s, load average %s (before) / %s (after)\n",
+  std::printf("vsgrasp-latency: %.0f s at %g Hz%s%s, load average %s (before) / %s (after)\n",
               run.opt.seconds, run.opt.rate_hz, run.opt.stress ? ", --stress" : "",
+              run.opt.hil ? ", --hil (through vsgrasp-arm-driver and vsgrasp-base-driver)" : "",
               run.load_before.c_str(), run.load_after.c_str());
   auto prio = [](int p, int default_p) {
     if (p < 0) p = default_p;
@@ -1100,7 +1120,9 @@ int Main(int argc, char** argv) {
     const Results r = Analyse(run, &compute, &lateness);
     WriteCsv(run, compute, lateness);
     if (opt.json) {
-      std::printf("%s\n", ToJson(r).dump().c_str());
+      json j = ToJson(r);
+      j["hil"] = opt.hil;
+      std::printf("%s\n", j.dump().c_str());
     } else {
       PrintTable(run, r);
     }
