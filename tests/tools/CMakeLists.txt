@@ -29,6 +29,9 @@ vsgrasp_test(calibrate_handeye_test calibrate_handeye_test.cc vsgrasp_calibrate_
 add_dependencies(calibrate_handeye_test vsgrasp-calibrate-handeye vsgrasp-sim)
 vsgrasp_test(episode_test episode_test.cc nlohmann_json::nlohmann_json)
 add_dependencies(episode_test vsgrasp-episode vsgrasp-sim vsgrasp-perception vsgrasp-controller vsgrasp-launch)
+vsgrasp_test(episode_hil_faults_test episode_hil_faults_test.cc nlohmann_json::nlohmann_json)
+add_dependencies(episode_hil_faults_test vsgrasp-episode vsgrasp-sim vsgrasp-perception
+  vsgrasp-controller vsgrasp-launch vsgrasp-arm-driver vsgrasp-base-driver)
 vsgrasp_test(mark_cli_test mark_cli_test.cc vsgrasp_mark opencv_wechat_qrcode)
 add_dependencies(mark_cli_test vsgrasp-mark)
 vsgrasp_test(task_test task_test.cc vsgrasp_task_tool nlohmann_json::nlohmann_json)

@@ -4,14 +4,19 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/io/cli.h"
 #include "lcmtypes/channels.h"
+#include "tests/tools/private_lcm_url.h"
 #include "tests/tools/run_command.h"
 #include "tools/task/task_cancel.h"
 #include "tools/task/task_follower.h"
@@ -236,6 +241,62 @@ TEST_F(TaskFollowerTest, CancelWithNothingRunningOrNoController) {
   EXPECT_EQ(o.ExitCode(), 1);
   EXPECT_EQ(nlohmann::json::parse(o.Json())["outcome"], "no_controller");
   EXPECT_TRUE(controller_.requests.empty());
+}
+
+// The program itself, as a user runs it: `vsgrasp-task fetch` on a udpm bus of
+// the test's own, against the scripted controller served on a thread here.
+class TaskProgramTest : public ::testing::Test {
+ protected:
+  TaskProgramTest()
+      : url_(test::PrivateUdpmUrl(42000)),
+        lcm_(std::make_unique<lcm::LCM>(url_)),
+        controller_(lcm_.get()) {}
+  test::CommandResult Fetch(const std::string& args) {
+    EXPECT_TRUE(lcm_->good());
+    std::atomic<bool> done{false};
+    std::thread serve([&] {
+      while (!done) lcm_->handleTimeout(20);
+    });
+    setenv("LCM_DEFAULT_URL", url_.c_str(),
+           1);  // the program's bus (common/runtime/runtime.h LcmUrl)
+    const test::CommandResult r = RunTool("vsgrasp-task", "fetch " + args);
+    unsetenv("LCM_DEFAULT_URL");
+    done = true;
+    serve.join();
+    return r;
+  }
+  std::string url_;
+  std::unique_ptr<lcm::LCM> lcm_;
+  ScriptedController controller_;
+};
+
+TEST_F(TaskProgramTest, FetchPrintsTheOutcomeAsOneJsonLineAndExits0) {
+  controller_.script = {{servo_status_t::PHASE_SEARCH, ""},
+                        {servo_status_t::PHASE_GRASP, ""},
+                        {servo_status_t::PHASE_DONE, ""}};
+  const test::CommandResult r = Fetch("Cu1 --deliver 1,2,0.5 --timeout 10");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  ASSERT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["outcome"], "success");
+  EXPECT_EQ(j["final_phase"], "DONE");
+  ASSERT_FALSE(controller_.requests.empty());
+  const task_request_t& t = controller_.requests[0];
+  EXPECT_EQ(t.action, task_request_t::ACTION_FETCH);
+  EXPECT_EQ(j["task_id"], t.task_id);
+  EXPECT_EQ(t.object_name, "Cu");
+  EXPECT_EQ(t.object_serial, '1');
+  EXPECT_DOUBLE_EQ(t.deliver_yaw_rad, 0.5);
+}
+
+TEST_F(TaskProgramTest, AFailedFetchExits1WithTheControllersReason) {
+  controller_.script = {{servo_status_t::PHASE_SEARCH, ""},
+                        {servo_status_t::PHASE_FAILED, "arm module 4 (theta6) error 7"}};
+  const test::CommandResult r = Fetch("Cu1 --timeout 10");
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["outcome"], "failure");
+  EXPECT_EQ(j["failure_reason"], "controller FAILED: arm module 4 (theta6) error 7");
 }
 
 }  // namespace
