@@ -68,9 +68,9 @@ class OdometryCorrector {
   /// (the oldest held before them). After the newest, for at most
   /// max_extrapolation_s, the yaw goes on at the rate of the last two statuses,
   /// and is held beyond: a base that reports every 100 ms (an ARCOS SIP) would
-  /// otherwise give each frame between two reports the same yaw, and a survey
-  /// turning at 0.4 rad/s would see its rings jump 2 deg between frames whose
-  /// yaw did not move.
+  /// otherwise give up to three frames in a row the same yaw, and a survey
+  /// turning at 0.5 rad/s would see its rings move 2 deg in frames whose yaw
+  /// stood still.
   double RawUnwrappedYawAt(std::int64_t utime) const;
   /// 0 (the default): the newest status is held after it.
   void set_max_extrapolation_s(double s) {

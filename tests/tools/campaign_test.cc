@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 
+#include "tests/tools/find_file_text.h"
 #include "tests/tools/run_command.h"
 
 namespace vsgrasp::campaign {
@@ -573,15 +574,8 @@ TEST_F(CampaignCliTest, ModesRunEachTrialPlainAndThroughTheDrivers) {
   const json summary = LastJsonLine(r.out);
   EXPECT_EQ(summary["paired"]["trials"], 1);
   EXPECT_EQ(summary["paired"]["neither"], 1);
-  std::string launch;
-  for (const auto& entry : fs::recursive_directory_iterator(dir_ / "trials" / "0000-default+hil")) {
-    if (entry.path().filename() == "episode.launch") {
-      std::ifstream file(entry.path());
-      std::stringstream ss;
-      ss << file.rdbuf();
-      launch = ss.str();
-    }
-  }
+  const std::string launch =
+      test::FindFileText(dir_ / "trials" / "0000-default+hil", "episode.launch");
   EXPECT_NE(launch.find("vsgrasp-arm-driver --can slcan:"), std::string::npos) << launch;
   EXPECT_NE(launch.find("vsgrasp-base-driver --port "), std::string::npos) << launch;
 }
@@ -597,15 +591,7 @@ TEST_F(CampaignCliTest, TheEpisodePassesTheDepthGuessScaleOn) {
                                    dir_.string());
   const json verdict = LastJsonLine(r.out);
   EXPECT_FALSE(CheckEpisodeJson(verdict).has_value()) << r.out;
-  std::string launch;
-  for (const auto& entry : fs::recursive_directory_iterator(dir_)) {
-    if (entry.path().filename() == "episode.launch") {
-      std::ifstream in(entry.path());
-      std::stringstream ss;
-      ss << in.rdbuf();
-      launch = ss.str();
-    }
-  }
+  const std::string launch = test::FindFileText(dir_, "episode.launch");
   EXPECT_NE(
       launch.find("vsgrasp-controller --sim-clock --config default --depth-guess-scale 1.25 "),
       std::string::npos)

@@ -13,9 +13,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
-#include <sstream>
 #include <string>
 
+#include "tests/tools/find_file_text.h"
 #include "tests/tools/run_command.h"
 
 namespace vsgrasp {
@@ -49,14 +49,7 @@ class EpisodeHilFaultsTest : public ::testing::Test {
                                " --scenario " + file.string() + " --run-dir " + dir_.string());
     // 1: the episode failed; 3: the system did not run to a verdict.
     EXPECT_EQ(r.exit_code, expected_exit) << r.out << r.err;
-    for (const auto& entry : fs::recursive_directory_iterator(dir_)) {
-      if (entry.path().filename() == "launch.log") {
-        std::ifstream in(entry.path());
-        std::stringstream ss;
-        ss << in.rdbuf();
-        *launch_log = ss.str();
-      }
-    }
+    *launch_log = test::FindFileText(dir_, "launch.log");
     std::string out = r.out;
     while (!out.empty() && out.back() == '\n') out.pop_back();
     const size_t nl = out.rfind('\n');

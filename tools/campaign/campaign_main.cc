@@ -522,11 +522,10 @@ int Main(int argc, char** argv) {
                  "the cores and may run late (--jobs 1 is the comparable run)\n",
                  o.jobs);
   }
-  std::fprintf(
-      stderr,
-      "vsgrasp-campaign: %d trials x %zu configuration(s), seed %llu, %d at a time, into %s\n",
-      o.trials, variants.size(), static_cast<unsigned long long>(seed), o.jobs,
-      out.string().c_str());
+  std::fprintf(stderr,
+               "vsgrasp-campaign: %d trials x %zu variant(s), seed %llu, %d at a time, into %s\n",
+               o.trials, variants.size(), static_cast<unsigned long long>(seed), o.jobs,
+               out.string().c_str());
   // Ports for the jobs' buses: from a range apart from vsgrasp-episode's own
   // choice (7700-8699), starting at a place of this campaign's, never one
   // that is bound (another bus) or given to a running job.
