@@ -25,14 +25,8 @@
 namespace vsgrasp::sim {
 namespace {
 
+using test::LastLine;
 using test::RunTool;
-
-std::string LastLine(const std::string& out) {
-  std::string s = out;
-  while (!s.empty() && s.back() == '\n') s.pop_back();
-  const size_t nl = s.rfind('\n');
-  return nl == std::string::npos ? s : s.substr(nl + 1);
-}
 
 std::string WriteFile(const std::string& text) {
   char path[] = "/tmp/vsgrasp_sim_scenario_XXXXXX";

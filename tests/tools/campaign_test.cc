@@ -379,14 +379,7 @@ TEST(CampaignRecordTest, JsonlRoundTripSkipsATornLine) {
 
 // --- The CLI, on real episodes (sim + perception + controller), kept short.
 
-json LastJsonLine(const std::string& out) {
-  std::istringstream in(out);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    if (!line.empty()) last = line;
-  }
-  return json::parse(last);
-}
+json LastJsonLine(const std::string& out) { return json::parse(test::LastLine(out)); }
 
 std::vector<json> ReadJsonl(const fs::path& path) {
   std::vector<json> lines;

@@ -50,10 +50,7 @@ class EpisodeHilFaultsTest : public ::testing::Test {
     // 1: the episode failed; 3: the system did not run to a verdict.
     EXPECT_EQ(r.exit_code, expected_exit) << r.out << r.err;
     *launch_log = test::FindFileText(dir_, "launch.log");
-    std::string out = r.out;
-    while (!out.empty() && out.back() == '\n') out.pop_back();
-    const size_t nl = out.rfind('\n');
-    return json::parse(nl == std::string::npos ? out : out.substr(nl + 1), nullptr, false);
+    return json::parse(test::LastLine(r.out), nullptr, false);
   }
 
   // Every process of the episode exited with code 0 (none crashed or was killed).

@@ -30,10 +30,7 @@ json RunEpisode(const std::string& args) {
   const test::CommandResult r = test::RunTool("vsgrasp-episode", args);
   // Exit 1 is "the episode failed", as a timeout does; 3 means the system did not run.
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code << "\n" << r.out << r.err;
-  std::string out = r.out;
-  while (!out.empty() && out.back() == '\n') out.pop_back();
-  const size_t nl = out.rfind('\n');
-  return json::parse(nl == std::string::npos ? out : out.substr(nl + 1), nullptr, false);
+  return json::parse(test::LastLine(r.out), nullptr, false);
 }
 
 TEST(EpisodeTest, SameSeedGivesTheSameClosedLoopRunBitForBit) {

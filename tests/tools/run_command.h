@@ -56,4 +56,13 @@ inline CommandResult RunTool(const std::string& tool, const std::string& args,
   return result;
 }
 
+/// The last non-empty line of a program's output (without its newline): where
+/// the tools print their one-line JSON verdict or summary.
+inline std::string LastLine(const std::string& out) {
+  std::string s = out;
+  while (!s.empty() && s.back() == '\n') s.pop_back();
+  const size_t nl = s.rfind('\n');
+  return nl == std::string::npos ? s : s.substr(nl + 1);
+}
+
 }  // namespace vsgrasp::test
